@@ -1,0 +1,71 @@
+"""qcontrol — command design for quantized, compliant actuators.
+
+Public API
+----------
+Models and commands
+    :class:`Plant`            2nd / 3rd-order positioner model (eqs 5, 40), level bounds
+    :class:`Timeline`         integer switching command, exposures, JSON (``qcontrol.timeline/1``)
+    :class:`Exposure`         a camera exposure window
+Simulation (exact, closed form)
+    :func:`simulate`          angle in degrees at given times (eqs 6, 41, 43)
+    :func:`velocity`          angular velocity in degrees/s
+    :class:`Response`         reusable evaluator of one command on one plant
+    :func:`residual`          residual vibration after the last switch (amplitude, phase)
+Metrics
+    :mod:`qcontrol.metrics`   settling time, overshoot, rise time, RMS error, switch counts
+Synthesis
+    :mod:`qcontrol.synth`     method registry used by scenarios and the CLI
+Scenarios
+    :func:`load_scenario`, :func:`run_scenario`
+Profiles
+    :mod:`qcontrol.profiles`  desired pursuit motions (ramp, half sine, ...)
+
+Examples
+--------
+>>> import qcontrol as qc
+>>> plant = qc.Plant.thesis()
+>>> step = qc.Timeline.step(0, 4)
+>>> round(qc.metrics.overshoot(plant, step), 3)
+0.544
+"""
+
+from qcontrol import metrics, profiles, scenario, synth
+from qcontrol.plant import Mode, Plant
+from qcontrol.scenario import Scenario, ScenarioResult, load_scenario, run_scenario
+from qcontrol.simulate import (
+    Command,
+    Residual,
+    Response,
+    level_response,
+    modal_states,
+    residual,
+    simulate,
+    velocity,
+)
+from qcontrol.timeline import TIMELINE_FORMAT, Exposure, Timeline
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "TIMELINE_FORMAT",
+    "Command",
+    "Exposure",
+    "Mode",
+    "Plant",
+    "Residual",
+    "Response",
+    "Scenario",
+    "ScenarioResult",
+    "Timeline",
+    "level_response",
+    "load_scenario",
+    "metrics",
+    "modal_states",
+    "profiles",
+    "residual",
+    "run_scenario",
+    "scenario",
+    "simulate",
+    "synth",
+    "velocity",
+]

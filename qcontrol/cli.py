@@ -1,0 +1,215 @@
+"""The ``qcontrol`` command: a thin layer over the library (``main(argv) -> exit code``).
+
+Subcommands
+-----------
+``simulate TIMELINE.json``        metrics of a timeline (optionally CSV samples, PNG plot)
+``design SCENARIO.yaml -o OUT/``  timelines, metrics JSON, markdown table and plots
+``compare SCENARIO.yaml``         table of methods x metrics on stdout
+``demo``                          every shipped scenario into ./qcontrol-demo/ + report.md
+``methods``                       registered synthesis methods and their options
+
+Bad input gives exit status 2 and one line ``qcontrol: error: ...`` on stderr.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from qcontrol import metrics
+from qcontrol.plant import Plant
+from qcontrol.scenario import load_scenario, run_scenario, shipped_scenarios_dir
+from qcontrol.scenario.outputs import write_outputs
+from qcontrol.simulate import Response, residual
+from qcontrol.synth import METHODS
+from qcontrol.timeline import Timeline
+
+__all__ = ["main"]
+
+
+def _progress(message: str) -> None:
+    print(message, file=sys.stderr, flush=True)
+
+
+def _load_plant(path: str) -> Plant:
+    import yaml
+
+    text = Path(path).read_text(encoding="utf-8")
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as error:
+        raise ValueError(f"{path}: not valid YAML/JSON ({error})") from None
+    if isinstance(data, dict) and "plant" in data and len(data) == 1:
+        data = data["plant"]
+    return Plant.from_dict(data, where=f"{path}: plant")
+
+
+def _cmd_simulate(args: argparse.Namespace) -> int:
+    timeline = Timeline.from_json(Path(args.timeline).read_text(encoding="utf-8"))
+    if args.plant:
+        plant, origin = _load_plant(args.plant), args.plant
+    elif timeline.plant is not None:
+        plant, origin = timeline.plant, "carried by the timeline"
+    else:
+        plant, origin = Plant.thesis(), "thesis 2nd-order default (the timeline carries none)"
+    print(f"plant: {plant.describe()} [{origin}]")
+    print(f"timeline: {timeline.n_events} events, {timeline.n_switches} unit switches, "
+          f"levels {timeline.initial_level} -> {timeline.final_level}, "
+          f"last switch {timeline.end_time * 1e3:.3f} ms")
+    res = residual(plant, timeline)
+    print(f"residual vibration: {res.amplitude:.3e} levels (phase {res.phase:+.3f} rad, "
+          f"{res.relative:.3%} of a step)" if timeline.final_level != timeline.initial_level
+          else f"residual vibration: {res.amplitude:.3e} levels (phase {res.phase:+.3f} rad)")
+    if timeline.final_level != timeline.initial_level:
+        settle = metrics.settling_time(plant, timeline, args.band)
+        print(f"settling time ({args.band:.0%} band, from first switch): {settle * 1e3:.3f} ms")
+        print(f"overshoot: {metrics.overshoot(plant, timeline):.2%}")
+    print(f"peak velocity: {metrics.peak_velocity(plant, timeline):.2f} deg/s")
+    print(f"max unit switching rate: {metrics.max_unit_switching_rate(timeline):.1f} Hz")
+    for exposure in timeline.exposures:
+        motion = metrics.exposure_motion(plant, timeline, exposure)
+        print(f"exposure {exposure.label or ''} [{exposure.start * 1e3:.2f}, "
+              f"{exposure.end * 1e3:.2f}] ms: motion {motion:.4f} deg")
+    until = args.until if args.until is not None else metrics.quiet_time(plant, timeline, 0.01) + 0.05
+    if args.csv:
+        t = np.arange(timeline.start_time, until + args.dt / 2, args.dt)
+        response = Response(plant, timeline)
+        data = np.column_stack((t, timeline.levels_at(t), response.angle(t), response.velocity(t)))
+        np.savetxt(args.csv, data, delimiter=",", header="time_s,level,angle_deg,velocity_deg_s",
+                   comments="", fmt=["%.9f", "%d", "%.9e", "%.9e"])
+        print(f"wrote {args.csv}")
+    if args.plot:
+        from qcontrol.plots import response_figure
+
+        response_figure([("timeline", plant, timeline)], horizon=until,
+                        exposures=timeline.exposures).savefig(args.plot, dpi=110)
+        print(f"wrote {args.plot}")
+    return 0
+
+
+def _cmd_design(args: argparse.Namespace) -> int:
+    scenario = load_scenario(args.scenario)
+    result = run_scenario(scenario, progress=_progress)
+    for path in write_outputs(result, args.output):
+        print(path)
+    return 0 if result.success or not args.strict else 1
+
+
+def _cmd_compare(args: argparse.Namespace) -> int:
+    scenario = load_scenario(args.scenario)
+    result = run_scenario(scenario, progress=_progress if args.verbose else None)
+    if args.format == "json":
+        print(json.dumps(result.to_dict(), indent=2))
+    elif args.format == "markdown":
+        print(result.to_markdown())
+    else:
+        print(f"{scenario.name}: {scenario.plant.describe()}")
+        print(result.to_text())
+    notes = [f"{r.case} / {r.method}: {n}" for r in result.results for n in r.notes]
+    for note in notes:
+        print(f"note: {note}", file=sys.stderr)
+    return 0 if result.success or not args.strict else 1
+
+
+def _cmd_demo(args: argparse.Namespace) -> int:
+    folder = Path(args.scenarios) if args.scenarios else shipped_scenarios_dir()
+    files = sorted(folder.glob("*.yaml"))
+    if not files:
+        raise ValueError(f"{folder}: no *.yaml scenarios found")
+    out = Path(args.output)
+    out.mkdir(parents=True, exist_ok=True)
+    report = ["# qcontrol demo", "", f"Scenarios from `{folder}`.", ""]
+    failures = 0
+    for k, path in enumerate(files, 1):
+        started = time.perf_counter()
+        scenario = load_scenario(path)
+        _progress(f"[{k}/{len(files)}] {scenario.name}: {len(scenario.cases)} case(s) x "
+                  f"{len(scenario.methods)} method(s)")
+        result = run_scenario(scenario)
+        write_outputs(result, out / scenario.name)
+        failures += sum(not r.success for r in result.results)
+        elapsed = time.perf_counter() - started
+        _progress(f"    done in {elapsed:.1f} s -> {out / scenario.name}")
+        report += [f"## {scenario.name}", "", scenario.description, "",
+                   f"Plant: {scenario.plant.describe()}. Outputs: [`{scenario.name}/`]"
+                   f"({scenario.name}/table.md).", "", result.to_markdown(), ""]
+    (out / "report.md").write_text("\n".join(report), encoding="utf-8")
+    print(out / "report.md")
+    if failures:
+        _progress(f"{failures} (case, method) pair(s) could not be designed; see report.md")
+    return 0
+
+
+def _cmd_methods(args: argparse.Namespace) -> int:
+    for method in METHODS:
+        flag = "" if method.implementable else "  [reference only: not implementable]"
+        print(f"{method.name}: {method.summary}{flag}")
+        print(f"    tasks: {', '.join(sorted(method.tasks))}; designs on {method.model}")
+        for option in method.options:
+            choices = f" (one of {', '.join(map(str, option.choices))})" if option.choices else ""
+            print(f"    {option.name} = {option.default!r}{choices}: {option.description}")
+    return 0
+
+
+def _parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="qcontrol",
+        description="Command design for quantized, compliant actuators.",
+    )
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    p = sub.add_parser("simulate", help="metrics (and samples/plot) of a timeline JSON")
+    p.add_argument("timeline", help="timeline file (qcontrol.timeline/1 JSON)")
+    p.add_argument("--plant", help="plant YAML/JSON (default: the timeline's, else the thesis's)")
+    p.add_argument("--band", type=float, default=0.02, help="settling band, fraction of the move")
+    p.add_argument("--until", type=float, help="end time of samples/plot in seconds")
+    p.add_argument("--dt", type=float, default=1e-4, help="sample period of --csv (s)")
+    p.add_argument("--csv", help="write samples time,level,angle,velocity to this CSV")
+    p.add_argument("--plot", help="write a PNG of command and response")
+    p.set_defaults(run=_cmd_simulate)
+
+    p = sub.add_parser("design", help="design a scenario and write all outputs")
+    p.add_argument("scenario", help="scenario YAML")
+    p.add_argument("-o", "--output", required=True, help="output folder")
+    p.add_argument("--strict", action="store_true", help="exit 1 if any method failed a case")
+    p.set_defaults(run=_cmd_design)
+
+    p = sub.add_parser("compare", help="print methods x metrics for a scenario")
+    p.add_argument("scenario", help="scenario YAML")
+    p.add_argument("--format", choices=("text", "markdown", "json"), default="text")
+    p.add_argument("--verbose", action="store_true", help="progress on stderr")
+    p.add_argument("--strict", action="store_true", help="exit 1 if any method failed a case")
+    p.set_defaults(run=_cmd_compare)
+
+    p = sub.add_parser("demo", help="run every shipped scenario into a folder")
+    p.add_argument("-o", "--output", default="qcontrol-demo", help="output folder")
+    p.add_argument("--scenarios", help="folder of scenarios (default: the shipped ones)")
+    p.set_defaults(run=_cmd_demo)
+
+    p = sub.add_parser("methods", help="list synthesis methods and their options")
+    p.set_defaults(run=_cmd_methods)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``qcontrol`` console script; returns the exit status."""
+    parser = _parser()
+    args = parser.parse_args(argv)
+    try:
+        return args.run(args)
+    except (ValueError, OSError) as error:
+        message = str(error).splitlines()[0] if str(error) else type(error).__name__
+        if isinstance(error, OSError) and error.filename and error.strerror:
+            message = f"{error.filename}: {error.strerror}"
+        print(f"qcontrol: error: {message}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,8 @@
+"""Matplotlib figures (object-oriented API on ``matplotlib.figure.Figure``; no pyplot state).
+
+Every function returns a :class:`matplotlib.figure.Figure`; save it with ``fig.savefig``.
+"""
+
+from qcontrol.plots.response import auto_horizon, response_figure
+
+__all__ = ["auto_horizon", "response_figure"]

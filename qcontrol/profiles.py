@@ -1,0 +1,264 @@
+"""Desired motions for smooth pursuit: angle above the start level as a function of time.
+
+A :class:`Profile` maps time in seconds on ``[0, duration]`` to the desired angle in
+degrees *above the start level's angle* (``θ_d`` of §6.3), and knows its derivative
+(needed by the lag compensation ``θ_des = θ_d + τ θ̇_d`` of eq 42).  Outside
+``[0, duration]`` it holds its end values.
+
+Named shapes (``s = t / duration``, ``A`` the amplitude):
+
+==================  ==============================  =================================
+shape               θ_d(t)                          thesis use
+==================  ==============================  =================================
+``ramp``            ``A s``                          Table 13 test 1, Figs 73/77
+``half_triangle``   ``A (1 − |2s − 1|)``             Table 13 test 2 (0 → 1 level → 0)
+``half_sine``       ``A sin(π s)``                   Table 13 test 3
+``abs_sine``        ``A |sin(2π s)|``                Table 13 test 4 (one full period)
+``constant_velocity`` ``v t`` (``A = v · duration``)  §6.5 (8 °/s)
+``samples``         piecewise linear through points  measured trajectories
+==================  ==============================  =================================
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+__all__ = ["Profile", "SHAPES"]
+
+SHAPES = ("ramp", "half_triangle", "half_sine", "abs_sine", "constant_velocity", "samples")
+
+
+def _value_and_rate(shape: str, s: np.ndarray, amplitude: float, duration: float):
+    if shape in ("ramp", "constant_velocity"):
+        return amplitude * s, np.full_like(s, amplitude / duration)
+    if shape == "half_triangle":
+        value = amplitude * (1.0 - np.abs(2.0 * s - 1.0))
+        return value, np.where(s < 0.5, 2.0, -2.0) * amplitude / duration
+    if shape == "half_sine":
+        return (
+            amplitude * np.sin(np.pi * s),
+            amplitude * np.pi / duration * np.cos(np.pi * s),
+        )
+    if shape == "abs_sine":
+        sine = np.sin(2.0 * np.pi * s)
+        rate = amplitude * 2.0 * np.pi / duration * np.cos(2.0 * np.pi * s) * np.sign(sine)
+        return amplitude * np.abs(sine), rate
+    raise ValueError(f"shape={shape!r} is not one of {', '.join(SHAPES)}")
+
+
+@dataclass(frozen=True, eq=False)
+class Profile:
+    """Desired angle above the start level, degrees, on ``[0, duration]``.
+
+    Build with :meth:`named`, :meth:`from_samples` or :meth:`from_callable`.
+
+    Examples
+    --------
+    >>> from qcontrol.profiles import Profile
+    >>> p = Profile.named("half_sine", duration=0.407, amplitude=1.0, units="levels",
+    ...                   degrees_per_level=0.6407)
+    >>> round(float(p(0.2035)), 4), round(float(p.derivative(0.0)), 3)
+    (0.6407, 4.945)
+    """
+
+    shape: str
+    duration: float
+    amplitude_deg: float = 0.0
+    sample_times: tuple[float, ...] = ()
+    sample_values_deg: tuple[float, ...] = ()
+    function: Callable[[np.ndarray], np.ndarray] | None = field(default=None, repr=False)
+    rate_function: Callable[[np.ndarray], np.ndarray] | None = field(default=None, repr=False)
+
+    def __post_init__(self) -> None:
+        if not (isinstance(self.duration, (int, float)) and math.isfinite(self.duration)
+                and self.duration > 0):
+            raise ValueError(f"duration={self.duration!r} must be a positive number of seconds")
+        object.__setattr__(self, "duration", float(self.duration))
+        if self.shape not in SHAPES + ("callable",):
+            raise ValueError(f"shape={self.shape!r} is not one of {', '.join(SHAPES)}")
+        if not math.isfinite(self.amplitude_deg):
+            raise ValueError(f"amplitude_deg={self.amplitude_deg!r} must be finite")
+
+    # ------------------------------------------------------------------ constructors
+    @classmethod
+    def named(
+        cls,
+        shape: str,
+        *,
+        duration: float,
+        amplitude: float | None = None,
+        units: str = "levels",
+        degrees_per_level: float = 0.6407,
+        velocity: float | None = None,
+    ) -> Profile:
+        """A named shape of :data:`SHAPES` (except ``samples``).
+
+        Parameters
+        ----------
+        shape : str
+            ``ramp``, ``half_triangle``, ``half_sine``, ``abs_sine`` or
+            ``constant_velocity``.
+        duration : float
+            Length of the motion in seconds.
+        amplitude : float
+            Peak (or final, for a ramp) displacement, in ``units`` (default 1 level).
+        units : {"levels", "degrees"}
+            Units of ``amplitude`` (and ``velocity``: levels/s or degrees/s).
+        degrees_per_level : float
+            Ψ used to convert levels to degrees.
+        velocity : float
+            For ``constant_velocity``: the speed (instead of ``amplitude``).
+        """
+        scale = _unit_scale(units, degrees_per_level)
+        if shape == "samples":
+            raise ValueError("shape 'samples' needs Profile.from_samples(times, values)")
+        if shape == "constant_velocity":
+            if velocity is None:
+                raise ValueError("constant_velocity needs velocity= (units/s)")
+            if amplitude is not None:
+                raise ValueError("give velocity or amplitude for constant_velocity, not both")
+            return cls(shape, duration, amplitude_deg=float(velocity) * scale * duration)
+        if velocity is not None:
+            raise ValueError(f"velocity= only applies to constant_velocity, not {shape!r}")
+        _value_and_rate(shape, np.zeros(1), 1.0, 1.0)  # validates the name
+        return cls(shape, duration, amplitude_deg=(1.0 if amplitude is None else amplitude) * scale)
+
+    @classmethod
+    def from_samples(
+        cls,
+        times: Sequence[float],
+        values: Sequence[float],
+        *,
+        units: str = "degrees",
+        degrees_per_level: float = 0.6407,
+    ) -> Profile:
+        """Piecewise-linear profile through ``(times, values)``; ``times[0]`` must be 0.
+
+        Examples
+        --------
+        >>> from qcontrol.profiles import Profile
+        >>> p = Profile.from_samples([0.0, 0.1, 0.2], [0.0, 0.3, 0.3])
+        >>> float(p(0.05)), p.duration
+        (0.15, 0.2)
+        """
+        t = np.asarray(times, dtype=float)
+        v = np.asarray(values, dtype=float) * _unit_scale(units, degrees_per_level)
+        if t.ndim != 1 or t.size < 2 or t.shape != v.shape:
+            raise ValueError("samples need two equally long lists of at least 2 times and values")
+        if not (np.all(np.isfinite(t)) and np.all(np.isfinite(v))):
+            raise ValueError("sample times and values must be finite")
+        if t[0] != 0.0 or np.any(np.diff(t) <= 0):
+            raise ValueError("sample times must start at 0 and increase strictly")
+        return cls("samples", float(t[-1]), float(np.max(np.abs(v))),
+                   tuple(t.tolist()), tuple(v.tolist()))
+
+    @classmethod
+    def from_callable(
+        cls,
+        function: Callable[[np.ndarray], np.ndarray],
+        *,
+        duration: float,
+        derivative: Callable[[np.ndarray], np.ndarray] | None = None,
+    ) -> Profile:
+        """Wrap a vectorised callable ``t [s] -> degrees above the start level``.
+
+        Without ``derivative`` the rate is a central difference (step 1 µs).
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from qcontrol.profiles import Profile
+        >>> p = Profile.from_callable(lambda t: 2.0 * t, duration=0.5)
+        >>> round(float(p.derivative(0.25)), 6)
+        2.0
+        """
+        if not callable(function):
+            raise ValueError(f"function={function!r} must be callable")
+        return cls("callable", duration, function=function, rate_function=derivative)
+
+    @classmethod
+    def from_spec(cls, spec: Mapping[str, Any], *, duration: float, degrees_per_level: float,
+                  where: str = "profile") -> Profile:
+        """Build from a scenario's ``profile`` mapping (errors name the field)."""
+        if not isinstance(spec, Mapping):
+            raise ValueError(f"{where}: must be a mapping with a 'shape' key, got {spec!r}")
+        allowed = {"shape", "amplitude", "units", "velocity", "times", "values"}
+        unknown = sorted(set(spec) - allowed)
+        if unknown:
+            raise ValueError(f"{where}: unknown key(s) {', '.join(unknown)}; allowed: "
+                             f"{', '.join(sorted(allowed))}")
+        shape = spec.get("shape")
+        if shape not in SHAPES:
+            raise ValueError(f"{where}.shape: {shape!r} is not one of {', '.join(SHAPES)}")
+        units = spec.get("units", "levels" if shape != "samples" else "degrees")
+        try:
+            if shape == "samples":
+                profile = cls.from_samples(spec.get("times", ()), spec.get("values", ()),
+                                           units=units, degrees_per_level=degrees_per_level)
+                if abs(profile.duration - duration) > 1e-12:
+                    raise ValueError(f"the samples span {profile.duration} s but the task's "
+                                     f"duration_s is {duration} s")
+                return profile
+            return cls.named(shape, duration=duration, amplitude=spec.get("amplitude"),
+                             units=units, degrees_per_level=degrees_per_level,
+                             velocity=spec.get("velocity"))
+        except ValueError as error:
+            raise ValueError(f"{where}: {error}") from None
+
+    # ------------------------------------------------------------------ evaluation
+    def _clamped(self, t: np.ndarray | float) -> np.ndarray:
+        return np.clip(np.asarray(t, dtype=float), 0.0, self.duration)
+
+    def __call__(self, t: np.ndarray | float) -> np.ndarray:
+        """Desired angle in degrees above the start level at ``t`` (held outside)."""
+        tc = self._clamped(t)
+        if self.shape == "callable":
+            return np.asarray(self.function(tc), dtype=float) * np.ones_like(tc)
+        if self.shape == "samples":
+            return np.interp(tc, self.sample_times, self.sample_values_deg)
+        value, _ = _value_and_rate(self.shape, tc / self.duration, self.amplitude_deg,
+                                   self.duration)
+        return value
+
+    def derivative(self, t: np.ndarray | float) -> np.ndarray:
+        """Desired angular velocity in degrees/s at ``t`` (0 outside the duration)."""
+        t = np.asarray(t, dtype=float)
+        tc = self._clamped(t)
+        if self.shape == "callable":
+            if self.rate_function is not None:
+                rate = np.asarray(self.rate_function(tc), dtype=float) * np.ones_like(tc)
+            else:
+                h = 1e-6
+                rate = (self(tc + h) - self(tc - h)) / (
+                    np.minimum(tc + h, self.duration) - np.maximum(tc - h, 0.0)
+                )
+        elif self.shape == "samples":
+            slopes = np.diff(self.sample_values_deg) / np.diff(self.sample_times)
+            index = np.clip(np.searchsorted(self.sample_times, tc, side="right") - 1,
+                            0, slopes.size - 1)
+            rate = slopes[index]
+        else:
+            _, rate = _value_and_rate(self.shape, tc / self.duration, self.amplitude_deg,
+                                      self.duration)
+        return np.where((t < 0) | (t > self.duration), 0.0, rate)
+
+    def describe(self) -> str:
+        """Short human description."""
+        if self.shape == "samples":
+            return f"samples ({len(self.sample_times)} points) over {self.duration * 1e3:g} ms"
+        if self.shape == "callable":
+            return f"callable over {self.duration * 1e3:g} ms"
+        return f"{self.shape}, {self.amplitude_deg:.4g} deg over {self.duration * 1e3:g} ms"
+
+
+def _unit_scale(units: str, degrees_per_level: float) -> float:
+    if units == "levels":
+        return float(degrees_per_level)
+    if units == "degrees":
+        return 1.0
+    raise ValueError(f"units={units!r} must be 'levels' or 'degrees'")

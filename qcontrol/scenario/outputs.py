@@ -1,0 +1,66 @@
+"""Write a scenario's results to a folder: timelines, metrics, table and plots."""
+
+from __future__ import annotations
+
+import json
+import re
+from pathlib import Path
+
+from qcontrol.plots import response_figure
+from qcontrol.scenario.run import ScenarioResult
+from qcontrol.timeline import Timeline
+
+__all__ = ["slug", "write_outputs"]
+
+
+def slug(text: str) -> str:
+    """File-name-safe form of a label.
+
+    Examples
+    --------
+    >>> slug("0->4 / MSDSVS (bounded)")
+    '0-4_msdsvs_bounded'
+    """
+    cleaned = re.sub(r"[^a-z0-9-]+", "_", text.lower().replace("->", "-")).strip("_")
+    return cleaned or "case"
+
+
+def write_outputs(result: ScenarioResult, folder: str | Path) -> list[Path]:
+    """Write ``<case>__<method>.timeline.json``, ``metrics.json``, ``table.md`` and one
+    ``<case>.png`` per case (all methods overlaid) into ``folder``; return the paths."""
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    written: list[Path] = []
+    scenario = result.scenario
+    for r in result.results:
+        if isinstance(r.command, Timeline):
+            path = folder / f"{slug(r.case)}__{slug(r.method)}.timeline.json"
+            path.write_text(r.command.to_json(), encoding="utf-8")
+            written.append(path)
+    path = folder / "metrics.json"
+    path.write_text(json.dumps(result.to_dict(), indent=2), encoding="utf-8")
+    written.append(path)
+    path = folder / "table.md"
+    header = f"# {scenario.name}\n\n{scenario.description}\n\nSource: `{scenario.source}`\n\n"
+    notes = [f"- {r.case} / {r.method}: {note}" for r in result.results for note in r.notes]
+    body = result.to_markdown() + ("\n\nNotes:\n" + "\n".join(notes) if notes else "")
+    path.write_text(header + body + "\n", encoding="utf-8")
+    written.append(path)
+    for label, task in scenario.cases:
+        entries = [(r.method, r.evaluation_plant, r.command) for r in result.results
+                   if r.case == label and r.command is not None]
+        if not entries:
+            continue
+        reference = None
+        if task.kind == "pursuit":
+            plant = entries[0][1]
+            start = float(plant.angle_of_level(task.start_level))
+            reference = lambda t, p=task.profile, s=start: s + p(t)  # noqa: E731
+        exposures = getattr(task, "exposures", ()) or (
+            (task.window,) if task.kind == "pursuit" else ())
+        fig = response_figure(entries, horizon=scenario.metrics.horizon_s, exposures=exposures,
+                              reference=reference, title=f"{scenario.name}: {label}")
+        path = folder / f"{slug(label)}.png"
+        fig.savefig(path, dpi=110)
+        written.append(path)
+    return written

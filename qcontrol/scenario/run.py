@@ -1,0 +1,238 @@
+"""Run a scenario: design every (case, method) pair, evaluate it, collect the results.
+
+Plant choice is explicit: a saccade designs on ``plant.for_move(start, target)`` (the
+amplitude-dependent frequency rule of §3.2.2) and is evaluated on the same rule applied
+to the evaluation plant (``evaluation_plant`` if the scenario gives one, otherwise the
+design plant).  Both plants are stored in every :class:`CaseResult`.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from types import MappingProxyType
+from typing import Any
+
+from qcontrol.plant import Plant
+from qcontrol.scenario.catalogue import DEFAULT_METRICS, METRICS, Evaluation
+from qcontrol.scenario.schema import MethodChoice, Scenario
+from qcontrol.simulate import Command
+from qcontrol.synth import Task
+from qcontrol.synth.scan import compose_scan, scan_plant
+from qcontrol.timeline import Timeline
+
+__all__ = ["CaseResult", "ScenarioResult", "run_scenario"]
+
+
+@dataclass(frozen=True)
+class CaseResult:
+    """One method on one case: its command, the plants used and the measured metrics.
+
+    ``error`` holds the method's message when it could not design this case (e.g. an
+    infeasible request); ``command`` is then ``None`` and ``metrics`` empty.
+    """
+
+    case: str
+    method: str
+    method_name: str
+    task: Task
+    design_plant: Plant
+    evaluation_plant: Plant
+    command: Command | None
+    implementable: bool
+    metrics: Mapping[str, float] = field(default_factory=lambda: MappingProxyType({}))
+    notes: tuple[str, ...] = ()
+    error: str | None = None
+    design_seconds: float = 0.0
+
+    @property
+    def success(self) -> bool:
+        return self.error is None
+
+
+@dataclass(frozen=True)
+class ScenarioResult:
+    """All results of a scenario, with table and JSON views.
+
+    Examples
+    --------
+    >>> import qcontrol as qc
+    >>> from qcontrol.scenario import parse_scenario
+    >>> s = parse_scenario('''
+    ... version: 1
+    ... plant: {preset: thesis}
+    ... task: {kind: saccade, target_level: 4}
+    ... methods: [step]
+    ... ''')
+    >>> res = qc.run_scenario(s)
+    >>> round(res.get("0->4", "step").metrics["settling_time_ms"], 1)
+    220.2
+    """
+
+    scenario: Scenario
+    results: tuple[CaseResult, ...]
+    metric_names: tuple[str, ...]
+
+    def get(self, case: str, method: str) -> CaseResult:
+        """The result of ``method`` (label) on ``case`` (label)."""
+        for result in self.results:
+            if result.case == case and result.method == method:
+                return result
+        raise KeyError(f"no result for case {case!r} and method {method!r}")
+
+    @property
+    def success(self) -> bool:
+        return all(result.success for result in self.results)
+
+    def rows(self) -> list[list[str]]:
+        """Header row then one row per (case, method), values formatted for display."""
+        header = ["case", "method"] + [METRICS[name].header for name in self.metric_names]
+        rows = [header]
+        for result in self.results:
+            method = result.method + ("" if result.implementable else " (not implementable)")
+            if result.error is not None:
+                rows.append([result.case, method, f"failed: {result.error}"]
+                            + [""] * (len(self.metric_names) - 1))
+                continue
+            rows.append([result.case, method] + [
+                METRICS[name].format(result.metrics.get(name, math.nan))
+                for name in self.metric_names
+            ])
+        return rows
+
+    def to_markdown(self) -> str:
+        """GitHub-flavoured markdown table of :meth:`rows`."""
+        rows = self.rows()
+        lines = ["| " + " | ".join(rows[0]) + " |", "|" + "---|" * len(rows[0])]
+        lines += ["| " + " | ".join(row) + " |" for row in rows[1:]]
+        return "\n".join(lines)
+
+    def to_text(self) -> str:
+        """Aligned plain-text table (what ``qcontrol compare`` prints)."""
+        rows = self.rows()
+        widths = [max(len(row[i]) for row in rows) for i in range(len(rows[0]))]
+        text = []
+        for k, row in enumerate(rows):
+            cells = [cell.ljust(w) if i < 2 else cell.rjust(w)
+                     for i, (cell, w) in enumerate(zip(row, widths, strict=True))]
+            text.append("  ".join(cells).rstrip())
+            if k == 0:
+                text.append("  ".join("-" * w for w in widths))
+        return "\n".join(text)
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-serialisable summary (metrics in the header units, NaN as null)."""
+        def clean(value: float):
+            return None if isinstance(value, float) and math.isnan(value) else value
+
+        return {
+            "scenario": self.scenario.name,
+            "source": self.scenario.source,
+            "kind": self.scenario.kind,
+            "metric_units": {name: METRICS[name].header for name in self.metric_names},
+            "results": [
+                {
+                    "case": r.case,
+                    "method": r.method,
+                    "method_name": r.method_name,
+                    "implementable": r.implementable,
+                    "design_plant": r.design_plant.to_dict(),
+                    "evaluation_plant": r.evaluation_plant.to_dict(),
+                    "metrics": {k: clean(v) for k, v in r.metrics.items()},
+                    "notes": list(r.notes),
+                    "error": r.error,
+                    "design_seconds": r.design_seconds,
+                }
+                for r in self.results
+            ],
+        }
+
+
+def _metric_names(scenario: Scenario) -> tuple[str, ...]:
+    if scenario.metrics.include is not None:
+        return scenario.metrics.include
+    names = DEFAULT_METRICS[scenario.kind]
+    has_frames = any(getattr(task, "exposures", ()) for _, task in scenario.cases)
+    if scenario.kind == "saccade" and has_frames:
+        names = names + ("first_still_frame", "max_exposure_motion_deg")
+    return names
+
+
+def _plants(scenario: Scenario, task: Task) -> tuple[Plant, Plant]:
+    evaluation = scenario.evaluation_plant or scenario.plant
+    if task.kind == "saccade":
+        return (scenario.plant.for_move(task.start_level, task.target_level),
+                evaluation.for_move(task.start_level, task.target_level))
+    if task.kind == "scan":
+        return scan_plant(scenario.plant, task), scan_plant(evaluation, task)
+    return scenario.plant, evaluation
+
+
+def _design(choice: MethodChoice, plant: Plant, task: Task) -> Command:
+    if task.kind == "scan" and "scan" not in choice.method.tasks:
+        return compose_scan(choice.method, plant, task, choice.options)
+    return choice.method.design(plant, task, choice.options)
+
+
+def run_case(scenario: Scenario, label: str, task: Task, choice: MethodChoice,
+             names: tuple[str, ...]) -> CaseResult:
+    """Design and evaluate one method on one case."""
+    design_plant, evaluation_plant = _plants(scenario, task)
+    common = dict(case=label, method=choice.label, method_name=choice.method.name, task=task,
+                  design_plant=design_plant, evaluation_plant=evaluation_plant,
+                  implementable=choice.method.implementable)
+    started = time.perf_counter()
+    try:
+        command = _design(choice, design_plant, task)
+    except ValueError as error:
+        return CaseResult(command=None, error=str(error), **common)
+    elapsed = time.perf_counter() - started
+    evaluation = Evaluation(evaluation_plant, command, task, scenario.metrics)
+    values: dict[str, float] = {}
+    notes: list[str] = []
+    for name in names:
+        spec = METRICS[name]
+        if task.kind not in spec.kinds:
+            values[name] = math.nan
+            continue
+        try:
+            values[name] = float(spec.compute(evaluation))
+        except ValueError as error:
+            values[name] = math.nan
+            notes.append(f"{name}: {error}")
+    if isinstance(command, Timeline) and evaluation_plant != design_plant:
+        notes.append(f"designed on {design_plant.describe()}; evaluated on "
+                     f"{evaluation_plant.describe()}")
+    return CaseResult(command=command, metrics=MappingProxyType(values), notes=tuple(notes),
+                      design_seconds=elapsed, **common)
+
+
+def run_scenario(
+    scenario: Scenario, *, progress: Callable[[str], None] | None = None
+) -> ScenarioResult:
+    """Design every method on every case of ``scenario`` and measure the results.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        From :func:`qcontrol.load_scenario`.
+    progress : callable, optional
+        Called with a short message after each (case, method) — the CLI prints them.
+
+    Returns
+    -------
+    ScenarioResult
+    """
+    names = _metric_names(scenario)
+    results = []
+    total = len(scenario.cases) * len(scenario.methods)
+    for label, task in scenario.cases:
+        for choice in scenario.methods:
+            result = run_case(scenario, label, task, choice, names)
+            results.append(result)
+            if progress is not None:
+                status = "ok" if result.success else f"failed: {result.error}"
+                progress(f"[{len(results)}/{total}] {label} / {choice.label}: {status}")
+    return ScenarioResult(scenario, tuple(results), names)

@@ -1,0 +1,54 @@
+"""Synthesis methods and their registry.
+
+The registry is the tuple :data:`METHODS`: every strategy scenarios and the CLI can
+use, nothing more.  Each entry is a :class:`~qcontrol.synth.base.Method`.
+
+=========  ==========================================================
+``step``   unshaped step (baseline)
+=========  ==========================================================
+
+Examples
+--------
+>>> from qcontrol.synth import method_names
+>>> "step" in method_names()
+True
+"""
+
+from __future__ import annotations
+
+from qcontrol.synth import step as _step
+from qcontrol.synth.base import Method, Option, PursuitTask, SaccadeTask, ScanTask, Task
+
+__all__ = [
+    "METHODS",
+    "Method",
+    "Option",
+    "PursuitTask",
+    "SaccadeTask",
+    "ScanTask",
+    "Task",
+    "get_method",
+    "method_names",
+]
+
+METHODS: tuple[Method, ...] = (_step.METHOD,)
+
+
+def method_names() -> tuple[str, ...]:
+    """Names of the registered methods, in registry order."""
+    return tuple(method.name for method in METHODS)
+
+
+def get_method(name: str) -> Method:
+    """The registered method called ``name`` (``ValueError`` listing the names if none).
+
+    Examples
+    --------
+    >>> from qcontrol.synth import get_method
+    >>> get_method("step").tasks
+    frozenset({'saccade'})
+    """
+    for method in METHODS:
+        if method.name == name:
+            return method
+    raise ValueError(f"unknown method {name!r}; registered: {', '.join(method_names())}")

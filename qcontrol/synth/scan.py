@@ -1,0 +1,67 @@
+"""Scans composed from saccades: one designed move per pair of consecutive levels."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+from qcontrol.plant import Plant
+from qcontrol.synth.base import Method, SaccadeTask, ScanTask
+from qcontrol.timeline import Timeline
+
+__all__ = ["scan_plant", "compose_scan"]
+
+
+def scan_plant(plant: Plant, task: ScanTask) -> Plant:
+    """The single linear plant a scan is simulated on: the one its largest move picks.
+
+    Superposition needs one LTI model; with the amplitude rule of §3.2.2 every move of a
+    scan normally picks the same one (it is checked by :func:`compose_scan`).
+    """
+    pairs = list(zip(task.levels, task.levels[1:], strict=False))
+    largest = max(pairs, key=lambda pair: abs(pair[1] - pair[0]))
+    return plant.for_move(*largest)
+
+
+def compose_scan(
+    method: Method, plant: Plant, task: ScanTask, options: Mapping[str, Any]
+) -> Timeline:
+    """Design each move with ``method`` and place it at its slot of the scan timeline.
+
+    Raises ``ValueError`` if a move's command outlasts ``move_time_s`` (it would collide
+    with the next exposure) or if moves would need different linear models.
+
+    Examples
+    --------
+    >>> import qcontrol as qc
+    >>> from qcontrol.synth import get_method
+    >>> from qcontrol.synth.base import ScanTask
+    >>> from qcontrol.synth.scan import compose_scan
+    >>> task = ScanTask(levels=(0, 4, 8), exposure_s=0.033, move_time_s=0.06)
+    >>> tl = compose_scan(get_method("step"), qc.Plant.thesis(), task, {})
+    >>> tl.times.tolist(), len(tl.exposures)
+    ([0.033, 0.126], 3)
+    """
+    model = scan_plant(plant, task)
+    timeline = Timeline.step(task.levels[0], task.levels[0], min_level=model.min_level,
+                             max_level=model.max_level)
+    for j, (start, target) in enumerate(zip(task.levels, task.levels[1:], strict=False)):
+        if plant.for_move(start, target) != model:
+            raise ValueError(
+                f"scan move {j} ({start}->{target}) picks a different linear model than the "
+                f"largest move (amplitude-dependent frequency); split the scan"
+            )
+        move = method.design(model, SaccadeTask(start, target), options)
+        if move.times.size and move.end_time - move.start_time > task.move_time_s:
+            raise ValueError(
+                f"scan move {j} ({start}->{target}): the {method.name} command lasts "
+                f"{(move.end_time - move.start_time) * 1e3:.2f} ms, longer than "
+                f"move_time_s = {task.move_time_s * 1e3:g} ms"
+            )
+        shifted = move.shifted(task.move_starts[j]).replace(exposures=())
+        timeline = timeline.then(shifted)
+    return timeline.replace(
+        exposures=task.exposures,
+        plant=model,
+        meta={"method": method.name, "task": "scan"},
+    )
