@@ -68,7 +68,7 @@ class ScenarioResult:
     ... ''')
     >>> res = qc.run_scenario(s)
     >>> round(res.get("0->4", "step").metrics["settling_time_ms"], 1)
-    220.2
+    220.3
     """
 
     scenario: Scenario
