@@ -41,7 +41,7 @@ class Camera:
     >>> cam = Camera.from_field_of_view(640, 480, horizontal_fov_deg=60.0)
     >>> round(cam.focal_length_px, 2)
     554.26
-    >>> [round(v, 3) for v in cam.content_shift_px(pan_deg=1.0)]  # (rows, cols)
+    >>> [round(float(v), 3) + 0.0 for v in cam.content_shift_px(pan_deg=1.0)]  # (rows, cols)
     [0.0, -9.675]
     """
 
@@ -111,7 +111,7 @@ class Camera:
         >>> from eye_vision import Camera
         >>> cam = Camera(640, 480, 500.0)
         >>> p = cam.homography(2.0) @ [*cam.principal_point, 1.0]
-        >>> round(p[0] / p[2] - cam.principal_point[0], 3)  # f·tan(2°)
+        >>> round(float(p[0] / p[2] - cam.principal_point[0]), 3)  # f·tan(2°)
         17.46
         """
         k = self.intrinsic_matrix

@@ -73,7 +73,7 @@ def exposure_path(
     >>> import qcontrol as qc, eye_vision as ev
     >>> plant = qc.Plant.thesis()
     >>> path = ev.exposure_path(plant, qc.Timeline.step(0, 4), (0.0, 0.01), ev.Camera(640, 480, 554.3))
-    >>> path.shift_cols[-1] < 0  # positive pan: content moves toward lower columns
+    >>> bool(path.shift_cols[-1] < 0)  # positive pan: content moves toward lower columns
     True
     """
     window = exposure if isinstance(exposure, Exposure) else Exposure(*exposure)
