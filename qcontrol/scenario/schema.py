@@ -34,6 +34,7 @@ Schema
       target_level: 1
       profile: {shape: half_triangle, amplitude: 1, units: levels}
       exposure: {start: 0.0, end: 0.36}   # optional, default the whole duration
+      pulses: 20                     # optional test condition for pulse-based methods
       # scan:
       levels: [0, 4, 8, 12, 16]
       exposure_s: 0.033
@@ -75,7 +76,7 @@ _TOP_KEYS = ("version", "name", "description", "plant", "evaluation_plant", "tas
              "metrics")
 _TASK_KEYS = {
     "saccade": ("start_level", "target_level", "frames"),
-    "pursuit": ("duration_s", "start_level", "target_level", "profile", "exposure"),
+    "pursuit": ("duration_s", "start_level", "target_level", "profile", "exposure", "pulses"),
     "scan": ("levels", "exposure_s", "move_time_s"),
 }
 _METRIC_KEYS = ("band", "sample_period_s", "horizon_s", "still_threshold_deg", "include")
@@ -343,8 +344,11 @@ def _pursuit(check: _Path, fields: Mapping[str, Any], where: str, plant: Plant):
             exposure = Exposure(raw.get("start", 0.0), raw.get("end", duration))
         except ValueError as error:
             raise check.error(f"{where}.exposure", str(error)) from None
+    pulses = fields.get("pulses")
+    if pulses is not None:
+        pulses = check.integer(pulses, f"{where}.pulses")
     try:
-        return [PursuitTask(profile, duration, start, target, exposure)]
+        return [PursuitTask(profile, duration, start, target, exposure, pulses)]
     except ValueError as error:
         raise check.error(where, str(error)) from None
 

@@ -56,7 +56,9 @@ class PursuitTask:
     """Track ``profile`` (degrees above the start level) for ``duration`` seconds.
 
     ``exposure`` is the window in which tracking matters (default: the whole duration);
-    the RMS error is evaluated there.
+    the RMS error is evaluated there.  ``pulses`` is the test condition's number of
+    pulse primitives (Table 13), used by pulse-based methods unless their own ``pulses``
+    option overrides it.
     """
 
     profile: Profile
@@ -64,6 +66,7 @@ class PursuitTask:
     start_level: int = 0
     target_level: int = 1
     exposure: Exposure | None = None
+    pulses: int | None = None
     kind: str = field(default="pursuit", init=False)
 
     def __post_init__(self) -> None:
@@ -79,6 +82,10 @@ class PursuitTask:
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int):
                 raise ValueError(f"{name}={value!r} must be an integer level")
+        if self.pulses is not None and (
+            isinstance(self.pulses, bool) or not isinstance(self.pulses, int) or self.pulses < 1
+        ):
+            raise ValueError(f"pulses={self.pulses!r} must be a positive integer")
         if self.exposure is not None and (
             self.exposure.start < 0 or self.exposure.end > self.duration + 1e-12
         ):
