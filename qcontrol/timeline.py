@@ -88,14 +88,14 @@ def _as_times(values: Any) -> np.ndarray:
     bad = np.flatnonzero(~np.isfinite(times))
     if bad.size:
         i = int(bad[0])
-        raise ValueError(f"times[{i}]={times[i]!r} is not finite")
+        raise ValueError(f"times[{i}]={float(times[i])!r} is not finite")
     step = np.diff(times)
     bad = np.flatnonzero(step <= 0)
     if bad.size:
         i = int(bad[0])
         raise ValueError(
-            f"times must increase strictly: times[{i + 1}]={times[i + 1]!r} is not after "
-            f"times[{i}]={times[i]!r} (merge simultaneous switches into one delta, or use "
+            f"times must increase strictly: times[{i + 1}]={float(times[i + 1])!r} is not after "
+            f"times[{i}]={float(times[i])!r} (merge simultaneous switches into one delta, or use "
             "Timeline.from_steps)"
         )
     return times
@@ -231,7 +231,7 @@ class Timeline:
         if bad.size:
             i = int(bad[0])
             raise ValueError(
-                f"event {i} at t={times[i]!r} s (delta {int(deltas[i]):+d}) takes the level to "
+                f"event {i} at t={float(times[i])!r} s (delta {int(deltas[i]):+d}) takes the level to "
                 f"{int(levels[i])}, outside the bounds [{lo}, {hi}]"
             )
         set_(self, "exposures", _as_exposures(self.exposures))
@@ -267,7 +267,7 @@ class Timeline:
             )
         if times_arr.size and not np.all(np.isfinite(times_arr)):
             i = int(np.flatnonzero(~np.isfinite(times_arr))[0])
-            raise ValueError(f"times[{i}]={times_arr[i]!r} is not finite")
+            raise ValueError(f"times[{i}]={float(times_arr[i])!r} is not finite")
         unique, inverse = np.unique(times_arr, return_inverse=True)
         merged = np.zeros(unique.size, dtype=np.int64)
         np.add.at(merged, inverse, deltas_arr)
@@ -431,8 +431,8 @@ class Timeline:
         moved = other.shifted(shift) if shift else other
         if moved.times.size and self.times.size and moved.times[0] < self.times[-1]:
             raise ValueError(
-                f"cannot append: the second timeline's first switch at t={moved.times[0]!r} s "
-                f"is before the first timeline's last switch at t={self.times[-1]!r} s"
+                f"cannot append: the second timeline's first switch at t={float(moved.times[0])!r} s "
+                f"is before the first timeline's last switch at t={float(self.times[-1])!r} s"
             )
         exposures = tuple(sorted(self.exposures + moved.exposures, key=lambda e: e.start))
         return Timeline.from_steps(
