@@ -24,7 +24,7 @@ def scenario(text: str):
 
 
 def analytic_settling_2pct(plant: qc.Plant) -> float:
-    z, wn = plant.damping_ratio, plant.natural_frequency
+    z = plant.damping_ratio
     wd, sigma = plant.damped_frequency, plant.decay_rate
 
     def error(t):
