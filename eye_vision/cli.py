@@ -83,7 +83,16 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of the ``eye-vision`` console script; returns the exit status."""
+    """Entry point of the ``eye-vision`` console script; returns the exit status.
+
+    Examples
+    --------
+    >>> from eye_vision.cli import main
+    >>> main(["camera", "--width", "640", "--height", "480", "--hfov", "60"])
+    size: 640 x 480 px; principal point (col 319.5, row 239.5)
+    focal length: 554.256 px; 9.6746 px/deg
+    0
+    """
     args = _parser().parse_args(argv)
     try:
         return args.run(args)

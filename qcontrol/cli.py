@@ -198,7 +198,14 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of the ``qcontrol`` console script; returns the exit status."""
+    """Entry point of the ``qcontrol`` console script; returns the exit status.
+
+    Examples
+    --------
+    >>> from qcontrol.cli import main
+    >>> main(["compare", "no-such-file.yaml"])  # errors are one line on stderr, status 2
+    2
+    """
     parser = _parser()
     args = parser.parse_args(argv)
     try:

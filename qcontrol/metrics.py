@@ -361,7 +361,16 @@ def rms_error(
 
 
 def max_error(plant, command, reference, window, *, sample_period: float = 1e-4) -> float:
-    """Largest ``|θ(t) − reference(t)|`` over ``window`` at ``sample_period``, in degrees."""
+    """Largest ``|θ(t) − reference(t)|`` over ``window`` at ``sample_period``, in degrees.
+
+    Examples
+    --------
+    >>> import qcontrol as qc
+    >>> p = qc.Plant.thesis()
+    >>> zero = lambda t: 0.0 * t
+    >>> round(qc.metrics.max_error(p, qc.Timeline.step(0, 1), zero, (0.0, 0.1)), 3)  # the first peak
+    0.99
+    """
     error = _tracking_error(plant, command, reference, window, sample_period)
     return float(np.max(np.abs(error)))
 
@@ -411,7 +420,14 @@ def n_switches(command: Command) -> int:
 
 
 def min_switch_interval(command: Command) -> float:
-    """Shortest time between two consecutive switch instants (inf if < 2 events)."""
+    """Shortest time between two consecutive switch instants (inf if < 2 events).
+
+    Examples
+    --------
+    >>> import qcontrol as qc
+    >>> qc.metrics.min_switch_interval(qc.Timeline(times=[0, 0.004, 0.005], deltas=[1, 1, -1]))
+    0.001
+    """
     times = np.asarray(command.times, dtype=float)
     return float(np.diff(times).min()) if times.size > 1 else math.inf
 

@@ -27,7 +27,18 @@ def slug(text: str) -> str:
 
 def write_outputs(result: ScenarioResult, folder: str | Path) -> list[Path]:
     """Write ``<case>__<method>.timeline.json``, ``metrics.json``, ``table.md`` and one
-    ``<case>.png`` per case (all methods overlaid) into ``folder``; return the paths."""
+    ``<case>.png`` per case (all methods overlaid) into ``folder``; return the paths.
+
+    Examples
+    --------
+    >>> import tempfile, qcontrol as qc
+    >>> from qcontrol.scenario import parse_scenario
+    >>> result = qc.run_scenario(parse_scenario(
+    ...     "{version: 1, plant: {preset: thesis}, task: {kind: saccade, target_level: 2},"
+    ...     " methods: [step]}"))
+    >>> sorted(p.name for p in write_outputs(result, tempfile.mkdtemp()))
+    ['0-2.png', '0-2__step.timeline.json', 'metrics.json', 'table.md']
+    """
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     written: list[Path] = []

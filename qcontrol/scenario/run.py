@@ -224,6 +224,15 @@ def run_scenario(
     Returns
     -------
     ScenarioResult
+
+    Examples
+    --------
+    >>> import qcontrol as qc
+    >>> from qcontrol.scenario import parse_scenario
+    >>> s = parse_scenario("{version: 1, plant: {preset: thesis},"
+    ...                    " task: {kind: saccade, target_level: [1, 2]}, methods: [step]}")
+    >>> [r.metrics["n_switches"] for r in qc.run_scenario(s).results]
+    [1.0, 2.0]
     """
     names = _metric_names(scenario)
     results = []

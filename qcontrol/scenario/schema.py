@@ -184,7 +184,17 @@ def load_scenario(path: str | Path) -> Scenario:
 
 
 def parse_scenario(text: str, *, source: str = "<string>", default_name: str = "scenario"):
-    """Validate scenario YAML text (see :func:`load_scenario`)."""
+    """Validate scenario YAML text (see :func:`load_scenario`).
+
+    Examples
+    --------
+    >>> from qcontrol.scenario import parse_scenario
+    >>> parse_scenario("{version: 1, plant: {preset: thesis}, task: {kind: saccade, "
+    ...                "target_level: 3, colour: red}, methods: [step]}", source="s.yaml")
+    Traceback (most recent call last):
+    ...
+    qcontrol.scenario.schema.ScenarioError: s.yaml: task: unknown key(s) colour; allowed: kind, cases, start_level, target_level, frames
+    """
     check = _Path(source)
     try:
         data = yaml.safe_load(text)

@@ -12,6 +12,12 @@ def shipped_scenarios_dir() -> Path:
 
     In a wheel they are installed as ``qcontrol/_shipped_scenarios``; in a source
     checkout (editable install) they are the repository's top-level ``scenarios/``.
+
+    Examples
+    --------
+    >>> from qcontrol.scenario import shipped_scenarios_dir
+    >>> (shipped_scenarios_dir() / "step_fig9.yaml").is_file()
+    True
     """
     package = Path(__file__).resolve().parent.parent
     for candidate in (package / "_shipped_scenarios", package.parent / "scenarios"):

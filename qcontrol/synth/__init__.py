@@ -35,7 +35,14 @@ METHODS: tuple[Method, ...] = (_step.METHOD,)
 
 
 def method_names() -> tuple[str, ...]:
-    """Names of the registered methods, in registry order."""
+    """Names of the registered methods, in registry order.
+
+    Examples
+    --------
+    >>> from qcontrol.synth import method_names
+    >>> method_names()[0]
+    'step'
+    """
     return tuple(method.name for method in METHODS)
 
 

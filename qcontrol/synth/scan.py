@@ -17,6 +17,13 @@ def scan_plant(plant: Plant, task: ScanTask) -> Plant:
 
     Superposition needs one LTI model; with the amplitude rule of §3.2.2 every move of a
     scan normally picks the same one (it is checked by :func:`compose_scan`).
+
+    Examples
+    --------
+    >>> import qcontrol as qc
+    >>> from qcontrol.synth.base import ScanTask
+    >>> scan_plant(qc.Plant.thesis(), ScanTask((0, 16, 8), 0.033, 0.06)).natural_frequency_hz
+    16.1
     """
     pairs = list(zip(task.levels, task.levels[1:], strict=False))
     largest = max(pairs, key=lambda pair: abs(pair[1] - pair[0]))
