@@ -23,6 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from qcontrol import metrics
+from qcontrol.export.commands import add_export_commands
 from qcontrol.plant import Plant
 from qcontrol.scenario import load_scenario, run_scenario, shipped_scenarios_dir
 from qcontrol.scenario.outputs import write_outputs
@@ -194,6 +195,8 @@ def _parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("methods", help="list synthesis methods and their options")
     p.set_defaults(run=_cmd_methods)
+
+    add_export_commands(sub)
     return parser
 
 

@@ -1,0 +1,104 @@
+"""Switching tables for the real-time controller: unit allocation, tick quantization,
+CSV / JSON / C-header formats.
+
+Index
+-----
+:func:`build_table`          Timeline -> :class:`SwitchingTable` (snap, allocate, check)
+:class:`SwitchingTable`      rows ``tick,time_s,actuator,unit,state,level`` + metadata
+:func:`allocate`             per-unit transitions under a policy (``fixed``, ``fifo``, ``least_used``)
+:class:`UnitUsage`           per-unit switch counts, ON time, shortest toggle interval
+:func:`quantization_report`  residual vibration / settling of the snapped vs the exact command
+:func:`parse_tick`           ``"10us"``, ``"2.5us"``, ``"1ms"``, ``"400kHz"`` -> seconds
+:func:`write_table`, :func:`read_table`, :func:`dumps`, :func:`loads`
+                             the three formats (``csv``, ``json``, ``c``), one table
+See ``docs/export.md``.
+
+Examples
+--------
+>>> import qcontrol as qc
+>>> from qcontrol.export import build_table, dumps, loads
+>>> tl = qc.Timeline(times=[0.0, 0.0123456], deltas=[3, 1], plant=qc.Plant.thesis())
+>>> table = build_table(tl, tick_s="10us")
+>>> loads(dumps(table, "csv")).to_timeline().times.tolist()
+[0.0, 0.01235]
+"""
+
+from qcontrol.export.allocation import (
+    POLICIES,
+    Allocation,
+    AllocationPolicy,
+    FirstOnFirstOff,
+    FixedOrder,
+    LeastUsed,
+    UnitUsage,
+    allocate,
+    get_policy,
+    unit_usage,
+)
+from qcontrol.export.formats import (
+    FORMATS,
+    dumps,
+    from_c_header,
+    from_csv,
+    from_json,
+    loads,
+    read_table,
+    to_c_header,
+    to_csv,
+    to_json,
+    write_table,
+)
+from qcontrol.export.quantize import (
+    DEFAULT_TICK_S,
+    QuantizationReport,
+    format_tick,
+    parse_tick,
+    quantization_report,
+    quantize_timeline,
+    snap_ticks,
+)
+from qcontrol.export.table import (
+    COLUMNS,
+    DEFAULT_MIN_INTERVAL_S,
+    TABLE_FORMAT,
+    SwitchingTable,
+    build_table,
+    timeline_hash,
+)
+
+__all__ = [
+    "COLUMNS",
+    "DEFAULT_MIN_INTERVAL_S",
+    "DEFAULT_TICK_S",
+    "FORMATS",
+    "POLICIES",
+    "TABLE_FORMAT",
+    "Allocation",
+    "AllocationPolicy",
+    "FirstOnFirstOff",
+    "FixedOrder",
+    "LeastUsed",
+    "QuantizationReport",
+    "SwitchingTable",
+    "UnitUsage",
+    "allocate",
+    "build_table",
+    "dumps",
+    "format_tick",
+    "from_c_header",
+    "from_csv",
+    "from_json",
+    "get_policy",
+    "loads",
+    "parse_tick",
+    "quantization_report",
+    "quantize_timeline",
+    "read_table",
+    "snap_ticks",
+    "timeline_hash",
+    "to_c_header",
+    "to_csv",
+    "to_json",
+    "unit_usage",
+    "write_table",
+]

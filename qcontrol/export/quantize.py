@@ -1,0 +1,294 @@
+"""Tick quantization: snap switch instants to the real-time controller's clock, and say
+what it costs.
+
+The thesis's FPGA ran its control loop at 100 kHz (Table 19: receive desired position,
+position estimation, exposure monitoring at 100 kHz; the switching process at 400 kHz),
+so switch instants are multiples of a tick ``T`` (default 10 µs).  Snapping moves every
+switch by at most ``T/2``.  A switch ``Aᵢ`` moved by ``δᵢ`` changes the residual modal
+state (eqs 62–63 with damping, :func:`qcontrol.modal_states`) by
+``Aᵢ e^{s(t_N − tᵢ)} (e^{−s δᵢ} − 1)``, ``|·| ≲ |Aᵢ| ωn δᵢ``: at 10 µs and 14.4 Hz that
+is ~0.5 % of a unit step's ringing per switch in the worst case, and much less on
+average.  :func:`quantization_report` computes it exactly on the model instead of
+bounding it.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from dataclasses import dataclass
+
+import numpy as np
+
+from qcontrol import metrics
+from qcontrol.plant import Plant
+from qcontrol.simulate import modal_states
+from qcontrol.timeline import Timeline
+
+__all__ = [
+    "DEFAULT_TICK_S",
+    "QuantizationReport",
+    "format_tick",
+    "parse_tick",
+    "quantization_report",
+    "quantize_timeline",
+    "snap_ticks",
+]
+
+DEFAULT_TICK_S = 10e-6
+_UNITS = {"s": 1.0, "ms": 1e-3, "us": 1e-6, "µs": 1e-6, "μs": 1e-6, "ns": 1e-9}
+_HERTZ = {"hz": 1.0, "khz": 1e3, "mhz": 1e6}
+_TICK_RE = re.compile(r"^\s*([0-9]*\.?[0-9]+(?:[eE][-+]?[0-9]+)?)\s*([a-zA-Zµμ]*)\s*$")
+
+
+def parse_tick(text: str | float) -> float:
+    """Tick period in seconds from ``"10us"``, ``"2.5us"``, ``"1ms"``, ``"400kHz"``, ``1e-5``.
+
+    A bare number is seconds; ``Hz``/``kHz``/``MHz`` give a rate, whose period is used.
+
+    Examples
+    --------
+    >>> from qcontrol.export import parse_tick
+    >>> parse_tick("10us"), parse_tick("2.5us"), parse_tick("1ms"), parse_tick("400kHz")
+    (1e-05, 2.5e-06, 0.001, 2.5e-06)
+    """
+    if isinstance(text, (int, float)) and not isinstance(text, bool):
+        value = float(text)
+    else:
+        match = _TICK_RE.match(str(text))
+        unit = match.group(2) if match else ""
+        if not match or (unit not in _UNITS and unit.lower() not in _HERTZ and unit != ""):
+            raise ValueError(
+                f"tick={text!r} must be a duration like '10us', '2.5us', '1ms', '1e-5' (seconds) "
+                "or a rate like '100kHz'"
+            )
+        number = float(match.group(1))
+        if unit.lower() in _HERTZ:
+            if number <= 0:
+                raise ValueError(f"tick={text!r}: a rate must be > 0")
+            value = 1.0 / (number * _HERTZ[unit.lower()])
+        else:
+            value = number * _UNITS.get(unit, 1.0)
+        value = float(f"{value:.12g}")  # 2.5 * 1e-6 -> 2.5e-06 exactly as typed
+    if not (math.isfinite(value) and value > 0):
+        raise ValueError(f"tick={text!r} must be a positive, finite period")
+    return value
+
+
+def format_tick(tick_s: float) -> str:
+    """Short human form of a tick period (``1e-05`` -> ``'10us'``).
+
+    Examples
+    --------
+    >>> from qcontrol.export import format_tick
+    >>> format_tick(1e-05), format_tick(2.5e-06), format_tick(0.001)
+    ('10us', '2.5us', '1ms')
+    """
+    for unit, scale in (("s", 1.0), ("ms", 1e-3), ("us", 1e-6), ("ns", 1e-9)):
+        if tick_s >= scale or unit == "ns":
+            return f"{tick_s / scale:.6g}{unit}"
+    raise AssertionError("unreachable")  # pragma: no cover
+
+
+def snap_ticks(times: np.ndarray, tick_s: float) -> np.ndarray:
+    """Nearest tick index of every instant (``round(t / T)``, ties to even), as int64.
+
+    Refuses negative instants and collisions (two switch instants on one tick), naming
+    the events; a unit cannot switch in zero time, so merging them would change the
+    command.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from qcontrol.export import snap_ticks
+    >>> snap_ticks(np.array([0.0, 0.0123456, 0.02]), 1e-5).tolist()
+    [0, 1235, 2000]
+    """
+    times = np.asarray(times, dtype=float)
+    if times.size and times.min() < 0:
+        i = int(np.flatnonzero(times < 0)[0])
+        raise ValueError(
+            f"event {i} at t={float(times[i])!r} s is before 0: a switching table starts at tick 0 "
+            "(shift the timeline with Timeline.shifted)"
+        )
+    ticks = np.rint(times / tick_s)
+    if ticks.size and ticks.max() >= 2**32:
+        raise ValueError(f"the last switch at t={float(times[-1])!r} s is beyond tick 2**32 - 1 "
+                         f"at tick={tick_s!r} s")
+    ticks = ticks.astype(np.int64)
+    same = np.flatnonzero(np.diff(ticks) == 0)
+    if same.size:
+        i = int(same[0])
+        raise ValueError(
+            f"tick collision: events {i} (t={float(times[i])!r} s) and {i + 1} "
+            f"(t={float(times[i + 1])!r} s) both snap to tick {int(ticks[i])} at tick={tick_s!r} s; "
+            "use a finer tick or separate the switches"
+        )
+    return ticks
+
+
+def quantize_timeline(timeline: Timeline, tick_s: float) -> Timeline:
+    """The timeline with every switch at ``tick · tick_s`` (the command the device runs).
+
+    Examples
+    --------
+    >>> import qcontrol as qc
+    >>> from qcontrol.export import quantize_timeline
+    >>> quantize_timeline(qc.Timeline(times=[0.0, 0.0123456], deltas=[1, 1]), 1e-3).times.tolist()
+    [0.0, 0.012]
+    """
+    ticks = snap_ticks(timeline.times, tick_s)
+    return timeline.replace(times=ticks * tick_s)
+
+
+@dataclass(frozen=True)
+class QuantizationReport:
+    """What snapping a timeline to a tick costs, on a stated plant.
+
+    Attributes
+    ----------
+    tick_s : float
+        Tick period.
+    plant : Plant
+        The linear model evaluated (``for_move`` of the given plant, see §3.2.2).
+    quantized : Timeline
+        The snapped command.
+    max_shift_s, rms_shift_s : float
+        Largest and RMS displacement of a switch instant (≤ ``tick_s / 2``).
+    residual_exact, residual_quantized : float
+        Residual vibration envelope in levels (eqs 62–63), both taken at the later of
+        the two last switches so they compare at one instant (this is
+        :func:`qcontrol.residual`'s amplitude when the last switch did not move).
+    residual_added : float
+        ``residual_quantized − residual_exact`` (levels, may be negative).
+    residual_difference : float
+        Envelope of the *difference* of the two free vibrations (levels): the
+        vibration quantization adds whatever its phase; ``≥ |residual_added|``.
+    settling_exact_s, settling_quantized_s : float
+        Settling time into ``band`` of the move (NaN for a zero net move).
+    band : float
+        Settling band as a fraction of the move.
+    """
+
+    tick_s: float
+    plant: Plant
+    quantized: Timeline
+    max_shift_s: float
+    rms_shift_s: float
+    residual_exact: float
+    residual_quantized: float
+    residual_added: float
+    residual_difference: float
+    settling_exact_s: float
+    settling_quantized_s: float
+    band: float
+
+    @property
+    def settling_change_s(self) -> float:
+        """``settling_quantized_s − settling_exact_s``."""
+        return self.settling_quantized_s - self.settling_exact_s
+
+    def to_dict(self) -> dict[str, float | str]:
+        """Plain numbers (for JSON / table metadata)."""
+        return {
+            "tick_s": self.tick_s,
+            "plant": self.plant.describe(),
+            "max_shift_s": self.max_shift_s,
+            "rms_shift_s": self.rms_shift_s,
+            "residual_exact_levels": self.residual_exact,
+            "residual_quantized_levels": self.residual_quantized,
+            "residual_added_levels": self.residual_added,
+            "residual_difference_levels": self.residual_difference,
+            "settling_exact_s": self.settling_exact_s,
+            "settling_quantized_s": self.settling_quantized_s,
+            "band": self.band,
+        }
+
+    def to_text(self) -> str:
+        """Human summary (used by ``qcontrol export``)."""
+        return (
+            f"tick {format_tick(self.tick_s)}: switches moved by <= {self.max_shift_s * 1e6:.3f} us "
+            f"(rms {self.rms_shift_s * 1e6:.3f} us); residual vibration {self.residual_exact:.3e} -> "
+            f"{self.residual_quantized:.3e} levels (added {self.residual_added:+.3e}, "
+            f"difference envelope {self.residual_difference:.3e} = {self.residual_difference:.3%} "
+            f"of a level); settling ({self.band:.0%}) {self.settling_exact_s * 1e3:.3f} -> "
+            f"{self.settling_quantized_s * 1e3:.3f} ms; plant: {self.plant.describe()}"
+        )
+
+
+def _settling(plant: Plant, timeline: Timeline, band: float) -> float:
+    if timeline.final_level == timeline.initial_level:
+        return math.nan
+    return metrics.settling_time(plant, timeline, band)
+
+
+def quantization_report(
+    timeline: Timeline,
+    tick_s: float | str = DEFAULT_TICK_S,
+    *,
+    plant: Plant | None = None,
+    band: float = 0.02,
+) -> QuantizationReport:
+    """Residual vibration and settling time of the snapped command versus the exact one.
+
+    Parameters
+    ----------
+    timeline : Timeline
+        The exact command.
+    tick_s : float or str
+        Tick period (seconds, or a string for :func:`parse_tick`).
+    plant : Plant, optional
+        Model to judge on (default: the timeline's design plant).  Its amplitude rule
+        is applied explicitly (``plant.for_move(initial, final)``); second or third
+        order as given.
+    band : float
+        Settling band, fraction of the move.
+
+    Examples
+    --------
+    >>> import qcontrol as qc
+    >>> from qcontrol.export import quantization_report
+    >>> p = qc.Plant.thesis()
+    >>> half = 3.14159265 / p.damped_frequency          # two-switch ZV-like move
+    >>> tl = qc.Timeline(times=[0.0, half], deltas=[1, 1], plant=p)
+    >>> r = quantization_report(tl, "1ms")
+    >>> r.max_shift_s <= 0.5e-3, r.residual_difference < 0.04
+    (True, True)
+    """
+    tick = parse_tick(tick_s)
+    if plant is None:
+        if timeline.plant is None:
+            raise ValueError("plant=None and the timeline carries no plant: pass the plant to judge on")
+        plant = timeline.plant
+    model = plant.for_move(timeline.initial_level, timeline.final_level)
+    quantized = quantize_timeline(timeline, tick)
+    shift = quantized.times - timeline.times
+    exact_amp = quant_amp = difference = 0.0
+    if timeline.n_events:
+        # both free vibrations carried to the common instant T = the later last switch
+        end = max(timeline.end_time, quantized.end_time)
+        for k, mode in enumerate(model.modes()):
+            if not mode.oscillatory:
+                continue
+            # eqs 62-63 with damping: w(T) = Σ A_i e^{s (T - t_i)}
+            w_exact = modal_states(model, timeline.times, timeline.deltas)[-1, k] * np.exp(
+                mode.pole * (end - timeline.end_time))
+            w_quant = modal_states(model, quantized.times, quantized.deltas)[-1, k] * np.exp(
+                mode.pole * (end - quantized.end_time))
+            exact_amp = float(abs(mode.coefficient * w_exact))
+            quant_amp = float(abs(mode.coefficient * w_quant))
+            difference = float(abs(mode.coefficient * (w_quant - w_exact)))
+    return QuantizationReport(
+        tick_s=tick,
+        plant=model,
+        quantized=quantized,
+        max_shift_s=float(np.abs(shift).max()) if shift.size else 0.0,
+        rms_shift_s=float(np.sqrt(np.mean(shift**2))) if shift.size else 0.0,
+        residual_exact=exact_amp,
+        residual_quantized=quant_amp,
+        residual_added=quant_amp - exact_amp,
+        residual_difference=difference,
+        settling_exact_s=_settling(model, timeline, band),
+        settling_quantized_s=_settling(model, quantized, band),
+        band=band,
+    )
