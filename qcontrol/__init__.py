@@ -15,6 +15,9 @@ Metrics
     :mod:`qcontrol.metrics`   settling time, overshoot, rise time, RMS error, switch counts
 Synthesis
     :mod:`qcontrol.synth`     method registry used by scenarios and the CLI
+    :func:`pursuit`           smooth pursuit in one level increment (Algorithm 1 + tail, §6.3)
+    :func:`pwm_open_loop`     open-loop PWM baseline on the same pulse grid (Table 13)
+    :func:`pwm_lqr`           LQR + PWM quantization baseline at 1 kHz (Fig 73)
 Scenarios
     :func:`load_scenario`, :func:`run_scenario`
 Profiles
@@ -42,6 +45,8 @@ from qcontrol.simulate import (
     simulate,
     velocity,
 )
+from qcontrol.synth.pursuit import pursuit
+from qcontrol.synth.pwm import pwm_lqr, pwm_open_loop
 from qcontrol.timeline import TIMELINE_FORMAT, Exposure, Timeline
 
 __version__ = "0.1.0"
@@ -62,6 +67,9 @@ __all__ = [
     "metrics",
     "modal_states",
     "profiles",
+    "pursuit",
+    "pwm_lqr",
+    "pwm_open_loop",
     "residual",
     "run_scenario",
     "scenario",

@@ -3,9 +3,12 @@
 The registry is the tuple :data:`METHODS`: every strategy scenarios and the CLI can
 use, nothing more.  Each entry is a :class:`~qcontrol.synth.base.Method`.
 
-=========  ==========================================================
-``step``   unshaped step (baseline)
-=========  ==========================================================
+=================  ==========================================================
+``step``           unshaped step (baseline)
+``pursuit``        Algorithm 1 pulse-primitive tracking + vibration-suppression tail (§6.3)
+``pwm_open_loop``  open-loop PWM on Algorithm 1's pulse grid (Table 13 baseline)
+``pwm_lqr``        LQR at 1 kHz with PWM-quantized input (Fig 73 baseline)
+=================  ==========================================================
 
 Examples
 --------
@@ -16,6 +19,8 @@ True
 
 from __future__ import annotations
 
+from qcontrol.synth import pursuit as _pursuit
+from qcontrol.synth import pwm as _pwm
 from qcontrol.synth import step as _step
 from qcontrol.synth.base import Method, Option, PursuitTask, SaccadeTask, ScanTask, Task
 
@@ -31,7 +36,8 @@ __all__ = [
     "method_names",
 ]
 
-METHODS: tuple[Method, ...] = (_step.METHOD,)
+METHODS: tuple[Method, ...] = (_step.METHOD, _pursuit.METHOD, _pwm.OPEN_LOOP_METHOD,
+                               _pwm.LQR_METHOD,)
 
 
 def method_names() -> tuple[str, ...]:

@@ -1,0 +1,246 @@
+"""Smooth pursuit within one level increment (thesis Chapter VI, §6.3).
+
+A pursuit command has two parts:
+
+1. **tracking** during the image-acquisition (exposure) window: Algorithm 1, pulse
+   primitives on a periodic ON grid (eq 45) whose OFF instants make the response hit
+   the targets sampled on the desired motion (eqs 46–61), with the midpoint reference
+   switch of Figs 79–80 (:mod:`.tracking`);
+2. a **vibration-suppression tail** after the window: the fewest extra switches that
+   land on ``Θ_k+1`` with no residual vibration (eqs 62–71, :mod:`.tail`).
+
+Model: Algorithm 1 designs on the *second-order* model (eq 43).  Given a third-order
+plant (eq 40) it designs on :meth:`Plant.second_order_part` and feeds it the lag
+compensated motion ``θ_des = θ_d + τ θ̇_d`` (eq 42, Fig 74b); the command is meant to be
+evaluated on the third-order plant.  ``objective="rms"`` (beyond the thesis) keeps
+Algorithm 1's switch pattern but moves all tracking instants jointly to minimise the RMS
+error over the window on the full model given (:mod:`.optimise`).
+
+``tail=False`` is the thesis's *tracking-only* controller of Tables 14–15: tracking goes
+on over the whole desired-motion duration and nothing is switched after it.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+
+from qcontrol.plant import Plant
+from qcontrol.synth.base import Method, Option, PursuitTask
+from qcontrol.synth.pursuit.optimise import RmsOptimum, optimise_timings, snap_coincident
+from qcontrol.synth.pursuit.tail import Tail, TailError, undamped_tail_phases, vibration_tail
+from qcontrol.synth.pursuit.targets import (
+    ProfileLike,
+    check_control_frequency,
+    desired_motion,
+    increment,
+    make_task,
+    on_grid,
+    task_pulses,
+)
+from qcontrol.synth.pursuit.tracking import (
+    InfeasiblePrimitiveError,
+    Primitive,
+    Tracking,
+    equivalent_impulse,
+    max_displacement,
+    primitive_response,
+    track,
+)
+from qcontrol.timeline import Exposure, Timeline
+
+__all__ = [
+    "METHOD",
+    "InfeasiblePrimitiveError",
+    "Primitive",
+    "RmsOptimum",
+    "Tail",
+    "TailError",
+    "Tracking",
+    "design_pursuit",
+    "equivalent_impulse",
+    "make_task",
+    "max_displacement",
+    "optimise_timings",
+    "primitive_response",
+    "pursuit",
+    "track",
+    "undamped_tail_phases",
+    "vibration_tail",
+]
+
+OBJECTIVES = ("targets", "rms")
+
+
+def design_pursuit(plant: Plant, task: PursuitTask, options: Mapping[str, Any]) -> Timeline:
+    """Registry entry: Algorithm 1 (+ tail) for ``task`` on ``plant`` (see :func:`pursuit`).
+
+    Examples
+    --------
+    >>> import qcontrol as qc
+    >>> from qcontrol.synth import get_method
+    >>> from qcontrol.synth.pursuit import make_task
+    >>> p3 = qc.Plant.thesis(order=3)
+    >>> task = make_task(p3, "half_triangle", duration=0.36, pulses=20)
+    >>> tl = get_method("pursuit")(p3, task)
+    >>> tl.meta["lag_compensation"], tl.meta["pulses"], int(tl.levels.min()), int(tl.levels.max())
+    (True, 20, 0, 1)
+    """
+    direction = increment(task)
+    model = plant.for_move(task.start_level, task.target_level)
+    design_plant = model.second_order_part()
+    lag = options.get("lag_compensation")
+    lag = model.order == 3 if lag is None else bool(lag)
+    objective = options.get("objective", "targets")
+    if objective not in OBJECTIVES:
+        raise ValueError(f"{objective=} must be one of {', '.join(OBJECTIVES)}")
+    with_tail = bool(options.get("tail", True))
+    pulses = task_pulses(task, options.get("pulses"))
+    check_control_frequency(design_plant, task.duration, pulses)
+    window = task.window
+    desired = desired_motion(model, task, lag_compensation=lag)
+    t_on, t_target = on_grid(task.duration, pulses, end=window.end if with_tail else None)
+    tracking = track(design_plant, desired, t_on, t_target, start_level=task.start_level,
+                     direction=direction)
+    times, deltas = tracking.steps()
+    merged = Timeline.from_steps(times, deltas, initial_level=task.start_level,
+                                 min_level=plant.min_level, max_level=plant.max_level)
+    times, deltas = merged.times, merged.deltas
+    meta: dict[str, Any] = {
+        "method": "pursuit",
+        "objective": objective,
+        "pulses": pulses,
+        "primitives": len(tracking.primitives),
+        "control_frequency_hz": pulses / task.duration,
+        "design_model": design_plant.describe(),
+        "evaluation_model": model.describe(),
+        "lag_compensation": lag,
+        "lag_time_constant_s": desired.lag_compensation_s,
+        "midpoint_primitives": [p.index for p in tracking.primitives if p.midpoint_switch],
+        "tracking_end_s": float(t_target[-1]),
+        "tracking_switches": int(np.abs(deltas).sum()),
+    }
+    if objective == "rms":
+        start_angle = float(model.angle_of_level(task.start_level))
+        optimum = optimise_timings(
+            model, times, deltas, task.start_level,
+            lambda t: start_angle + task.profile(t), (window.start, window.end),
+            bounds=(float(t_on[0]), float(t_target[-1])),
+        )
+        optimised = Timeline.from_steps(snap_coincident(optimum.times), deltas,
+                                        initial_level=task.start_level,
+                                        min_level=plant.min_level, max_level=plant.max_level)
+        times, deltas = optimised.times, optimised.deltas
+        meta.update(rms_targets_deg=optimum.rms_before, rms_optimised_deg=optimum.rms_after,
+                    optimiser_success=optimum.success, optimiser_message=optimum.message,
+                    optimiser_iterations=optimum.iterations,
+                    tracking_switches=int(np.abs(deltas).sum()))
+    tail_switches = 0
+    if with_tail:
+        tail = vibration_tail(design_plant, times, deltas * direction, earliest=window.end,
+                              next_on=float(t_target[-1]))
+        tail_switches = tail.n_switches
+        times = np.concatenate((times, tail.times))
+        deltas = np.concatenate((deltas, np.asarray(tail.deltas, dtype=np.int64) * direction))
+        meta.update(tail_on_added=tail.on_added, tail_residual_before=tail.residual_amplitude,
+                    tail_undamped_reference_s=list(tail.undamped),
+                    tail_times_s=list(tail.times))
+    meta.update(tail=with_tail, tail_switches=tail_switches)
+    return Timeline.from_steps(times, deltas, initial_level=task.start_level,
+                               min_level=plant.min_level, max_level=plant.max_level,
+                               exposures=(window,), plant=model, meta=meta)
+
+
+METHOD = Method(
+    name="pursuit",
+    summary="Algorithm 1 pulse-primitive tracking (eqs 45-61) + vibration-suppression tail "
+            "(eqs 62-71)",
+    tasks=frozenset({"pursuit"}),
+    design=design_pursuit,
+    options=(
+        Option("pulses", int, None, "pulse primitives m over the duration (default: the "
+               "task's pulses)", minimum=1, optional=True),
+        Option("objective", str, "targets", "'targets': Algorithm 1 as in the thesis; 'rms': "
+               "all instants optimised jointly for the RMS error", choices=OBJECTIVES),
+        Option("tail", bool, True, "vibration-suppression tail after the exposure window; "
+               "False = tracking only over the whole duration (Tables 14-15)"),
+        Option("lag_compensation", bool, None, "eq 42 (default: on for a third-order plant)",
+               optional=True),
+    ),
+    model="the 2nd-order part (eq 43); eq 42 lag compensation for a 3rd-order plant",
+)
+
+
+def pursuit(
+    plant: Plant,
+    profile: ProfileLike,
+    *,
+    duration: float | None = None,
+    start_level: int = 0,
+    target_level: int = 1,
+    pulses: int | None = None,
+    exposure: Exposure | tuple[float, float] | None = None,
+    objective: str = "targets",
+    tail: bool = True,
+    lag_compensation: bool | None = None,
+    amplitude: float | None = None,
+    units: str = "levels",
+) -> Timeline:
+    """Smooth-pursuit command within one level increment (Algorithm 1 + tail).
+
+    Parameters
+    ----------
+    plant : Plant
+        Second-order (eq 5) or third-order (eq 40) model; a third-order one is designed
+        on its second-order part with the lag compensation of eq 42.
+    profile : Profile, callable or str
+        Desired angle in degrees above the start level as a function of time on
+        ``[0, duration]``, or a shape name (``ramp``, ``half_triangle``, ``half_sine``,
+        ``abs_sine``, ``constant_velocity``) of ``amplitude`` (default one level).
+    duration : float
+        Desired-motion time in seconds.
+    start_level, target_level : int
+        ``p_k`` and ``p_k+1`` (one level apart).
+    pulses : int
+        Number of pulse primitives ``m`` over ``duration`` (``m / duration ≥ 2 fn``).
+    exposure : Exposure or (start, end), optional
+        Image-acquisition window (default the whole duration): tracking runs until it
+        ends, the tail follows.
+    objective : {"targets", "rms"}
+        Algorithm 1 (default) or jointly optimised instants (beyond the thesis).
+    tail : bool
+        Append the vibration-suppression tail (default); ``False`` = tracking only.
+    lag_compensation : bool, optional
+        Eq 42 (default: on for a third-order plant).
+
+    Returns
+    -------
+    Timeline
+        Levels stay within ``[start_level, target_level]`` (eq 47); ``meta`` records the
+        design (pulses, models, lag compensation, midpoint primitives, tail, objective).
+
+    Raises
+    ------
+    InfeasiblePrimitiveError
+        A target is out of reach of its primitive (eq 61); the error names it.
+
+    Examples
+    --------
+    >>> import qcontrol as qc
+    >>> p3 = qc.Plant.thesis(order=3)
+    >>> tl = qc.pursuit(p3, "half_sine", duration=0.407, pulses=20)
+    >>> tl.meta["tail_switches"], tl.final_level  # ends on Θ_k: next ON, then -1, +1
+    (3, 1)
+    >>> bool(qc.residual(p3, tl).amplitude < 0.01)
+    True
+    >>> rms = qc.metrics.rms_error(p3, tl, lambda t: qc.profiles.Profile.named(
+    ...     "half_sine", duration=0.407)(t), (0.0, 0.407))
+    >>> bool(rms < 0.0210)  # the thesis's measured 0.0210 deg (Table 13, test 3)
+    True
+    """
+    task = make_task(plant, profile, duration=duration, start_level=start_level,
+                     target_level=target_level, pulses=pulses, exposure=exposure,
+                     amplitude=amplitude, units=units)
+    return METHOD(plant, task, objective=objective, tail=tail, lag_compensation=lag_compensation)

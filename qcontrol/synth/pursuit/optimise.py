@@ -1,0 +1,192 @@
+"""Beyond the thesis: all switch instants of a tracking command optimised jointly.
+
+Algorithm 1 places each OFF instant greedily so that the response *hits* the next
+target (eq 59 at ``t_on,j+1``); between targets the error is free.  Here the switch
+*pattern* (the sequence of level changes, so eq 47's bounds) is kept and every instant
+is moved together to minimise the mean squared error over the exposure window
+
+``J(t) = (1/N) Σ_s (θ(t_s; t) − θ_d(t_s))²``
+
+on the *evaluation* model (the full third-order plant if that is what is given, so no
+lag compensation is needed).  Samples ``t_s`` are the midpoints used by
+:func:`qcontrol.metrics.rms_error`.  The gradient is exact: a switch ``Aᵢ`` at ``tᵢ``
+moves the response by ``∂θ(t)/∂tᵢ = −Aᵢ Ψ g(t − tᵢ)``, ``g`` the unit impulse response
+(derivative of the step response of :meth:`Plant.modes`).  Ordering ``tᵢ ≤ tᵢ₊₁`` and
+the bounds are linear constraints for :func:`scipy.optimize.minimize` (SLSQP), warm
+started from Algorithm 1.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import minimize
+
+from qcontrol.plant import Plant
+from qcontrol.simulate import Response
+
+__all__ = ["RmsOptimum", "optimise_timings", "snap_coincident"]
+
+_MS = 1e-3  # decision variables in milliseconds (well scaled for SLSQP)
+
+
+@dataclass(frozen=True)
+class RmsOptimum:
+    """Result of :func:`optimise_timings`.
+
+    ``times`` are the optimised instants (the warm start if the optimiser did not
+    improve); ``rms_before`` / ``rms_after`` the RMS errors (degrees) of the warm start
+    and of ``times``; ``success`` and ``message`` come from the optimiser.
+    """
+
+    times: np.ndarray
+    rms_before: float
+    rms_after: float
+    success: bool
+    message: str
+    iterations: int
+
+    @property
+    def gain(self) -> float:
+        """Relative RMS reduction ``1 − after/before`` (0 if nothing improved)."""
+        return 1.0 - self.rms_after / self.rms_before if self.rms_before > 0 else 0.0
+
+
+class _Step:
+    """Stand-in command ``(times, deltas, initial_level)`` for :class:`Response`."""
+
+    def __init__(self, times: np.ndarray, deltas: np.ndarray, initial_level: int) -> None:
+        self.times = times
+        self.deltas = deltas
+        self.initial_level = initial_level
+
+
+def _samples(window: tuple[float, float], sample_period: float) -> np.ndarray:
+    t0, t1 = window
+    n = max(1, int(round((t1 - t0) / sample_period)))
+    return t0 + (np.arange(n) + 0.5) * (t1 - t0) / n  # the midpoints of metrics.rms_error
+
+
+def optimise_timings(
+    plant: Plant,
+    times: np.ndarray,
+    deltas: np.ndarray,
+    initial_level: int,
+    reference: Callable[[np.ndarray], np.ndarray],
+    window: tuple[float, float],
+    *,
+    bounds: tuple[float, float],
+    sample_period: float = 5e-4,
+    report_period: float = 1e-4,
+    max_iterations: int = 400,
+) -> RmsOptimum:
+    """Minimise the RMS tracking error over ``window`` by moving all switch instants.
+
+    Parameters
+    ----------
+    plant : Plant
+        Evaluation model (any order; its level table, if any, is honoured).
+    times, deltas : ndarray
+        Warm start (Algorithm 1) and the switch pattern that is kept.
+    initial_level : int
+        Level before the first switch.
+    reference : callable
+        Desired absolute angle ``t -> degrees``.
+    window : (float, float)
+        RMS window (the exposure).
+    bounds : (float, float)
+        Every instant stays in ``[lo, hi]``; instants keep their order.
+    sample_period : float
+        Sampling of the objective (0.5 ms: well below the 11–16 Hz dynamics, and 5x
+        cheaper per iteration than the metric's 0.1 ms).
+    report_period : float
+        Sampling of the reported ``rms_before`` / ``rms_after`` (that of
+        :func:`qcontrol.metrics.rms_error`).
+
+    Examples
+    --------
+    >>> import numpy as np, qcontrol as qc
+    >>> from qcontrol.synth.pursuit.optimise import optimise_timings
+    >>> p = qc.Plant.thesis()
+    >>> want = qc.Timeline(times=[0.0, 0.01], deltas=[1, -1])
+    >>> ref = lambda t: qc.simulate(p, want, t)
+    >>> res = optimise_timings(p, np.array([0.0, 0.004]), np.array([1, -1]), 0, ref,
+    ...                        (0.0, 0.05), bounds=(0.0, 0.05))
+    >>> bool(res.rms_after < 1e-6 < res.rms_before), np.round(res.times, 6).tolist()
+    (True, [0.0, 0.01])
+    """
+    times = np.asarray(times, dtype=float)
+    deltas = np.asarray(deltas, dtype=float)
+    samples = _samples(window, sample_period)
+    desired = np.asarray(reference(samples), dtype=float)
+    fine = _samples(window, report_period)
+    fine_desired = np.asarray(reference(fine), dtype=float)
+    modes = plant.modes()
+    lo, hi = bounds
+
+    def errors(t: np.ndarray) -> tuple[np.ndarray, Response]:
+        response = Response(plant, _Step(t, deltas, initial_level))
+        return response.angle(samples) - desired, response
+
+    def rms(t: np.ndarray) -> float:
+        response = Response(plant, _Step(t, deltas, initial_level))
+        return float(np.sqrt(np.mean((response.angle(fine) - fine_desired) ** 2)))
+
+    def objective(u: np.ndarray) -> tuple[float, np.ndarray]:
+        t = np.sort(u * _MS)  # SLSQP may step marginally out of order; the pattern is kept
+        error, response = errors(t)
+        lag = samples[:, None] - t[None, :]
+        after = lag > 0
+        safe = np.where(after, lag, 0.0)
+        impulse = np.zeros_like(lag)
+        for mode in modes:
+            impulse += (mode.coefficient * mode.pole * np.exp(mode.pole * safe)).real
+        impulse = np.where(after, impulse, 0.0)  # g(t − tᵢ), unit impulse response
+        slope = plant.angle_slope(response.levels(samples))
+        sensitivity = -(slope * error)[:, None] * impulse * deltas[None, :]
+        value = float(np.mean(error**2))
+        gradient = 2.0 * sensitivity.mean(axis=0) * _MS
+        return value / scale, gradient / scale
+
+    start_error, _ = errors(times)
+    scale = max(float(np.mean(start_error**2)), 1e-24)
+    rms_before = rms(times)
+    n = times.size
+    order = np.zeros((max(n - 1, 0), n))
+    order[np.arange(n - 1), np.arange(n - 1)] = -1.0
+    order[np.arange(n - 1), np.arange(1, n)] = 1.0
+    constraints = [{"type": "ineq", "fun": lambda u: order @ u, "jac": lambda u: order}] if n > 1 else []
+    result = minimize(
+        objective,
+        np.clip(times, lo, hi) / _MS,
+        jac=True,
+        method="SLSQP",
+        bounds=[(lo / _MS, hi / _MS)] * n,
+        constraints=constraints,
+        options={"maxiter": max_iterations, "ftol": 1e-12},
+    )
+    best = np.clip(np.sort(result.x * _MS), lo, hi)
+    rms_after = rms(best)
+    if not rms_after <= rms_before:  # never return something worse than the warm start
+        best, rms_after = times, rms_before
+    return RmsOptimum(best, rms_before, rms_after, bool(result.success), str(result.message),
+                      int(result.nit))
+
+
+def snap_coincident(times: np.ndarray, tolerance: float = 1e-9) -> np.ndarray:
+    """Put instants closer than ``tolerance`` on the same value (they then merge).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from qcontrol.synth.pursuit.optimise import snap_coincident
+    >>> snap_coincident(np.array([0.0, 0.01, 0.01 + 1e-12, 0.02])).tolist()
+    [0.0, 0.01, 0.01, 0.02]
+    """
+    out = np.asarray(times, dtype=float).copy()
+    for i in range(1, out.size):
+        if out[i] - out[i - 1] < tolerance:
+            out[i] = out[i - 1]
+    return out

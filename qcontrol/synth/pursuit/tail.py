@@ -1,0 +1,218 @@
+"""Vibration-suppression tail after the exposure window (§6.3.4, eqs 62–71).
+
+Model: the oscillatory mode ``s = −ζωn + jωd`` of the plant (the same pole pair for a
+second-order plant and for the second-order part of a third-order one, so the tail
+cancels the oscillation of both; a third-order plant's non-oscillatory lag mode decays
+with ``τ`` and is not a vibration).
+
+Residual vibration vanishes when the real and imaginary parts of the decayed sum of all
+switches vanish (eqs 62–63).  With the modal state ``w(t) = Σ Aᵢ e^{s(t − tᵢ)}`` of the
+oscillatory mode that is ``w(t_N) = 0``.  The tail uses the fewest switches that also
+land on ``Θ_k+1`` (eq 64, parity rule):
+
+* tracking ends on ``Θ_k+1`` (past the midpoint, ``ΣAᵢ = 1``): two switches ``−1, +1``
+  (eq 70) — a dip that stays within ``[Θ_k, Θ_k+1]`` (eq 47);
+* tracking ends on ``Θ_k`` (``ΣAᵢ = 0``): the next periodic ON instant of eq 45 after the
+  window is included (``+1``), then the same two switches ``−1, +1``.
+
+For two switches at ``t₁ < t₂`` after a residual ``R(t) = w e^{s(t − t₀)}`` the condition
+``(R(t₁) − 1) e^{s(t₂ − t₁)} + 1 = 0`` splits into a modulus equation, solved in closed
+form for ``d = t₂ − t₁ = ln|R(t₁) − 1| / (ζωn)``, and a phase equation in ``t₁`` alone,
+``Im[(R(t₁) − 1) e^{s d(t₁)}] = 0`` with negative real part, which is bracketed on a grid
+and solved by :func:`scipy.optimize.brentq` (guaranteed convergence).  The undamped phases
+of eqs 65–68 are computed as the reference the damped solution is compared with (the
+damped instants lie slightly after them, as §6.3.4 says).
+"""
+
+from __future__ import annotations
+
+import cmath
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import brentq
+
+from qcontrol.plant import Plant
+from qcontrol.simulate import modal_states
+
+__all__ = ["Tail", "TailError", "undamped_tail_phases", "vibration_tail"]
+
+_XTOL = 1e-14
+_QUIET = 1e-9  # levels: a residual this small needs no pair of switches
+
+
+class TailError(ValueError):
+    """No two-switch vibration-suppression tail exists within the search horizon."""
+
+
+@dataclass(frozen=True)
+class Tail:
+    """Switches appended after the tracking command (normalised: +1 toward ``Θ_k+1``).
+
+    Attributes
+    ----------
+    times, deltas : tuple
+        The tail's switch instants (s) and normalised steps (eqs 70–71).
+    on_added : bool
+        True in the ``ΣAᵢ = 0`` parity case (the next ON of eq 45 is included).
+    residual_amplitude, residual_phase : float
+        ``B_track`` and ``Φ_track`` (levels, rad) before the two-switch pair, at ``t0``.
+    t0 : float
+        Time origin of the phases (start of the pair's search).
+    undamped : tuple of float
+        Eqs 65–68 reference instants ``(t_vs1, t_vs2)`` (undamped model); empty if the
+        residual needs no pair or ``B_track > 2`` (eq 67 undefined).
+    """
+
+    times: tuple[float, ...]
+    deltas: tuple[int, ...]
+    on_added: bool
+    residual_amplitude: float
+    residual_phase: float
+    t0: float
+    undamped: tuple[float, ...]
+
+    @property
+    def n_switches(self) -> int:
+        return len(self.deltas)
+
+
+def _oscillatory(plant: Plant) -> tuple[int, complex]:
+    for k, mode in enumerate(plant.modes()):
+        if mode.oscillatory:
+            return k, mode.pole
+    raise ValueError("the plant has no oscillatory mode")  # pragma: no cover - 0 < ζ < 1
+
+
+def undamped_tail_phases(amplitude: float, phase: float, natural_frequency: float
+                         ) -> tuple[float, float]:
+    """Eqs 65–68: instants (after ``t0``) of the ``−1, +1`` pair for an undamped plant.
+
+    ``amplitude`` and ``phase`` are ``B_track`` and ``Φ_track``: the residual written as
+    ``B e^{jΦ}`` in the thesis's complex plane (Fig 83), where a switch at ``tᵢ`` is the
+    vector ``Aᵢ e^{jωn tᵢ}``.
+
+    Examples
+    --------
+    >>> import cmath, math
+    >>> from qcontrol.synth.pursuit.tail import undamped_tail_phases
+    >>> w = 10.0
+    >>> t1, t2 = undamped_tail_phases(0.5, 1.0, w)
+    >>> # the pair cancels the residual vector: 0.5 e^{j1} - e^{jw t1} + e^{jw t2} = 0
+    >>> abs(0.5 * cmath.exp(1j) - cmath.exp(1j * w * t1) + cmath.exp(1j * w * t2)) < 1e-12
+    True
+    """
+    if not 0 <= amplitude <= 2:
+        raise ValueError(f"{amplitude=} must be in [0, 2]: two unit switches cancel at most 2 levels")
+    alpha = math.acos(1.0 - amplitude**2 / 2.0)  # eq 67
+    phi1 = (phase + math.pi / 2.0 - alpha / 2.0) % (2.0 * math.pi)  # eq 65
+    phi2 = phi1 + alpha  # eq 66
+    return phi1 / natural_frequency, phi2 / natural_frequency  # eq 68
+
+
+def _pair(plant: Plant, w0: complex, t0: float, pole: complex, horizon: float
+          ) -> tuple[float, float]:
+    """Earliest ``(t₁, t₂)`` with ``(R(t₁) − 1) e^{s(t₂−t₁)} + 1 = 0``, ``R(t) = w0 e^{s(t−t0)}``."""
+    sigma = -pole.real
+
+    def state(t1: float) -> complex:
+        return w0 * cmath.exp(pole * (t1 - t0)) - 1.0  # after the −1 switch at t₁
+
+    def gap(t1: float) -> float:
+        return math.log(abs(state(t1))) / sigma  # modulus condition: |R−1| e^{−σd} = 1
+
+    def phase_miss(t1: float) -> complex:
+        return state(t1) * cmath.exp(pole * gap(t1))  # must equal −1 (eqs 62–63)
+
+    grid = np.linspace(t0, t0 + horizon, int(math.ceil(horizon / (plant.period / 128))) + 1)
+    best: tuple[float, float] | None = None
+    feasible = [abs(state(t)) >= 1.0 for t in grid.tolist()]
+    values = [phase_miss(t).imag if ok else math.nan for t, ok in zip(grid.tolist(), feasible,
+                                                                      strict=True)]
+    for i in range(grid.size - 1):
+        a, b = values[i], values[i + 1]
+        if not (feasible[i] and feasible[i + 1]) or (a < 0) == (b < 0):
+            continue
+        t1 = brentq(lambda t: phase_miss(t).imag, grid[i], grid[i + 1], xtol=_XTOL)
+        if phase_miss(t1).real >= 0:  # the +1 solution of the modulus/phase pair, not −1
+            continue
+        candidate = (t1, t1 + gap(t1))
+        if best is None or candidate[1] < best[1]:
+            best = candidate
+    if best is None:
+        raise TailError(
+            f"no two-switch vibration-suppression tail found within {horizon * 1e3:.1f} ms "
+            f"after t={t0 * 1e3:.3f} ms (residual {abs(w0):.4f} level)"
+        )
+    return best
+
+
+def vibration_tail(
+    plant: Plant,
+    times: np.ndarray,
+    deltas: np.ndarray,
+    *,
+    earliest: float,
+    next_on: float | None = None,
+    horizon_periods: float = 3.0,
+) -> Tail:
+    """The minimum-switch tail (eq 64) that cancels the vibration of ``times, deltas``.
+
+    Parameters
+    ----------
+    plant : Plant
+        Model whose oscillatory mode is cancelled.
+    times, deltas : ndarray
+        Tracking switches; ``deltas`` normalised (+1 toward ``Θ_k+1``), summing to 0 or 1.
+    earliest : float
+        No tail switch before this instant (the end of the exposure window).
+    next_on : float, optional
+        The next periodic ON instant of eq 45 (needed when the deltas sum to 0).
+    horizon_periods : float
+        Search horizon for the pair, in damped periods.
+
+    Examples
+    --------
+    >>> import numpy as np, qcontrol as qc
+    >>> from qcontrol.synth.pursuit.tail import vibration_tail
+    >>> p = qc.Plant.thesis()
+    >>> tail = vibration_tail(p, np.array([0.0]), np.array([1]), earliest=0.0)
+    >>> tail.deltas, tail.on_added
+    ((-1, 1), False)
+    >>> full = qc.Timeline.from_steps([0.0, *tail.times], [1, *tail.deltas])
+    >>> qc.residual(p, full).amplitude < 1e-9
+    True
+    """
+    times = np.asarray(times, dtype=float)
+    deltas = np.asarray(deltas)
+    total = int(np.sum(deltas))
+    if total not in (0, 1):
+        raise ValueError(f"the tracking steps sum to {total}; the tail needs 0 or 1 (eq 64)")
+    k, pole = _oscillatory(plant)
+    last = float(times[-1]) if times.size else earliest
+    t0 = max(earliest, last)
+    w = complex(modal_states(plant, times, deltas)[-1, k]) if times.size else 0j
+    w = w * cmath.exp(pole * (t0 - last))
+    tail_times: list[float] = []
+    tail_deltas: list[int] = []
+    on_added = total == 0
+    if on_added:  # parity: ΣA = 0, include the next ON of eq 45 to reach ΣA = 1
+        if next_on is None:
+            raise ValueError("the tracking ends on Θ_k: the tail needs next_on (eq 45 instant)")
+        if next_on < t0:
+            raise ValueError(f"{next_on=} must not precede the window end / last switch {t0}")
+        w = w * cmath.exp(pole * (next_on - t0)) + 1.0
+        t0 = float(next_on)
+        tail_times.append(t0)
+        tail_deltas.append(1)
+    amplitude, phase = abs(w), -cmath.phase(w)  # thesis phase: vectors A e^{+jωt} (Fig 83)
+    undamped: tuple[float, ...] = ()
+    if amplitude > _QUIET:
+        if amplitude <= 2.0:
+            u1, u2 = undamped_tail_phases(amplitude, phase, plant.natural_frequency)
+            undamped = (t0 + u1, t0 + u2)
+        t1, t2 = _pair(plant, w, t0, pole, horizon_periods * plant.period)
+        tail_times += [t1, t2]
+        tail_deltas += [-1, 1]  # eq 70
+    return Tail(tuple(tail_times), tuple(tail_deltas), on_added, amplitude, phase, t0, undamped)

@@ -1,0 +1,275 @@
+"""What a pursuit command must do: the task, the desired motion and its targets.
+
+Shared by Algorithm 1 (:mod:`qcontrol.synth.pursuit.tracking`) and the PWM baselines
+(:mod:`qcontrol.synth.pwm`):
+
+* :func:`make_task` turns the public keyword form (profile callable or shape name,
+  duration, levels, pulses, exposure) into a validated :class:`PursuitTask`;
+* :func:`desired_motion` gives the desired motion in the *normalised level coordinate*
+  of one increment (0 at ``Θ_k``, 1 at ``Θ_k+1``), with the lag compensation
+  ``θ_des = θ_d + τ θ̇_d`` of eq 42 when asked;
+* :func:`on_grid` gives the periodic ON instants of eq 45 and the target instants of eq 48.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from qcontrol.plant import Plant
+from qcontrol.profiles import SHAPES, Profile
+from qcontrol.synth.base import PursuitTask
+from qcontrol.timeline import Exposure
+
+__all__ = [
+    "DesiredMotion",
+    "check_control_frequency",
+    "desired_motion",
+    "increment",
+    "make_task",
+    "on_grid",
+    "task_pulses",
+]
+
+ProfileLike = Profile | Callable[[np.ndarray], np.ndarray] | str
+
+
+def make_task(
+    plant: Plant,
+    profile: ProfileLike,
+    *,
+    duration: float | None = None,
+    start_level: int = 0,
+    target_level: int = 1,
+    pulses: int | None = None,
+    exposure: Exposure | tuple[float, float] | None = None,
+    amplitude: float | None = None,
+    units: str = "levels",
+) -> PursuitTask:
+    """A :class:`PursuitTask` from the keyword form of :func:`qcontrol.pursuit`.
+
+    Parameters
+    ----------
+    plant : Plant
+        Supplies Ψ (degrees per level) to convert a named shape given in levels.
+    profile : Profile, callable or str
+        A :class:`~qcontrol.profiles.Profile`; a vectorised callable ``t [s] -> degrees
+        above the start level`` on ``[0, duration]``; or a shape name of
+        :data:`qcontrol.profiles.SHAPES` (``ramp``, ``half_triangle``, ...).
+    duration : float, optional
+        Length of the desired motion in seconds (required unless ``profile`` is a
+        Profile, whose duration is used).
+    start_level, target_level : int
+        The increment ``Θ_k -> Θ_k+1`` (they must differ by one level).
+    pulses : int, optional
+        Number of pulse primitives ``m`` over ``duration``.
+    exposure : Exposure or (start, end), optional
+        Image-acquisition window (default: the whole duration).
+    amplitude, units : float, str
+        For a named shape: peak displacement (default one level toward
+        ``target_level``) in ``"levels"`` or ``"degrees"``; for ``constant_velocity``
+        ``amplitude`` is the speed in units per second.
+
+    Examples
+    --------
+    >>> import qcontrol as qc
+    >>> from qcontrol.synth.pursuit.targets import make_task
+    >>> task = make_task(qc.Plant.thesis(), "half_sine", duration=0.407, pulses=20)
+    >>> task.profile.shape, round(float(task.profile(0.2035)), 4), task.pulses
+    ('half_sine', 0.6407, 20)
+    """
+    if isinstance(profile, Profile):
+        if duration is not None and abs(duration - profile.duration) > 1e-12:
+            raise ValueError(f"{duration=} differs from the profile's duration "
+                             f"{profile.duration!r} s")
+        duration = profile.duration
+    if duration is None:
+        raise ValueError("duration=None: give the desired motion's duration in seconds")
+    if isinstance(profile, str):
+        if profile not in SHAPES:
+            raise ValueError(f"{profile=} is not one of {', '.join(SHAPES)}")
+        direction = 1.0 if target_level >= start_level else -1.0
+        if profile == "constant_velocity":
+            speed = direction / duration if amplitude is None else amplitude
+            profile = Profile.named(profile, duration=duration, velocity=speed, units=units,
+                                    degrees_per_level=plant.degrees_per_level)
+        else:
+            peak = direction if amplitude is None else amplitude
+            profile = Profile.named(profile, duration=duration, amplitude=peak, units=units,
+                                    degrees_per_level=plant.degrees_per_level)
+    elif not isinstance(profile, Profile):
+        profile = Profile.from_callable(profile, duration=duration)
+    if exposure is not None and not isinstance(exposure, Exposure):
+        exposure = Exposure(*exposure)
+    return PursuitTask(profile, float(duration), int(start_level), int(target_level),
+                       exposure, pulses)
+
+
+def increment(task: PursuitTask) -> int:
+    """Direction ``+1`` / ``−1`` of the one-level increment ``Θ_k -> Θ_k+1``.
+
+    Examples
+    --------
+    >>> import qcontrol as qc
+    >>> from qcontrol.synth.pursuit.targets import increment, make_task
+    >>> increment(make_task(qc.Plant.thesis(), "ramp", duration=0.3, start_level=3,
+    ...                     target_level=2))
+    -1
+    """
+    step = task.target_level - task.start_level
+    if abs(step) != 1:
+        raise ValueError(
+            f"target_level - start_level = {step} must be +1 or -1: pursuit tracks within "
+            "one level increment (§6.2, eq 47)"
+        )
+    return step
+
+
+def task_pulses(task: PursuitTask, pulses: int | None) -> int:
+    """The number of pulses ``m``: the method's option, else the task's test condition.
+
+    Examples
+    --------
+    >>> import qcontrol as qc
+    >>> from qcontrol.synth.pursuit.targets import make_task, task_pulses
+    >>> task = make_task(qc.Plant.thesis(), "ramp", duration=0.5, pulses=18)
+    >>> task_pulses(task, None), task_pulses(task, 12)
+    (18, 12)
+    """
+    chosen = pulses if pulses is not None else task.pulses
+    if chosen is None:
+        raise ValueError(
+            "pulses=None and the task sets no pulses: give the number of pulse primitives "
+            "(the method's 'pulses' option, or the scenario task's 'pulses')"
+        )
+    if isinstance(chosen, bool) or not isinstance(chosen, (int, np.integer)) or chosen < 1:
+        raise ValueError(f"pulses={chosen!r} must be a positive integer")
+    return int(chosen)
+
+
+@dataclass(frozen=True)
+class DesiredMotion:
+    """Desired motion of one increment in the normalised level coordinate.
+
+    ``x(t) = (p(t) − p_k) / (p_k+1 − p_k)``: 0 at ``Θ_k``, 1 at ``Θ_k+1``, where ``p`` is
+    the level coordinate whose angle is ``θ(p_k) + θ_des(t)``.
+
+    Attributes
+    ----------
+    start_level, direction : int
+        ``p_k`` and ``p_k+1 − p_k`` (±1).
+    lag_compensation_s : float
+        ``τ`` used in eq 42 (0 when off).
+    """
+
+    plant: Plant
+    profile: Profile
+    start_level: int
+    direction: int
+    lag_compensation_s: float
+
+    def angle(self, t: np.ndarray | float) -> np.ndarray:
+        """``θ_des(t)`` in degrees above the start level (eq 42 if compensated)."""
+        value = self.profile(t)
+        if self.lag_compensation_s:
+            value = value + self.lag_compensation_s * self.profile.derivative(t)  # eq 42
+        return value
+
+    def __call__(self, t: np.ndarray | float) -> np.ndarray:
+        """Normalised level coordinate of ``θ_des(t)``."""
+        start_angle = float(self.plant.angle_of_level(self.start_level))
+        level = _level_of_angle(self.plant, start_angle + self.angle(t))
+        return (level - self.start_level) * self.direction
+
+
+def desired_motion(plant: Plant, task: PursuitTask, *, lag_compensation: bool) -> DesiredMotion:
+    """The task's desired motion, normalised, with eq 42's lag term if asked.
+
+    ``lag_compensation=True`` needs a third-order ``plant`` (its ``τ`` is used).
+
+    Examples
+    --------
+    >>> import qcontrol as qc
+    >>> from qcontrol.synth.pursuit.targets import desired_motion, make_task
+    >>> p3 = qc.Plant.thesis(order=3)
+    >>> task = make_task(p3, "ramp", duration=0.5)
+    >>> x = desired_motion(p3, task, lag_compensation=True)
+    >>> round(float(x(0.25)), 4)  # 0.5 + τ·(1 level / 0.5 s) = 0.5 + 0.01
+    0.51
+    """
+    tau = 0.0
+    if lag_compensation:
+        if plant.time_constant_s is None:
+            raise ValueError("lag_compensation=True needs a third-order plant (eq 42 uses its τ)")
+        tau = plant.time_constant_s
+    return DesiredMotion(plant, task.profile, task.start_level, increment(task), tau)
+
+
+def _level_of_angle(plant: Plant, angle: np.ndarray) -> np.ndarray:
+    """Inverse of :meth:`Plant.angle_of_level` (linear, or the monotone level table)."""
+    angle = np.asarray(angle, dtype=float)
+    if plant.level_angles_deg is None:
+        return angle / plant.degrees_per_level  # eq 36 inverted
+    table = np.asarray(plant.level_angles_deg)
+    grid = np.arange(plant.min_level, plant.max_level + 1, dtype=float)
+    inner = np.interp(angle, table, grid)
+    below = grid[0] + (angle - table[0]) / (table[1] - table[0])
+    above = grid[-1] + (angle - table[-1]) / (table[-1] - table[-2])
+    return np.where(angle < table[0], below, np.where(angle > table[-1], above, inner))
+
+
+def on_grid(duration: float, pulses: int, end: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """ON instants of eq 45 and target instants of eq 48 up to ``end``.
+
+    ``t_on,j = t_k + (t_k+1 − t_k)/m · (j − 1)`` with ``t_k = 0``, ``t_k+1 = duration``;
+    primitive ``j`` aims at ``θ_des(t_on,j+1)`` (``t_on,m+1 = duration``).  With ``end``
+    (the end of the image-acquisition window) only the primitives whose ON instant is
+    before ``end`` are kept, so the last target instant is the first grid point at or
+    after ``end``.
+
+    Examples
+    --------
+    >>> from qcontrol.synth.pursuit.targets import on_grid
+    >>> t_on, t_tar = on_grid(0.36, 20)
+    >>> len(t_on), round(float(t_on[1]), 3), float(t_tar[-1])
+    (20, 0.018, 0.36)
+    >>> len(on_grid(0.3, 18, end=0.1)[0])  # 100 ms of a 300 ms motion at 60 Hz
+    6
+    """
+    period = duration / pulses
+    grid = period * np.arange(pulses + 1)  # eq 45
+    grid[-1] = duration
+    t_on, t_target = grid[:-1], grid[1:]  # eq 48 samples θ_des at t_on,j+1
+    if end is not None:
+        keep = t_on < end - 1e-12 * max(1.0, duration)
+        if not np.any(keep):
+            raise ValueError(f"{end=} leaves no primitive: the window must outlast t_on,1 = 0")
+        t_on, t_target = t_on[keep], t_target[keep]
+    return t_on, t_target
+
+
+def check_control_frequency(plant: Plant, duration: float, pulses: int) -> None:
+    """Check the thesis's Nyquist rule ``ω_c ≥ 2 ω_n`` (§6.3.2); ``ValueError`` if broken.
+
+    It also guarantees that a pulse is shorter than half a damped period, so the
+    response at the next target instant is monotone in the OFF instant and a sign
+    check at the ends of eq 60's interval decides whether eq 59 has a root.
+
+    Examples
+    --------
+    >>> import qcontrol as qc
+    >>> from qcontrol.synth.pursuit.targets import check_control_frequency
+    >>> check_control_frequency(qc.Plant.thesis(order=3), 0.5, 18)  # 36 Hz >= 2 x 11.4 Hz
+    """
+    control_hz = pulses / duration
+    if control_hz < 2.0 * plant.natural_frequency_hz - 1e-9:
+        raise ValueError(
+            f"pulses={pulses} over {duration * 1e3:g} ms is a control frequency of "
+            f"{control_hz:.1f} Hz, below 2 x the natural frequency ({2 * plant.natural_frequency_hz:g}"
+            " Hz) that §6.3.2 requires (Nyquist); use more pulses"
+        )
+    if not math.isfinite(control_hz):
+        raise ValueError(f"{duration=} must be positive")

@@ -1,0 +1,349 @@
+"""Algorithm 1 of the thesis: pulse-primitive tracking commands (§6.3.2, eqs 45–61).
+
+Model: the *second-order* plant of eq 43 (a third-order plant is designed on its
+second-order part with the lag compensation of eq 42, see :mod:`.targets`).  Work is
+done in the normalised level coordinate of one increment (0 at ``Θ_k``, 1 at
+``Θ_k+1``), so eq 59 reads
+
+``x_j(τ) = x_ref + B_eqv/√(1−ζ²) · e^{−ζωn(τ − t_off,j)} · sin(ωd(τ − t_off,j) + Φ_eqv)``
+
+(the thesis's ``Ψ/ωn²`` factor is its gain normalisation ``K = Ψωn²``; with unit static
+gain per level it is 1).  Every primitive ``j`` switches ON at the periodic instant of
+eq 45 with ``|A| = 1`` (eq 46) and OFF at ``t_off,j``, the root of eq 59 at
+``τ = t_on,j+1`` equal to the target of eq 48, searched by :func:`scipy.optimize.brentq`
+in the bracket of eq 60.  The vibration left by all earlier switches is carried as one
+equivalent impulse ``(B_eqv, Φ_eqv)`` from primitive to primitive (eqs 49–58).
+
+Midpoint reference switch (Figs 79–80): when the target crosses ``(Θ_k + Θ_k+1)/2`` the
+reference becomes the other level, that primitive has no ON command and its OFF sign is
+inverted, and every later primitive has inverted signs (pulses *dip* from the upper
+level) until the target crosses back.  The running level therefore always stays within
+``[Θ_k, Θ_k+1]`` (eq 47).
+
+Bracketing guarantee: with the Nyquist rule of §6.3.2 (``ω_c ≥ 2ωn``) a pulse lasts less
+than half a damped period, so eq 59 at ``τ = t_on,j+1`` is monotone in ``t_off,j`` over
+eq 60's interval; a root exists iff the residual ``F`` changes sign between the ends, and
+then it is unique.  If it does not, the target is out of reach (eq 61) and
+:class:`InfeasiblePrimitiveError` says which primitive failed and by how much.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import brentq
+
+from qcontrol.plant import Plant
+
+__all__ = [
+    "InfeasiblePrimitiveError",
+    "Primitive",
+    "Tracking",
+    "equivalent_impulse",
+    "max_displacement",
+    "primitive_response",
+    "track",
+]
+
+_XTOL = 1e-14  # s, root tolerance of the OFF instants
+_SNAP = 1e-12  # s, an OFF this close to a bracket end is put on it (cancels exactly)
+
+
+@dataclass(frozen=True)
+class _Oscillator:
+    """``σ = ζωn``, ``ωd``, ``√(1−ζ²)`` and ``ψ`` of eq 44 of a second-order plant."""
+
+    sigma: float
+    wd: float
+    root: float
+    psi: float
+
+    @classmethod
+    def of(cls, plant: Plant) -> _Oscillator:
+        zeta = plant.damping_ratio
+        root = math.sqrt(1.0 - zeta**2)
+        return cls(plant.decay_rate, plant.damped_frequency, root, math.atan2(root, zeta))  # eq 44
+
+
+def equivalent_impulse(
+    plant: Plant,
+    residual: tuple[float, float, float],
+    a_on: float,
+    t_on: float,
+    a_off: float,
+    t_off: float,
+) -> tuple[float, float]:
+    """``(B_eqv, Φ_eqv)`` at ``t_off`` of a residual plus an ON and an OFF step (eqs 49–58).
+
+    Parameters
+    ----------
+    plant : Plant
+        Second-order model (its ``ζ``, ``ωn``).
+    residual : (A_r, φ_r, t_r)
+        Vibration carried from earlier primitives: amplitude, phase and the instant
+        they refer to.
+    a_on, t_on : float
+        ON step (``a_on = 0`` for the midpoint primitive that omits it).
+    a_off, t_off : float
+        OFF step; ``t_off`` is where the result refers to.
+
+    Returns
+    -------
+    (float, float)
+        Amplitude and phase: the oscillation for ``τ ≥ t_off`` is
+        ``B_eqv/√(1−ζ²) e^{−ζωn(τ−t_off)} sin(ωd(τ−t_off) + Φ_eqv)`` (levels).
+
+    Examples
+    --------
+    >>> import qcontrol as qc
+    >>> from qcontrol.synth.pursuit.tracking import equivalent_impulse
+    >>> p = qc.Plant.thesis()
+    >>> b, phi = equivalent_impulse(p, (0.0, 0.0, 0.0), 1.0, 0.0, -1.0, 0.0)
+    >>> abs(b) < 1e-15  # a zero-width pulse leaves nothing
+    True
+    """
+    osc = _Oscillator.of(plant)
+    a_r, phi_r, t_r = residual
+    b_r = a_r * math.exp(-osc.sigma * (t_off - t_r))  # eq 49
+    b_on = -a_on * math.exp(-osc.sigma * (t_off - t_on))  # eq 50
+    b_off = -a_off  # eq 51
+    ph_r = osc.wd * (t_off - t_r) + phi_r  # eq 52
+    ph_on = osc.wd * (t_off - t_on) + osc.psi  # eq 53
+    ph_off = osc.psi  # eq 54
+    b1 = b_r * math.cos(ph_r) + b_on * math.cos(ph_on) + b_off * math.cos(ph_off)  # eq 57
+    b2 = b_r * math.sin(ph_r) + b_on * math.sin(ph_on) + b_off * math.sin(ph_off)  # eq 58
+    return math.hypot(b1, b2), math.atan2(b2, b1)  # eqs 55, 56 (atan2: the right quadrant)
+
+
+def primitive_response(
+    plant: Plant, reference: float, b_eqv: float, phi_eqv: float, t_off: float, tau: float
+) -> float:
+    """Eq 59: normalised position at ``τ ≥ t_off`` after primitive ``j``.
+
+    Examples
+    --------
+    >>> import qcontrol as qc
+    >>> from qcontrol.synth.pursuit.tracking import equivalent_impulse, primitive_response
+    >>> p = qc.Plant.thesis()
+    >>> b, phi = equivalent_impulse(p, (0.0, 0.0, 0.0), 1.0, 0.0, -1.0, 0.01)
+    >>> ref = float(p.step_response(0.02) - p.step_response(0.01))  # two steps, exact
+    >>> abs(primitive_response(p, 0.0, b, phi, 0.01, 0.02) - ref) < 1e-12
+    True
+    """
+    osc = _Oscillator.of(plant)
+    lag = tau - t_off
+    return reference + b_eqv / osc.root * math.exp(-osc.sigma * lag) * math.sin(
+        osc.wd * lag + phi_eqv
+    )  # eq 59
+
+
+def max_displacement(plant: Plant, period: float) -> float:
+    """Eq 61: largest displacement one primitive of length ``period`` can add (levels).
+
+    It is the unit-step response at ``period``:
+    ``1 − e^{−ζωn T}/√(1−ζ²) · sin(ωd T + ψ)``.
+
+    Examples
+    --------
+    >>> import qcontrol as qc
+    >>> from qcontrol.synth.pursuit.tracking import max_displacement
+    >>> p = qc.Plant.thesis(order=3).second_order_part()
+    >>> dmax = max_displacement(p, 0.36 / 20)  # one 18 ms primitive at 11.4 Hz
+    >>> round(dmax, 4), bool(abs(dmax - float(p.step_response(0.018))) < 1e-12)
+    (0.6205, True)
+    """
+    osc = _Oscillator.of(plant)
+    return 1.0 - math.exp(-osc.sigma * period) / osc.root * math.sin(osc.wd * period + osc.psi)
+
+
+class InfeasiblePrimitiveError(ValueError):
+    """Eq 61: primitive ``j`` cannot reach its target from where the residual leaves it.
+
+    Attributes
+    ----------
+    primitive : int
+        ``j`` (1-based).
+    time : float
+        The target instant ``t_on,j+1`` (s).
+    required : float
+        Displacement the primitive would have to add, ``θ_tar,j − θ_j−1(t_on,j+1)``, in
+        levels (signed, in the increment's direction).
+    achievable : tuple of float
+        The displacements it can add, ``(low, high)`` in levels (one end is 0: no pulse;
+        the other ``±Δθ_max`` of eq 61).
+    degrees_per_level : float
+        Ψ, to read the numbers in degrees.
+    """
+
+    def __init__(self, primitive: int, time: float, required: float,
+                 achievable: tuple[float, float], degrees_per_level: float) -> None:
+        self.primitive = primitive
+        self.time = time
+        self.required = required
+        self.achievable = achievable
+        self.degrees_per_level = degrees_per_level
+        low, high = achievable
+        psi = degrees_per_level
+        super().__init__(
+            f"primitive j={primitive} (target at t={time * 1e3:.3f} ms) is infeasible (eq 61): "
+            f"it must add {required:+.4f} level ({required * psi:+.4f} deg) but can only add "
+            f"between {low:+.4f} and {high:+.4f} level ({low * psi:+.4f} to {high * psi:+.4f} "
+            f"deg); short by {_shortfall(required, achievable) * psi:.4f} deg. Use more pulses "
+            "or a slower profile"
+        )
+
+    @property
+    def shortfall(self) -> float:
+        """Distance (levels) from the required displacement to the achievable range."""
+        return _shortfall(self.required, self.achievable)
+
+
+def _shortfall(required: float, achievable: tuple[float, float]) -> float:
+    low, high = achievable
+    return max(low - required, required - high, 0.0)
+
+
+@dataclass(frozen=True)
+class Primitive:
+    """One primitive of Algorithm 1 (normalised amplitudes: +1 toward ``Θ_k+1``).
+
+    ``a_on = 0`` marks the midpoint primitive (no ON command, ``midpoint_switch``).
+    ``reference`` is ``x_ref`` after the primitive (0 or 1); ``b_eqv, phi_eqv`` the
+    equivalent impulse at ``t_off`` (eqs 55–56).
+    """
+
+    index: int
+    t_on: float
+    t_target: float
+    a_on: int
+    a_off: int
+    t_off: float
+    target: float
+    reference: int
+    b_eqv: float
+    phi_eqv: float
+    midpoint_switch: bool
+
+
+@dataclass(frozen=True)
+class Tracking:
+    """The primitives of a tracking command and their switches in real levels.
+
+    Examples
+    --------
+    >>> import numpy as np, qcontrol as qc
+    >>> from qcontrol.synth.pursuit.tracking import track
+    >>> p = qc.Plant.thesis(order=3).second_order_part()
+    >>> t_on = np.arange(20) * 0.018
+    >>> res = track(p, lambda t: np.minimum(t / 0.36, 1.0), t_on, t_on + 0.018)
+    >>> res.n_midpoint_switches, res.final_reference
+    (1, 1)
+    """
+
+    primitives: tuple[Primitive, ...]
+    start_level: int
+    direction: int
+
+    @property
+    def final_reference(self) -> int:
+        """``x_ref`` after the last primitive: 1 if tracking ends on ``Θ_k+1``."""
+        return self.primitives[-1].reference if self.primitives else 0
+
+    @property
+    def n_midpoint_switches(self) -> int:
+        return sum(p.midpoint_switch for p in self.primitives)
+
+    def steps(self) -> tuple[np.ndarray, np.ndarray]:
+        """Switch instants and level changes (unmerged; zero-width pulses included)."""
+        times: list[float] = []
+        deltas: list[int] = []
+        for p in self.primitives:
+            if p.a_on:
+                times.append(p.t_on)
+                deltas.append(p.a_on * self.direction)
+            times.append(p.t_off)
+            deltas.append(p.a_off * self.direction)
+        return np.asarray(times, dtype=float), np.asarray(deltas, dtype=np.int64)
+
+
+def track(
+    plant: Plant,
+    desired: Callable[[np.ndarray], np.ndarray],
+    t_on: np.ndarray,
+    t_target: np.ndarray,
+    *,
+    start_level: int = 0,
+    direction: int = 1,
+) -> Tracking:
+    """Run Algorithm 1 over the primitives ``t_on[j] -> t_target[j]``.
+
+    Parameters
+    ----------
+    plant : Plant
+        Second-order design model (eq 43).
+    desired : callable
+        Normalised desired motion ``x_des(t)`` (0 at ``Θ_k``, 1 at ``Θ_k+1``).
+    t_on, t_target : ndarray
+        ON instants (eq 45) and target instants ``t_on,j+1`` (eq 48).
+    start_level, direction : int
+        ``p_k`` and the sign of the increment, to express the switches in levels.
+
+    Raises
+    ------
+    InfeasiblePrimitiveError
+        Eq 61: a target is out of a primitive's reach (no sign change over eq 60).
+    """
+    if plant.order != 2:
+        raise ValueError(f"plant.order={plant.order} must be 2: Algorithm 1 designs on eq 43")
+    targets = np.asarray(desired(np.asarray(t_target, dtype=float)), dtype=float)  # eq 48
+    residual = (0.0, 0.0, float(t_on[0]))  # at rest at Θ_k: A_r,1 = 0
+    reference = 0
+    polarity = 1  # +1: pulses rise from Θ_k; −1: they dip from Θ_k+1 (after the midpoint)
+    primitives: list[Primitive] = []
+    for j, (start, end, target) in enumerate(zip(t_on.tolist(), t_target.tolist(),
+                                                 targets.tolist(), strict=True), 1):
+        crossing = (reference == 0 and target > 0.5) or (reference == 1 and target < 0.5)
+        if crossing:  # Figs 79-80: invert signs from here on, omit this ON command
+            polarity = -polarity
+            a_on, a_off = 0, -polarity  # OFF inverted: a step onto the new reference
+            reference = 1 - reference
+        else:
+            a_on, a_off = polarity, -polarity  # eq 46
+
+        def miss(t_off: float, a_on: int = a_on, a_off: int = a_off, start: float = start,
+                 end: float = end, target: float = target, ref: int = reference,
+                 residual: tuple[float, float, float] = residual) -> float:
+            b, phi = equivalent_impulse(plant, residual, a_on, start, a_off, t_off)
+            return primitive_response(plant, ref, b, phi, t_off, end) - target  # eq 59
+
+        low, high = miss(start), miss(end)  # eq 60's bracket
+        if abs(low) <= 1e-13:
+            t_off = start
+        elif abs(high) <= 1e-13:
+            t_off = end
+        elif (low < 0) == (high < 0):
+            free = _free_position(plant, residual, reference - a_on - a_off, end)
+            reach = sorted((low + target - free, high + target - free))
+            raise InfeasiblePrimitiveError(j, end, target - free, (reach[0], reach[1]),
+                                           plant.degrees_per_level)
+        else:
+            t_off = brentq(miss, start, end, xtol=_XTOL)
+            if t_off - start < _SNAP:
+                t_off = start
+            elif end - t_off < _SNAP:
+                t_off = end
+        b_eqv, phi_eqv = equivalent_impulse(plant, residual, a_on, start, a_off, t_off)
+        primitives.append(Primitive(j, start, end, a_on, a_off, t_off, target, reference,
+                                    b_eqv, phi_eqv, crossing))
+        residual = (b_eqv, phi_eqv, t_off)  # Algorithm 1 line 10
+    return Tracking(tuple(primitives), start_level, direction)
+
+
+def _free_position(plant: Plant, residual: tuple[float, float, float], reference: int,
+                   tau: float) -> float:
+    """Position at ``τ`` from the carried residual alone (no new switch)."""
+    a_r, phi_r, t_r = residual
+    return primitive_response(plant, reference, a_r, phi_r, t_r, tau)
