@@ -125,6 +125,14 @@ def _total_time(ev: Evaluation) -> float:
     return 1e3 * max(end, float(np.max(ev.command.times)) if len(ev.command.times) else 0.0)
 
 
+def _window_switches(ev: Evaluation) -> float:
+    """Unit toggles inside the pursuit's exposure window (the tracking part only)."""
+    window = ev.task.window
+    times = np.asarray(ev.command.times, dtype=float)
+    inside = (times >= window.start) & (times <= window.end)
+    return float(np.abs(np.asarray(ev.command.deltas)[inside]).sum())
+
+
 def _last_switch(ev: Evaluation) -> float:
     times = np.asarray(ev.command.times, dtype=float)
     return 1e3 * float(times[-1]) if times.size else 0.0
@@ -136,6 +144,8 @@ _SPECS = (
     MetricSpec("n_switches", "switches", _ALL,
                _needs_timeline(lambda tl: tl.n_switches), digits=0),
     MetricSpec("last_switch_ms", "last switch [ms]", _ALL, _last_switch),
+    MetricSpec("window_switches", "switches in window", frozenset({"pursuit"}),
+               _window_switches, digits=0),
     MetricSpec("settling_time_ms", "settling [ms]", _ALL, _settling),
     MetricSpec("overshoot_pct", "overshoot [%]", _SACCADE,
                lambda ev: 100.0 * metrics.overshoot(ev.plant, ev.command)),
@@ -167,8 +177,8 @@ METRICS = MappingProxyType({spec.name: spec for spec in _SPECS})
 DEFAULT_METRICS = MappingProxyType({
     "saccade": ("n_switches", "last_switch_ms", "settling_time_ms", "overshoot_pct",
                 "peak_velocity_deg_s", "residual_vibration"),
-    "pursuit": ("rms_error_deg", "max_error_deg", "n_switches", "max_unit_rate_hz",
-                "settling_time_ms", "residual_vibration"),
+    "pursuit": ("rms_error_deg", "max_error_deg", "n_switches", "window_switches",
+                "max_unit_rate_hz", "settling_time_ms", "residual_vibration"),
     "scan": ("total_time_ms", "n_switches", "max_exposure_motion_deg", "first_still_frame",
              "residual_vibration"),
 })

@@ -95,9 +95,9 @@ def design_pwm_open_loop(plant: Plant, task: PursuitTask, options: Mapping[str, 
     period = task.duration / pulses
     times: list[float] = []
     deltas: list[int] = []
-    for start, fraction in zip(t_on.tolist(), duty.tolist(), strict=True):
-        if fraction > 0.0:
-            times += [start, start + fraction * period]
+    for start, end, fraction in zip(t_on.tolist(), t_target.tolist(), duty.tolist(), strict=True):
+        if fraction > 0.0:  # a full-width pulse ends exactly on the next ON (they merge)
+            times += [start, end if fraction == 1.0 else start + fraction * period]
             deltas += [1, -1]
     if _hold_final(float(desired(task.duration))):
         times.append(task.duration)

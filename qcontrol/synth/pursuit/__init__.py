@@ -103,7 +103,7 @@ def design_pursuit(plant: Plant, task: PursuitTask, options: Mapping[str, Any]) 
     desired = desired_motion(model, task, lag_compensation=lag)
     t_on, t_target = on_grid(task.duration, pulses, end=window.end if with_tail else None)
     tracking = track(design_plant, desired, t_on, t_target, start_level=task.start_level,
-                     direction=direction)
+                     direction=direction, tolerance=float(options.get("tolerance", 0.001)))
     times, deltas = tracking.steps()
     merged = Timeline.from_steps(times, deltas, initial_level=task.start_level,
                                  min_level=plant.min_level, max_level=plant.max_level)
@@ -121,6 +121,7 @@ def design_pursuit(plant: Plant, task: PursuitTask, options: Mapping[str, Any]) 
         "midpoint_primitives": [p.index for p in tracking.primitives if p.midpoint_switch],
         "tracking_end_s": float(t_target[-1]),
         "tracking_switches": int(np.abs(deltas).sum()),
+        "target_misses": [[j, miss] for j, miss in tracking.misses],
     }
     if objective == "rms":
         start_angle = float(model.angle_of_level(task.start_level))
@@ -168,6 +169,8 @@ METHOD = Method(
                "False = tracking only over the whole duration (Tables 14-15)"),
         Option("lag_compensation", bool, None, "eq 42 (default: on for a third-order plant)",
                optional=True),
+        Option("tolerance", float, 0.001, "largest target shortfall (levels) accepted, and "
+               "recorded in meta, before an infeasible primitive (eq 61) raises", minimum=0.0),
     ),
     model="the 2nd-order part (eq 43); eq 42 lag compensation for a 3rd-order plant",
 )
@@ -185,6 +188,7 @@ def pursuit(
     objective: str = "targets",
     tail: bool = True,
     lag_compensation: bool | None = None,
+    tolerance: float = 0.001,
     amplitude: float | None = None,
     units: str = "levels",
 ) -> Timeline:
@@ -214,6 +218,13 @@ def pursuit(
         Append the vibration-suppression tail (default); ``False`` = tracking only.
     lag_compensation : bool, optional
         Eq 42 (default: on for a third-order plant).
+    tolerance : float
+        Largest shortfall in levels (default 0.001 level, 0.00064°) with which an
+        out-of-reach target is accepted — the primitive then takes the nearest end of
+        eq 60's bracket and ``meta["target_misses"]`` lists ``[j, miss]``; beyond it
+        :class:`InfeasiblePrimitiveError` is raised.  0 makes every miss an error.
+    amplitude, units : float, str
+        Size of a named shape (default one level toward ``target_level``).
 
     Returns
     -------
@@ -243,4 +254,5 @@ def pursuit(
     task = make_task(plant, profile, duration=duration, start_level=start_level,
                      target_level=target_level, pulses=pulses, exposure=exposure,
                      amplitude=amplitude, units=units)
-    return METHOD(plant, task, objective=objective, tail=tail, lag_compensation=lag_compensation)
+    return METHOD(plant, task, objective=objective, tail=tail, lag_compensation=lag_compensation,
+                  tolerance=tolerance)

@@ -212,7 +212,8 @@ class Primitive:
 
     ``a_on = 0`` marks the midpoint primitive (no ON command, ``midpoint_switch``).
     ``reference`` is ``x_ref`` after the primitive (0 or 1); ``b_eqv, phi_eqv`` the
-    equivalent impulse at ``t_off`` (eqs 55–56).
+    equivalent impulse at ``t_off`` (eqs 55–56); ``miss`` the accepted target error
+    (levels, 0 when eq 59 was solved exactly).
     """
 
     index: int
@@ -226,6 +227,7 @@ class Primitive:
     b_eqv: float
     phi_eqv: float
     midpoint_switch: bool
+    miss: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -254,7 +256,13 @@ class Tracking:
 
     @property
     def n_midpoint_switches(self) -> int:
+        """Primitives where the reference changed level (Figs 79–80)."""
         return sum(p.midpoint_switch for p in self.primitives)
+
+    @property
+    def misses(self) -> tuple[tuple[int, float], ...]:
+        """``(j, achieved − target)`` of primitives accepted within the tolerance."""
+        return tuple((p.index, p.miss) for p in self.primitives if p.miss != 0.0)
 
     def steps(self) -> tuple[np.ndarray, np.ndarray]:
         """Switch instants and level changes (unmerged; zero-width pulses included)."""
@@ -277,6 +285,7 @@ def track(
     *,
     start_level: int = 0,
     direction: int = 1,
+    tolerance: float = 0.0,
 ) -> Tracking:
     """Run Algorithm 1 over the primitives ``t_on[j] -> t_target[j]``.
 
@@ -290,11 +299,28 @@ def track(
         ON instants (eq 45) and target instants ``t_on,j+1`` (eq 48).
     start_level, direction : int
         ``p_k`` and the sign of the increment, to express the switches in levels.
+    tolerance : float
+        Largest shortfall (levels) accepted when a target is out of reach: the nearest
+        end of eq 60's bracket is taken and the miss recorded in :attr:`Primitive.miss`
+        (e.g. a target exactly on ``Θ_k+1`` that the free response undershoots by
+        1e-4 level).  0 (default) raises on any infeasible primitive.
 
     Raises
     ------
     InfeasiblePrimitiveError
         Eq 61: a target is out of a primitive's reach (no sign change over eq 60).
+
+    Examples
+    --------
+    >>> import numpy as np, qcontrol as qc
+    >>> from qcontrol.synth.pursuit.tracking import track
+    >>> p = qc.Plant.thesis(order=3).second_order_part()
+    >>> t_on = np.arange(20) * 0.018
+    >>> res = track(p, lambda t: np.sin(np.pi * t / 0.36), t_on, t_on + 0.018)
+    >>> times, deltas = res.steps()
+    >>> y = qc.level_response(p, qc.Timeline.from_steps(times, deltas), t_on + 0.018)
+    >>> bool(np.allclose(y, np.sin(np.pi * (t_on + 0.018) / 0.36), atol=1e-12))  # eq 48 hit
+    True
     """
     if plant.order != 2:
         raise ValueError(f"plant.order={plant.order} must be 2: Algorithm 1 designs on eq 43")
@@ -320,15 +346,19 @@ def track(
             return primitive_response(plant, ref, b, phi, t_off, end) - target  # eq 59
 
         low, high = miss(start), miss(end)  # eq 60's bracket
+        missed = 0.0
         if abs(low) <= 1e-13:
             t_off = start
         elif abs(high) <= 1e-13:
             t_off = end
-        elif (low < 0) == (high < 0):
+        elif (low < 0) == (high < 0):  # eq 61: no root in the bracket
             free = _free_position(plant, residual, reference - a_on - a_off, end)
             reach = sorted((low + target - free, high + target - free))
-            raise InfeasiblePrimitiveError(j, end, target - free, (reach[0], reach[1]),
-                                           plant.degrees_per_level)
+            error = InfeasiblePrimitiveError(j, end, target - free, (reach[0], reach[1]),
+                                             plant.degrees_per_level)
+            if error.shortfall > tolerance:
+                raise error
+            t_off, missed = (start, low) if abs(low) < abs(high) else (end, high)
         else:
             t_off = brentq(miss, start, end, xtol=_XTOL)
             if t_off - start < _SNAP:
@@ -337,7 +367,7 @@ def track(
                 t_off = end
         b_eqv, phi_eqv = equivalent_impulse(plant, residual, a_on, start, a_off, t_off)
         primitives.append(Primitive(j, start, end, a_on, a_off, t_off, target, reference,
-                                    b_eqv, phi_eqv, crossing))
+                                    b_eqv, phi_eqv, crossing, missed))
         residual = (b_eqv, phi_eqv, t_off)  # Algorithm 1 line 10
     return Tracking(tuple(primitives), start_level, direction)
 
