@@ -125,7 +125,9 @@ def _pair(plant: Plant, w0: complex, t0: float, pole: complex, horizon: float
     def phase_miss(t1: float) -> complex:
         return state(t1) * cmath.exp(pole * gap(t1))  # must equal −1 (eqs 62–63)
 
-    grid = np.linspace(t0, t0 + horizon, int(math.ceil(horizon / (plant.period / 128))) + 1)
+    # the phase condition turns faster as ζ -> 0 (d = ln|R−1|/σ): refine the grid with it
+    step = plant.period / 128 / max(1.0, 0.1 / plant.damping_ratio)
+    grid = np.linspace(t0, t0 + horizon, int(math.ceil(horizon / step)) + 1)
     best: tuple[float, float] | None = None
     feasible = [abs(state(t)) >= 1.0 for t in grid.tolist()]
     values = [phase_miss(t).imag if ok else math.nan for t, ok in zip(grid.tolist(), feasible,

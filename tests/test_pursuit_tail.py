@@ -1,0 +1,109 @@
+"""Vibration-suppression tail (eqs 62-71): parity rule, zero residual, undamped reference."""
+
+from __future__ import annotations
+
+import cmath
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import qcontrol as qc
+from qcontrol.profiles import Profile
+from qcontrol.synth.pursuit import TailError, undamped_tail_phases, vibration_tail
+
+P3 = qc.Plant.thesis(order=3)
+P2 = P3.second_order_part()
+
+
+def test_tracking_past_the_midpoint_gets_two_switches():
+    # ramp 300 ms, acquisition ends at 210 ms (0.7 level): ΣA = 1 -> the -1, +1 pair (eq 70)
+    timeline = qc.pursuit(P3, Profile.named("ramp", duration=0.3), pulses=18, exposure=(0.0, 0.21))
+    assert timeline.meta["tail_switches"] == 2 and not timeline.meta["tail_on_added"]
+    tail_times = timeline.meta["tail_times_s"]
+    assert min(tail_times) >= 0.21
+    after = timeline.times >= min(tail_times)
+    assert timeline.deltas[after].tolist() == [-1, 1]
+    assert qc.residual(P2, timeline).amplitude <= 1e-9  # design model: the pole pair cancelled
+    assert qc.residual(P3, timeline).amplitude <= 1e-9  # the same pair on the 3rd-order plant
+
+
+def test_tracking_below_the_midpoint_adds_the_next_on_first():
+    # acquisition ends at 100 ms (1/3 level): ΣA = 0 -> next ON of eq 45, then -1, +1
+    timeline = qc.pursuit(P3, Profile.named("ramp", duration=0.3), pulses=18, exposure=(0.0, 0.1))
+    assert timeline.meta["tail_switches"] == 3 and timeline.meta["tail_on_added"]
+    on, first, second = timeline.meta["tail_times_s"]
+    assert on == pytest.approx(0.3 / 18 * 6)  # the 7th ON instant, the first after 100 ms
+    assert on <= first < second
+    assert timeline.final_level == 1
+    assert qc.residual(P2, timeline).amplitude <= 1e-9
+
+
+@settings(max_examples=30, deadline=None)
+@given(times=st.lists(st.floats(0.0, 0.2), min_size=1, max_size=6, unique=True),
+       end_on_upper=st.booleans(), zeta=st.sampled_from([0.05, 0.19, 0.4]))
+def test_tail_cancels_any_residual_within_the_increment(times, end_on_upper, zeta):
+    plant = P2.replace(damping_ratio=zeta)
+    times = sorted(times)
+    deltas = [1 if k % 2 == 0 else -1 for k in range(len(times))]
+    if (sum(deltas) == 1) != end_on_upper:
+        times, deltas = times[:-1], deltas[:-1]
+    start = max(times, default=0.0) + 0.001
+    tail = vibration_tail(plant, np.array(times), np.array(deltas, dtype=int), earliest=start,
+                          next_on=start + 0.005)
+    full = qc.Timeline.from_steps(list(times) + list(tail.times), deltas + list(tail.deltas))
+    assert sum(deltas) + sum(tail.deltas) == 1  # eq 64: lands on Θ_k+1
+    assert tail.n_switches == (2 if end_on_upper else 3) or (end_on_upper and tail.n_switches == 0)
+    levels = np.concatenate(([0], full.levels))
+    assert levels.min() >= 0 and levels.max() <= 1  # eq 47
+    assert min(tail.times, default=start) >= start
+    assert qc.residual(plant, full).amplitude <= 1e-9
+
+
+@settings(max_examples=40, deadline=None)
+@given(amplitude=st.floats(0.0, 2.0), phase=st.floats(-math.pi, math.pi))
+def test_undamped_phases_cancel_the_residual_vector(amplitude, phase):
+    # eqs 65-68 on the thesis's complex plane (Fig 83): B e^{jΦ} − e^{jφ1} + e^{jφ2} = 0
+    wn = 71.6
+    t1, t2 = undamped_tail_phases(amplitude, phase, wn)
+    assert 0 <= t1 <= t2
+    total = amplitude * cmath.exp(1j * phase) - cmath.exp(1j * wn * t1) + cmath.exp(1j * wn * t2)
+    assert abs(total) < 1e-9
+
+
+def test_undamped_phases_reject_residuals_two_switches_cannot_cancel():
+    with pytest.raises(ValueError, match=r"amplitude=2.5 must be in \[0, 2\]"):
+        undamped_tail_phases(2.5, 0.0, 10.0)
+
+
+def test_damped_solution_tends_to_the_undamped_reference():
+    # ζ -> 0: the refined (damped) instants approach eqs 65-68's; at ζ = 0.19 they lie after
+    times, deltas = np.array([0.0, 0.012]), np.array([1, -1])
+    for zeta, tolerance in ((0.002, 1e-4), (0.19, None)):
+        plant = P2.replace(damping_ratio=zeta)
+        tail = vibration_tail(plant, times, deltas, earliest=0.03, next_on=0.03)
+        u1, u2 = tail.undamped
+        t1, t2 = tail.times[1:]
+        if tolerance is not None:
+            assert t1 == pytest.approx(u1, abs=tolerance) and t2 == pytest.approx(u2, abs=tolerance)
+        else:
+            assert t1 > u1 and t2 > u2
+
+
+def test_no_pair_when_nothing_rings():
+    tail = vibration_tail(P2, np.array([0.0]), np.array([1]), earliest=10.0)
+    assert tail.n_switches == 0
+
+
+def test_tail_error_when_the_search_horizon_is_too_short():
+    with pytest.raises(TailError, match="no two-switch vibration-suppression tail"):
+        vibration_tail(P2, np.array([0.0]), np.array([1]), earliest=0.0, horizon_periods=0.01)
+
+
+def test_tail_rejects_a_sum_outside_the_increment():
+    with pytest.raises(ValueError, match="sum to 2"):
+        vibration_tail(P2, np.array([0.0, 0.01]), np.array([1, 1]), earliest=0.02)
+    with pytest.raises(ValueError, match="needs next_on"):
+        vibration_tail(P2, np.array([0.0, 0.01]), np.array([1, -1]), earliest=0.02)
