@@ -1,0 +1,185 @@
+"""qc.pursuit end to end: API, options, the rms objective, and the thesis's Tables 13-15."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import qcontrol as qc
+from qcontrol.profiles import Profile
+from qcontrol.synth import get_method
+from qcontrol.synth.pursuit import make_task
+
+P3 = qc.Plant.thesis(order=3)
+P2 = P3.second_order_part()
+SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
+THESIS_TABLE13 = {1: 0.0259, 2: 0.0319, 3: 0.0210, 4: 0.0368}  # proposed, measured (deg)
+
+
+@pytest.fixture(scope="module")
+def table13():
+    return {i: qc.run_scenario(qc.load_scenario(SCENARIOS / f"table13_test{i}.yaml"))
+            for i in THESIS_TABLE13}
+
+
+def _rms(result, method):
+    [r] = [r for r in result.results if r.method == method]
+    assert r.success, r.error
+    return r.metrics["rms_error_deg"], r
+
+
+def test_profile_forms_agree():
+    shape = qc.pursuit(P3, "half_sine", duration=0.407, pulses=20)
+    named = qc.pursuit(P3, Profile.named("half_sine", duration=0.407), pulses=20)
+    called = qc.pursuit(P3, lambda t: 0.6407 * np.sin(np.pi * t / 0.407), duration=0.407,
+                        pulses=20)
+    np.testing.assert_allclose(shape.times, named.times, atol=0)
+    np.testing.assert_allclose(called.times, named.times, atol=1e-9)  # numeric rate for eq 42
+    assert shape.deltas.tolist() == named.deltas.tolist() == called.deltas.tolist()
+
+
+def test_meta_records_the_design():
+    tl = qc.pursuit(P3, "half_triangle", duration=0.36, pulses=20)
+    meta = tl.meta
+    assert meta["method"] == "pursuit" and meta["objective"] == "targets"
+    assert meta["pulses"] == 20 and meta["control_frequency_hz"] == pytest.approx(55.56, abs=0.01)
+    assert meta["lag_compensation"] is True and meta["lag_time_constant_s"] == 0.005
+    assert "order 2" in meta["design_model"] and "order 3" in meta["evaluation_model"]
+    assert len(meta["midpoint_primitives"]) == 2
+    assert meta["tail"] is True and meta["tail_switches"] == 3
+    assert tl.plant == P3 and tl.exposures == (qc.Exposure(0.0, 0.36),)
+    assert qc.Timeline.from_json(tl.to_json()) == tl
+    second = qc.pursuit(P2, "half_triangle", duration=0.36, pulses=20)
+    assert second.meta["lag_compensation"] is False
+
+
+def test_third_order_is_designed_on_its_second_order_part_with_eq_42():
+    # designing on the 2nd-order part with θ_des = θ_d + τθ̇_d equals designing on that
+    # plant directly with the lag-compensated profile
+    base = Profile.named("half_sine", duration=0.407)
+    tau = P3.time_constant_s
+    compensated = Profile.from_callable(lambda t: base(t) + tau * base.derivative(t),
+                                        duration=0.407)
+    ours = qc.pursuit(P3, base, pulses=20, tail=False)
+    direct = qc.pursuit(P2, compensated, pulses=20, tail=False)
+    np.testing.assert_allclose(ours.times, direct.times, atol=1e-9)
+
+
+def test_downward_increment_mirrors_the_upward_one():
+    up = qc.pursuit(P3, "half_sine", duration=0.407, pulses=20, start_level=3, target_level=4)
+    down = qc.pursuit(P3, "half_sine", duration=0.407, pulses=20, start_level=4, target_level=3)
+    np.testing.assert_allclose(up.times, down.times, atol=1e-12)
+    assert (up.deltas == -down.deltas).all() and down.final_level == 3
+
+
+def test_errors_name_the_problem():
+    with pytest.raises(ValueError, match="pulses=None and the task sets no pulses"):
+        qc.pursuit(P3, "ramp", duration=0.5)
+    with pytest.raises(ValueError, match=r"target_level - start_level = 2 must be \+1 or -1"):
+        qc.pursuit(P3, "ramp", duration=0.5, pulses=18, target_level=2)
+    with pytest.raises(ValueError, match="objective: 'fast' is not allowed"):
+        qc.pursuit(P3, "ramp", duration=0.5, pulses=18, objective="fast")
+    with pytest.raises(ValueError, match="duration=None"):
+        qc.pursuit(P3, lambda t: t, pulses=18)
+    with pytest.raises(ValueError, match="lag_compensation=True needs a third-order plant"):
+        qc.pursuit(P2, "ramp", duration=0.5, pulses=18, lag_compensation=True)
+
+
+def test_task_pulses_are_the_default_and_the_option_overrides():
+    task = make_task(P3, "ramp", duration=0.5, pulses=18)
+    method = get_method("pursuit")
+    assert method(P3, task).meta["pulses"] == 18
+    assert method(P3, task, pulses=24).meta["pulses"] == 24
+
+
+def test_rms_objective_keeps_the_pattern_order_and_bounds():
+    profile = Profile.named("abs_sine", duration=0.35)
+    greedy = qc.pursuit(P3, profile, pulses=20, tail=False)
+    joint = qc.pursuit(P3, profile, pulses=20, tail=False, objective="rms")
+    assert joint.deltas.tolist() == greedy.deltas.tolist()
+    assert np.all(np.diff(joint.times) > 0) and joint.times[0] >= 0 and joint.times[-1] <= 0.35
+    window = (0.0, 0.35)
+    rms_greedy = qc.metrics.rms_error(P3, greedy, profile, window)
+    rms_joint = qc.metrics.rms_error(P3, joint, profile, window)
+    assert rms_joint == pytest.approx(joint.meta["rms_optimised_deg"], rel=1e-9)
+    assert rms_greedy == pytest.approx(joint.meta["rms_targets_deg"], rel=1e-9)
+    assert rms_joint < 0.5 * rms_greedy
+
+
+def test_table13_algorithm1_beats_open_loop_pwm_on_the_varying_velocity_profiles(table13):
+    for i in (2, 3, 4):
+        ours, _ = _rms(table13[i], "Algorithm 1")
+        pwm, _ = _rms(table13[i], "open-loop PWM")
+        assert ours < pwm, i
+
+
+def test_table13_best_of_algorithm1_and_rms_timings_reaches_the_thesis(table13):
+    for i, thesis in THESIS_TABLE13.items():
+        greedy, _ = _rms(table13[i], "Algorithm 1")
+        joint, _ = _rms(table13[i], "Algorithm 1 + joint rms timings")
+        assert joint <= greedy
+        assert min(greedy, joint) <= thesis, (i, greedy, joint)
+
+
+def test_table13_ramp_shortfall_is_the_midpoint_crossing(table13):
+    # Algorithm 1 alone misses the thesis on the ramp (and loses to open-loop PWM there):
+    # the whole step onto Θ_k+1 at the midpoint primitive overshoots between targets
+    greedy, result = _rms(table13[1], "Algorithm 1")
+    pwm, _ = _rms(table13[1], "open-loop PWM")
+    assert greedy > THESIS_TABLE13[1] and greedy > pwm
+    tl = result.command
+    [jc] = tl.meta["midpoint_primitives"]
+    period = 0.5 / 18
+    t = (np.arange(5000) + 0.5) * 1e-4
+    error = qc.simulate(P3, tl, t) - Profile.named("ramp", duration=0.5)(t)
+    worst = t[np.argmax(np.abs(error))]
+    assert (jc - 1) * period <= worst <= (jc + 1) * period
+    near = (t >= (jc - 1) * period) & (t < (jc + 2) * period)
+    share = np.sum(error[near] ** 2) / np.sum(error**2)
+    assert share > 0.5  # 3 of 18 primitives carry most of the squared error
+
+
+def test_table13_pwm_lqr_switches_far_more(table13):
+    for i in THESIS_TABLE13:
+        _, ours = _rms(table13[i], "Algorithm 1")
+        _, lqr = _rms(table13[i], "PWM-LQR 1 kHz")
+        assert lqr.metrics["n_switches"] > 5 * ours.metrics["n_switches"]
+
+
+def test_tables14_15_tail_settles_sooner_with_fewer_switches():
+    result = qc.run_scenario(qc.load_scenario(SCENARIOS / "table14_tests5_10.yaml"))
+    assert result.success
+    for test in range(5, 11):
+        tail = result.get(f"test {test}", "tracking + tail")
+        only = result.get(f"test {test}", "tracking only")
+        assert tail.metrics["residual_vibration"] <= 0.01
+        assert tail.metrics["settling_time_ms"] < only.metrics["settling_time_ms"]
+        assert tail.metrics["n_switches"] < only.metrics["n_switches"]
+        assert tail.command.final_level == only.command.final_level == 1
+
+
+def test_fig73_slow_ramp_pwm_lqr_needs_an_order_of_magnitude_more_switches():
+    scenario = qc.load_scenario(SCENARIOS / "fig73_slow_ramp.yaml")
+    plant = scenario.plant
+    # the ramp is a tenth of the step response's x_p / t_p (Fig 72), computed independently
+    t_peak = np.pi / plant.damped_frequency
+    x_peak = float(plant.step_response(t_peak)) * plant.degrees_per_level
+    task = scenario.cases[0][1]
+    assert task.profile.derivative(0.1) == pytest.approx(x_peak / t_peak / 10, rel=2e-3)
+    result = qc.run_scenario(scenario)
+    ours = result.get(task.label, "proposed (Algorithm 1 + tail)")
+    lqr = result.get(task.label, "PWM-LQR 1 kHz")
+    assert lqr.metrics["n_switches"] >= 10 * ours.metrics["n_switches"]
+    assert lqr.metrics["rms_error_deg"] < 0.005  # it does track (Fig 73a)
+
+
+def test_tracking_at_8_deg_s_then_settling():
+    result = qc.run_scenario(qc.load_scenario(SCENARIOS / "tracking_8deg_s.yaml"))
+    ours = result.results[0]
+    assert ours.success and ours.command.final_level == 1
+    assert ours.metrics["residual_vibration"] <= 0.01
+    pwm = result.get(ours.case, "open-loop PWM")
+    assert ours.metrics["rms_error_deg"] < pwm.metrics["rms_error_deg"]
+    assert ours.metrics["settling_time_ms"] < pwm.metrics["settling_time_ms"]
