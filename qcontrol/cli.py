@@ -24,6 +24,7 @@ import numpy as np
 
 from qcontrol import metrics
 from qcontrol.export.commands import add_export_commands
+from qcontrol.hardware.commands import add_hardware_commands
 from qcontrol.plant import Plant
 from qcontrol.scenario import load_scenario, run_scenario, shipped_scenarios_dir
 from qcontrol.scenario.outputs import write_outputs
@@ -197,6 +198,7 @@ def _parser() -> argparse.ArgumentParser:
     p.set_defaults(run=_cmd_methods)
 
     add_export_commands(sub)
+    add_hardware_commands(sub)
     return parser
 
 

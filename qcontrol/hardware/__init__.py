@@ -1,0 +1,69 @@
+"""Hardware: the binary protocol to the PZT drivers, the host adapter, the device emulator.
+
+Index
+-----
+:class:`Adapter`        host side over a serial port / pyserial URL: identify, upload in
+                        chunks, verify (CRC-32), arm, start (now / on trigger), stop, status
+:class:`Device`         the device side as firmware implements it: a pure state machine
+:class:`Emulator`       the device against the plant model in simulated time (``qcontrol emulate``)
+:mod:`.protocol`        framing (COBS + CRC-16/CCITT), message types, payloads
+:mod:`.ports`           :class:`FdPort` (pty master), :class:`LoopbackPort` (in-process),
+                        :class:`FaultyPort` (fault injection)
+:mod:`.nifpga`          optional NI-FPGA DMA-FIFO backend (extra ``nifpga``; tested against a
+                        fake session only)
+See ``docs/protocol.md``.
+
+Examples
+--------
+>>> import qcontrol as qc
+>>> from qcontrol.export import build_table
+>>> from qcontrol.hardware import Adapter, Emulator, LoopbackPort
+>>> table = build_table(qc.Timeline(times=[0.0, 0.02], deltas=[2, 1]))
+>>> with Adapter(LoopbackPort(Emulator())) as host:
+...     report = host.run(table)
+>>> report.matches_table, [r.unit for r in report.executed]
+(True, [1, 2, 3])
+"""
+
+from qcontrol.hardware.adapter import (
+    Adapter,
+    DeviceRefused,
+    HardwareError,
+    LinkLost,
+    LinkTimeout,
+    RunReport,
+    UploadResult,
+    WrongDevice,
+    check_table_for_device,
+)
+from qcontrol.hardware.device import Device, DeviceConfig, ExecutedRow
+from qcontrol.hardware.emulator import Emulator, simulate_executed
+from qcontrol.hardware.ports import FaultyPort, FdPort, LoopbackPort, open_port
+from qcontrol.hardware.protocol import DeviceState, Identity, MsgType, Nak, NakCode, Status
+
+__all__ = [
+    "Adapter",
+    "Device",
+    "DeviceConfig",
+    "DeviceRefused",
+    "DeviceState",
+    "Emulator",
+    "ExecutedRow",
+    "FaultyPort",
+    "FdPort",
+    "HardwareError",
+    "Identity",
+    "LinkLost",
+    "LinkTimeout",
+    "LoopbackPort",
+    "MsgType",
+    "Nak",
+    "NakCode",
+    "RunReport",
+    "Status",
+    "UploadResult",
+    "WrongDevice",
+    "check_table_for_device",
+    "open_port",
+    "simulate_executed",
+]

@@ -1,0 +1,251 @@
+"""Port objects with pyserial's interface (``read``, ``write``, ``in_waiting``, ``close``).
+
+The adapter and the emulator talk to "a port": a :class:`serial.Serial` from
+``serial.serial_for_url`` (device paths and URLs such as ``loop://``, ``socket://``,
+``rfc2217://``), or one of these:
+
+:class:`FdPort`        a raw file descriptor, e.g. the master side of a pseudo-terminal
+:class:`LoopbackPort`  an in-process wire to an emulated device (no OS involved)
+:class:`FaultyPort`    wraps any port and corrupts, drops, duplicates frames or "unplugs"
+                       the cable, to exercise the protocol's error handling
+"""
+
+from __future__ import annotations
+
+import errno
+import fcntl
+import os
+import select
+import struct
+import termios
+import time
+from collections.abc import Callable
+from typing import Protocol
+
+__all__ = ["FaultyPort", "FdPort", "LoopbackPort", "Port", "open_port"]
+
+
+class Port(Protocol):
+    """The part of pyserial's ``Serial`` the hardware code uses."""
+
+    timeout: float | None
+
+    @property
+    def in_waiting(self) -> int: ...
+
+    def read(self, size: int = 1) -> bytes: ...
+
+    def write(self, data: bytes) -> int | None: ...
+
+    def close(self) -> None: ...
+
+
+def open_port(url: str, *, baudrate: int = 115200, timeout: float = 0.01) -> Port:
+    """Open a serial device path or pyserial URL (``serial.serial_for_url``).
+
+    Examples
+    --------
+    >>> from qcontrol.hardware.ports import open_port
+    >>> port = open_port("loop://")
+    >>> port.write(b"ping"), port.read(4)
+    (4, b'ping')
+    >>> port.close()
+    """
+    import serial
+
+    try:
+        return serial.serial_for_url(url, baudrate=baudrate, timeout=timeout, write_timeout=2.0)
+    except (serial.SerialException, ValueError) as error:
+        raise OSError(f"cannot open port {url!r}: {error}") from None
+
+
+class FdPort:
+    """A port over a raw file descriptor (pty master, pipe pair, socket).
+
+    ``read(size)`` waits up to ``timeout`` for the first byte, then returns what is
+    there (at most ``size``).  A hang-up of the other side raises :class:`OSError`
+    (``EIO`` on a pty master whose slave is closed).
+
+    Examples
+    --------
+    >>> import os, tty
+    >>> from qcontrol.hardware.ports import FdPort
+    >>> master, slave = os.openpty(); tty.setraw(slave)
+    >>> port = FdPort(master, timeout=0.5)
+    >>> os.write(slave, b"hello")
+    5
+    >>> port.read(16)
+    b'hello'
+    >>> port.close(); os.close(slave)
+    """
+
+    def __init__(self, fd: int, *, timeout: float | None = 0.01, write_fd: int | None = None) -> None:
+        self.fd = fd
+        self.write_fd = fd if write_fd is None else write_fd
+        self.timeout = timeout
+
+    @property
+    def in_waiting(self) -> int:
+        try:
+            raw = fcntl.ioctl(self.fd, termios.FIONREAD, b"\0\0\0\0")
+        except OSError:
+            return 0
+        return struct.unpack("i", raw)[0]
+
+    def read(self, size: int = 1) -> bytes:
+        ready, _, _ = select.select([self.fd], [], [], self.timeout)
+        if not ready:
+            return b""
+        data = os.read(self.fd, max(1, size))
+        if not data:
+            raise OSError(errno.EIO, "the other side hung up (end of file)")
+        return data
+
+    def write(self, data: bytes) -> int:
+        view = memoryview(bytes(data))
+        while view:
+            _, ready, _ = select.select([], [self.write_fd], [], 2.0)
+            if not ready:
+                raise OSError(errno.ETIMEDOUT, "write timed out (the other side does not read)")
+            written = os.write(self.write_fd, view)
+            view = view[written:]
+        return len(data)
+
+    def close(self) -> None:
+        for fd in {self.fd, self.write_fd}:
+            try:
+                os.close(fd)
+            except OSError:
+                pass
+
+
+class LoopbackPort:
+    """In-process wire to anything with ``feed(bytes) -> bytes`` (an emulator).
+
+    Writes are delivered at once; replies wait in a buffer for :meth:`read`.  An empty
+    read sleeps ``timeout`` like a real port (so callers' timeouts are real time).
+
+    Examples
+    --------
+    >>> from qcontrol.hardware.ports import LoopbackPort
+    >>> class Echo:
+    ...     def feed(self, data): return data.upper()
+    >>> port = LoopbackPort(Echo())
+    >>> port.write(b"abc"), port.read(10)
+    (3, b'ABC')
+    """
+
+    def __init__(self, target, *, timeout: float | None = 0.005) -> None:
+        self.target = target
+        self.timeout = timeout
+        self._buffer = bytearray()
+        self.closed = False
+
+    @property
+    def in_waiting(self) -> int:
+        return len(self._buffer)
+
+    def write(self, data: bytes) -> int:
+        if self.closed:
+            raise OSError(errno.EIO, "port is closed")
+        self._buffer += self.target.feed(bytes(data))
+        return len(data)
+
+    def read(self, size: int = 1) -> bytes:
+        if self.closed:
+            raise OSError(errno.EIO, "port is closed")
+        if not self._buffer:
+            if self.timeout:
+                time.sleep(self.timeout)
+            return b""
+        out = bytes(self._buffer[:size])
+        del self._buffer[:size]
+        return out
+
+    def close(self) -> None:
+        self.closed = True
+
+
+#: fault actions a plan can return for a written frame
+ACTIONS = ("pass", "drop", "duplicate", "corrupt", "unplug")
+
+
+class FaultyPort:
+    """Wrap a port and apply a fault plan to every frame the host writes.
+
+    ``plan(index, frame) -> action`` is called with the running frame index (0-based)
+    and the frame's bytes (ending with the 0x00 delimiter); the action is one of
+    ``"pass"``, ``"drop"`` (never sent), ``"duplicate"`` (sent twice), ``"corrupt"``
+    (one byte flipped, the delimiter kept) or ``"unplug"`` (this and every later
+    read/write raise :class:`OSError`, as when the cable is pulled; ``on_unplug`` is
+    called once, e.g. to tell an emulated device).
+
+    Examples
+    --------
+    >>> from qcontrol.hardware.ports import FaultyPort, LoopbackPort
+    >>> class Echo:
+    ...     def feed(self, data): return data
+    >>> port = FaultyPort(LoopbackPort(Echo()), lambda i, f: "duplicate" if i == 0 else "drop")
+    >>> port.write(b"a\\x00b\\x00"), port.read(10), port.log
+    (4, b'a\\x00a\\x00', ['duplicate', 'drop'])
+    """
+
+    def __init__(self, port: Port, plan: Callable[[int, bytes], str], *,
+                 on_unplug: Callable[[], None] | None = None) -> None:
+        self.port = port
+        self.plan = plan
+        self.on_unplug = on_unplug
+        self.log: list[str] = []
+        self._pending = bytearray()
+        self._unplugged = False
+
+    @property
+    def timeout(self) -> float | None:
+        return self.port.timeout
+
+    @timeout.setter
+    def timeout(self, value: float | None) -> None:
+        self.port.timeout = value
+
+    @property
+    def in_waiting(self) -> int:
+        self._check()
+        return self.port.in_waiting
+
+    def _check(self) -> None:
+        if self._unplugged:
+            raise OSError(errno.EIO, "device unplugged")
+
+    def write(self, data: bytes) -> int:
+        self._check()
+        self._pending += data
+        while b"\x00" in self._pending:
+            end = self._pending.index(b"\x00") + 1
+            frame = bytes(self._pending[:end])
+            del self._pending[:end]
+            action = self.plan(len(self.log), frame)
+            if action not in ACTIONS:
+                raise ValueError(f"fault plan returned {action=}; expected one of {', '.join(ACTIONS)}")
+            self.log.append(action)
+            if action == "unplug":
+                self._unplugged = True
+                if self.on_unplug is not None:
+                    self.on_unplug()
+                self._check()
+            elif action == "duplicate":
+                self.port.write(frame + frame)
+            elif action == "corrupt":
+                damaged = bytearray(frame)
+                position = len(damaged) // 2
+                damaged[position] = damaged[position] ^ 0x5A or 0x01
+                self.port.write(bytes(damaged))
+            elif action == "pass":
+                self.port.write(frame)
+        return len(data)
+
+    def read(self, size: int = 1) -> bytes:
+        self._check()
+        return self.port.read(size)
+
+    def close(self) -> None:
+        self.port.close()

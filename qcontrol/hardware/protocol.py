@@ -1,0 +1,387 @@
+"""The binary protocol between the host and the PZT driver (documented in docs/protocol.md).
+
+Framing
+-------
+``packet = version u8 | type u8 | seq u16 | payload | crc u16`` (all little-endian),
+``crc`` = CRC-16/CCITT-FALSE (poly 0x1021, init 0xFFFF, as :func:`binascii.crc_hqx`)
+over everything before it.  The packet is COBS-encoded (so it holds no zero byte) and
+terminated by a single ``0x00``; a receiver resynchronises at the next zero after any
+damage.  Packets are at most :data:`MAX_PACKET` bytes.
+
+Every request carries a fresh sequence number; the reply echoes it.  A device answers a
+repeated request (same seq, type and payload — a retransmission, or a duplicated frame)
+with its cached reply *without executing it again*, so the host can retry any request
+after a timeout.  A frame that fails its CRC is answered with ``NAK BAD_FRAME`` on seq
+:data:`SEQ_UNKNOWN`, which makes the host retransmit at once.
+
+Everything here is pure: encoders return bytes, :class:`FrameDecoder` is fed bytes and
+returns frames; it never raises on input, whatever the bytes.
+"""
+
+from __future__ import annotations
+
+import binascii
+import struct
+from dataclasses import dataclass
+from enum import IntEnum
+
+__all__ = [
+    "MAX_PACKET",
+    "MAX_PAYLOAD",
+    "PROTOCOL_VERSION",
+    "ROWS_PER_CHUNK",
+    "SEQ_UNKNOWN",
+    "DeviceState",
+    "Frame",
+    "FrameDecoder",
+    "FrameError",
+    "Identity",
+    "MsgType",
+    "Nak",
+    "NakCode",
+    "Status",
+    "cobs_decode",
+    "cobs_encode",
+    "crc16",
+    "encode_frame",
+]
+
+PROTOCOL_VERSION = 1
+MAX_PACKET = 254  # one COBS block: encoded frame <= 256 bytes with the delimiter
+MAX_PAYLOAD = MAX_PACKET - 6
+ROWS_PER_CHUNK = (MAX_PAYLOAD - 4) // 8  # CHUNK = offset u32 + 8-byte rows -> 30 rows
+SEQ_UNKNOWN = 0xFFFF
+MAGIC = b"QCPZ"
+
+
+class MsgType(IntEnum):
+    """Message types; a reply's type is the request's ``| 0x80``, ``NAK`` is 0xFF."""
+
+    IDENTIFY = 0x01
+    BEGIN = 0x02
+    CHUNK = 0x03
+    VERIFY = 0x04
+    ARM = 0x05
+    START = 0x06
+    STOP = 0x07
+    STATUS = 0x08
+    READ = 0x09
+    TRIGGER = 0x0A
+    NAK = 0xFF
+
+
+class NakCode(IntEnum):
+    """Why a device refused a request (``NAK`` payload)."""
+
+    BAD_FRAME = 1
+    BAD_VERSION = 2
+    UNKNOWN_TYPE = 3
+    BAD_LENGTH = 4
+    BAD_STATE = 5
+    TOO_LARGE = 6
+    BAD_TICK = 7
+    OUT_OF_ORDER = 8
+    BAD_ROW = 9
+    INCOMPLETE = 10
+    BAD_CHECKSUM = 11
+    STATE_MISMATCH = 12
+    BAD_RESOURCE = 13
+    BAD_BOUNDS = 14
+    LINK_LOST = 15
+
+
+class DeviceState(IntEnum):
+    """Device states (see the state diagram in docs/protocol.md)."""
+
+    IDLE = 0
+    RECEIVING = 1
+    RECEIVED = 2
+    VERIFIED = 3
+    ARMED = 4
+    WAIT_TRIGGER = 5
+    RUNNING = 6
+    DONE = 7
+
+
+def crc16(data: bytes) -> int:
+    """CRC-16/CCITT-FALSE (poly 0x1021, init 0xFFFF, no reflection, no final xor).
+
+    Examples
+    --------
+    >>> from qcontrol.hardware.protocol import crc16
+    >>> hex(crc16(b"123456789"))  # the catalogue check value of CRC-16/CCITT-FALSE
+    '0x29b1'
+    """
+    return binascii.crc_hqx(data, 0xFFFF)
+
+
+def cobs_encode(data: bytes) -> bytes:
+    """Consistent Overhead Byte Stuffing (Cheshire & Baker 1999): no zero bytes out.
+
+    Examples
+    --------
+    >>> from qcontrol.hardware.protocol import cobs_encode
+    >>> cobs_encode(b"\\x11\\x22\\x00\\x33").hex()
+    '0311220233'
+    """
+    out = bytearray()
+    block = bytearray()
+    for byte in data:
+        if byte == 0:
+            out.append(len(block) + 1)
+            out += block
+            block.clear()
+        else:
+            block.append(byte)
+            if len(block) == 254:
+                out.append(255)
+                out += block
+                block.clear()
+    out.append(len(block) + 1)
+    out += block
+    return bytes(out)
+
+
+def cobs_decode(data: bytes) -> bytes | None:
+    """Inverse of :func:`cobs_encode`; ``None`` if ``data`` is not valid COBS.
+
+    Examples
+    --------
+    >>> from qcontrol.hardware.protocol import cobs_decode, cobs_encode
+    >>> cobs_decode(cobs_encode(b"\\x00\\x01\\x00")) == b"\\x00\\x01\\x00", cobs_decode(b"\\x05\\x01")
+    (True, None)
+    """
+    out = bytearray()
+    i, n = 0, len(data)
+    while i < n:
+        code = data[i]
+        if code == 0 or i + code > n:
+            return None
+        block = data[i + 1 : i + code]
+        if 0 in block:
+            return None
+        out += block
+        i += code
+        if code != 255 and i < n:
+            out.append(0)
+    return bytes(out)
+
+
+@dataclass(frozen=True)
+class Frame:
+    """A decoded, CRC-checked packet."""
+
+    version: int
+    type: int
+    seq: int
+    payload: bytes
+
+
+@dataclass(frozen=True)
+class FrameError:
+    """A damaged frame the decoder dropped (bad COBS, bad CRC, too short or too long)."""
+
+    reason: str
+
+
+def encode_frame(msg_type: int, seq: int, payload: bytes = b"", *, version: int = PROTOCOL_VERSION) -> bytes:
+    """COBS-encoded, CRC-protected, zero-terminated frame.
+
+    Examples
+    --------
+    >>> from qcontrol.hardware.protocol import FrameDecoder, MsgType, encode_frame
+    >>> wire = encode_frame(MsgType.STATUS, 7)
+    >>> wire.endswith(b"\\x00") and b"\\x00" not in wire[:-1]
+    True
+    >>> FrameDecoder().feed(wire)[0].seq
+    7
+    """
+    if not 0 <= seq <= 0xFFFF:
+        raise ValueError(f"{seq=} must fit 16 bits")
+    if len(payload) > MAX_PAYLOAD:
+        raise ValueError(f"payload of {len(payload)} bytes exceeds MAX_PAYLOAD={MAX_PAYLOAD}")
+    body = struct.pack("<BBH", version, int(msg_type), seq) + bytes(payload)
+    return cobs_encode(body + struct.pack("<H", crc16(body))) + b"\x00"
+
+
+class FrameDecoder:
+    """Incremental frame parser: ``feed(bytes) -> [Frame | FrameError, ...]``; never raises.
+
+    Bytes accumulate until a zero delimiter; an over-long run without a delimiter is
+    dropped (reported once) and the decoder resynchronises at the next zero.
+
+    Examples
+    --------
+    >>> from qcontrol.hardware.protocol import FrameDecoder, encode_frame
+    >>> d = FrameDecoder()
+    >>> wire = encode_frame(0x08, 1) + b"\\x13\\x37\\x00" + encode_frame(0x08, 2)
+    >>> [type(x).__name__ for x in d.feed(wire[:5]) + d.feed(wire[5:])]
+    ['Frame', 'FrameError', 'Frame']
+    """
+
+    def __init__(self, max_packet: int = MAX_PACKET) -> None:
+        self._buffer = bytearray()
+        self._overflow = False
+        self._limit = max_packet + max_packet // 254 + 2
+
+    def feed(self, data: bytes) -> list[Frame | FrameError]:
+        out: list[Frame | FrameError] = []
+        start = 0
+        data = bytes(data)
+        while True:
+            zero = data.find(b"\x00", start)
+            if zero < 0:
+                self._append(data[start:], out)
+                return out
+            self._append(data[start:zero], out)
+            if self._overflow:
+                self._overflow = False
+            elif self._buffer:
+                out.append(self._parse(bytes(self._buffer)))
+            self._buffer.clear()
+            start = zero + 1
+
+    def _append(self, piece: bytes, out: list[Frame | FrameError]) -> None:
+        if self._overflow or not piece:
+            return
+        self._buffer += piece
+        if len(self._buffer) > self._limit:
+            self._buffer.clear()
+            self._overflow = True
+            out.append(FrameError("frame too long (no delimiter)"))
+
+    @staticmethod
+    def _parse(encoded: bytes) -> Frame | FrameError:
+        packet = cobs_decode(encoded)
+        if packet is None:
+            return FrameError("invalid COBS encoding")
+        if len(packet) < 6:
+            return FrameError(f"packet of {len(packet)} bytes is too short")
+        if len(packet) > MAX_PACKET:
+            return FrameError(f"packet of {len(packet)} bytes is too long")
+        (crc,) = struct.unpack("<H", packet[-2:])
+        if crc != crc16(packet[:-2]):
+            return FrameError("CRC mismatch")
+        version, msg_type, seq = struct.unpack("<BBH", packet[:4])
+        return Frame(version, msg_type, seq, packet[4:-2])
+
+
+# ---------------------------------------------------------------------- payloads
+_IDENTITY = struct.Struct("<4sBIBBIIHI")
+_STATUS = struct.Struct("<BIIIbIIIIIB")
+_NAK = struct.Struct("<BBI")
+
+
+@dataclass(frozen=True)
+class Identity:
+    """Reply to IDENTIFY: who the device is and what it accepts.
+
+    Examples
+    --------
+    >>> from qcontrol.hardware.protocol import Identity
+    >>> i = Identity(7, 2, 16, 10_000, 4096, 90, "emulator")
+    >>> Identity.unpack(i.pack()) == i
+    True
+    """
+
+    device_id: int
+    actuators: int
+    units_per_actuator: int
+    tick_ns: int
+    max_rows: int
+    min_interval_ticks: int
+    name: str
+    protocol: int = PROTOCOL_VERSION
+
+    def pack(self) -> bytes:
+        head = _IDENTITY.pack(MAGIC, self.protocol, self.device_id, self.actuators,
+                              self.units_per_actuator, self.tick_ns, self.max_rows, MAX_PAYLOAD,
+                              self.min_interval_ticks)
+        return head + self.name.encode("ascii", "replace")[: MAX_PAYLOAD - _IDENTITY.size]
+
+    @classmethod
+    def unpack(cls, payload: bytes) -> Identity:
+        if len(payload) < _IDENTITY.size:
+            raise ValueError(f"IDENTITY payload of {len(payload)} bytes is too short")
+        magic, protocol, device_id, actuators, units, tick_ns, max_rows, _, min_ticks = \
+            _IDENTITY.unpack(payload[: _IDENTITY.size])
+        if magic != MAGIC:
+            raise ValueError(f"the device answered with magic {magic!r}, not {MAGIC!r}: not a qcontrol "
+                             "PZT driver")
+        name = payload[_IDENTITY.size :].decode("ascii", "replace")
+        return cls(device_id, actuators, units, tick_ns, max_rows, min_ticks, name, protocol)
+
+
+@dataclass(frozen=True)
+class Status:
+    """Reply to STATUS: state, upload progress, clock, live unit state and counters.
+
+    ``masks`` are the ON units of actuator 0 and 1 (bit ``k − 1`` = unit ``k``).
+
+    Examples
+    --------
+    >>> from qcontrol.hardware.protocol import DeviceState, Status
+    >>> s = Status(DeviceState.DONE, 8, 8, 2883, 4, (0b1111, 0), 8, 1, 0, 0)
+    >>> Status.unpack(s.pack()) == s, s.state.name
+    (True, 'DONE')
+    """
+
+    state: DeviceState
+    rows_expected: int
+    rows_received: int
+    clock_ticks: int
+    level: int
+    masks: tuple[int, int]
+    executed: int
+    runs: int
+    frame_errors: int
+    last_error: int
+
+    def pack(self) -> bytes:
+        return _STATUS.pack(int(self.state), self.rows_expected, self.rows_received, self.clock_ticks,
+                            self.level, self.masks[0], self.masks[1], self.executed, self.runs,
+                            self.frame_errors, self.last_error)
+
+    @classmethod
+    def unpack(cls, payload: bytes) -> Status:
+        if len(payload) != _STATUS.size:
+            raise ValueError(f"STATUS payload of {len(payload)} bytes, expected {_STATUS.size}")
+        state, expected, received, clock, level, m0, m1, executed, runs, errors, last = _STATUS.unpack(payload)
+        return cls(DeviceState(state), expected, received, clock, level, (m0, m1), executed, runs, errors, last)
+
+
+@dataclass(frozen=True)
+class Nak:
+    """A refusal: the request type, a :class:`NakCode`, a numeric detail and a message.
+
+    Examples
+    --------
+    >>> from qcontrol.hardware.protocol import Nak, NakCode
+    >>> n = Nak(0x03, NakCode.OUT_OF_ORDER, 60, "expected row offset 60")
+    >>> Nak.unpack(n.pack()) == n
+    True
+    """
+
+    request: int
+    code: int
+    detail: int
+    message: str
+
+    def pack(self) -> bytes:
+        text = self.message.encode("ascii", "replace")[: MAX_PAYLOAD - _NAK.size]
+        return _NAK.pack(self.request, self.code, self.detail) + text
+
+    @classmethod
+    def unpack(cls, payload: bytes) -> Nak:
+        if len(payload) < _NAK.size:
+            raise ValueError(f"NAK payload of {len(payload)} bytes is too short")
+        request, code, detail = _NAK.unpack(payload[: _NAK.size])
+        return cls(request, code, detail, payload[_NAK.size :].decode("ascii", "replace"))
+
+    @property
+    def code_name(self) -> str:
+        """Symbolic name of the code (``"UNKNOWN(n)"`` for a code this host does not know)."""
+        try:
+            return NakCode(self.code).name
+        except ValueError:
+            return f"UNKNOWN({self.code})"
