@@ -1,0 +1,104 @@
+"""Pursuit figures: desired vs achieved angle, command levels, per-unit switching raster.
+
+The thesis's Figs 73, 77, 82 and 85 in one layout: the top panel draws the desired motion
+(dashed) and every command's simulated response with the exposure window shaded, the
+middle one the commanded levels, the bottom one a raster of every unit's toggles under
+the fixed allocation order (:meth:`qcontrol.Timeline.unit_switch_times`), which makes the
+high-frequency switching of PWM-LQR (Fig 73b) visible next to the few pulses of
+Algorithm 1 (Fig 77).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+
+import numpy as np
+from matplotlib.figure import Figure
+
+from qcontrol.plant import Plant
+from qcontrol.plots.response import auto_horizon
+from qcontrol.simulate import Response
+from qcontrol.timeline import Exposure, Timeline
+
+__all__ = ["pursuit_figure"]
+
+
+def pursuit_figure(
+    entries: Sequence[tuple[str, Plant, Timeline]],
+    *,
+    reference: Callable[[np.ndarray], np.ndarray] | None = None,
+    exposure: Exposure | None = None,
+    horizon: float | None = None,
+    title: str = "",
+    samples: int = 3000,
+) -> Figure:
+    """Three stacked panels for pursuit commands (object-oriented matplotlib, no pyplot).
+
+    Parameters
+    ----------
+    entries : sequence of (label, plant, timeline)
+        Each timeline is simulated on its plant (the evaluation model).
+    reference : callable, optional
+        Desired *absolute* angle ``t -> degrees`` (drawn dashed).
+    exposure : Exposure, optional
+        Image-acquisition window, shaded on every panel (default: the first timeline's
+        first exposure, if any).
+    horizon : float, optional
+        End of the time axis in seconds (default: until every command rings below 1 % of
+        a level).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Axes: angle [deg], level, unit raster.
+
+    Examples
+    --------
+    >>> import qcontrol as qc
+    >>> from qcontrol.plots.pursuit import pursuit_figure
+    >>> p3 = qc.Plant.thesis(order=3)
+    >>> prof = qc.profiles.Profile.named("half_sine", duration=0.407)
+    >>> ours = qc.pursuit(p3, prof, pulses=20)
+    >>> fig = pursuit_figure([("Algorithm 1", p3, ours)], reference=prof)
+    >>> [ax.get_ylabel() for ax in fig.axes]
+    ['angle [deg]', 'level [units ON]', 'unit']
+    """
+    if not entries:
+        raise ValueError("entries must hold at least one (label, plant, timeline)")
+    if exposure is None:
+        exposure = next((tl.exposures[0] for _, _, tl in entries if tl.exposures), None)
+    horizon = auto_horizon(entries) if horizon is None else float(horizon)
+    start = -0.02 * horizon
+    t = np.linspace(start, horizon, samples)
+    fig = Figure(figsize=(8, 7.5), layout="constrained")
+    ax_angle, ax_level, ax_units = fig.subplots(3, 1, sharex=True, height_ratios=(2.2, 1, 1.6))
+    if exposure is not None:
+        for ax in (ax_angle, ax_level, ax_units):
+            ax.axvspan(exposure.start * 1e3, exposure.end * 1e3, color="0.88", lw=0)
+    if reference is not None:
+        ax_angle.plot(t * 1e3, reference(t), "k--", lw=1.2, label="desired")
+    rows: list[str] = []
+    for k, (label, plant, timeline) in enumerate(entries):
+        colour = f"C{k}"
+        ax_angle.plot(t * 1e3, Response(plant, timeline).angle(t), color=colour, label=label)
+        ax_level.step(t * 1e3, timeline.levels_at(t), where="post", color=colour, label=label)
+        for unit, toggles in timeline.unit_switch_times().items():
+            row = len(rows)
+            rows.append(f"{label}: {unit:+d} ({toggles.size})")
+            ax_units.vlines(toggles * 1e3, row - 0.4, row + 0.4, color=colour, lw=0.8)
+    ax_angle.set_ylabel("angle [deg]")
+    ax_level.set_ylabel("level [units ON]")
+    ax_units.set_ylabel("unit")
+    ax_units.set_yticks(range(len(rows)), rows, fontsize="x-small")
+    ax_units.set_ylim(-0.6, max(len(rows), 1) - 0.4)
+    ax_units.set_xlabel("time [ms]")
+    ax_units.set_xlim(start * 1e3, horizon * 1e3)
+    for ax in (ax_angle, ax_level):
+        ax.grid(True, alpha=0.3)
+    ax_angle.legend(loc="best", fontsize="small")
+    if exposure is not None:
+        ax_angle.set_title("grey: exposure window; unit rows list toggle counts",
+                           fontsize="small", loc="right")
+    if title:
+        fig.suptitle(title)
+    return fig
