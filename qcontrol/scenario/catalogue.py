@@ -126,10 +126,10 @@ def _total_time(ev: Evaluation) -> float:
 
 
 def _window_switches(ev: Evaluation) -> float:
-    """Unit toggles inside the pursuit's exposure window (the tracking part only)."""
+    """Unit toggles inside the pursuit's exposure window ``[start, end)`` (the tracking part)."""
     window = ev.task.window
     times = np.asarray(ev.command.times, dtype=float)
-    inside = (times >= window.start) & (times <= window.end)
+    inside = (times >= window.start) & (times < window.end)  # [start, end) like Exposure
     return float(np.abs(np.asarray(ev.command.deltas)[inside]).sum())
 
 
