@@ -167,7 +167,7 @@ def test_report_difference_agrees_with_simulation_and_the_first_order_bound(tl, 
     shift = np.abs(r.quantized.times - tl.times)
     # |Δw| <= |c| Σ |A_i| |s| |δ_i|  (first-order bound on the moved switches)
     bound = abs(mode.coefficient) * abs(mode.pole) * float(np.sum(np.abs(tl.deltas) * shift))
-    assert r.residual_difference <= bound * (1 + 1e-6) + 1e-15
+    assert r.residual_difference <= bound * (1 + 1e-6) + 1e-12  # float rounding of the states
     # independent check: sampled difference of the two free responses over one period
     end = max(tl.end_time, r.quantized.end_time)
     t = end + np.linspace(0.0, model.period, 4001)

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from test_export_timelines import pursuit_timeline, saccade_timeline, timelines
+from test_export_timelines import designed_timeline, pursuit_timeline, saccade_timeline, timelines
 
 import qcontrol as qc
 from qcontrol.cli import main
@@ -24,6 +24,7 @@ from qcontrol.export import (
     from_json,
     loads,
     parse_tick,
+    quantization_report,
     quantize_timeline,
     read_table,
     to_csv,
@@ -178,3 +179,20 @@ def test_cli_export_reports_the_interval_rule(tmp_path, capsys):
     assert "actuator 0 switches: 1:2 2:1" in capsys.readouterr().out
     assert main(["export", str(source), "--min-interval", "0", "-o", str(tmp_path / "t.csv")]) == 0
     assert np.array_equal(read_table(tmp_path / "t.csv").unit, [1, 2, 2])
+
+
+@pytest.mark.parametrize("kind", ["saccade", "pursuit"])
+def test_designed_commands_export_in_every_format_at_a_cost_far_below_a_percent(tmp_path, capsys, kind):
+    tl = designed_timeline(kind)
+    plant = qc.Plant.thesis() if kind == "saccade" else qc.Plant.thesis(order=3)
+    report = quantization_report(tl, "10us", plant=plant)
+    assert report.residual_difference < 1e-3  # levels: far below 1 % of a level
+    assert report.residual_quantized < report.residual_exact + 1e-3
+    source = tmp_path / "tl.json"
+    source.write_text(tl.to_json())
+    for fmt, suffix in (("csv", "csv"), ("json", "json"), ("c", "h")):
+        out = tmp_path / f"t.{suffix}"
+        # the fixed order cannot meet the 0.9 ms unit interval on the designed pursuit; fifo can
+        assert main(["export", str(source), "--format", fmt, "--policy", "fifo", "-o", str(out)]) == 0
+        assert read_table(out).to_timeline() == quantize_timeline(tl, 1e-5)
+    assert "residual vibration" in capsys.readouterr().out

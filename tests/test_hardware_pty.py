@@ -13,7 +13,7 @@ import time
 import tty
 
 import pytest
-from test_export_timelines import pursuit_timeline, saccade_timeline
+from test_export_timelines import designed_timeline, pursuit_timeline, saccade_timeline
 
 from qcontrol.cli import main
 from qcontrol.export import build_table, read_table
@@ -70,7 +70,9 @@ def emulator(tmp_path):
     emu.close()
 
 
-@pytest.mark.parametrize("make", [saccade_timeline, pursuit_timeline], ids=["saccade", "pursuit"])
+@pytest.mark.parametrize("make", [saccade_timeline, pursuit_timeline, lambda: designed_timeline("saccade"),
+                                  lambda: designed_timeline("pursuit")],
+                         ids=["saccade", "pursuit", "qc.saccade", "qc.pursuit"])
 def test_qcontrol_send_runs_the_exported_table_end_to_end(emulator, tmp_path, capsys, make):
     timeline = tmp_path / "tl.json"
     timeline.write_text(make().to_json())
