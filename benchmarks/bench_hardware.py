@@ -5,7 +5,11 @@ pty``), the adapter over pyserial on the pty's path, and — side by side on an 
 pty — a peer: a raw echo process with no protocol, driven with the same frame sizes in
 the same stop-and-wait pattern.  Prints medians and the protocol/raw ratios.
 
-    python benchmarks/bench_hardware.py [--rows 3000] [--repeat 5] [--pings 300]
+    python benchmarks/bench_hardware.py [--rows 3000] [--repeat 5] [--pings 300] [--quantization]
+
+``--quantization`` first prints the residual vibration added by tick quantization (10 µs,
+2.5 µs, 1 ms) for the designed ``qc.saccade`` (0 -> 4, 2nd order) and ``qc.pursuit``
+(20-pulse ramp, 3rd order) commands.
 
 A pty has no baud rate, so these figures measure the software path (framing, CRC,
 device checks, Python on both ends); the last line converts the wire bytes of one upload
@@ -66,12 +70,50 @@ def _raw_exchange(fd: int, frame: bytes) -> None:
         got += os.read(fd, 4096)
 
 
+def quantization_costs() -> None:
+    """Residual vibration added by snapping the designed commands to 10 us / 2.5 us / 1 ms."""
+    import importlib.util
+
+    from qcontrol.export import quantization_report
+
+    cases = []
+    if importlib.util.find_spec("qcontrol.synth.saccade") is not None:
+        from qcontrol.synth.saccade import saccade
+
+        cases.append(("qc.saccade 0->4 (2nd order)", saccade(qc.Plant.thesis(), start_level=0, target_level=4),
+                      qc.Plant.thesis()))
+    else:
+        print("qcontrol.synth.saccade is not installed: saccade row skipped")
+    from qcontrol.synth.pursuit import pursuit
+
+    p3 = qc.Plant.thesis(order=3)
+    profile = qc.profiles.Profile.named("ramp", duration=0.36, amplitude=1, units="levels",
+                                        degrees_per_level=p3.degrees_per_level)
+    cases.append(("qc.pursuit ramp 0->1, 20 pulses (3rd order)",
+                  pursuit(p3, profile, duration=0.36, start_level=0, target_level=1, pulses=20), p3))
+    for name, timeline, plant in cases:
+        for tick in ("10us", "2.5us", "1ms"):
+            try:
+                r = quantization_report(timeline, tick, plant=plant)
+            except ValueError as error:
+                print(f"{name} @ {tick}: refused: {error}")
+                continue
+            print(f"{name} @ {tick}: max shift {r.max_shift_s * 1e6:.2f} us, "
+                  f"residual {r.residual_exact:.2e} -> "
+                  f"{r.residual_quantized:.2e} levels (added {r.residual_added:+.2e} = "
+                  f"{r.residual_added:.4%} of a level), settling {r.settling_exact_s * 1e3:.3f} -> "
+                  f"{r.settling_quantized_s * 1e3:.3f} ms")
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--rows", type=int, default=3000)
     parser.add_argument("--repeat", type=int, default=5)
     parser.add_argument("--pings", type=int, default=300)
+    parser.add_argument("--quantization", action="store_true", help="print the tick quantization costs first")
     args = parser.parse_args(argv)
+    if args.quantization:
+        quantization_costs()
     table = _table(args.rows)
     emulator, emu_path = _spawn([sys.executable, "-m", "qcontrol.hardware.emulator", "--port", "pty",
                                  "--capacity", str(max(args.rows, 4096))])
