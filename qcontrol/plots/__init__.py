@@ -3,6 +3,7 @@
 Every function returns a :class:`matplotlib.figure.Figure`; save it with ``fig.savefig``.
 """
 
+from qcontrol.plots.pursuit import pursuit_figure
 from qcontrol.plots.response import auto_horizon, response_figure
 
-__all__ = ["auto_horizon", "response_figure"]
+__all__ = ["auto_horizon", "pursuit_figure", "response_figure"]

@@ -6,7 +6,7 @@ import json
 import re
 from pathlib import Path
 
-from qcontrol.plots import response_figure
+from qcontrol.plots import pursuit_figure, response_figure
 from qcontrol.scenario.run import ScenarioResult
 from qcontrol.timeline import Timeline
 
@@ -62,15 +62,15 @@ def write_outputs(result: ScenarioResult, folder: str | Path) -> list[Path]:
                    if r.case == label and r.command is not None]
         if not entries:
             continue
-        reference = None
-        if task.kind == "pursuit":
-            plant = entries[0][1]
-            start = float(plant.angle_of_level(task.start_level))
-            reference = lambda t, p=task.profile, s=start: s + p(t)  # noqa: E731
-        exposures = getattr(task, "exposures", ()) or (
-            (task.window,) if task.kind == "pursuit" else ())
-        fig = response_figure(entries, horizon=scenario.metrics.horizon_s, exposures=exposures,
-                              reference=reference, title=f"{scenario.name}: {label}")
+        title = f"{scenario.name}: {label}"
+        if task.kind == "pursuit" and all(isinstance(c, Timeline) for _, _, c in entries):
+            start = float(entries[0][1].angle_of_level(task.start_level))
+            fig = pursuit_figure(entries, reference=lambda t, p=task.profile, s=start: s + p(t),
+                                 exposure=task.window, horizon=scenario.metrics.horizon_s,
+                                 title=title)
+        else:
+            fig = response_figure(entries, horizon=scenario.metrics.horizon_s,
+                                  exposures=getattr(task, "exposures", ()), title=title)
         path = folder / f"{slug(label)}.png"
         fig.savefig(path, dpi=110)
         written.append(path)
