@@ -29,7 +29,6 @@ import math
 import os
 import sys
 import time
-import tty
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -224,6 +223,8 @@ class Emulator:
 
 
 def _serve_pty(emulator: Emulator, watchdog_s: float | None, max_seconds: float | None) -> str:
+    import tty  # POSIX only
+
     master, slave = os.openpty()
     tty.setraw(slave)
     path = os.ttyname(slave)

@@ -13,11 +13,9 @@ The adapter and the emulator talk to "a port": a :class:`serial.Serial` from
 from __future__ import annotations
 
 import errno
-import fcntl
 import os
 import select
 import struct
-import termios
 import time
 from collections.abc import Callable
 from typing import Protocol
@@ -86,6 +84,9 @@ class FdPort:
 
     @property
     def in_waiting(self) -> int:
+        import fcntl  # POSIX only: imported here so the package imports everywhere
+        import termios
+
         try:
             raw = fcntl.ioctl(self.fd, termios.FIONREAD, b"\0\0\0\0")
         except OSError:
