@@ -18,6 +18,9 @@ Synthesis
     :func:`pursuit`           smooth pursuit in one level increment (Algorithm 1 + tail, §6.3)
     :func:`pwm_open_loop`     open-loop PWM baseline on the same pulse grid (Table 13)
     :func:`pwm_lqr`           LQR + PWM quantization baseline at 1 kHz (Fig 73)
+    :func:`saccade`           MSDSVS saccade: zero residual vibration, min switches / min time (§3.1)
+    :func:`design_saccade`    the same with the optimality certificate (:class:`SaccadeDesign`)
+    :func:`sensitivity`       residual vibration vs frequency / damping error (Fig 12)
 Scenarios
     :func:`load_scenario`, :func:`run_scenario`
 Profiles
@@ -47,6 +50,8 @@ from qcontrol.simulate import (
 )
 from qcontrol.synth.pursuit import pursuit
 from qcontrol.synth.pwm import pwm_lqr, pwm_open_loop
+from qcontrol.synth.saccade import SaccadeDesign, design_saccade, saccade
+from qcontrol.synth.saccade.sensitivity import SensitivityCurve, sensitivity
 from qcontrol.timeline import TIMELINE_FORMAT, Exposure, Timeline
 
 __version__ = "0.1.0"
@@ -59,9 +64,12 @@ __all__ = [
     "Plant",
     "Residual",
     "Response",
+    "SaccadeDesign",
     "Scenario",
     "ScenarioResult",
+    "SensitivityCurve",
     "Timeline",
+    "design_saccade",
     "level_response",
     "load_scenario",
     "metrics",
@@ -72,7 +80,9 @@ __all__ = [
     "pwm_open_loop",
     "residual",
     "run_scenario",
+    "saccade",
     "scenario",
+    "sensitivity",
     "simulate",
     "synth",
     "velocity",

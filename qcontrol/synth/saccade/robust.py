@@ -1,0 +1,233 @@
+"""Robust saccades: zero vibration *and* zero sensitivity to the frequency (ZVD-like).
+
+§3.3 of the thesis: "it is possible to add command constraints on robustness to
+variations in frequency or damping coefficient but it results in more switching of
+commands and a longer settling time".  With ``R(ωn) = Σ Aᵢ e^{(ζωn + jωn√(1−ζ²)) tᵢ}``
+(eqs 62–63), ``∂R/∂ωn = (ζ + j√(1−ζ²)) Σ Aᵢ tᵢ e^{(σ+jωd)tᵢ}`` and ``∂R/∂ζ`` is the same
+sum times another constant, so one extra complex condition makes the residual flat in
+*both* parameters at the design point:
+
+``Σ Aᵢ e^{(κ+j)θᵢ} = 0``  and  ``Σ Aᵢ θᵢ e^{(κ+j)θᵢ} = 0``  (four real equations).
+
+Five events give four unknown instants: isolated solutions.  For every integer pattern
+of five events (in order of the objective) the equations are solved with
+:func:`scipy.optimize.root` (MINPACK ``hybr``, analytic Jacobian) from a fixed
+(unscrambled Sobol) set of starting gaps, so the result is deterministic; it is the
+*best found*, not a proven optimum (patterns of six or more events are not searched).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy.optimize import root
+from scipy.stats import qmc
+
+from qcontrol.synth.saccade.design import SaccadeDesign, SaccadeRequest, _search_meta, finish
+from qcontrol.synth.saccade.patterns import amplitude_patterns
+from qcontrol.synth.saccade.search import Candidate, SearchLimits
+from qcontrol.synth.saccade.sensitivity import max_residual
+from qcontrol.synth.saccade.timing import Oscillator
+
+__all__ = ["design_zvd", "zvd_equations"]
+
+_EVENTS = 5
+_STARTS = 32
+_MAX_PATTERNS = 4000
+
+
+def zvd_equations(kappa: float, pattern, angles) -> np.ndarray:
+    """``[Re R₀, Im R₀, Re R₁, Im R₁]``: residual and its ``ωn``-derivative conditions.
+
+    ``R₀ = Σ Aᵢ e^{(κ+j)θᵢ}``, ``R₁ = Σ Aᵢ θᵢ e^{(κ+j)θᵢ}`` (both zero for a ZVD-like
+    command).
+
+    Examples
+    --------
+    >>> import math
+    >>> from qcontrol.synth.saccade.robust import zvd_equations
+    >>> k = 0.0  # undamped: continuous ZVD is 1, 2, 1 at 0, π, 2π
+    >>> [round(float(abs(v)), 12) for v in zvd_equations(k, [1, 2, 1], [0, math.pi, 2 * math.pi])]
+    [0.0, 0.0, 0.0, 0.0]
+    """
+    a = np.asarray(pattern, dtype=float)
+    th = np.asarray(angles, dtype=float)
+    z = a * np.exp((kappa + 1j) * th)
+    r0 = z.sum()  # eqs 62-63
+    r1 = (th * z).sum()  # derivative with respect to ωn (and ζ)
+    return np.array([r0.real, r0.imag, r1.real, r1.imag])
+
+
+def _gaps(y: np.ndarray, delta: float, span: float) -> tuple[np.ndarray, np.ndarray]:
+    """Bounded gaps ``δ + span·sin²y`` (no overflow whatever the iterate) and ``dg/dy``."""
+    return delta + span * np.sin(y) ** 2, span * np.sin(2 * y)
+
+
+def _system(kappa: float, a: np.ndarray, y: np.ndarray, delta: float, span: float):
+    """Residuals (…, 4) and Jacobians (…, 4, E−1) of :func:`zvd_equations` in ``y``."""
+    s = kappa + 1j
+    gaps, slope = _gaps(y, delta, span)
+    th = np.concatenate((np.zeros(y.shape[:-1] + (1,)), np.cumsum(gaps, axis=-1)), axis=-1)
+    e = a * np.exp(s * th)
+    r0, r1 = e.sum(axis=-1), (th * e).sum(axis=-1)
+    d0, d1 = s * e, e + th * s * e  # ∂R₀/∂θᵢ, ∂R₁/∂θᵢ
+    # θᵢ depends on every earlier gap: ∂θᵢ/∂g_k = 1 for k < i
+    c0 = np.cumsum(d0[..., ::-1], axis=-1)[..., ::-1][..., 1:]
+    c1 = np.cumsum(d1[..., ::-1], axis=-1)[..., ::-1][..., 1:]
+    value = np.stack((r0.real, r0.imag, r1.real, r1.imag), axis=-1)
+    jac = np.stack((c0.real, c0.imag, c1.real, c1.imag), axis=-2) * slope[..., None, :]
+    return value, jac, th
+
+
+def _newton(kappa: float, a: np.ndarray, y: np.ndarray, delta: float, span: float,
+            iterations: int = 40) -> np.ndarray:
+    """Damped Gauss–Newton on every (pattern, start) row at once (a screening pass).
+
+    Rows that converge are polished afterwards with :func:`scipy.optimize.root`; this
+    pass only has to bring them into its basin, so a fixed iteration count is used.
+    """
+    damping = np.full(y.shape[0], 1e-3)
+    value, jac, _ = _system(kappa, a, y, delta, span)
+    cost = np.sum(value**2, axis=-1)
+    eye = np.eye(y.shape[-1])
+    for _ in range(iterations):
+        jt = np.swapaxes(jac, -1, -2)
+        lhs = jt @ jac + damping[:, None, None] * eye
+        step = np.linalg.solve(lhs, -(jt @ value[..., None]))[..., 0]
+        trial = y + step
+        t_value, t_jac, _ = _system(kappa, a, trial, delta, span)
+        t_cost = np.sum(t_value**2, axis=-1)
+        better = t_cost < cost
+        y = np.where(better[:, None], trial, y)
+        value = np.where(better[:, None], t_value, value)
+        jac = np.where(better[:, None, None], t_jac, jac)
+        cost = np.where(better, t_cost, cost)
+        damping = np.where(better, damping * 0.3, damping * 10.0).clip(1e-12, 1e12)
+    return y
+
+
+def _polish(kappa: float, pattern: tuple[int, ...], y0: np.ndarray, limits: SearchLimits,
+            span: float) -> Candidate | None:
+    a = np.asarray(pattern, dtype=float)
+    delta = limits.min_interval
+
+    def equations(y: np.ndarray):
+        value, jac, _ = _system(kappa, a, y, delta, span)
+        return value, jac
+
+    sol = root(equations, y0, jac=True, method="hybr", options={"xtol": 1e-14})
+    value, _, th = _system(kappa, a, sol.x, delta, span)
+    gaps = np.diff(th)
+    scale = float(np.sum(np.abs(a) * np.exp(kappa * th)) * (1 + th[-1]))
+    if not np.all(np.abs(value) <= 1e-11 * scale):
+        return None
+    if th[-1] > limits.horizon or np.min(gaps) < max(delta, 1e-6):
+        return None
+    return Candidate(pattern, tuple(float(x) for x in th), "zvd 5 events")
+
+
+def _solve_all(osc: Oscillator, patterns: list[tuple[int, ...]], unit: np.ndarray,
+               limits: SearchLimits, rank) -> Candidate | None:
+    """Best ZVD candidate over ``patterns`` (every pattern from every start)."""
+    if not patterns:
+        return None
+    delta = limits.min_interval
+    span = (limits.horizon - delta * (_EVENTS - 1)) / (_EVENTS - 1)
+    a = np.repeat(np.asarray(patterns, dtype=float), unit.shape[0], axis=0)
+    y0 = np.tile(np.arcsin(np.sqrt(unit)), (len(patterns), 1))
+    y = _newton(osc.kappa, a, y0, delta, span)
+    value, _, th = _system(osc.kappa, a, y, delta, span)
+    scale = np.sum(np.abs(a) * np.exp(osc.kappa * th), axis=-1) * (1 + th[:, -1])
+    near = np.flatnonzero(np.max(np.abs(value), axis=-1) <= 1e-6 * scale)
+    order = sorted(near.tolist(), key=lambda r: (rank(patterns[r // unit.shape[0]], th[r, -1]), r))
+    best: Candidate | None = None
+    for r in order:
+        pattern = patterns[r // unit.shape[0]]
+        if best is not None and rank(pattern, th[r, -1] - 1e-6) > rank(best.pattern, best.end):
+            break
+        candidate = _polish(osc.kappa, pattern, y[r], limits, span)
+        if candidate is not None and (best is None or rank(candidate.pattern, candidate.end)
+                                      < rank(best.pattern, best.end)):
+            best = candidate
+    return best
+
+
+def design_zvd(request: SaccadeRequest) -> SaccadeDesign:
+    """Robust (ZVD-like) saccade for a validated request; reports the price paid.
+
+    The price is measured against the non-robust design of the same request: extra
+    switches and extra duration, and the largest residual over ±10 % frequency error
+    for both (stored in ``meta["robustness"]``).
+
+    Examples
+    --------
+    >>> import qcontrol as qc
+    >>> from qcontrol.synth.saccade.design import SaccadeRequest
+    >>> from qcontrol.synth.saccade.robust import design_zvd
+    >>> d = design_zvd(SaccadeRequest.build(qc.Plant.thesis(), 0, 4, robust="zvd"))
+    >>> d.timeline.n_switches, d.timeline.meta["robustness"]["max_residual_pm10_pct"] < 5
+    (6, True)
+    """
+    from qcontrol.synth.saccade.design import design_saccade
+
+    osc = request.oscillator
+    move = request.move
+    limits = request.limits(horizon_periods=2.0, max_switches=abs(move) + 8)
+    unit = qmc.Sobol(d=_EVENTS - 1, scramble=False).random_base2(int(math.log2(_STARTS)))
+    unit = 0.02 + 0.96 * unit  # starting gaps as fractions of the span (Sobol, fixed)
+
+    def rank(pattern: tuple[int, ...], end: float) -> tuple[float, float]:
+        switches = float(sum(abs(x) for x in pattern))
+        return (switches, end) if request.objective == "min_switches" else (end, switches)
+
+    best: Candidate | None = None
+    examined = 0
+    truncated = False
+    for switches in range(max(abs(move), _EVENTS), limits.max_switches + 1):
+        patterns = list(amplitude_patterns(move, switches, _EVENTS, limits.lower, limits.upper,
+                                           limits.cap))
+        if examined + len(patterns) > _MAX_PATTERNS:
+            patterns = patterns[:_MAX_PATTERNS - examined]
+            truncated = True
+        examined += len(patterns)
+        found = _solve_all(osc, patterns, unit, limits, rank)
+        if found is not None and (best is None or rank(found.pattern, found.end)
+                                  < rank(best.pattern, best.end)):
+            best = found
+        if truncated or (best is not None and request.objective == "min_switches"):
+            break
+    search = _search_meta(request, limits, None)
+    search.update(events=_EVENTS, patterns_examined=examined, starts_per_pattern=_STARTS,
+                  truncated=truncated)
+    if best is None:
+        return finish(request, None, optimality="none", certificate="", search=search,
+                      failure=(f"no ZVD-like command of {_EVENTS} events with at most "
+                               f"{limits.max_switches} switches found within "
+                               f"{1e3 * float(osc.time(limits.horizon)):.1f} ms; raise "
+                               "max_switches or horizon"))
+    nominal = design_saccade(request.plant, request.start_level, request.target_level,
+                             objective=request.objective, levels=request.levels,
+                             min_interval=request.min_interval,
+                             max_units_per_instant=request.max_units_per_instant)
+    robustness = {"max_residual_pm10_pct": None, "nominal_switches": None,
+                  "nominal_last_switch_ms": None, "nominal_max_residual_pm10_pct": None}
+    if nominal.success:
+        robustness.update(nominal_switches=nominal.timeline.n_switches,
+                          nominal_last_switch_ms=1e3 * nominal.timeline.end_time,
+                          nominal_max_residual_pm10_pct=100 * max_residual(
+                              request.plant, nominal.timeline, band=0.1))
+    certificate = (
+        f"best found: every {_EVENTS}-event integer pattern (in order of the objective, "
+        f"{examined} examined) solved for zero residual and zero d(residual)/d(omega_n) from "
+        f"{_STARTS} fixed starting points; patterns with other event counts not searched"
+    )
+    design = finish(request, best, optimality="best_found", certificate=certificate,
+                    search=search, method="msdsvs")
+    if design.success:
+        robustness["max_residual_pm10_pct"] = 100 * max_residual(request.plant, design.timeline,
+                                                                 band=0.1)
+        design = SaccadeDesign(design.timeline.with_meta(robustness=robustness), True,
+                               design.message, design.optimality, design.certificate,
+                               design.search)
+    return design

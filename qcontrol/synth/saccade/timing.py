@@ -1,0 +1,307 @@
+"""Switch instants of a fixed amplitude pattern: the *closure problem* in the angle domain.
+
+With the damped phase ``θ = ωd t`` and ``κ = σ/ωd = ζ/√(1−ζ²)``, the residual vibration
+of the command ``Σ Aᵢ 1(t − tᵢ)`` vanishes iff (eqs 62–63 with damping, multiplied by
+``e^{σ t_N}`` and conjugated)
+
+``R = Σᵢ Aᵢ e^{(κ + j) θᵢ} = 0``  — every switch is a vector on a logarithmic spiral
+(Fig 83's complex plane, dashed lines) and the vectors must close.
+
+Every search of this package reduces to batches of the same two-unknown problem
+
+``α + β e^{(κ+j)θ} + γ e^{(κ+j)T} = 0``,  unknowns ``(θ, T)``, ``θ ≥ θ_min``, ``T ≥ θ + gap``,
+
+with complex constants ``α`` (switches fixed at 0), ``β`` (switches moving with ``θ``)
+and ``γ`` (switches moving with ``T``).  Because ``κ > 0`` the modulus fixes ``T`` for
+every ``θ``: ``|γ| e^{κT} = |α + β e^{(κ+j)θ}|``, so ``T(θ) = ln(|w(θ)|/|γ|)/κ`` with
+``w = −(α + β e^{(κ+j)θ})``; what is left is one real equation, the phase condition
+``Im q(θ) = 0`` with ``q = w γ̄ e^{−jT(θ)}/(|w||γ|)`` and ``Re q = +1`` at a root.
+
+All roots in ``[θ_min, θ_max]`` are located by a sign-change scan on a grid (vectorised
+over the whole batch), completed by a parabola test at every local minimum of ``|Im q|``
+(a pair of roots inside one grid cell), and refined with :func:`scipy.optimize.brentq`.
+The scan is lazy: cells are sorted by a lower estimate of their ``T`` so a caller that
+wants the earliest admissible root refines only the few cells that can still win.
+"""
+
+from __future__ import annotations
+
+import cmath
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import brentq, minimize_scalar
+
+from qcontrol.plant import Plant
+
+__all__ = ["Cell", "ClosureBatch", "Oscillator", "Root", "closure_cells", "refine"]
+
+_XTOL = 1e-15  # rad: brentq tolerance on θ (≈ 1e-17 s)
+_ACCEPT = 1e-9  # relative closure error above which a refined root is rejected
+_CHUNK = 400_000  # grid points evaluated at once (memory bound)
+
+
+@dataclass(frozen=True)
+class Oscillator:
+    """The oscillatory mode a saccade must null: decay ``σ`` and damped frequency ``ωd``.
+
+    For a second-order plant these are ``ζωn`` and ``ωn√(1−ζ²)`` (eq 6); for a
+    third-order plant (eq 41) they are those of its complex pole pair, so the same
+    zero-vibration condition applies with *that model's* ``ωn, ζ``.
+
+    Examples
+    --------
+    >>> import qcontrol as qc
+    >>> from qcontrol.synth.saccade.timing import Oscillator
+    >>> osc = Oscillator.of(qc.Plant.thesis())
+    >>> round(osc.kappa, 4)  # ζ/√(1−ζ²) for ζ = 0.19
+    0.1935
+    >>> abs(osc.residual_vector([0.0, osc.time(3.14159265358979)], [1, 1])) > 0.5
+    True
+    """
+
+    decay_rate: float
+    damped_frequency: float
+
+    @classmethod
+    def of(cls, plant: Plant) -> Oscillator:
+        """The oscillatory pole ``−σ + jωd`` of ``plant`` (from :meth:`Plant.modes`)."""
+        for mode in plant.modes():
+            if mode.oscillatory:
+                return cls(float(-mode.pole.real), float(mode.pole.imag))
+        raise ValueError("the plant has no oscillatory mode")  # pragma: no cover - 0 < ζ < 1
+
+    @property
+    def kappa(self) -> float:
+        """``κ = σ/ωd``: growth of a switch's vector per radian of damped phase."""
+        return self.decay_rate / self.damped_frequency
+
+    def angle(self, t: float | np.ndarray) -> float | np.ndarray:
+        """Damped phase ``θ = ωd t`` (rad) of a time in seconds."""
+        return self.damped_frequency * t
+
+    def time(self, theta: float | np.ndarray) -> float | np.ndarray:
+        """Time in seconds of a damped phase ``θ`` (rad)."""
+        return theta / self.damped_frequency
+
+    def phasor(self, theta: complex | np.ndarray) -> complex | np.ndarray:
+        """``e^{(κ+j)θ}``: the vector of a unit switch at phase ``θ`` (eqs 62–63)."""
+        return np.exp((self.kappa + 1j) * np.asarray(theta))
+
+    def residual_vector(self, times, deltas) -> complex:
+        """``R = Σ Aᵢ e^{(σ + jωd) tᵢ}`` (eqs 62–63 times ``e^{σ t_N}``); zero ⇔ no vibration."""
+        t = np.asarray(times, dtype=float)
+        a = np.asarray(deltas, dtype=float)
+        return complex(np.sum(a * np.exp((self.decay_rate + 1j * self.damped_frequency) * t)))
+
+
+@dataclass(frozen=True)
+class ClosureBatch:
+    """Many closure problems ``α + β e^{(κ+j)θ} + γ e^{(κ+j)T} = 0`` solved together.
+
+    Attributes
+    ----------
+    alpha, beta, gamma : ndarray of complex, shape (P,)
+        Constants of each problem (``beta`` and ``gamma`` nonzero).
+    theta_min, theta_max : ndarray of float, shape (P,)
+        Range searched for ``θ`` (rad).
+    gap : ndarray of float, shape (P,)
+        Required ``T − θ`` (rad).
+    t_max : ndarray of float, shape (P,)
+        Largest admissible ``T`` (rad).
+    """
+
+    alpha: np.ndarray
+    beta: np.ndarray
+    gamma: np.ndarray
+    theta_min: np.ndarray
+    theta_max: np.ndarray
+    gap: np.ndarray
+    t_max: np.ndarray
+
+    @property
+    def size(self) -> int:
+        return int(self.alpha.size)
+
+
+@dataclass(frozen=True)
+class Root:
+    """An admissible root of problem ``index`` of a batch: angles ``θ`` and ``T`` (rad)."""
+
+    index: int
+    theta: float
+    t: float
+
+
+@dataclass(frozen=True, order=True)
+class Cell:
+    """A grid cell ``[left, right]`` of problem ``index`` that may hold a root.
+
+    ``lower`` is a lower estimate of ``T`` for a root in the cell (the sort key);
+    ``tangent`` marks a local minimum of ``|Im q|`` (a possible root pair) rather than a
+    sign change.
+    """
+
+    lower: float  # lower estimate of T for a root in the cell (sort key)
+    index: int
+    left: float
+    right: float
+    tangent: bool
+
+
+def _phase(kappa: float, alpha, beta, gamma, theta):
+    """``(Im q, Re q, T)`` of the closure phase condition at ``θ`` (arrays broadcast)."""
+    return _phase_of(kappa, alpha, beta, gamma, np.exp((kappa + 1j) * theta))
+
+
+def _phase_of(kappa: float, alpha, beta, gamma, z):
+    """Same as :func:`_phase` with ``z = e^{(κ+j)θ}`` given."""
+    w = -(alpha + beta * z)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        # modulus condition |γ| e^{κT} = |w|:  T = ln(|w|/|γ|)/κ
+        t = (0.5 * np.log(w.real**2 + w.imag**2) - np.log(np.abs(gamma))) / kappa
+        miss = np.angle(w) - np.angle(gamma) - t  # phase condition arg w − arg γ − T ≡ 0
+    return np.sin(miss), np.cos(miss), t
+
+
+def _scan(kappa: float, batch: ClosureBatch, spacing: float, rows: np.ndarray) -> list[Cell]:
+    """Candidate cells of ``rows``, which share one ``[θ_min, θ_max]`` range."""
+    lo, hi = float(batch.theta_min[rows[0]]), float(batch.theta_max[rows[0]])
+    n = max(int(math.ceil((hi - lo) / spacing)) + 1, 8)
+    grid = np.linspace(lo, hi, n)
+    theta = np.broadcast_to(grid, (rows.size, n))
+    im, re, t = _phase_of(kappa, batch.alpha[rows, None], batch.beta[rows, None],
+                          batch.gamma[rows, None], np.exp((kappa + 1j) * grid)[None, :])
+    ok = np.isfinite(im) & (re > 0.3)  # a root has Re q = 1; Re q < 0 is the spurious branch
+    tmax = batch.t_max[rows, None]
+    need = batch.gap[rows, None]
+    cells: list[Cell] = []
+    # --- sign changes between neighbouring grid points
+    pair_ok = ok[:, :-1] & ok[:, 1:]
+    change = pair_ok & ((im[:, :-1] == 0) | (np.signbit(im[:, :-1]) != np.signbit(im[:, 1:])))
+    lo_t = np.minimum(t[:, :-1], t[:, 1:])
+    hi_t = np.maximum(t[:, :-1], t[:, 1:])
+    slack = 0.5 * (hi_t - lo_t) + 1e-9
+    possible = (lo_t - slack <= tmax) & (hi_t + slack >= theta[:, :-1] + need)
+    for r, i in zip(*np.nonzero(change & possible), strict=True):
+        cells.append(Cell(float(lo_t[r, i] - slack[r, i]), int(rows[r]), float(grid[i]),
+                          float(grid[i + 1]), False))
+    # --- local minima of |Im q| that do not change sign: a root pair may hide in the cell
+    a, b, c = im[:, :-2], im[:, 1:-1], im[:, 2:]
+    same = (np.signbit(a) == np.signbit(b)) & (np.signbit(b) == np.signbit(c)) & (b != 0)
+    valley = same & ok[:, :-2] & ok[:, 1:-1] & ok[:, 2:] & (np.abs(b) <= np.abs(a)) & \
+        (np.abs(b) <= np.abs(c))
+    curvature = np.abs(a + c - 2 * b)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        dip = np.abs(b) - (c - a) ** 2 / (8 * curvature)  # parabola minimum of |Im q|
+    suspect = valley & (dip < 0.25 * np.abs(b) + 1e-12)
+    for r, i in zip(*np.nonzero(suspect), strict=True):
+        lower = float(np.min(t[r, i:i + 3]) - 0.5 * np.ptp(t[r, i:i + 3]) - 1e-9)
+        if lower <= tmax[r, 0]:
+            cells.append(Cell(lower, int(rows[r]), float(grid[i]), float(grid[i + 2]), True))
+    return cells
+
+
+def _cells(kappa: float, batch: ClosureBatch, spacing: float) -> list[Cell]:
+    if batch.size == 0:
+        return []
+    valid = np.flatnonzero(batch.theta_max > batch.theta_min)
+    cells: list[Cell] = []
+    ranges = np.stack((batch.theta_min[valid], batch.theta_max[valid]), axis=1)
+    keys, group = np.unique(ranges, axis=0, return_inverse=True)
+    for g, (lo, hi) in enumerate(keys):
+        rows = valid[group.reshape(-1) == g]
+        step = max(_CHUNK // (int((hi - lo) / spacing) + 2), 1)
+        for start in range(0, rows.size, step):
+            cells.extend(_scan(kappa, batch, spacing, rows[start:start + step]))
+    cells.sort()
+    return cells
+
+
+def _refine(kappa: float, batch: ClosureBatch, cell: Cell) -> list[Root]:
+    i = cell.index
+    alpha, beta, gamma = complex(batch.alpha[i]), complex(batch.beta[i]), complex(batch.gamma[i])
+
+    def f(x: float) -> float:
+        return float(_phase(kappa, alpha, beta, gamma, x)[0])
+
+    brackets: list[tuple[float, float]] = []
+    if cell.tangent:
+        sign = math.copysign(1.0, f(0.5 * (cell.left + cell.right)))
+        best = minimize_scalar(lambda x: sign * f(x), bounds=(cell.left, cell.right),
+                               method="bounded", options={"xatol": 1e-13})
+        if sign * f(best.x) < 0:
+            brackets = [(cell.left, float(best.x)), (float(best.x), cell.right)]
+    else:
+        brackets = [(cell.left, cell.right)]
+    roots = []
+    for left, right in brackets:
+        fl, fr = f(left), f(right)
+        if fl * fr > 0:
+            continue
+        theta = left if fl == 0 else right if fr == 0 else brentq(f, left, right, xtol=_XTOL)
+        im, re, t = _phase(kappa, alpha, beta, gamma, theta)
+        t = float(t)
+        if not (math.isfinite(t) and re > 0):
+            continue
+        ez = cmath.exp((kappa + 1j) * theta)
+        et = cmath.exp((kappa + 1j) * t)
+        scale = abs(alpha) + abs(beta * ez) + abs(gamma * et)
+        if abs(alpha + beta * ez + gamma * et) > _ACCEPT * scale:
+            continue
+        if theta < batch.theta_min[i] or t < theta + batch.gap[i] or t > batch.t_max[i]:
+            continue
+        roots.append(Root(i, float(theta), t))
+    return roots
+
+
+def closure_cells(kappa: float, batch: ClosureBatch, *,
+                  spacing: float = 2 * math.pi / 1024) -> list[Cell]:
+    """Grid cells of ``batch`` that may hold a root, sorted by a lower estimate of ``T``.
+
+    A cell is either a sign change of the phase condition between two grid points, or a
+    local minimum of ``|Im q|`` whose parabola dips below zero (two roots in one cell).
+    Refine a cell with :func:`refine`; a caller that wants the earliest admissible root
+    refines cells in order and stops once ``cell.lower`` exceeds its best ``T``.
+
+    Examples
+    --------
+    >>> import numpy as np, qcontrol as qc
+    >>> from qcontrol.synth.saccade.timing import ClosureBatch, Oscillator, closure_cells
+    >>> osc = Oscillator.of(qc.Plant.thesis())
+    >>> one = lambda v: np.array([v])
+    >>> batch = ClosureBatch(one(1 + 0j), one(-1 + 0j), one(1 + 0j), one(1e-6), one(6.0),
+    ...                      one(1e-6), one(6.0))     # pattern +1 -1 +1
+    >>> len(closure_cells(osc.kappa, batch)) >= 1
+    True
+    """
+    if not kappa > 0:
+        raise ValueError(f"{kappa=} must be > 0 (a damped oscillator)")
+    if not spacing > 0:
+        raise ValueError(f"{spacing=} must be > 0 rad")
+    return _cells(kappa, batch, spacing)
+
+
+def refine(kappa: float, batch: ClosureBatch, cell: Cell) -> list[Root]:
+    """Admissible roots inside one cell (brentq on the phase condition, then checks).
+
+    A root is kept only if the closure error is below ``1e-9`` of the vectors' size and
+    ``θ ≥ θ_min``, ``T ≥ θ + gap``, ``T ≤ t_max`` hold.
+
+    Examples
+    --------
+    >>> import numpy as np, qcontrol as qc
+    >>> from qcontrol.synth.saccade.timing import (ClosureBatch, Oscillator, closure_cells,
+    ...                                             refine)
+    >>> osc = Oscillator.of(qc.Plant.thesis())
+    >>> one = lambda v: np.array([v])
+    >>> batch = ClosureBatch(one(1 + 0j), one(-1 + 0j), one(1 + 0j), one(1e-6), one(6.0),
+    ...                      one(1e-6), one(6.0))     # pattern +1 -1 +1 (UM-ZV)
+    >>> roots = [r for c in closure_cells(osc.kappa, batch) for r in refine(osc.kappa, batch, c)]
+    >>> root = min(roots, key=lambda r: r.t)
+    >>> r = 1 - osc.phasor(root.theta) + osc.phasor(root.t)
+    >>> bool(abs(r) < 1e-12), round(float(osc.time(root.t)) * 1e3, 2)  # ms
+    (True, 23.76)
+    """
+    return _refine(kappa, batch, cell)
