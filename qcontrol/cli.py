@@ -7,6 +7,7 @@ Subcommands
 ``compare SCENARIO.yaml``         table of methods x metrics on stdout
 ``demo``                          every shipped scenario into ./qcontrol-demo/ + report.md
 ``methods``                       registered synthesis methods and their options
+``sensitivity TIMELINE.json``     residual vibration vs frequency/damping error (Fig 12)
 
 Bad input gives exit status 2 and one line ``qcontrol: error: ...`` on stderr.
 """
@@ -30,6 +31,7 @@ from qcontrol.scenario import load_scenario, run_scenario, shipped_scenarios_dir
 from qcontrol.scenario.outputs import write_outputs
 from qcontrol.simulate import Response, residual
 from qcontrol.synth import METHODS
+from qcontrol.synth.saccade.cli import add_saccade_commands
 from qcontrol.timeline import Timeline
 
 __all__ = ["main"]
@@ -199,6 +201,7 @@ def _parser() -> argparse.ArgumentParser:
 
     add_export_commands(sub)
     add_hardware_commands(sub)
+    add_saccade_commands(sub)
     return parser
 
 

@@ -16,6 +16,7 @@ import numpy as np
 from qcontrol import metrics
 from qcontrol.plant import Plant
 from qcontrol.simulate import Command
+from qcontrol.synth.saccade.sensitivity import max_residual
 from qcontrol.timeline import Timeline
 
 __all__ = ["DEFAULT_METRICS", "METRICS", "Evaluation", "MetricSettings", "MetricSpec"]
@@ -133,6 +134,11 @@ def _window_switches(ev: Evaluation) -> float:
     return float(np.abs(np.asarray(ev.command.deltas)[inside]).sum())
 
 
+def _robust_residual(ev: Evaluation) -> float:
+    """Largest residual vibration (% of a step's) over ±10 % natural-frequency error."""
+    return 100.0 * max_residual(ev.plant, ev.command, band=0.1)
+
+
 def _last_switch(ev: Evaluation) -> float:
     times = np.asarray(ev.command.times, dtype=float)
     return 1e3 * float(times[-1]) if times.size else 0.0
@@ -170,6 +176,8 @@ _SPECS = (
     MetricSpec("max_exposure_motion_deg", "max motion in exposure [deg]",
                frozenset({"saccade", "scan"}), _max_motion, digits=4),
     MetricSpec("total_time_ms", "total time [ms]", frozenset({"scan"}), _total_time, digits=1),
+    MetricSpec("robust_residual_pct", "max residual +-10 % fn [%]", _SACCADE, _robust_residual,
+               digits=2),
 )
 
 METRICS = MappingProxyType({spec.name: spec for spec in _SPECS})

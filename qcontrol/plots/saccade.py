@@ -1,0 +1,189 @@
+"""Saccade figures: switch vectors in the complex plane (Fig 83), sensitivity (Fig 12).
+
+* :func:`vector_diagram` — every switch ``i`` is the vector ``Aᵢ e^{−σ(t_N − tᵢ)}
+  e^{jωd tᵢ}`` (its contribution to the residual vibration at the last switch, eqs
+  62–63); drawn head to tail they close exactly for a zero-vibration command (solid,
+  damped model).  The same switches with the damping ignored are dashed, as in Fig 83.
+* :func:`sensitivity_figure` — residual vibration (percent of a step's) against the
+  relative error of ``fn`` and of ``ζ`` for one or more commands.
+* :func:`saccade_figure` — command levels, angle response and the vector diagram.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.figure import Figure
+
+from qcontrol.plant import Plant
+from qcontrol.simulate import Command, Response
+from qcontrol.synth.saccade.sensitivity import sensitivity
+from qcontrol.synth.saccade.timing import Oscillator
+
+__all__ = ["draw_vectors", "saccade_figure", "sensitivity_figure", "vector_diagram"]
+
+
+def _chain(plant: Plant, command: Command, *, damped: bool) -> np.ndarray:
+    osc = Oscillator.of(plant)
+    t = np.asarray(command.times, dtype=float)
+    a = np.asarray(command.deltas, dtype=float)
+    decay = np.exp(-osc.decay_rate * (t[-1] - t)) if damped else np.ones_like(t)
+    vectors = a * decay * np.exp(1j * osc.damped_frequency * t)  # eqs 62-63 at t_N
+    return np.concatenate(([0j], np.cumsum(vectors)))
+
+
+def draw_vectors(ax: Axes, plant: Plant, command: Command, *, undamped: bool = True,
+                 label: str = "") -> complex:
+    """Draw the head-to-tail switch vectors of ``command`` on ``ax``; return their sum.
+
+    Examples
+    --------
+    >>> import qcontrol as qc
+    >>> from matplotlib.figure import Figure
+    >>> from qcontrol.plots.saccade import draw_vectors
+    >>> p = qc.Plant.thesis()
+    >>> ax = Figure().subplots()
+    >>> abs(draw_vectors(ax, p, qc.saccade(p, 0, 4))) < 1e-12   # closes: zero vibration
+    True
+    """
+    if len(command.times) == 0:
+        return 0j
+    chains = [(_chain(plant, command, damped=True), "-", "damped model (design)")]
+    if undamped:
+        chains.append((_chain(plant, command, damped=False), "--", "damping ignored"))
+    for k, (points, style, name) in enumerate(chains):
+        colour = f"C{k}"
+        for i in range(points.size - 1):
+            start, end = points[i], points[i + 1]
+            ax.annotate("", xy=(end.real, end.imag), xytext=(start.real, start.imag),
+                        arrowprops={"arrowstyle": "->", "color": colour, "linestyle": style,
+                                    "lw": 1.4})
+            if k == 0:
+                mid = 0.5 * (start + end)
+                ax.text(mid.real, mid.imag, f" {float(command.deltas[i]):+g}", fontsize=8,
+                        color=colour)
+        ax.plot(points.real, points.imag, style, color=colour, lw=0.0, marker=".",
+                label=f"{label + ': ' if label else ''}{name} (|sum| = {abs(points[-1]):.1e})")
+    ax.plot([0], [0], "ko", ms=4)
+    ax.axhline(0, color="0.7", lw=0.6)
+    ax.axvline(0, color="0.7", lw=0.6)
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel("Re (levels)")
+    ax.set_ylabel("Im (levels)")
+    ax.legend(loc="best", fontsize="x-small")
+    return complex(chains[0][0][-1])
+
+
+def vector_diagram(plant: Plant, command: Command, *, undamped: bool = True,
+                   title: str = "") -> Figure:
+    """Fig 83-style diagram: switch vectors in the complex plane at the last switch.
+
+    Examples
+    --------
+    >>> import qcontrol as qc
+    >>> from qcontrol.plots.saccade import vector_diagram
+    >>> p = qc.Plant.thesis()
+    >>> len(vector_diagram(p, qc.saccade(p, 0, 4)).axes)
+    1
+    """
+    fig = Figure(figsize=(5.5, 5), layout="constrained")
+    ax = fig.subplots()
+    draw_vectors(ax, plant, command, undamped=undamped)
+    ax.set_title(title or "switch vectors at the last switch (eqs 62-63)", fontsize="small")
+    return fig
+
+
+def sensitivity_figure(
+    plant: Plant,
+    commands: Sequence[tuple[str, Command]],
+    *,
+    errors: np.ndarray | None = None,
+    band: float | None = 0.1,
+    limit: float | None = 0.05,
+    title: str = "",
+) -> Figure:
+    """Fig 12-style sensitivity curves: residual vibration vs ``fn`` and ``ζ`` error.
+
+    Parameters
+    ----------
+    plant : Plant
+        Nominal model the commands were designed on.
+    commands : sequence of (label, command)
+    errors : array_like, optional
+        Relative errors (default ``−0.3 … 0.3``).
+    band : float, optional
+        Shade ``±band`` (e.g. the ±10 % robustness requirement).
+    limit : float, optional
+        Draw the acceptable residual (fraction of a step's, e.g. 5 %).
+
+    Examples
+    --------
+    >>> import qcontrol as qc
+    >>> from qcontrol.plots.saccade import sensitivity_figure
+    >>> p = qc.Plant.thesis()
+    >>> fig = sensitivity_figure(p, [("msdsvs", qc.saccade(p, 0, 4))], errors=[-0.1, 0, 0.1])
+    >>> len(fig.axes)
+    2
+    """
+    fig = Figure(figsize=(9, 4), layout="constrained")
+    axes = fig.subplots(1, 2, sharey=True)
+    for ax, parameter, name in zip(axes, ("frequency", "damping"),
+                                   ("natural frequency", "damping ratio"), strict=True):
+        for label, command in commands:
+            curve = sensitivity(plant, command, parameter=parameter, errors=errors)
+            ax.plot(100 * curve.errors, 100 * curve.relative, label=label)
+        if band is not None:
+            ax.axvspan(-100 * band, 100 * band, color="0.92", lw=0)
+        if limit is not None:
+            ax.axhline(100 * limit, color="k", ls=":", lw=1)
+        ax.set_xlabel(f"{name} error [%]")
+        ax.grid(True, alpha=0.3)
+    axes[0].set_ylabel("residual vibration [% of a step's]")
+    axes[0].legend(loc="best", fontsize="small")
+    fig.suptitle(title or f"sensitivity on {plant.describe()}", fontsize="small")
+    return fig
+
+
+def saccade_figure(plant: Plant, command: Command, *,
+                   compare: Sequence[tuple[str, Command]] = (), horizon: float | None = None,
+                   title: str = "") -> Figure:
+    """Command levels and angle (left) with the switch-vector diagram (right).
+
+    Examples
+    --------
+    >>> import qcontrol as qc
+    >>> from qcontrol.plots.saccade import saccade_figure
+    >>> p = qc.Plant.thesis()
+    >>> fig = saccade_figure(p, qc.saccade(p, 0, 4), compare=[("step", qc.Timeline.step(0, 4))])
+    >>> len(fig.axes)
+    3
+    """
+    entries = [("saccade", command)] + list(compare)
+    end = max(float(np.max(c.times)) if len(c.times) else 0.0 for _, c in entries)
+    horizon = horizon if horizon is not None else max(0.1, 2.0 * end + 0.02)
+    t = np.linspace(-0.05 * horizon, horizon, 1500)
+    fig = Figure(figsize=(11, 5), layout="constrained")
+    grid = fig.add_gridspec(2, 2, width_ratios=(1.6, 1), height_ratios=(1, 2))
+    ax_level = fig.add_subplot(grid[0, 0])
+    ax_angle = fig.add_subplot(grid[1, 0], sharex=ax_level)
+    ax_vec = fig.add_subplot(grid[:, 1])
+    for label, cmd in entries:
+        times = np.concatenate(([t[0]], np.asarray(cmd.times, float), [horizon]))
+        deltas = np.asarray(cmd.deltas, float)
+        levels = float(cmd.initial_level) + np.concatenate(([0.0], np.cumsum(deltas),
+                                                             [deltas.sum()]))
+        ax_level.step(1e3 * times, levels, where="post", label=label)
+        ax_angle.plot(1e3 * t, Response(plant, cmd).angle(t), label=label)
+    ax_level.set_ylabel("level")
+    ax_angle.set_ylabel("angle [deg]")
+    ax_angle.set_xlabel("time [ms]")
+    ax_angle.legend(loc="best", fontsize="small")
+    for ax in (ax_level, ax_angle):
+        ax.grid(True, alpha=0.3)
+    draw_vectors(ax_vec, plant, command)
+    ax_vec.set_title("switch vectors (Fig 83 style)", fontsize="small")
+    if title:
+        fig.suptitle(title)
+    return fig
