@@ -6,7 +6,8 @@ error (``≈ |A| ωn e^{σt} tick/2`` per switch) is far above 1e-6 of a level. 
 *on* the grid instead is a small mixed-integer linear program (cvxpy + HiGHS):
 
 * integers ``u_k, d_k ≥ 0`` (units switched up / down at tick ``k``), binaries ``s_k``
-  (a switch at ``k``) and ``y_k`` (``k`` is at or before the last switch);
+  (a switch at ``k``: ``s_k ≤ u_k + d_k ≤ 2·cap·s_k``) and ``y_k`` (``k`` is at or before
+  the last switch: ``y_k ≥ s_k``, ``y_k ≥ y_{k+1}``, ``y_k ≤ Σ_{j≥k} s_j``);
 * ``Σ (u_k − d_k) = p1 − p0``, every partial sum within the level bounds (eq 47),
   ``u_k + d_k ≤ cap · s_k``, at most one switch in any window shorter than the minimum
   interval;
@@ -108,7 +109,10 @@ def _solve(request: SaccadeRequest, ticks: np.ndarray, tolerance: float):
     a = up - down
     level = cp.cumsum(a)
     later = np.triu(np.ones((n, n)))  # later[k, j] = 1 for j >= k
+    # switch_k = 1 iff units toggle at tick k (no empty "switch" may stretch the last-switch
+    # time and with it the residual bound below)
     constraints = [up >= 0, down >= 0, up <= cap * switch, down <= cap * switch,
+                   switch <= up + down,
                    level >= lower, level <= upper, cp.sum(a) == request.move,
                    before >= switch, before <= later @ switch]
     if n > 1:
@@ -175,10 +179,12 @@ def design_on_ticks(request: SaccadeRequest) -> SaccadeDesign:
     for _ in range(4):  # tighten if the solver's feasibility tolerance let the bound slip
         solution, status = _solve(request, ticks, tolerance)
         if solution is None:
+            why = (f"the MILP stopped at its {MILP_TIME_LIMIT_S:g}-s time limit without one"
+                   if status == "user_limit" else f"MILP status: {status}")
             return SaccadeDesign(None, False,
                                  f"no command on the {request.tick:g}-s tick grid meets "
                                  f"tolerance={request.tolerance:g} levels within "
-                                 f"{1e3 * horizon_s:.1f} ms (MILP {status}); raise tolerance or "
+                                 f"{1e3 * horizon_s:.1f} ms ({why}); raise tolerance or "
                                  "horizon, or use a finer tick", "none", "", search)
         times, amplitudes = solution
         draft = Timeline(times=times, deltas=amplitudes.tolist(),
