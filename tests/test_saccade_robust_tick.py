@@ -129,11 +129,21 @@ def test_tick_grid_milp_matches_an_exhaustive_grid_search(tol):
     assert tl.meta["optimality"] == "proven"
 
 
-def test_fine_ticks_use_windows_around_the_continuous_design():
-    design = qc.design_saccade(PLANT, 0, 4, objective="min_time", tick=1e-5, tolerance=1e-4)
+@pytest.mark.parametrize("objective", ["min_switches", "min_time"])
+def test_fine_ticks_split_a_switch_of_the_continuous_design(objective):
+    tick, bound = 1e-5, 1e-4
+    continuous = qc.saccade(PLANT, 0, 4, objective=objective)
+    assert qc.residual(PLANT, round_to_ticks(continuous, tick)).amplitude > bound
+    design = qc.design_saccade(PLANT, 0, 4, objective=objective, tick=tick, tolerance=bound)
     assert design.success and design.optimality == "best_found"
-    assert design.timeline.meta["search"]["full_grid"] is False
-    assert qc.residual(PLANT, design.timeline).amplitude <= 1e-4
+    tl = design.timeline
+    assert tl.meta["search"]["full_grid"] is False
+    assert "split search" in tl.meta["search"]["method"]
+    assert qc.residual(PLANT, tl).amplitude <= bound
+    assert tl.n_switches == continuous.n_switches  # a split keeps the toggle count
+    np.testing.assert_allclose(tl.times / tick, np.rint(tl.times / tick), atol=1e-6)
+    running = np.concatenate(([0], tl.levels))
+    assert running.min() >= 0 and running.max() <= 4
 
 
 def test_round_to_ticks_validates_and_merges():

@@ -13,10 +13,12 @@ Modules
 ``time_optimal``  bang-bang extremals certified by Pontryagin's principle
 ``robust``        ZVD-like commands (zero derivative of the residual in ``ωn``, §3.3)
 ``grid``          tick-aware design (MILP on the controller's grid, cvxpy + HiGHS)
+``splits``        fine-tick design: one switch of the continuous optimum split in two
 ``shapers``       ZV / ZVD (continuous references) and UM-ZV
 ``sensitivity``   residual vibration vs frequency / damping error (Fig 12)
 ``design``        :func:`saccade` / :func:`design_saccade` and the result object
 ``methods``       registry entries ``msdsvs``, ``um_zv``, ``zv``, ``zvd``
+``cli``           the ``qcontrol sensitivity`` subcommand
 """
 
 from qcontrol.synth.saccade.design import (

@@ -19,8 +19,9 @@ error (``≈ |A| ωn e^{σt} tick/2`` per switch) is far above 1e-6 of a level. 
   (``min_switches``), or the reverse (``min_time``).
 
 If the horizon spans at most ``400`` ticks the whole grid is used and the MILP optimum
-is *proven* on the grid; otherwise the grid is restricted to windows of ticks around the
-continuous optimum's switches (*best found*).  Every result is re-verified with
+is *proven* on the grid.  On finer grids the continuous optimum with one switch split in
+two (:mod:`.splits`) is tried first, then the MILP restricted to windows of ticks around
+the continuous optimum's switches (both *best found*).  Every result is re-verified with
 :func:`qcontrol.residual`.
 """
 
@@ -39,6 +40,7 @@ from qcontrol.synth.saccade.design import (
     _search_meta,
     finish_times,
 )
+from qcontrol.synth.saccade.splits import MAX_GAP_TICKS, split_search
 from qcontrol.timeline import Timeline
 
 __all__ = ["FULL_GRID_TICKS", "MILP_TIME_LIMIT_S", "WINDOW_TICKS", "design_on_ticks", "round_to_ticks"]
@@ -77,18 +79,19 @@ def round_to_ticks(timeline: Timeline, tick: float) -> Timeline:
                                meta={**dict(timeline.meta), "rounded_to_tick_s": tick})
 
 
-def _ticks(request: SaccadeRequest, horizon_s: float) -> tuple[np.ndarray, bool]:
+def _ticks(request: SaccadeRequest, horizon_s: float) -> tuple[np.ndarray, Timeline | None]:
+    """Grid ticks of the MILP, and the continuous seed design (``None`` on a full grid)."""
     tick = request.tick
     count = int(math.floor(horizon_s / tick + 1e-9))
     if count <= FULL_GRID_TICKS:
-        return np.arange(count + 1), True
+        return np.arange(count + 1), None
     seed = _nominal(request)
     if not seed.success:
         raise ValueError(f"tick={tick!r} s: the horizon spans {count} ticks and no continuous "
                          f"design exists to centre a window on ({seed.message})")
     centres = np.rint(np.asarray(seed.timeline.times) / tick).astype(int)
     near = {int(c + w) for c in centres for w in range(-WINDOW_TICKS, WINDOW_TICKS + 1)}
-    return np.array(sorted(k for k in near if 0 <= k <= count)), False
+    return np.array(sorted(k for k in near if 0 <= k <= count)), seed.timeline
 
 
 def _solve(request: SaccadeRequest, ticks: np.ndarray, tolerance: float):
@@ -170,10 +173,25 @@ def design_on_ticks(request: SaccadeRequest) -> SaccadeDesign:
     osc = request.oscillator
     limits = request.limits(horizon_periods=1.0, max_switches=abs(request.move) + 8)
     horizon_s = float(osc.time(limits.horizon))
-    ticks, full = _ticks(request, horizon_s)
+    ticks, seed = _ticks(request, horizon_s)
+    full = seed is None
     search = _search_meta(request, limits, None)
     search.update(tick_s=request.tick, grid_ticks=int(ticks.size), full_grid=full,
                   milp="cvxpy + HiGHS, residual circle as an inscribed 16-gon")
+    if seed is not None:
+        split = split_search(request, seed)
+        if split is not None:
+            search.update(method="split search (one switch of the continuous optimum split "
+                                 f"in two, up to {MAX_GAP_TICKS} ticks apart)")
+            certificate = (
+                f"best found on the {request.tick:g}-s tick grid: the continuous optimum with "
+                "one switch split into two instants (same toggles), every split gap up to "
+                f"{MAX_GAP_TICKS} ticks solved exactly and rounded to the grid; residual at "
+                f"most {request.tolerance:g} levels"
+            )
+            return finish_times(request, split[0] * request.tick, split[1],
+                                optimality="best_found", certificate=certificate,
+                                search=search)
     tolerance = request.tolerance
     status = "optimal"
     for _ in range(4):  # tighten if the solver's feasibility tolerance let the bound slip

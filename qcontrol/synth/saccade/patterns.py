@@ -105,7 +105,7 @@ def amplitude_patterns(
             return
         budget = switches - used - (left - 1)  # each later event toggles >= 1 unit
         for a in range(-min(limit, budget), min(limit, budget) + 1):
-            if a == 0 or not lower <= level + a <= upper:
+            if a == 0 or not lower <= level + a <= upper:  # eq 47 (or the actuator range)
                 continue
             rest = switches - used - abs(a)
             if abs(move - level - a) > rest:  # the remaining toggles cannot reach the target

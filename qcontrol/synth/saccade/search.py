@@ -249,7 +249,7 @@ def fewest_switches(osc: Oscillator, move: int, limits: SearchLimits) -> SearchO
     total = 0
     complete = True
     notes: list[str] = []
-    for switches in range(abs(move), limits.max_switches + 1, 2):
+    for switches in range(abs(move), limits.max_switches + 1, 2):  # eq 64: fewest toggles first
         counts.append(switches)
         if not limits.complete_for(switches):
             complete = False

@@ -1,0 +1,106 @@
+"""Benchmark: saccade design time per move (median), for each objective and level mode.
+
+Run: ``python benchmarks/bench_saccade.py [--repeats 5]``.  For every move 0 -> N,
+N = 1..16, on the thesis plant, prints the median design time of ``qc.saccade`` per
+objective × level mode, the median over the 16 moves, and the same for the peer run side
+by side in the same process:
+
+* peer — the published MSDSVS recipe of Schultz & Ueda as the thesis describes it (§6.3.4):
+  nested loops over amplitude patterns of 3 switch instants, and for each pattern a
+  numerical solver (``scipy.optimize.root``) started from a grid of instants; the earliest
+  converged solution of the fewest-switch patterns is kept.  Same objective, no
+  certificate.  (Four-instant patterns are left out of the peer: it would only be slower.)
+
+The issue's target: ≤ 50 ms median per move for ``min_switches``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import statistics
+import time
+
+import numpy as np
+from scipy.optimize import root
+
+import qcontrol as qc
+
+MODES = (("min_switches", "bounded"), ("min_switches", "actuator"), ("min_time", "bounded"),
+         ("min_time", "actuator"), ("min_time", "pair"), ("min_switches", "bounded zvd"))
+
+
+def median_seconds(function, repeats: int) -> float:
+    times = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        function()
+        times.append(time.perf_counter() - start)
+    return statistics.median(times)
+
+
+def peer_msdsvs(plant: qc.Plant, move: int) -> tuple[tuple[int, ...], float] | None:
+    """Nested loops over 3-instant patterns + a numerical solver per pattern (bounded)."""
+    plant = plant.for_move(0, move)
+    s = plant.decay_rate + 1j * plant.damped_frequency
+    horizon = 2 * np.pi / plant.damped_frequency
+    starts = np.linspace(0.05, 0.95, 8) * horizon
+    for switches in range(move, move + 7, 2):
+        best = None
+        for a1, a2 in itertools.product(range(-switches, switches + 1), repeat=2):
+            pattern = (a1, a2, move - a1 - a2)
+            levels = np.cumsum(pattern)
+            if (0 in pattern or sum(map(abs, pattern)) != switches or levels.min() < 0
+                    or levels.max() > move):
+                continue
+            for t2, t3 in itertools.combinations(starts, 2):
+                def equations(x, pattern=pattern):
+                    r = np.sum(np.asarray(pattern) * np.exp(s * np.array([0.0, x[0], x[1]])))
+                    return [r.real, r.imag]
+                sol = root(equations, [t2, t3], method="hybr")
+                t = sol.x
+                if sol.success and 0 < t[0] < t[1] <= horizon and (best is None or t[1] < best[1]):
+                    best = (pattern, float(t[1]))
+        if best is not None:
+            return best
+    return None
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeats", type=int, default=5)
+    args = parser.parse_args()
+    plant = qc.Plant.thesis()
+    qc.saccade(plant, 0, 4)  # warm imports
+    print(f"median design time per move [ms] over {args.repeats} repeats, thesis plant")
+    header = ["N"] + [f"{o} {lv}" for o, lv in MODES] + ["peer nested loops", "peer/ours"]
+    print("  ".join(f"{h:>22}" for h in header))
+    print("(peer/ours: the peer against min_switches bounded, the same objective)")
+    per_mode: dict[str, list[float]] = {f"{o} {lv}": [] for o, lv in MODES}
+    peers, ratios = [], []
+    for n in range(1, 17):
+        row = [f"{n:>22d}"]
+        for objective, levels in MODES:
+            robust = "zvd" if levels.endswith("zvd") else "none"
+            mode = levels.split()[0]
+            repeats = 1 if robust == "zvd" else args.repeats
+            options = {"objective": objective, "levels": mode, "robust": robust}
+            seconds = median_seconds(lambda o=options, n=n: qc.saccade(plant, 0, n, **o), repeats)
+            per_mode[f"{objective} {levels}"].append(seconds)
+            row.append(f"{1e3 * seconds:>22.2f}")
+        peer = median_seconds(lambda n=n: peer_msdsvs(plant, n), 1)
+        ours = per_mode["min_switches bounded"][-1]
+        peers.append(peer)
+        ratios.append(peer / ours)
+        row += [f"{1e3 * peer:>22.1f}", f"{peer / ours:>22.1f}"]
+        print("  ".join(row))
+    medians = ["median"] + [f"{1e3 * statistics.median(v):.2f}" for v in per_mode.values()]
+    medians += [f"{1e3 * statistics.median(peers):.1f}", f"{statistics.median(ratios):.1f}"]
+    print("  ".join(f"{m:>22}" for m in medians))
+    target = 1e3 * statistics.median(per_mode["min_switches bounded"])
+    print(f"min_switches bounded: median {target:.2f} ms per move (target <= 50 ms): "
+          f"{'met' if target <= 50 else 'NOT met'}")
+
+
+if __name__ == "__main__":
+    main()
