@@ -13,3 +13,7 @@ task:
   move_time_s: 0.060
 methods:
   - step
+  - {name: msdsvs, label: MSDSVS min_switches, objective: min_switches}
+  - {name: msdsvs, label: MSDSVS min_time actuator, objective: min_time, levels: actuator}
+metrics:
+  still_threshold_deg: 0.05
