@@ -140,11 +140,23 @@ def test_min_interval_and_cap_are_respected():
     assert "lower bound" in design.certificate
 
 
+def test_a_binding_cap_changes_the_command_and_the_claim():
+    free = qc.saccade(PLANT, 0, 6)
+    assert free.deltas.tolist() == [3, 1, 2]
+    capped = qc.design_saccade(PLANT, 0, 6, max_units_per_instant=2)
+    assert capped.timeline.deltas.tolist() == [2, 2, 2]
+    assert capped.timeline.end_time > free.end_time
+    assert capped.optimality == "best_found" and "cap" in capped.certificate
+    with pytest.raises(ValueError, match="in the searched space"):
+        qc.saccade(PLANT, 0, 6, max_units_per_instant=1)  # needs 6 instants: not searched
+
+
 def test_thesis_driver_interval_does_not_change_bounded_msdsvs():
     free = qc.saccade(PLANT, 0, 8)
     driver = qc.design_saccade(PLANT, 0, 8, min_interval=0.9e-3)
     assert driver.timeline.deltas.tolist() == free.deltas.tolist()
-    assert driver.optimality == "best_found"  # 5+-event faces with active intervals unsearched
+    assert driver.optimality == "proven"  # the unconstrained optimum meets the interval
+    assert "meets the minimum interval" in driver.certificate
 
 
 def test_impossible_requests_are_clear_errors():

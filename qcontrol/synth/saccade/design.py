@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from types import MappingProxyType
 from typing import Any
 
@@ -260,26 +260,38 @@ def _nominal(request: SaccadeRequest) -> SaccadeDesign:
     if request.objective == "min_switches":
         limits = request.limits(horizon_periods=1.0, max_switches=abs(move) + 8)
         outcome = fewest_switches(osc, move, limits)
+        if not outcome.complete and (limits.cap is not None or limits.min_interval > 0):
+            # constraints only remove commands: a proven unconstrained optimum that meets
+            # them is the constrained optimum too
+            free = fewest_switches(osc, move, replace(limits, cap=None, min_interval=0.0))
+            if free.complete and free.best is not None and not free.best.violations(limits):
+                outcome = SearchOutcome(
+                    free.best, outcome.problems + free.problems, free.switch_counts, True,
+                    ("the unconstrained optimum meets the minimum interval and the cap",))
         search = _search_meta(request, limits, outcome)
         window = 1e3 * float(osc.time(limits.horizon))
         if outcome.best is None:
             return finish(request, None, optimality="none", certificate="", search=search,
                           failure=(f"no zero-vibration command with at most {limits.max_switches}"
-                                   f" switches ends within {window:.1f} ms under the constraints;"
-                                   " raise max_switches or horizon, or relax min_interval / "
+                                   f" switches ends within {window:.1f} ms under the constraints"
+                                   + ("" if outcome.complete else
+                                      " in the searched space (" + "; ".join(outcome.notes) + ")")
+                                   + "; raise max_switches or horizon, or relax min_interval / "
                                    "max_units_per_instant"))
         best = outcome.best
         proven = outcome.complete
-        certificate = (
+        parts = [
             f"fewest switches: every integer pattern with fewer than {best.switches} toggles "
             f"and levels in [{request.bounds[0]}, {request.bounds[1]}] was examined and none "
             f"cancels the vibration within {window:.1f} ms; among the {best.switches}-toggle "
-            "patterns this one has the earliest last switch. "
-            + ("All event counts and every stationary/boundary timing structure were solved"
-               if proven else "; ".join(outcome.notes))
-            + f"; roots located on a {limits.spacing:.4g}-rad grid (with root-pair detection)"
-            " and refined by brentq."
-        )
+            "patterns this one has the earliest last switch",
+            *(["all event counts and every stationary/boundary timing structure were solved"]
+              if proven else []),
+            *outcome.notes,
+            f"roots located on a {limits.spacing:.4g}-rad grid (with root-pair detection) and "
+            "refined by brentq",
+        ]
+        certificate = "; ".join(parts) + "."
         return finish(request, best, optimality="proven" if proven else "best_found",
                       certificate=certificate, search=search)
     # ----- min_time

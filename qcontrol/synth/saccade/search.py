@@ -59,6 +59,18 @@ class Candidate:
         """Angle of the last switch (rad)."""
         return self.angles[-1]
 
+    def violations(self, limits: SearchLimits) -> tuple[str, ...]:
+        """The minimum-interval and cap constraints of ``limits`` this candidate breaks."""
+        out = []
+        gaps = [b - a for a, b in zip(self.angles, self.angles[1:], strict=False)]
+        if limits.min_interval > 0 and gaps and min(gaps) < limits.min_interval:
+            out.append(f"an interval of {min(gaps):.4g} rad is below the minimum "
+                       f"{limits.min_interval:.4g} rad")
+        largest = max(abs(a) for a in self.pattern)
+        if limits.cap is not None and largest > limits.cap:
+            out.append(f"{largest} units switch at once (cap {limits.cap})")
+        return tuple(out)
+
 
 @dataclass(frozen=True)
 class SearchLimits:
@@ -113,19 +125,23 @@ class SearchLimits:
     def complete_for(self, switches: int) -> bool:
         """Whether every pattern with ``switches`` toggles is covered by the structures.
 
-        True without a minimum interval; with one, only while no pattern can have 5 or
-        more events (their boundary faces with active intervals are not enumerated).
+        Without a minimum interval or a cap, yes: the earliest solution of a larger pattern
+        is a stationary point (enumerated) or a merge of switches (a smaller pattern).  A
+        merge may break a cap, and a minimum interval adds faces that are enumerated only
+        for 4 events, so with either, only while no pattern can have 5 or more events.
         """
         capped = self.max_events is not None and self.max_events < min(
             switches, 2 + int(math.ceil(self.horizon / math.pi - 1e-12)))
-        return not capped and (self.min_interval <= 0 or switches < 5)
+        constrained = self.min_interval > 0 or self.cap is not None
+        return not capped and (not constrained or switches < 5)
 
     def incomplete_note(self) -> str:
         """What :meth:`complete_for` leaves out, in words."""
         if self.max_events is not None:
             return f"patterns with more than {self.max_events} events were not searched"
-        return ("with a minimum interval, patterns of 5 or more events were searched only at "
-                "interior stationary points (faces with active intervals are not enumerated)")
+        return ("with a minimum interval or a cap, patterns of 5 or more events were searched "
+                "only at interior stationary points (faces with active intervals or merges "
+                "that break the cap are not enumerated)")
 
 
 @dataclass(frozen=True)

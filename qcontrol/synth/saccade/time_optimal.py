@@ -50,16 +50,7 @@ class BangBang:
 
     def violations(self, limits: SearchLimits) -> tuple[str, ...]:
         """Constraints of ``limits`` (minimum interval, cap) the extremal breaks."""
-        out = []
-        angles = self.candidate.angles
-        gaps = [b - a for a, b in zip(angles, angles[1:], strict=False)]
-        if limits.min_interval > 0 and min(gaps) < limits.min_interval:
-            out.append(f"an interval of {min(gaps):.4g} rad is below the minimum "
-                       f"{limits.min_interval:.4g} rad")
-        if limits.cap is not None and max(abs(a) for a in self.candidate.pattern) > limits.cap:
-            out.append(f"{max(abs(a) for a in self.candidate.pattern)} units switch at once "
-                       f"(cap {limits.cap})")
-        return tuple(out)
+        return self.candidate.violations(limits)
 
 
 def _arcs(first: int, other: int, count: int) -> tuple[int, ...]:
