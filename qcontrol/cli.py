@@ -27,7 +27,7 @@ from qcontrol import metrics
 from qcontrol.export.commands import add_export_commands
 from qcontrol.hardware.commands import add_hardware_commands
 from qcontrol.plant import Plant
-from qcontrol.scenario import load_scenario, run_scenario, shipped_scenarios_dir
+from qcontrol.scenario import load_plant, load_scenario, run_scenario, shipped_scenarios_dir
 from qcontrol.scenario.outputs import write_outputs
 from qcontrol.simulate import Response, residual
 from qcontrol.synth import METHODS
@@ -41,23 +41,13 @@ def _progress(message: str) -> None:
     print(message, file=sys.stderr, flush=True)
 
 
-def _load_plant(path: str) -> Plant:
-    import yaml
-
-    text = Path(path).read_text(encoding="utf-8")
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as error:
-        raise ValueError(f"{path}: not valid YAML/JSON ({error})") from None
-    if isinstance(data, dict) and "plant" in data and len(data) == 1:
-        data = data["plant"]
-    return Plant.from_dict(data, where=f"{path}: plant")
+_load_plant = load_plant  # deprecated private alias; use qcontrol.scenario.load_plant
 
 
 def _cmd_simulate(args: argparse.Namespace) -> int:
     timeline = Timeline.from_json(Path(args.timeline).read_text(encoding="utf-8"))
     if args.plant:
-        plant, origin = _load_plant(args.plant), args.plant
+        plant, origin = load_plant(args.plant), args.plant
     elif timeline.plant is not None:
         plant, origin = timeline.plant, "carried by the timeline"
     else:

@@ -15,6 +15,7 @@ from qcontrol.scenario.schema import (
     MethodChoice,
     Scenario,
     ScenarioError,
+    load_plant,
     load_scenario,
     parse_scenario,
 )
@@ -30,6 +31,7 @@ __all__ = [
     "Scenario",
     "ScenarioError",
     "ScenarioResult",
+    "load_plant",
     "load_scenario",
     "parse_scenario",
     "run_case",

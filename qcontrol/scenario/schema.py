@@ -69,7 +69,15 @@ from qcontrol.scenario.catalogue import METRICS, MetricSettings
 from qcontrol.synth import Method, PursuitTask, SaccadeTask, ScanTask, Task, get_method
 from qcontrol.timeline import Exposure
 
-__all__ = ["MethodChoice", "MetricSettings", "Scenario", "load_scenario", "parse_scenario"]
+__all__ = [
+    "MethodChoice",
+    "MetricSettings",
+    "Scenario",
+    "ScenarioError",
+    "load_plant",
+    "load_scenario",
+    "parse_scenario",
+]
 
 SCHEMA_VERSION = 1
 _TOP_KEYS = ("version", "name", "description", "plant", "evaluation_plant", "task", "methods",
@@ -181,6 +189,33 @@ def load_scenario(path: str | Path) -> Scenario:
     except OSError as error:
         raise ScenarioError(f"{path}: cannot read the scenario ({error.strerror})") from None
     return parse_scenario(text, source=str(path), default_name=path.stem)
+
+
+def load_plant(path: str | Path) -> Plant:
+    """Read a plant file: YAML or JSON holding the fields of ``Plant.from_dict`` (or a
+    mapping ``{plant: {...}}``, e.g. a scenario's block copied out).
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> from qcontrol.scenario import load_plant
+    >>> path = pathlib.Path(tempfile.mkdtemp()) / "plant.yaml"
+    >>> _ = path.write_text("plant: {preset: thesis_third_order, damping_ratio: 0.2}")
+    >>> load_plant(path).describe()
+    'order 3, fn 11.4 Hz, zeta 0.2, 0.6407 deg/level, tau 5 ms, levels 0..16'
+    """
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as error:
+        raise ScenarioError(f"{path}: cannot read the plant file ({error.strerror})") from None
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as error:
+        raise ScenarioError(f"{path}: not valid YAML/JSON ({error})") from None
+    if isinstance(data, Mapping) and set(data) == {"plant"}:
+        data = data["plant"]
+    return _plant(_Path(str(path)), data, "plant")
 
 
 def parse_scenario(text: str, *, source: str = "<string>", default_name: str = "scenario"):
