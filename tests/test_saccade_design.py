@@ -224,6 +224,11 @@ def test_cli_sensitivity(tmp_path, capsys):
     assert plot.stat().st_size > 0 and vectors.stat().st_size > 0
     assert main(["sensitivity", str(path), "--band", "1.5"]) == 2
     assert "--band 1.5 must be a relative error" in capsys.readouterr().err
+    plant_file = tmp_path / "plant.yaml"
+    plant_file.write_text("plant: {preset: thesis_third_order}\n", encoding="utf-8")
+    assert main(["sensitivity", str(path), "--plant", str(plant_file)]) == 0
+    out = capsys.readouterr().out
+    assert "order 3, fn 11.4 Hz" in out and "nominal residual 0.000%" not in out
 
 
 def test_compare_prints_the_sweep_columns(capsys):
