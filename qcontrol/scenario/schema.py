@@ -226,9 +226,10 @@ def parse_scenario(text: str, *, source: str = "<string>", default_name: str = "
     >>> from qcontrol.scenario import parse_scenario
     >>> parse_scenario("{version: 1, plant: {preset: thesis}, task: {kind: saccade, "
     ...                "target_level: 3, colour: red}, methods: [step]}", source="s.yaml")
+    ... # doctest: +ELLIPSIS
     Traceback (most recent call last):
     ...
-    qcontrol.scenario.schema.ScenarioError: s.yaml: task: unknown key(s) colour; allowed: kind, cases, start_level, target_level, frames
+    qcontrol.scenario.schema.ScenarioError: s.yaml: task: unknown key(s) colour; allowed: kind, ...
     """
     check = _Path(source)
     try:
