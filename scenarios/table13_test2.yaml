@@ -20,6 +20,7 @@ task:
 methods:
   - {name: pursuit, label: Algorithm 1}
   - {name: pursuit, label: Algorithm 1 + joint rms timings, objective: rms}
+  - {name: pursuit, label: "Algorithm 1, unit ON >= 0.9 ms", min_on_time_s: 0.0009}
   - {name: pwm_open_loop, label: open-loop PWM}
   - {name: pwm_lqr, label: PWM-LQR 1 kHz}
 metrics:

@@ -46,6 +46,8 @@ from qcontrol.synth.pursuit.tracking import (
     Tracking,
     equivalent_impulse,
     max_displacement,
+    on_durations,
+    on_side,
     primitive_response,
     track,
 )
@@ -102,8 +104,10 @@ def design_pursuit(plant: Plant, task: PursuitTask, options: Mapping[str, Any]) 
     window = task.window
     desired = desired_motion(model, task, lag_compensation=lag)
     t_on, t_target = on_grid(task.duration, pulses, end=window.end if with_tail else None)
+    min_on = float(options.get("min_on_time_s") or 0.0)
     tracking = track(design_plant, desired, t_on, t_target, start_level=task.start_level,
-                     direction=direction, tolerance=float(options.get("tolerance", 0.001)))
+                     direction=direction, tolerance=float(options.get("tolerance", 0.001)),
+                     min_interval=min_on)
     times, deltas = tracking.steps()
     merged = Timeline.from_steps(times, deltas, initial_level=task.start_level,
                                  min_level=plant.min_level, max_level=plant.max_level)
@@ -122,13 +126,16 @@ def design_pursuit(plant: Plant, task: PursuitTask, options: Mapping[str, Any]) 
         "tracking_end_s": float(t_target[-1]),
         "tracking_switches": int(np.abs(deltas).sum()),
         "target_misses": [[j, miss] for j, miss in tracking.misses],
+        "min_on_time_s": min_on,
+        "interval_limited_primitives": [p.index for p in tracking.primitives
+                                        if p.interval_limited],
     }
     if objective == "rms":
         start_angle = float(model.angle_of_level(task.start_level))
         optimum = optimise_timings(
             model, times, deltas, task.start_level,
             lambda t: start_angle + task.profile(t), (window.start, window.end),
-            bounds=(float(t_on[0]), float(t_target[-1])),
+            bounds=(float(t_on[0]), float(t_target[-1])), min_on_time=min_on,
         )
         optimised = Timeline.from_steps(snap_coincident(optimum.times), deltas,
                                         initial_level=task.start_level,
@@ -140,8 +147,15 @@ def design_pursuit(plant: Plant, task: PursuitTask, options: Mapping[str, Any]) 
                     tracking_switches=int(np.abs(deltas).sum()))
     tail_switches = 0
     if with_tail:
+        side = on_side(task.start_level, direction)
         tail = vibration_tail(design_plant, times, deltas * direction, earliest=window.end,
-                              next_on=float(t_target[-1]))
+                              next_on=float(t_target[-1]), min_on_time=min_on, on_level=side)
+        stays = on_durations(np.concatenate((times, tail.times)),
+                             np.concatenate((deltas * direction, tail.deltas)), on_level=side)
+        if min_on and np.any(stays < min_on - 1e-12):
+            raise ValueError(
+                f"the vibration-suppression tail keeps a unit ON for {np.min(stays) * 1e3:.3f}"
+                f" ms, less than min_on_time_s = {min_on * 1e3:g} ms")
         tail_switches = tail.n_switches
         times = np.concatenate((times, tail.times))
         deltas = np.concatenate((deltas, np.asarray(tail.deltas, dtype=np.int64) * direction))
@@ -171,6 +185,9 @@ METHOD = Method(
                optional=True),
         Option("tolerance", float, 0.001, "largest target shortfall (levels) accepted, and "
                "recorded in meta, before an infeasible primitive (eq 61) raises", minimum=0.0),
+        Option("min_on_time_s", float, 0.0, "shortest time a unit stays ON (the drivers' "
+               "0.9 ms, §4.1.2; export with a wear-levelling policy); 0 = unconstrained",
+               minimum=0.0),
     ),
     model="the 2nd-order part (eq 43); eq 42 lag compensation for a 3rd-order plant",
 )
@@ -189,6 +206,7 @@ def pursuit(
     tail: bool = True,
     lag_compensation: bool | None = None,
     tolerance: float = 0.001,
+    min_on_time_s: float = 0.0,
     amplitude: float | None = None,
     units: str = "levels",
 ) -> Timeline:
@@ -223,6 +241,14 @@ def pursuit(
         out-of-reach target is accepted — the primitive then takes the nearest end of
         eq 60's bracket and ``meta["target_misses"]`` lists ``[j, miss]``; beyond it
         :class:`InfeasiblePrimitiveError` is raised.  0 makes every miss an error.
+    min_on_time_s : float
+        Shortest time a unit may stay ON (the thesis's drivers switch a unit every 0.9 ms
+        at the fastest).  A pulse (or a hold between dips) Algorithm 1 would make
+        shorter moves to the admissible instant with the smallest target error; the
+        primitive is listed in ``meta["interval_limited_primitives"]``.  Stays on the
+        lower level are not limited: export such a command with a wear-levelling
+        allocation (``fifo``/``least_used``), which serves consecutive pulses with
+        different units.  0 (default): Algorithm 1 exactly as in the thesis.
     amplitude, units : float, str
         Size of a named shape (default one level toward ``target_level``).
 
@@ -255,4 +281,4 @@ def pursuit(
                      target_level=target_level, pulses=pulses, exposure=exposure,
                      amplitude=amplitude, units=units)
     return METHOD(plant, task, objective=objective, tail=tail, lag_compensation=lag_compensation,
-                  tolerance=tolerance)
+                  tolerance=tolerance, min_on_time_s=min_on_time_s)

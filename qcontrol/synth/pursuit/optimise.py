@@ -78,6 +78,7 @@ def optimise_timings(
     window: tuple[float, float],
     *,
     bounds: tuple[float, float],
+    min_on_time: float = 0.0,
     sample_period: float = 5e-4,
     report_period: float = 1e-4,
     max_iterations: int = 400,
@@ -98,6 +99,9 @@ def optimise_timings(
         RMS window (the exposure).
     bounds : (float, float)
         Every instant stays in ``[lo, hi]``; instants keep their order.
+    min_on_time : float
+        Every rising-to-falling pair of consecutive instants (a unit ON) stays at least
+        this long (s), as in the warm start (``deltas`` alternating within one increment).
     sample_period : float
         Sampling of the objective (0.5 ms: well below the 11–16 Hz dynamics, and 5x
         cheaper per iteration than the metric's 0.1 ms).
@@ -157,7 +161,11 @@ def optimise_timings(
     order = np.zeros((max(n - 1, 0), n))
     order[np.arange(n - 1), np.arange(n - 1)] = -1.0
     order[np.arange(n - 1), np.arange(1, n)] = 1.0
-    constraints = [{"type": "ineq", "fun": lambda u: order @ u, "jac": lambda u: order}] if n > 1 else []
+    levels = initial_level + np.cumsum(deltas)
+    on_value = max(set(levels.tolist()) | {initial_level}, key=abs)  # the unit's ON level
+    floor = np.where(levels[:-1] == on_value, min_on_time / _MS, 0.0)
+    constraints = ([{"type": "ineq", "fun": lambda u: order @ u - floor, "jac": lambda u: order}]
+                   if n > 1 else [])
     result = minimize(
         objective,
         np.clip(times, lo, hi) / _MS,

@@ -111,9 +111,13 @@ def undamped_tail_phases(amplitude: float, phase: float, natural_frequency: floa
     return phi1 / natural_frequency, phi2 / natural_frequency  # eq 68
 
 
-def _pair(plant: Plant, w0: complex, t0: float, pole: complex, horizon: float
-          ) -> tuple[float, float]:
-    """Earliest ``(t₁, t₂)`` with ``(R(t₁) − 1) e^{s(t₂−t₁)} + 1 = 0``, ``R(t) = w0 e^{s(t−t0)}``."""
+def _pair(plant: Plant, w0: complex, t0: float, pole: complex, horizon: float, *,
+          min_gap: float = 0.0, min_t1: float = -math.inf) -> tuple[float, float]:
+    """Earliest ``(t₁, t₂)`` with ``(R(t₁) − 1) e^{s(t₂−t₁)} + 1 = 0``, ``R(t) = w0 e^{s(t−t0)}``.
+
+    Solutions with ``t₂ − t₁ < min_gap`` or ``t₁ < min_t1`` are skipped (a later branch of
+    the phase condition is taken instead).
+    """
     sigma = -pole.real
 
     def state(t1: float) -> complex:
@@ -140,12 +144,45 @@ def _pair(plant: Plant, w0: complex, t0: float, pole: complex, horizon: float
         if phase_miss(t1).real >= 0:  # the +1 solution of the modulus/phase pair, not −1
             continue
         candidate = (t1, t1 + gap(t1))
+        if candidate[1] - candidate[0] < min_gap - 1e-12 or t1 < min_t1 - 1e-12:
+            continue  # the drivers cannot switch that fast: take a later branch
         if best is None or candidate[1] < best[1]:
             best = candidate
     if best is None:
         raise TailError(
             f"no two-switch vibration-suppression tail found within {horizon * 1e3:.1f} ms "
             f"after t={t0 * 1e3:.3f} ms (residual {abs(w0):.4f} level)"
+        )
+    return best
+
+
+def _double_pair(plant: Plant, w0: complex, t0: float, pole: complex, horizon: float,
+                 gap: float) -> tuple[float, float, float, float]:
+    """Two ``−1, +1`` pairs, each keeping the unit ON at least ``gap`` (a dip of an
+    ON-at-``Θ_k`` increment), cancelling a residual too small for one such pair.
+
+    With damping the pair of eqs 62–63 obeys ``|R − 1| e^{−ζωn d} = 1``, so it is at
+    most ``ln(1 + |R|)/(ζωn)`` long: a small residual needs a short dip.  The first pair
+    (length exactly ``gap``, start scanned over one damped period) enlarges the
+    residual; the second is then the earliest pair at least ``gap`` long.  The first
+    pair's length (a few multiples of ``gap``) and start (over one damped period) are
+    scanned on a fixed grid; the combination whose last switch comes first wins.
+    """
+    best: tuple[float, float, float, float] | None = None
+    for first in (1.0, 1.5, 2.0, 3.0, 4.0, 6.0):
+        dip = first * gap
+        for t1 in np.arange(t0, t0 + plant.period, plant.period / 64).tolist():
+            r = (w0 * cmath.exp(pole * (t1 - t0)) - 1.0) * cmath.exp(pole * dip) + 1.0
+            try:
+                t3, t4 = _pair(plant, r, t1 + dip, pole, horizon, min_gap=gap)
+            except TailError:
+                continue
+            if best is None or t4 < best[3]:
+                best = (t1, t1 + dip, t3, t4)
+    if best is None:
+        raise TailError(
+            f"no vibration-suppression tail with dips of at least {gap * 1e3:.3f} ms found "
+            f"within {horizon * 1e3:.1f} ms after t={t0 * 1e3:.3f} ms"
         )
     return best
 
@@ -158,6 +195,8 @@ def vibration_tail(
     earliest: float,
     next_on: float | None = None,
     horizon_periods: float = 3.0,
+    min_on_time: float = 0.0,
+    on_level: int = 1,
 ) -> Tail:
     """The minimum-switch tail (eq 64) that cancels the vibration of ``times, deltas``.
 
@@ -173,6 +212,12 @@ def vibration_tail(
         The next periodic ON instant of eq 45 (needed when the deltas sum to 0).
     horizon_periods : float
         Search horizon for the pair, in damped periods.
+    min_on_time : float
+        Shortest stay (s) on the side ``on_level`` (0 or 1, normalised) where the unit is
+        ON.  Before the pair (side 1) the pair waits; inside it (side 0, the dip) a pair
+        too short is replaced by a later branch, or — since a damped pair is at most
+        ``ln(1 + |R|)/(ζωn)`` long — by two pairs of long-enough dips (4 switches, see
+        :func:`_double_pair`).  0: the earliest pair, as in the thesis.
 
     Examples
     --------
@@ -214,7 +259,17 @@ def vibration_tail(
         if amplitude <= 2.0:
             u1, u2 = undamped_tail_phases(amplitude, phase, plant.natural_frequency)
             undamped = (t0 + u1, t0 + u2)
-        t1, t2 = _pair(plant, w, t0, pole, horizon_periods * plant.period)
-        tail_times += [t1, t2]
-        tail_deltas += [-1, 1]  # eq 70
+        # the stay before the pair is on side 1, the one inside the pair on side 0
+        stay_start = t0 if on_added else last
+        horizon = horizon_periods * plant.period
+        try:
+            pair: tuple[float, ...] = _pair(
+                plant, w, t0, pole, horizon, min_gap=min_on_time if on_level == 0 else 0.0,
+                min_t1=stay_start + min_on_time if on_level == 1 else -math.inf)
+        except TailError:
+            if not (min_on_time > 0 and on_level == 0):
+                raise
+            pair = _double_pair(plant, w, t0, pole, horizon, min_on_time)  # 4 switches
+        tail_times += list(pair)
+        tail_deltas += [-1, 1] * (len(pair) // 2)  # eq 70
     return Tail(tuple(tail_times), tuple(tail_deltas), on_added, amplitude, phase, t0, undamped)

@@ -44,6 +44,8 @@ __all__ = [
     "Tracking",
     "equivalent_impulse",
     "max_displacement",
+    "on_durations",
+    "on_side",
     "primitive_response",
     "track",
 ]
@@ -213,7 +215,8 @@ class Primitive:
     ``a_on = 0`` marks the midpoint primitive (no ON command, ``midpoint_switch``).
     ``reference`` is ``x_ref`` after the primitive (0 or 1); ``b_eqv, phi_eqv`` the
     equivalent impulse at ``t_off`` (eqs 55–56); ``miss`` the accepted target error
-    (levels, 0 when eq 59 was solved exactly).
+    (levels, 0 when eq 59 was solved exactly); ``interval_limited`` is True when the
+    root of eq 59 was moved to respect the drivers' minimum switching interval.
     """
 
     index: int
@@ -228,6 +231,7 @@ class Primitive:
     phi_eqv: float
     midpoint_switch: bool
     miss: float = 0.0
+    interval_limited: bool = False
 
 
 @dataclass(frozen=True)
@@ -286,6 +290,7 @@ def track(
     start_level: int = 0,
     direction: int = 1,
     tolerance: float = 0.0,
+    min_interval: float = 0.0,
 ) -> Tracking:
     """Run Algorithm 1 over the primitives ``t_on[j] -> t_target[j]``.
 
@@ -304,6 +309,15 @@ def track(
         end of eq 60's bracket is taken and the miss recorded in :attr:`Primitive.miss`
         (e.g. a target exactly on ``Θ_k+1`` that the free response undershoots by
         1e-4 level).  0 (default) raises on any infeasible primitive.
+    min_interval : float
+        Shortest time (s) a unit may stay ON: every stay on the upper level (a rising
+        pulse, or the hold between two dips) lasts at least this long (the drivers'
+        fastest switching, 0.9 ms in §4.1.2).  Stays on the lower level are left free:
+        a wear-levelling allocation serves consecutive pulses with different units (see
+        :func:`on_durations`).  When the root of eq 59 would violate it, the OFF instant
+        moves to the admissible instant with the smallest target error (a zero-width or
+        a long-enough pulse); the miss is recorded (``interval_limited``), not raised.
+        0 (default) is Algorithm 1 exactly as in the thesis.
 
     Raises
     ------
@@ -324,20 +338,17 @@ def track(
     """
     if plant.order != 2:
         raise ValueError(f"plant.order={plant.order} must be 2: Algorithm 1 designs on eq 43")
+    if not (math.isfinite(min_interval) and min_interval >= 0):
+        raise ValueError(f"{min_interval=} must be a non-negative number of seconds")
     targets = np.asarray(desired(np.asarray(t_target, dtype=float)), dtype=float)  # eq 48
+    plan = _sign_plan(targets)
     residual = (0.0, 0.0, float(t_on[0]))  # at rest at Θ_k: A_r,1 = 0
-    reference = 0
-    polarity = 1  # +1: pulses rise from Θ_k; −1: they dip from Θ_k+1 (after the midpoint)
     primitives: list[Primitive] = []
+    switches: dict[float, int] = {}  # the command so far, simultaneous steps merged
     for j, (start, end, target) in enumerate(zip(t_on.tolist(), t_target.tolist(),
                                                  targets.tolist(), strict=True), 1):
-        crossing = (reference == 0 and target > 0.5) or (reference == 1 and target < 0.5)
-        if crossing:  # Figs 79-80: invert signs from here on, omit this ON command
-            polarity = -polarity
-            a_on, a_off = 0, -polarity  # OFF inverted: a step onto the new reference
-            reference = 1 - reference
-        else:
-            a_on, a_off = polarity, -polarity  # eq 46
+        a_on, a_off, reference, crossing = plan[j - 1]
+        next_on = plan[j][0] if j < len(plan) else 0  # the next primitive's ON step at `end`
 
         def miss(t_off: float, a_on: int = a_on, a_off: int = a_off, start: float = start,
                  end: float = end, target: float = target, ref: int = reference,
@@ -365,11 +376,116 @@ def track(
                 t_off = start
             elif end - t_off < _SNAP:
                 t_off = end
+        limited = False
+        if min_interval > 0:
+            admissible = _admissible(switches, start, a_on, a_off, end, next_on, min_interval,
+                                     on_side(start_level, direction))
+            if not admissible(t_off):
+                candidates = [t for t in (start, end, start + min_interval, end - min_interval,
+                                          _last_switch(switches, start) + min_interval)
+                              if start <= t <= end and admissible(t)]
+                if not candidates:
+                    raise ValueError(
+                        f"primitive j={j}: no OFF instant in [{start * 1e3:.3f}, "
+                        f"{end * 1e3:.3f}] ms keeps the unit ON for {min_interval=} s; "
+                        "use fewer pulses")
+                t_off = min(candidates, key=lambda t: (abs(miss(t)), t))
+                missed, limited = miss(t_off), True
+        if a_on:
+            switches[start] = switches.get(start, 0) + a_on
+        switches[t_off] = switches.get(t_off, 0) + a_off
         b_eqv, phi_eqv = equivalent_impulse(plant, residual, a_on, start, a_off, t_off)
         primitives.append(Primitive(j, start, end, a_on, a_off, t_off, target, reference,
-                                    b_eqv, phi_eqv, crossing, missed))
+                                    b_eqv, phi_eqv, crossing, missed, limited))
         residual = (b_eqv, phi_eqv, t_off)  # Algorithm 1 line 10
     return Tracking(tuple(primitives), start_level, direction)
+
+
+def _sign_plan(targets: np.ndarray) -> list[tuple[int, int, int, bool]]:
+    """``(a_on, a_off, reference after, midpoint crossing)`` of every primitive.
+
+    They depend on the targets only (eq 46 and the midpoint rule of Figs 79–80).
+    """
+    plan = []
+    reference, polarity = 0, 1  # +1: pulses rise from Θ_k; −1: they dip from Θ_k+1
+    for target in targets.tolist():
+        crossing = (reference == 0 and target > 0.5) or (reference == 1 and target < 0.5)
+        if crossing:  # invert signs from here on, omit this ON command
+            polarity = -polarity
+            plan.append((0, -polarity, 1 - reference, True))  # OFF inverted: onto the new ref
+            reference = 1 - reference
+        else:
+            plan.append((polarity, -polarity, reference, False))  # eq 46
+    return plan
+
+
+def _last_switch(switches: dict[float, int], before: float) -> float:
+    """Latest instant ``< before`` at which the merged command really switches."""
+    real = [t for t, d in switches.items() if d != 0 and t < before]
+    return max(real) if real else -math.inf
+
+
+def on_side(start_level: int, direction: int) -> int:
+    """Normalised level (0 = ``Θ_k``, 1 = ``Θ_k+1``) at which the increment's unit is ON.
+
+    The unit is ON on the side of larger ``|level|`` (0 → 1: at 1; 1 → 0: at 0 in the
+    normalised coordinate; the antagonist's −1 → 0: at 0).
+
+    Examples
+    --------
+    >>> from qcontrol.synth.pursuit.tracking import on_side
+    >>> on_side(0, 1), on_side(1, -1), on_side(-1, 1), on_side(0, -1)
+    (1, 0, 0, 1)
+    """
+    return 1 if abs(start_level + direction) > abs(start_level) else 0
+
+
+def on_durations(times: np.ndarray | list[float], deltas: np.ndarray | list[int], *,
+                 on_level: int = 1) -> np.ndarray:
+    """How long the unit stays ON each time the level sits on the ON side (s).
+
+    Within one increment the normalised level alternates between 0 (``Θ_k``) and 1
+    (``Θ_k+1``), starting at 0; ``on_level`` is the side where the unit is ON
+    (:func:`on_side`).  Every stay there is one unit ON from its rising to its falling
+    edge, whatever the allocation, while stays on the other side can be served by a
+    *different* unit each time under a wear-levelling allocation.  A stay still open at
+    the last switch (or before the first) is not included.
+
+    Examples
+    --------
+    >>> from qcontrol.synth.pursuit.tracking import on_durations
+    >>> on_durations([0.0, 0.002, 0.01, 0.0105, 0.03], [1, -1, 1, -1, 1]).tolist()
+    [0.002, 0.0005]
+    """
+    times = np.asarray(times, dtype=float)
+    levels = np.cumsum(np.asarray(deltas))
+    stays = np.flatnonzero(levels[:-1] == on_level)
+    return times[stays + 1] - times[stays]
+
+
+def _admissible(switches: dict[float, int], start: float, a_on: int, a_off: int, end: float,
+                next_on: int, interval: float, on_level: int) -> Callable[[float], bool]:
+    """Whether an OFF instant keeps every stay on the ON side ``interval`` long."""
+
+    def check(t_off: float) -> bool:
+        trial = dict(switches)
+        if a_on:
+            trial[start] = trial.get(start, 0) + a_on
+        trial[t_off] = trial.get(t_off, 0) + a_off
+        real = sorted((t, d) for t, d in trial.items() if d != 0)
+        if not real:
+            return True
+        times = [t for t, _ in real]
+        deltas = [d for _, d in real]
+        if next_on:  # the next primitive steps at `end`: it closes the current stay
+            if times[-1] == end:
+                times, deltas = times[:-1], deltas[:-1]  # ... or cancels this step
+            else:
+                times, deltas = times + [end], deltas + [next_on]
+        durations = on_durations(times, deltas, on_level=on_level)
+        return bool(np.all(durations >= interval - 1e-12))
+
+    return check
 
 
 def _free_position(plant: Plant, residual: tuple[float, float, float], reference: int,

@@ -1,0 +1,94 @@
+"""Pursuit under the drivers' switching limit: a unit stays ON at least `min_on_time_s`."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import qcontrol as qc
+from qcontrol.export import build_table
+from qcontrol.synth.pursuit.tracking import on_durations, on_side
+
+P3 = qc.Plant.thesis(order=3)
+W = 0.9e-3  # §4.1.2: a unit switched every 0.9 ms at the fastest
+
+
+def unit_on_times(tl: qc.Timeline) -> np.ndarray:
+    """ON durations of every unit, read independently from the fixed-order bookkeeping."""
+    out = []
+    for unit, times in tl.unit_switch_times().items():
+        on_at_start = (unit > 0 and tl.initial_level >= unit) or (unit < 0 and tl.initial_level <= unit)
+        edges = times[1:] if on_at_start else times  # rising edges first
+        out += list(edges[1::2] - edges[0::2][: edges[1::2].size])
+    return np.asarray(out)
+
+
+@pytest.mark.parametrize("profile", ["ramp", "half_triangle", "half_sine", "abs_sine"])
+def test_table13_commands_respect_the_limit_and_still_cancel_vibration(profile):
+    duration, pulses = {"ramp": (0.5, 18), "half_triangle": (0.36, 20),
+                        "half_sine": (0.407, 20), "abs_sine": (0.35, 20)}[profile]
+    free = qc.pursuit(P3, profile, duration=duration, pulses=pulses)
+    tl = qc.pursuit(P3, profile, duration=duration, pulses=pulses, min_on_time_s=W)
+    assert unit_on_times(tl).min() >= W - 1e-12
+    assert qc.residual(P3, tl).amplitude < 0.01
+    prof = qc.profiles.Profile.named(profile, duration=duration)
+    rms = [qc.metrics.rms_error(P3, c, prof, (0.0, duration)) for c in (free, tl)]
+    assert rms[1] <= 1.05 * rms[0]  # the limit costs little on these profiles
+    if unit_on_times(free).min() >= W:  # inactive constraint: the very same command
+        assert tl.times.tolist() == free.times.tolist()
+    else:
+        assert tl.meta["interval_limited_primitives"]
+    # a wear-levelling allocation then passes the device's 0.9 ms per-unit rule
+    build_table(tl, tick_s="10us", policy="fifo", min_interval_s=W)
+
+
+def test_unconstrained_table13_test2_needs_the_option_to_export():
+    free = qc.pursuit(P3, "half_triangle", duration=0.36, pulses=20)
+    assert unit_on_times(free).min() < W  # a 0.65 ms pulse: no allocation can widen it
+    with pytest.raises(ValueError):
+        build_table(free, tick_s="10us", policy="fifo", min_interval_s=W)
+
+
+@given(st.sampled_from(["ramp", "half_sine", "half_triangle", "abs_sine"]),
+       st.floats(0.25, 0.6), st.integers(0, 6), st.sampled_from([(0, 1), (1, 0), (0, -1), (-1, 0)]),
+       st.sampled_from(["targets", "rms"]))
+@settings(max_examples=20, deadline=None)
+def test_property_on_time_bounds_and_levels(shape, duration, extra, move, objective):
+    plant = qc.Plant.thesis(order=3, pair=True)
+    pulses = int(np.ceil(2 * 11.4 * duration)) + extra  # the Nyquist rule of §6.3.2
+    start, target = move
+    try:
+        tl = qc.pursuit(plant, shape, duration=duration, pulses=pulses, start_level=start,
+                        target_level=target, min_on_time_s=W, objective=objective)
+    except qc.synth.pursuit.InfeasiblePrimitiveError:
+        return  # eq 61: a target out of reach is reported, not returned
+    lo, hi = sorted((start, target))
+    assert lo <= tl.levels.min() and tl.levels.max() <= hi
+    durations = unit_on_times(tl)
+    assert durations.size == 0 or durations.min() >= W - 1e-9
+    normalised = (tl.deltas * (1 if target > start else -1)).astype(int)
+    np.testing.assert_allclose(
+        np.sort(on_durations(tl.times, normalised, on_level=on_side(start, target - start))),
+        np.sort(durations), atol=1e-12)
+
+
+def test_option_validation_and_meta():
+    tl = qc.pursuit(P3, "half_triangle", duration=0.36, pulses=20, min_on_time_s=W)
+    assert tl.meta["min_on_time_s"] == W
+    with pytest.raises(ValueError, match="min_on_time_s"):
+        qc.pursuit(P3, "ramp", duration=0.5, pulses=18, min_on_time_s=-1.0)
+
+
+def test_small_residual_on_a_downward_increment_gets_two_long_enough_dips():
+    # 1 -> 0: the unit is ON at level 1, so the tail's dip (+1, -1 in real levels) is an
+    # ON stay; damping caps a single pair at ln(1 + |R|)/(ζωn), too short here
+    free = qc.pursuit(P3, "ramp", duration=0.5, pulses=18, start_level=1, target_level=0)
+    tl = qc.pursuit(P3, "ramp", duration=0.5, pulses=18, start_level=1, target_level=0,
+                    min_on_time_s=W)
+    assert free.meta["tail_switches"] == 2 and unit_on_times(free).min() < W
+    assert tl.meta["tail_switches"] == 4
+    assert unit_on_times(tl).min() >= W - 1e-12
+    assert qc.residual(P3, tl).amplitude < 1e-9
+    assert tl.final_level == 0
