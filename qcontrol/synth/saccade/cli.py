@@ -12,6 +12,7 @@ import argparse
 from pathlib import Path
 
 from qcontrol.plant import Plant
+from qcontrol.scenario import load_plant
 from qcontrol.simulate import residual
 from qcontrol.synth.saccade.sensitivity import max_residual, sensitivity
 from qcontrol.timeline import Timeline
@@ -22,9 +23,7 @@ __all__ = ["add_saccade_commands"]
 def _cmd_sensitivity(args: argparse.Namespace) -> int:
     timeline = Timeline.from_json(Path(args.timeline).read_text(encoding="utf-8"))
     if args.plant:
-        from qcontrol.cli import _load_plant  # the CLI's plant-file reader (YAML/JSON)
-
-        plant, origin = _load_plant(args.plant), args.plant
+        plant, origin = load_plant(args.plant), args.plant
     elif timeline.plant is not None:
         plant, origin = timeline.plant, "carried by the timeline"
     else:
