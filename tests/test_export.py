@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
@@ -12,14 +13,20 @@ from test_export_timelines import pursuit_timeline, saccade_timeline, timelines
 
 import qcontrol as qc
 from qcontrol.export import (
+    POLICIES,
     SwitchingTable,
     allocate,
     build_table,
+    interval_conflict,
+    parse_interval,
     parse_tick,
+    policies_meeting_interval,
     quantization_report,
     quantize_timeline,
     snap_ticks,
+    tick_times,
 )
+from qcontrol.export.allocation import fixed_initial_units as fixed_units
 
 POLICY_NAMES = ("fixed", "fifo", "least_used")
 FAST = settings(max_examples=40, deadline=None)
@@ -224,8 +231,12 @@ def test_table_to_timeline_is_the_quantized_timeline(tl, policy, tick):
 def test_min_interval_is_per_unit_and_policy_dependent():
     # fixed: unit 2 goes OFF 0.5 ms after ON; fifo releases unit 1 (ON for 1.5 ms) instead
     tl = qc.Timeline(times=[0.0, 1e-3, 1.5e-3, 2.5e-3], deltas=[1, 1, -1, 1])
-    with pytest.raises(ValueError, match=r"row 2 \(tick 150, t=0.0015 s, actuator 0, unit 2\): toggles 0.5 ms"):
+    where = r"row 2 \(tick 150, t=0.0015 s, actuator 0, unit 2\): toggles 0.5 ms"
+    with pytest.raises(ValueError, match=where) as caught:
         build_table(tl)
+    # the hint names a policy that really meets the interval, and only because one does
+    assert "the allocation policy 'fifo' (also 'least_used') spreads the toggles" in str(caught.value)
+    assert "no allocation policy can fix this" not in str(caught.value)
     table = build_table(tl, policy="fifo")
     assert table.usage().min_interval_s.min() >= 0.9e-3
     build_table(tl, min_interval_s=None)  # the check can be disabled
@@ -233,13 +244,17 @@ def test_min_interval_is_per_unit_and_policy_dependent():
         build_table(tl, policy="fifo", min_interval_s=2e-3)
 
 
-def test_build_table_enforces_the_plant_bounds_and_units():
-    tl = qc.Timeline(times=[0.0], deltas=[-3], min_level=-16)
-    with pytest.raises(ValueError, match=r"reaches level -3, outside the plant's bounds \[0, 16\]"):
+def test_build_table_enforces_the_plant_bounds_naming_the_event_time_and_plant():
+    tl = qc.Timeline(times=[0.0, 0.0123], deltas=[2, -5], min_level=-16)
+    with pytest.raises(ValueError, match=r"event 1 at t=0.0123 s \(delta -5\) reaches level -3, outside the "
+                                         r"bounds \[0, 16\] of the plant passed as plant= \(order 2, fn "):
         build_table(tl, plant=qc.Plant.thesis())
     small = qc.Plant.thesis().replace(units_per_actuator=4, max_level=4)
-    with pytest.raises(ValueError, match="outside the plant's bounds"):
-        build_table(qc.Timeline.step(0, 5), plant=small)
+    with pytest.raises(ValueError, match=r"event 0 at t=0.0 s \(delta \+5\) reaches level 5, outside the "
+                                         r"bounds \[0, 4\] of the timeline's plant"):
+        build_table(qc.Timeline.step(0, 5, plant=small))
+    # without a plant only the timeline's own bounds apply: no plant is chosen silently
+    assert build_table(tl).to_timeline().levels.tolist() == [2, -3]
 
 
 def test_initial_units_continue_a_previous_table():
@@ -298,3 +313,169 @@ def test_checksum_is_crc32_of_header_and_rows():
     other = SwitchingTable(**_rows(tick=[0, 0, 101]))
     assert other.checksum() != table.checksum()
     assert len(table.row_bytes()) == 8 * table.n_rows
+
+
+# ---------------------------------------------------------------------- can any allocation meet the interval?
+def _groups(before: int, after: int) -> list[tuple[int, bool, int]]:
+    """(actuator, turn_on, count) of a level change, releasing one side before the other."""
+    out = []
+    if after > before:
+        if before < 0:
+            out.append((1, False, min(after, 0) - before))
+        if after > 0:
+            out.append((0, True, after - max(before, 0)))
+    else:
+        if before > 0:
+            out.append((0, False, before - max(after, 0)))
+        if after < 0:
+            out.append((1, True, min(before, 0) - after))
+    return out
+
+
+def brute_force_feasible(ticks, deltas, initial_level, units, min_ticks) -> bool:
+    """Try every allocation (every choice of units at every switch) — independent of the greedy."""
+    gap = max(min_ticks, 1)
+    levels = np.concatenate(([initial_level], initial_level + np.cumsum(deltas))).tolist()
+    start_on = frozenset(fixed_units(initial_level))
+
+    def search(i: int, on: frozenset, last: dict) -> bool:
+        if i == len(ticks):
+            return True
+        t = int(ticks[i])
+        plans = _groups(levels[i], levels[i + 1])
+
+        def choose(g: int, on: frozenset, last: dict) -> bool:
+            if g == len(plans):
+                return search(i + 1, on, last)
+            side, turn_on, count = plans[g]
+            pool = [(side, k) for k in range(1, units + 1) if ((side, k) in on) != turn_on
+                    and t - last.get((side, k), -10**9) >= gap]
+            for picked in itertools.combinations(pool, count):
+                moved = on | set(picked) if turn_on else on - set(picked)
+                if choose(g + 1, frozenset(moved), {**last, **{p: t for p in picked}}):
+                    return True
+            return False
+
+        return choose(0, on, last)
+
+    return search(0, start_on, {})
+
+
+@st.composite
+def small_commands(draw):
+    units = draw(st.integers(1, 3))
+    level = draw(st.integers(-units, units))
+    initial = level
+    ticks, deltas, t = [], [], 0
+    for _ in range(draw(st.integers(1, 7))):
+        target = draw(st.integers(-units, units).filter(lambda x, current=level: x != current))
+        t += draw(st.integers(1, 6))
+        ticks.append(t)
+        deltas.append(target - level)
+        level = target
+    return units, initial, ticks, deltas, draw(st.integers(0, 8))
+
+
+@settings(max_examples=300, deadline=None)
+@given(small_commands())
+def test_interval_conflict_is_exact_against_an_exhaustive_search(case):
+    units, initial, ticks, deltas, min_ticks = case
+    tl = qc.Timeline(times=np.asarray(ticks, dtype=float), deltas=deltas, initial_level=initial,
+                     min_level=-units, max_level=units)
+    rows = allocate(tl, "fixed", units_per_actuator=units)
+    row_ticks = np.asarray(ticks)[rows.event].tolist()
+    conflict = interval_conflict(row_ticks, rows.actuator.tolist(), rows.state.tolist(), units=units,
+                                 initial_units=rows.initial_units, min_ticks=min_ticks)
+    assert (conflict is None) == brute_force_feasible(ticks, deltas, initial, units, min_ticks)
+    if conflict is not None:
+        assert conflict.width_ticks < max(min_ticks, 1) and conflict.ready < conflict.needed
+    # a policy reported as meeting the interval really does; fifo does whenever any allocation can
+    fits = policies_meeting_interval(ticks, deltas, initial_level=initial, units=units, min_ticks=min_ticks)
+    for name in fits:
+        usage = allocate(tl, name, units_per_actuator=units).usage
+        assert float(usage.min_interval_s.min()) >= max(min_ticks, 1)
+    assert ("fifo" in fits) == (conflict is None)
+
+
+def test_a_pulse_too_short_for_any_allocation_says_so_and_points_to_the_design():
+    lone = qc.Timeline(times=[0.01, 0.01065], deltas=[1, -1])  # 0 -> 1 -> 0: one unit must go ON and OFF
+    for policy in ("fixed", "fifo", "least_used"):
+        with pytest.raises(ValueError, match="no allocation policy can fix this") as caught:
+            build_table(lone, policy=policy)
+        message = str(caught.value)
+        assert "toggles 0.65 ms after its previous toggle at t=0.01 s (an ON pulse 0.65 ms wide)" in message
+        assert "at t=0.01065 s actuator 0 must switch 1 unit OFF" in message
+        assert "from t=0.01 s to t=0.01065 s" in message and "qc.pursuit(..., min_on_time_s=0.0009)" in message
+        assert "'fifo'" not in message and "wear-levelling" not in message
+
+
+def test_the_shipped_pursuit_that_cannot_be_exported_gets_the_right_advice_and_the_advice_works():
+    """Review High 2: table13_test2's Algorithm 1 has a 0.65 ms pulse at levels 0<->1."""
+    import inspect
+
+    plant = qc.Plant.thesis(order=3)
+    profile = qc.profiles.Profile.named("half_triangle", duration=0.36, amplitude=1, units="levels",
+                                        degrees_per_level=plant.degrees_per_level)
+    design = dict(duration=0.36, start_level=0, target_level=1, pulses=20)
+    timeline = qc.pursuit(plant, profile, **design)
+    for policy in ("fixed", "fifo", "least_used"):
+        with pytest.raises(ValueError, match=r"ON pulse 0.65 ms wide.*no allocation policy can fix this.*"
+                                             r"min_on_time_s=0.0009"):
+            build_table(timeline, policy=policy)
+    assert "min_on_time_s" in inspect.signature(qc.pursuit).parameters
+    fixed = qc.pursuit(plant, profile, **design, min_on_time_s=0.0009)
+    assert build_table(fixed, policy="fifo").n_rows == fixed.n_switches
+
+
+def test_min_interval_options_name_themselves_in_errors():
+    assert parse_interval("0ms") == parse_interval("0") == parse_interval("off") == 0.0
+    assert parse_interval("0.9ms", name="--min-interval") == 0.0009
+    with pytest.raises(ValueError, match=r"--min-interval='fast' must be a duration"):
+        parse_interval("fast", name="--min-interval")
+    with pytest.raises(ValueError, match=r"--tick='0ms' must be a positive, finite period"):
+        parse_tick("0ms", name="--tick")
+
+
+def test_the_policy_registry_is_read_only():
+    with pytest.raises(TypeError):
+        POLICIES["mine"] = POLICIES["fixed"]  # type: ignore[index]
+    assert tuple(POLICIES) == POLICY_NAMES
+
+
+# ---------------------------------------------------------------------- clean instants
+@FAST
+@given(st.lists(st.integers(0, 2**32 - 1), max_size=20), st.sampled_from([1e-5, 2.5e-6, 1e-3, 2e-5, 1e-6]))
+def test_tick_times_are_the_exact_decimal_product_and_within_an_ulp(ticks, tick_s):
+    from decimal import Decimal
+
+    clean = tick_times(ticks, tick_s)
+    for k, value in zip(ticks, clean.tolist(), strict=True):
+        assert value == float(Decimal(repr(tick_s)) * k)
+        assert abs(value - k * tick_s) <= np.spacing(k * tick_s)
+        assert len(repr(value).replace("e-", "").lstrip("0.")) <= 17
+
+
+def test_table_times_and_messages_have_no_float_artefacts():
+    table = build_table(qc.Timeline(times=[0.0, 0.02089, 0.02529], deltas=[1, -1, 1]))
+    assert 2089 * 1e-5 == 0.020890000000000002  # what a plain product gives
+    assert table.time_s.tolist() == [0.0, 0.02089, 0.02529]
+    message = (r"row 2 \(tick 2529, t=0\.02529 s, actuator 0, unit 1\): toggles 4\.4 ms after its previous "
+               r"toggle at t=0\.02089 s \(an OFF gap 4\.4 ms wide\)")
+    with pytest.raises(ValueError, match=message):
+        table.check_unit_interval(500)
+
+
+def test_the_quantization_figure_in_the_module_docstring():
+    """quantize.py states the worst case added per unit switched at 10 us as ~0.046 % of a level."""
+    import qcontrol.export.quantize as module
+
+    plant = qc.Plant.thesis()
+    mode = plant.modes()[0]
+    figure = abs(mode.coefficient) * abs(mode.pole) * 5e-6
+    assert f"{figure:.3%}".rstrip("%") + " %" in module.__doc__.replace("≈ ", "")
+    assert abs(mode.coefficient) == pytest.approx(1 / math.sqrt(1 - 0.19**2))
+    # one unit step moved by 5 us adds |c| |1 - e^{-s d}| ~ the figure
+    step = qc.Timeline(times=[5e-6], deltas=[1], plant=plant)
+    r = quantization_report(step, "10us")
+    assert r.max_shift_s == pytest.approx(5e-6)
+    assert r.residual_difference == pytest.approx(figure, rel=2e-3)

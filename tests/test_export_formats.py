@@ -28,6 +28,7 @@ from qcontrol.export import (
     quantize_timeline,
     read_table,
     to_csv,
+    to_json,
     write_table,
 )
 
@@ -164,7 +165,13 @@ def test_cli_export_to_stdout_and_errors(tmp_path, capsys):
     assert main(["export", str(source), "--tick", "1ms"]) == 2
     assert "qcontrol: error: tick collision: events 0" in capsys.readouterr().err
     assert main(["export", str(source), "--tick", "fast"]) == 2
-    assert "qcontrol: error: tick='fast' must be a duration" in capsys.readouterr().err
+    assert "qcontrol: error: --tick='fast' must be a duration" in capsys.readouterr().err
+    assert main(["export", str(source), "--min-interval", "0x"]) == 2
+    assert "qcontrol: error: --min-interval='0x' must be a duration" in capsys.readouterr().err
+    assert main(["export", str(source), "--min-interval", "0ms", "--tick", "1us"]) == 0  # 0ms disables it
+    capsys.readouterr()
+    assert main(["export", str(source), "--name", "move"]) == 2
+    assert "--name='move' applies to the C header format only" in capsys.readouterr().err
     (tmp_path / "bad.json").write_text("{}")
     assert main(["export", str(tmp_path / "bad.json")]) == 2
     assert "missing 'format'" in capsys.readouterr().err
@@ -196,3 +203,63 @@ def test_designed_commands_export_in_every_format_at_a_cost_far_below_a_percent(
         assert main(["export", str(source), "--format", fmt, "--policy", "fifo", "-o", str(out)]) == 0
         assert read_table(out).to_timeline() == quantize_timeline(tl, 1e-5)
     assert "residual vibration" in capsys.readouterr().out
+
+
+@pytest.mark.skipif(shutil.which("gcc") is None, reason="needs a C compiler (gcc) to compile the headers")
+def test_two_exported_headers_are_named_after_their_files_and_work_together(tmp_path, capsys):
+    sources = {"saccade-0to4": saccade_timeline(), "pursuit": pursuit_timeline()}
+    tables = {}
+    for stem, tl in sources.items():
+        (tmp_path / f"{stem}.json").write_text(tl.to_json())
+        assert main(["export", str(tmp_path / f"{stem}.json"), "--policy", "fifo", "-o",
+                     str(tmp_path / f"{stem}.h")]) == 0
+        tables[stem] = read_table(tmp_path / f"{stem}.h")
+    text = (tmp_path / "saccade-0to4.h").read_text()
+    assert "#ifndef SACCADE_0TO4_H" in text and "static const saccade_0to4_row_t saccade_0to4[" in text
+    assert main(["export", str(tmp_path / "pursuit.json"), "--policy", "fifo", "--name", "ramp", "-o",
+                 str(tmp_path / "other.h")]) == 0
+    assert "#define RAMP_N_ROWS 39u" in (tmp_path / "other.h").read_text()
+    (tmp_path / "main.c").write_text(
+        '#include <stdio.h>\n#include "saccade-0to4.h"\n#include "pursuit.h"\n'
+        "int main(void) {\n"
+        '  printf("%u %u\\n", (unsigned)SACCADE_0TO4_N_ROWS, (unsigned)PURSUIT_N_ROWS);\n'
+        '  printf("%u %u\\n", (unsigned)saccade_0to4[7].tick, (unsigned)pursuit[38].tick);\n'
+        "  return 0;\n}\n")
+    subprocess.run(["gcc", "-std=c99", "-Wall", "-Werror", "-o", str(tmp_path / "both"),
+                    str(tmp_path / "main.c")], check=True, capture_output=True, timeout=60)
+    out = subprocess.run([str(tmp_path / "both")], check=True, capture_output=True, text=True,
+                         timeout=30).stdout
+    sac, pur = tables["saccade-0to4"], tables["pursuit"]
+    assert out.split() == [str(sac.n_rows), str(pur.n_rows), str(sac.tick[7]), str(pur.tick[38])]
+    capsys.readouterr()
+
+
+def test_written_times_are_clean_decimals_and_still_round_trip(tmp_path):
+    tl = qc.Timeline(times=[0.0, 0.02089, 0.025290000000000003], deltas=[1, 1, -1])
+    table = build_table(tl)
+    for fmt in FORMATS:
+        text = dumps(table, fmt)
+        assert "0.020890000000000002" not in text and "0.025290000000000003" not in text
+        assert loads(text) == table
+    assert to_csv(table).splitlines()[-2:] == ["2089,0.02089,0,2,1,2", "2529,0.02529,0,2,0,1"]
+
+
+def test_json_is_one_key_and_one_row_per_line_and_strict():
+    table = build_table(pursuit_timeline(), policy="fifo")
+    text = dumps(table, "json")
+    lines = text.splitlines()
+    assert lines[0] == "{" and lines[-1] == "}" and lines[1].startswith(' "format": ')
+    rows = [line for line in lines if line.startswith("  [")]
+    assert len(rows) == table.n_rows and json.loads(rows[0].rstrip(",")) == list(table.rows()[0])
+    assert json.loads(text, parse_constant=lambda c: pytest.fail(c)) == json.loads(to_json(table, indent=None))
+    empty = build_table(qc.Timeline(times=[], deltas=[]))
+    assert json.loads(dumps(empty, "json"))["rows"] == []
+
+
+def test_export_without_a_plant_keeps_the_timelines_bounds(tmp_path, capsys):
+    source = tmp_path / "tl.json"
+    source.write_text(qc.Timeline(times=[0.0, 0.01], deltas=[-3, 1], min_level=-16).to_json())
+    assert main(["export", str(source), "-o", str(tmp_path / "t.csv")]) == 0
+    out = capsys.readouterr().out
+    assert "thesis 2nd-order default (the timeline carries none)" in out  # the report says which model it used
+    assert read_table(tmp_path / "t.csv").level.tolist() == [-1, -2, -3, -2]

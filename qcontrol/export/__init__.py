@@ -8,6 +8,7 @@ Index
 :func:`allocate`             per-unit transitions under a policy (``fixed``, ``fifo``, ``least_used``)
 :class:`UnitUsage`           per-unit switch counts, ON time, shortest toggle interval
 :func:`quantization_report`  residual vibration / settling of the snapped vs the exact command
+:func:`interval_conflict`    whether *any* allocation meets the minimum switching interval
 :func:`parse_tick`           ``"10us"``, ``"2.5us"``, ``"1ms"``, ``"400kHz"`` -> seconds
 :func:`write_table`, :func:`read_table`, :func:`dumps`, :func:`loads`
                              the three formats (``csv``, ``json``, ``c``), one table
@@ -29,14 +30,18 @@ from qcontrol.export.allocation import (
     AllocationPolicy,
     FirstOnFirstOff,
     FixedOrder,
+    IntervalConflict,
     LeastUsed,
     UnitUsage,
     allocate,
     get_policy,
+    interval_conflict,
+    policies_meeting_interval,
     unit_usage,
 )
 from qcontrol.export.formats import (
     FORMATS,
+    c_identifier,
     dumps,
     from_c_header,
     from_csv,
@@ -52,10 +57,12 @@ from qcontrol.export.quantize import (
     DEFAULT_TICK_S,
     QuantizationReport,
     format_tick,
+    parse_interval,
     parse_tick,
     quantization_report,
     quantize_timeline,
     snap_ticks,
+    tick_times,
 )
 from qcontrol.export.table import (
     COLUMNS,
@@ -77,24 +84,30 @@ __all__ = [
     "AllocationPolicy",
     "FirstOnFirstOff",
     "FixedOrder",
+    "IntervalConflict",
     "LeastUsed",
     "QuantizationReport",
     "SwitchingTable",
     "UnitUsage",
     "allocate",
     "build_table",
+    "c_identifier",
     "dumps",
     "format_tick",
     "from_c_header",
     "from_csv",
     "from_json",
     "get_policy",
+    "interval_conflict",
     "loads",
+    "parse_interval",
     "parse_tick",
+    "policies_meeting_interval",
     "quantization_report",
     "quantize_timeline",
     "read_table",
     "snap_ticks",
+    "tick_times",
     "timeline_hash",
     "to_c_header",
     "to_csv",

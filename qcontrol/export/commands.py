@@ -1,7 +1,10 @@
 """``qcontrol export``: a Timeline JSON -> switching table file (CSV, JSON or C header).
 
 Thin CLI layer: argument parsing and printing only; the work is :func:`build_table`,
-:func:`quantization_report` and :func:`write_table`.
+:func:`quantization_report` and :func:`write_table`.  Which plant: ``--plant FILE``, else
+the timeline's own; only the quantization report falls back to the thesis's 2nd-order
+model (and says so) when neither exists — level bounds are never taken from a plant the
+user did not give.
 """
 
 from __future__ import annotations
@@ -11,57 +14,116 @@ import sys
 from pathlib import Path
 
 from qcontrol.export.allocation import POLICIES
-from qcontrol.export.formats import FORMATS, dumps, write_table
-from qcontrol.export.quantize import DEFAULT_TICK_S, format_tick, parse_tick, quantization_report
+from qcontrol.export.formats import FORMATS, c_identifier, dumps, write_table
+from qcontrol.export.quantize import (
+    DEFAULT_TICK_S,
+    format_tick,
+    parse_interval,
+    parse_tick,
+    quantization_report,
+)
 from qcontrol.export.table import DEFAULT_MIN_INTERVAL_S, SwitchingTable, build_table
 from qcontrol.plant import Plant
+from qcontrol.scenario import load_plant
 from qcontrol.timeline import Timeline
 
-__all__ = ["add_export_commands", "add_table_options"]
+__all__ = ["TABLE_OPTION_DEFAULTS", "add_export_commands", "add_table_options", "given_table_options",
+           "load_timeline", "table_from_args"]
+
+#: defaults of the table options (``None`` in argparse, so a command can tell what was given)
+TABLE_OPTION_DEFAULTS = {"tick": format_tick(DEFAULT_TICK_S), "policy": "fixed",
+                         "min_interval": f"{DEFAULT_MIN_INTERVAL_S * 1e3:g}ms"}
 
 
 def load_timeline(path: str) -> Timeline:
-    """Read a ``qcontrol.timeline/1`` file, naming the file in errors."""
+    """Read a ``qcontrol.timeline/1`` file, naming the file in errors.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib, qcontrol as qc
+    >>> from qcontrol.export.commands import load_timeline
+    >>> path = pathlib.Path(tempfile.mkdtemp()) / "tl.json"
+    >>> _ = path.write_text("{}")
+    >>> try:
+    ...     load_timeline(str(path))
+    ... except ValueError as error:
+    ...     print(str(error).startswith(str(path)), str(error).split(": ", 1)[1])
+    True missing 'format' (expected 'qcontrol.timeline/1')
+    """
     try:
         return Timeline.from_json(Path(path).read_text(encoding="utf-8"))
     except ValueError as error:
         raise ValueError(f"{path}: {error}") from None
 
 
-def _plant(args: argparse.Namespace, timeline: Timeline) -> tuple[Plant, str]:
+def _plant(args: argparse.Namespace, timeline: Timeline) -> Plant | None:
+    """The plant the user gave (``--plant``) or the timeline carries; ``None`` if neither."""
     if getattr(args, "plant", None):
-        from qcontrol.cli import _load_plant  # the CLI's plant-file reader (YAML/JSON)
-
-        return _load_plant(args.plant), args.plant
-    if timeline.plant is not None:
-        return timeline.plant, "carried by the timeline"
-    return Plant.thesis(), "thesis 2nd-order default (the timeline carries none)"
+        return load_plant(args.plant)
+    return timeline.plant
 
 
-def table_from_args(args: argparse.Namespace, timeline: Timeline, plant: Plant) -> SwitchingTable:
-    """Build the table the ``--tick/--policy/--min-interval`` options describe."""
-    interval = parse_tick(args.min_interval) if args.min_interval not in ("0", "none", "off") else 0.0
-    return build_table(timeline, tick_s=args.tick, policy=args.policy, min_interval_s=interval, plant=plant)
+def given_table_options(args: argparse.Namespace) -> list[str]:
+    """The table options (``--tick``, ``--policy``, ``--min-interval``) given on the command line.
+
+    Examples
+    --------
+    >>> import argparse
+    >>> from qcontrol.export.commands import add_table_options, given_table_options
+    >>> p = argparse.ArgumentParser(); add_table_options(p)
+    >>> given_table_options(p.parse_args(["--policy", "fifo"]))
+    ['--policy']
+    """
+    return [f"--{name.replace('_', '-')}" for name in TABLE_OPTION_DEFAULTS if getattr(args, name) is not None]
+
+
+def table_from_args(args: argparse.Namespace, timeline: Timeline, plant: Plant | None) -> SwitchingTable:
+    """Build the table the ``--tick/--policy/--min-interval`` options describe.
+
+    Examples
+    --------
+    >>> import argparse, qcontrol as qc
+    >>> from qcontrol.export.commands import add_table_options, table_from_args
+    >>> p = argparse.ArgumentParser(); add_table_options(p)
+    >>> args = p.parse_args(["--tick", "1ms", "--min-interval", "0ms"])
+    >>> table_from_args(args, qc.Timeline(times=[0.0, 5e-4], deltas=[1, -1]), None)
+    Traceback (most recent call last):
+    ...
+    ValueError: tick collision: events 0 (t=0.0 s) and 1 (t=0.0005 s) both snap to tick 0 at
+    tick=0.001 s; use a finer tick or separate the switches
+    """
+    options = {name: getattr(args, name) if getattr(args, name) is not None else default
+               for name, default in TABLE_OPTION_DEFAULTS.items()}
+    tick = parse_tick(options["tick"], name="--tick")
+    interval = parse_interval(options["min_interval"], name="--min-interval")
+    return build_table(timeline, tick_s=tick, policy=options["policy"], min_interval_s=interval, plant=plant)
 
 
 def _cmd_export(args: argparse.Namespace) -> int:
     timeline = load_timeline(args.timeline)
-    plant, origin = _plant(args, timeline)
+    plant = _plant(args, timeline)
     table = table_from_args(args, timeline, plant)
     fmt = args.format
     if fmt is None:
         suffix = Path(args.output).suffix.lower() if args.output else ""
         fmt = {".json": "json", ".h": "c", ".hpp": "c"}.get(suffix, "csv")
+    if args.name is not None and fmt != "c":
+        raise ValueError(f"--name={args.name!r} applies to the C header format only (--format c or -o FILE.h)")
     log = sys.stderr if args.output is None else sys.stdout
     if args.output is None:
-        sys.stdout.write(dumps(table, fmt))
+        sys.stdout.write(dumps(table, fmt, name=args.name if fmt == "c" else None))
     else:
-        write_table(table, args.output, fmt)
+        name = args.name if args.name is not None else c_identifier(Path(args.output).stem)
+        write_table(table, args.output, fmt, name=name if fmt == "c" else None)
     print(f"table: {table.n_rows} rows, tick {format_tick(table.tick_s)}, policy {table.policy}, "
           f"levels {table.initial_level} -> {table.final_level}, min unit interval checked "
           f"{table.min_interval_s * 1e3:g} ms", file=log)
     if timeline.n_events:
-        report = quantization_report(timeline, table.tick_s, plant=plant, band=args.band)
+        if plant is not None:
+            judged, origin = plant, ("--plant " + args.plant) if args.plant else "carried by the timeline"
+        else:
+            judged, origin = Plant.thesis(), "thesis 2nd-order default (the timeline carries none)"
+        report = quantization_report(timeline, table.tick_s, plant=judged, band=args.band)
         print(f"quantization: {report.to_text()} [{origin}]", file=log)
     usage = table.usage()
     print(f"unit wear: max {usage.max_switches} switches on one unit, {usage.total_switches} in all, "
@@ -76,6 +138,9 @@ def _cmd_export(args: argparse.Namespace) -> int:
 def add_table_options(p: argparse.ArgumentParser) -> None:
     """The options shared by ``export`` and ``send``: tick, policy, interval, plant.
 
+    The first three default to ``None`` (see :data:`TABLE_OPTION_DEFAULTS` for the values
+    used), so :func:`given_table_options` can tell what the user asked for.
+
     Examples
     --------
     >>> import argparse
@@ -83,15 +148,14 @@ def add_table_options(p: argparse.ArgumentParser) -> None:
     >>> p = argparse.ArgumentParser(); add_table_options(p)
     >>> args = p.parse_args(["--tick", "2.5us", "--policy", "fifo"])
     >>> args.tick, args.policy, args.min_interval
-    ('2.5us', 'fifo', '0.9ms')
+    ('2.5us', 'fifo', None)
     """
-    p.add_argument("--tick", default=format_tick(DEFAULT_TICK_S),
-                   help="controller tick, e.g. 10us (default), 2.5us, 1ms, 400kHz")
-    p.add_argument("--policy", choices=tuple(POLICIES), default="fixed",
-                   help="unit allocation: fixed (thesis order), fifo or least_used (wear levelling)")
-    p.add_argument("--min-interval", default=f"{DEFAULT_MIN_INTERVAL_S * 1e3:g}ms",
+    p.add_argument("--tick", help="controller tick, e.g. 10us (default), 2.5us, 1ms, 400kHz")
+    p.add_argument("--policy", choices=tuple(POLICIES),
+                   help="unit allocation: fixed (thesis order, default), fifo or least_used (wear levelling)")
+    p.add_argument("--min-interval",
                    help="minimum interval between two toggles of one unit (default 0.9ms; 0 disables)")
-    p.add_argument("--plant", help="plant YAML/JSON (default: the timeline's, else the thesis's)")
+    p.add_argument("--plant", help="plant YAML/JSON (default: the timeline's)")
 
 
 def add_export_commands(sub: argparse._SubParsersAction) -> None:
@@ -109,6 +173,8 @@ def add_export_commands(sub: argparse._SubParsersAction) -> None:
     p.add_argument("timeline", help="timeline file (qcontrol.timeline/1 JSON)")
     p.add_argument("--format", choices=FORMATS, help="csv, json or c (default: from -o's suffix, else csv)")
     p.add_argument("-o", "--output", help="output file (default: stdout)")
+    p.add_argument("--name", help="C header: symbol prefix and include guard (default: the output file's stem, "
+                                  "else qc_table)")
     add_table_options(p)
     p.add_argument("--band", type=float, default=0.02, help="settling band of the quantization report")
     p.add_argument("--usage", action="store_true", help="print per-unit switch counts and ON time")

@@ -8,9 +8,15 @@ the table's CRC-32) and the same rows ``tick,time_s,actuator,unit,state,level``:
   row and one line per transition;
 * **JSON**: ``{"format": "qcontrol.switching_table/1", <metadata>, "columns": [...],
   "rows": [[tick, time_s, actuator, unit, state, level], ...]}``;
-* **C header**: the metadata in the leading comment block, ``#define`` constants and a
-  ``static const qc_row_t <name>[]`` array of ``{tick, actuator, unit, state, level}``
-  for firmware (``time_s`` as a trailing comment).
+* **C header**: the metadata in the leading comment block, ``#define <NAME>_...``
+  constants, the include guard ``<NAME>_H``, a ``<name>_row_t`` struct type and a
+  ``static const <name>_row_t <name>[]`` array of ``{tick, actuator, unit, state,
+  level}`` for firmware (``time_s`` as a trailing comment).  ``name`` defaults to the
+  output file's stem (:func:`c_identifier`), so two headers can be included together.
+
+``time_s`` is written as the exact decimal ``tick × tick_s`` in its shortest form
+(:func:`~qcontrol.export.quantize.tick_times`): ``0.02089``, never ``0.020890000000000002``;
+readers rebuild the table from the integer ticks, so the round trip is exact.
 
 Readers rebuild (and so re-validate) the table; they refuse another major version of the
 format, unknown metadata keys (unless the file's minor version is newer than this
@@ -36,6 +42,7 @@ from qcontrol.timeline import Exposure
 
 __all__ = [
     "FORMATS",
+    "c_identifier",
     "dumps",
     "from_c_header",
     "from_csv",
@@ -251,13 +258,16 @@ def to_json(table: SwitchingTable, *, indent: int | None = 1) -> str:
     """
     data = _metadata(table)
     data["columns"] = list(COLUMNS)
-    data["rows"] = [list(row) for row in table.rows()]
+    rows = [list(row) for row in table.rows()]
     if indent is None:
-        return json.dumps(data)
-    text = json.dumps({k: v for k, v in data.items() if k != "rows"}, indent=indent)
-    rows = ",\n".join("  " + json.dumps(row) for row in data["rows"])
-    return text[:-2] + ',\n "rows": [\n' + rows + "\n ]\n}\n" if data["rows"] else \
-        text[:-2] + ',\n "rows": []\n}\n'
+        return json.dumps({**data, "rows": rows}, allow_nan=False)
+    pad = " " * indent
+    # one metadata key per line, one row per line: diff-friendly and still plain JSON
+    members = [f"{pad}{json.dumps(key)}: {json.dumps(value, sort_keys=True, allow_nan=False)}"
+               for key, value in data.items()]
+    body = ",\n".join(f"{pad}{pad}{json.dumps(row)}" for row in rows)
+    members.append(f'{pad}"rows": [\n{body}\n{pad}]' if rows else f'{pad}"rows": []')
+    return "{\n" + ",\n".join(members) + "\n}\n"
 
 
 def from_json(text: str, *, where: str = "JSON") -> SwitchingTable:
@@ -298,12 +308,28 @@ def _identifier(name: str) -> str:
     return name
 
 
+def c_identifier(text: str) -> str:
+    """A C identifier from a file stem: other characters become ``_``; a leading digit
+    (or nothing left) gets the prefix ``qc_``.
+
+    Examples
+    --------
+    >>> from qcontrol.export import c_identifier
+    >>> c_identifier("saccade-0to4"), c_identifier("0-4"), c_identifier("pursuit.v2")
+    ('saccade_0to4', 'qc_0_4', 'pursuit_v2')
+    """
+    ident = re.sub(r"[^A-Za-z0-9_]", "_", text)
+    return ident if re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", ident) else f"qc_{ident}"
+
+
 def to_c_header(table: SwitchingTable, *, name: str = "qc_table") -> str:
     """C header: metadata comment, ``#define`` constants and a const row array.
 
     ``name`` prefixes every symbol (``<name>[]``, ``<NAME>_N_ROWS``, ``<NAME>_TICK_NS``,
-    ``<NAME>_CRC32``, ...); the struct type is ``<name>_row_t``.  The tick period is
-    given in nanoseconds (``<NAME>_TICK_NS``; absent if not a whole number of ns).
+    ``<NAME>_CRC32``, ...) and the include guard ``<NAME>_H``; the struct type is
+    ``<name>_row_t``.  Give each table its own name to include several in one firmware
+    (``qcontrol export -o saccade.h`` uses the file stem).  The tick period is given in
+    nanoseconds (``<NAME>_TICK_NS``; absent if not a whole number of ns).
 
     Examples
     --------
@@ -337,8 +363,8 @@ def to_c_header(table: SwitchingTable, *, name: str = "qc_table") -> str:
     if meta["crc32"] is not None:
         defines["TICK_NS"] = f"{table.tick_ns}u"
         defines["MIN_INTERVAL_TICKS"] = f"{table.min_interval_ticks}u"
-        defines["INITIAL_MASK_0"] = f"0x{table._mask(0):08x}u"
-        defines["INITIAL_MASK_1"] = f"0x{table._mask(1):08x}u"
+        defines["INITIAL_MASK_0"] = f"0x{table.initial_mask(0):08x}u"
+        defines["INITIAL_MASK_1"] = f"0x{table.initial_mask(1):08x}u"
         defines["CRC32"] = f"0x{meta['crc32']:08x}u"
     lines += [f"#define {upper}_{key} {value}" for key, value in defines.items()]
     lines += ["", "typedef struct {", "    uint32_t tick;", "    uint8_t actuator;", "    uint8_t unit;",
@@ -403,8 +429,10 @@ def _check_format(fmt: str) -> str:
     return fmt
 
 
-def dumps(table: SwitchingTable, fmt: str) -> str:
+def dumps(table: SwitchingTable, fmt: str, *, name: str | None = None) -> str:
     """Text of ``table`` in ``fmt`` (``"csv"``, ``"json"`` or ``"c"``).
+
+    ``name`` is the C header's symbol prefix (default ``qc_table``); only for ``"c"``.
 
     Examples
     --------
@@ -412,8 +440,15 @@ def dumps(table: SwitchingTable, fmt: str) -> str:
     >>> from qcontrol.export import build_table, dumps
     >>> dumps(build_table(qc.Timeline(times=[0.0], deltas=[1])), "csv").splitlines()[-1]
     '0,0.0,0,1,1,1'
+    >>> "#ifndef SACCADE_H" in dumps(build_table(qc.Timeline(times=[0.0], deltas=[1])), "c", name="saccade")
+    True
     """
-    return _WRITERS[_check_format(fmt)](table)
+    kind = _check_format(fmt)
+    if name is not None:
+        if kind != "c":
+            raise ValueError(f"{name=} applies to the C header format only, not {fmt!r}")
+        return to_c_header(table, name=name)
+    return _WRITERS[kind](table)
 
 
 def _sniff(text: str) -> str:
@@ -441,8 +476,12 @@ def loads(text: str, fmt: str | None = None, *, where: str | None = None) -> Swi
     return _READERS[kind](text, where=where or default)
 
 
-def write_table(table: SwitchingTable, path: str | Path, fmt: str | None = None) -> Path:
+def write_table(table: SwitchingTable, path: str | Path, fmt: str | None = None, *,
+                name: str | None = None) -> Path:
     """Write ``table`` to ``path`` (format from ``fmt`` or the suffix .csv/.json/.h).
+
+    A C header's symbols are named ``name``, by default after the file
+    (:func:`c_identifier` of its stem: ``move.h`` -> ``move[]``, ``MOVE_H``, ...).
 
     Examples
     --------
@@ -459,7 +498,11 @@ def write_table(table: SwitchingTable, path: str | Path, fmt: str | None = None)
     if kind is None:
         raise ValueError(f"cannot tell the format of {str(target)!r} from its suffix; give one of "
                          f"{', '.join(FORMATS)}")
-    target.write_text(dumps(table, kind), encoding="utf-8")
+    if kind == "c":
+        text = to_c_header(table, name=c_identifier(target.stem) if name is None else name)
+    else:
+        text = dumps(table, kind, name=name)
+    target.write_text(text, encoding="utf-8")
     return target
 
 

@@ -6,17 +6,22 @@ position estimation, exposure monitoring at 100 kHz; the switching process at 40
 so switch instants are multiples of a tick ``T`` (default 10 µs).  Snapping moves every
 switch by at most ``T/2``.  A switch ``Aᵢ`` moved by ``δᵢ`` changes the residual modal
 state (eqs 62–63 with damping, :func:`qcontrol.modal_states`) by
-``Aᵢ e^{s(t_N − tᵢ)} (e^{−s δᵢ} − 1)``, ``|·| ≲ |Aᵢ| ωn δᵢ``: at 10 µs and 14.4 Hz that
-is ~0.5 % of a unit step's ringing per switch in the worst case, and much less on
-average.  :func:`quantization_report` computes it exactly on the model instead of
-bounding it.
+``Aᵢ e^{s(t_N − tᵢ)} (e^{−s δᵢ} − 1)``, ``|·| ≲ |Aᵢ| |s| δᵢ``, so the residual vibration
+it adds is at most ``|c| |s| Σ|Aᵢ| δᵢ`` levels (``c`` the mode's coefficient in the unit
+step response).  On the thesis's 2nd-order plant ``|c| = 1/√(1−ζ²) = 1.019`` and
+``|s| = ωn = 90.5 rad/s``; at 10 µs (``δ ≤ 5 µs``) that is
+``1.019 × 90.5 × 5·10⁻⁶ ≈ 4.6·10⁻⁴`` level, **≈ 0.046 % of a level per unit switched**,
+in the worst case (the errors of several switches partly cancel on average).
+:func:`quantization_report` computes it exactly on the model instead of bounding it.
 """
 
 from __future__ import annotations
 
 import math
 import re
+from collections.abc import Sequence
 from dataclasses import dataclass
+from decimal import Decimal
 
 import numpy as np
 
@@ -29,10 +34,13 @@ __all__ = [
     "DEFAULT_TICK_S",
     "QuantizationReport",
     "format_tick",
+    "parse_interval",
     "parse_tick",
     "quantization_report",
     "quantize_timeline",
+    "shown_seconds",
     "snap_ticks",
+    "tick_times",
 ]
 
 DEFAULT_TICK_S = 10e-6
@@ -41,16 +49,21 @@ _HERTZ = {"hz": 1.0, "khz": 1e3, "mhz": 1e6}
 _TICK_RE = re.compile(r"^\s*([0-9]*\.?[0-9]+(?:[eE][-+]?[0-9]+)?)\s*([a-zA-Zµμ]*)\s*$")
 
 
-def parse_tick(text: str | float) -> float:
+def parse_tick(text: str | float, *, name: str = "tick") -> float:
     """Tick period in seconds from ``"10us"``, ``"2.5us"``, ``"1ms"``, ``"400kHz"``, ``1e-5``.
 
     A bare number is seconds; ``Hz``/``kHz``/``MHz`` give a rate, whose period is used.
+    ``name`` is the option named in errors (the CLI passes ``"--tick"``).
 
     Examples
     --------
     >>> from qcontrol.export import parse_tick
     >>> parse_tick("10us"), parse_tick("2.5us"), parse_tick("1ms"), parse_tick("400kHz")
     (1e-05, 2.5e-06, 0.001, 2.5e-06)
+    >>> parse_tick("0ms", name="--tick")
+    Traceback (most recent call last):
+    ...
+    ValueError: --tick='0ms' must be a positive, finite period
     """
     if isinstance(text, (int, float)) and not isinstance(text, bool):
         value = float(text)
@@ -59,20 +72,44 @@ def parse_tick(text: str | float) -> float:
         unit = match.group(2) if match else ""
         if not match or (unit not in _UNITS and unit.lower() not in _HERTZ and unit != ""):
             raise ValueError(
-                f"tick={text!r} must be a duration like '10us', '2.5us', '1ms', '1e-5' (seconds) "
+                f"{name}={text!r} must be a duration like '10us', '2.5us', '1ms', '1e-5' (seconds) "
                 "or a rate like '100kHz'"
             )
         number = float(match.group(1))
         if unit.lower() in _HERTZ:
             if number <= 0:
-                raise ValueError(f"tick={text!r}: a rate must be > 0")
+                raise ValueError(f"{name}={text!r}: a rate must be > 0")
             value = 1.0 / (number * _HERTZ[unit.lower()])
         else:
             value = number * _UNITS.get(unit, 1.0)
         value = float(f"{value:.12g}")  # 2.5 * 1e-6 -> 2.5e-06 exactly as typed
     if not (math.isfinite(value) and value > 0):
-        raise ValueError(f"tick={text!r} must be a positive, finite period")
+        raise ValueError(f"{name}={text!r} must be a positive, finite period")
     return value
+
+
+def parse_interval(text: str | float | None, *, name: str = "min_interval") -> float:
+    """A minimum switching interval in seconds; ``0``, ``"0ms"``, ``"none"``, ``"off"`` and
+    ``None`` mean 0 (no check).  Otherwise as :func:`parse_tick`, naming ``name`` in errors.
+
+    Examples
+    --------
+    >>> from qcontrol.export import parse_interval
+    >>> parse_interval("0.9ms"), parse_interval("0ms"), parse_interval("off"), parse_interval(None)
+    (0.0009, 0.0, 0.0, 0.0)
+    >>> parse_interval("-1ms", name="--min-interval")
+    Traceback (most recent call last):
+    ...
+    ValueError: --min-interval='-1ms' must be a duration like '10us', '2.5us', '1ms', '1e-5' (seconds)
+    or a rate like '100kHz'
+    """
+    if text is None or (isinstance(text, str) and text.strip().lower() in ("none", "off")):
+        return 0.0
+    match = _TICK_RE.match(text) if isinstance(text, str) else None
+    zero_duration = match is not None and float(match.group(1)) == 0.0 and match.group(2) in (*_UNITS, "")
+    if zero_duration or (not isinstance(text, str) and text == 0):
+        return 0.0
+    return parse_tick(text, name=name)
 
 
 def format_tick(tick_s: float) -> str:
@@ -88,6 +125,36 @@ def format_tick(tick_s: float) -> str:
         if tick_s >= scale or unit == "ns":
             return f"{tick_s / scale:.6g}{unit}"
     raise AssertionError("unreachable")  # pragma: no cover
+
+
+def shown_seconds(t: float) -> str:
+    """An instant for a message: 12 significant digits, so binary artefacts never show.
+
+    Examples
+    --------
+    >>> from qcontrol.export.quantize import shown_seconds
+    >>> shown_seconds(0.34199999999999997), shown_seconds(0.0), shown_seconds(-1e-3)
+    ('0.342', '0.0', '-0.001')
+    """
+    return repr(float(f"{float(t):.12g}"))
+
+
+def tick_times(ticks: Sequence[int] | np.ndarray, tick_s: float) -> np.ndarray:
+    """Instants ``tick × tick_s`` without binary rounding artefacts (seconds, float64).
+
+    Each is the double nearest to the *exact decimal* product of the integer tick and
+    the tick period as written (its shortest repr, e.g. ``1e-05``), so it prints
+    cleanly (``0.02089``, not ``0.020890000000000002``) and differs from the float
+    product ``tick * tick_s`` by at most one unit in the last place.
+
+    Examples
+    --------
+    >>> from qcontrol.export import tick_times
+    >>> 2089 * 1e-5, tick_times([2089], 1e-5).tolist()
+    (0.020890000000000002, [0.02089])
+    """
+    period = Decimal(repr(float(tick_s)))
+    return np.array([float(period * int(k)) for k in np.asarray(ticks).tolist()], dtype=float)
 
 
 def snap_ticks(times: np.ndarray, tick_s: float) -> np.ndarray:
@@ -108,20 +175,20 @@ def snap_ticks(times: np.ndarray, tick_s: float) -> np.ndarray:
     if times.size and times.min() < 0:
         i = int(np.flatnonzero(times < 0)[0])
         raise ValueError(
-            f"event {i} at t={float(times[i])!r} s is before 0: a switching table starts at tick 0 "
+            f"event {i} at t={shown_seconds(times[i])} s is before 0: a switching table starts at tick 0 "
             "(shift the timeline with Timeline.shifted)"
         )
     ticks = np.rint(times / tick_s)
     if ticks.size and ticks.max() >= 2**32:
-        raise ValueError(f"the last switch at t={float(times[-1])!r} s is beyond tick 2**32 - 1 "
+        raise ValueError(f"the last switch at t={shown_seconds(times[-1])} s is beyond tick 2**32 - 1 "
                          f"at tick={tick_s!r} s")
     ticks = ticks.astype(np.int64)
     same = np.flatnonzero(np.diff(ticks) == 0)
     if same.size:
         i = int(same[0])
         raise ValueError(
-            f"tick collision: events {i} (t={float(times[i])!r} s) and {i + 1} "
-            f"(t={float(times[i + 1])!r} s) both snap to tick {int(ticks[i])} at tick={tick_s!r} s; "
+            f"tick collision: events {i} (t={shown_seconds(times[i])} s) and {i + 1} "
+            f"(t={shown_seconds(times[i + 1])} s) both snap to tick {int(ticks[i])} at tick={tick_s!r} s; "
             "use a finer tick or separate the switches"
         )
     return ticks

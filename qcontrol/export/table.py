@@ -34,9 +34,11 @@ from qcontrol.export.allocation import (
     allocate,
     fixed_initial_units,
     get_policy,
+    interval_conflict,
+    policies_meeting_interval,
     unit_usage,
 )
-from qcontrol.export.quantize import DEFAULT_TICK_S, parse_tick, snap_ticks
+from qcontrol.export.quantize import DEFAULT_TICK_S, parse_tick, shown_seconds, snap_ticks, tick_times
 from qcontrol.plant import Plant
 from qcontrol.timeline import Exposure, Timeline
 
@@ -213,12 +215,11 @@ class SwitchingTable:
             raise ValueError(f"initial_units={self.initial_units!r} do not make initial_level="
                              f"{self.initial_level} on one actuator")
         last_toggle: dict[tuple[int, int], int] = {}
-        min_ticks = self.min_interval_ticks
         level = self.initial_level
         direction = 0
         for i, (t, a, u, s, lv) in enumerate(zip(ticks, self.actuator.tolist(), self.unit.tolist(),
                                                  self.state.tolist(), self.level.tolist(), strict=True)):
-            where = f"row {i} (tick {t}, t={t * self.tick_s!r} s, actuator {a}, unit {u})"
+            where = self._where(i, t, a, u)
             if not 0 <= t < 2**32:
                 raise ValueError(f"{where}: tick must be in [0, 2**32)")
             if i and t < ticks[i - 1]:
@@ -233,16 +234,8 @@ class SwitchingTable:
                 raise ValueError(f"{where}: state must be 1 (ON) or 0 (OFF), got {s}")
             if on[a][u] == bool(s):
                 raise ValueError(f"{where}: the unit is already {'ON' if s else 'OFF'}")
-            previous = last_toggle.get((a, u))
-            if previous == t:
+            if last_toggle.get((a, u)) == t:
                 raise ValueError(f"{where}: the unit toggles twice in one tick")
-            if previous is not None and min_ticks and t - previous < min_ticks:
-                raise ValueError(
-                    f"{where}: toggles {(t - previous) * self.tick_s * 1e3:.4g} ms after its previous "
-                    f"toggle at tick {previous}, below the minimum switching interval "
-                    f"{self.min_interval_s * 1e3:.4g} ms (a wear-levelling policy such as 'fifo' "
-                    "spreads fast toggles over several units)"
-                )
             if s and any(on[1 - a][1:]):
                 raise ValueError(f"{where}: switching ON while the other actuator has units ON "
                                  "(the pair is never co-activated)")
@@ -258,6 +251,91 @@ class SwitchingTable:
             if not self.min_level <= level <= self.max_level:
                 raise ValueError(f"{where}: level {level} is outside the bounds "
                                  f"[{self.min_level}, {self.max_level}]")
+        self.check_unit_interval(self.min_interval_ticks)
+
+    def _where(self, i: int, t: int, a: int, u: int) -> str:
+        return f"row {i} (tick {t}, t={self._time(t)} s, actuator {a}, unit {u})"
+
+    def _time(self, tick: int) -> str:
+        return repr(float(tick_times([tick], self.tick_s)[0]))
+
+    def check_unit_interval(self, min_ticks: int, *, rule: str = "the minimum switching interval") -> None:
+        """Refuse (``ValueError``) a unit toggling less than ``min_ticks`` ticks after its
+        previous toggle, saying whether another allocation policy can help.
+
+        If no allocation can meet the interval (:func:`~qcontrol.export.allocation.interval_conflict`,
+        e.g. a 0→1→0 pulse shorter than it), the message says so and points to designing
+        with a minimum pulse width; otherwise it names the policies that meet it.
+
+        Examples
+        --------
+        >>> import qcontrol as qc
+        >>> from qcontrol.export import build_table
+        >>> pulse = qc.Timeline(times=[0.0, 0.5e-3], deltas=[1, -1])
+        >>> table = build_table(pulse, min_interval_s=None)
+        >>> table.check_unit_interval(90)
+        Traceback (most recent call last):
+        ...
+        ValueError: row 1 (tick 50, t=0.0005 s, actuator 0, unit 1): toggles 0.5 ms after its previous
+        toggle at t=0.0 s (an ON pulse 0.5 ms wide), below the minimum switching interval 0.9 ms (90
+        ticks); no allocation policy can fix this: at t=0.0005 s actuator 0 must switch 1 unit OFF and
+        none has rested 0.9 ms since its last switch (the best-rested one would make an ON pulse of 0.5
+        ms, from t=0.0 s to t=0.0005 s). Design the command with a minimum pulse width, e.g.
+        qc.pursuit(..., min_on_time_s=0.0009), or lower the minimum interval (min_interval_s,
+        --min-interval) if the hardware allows
+        """
+        if min_ticks <= 0:
+            return
+        last: dict[tuple[int, int], tuple[int, int]] = {}
+        rows = zip(self.tick.tolist(), self.actuator.tolist(), self.unit.tolist(), self.state.tolist(),
+                   strict=True)
+        for i, (t, a, u, s) in enumerate(rows):
+            previous = last.get((a, u))
+            last[(a, u)] = (t, s)
+            if previous is None or t - previous[0] >= min_ticks:
+                continue
+            width = (t - previous[0]) * self.tick_s * 1e3
+            kind = "an ON pulse" if previous[1] else "an OFF gap"
+            raise ValueError(
+                f"{self._where(i, t, a, u)}: toggles {width:.6g} ms after its previous toggle at "
+                f"t={self._time(previous[0])} s ({kind} {width:.6g} ms wide), below {rule} "
+                f"{min_ticks * self.tick_s * 1e3:.6g} ms ({min_ticks} ticks); "
+                f"{self._interval_advice(min_ticks)}")
+
+    def _interval_advice(self, min_ticks: int) -> str:
+        conflict = interval_conflict(self.tick.tolist(), self.actuator.tolist(), self.state.tolist(),
+                                     units=self.units_per_actuator, initial_units=self.initial_units,
+                                     min_ticks=min_ticks)
+        interval_ms = f"{min_ticks * self.tick_s * 1e3:.6g}"
+        if conflict is not None:
+            side = "ON" if conflict.turn_on else "OFF"
+            units = f"{conflict.needed} unit" + ("s" if conflict.needed > 1 else "")
+            rested = "none has" if conflict.ready == 0 else \
+                f"only {conflict.ready} {'has' if conflict.ready == 1 else 'have'}"
+            width_ms = f"{conflict.width_ticks * self.tick_s * 1e3:.6g}"
+            pulse = "ON pulse" if not conflict.turn_on else "OFF gap"
+            text = (f"no allocation policy can fix this: at t={self._time(conflict.tick)} s actuator "
+                    f"{conflict.actuator} must switch {units} {side} and {rested} rested {interval_ms} ms "
+                    f"since its last switch (the best-rested one would make an {pulse} of {width_ms} ms, from "
+                    f"t={self._time(conflict.blocking_tick)} s to t={self._time(conflict.tick)} s). ")
+            if conflict.turn_on:
+                return text + ("Separate the switches, or lower the minimum interval (min_interval_s, "
+                               "--min-interval) if the hardware allows")
+            seconds = float(f"{min_ticks * self.tick_s:.12g}")
+            # the pursuit design option that keeps every ON stay of a unit this long (qcontrol.synth.pursuit)
+            return text + (f"Design the command with a minimum pulse width, e.g. qc.pursuit(..., "
+                           f"min_on_time_s={seconds!r}), or lower the minimum interval (min_interval_s, "
+                           "--min-interval) if the hardware allows")
+        timeline = self.to_timeline()
+        events = np.rint(timeline.times / self.tick_s).astype(np.int64)
+        fits = policies_meeting_interval(events, timeline.deltas, initial_level=self.initial_level,
+                                         units=self.units_per_actuator, initial_units=self.initial_units,
+                                         min_ticks=min_ticks)
+        # some allocation meets it, so 'fifo' does (it always takes the best-rested unit)
+        others = [repr(name) for name in fits if name != "fifo"]
+        also = f" (also {', '.join(others)})" if others else ""
+        return (f"the allocation policy 'fifo'{also} spreads the toggles over other units and meets it: "
+                "policy='fifo', --policy fifo")
 
     # ------------------------------------------------------------------ constructors
     @classmethod
@@ -279,8 +357,9 @@ class SwitchingTable:
 
     @property
     def time_s(self) -> np.ndarray:
-        """Instant of every row, ``tick · tick_s`` (seconds)."""
-        return self.tick * self.tick_s
+        """Instant of every row, ``tick · tick_s`` (seconds; exact decimal, see
+        :func:`~qcontrol.export.quantize.tick_times`)."""
+        return tick_times(self.tick, self.tick_s)
 
     @property
     def final_level(self) -> int:
@@ -329,6 +408,15 @@ class SwitchingTable:
         Rows of one tick become one event; the level bounds, plant, exposures and
         metadata come from the table, so ``build_table(tl).to_timeline()`` equals ``tl``
         with its switch instants snapped to the tick.
+
+        Examples
+        --------
+        >>> import qcontrol as qc
+        >>> from qcontrol.export import build_table
+        >>> tl = qc.Timeline(times=[0.0, 0.0123456], deltas=[3, 1])
+        >>> back = build_table(tl, tick_s="1ms").to_timeline()
+        >>> back.times.tolist(), back.deltas.tolist()
+        ([0.0, 0.012], [3, 1])
         """
         ticks, first = np.unique(self.tick, return_index=True)
         last = np.concatenate((first[1:], [self.n_rows])) - 1
@@ -346,27 +434,63 @@ class SwitchingTable:
         )
 
     def rows(self) -> list[tuple[int, float, int, int, int, int]]:
-        """The rows as ``(tick, time_s, actuator, unit, state, level)`` tuples."""
+        """The rows as ``(tick, time_s, actuator, unit, state, level)`` tuples.
+
+        Examples
+        --------
+        >>> import qcontrol as qc
+        >>> from qcontrol.export import build_table
+        >>> build_table(qc.Timeline(times=[0.02089], deltas=[1])).rows()
+        [(2089, 0.02089, 0, 1, 1, 1)]
+        """
         return list(zip(self.tick.tolist(), self.time_s.tolist(), self.actuator.tolist(),
                         self.unit.tolist(), self.state.tolist(), self.level.tolist(), strict=True))
 
     # ------------------------------------------------------------------ binary form
-    def _mask(self, actuator: int) -> int:
+    def initial_mask(self, actuator: int) -> int:
+        """Bit mask of the units of ``actuator`` ON before the first row (bit ``k − 1`` = unit ``k``).
+
+        Examples
+        --------
+        >>> import qcontrol as qc
+        >>> from qcontrol.export import build_table
+        >>> t = build_table(qc.Timeline(times=[0.0], deltas=[-1], initial_level=3))
+        >>> bin(t.initial_mask(0)), t.initial_mask(1)
+        ('0b111', 0)
+        """
         return sum(1 << (u - 1) for a, u in self.initial_units if a == actuator)
 
     def header_bytes(self) -> bytes:
-        """Packed :data:`HEADER_STRUCT` (sent in the protocol's BEGIN message)."""
+        """Packed :data:`HEADER_STRUCT` (sent in the protocol's BEGIN message).
+
+        Examples
+        --------
+        >>> import qcontrol as qc
+        >>> from qcontrol.export import build_table
+        >>> from qcontrol.export.table import HEADER_STRUCT
+        >>> header = build_table(qc.Timeline(times=[0.0, 0.01], deltas=[2, 1])).header_bytes()
+        >>> HEADER_STRUCT.unpack(header)  # tick_ns, n_rows, initial/min/max level, units, masks, min ticks
+        (10000, 3, 0, 0, 16, 16, 0, 0, 90)
+        """
         for name in ("initial_level", "min_level", "max_level"):
             if not -128 <= getattr(self, name) <= 127:
                 raise ValueError(f"{name}={getattr(self, name)} does not fit the binary form (int8)")
         if self.units_per_actuator > 32:
             raise ValueError(f"units_per_actuator={self.units_per_actuator} exceeds the binary form's 32")
         return HEADER_STRUCT.pack(self.tick_ns, self.n_rows, self.initial_level, self.min_level,
-                                  self.max_level, self.units_per_actuator, self._mask(0), self._mask(1),
-                                  self.min_interval_ticks)
+                                  self.max_level, self.units_per_actuator, self.initial_mask(0),
+                                  self.initial_mask(1), self.min_interval_ticks)
 
     def row_bytes(self, start: int = 0, stop: int | None = None) -> bytes:
-        """Rows ``start:stop`` packed as :data:`ROW_STRUCT` records (8 bytes each)."""
+        """Rows ``start:stop`` packed as :data:`ROW_STRUCT` records (8 bytes each).
+
+        Examples
+        --------
+        >>> import qcontrol as qc
+        >>> from qcontrol.export import build_table
+        >>> build_table(qc.Timeline(times=[0.01], deltas=[-1], min_level=-16)).row_bytes().hex()
+        'e8030000010101ff'
+        """
         stop = self.n_rows if stop is None else stop
         out = bytearray()
         for t, a, u, s, lv in zip(self.tick[start:stop].tolist(), self.actuator[start:stop].tolist(),
@@ -379,6 +503,14 @@ class SwitchingTable:
         """CRC-32 (ISO-HDLC, as ``zlib.crc32``) of ``header_bytes() + row_bytes()``.
 
         The protocol's VERIFY compares it with the device's own CRC of what it received.
+
+        Examples
+        --------
+        >>> import zlib, qcontrol as qc
+        >>> from qcontrol.export import build_table
+        >>> t = build_table(qc.Timeline(times=[0.0], deltas=[2]))
+        >>> t.checksum() == zlib.crc32(t.header_bytes() + t.row_bytes())
+        True
         """
         return zlib.crc32(self.row_bytes(), zlib.crc32(self.header_bytes())) & 0xFFFFFFFF
 
@@ -449,12 +581,16 @@ def build_table(
     units = design_plant.units_per_actuator if design_plant is not None else 16
     if design_plant is not None:
         lo, hi = design_plant.min_level, design_plant.max_level
+        source = "the plant passed as plant=" if plant is not None else "the timeline's plant"
         levels = np.concatenate(([timeline.initial_level], timeline.levels))
         bad = np.flatnonzero((levels < lo) | (levels > hi))
         if bad.size:
             i = int(bad[0])
-            raise ValueError(f"the timeline reaches level {int(levels[i])}, outside the plant's "
-                             f"bounds [{lo}, {hi}]")
+            where = "the initial level" if i == 0 else (
+                f"event {i - 1} at t={shown_seconds(timeline.times[i - 1])} s "
+                f"(delta {int(timeline.deltas[i - 1]):+d})")
+            raise ValueError(f"{where} reaches level {int(levels[i])}, outside the bounds [{lo}, {hi}] of "
+                             f"{source} ({design_plant.describe()})")
     ticks = snap_ticks(timeline.times, tick)
     allocation = allocate(timeline, get_policy(policy), times=ticks * tick, units_per_actuator=units,
                           initial_units=initial_units)
