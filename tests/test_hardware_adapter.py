@@ -1,15 +1,25 @@
-"""The host adapter against the in-process emulator, with faults injected on the wire."""
+"""The host adapter against the in-process emulator, with faults injected on the wire.
+
+Wall time never decides an outcome here: runs execute in simulated time, and where a run
+must take time the emulator gets a fake clock the test steps explicitly.
+"""
 
 from __future__ import annotations
 
+import dataclasses
+import itertools
+import json
+import math
 import struct
 import time
 
+import control
+import numpy as np
 import pytest
 from test_export_timelines import pursuit_timeline, saccade_timeline
 
 import qcontrol as qc
-from qcontrol.export import build_table
+from qcontrol.export import build_table, quantization_report
 from qcontrol.hardware import (
     Adapter,
     DeviceConfig,
@@ -20,11 +30,24 @@ from qcontrol.hardware import (
     LinkLost,
     LinkTimeout,
     LoopbackPort,
+    RunAborted,
+    RunTimeout,
     WrongDevice,
+    default_run_timeout,
 )
-from qcontrol.hardware.protocol import ROWS_PER_CHUNK, Frame, FrameDecoder, MsgType, NakCode
+from qcontrol.hardware.protocol import ROWS_PER_CHUNK, Frame, FrameDecoder, Identity, MsgType
 
 FAST_LINK = dict(timeout=0.05, retries=3)
+
+
+class FakeClock:
+    """A wall clock the test sets (``clock.now = ...``) for the emulator."""
+
+    def __init__(self) -> None:
+        self.now = 0.0
+
+    def __call__(self) -> float:
+        return self.now
 
 
 def frame_type(frame: bytes) -> int:
@@ -65,16 +88,89 @@ def test_run_executes_exactly_the_table_and_reports_the_response(table):
     assert report.upload.frames == 2 + -(-table.n_rows // ROWS_PER_CHUNK)
     sim = report.simulation
     assert sim["final_level"] == table.final_level and sim["n_transitions"] == table.n_rows
-    # the emulator's simulated response is the plant's exact response to the executed command
-    expected = qc.metrics.residual_vibration(qc.Plant.thesis(pair=True).for_move(0, table.final_level),
-                                             table.to_timeline())
-    assert sim["residual_levels"] == pytest.approx(expected, rel=1e-9, abs=1e-12)
+    assert sim["plant_source"] == "host" and report.plant_note == ""
     assert "executed transitions equal the table" in report.to_text()
 
 
+def _envelope_by_python_control(plant: qc.Plant, table) -> float:
+    """Residual envelope (levels) at the last switch from python-control, independent of qcontrol.simulate:
+    ZOH-discretised state space at the table tick (switches sit on grid points), free 2nd-order
+    oscillation e(t) about the final level: envelope = sqrt(e^2 + ((de/dt + sigma e) / wd)^2)."""
+    model = plant.for_move(table.initial_level, table.final_level)
+    ss = model.to_state_space()
+    discrete = control.sample_system(ss, table.tick_s, method="zoh")
+    timeline = table.to_timeline()
+    n = int(round(timeline.end_time / table.tick_s)) + 1
+    u = np.full(n, float(timeline.initial_level))
+    for t, d in zip(timeline.times, timeline.deltas, strict=True):
+        u[int(round(t / table.tick_s)):] += d
+    response = control.forced_response(discrete, T=np.arange(n) * table.tick_s, U=u, return_x=True)
+    x_end = response.states[:, -1]
+    a, c = np.asarray(ss.A), np.asarray(ss.C)
+    e = float((c @ x_end)[0]) / model.degrees_per_level - table.final_level
+    de = float((c @ a @ x_end)[0]) / model.degrees_per_level
+    sigma, wd = model.decay_rate, model.damped_frequency
+    return math.hypot(e, (de + sigma * e) / wd)
+
+
+def test_the_simulated_residual_agrees_with_python_control_and_the_export_report():
+    tl = saccade_timeline()  # 2nd order: one oscillatory mode, so the envelope is closed form
+    table = build_table(tl, policy="fifo")
+    emulator = Emulator()
+    with Adapter(LoopbackPort(emulator), **FAST_LINK) as host:
+        sim = host.run(table).simulation
+    independent = _envelope_by_python_control(tl.plant, table)
+    assert sim["residual_levels"] == pytest.approx(independent, rel=1e-6, abs=1e-9)
+    # and with the export's quantization report (same model, same snapped command)
+    report = quantization_report(tl, table.tick_s)
+    assert sim["residual_levels"] == pytest.approx(report.residual_quantized, rel=1e-3, abs=1e-9)
+    assert sim["plant"] == report.plant.describe()
+
+
+def test_the_emulator_simulates_on_the_tables_plant_not_its_own_default():
+    tl = pursuit_timeline()  # designed for the 3rd-order plant
+    table = build_table(tl, policy="fifo")
+    emulator = Emulator()  # its own default: 2nd order
+    with Adapter(LoopbackPort(emulator), **FAST_LINK) as host:
+        report = host.run(table)
+    assert report.simulation["plant"].startswith("order 3") and report.simulation["plant_source"] == "host"
+    assert report.simulation["residual_levels"] == pytest.approx(
+        quantization_report(tl, table.tick_s).residual_quantized, rel=1e-3)
+    # a table without a plant: simulated on the emulator's plant, and the report says so
+    bare = build_table(tl.replace(plant=None), policy="fifo")
+    with Adapter(LoopbackPort(emulator), **FAST_LINK) as host:
+        report = host.run(bare)
+    assert report.simulation["plant_source"].startswith("emulator default")
+    assert "the table carries no plant" in report.plant_note and report.plant_note in report.to_text()
+    # an emulator --plant that differs from the host's: a note on the emulator side
+    notes = []
+    own = Emulator(plant=qc.Plant.thesis(pair=True), on_message=notes.append)
+    with Adapter(LoopbackPort(own), **FAST_LINK) as host:
+        host.run(table)
+    assert any("replaces the emulator's --plant" in n for n in notes)
+
+
+def test_a_zero_net_move_reports_strict_json_without_nan(tmp_path):
+    pulse = build_table(qc.Timeline(times=[0.0, 0.05], deltas=[1, -1], plant=qc.Plant.thesis()))
+    path = tmp_path / "report.json"
+    emulator = Emulator(report_path=path)
+    with Adapter(LoopbackPort(emulator), **FAST_LINK) as host:
+        report = host.run(pulse)
+
+    def refuse(constant):
+        raise AssertionError(f"non-standard JSON constant {constant}")
+
+    (saved,) = json.loads(path.read_text(), parse_constant=refuse)
+    assert saved["settling_time_s"] is None and saved["overshoot"] is None
+    assert report.simulation["settling_time_s"] is None
+    assert "settling n/a (no net move)" in report.to_text() and "nan" not in report.to_text()
+
+
+# ---------------------------------------------------------------------- faults on the wire
+# frame 0 of every adapter is its OPEN (the lone 0x00 before it is not a frame)
 @pytest.mark.parametrize(("fault", "plan"), [
-    ("corrupted bytes", lambda i, f: "corrupt" if i in (1, 3) else "pass"),
-    ("dropped frames", lambda i, f: "drop" if i in (2, 4) else "pass"),
+    ("corrupted bytes", lambda i, f: "corrupt" if i in (2, 4) else "pass"),
+    ("dropped frames", lambda i, f: "drop" if i in (3, 5) else "pass"),
     ("duplicated frames", lambda i, f: "duplicate"),
 ])
 def test_transient_faults_are_recovered_by_retries(table, fault, plan):
@@ -85,9 +181,10 @@ def test_transient_faults_are_recovered_by_retries(table, fault, plan):
     assert report.matches_table, fault
     assert emulator.device.runs == 1  # executed once, never twice
     assert len(emulator.device.log) == table.n_rows
-    if fault != "duplicated frames":
-        assert host.retransmissions >= 2
-    assert set(port.log) >= {"pass"} or fault == "duplicated frames"
+    if fault == "duplicated frames":
+        assert host.retransmissions == 0 and emulator.device.frames_handled > emulator.device.frames_executed
+    else:
+        assert host.retransmissions >= 2 and port.log.count("pass") == len(port.log) - 2
 
 
 def test_persistent_corruption_gives_a_clear_error_and_runs_nothing(table):
@@ -95,9 +192,11 @@ def test_persistent_corruption_gives_a_clear_error_and_runs_nothing(table):
     port = FaultyPort(LoopbackPort(emulator),
                       lambda i, f: "corrupt" if frame_type(f) == MsgType.CHUNK else "pass")
     with Adapter(port, **FAST_LINK) as host, \
-            pytest.raises(LinkTimeout, match=r"no reply to CHUNK of rows 0\.\."):
+            pytest.raises(LinkTimeout, match=r"no reply to CHUNK of rows 0\.\.") as caught:
         host.run(table)
     assert nothing_ran(emulator) and emulator.device.frame_errors == 4
+    assert "STOP sent after the error" in " ".join(caught.value.__notes__)
+    assert emulator.device.state == DeviceState.IDLE  # the STOP discarded the half upload
     assert_recovers(emulator, table)
 
 
@@ -108,7 +207,7 @@ def test_a_chunk_that_never_arrives_gives_a_clear_error():
                       lambda i, f: "drop" if chunk_offset(f) == ROWS_PER_CHUNK else "pass")
     with Adapter(port, **FAST_LINK) as host, \
             pytest.raises(LinkTimeout, match=rf"no reply to CHUNK of rows {ROWS_PER_CHUNK}\.\.38 .* 4 attempt"):
-        host.run(table)
+        host.upload(table)
     assert nothing_ran(emulator) and emulator.device.state == DeviceState.RECEIVING
     assert_recovers(emulator, table)
 
@@ -133,14 +232,42 @@ def test_a_missing_chunk_is_caught_by_the_device_and_nothing_runs():
     assert_recovers(emulator, table)
 
 
-def test_device_unplugged_mid_upload(table):
+def test_device_unplugged_mid_upload_that_the_device_never_noticed(table):
+    """The cable goes mid-upload; the device is not told (no hang-up signal on this link).  The
+    next host's OPEN finds the half upload, discards it, and the next run is clean."""
     emulator = Emulator()
-    port = FaultyPort(LoopbackPort(emulator), lambda i, f: "unplug" if i == 2 else "pass",
-                      on_unplug=emulator.device.link_lost)
-    with pytest.raises(LinkLost, match="device unplugged"), Adapter(port, **FAST_LINK) as host:
+    port = FaultyPort(LoopbackPort(emulator), lambda i, f: "unplug" if i == 3 else "pass")
+    with pytest.raises(LinkLost, match="device unplugged") as caught, Adapter(port, **FAST_LINK) as host:
         host.run(table)
-    assert nothing_ran(emulator) and emulator.device.state == DeviceState.IDLE
-    assert_recovers(emulator, table)
+    assert "STOP not sent: the link is gone" in " ".join(caught.value.__notes__)
+    assert emulator.device.state == DeviceState.RECEIVING and nothing_ran(emulator)
+    with Adapter(LoopbackPort(emulator), **FAST_LINK) as host:
+        host.status()
+        assert host.session.found_state == DeviceState.RECEIVING
+        assert host.status().state == DeviceState.IDLE and host.status().rows_expected == 0
+        report = host.run(table)
+    assert report.matches_table and emulator.device.runs == 1
+    assert emulator.reports[-1]["transitions"] == [[t, a, u, s, lv] for t, _, a, u, s, lv in table.rows()]
+
+
+def test_a_quick_replug_never_inherits_a_running_table():
+    """High 1: the old host vanishes mid-run and a new one comes at once (no link-loss signal)."""
+    table = build_table(pursuit_timeline(), policy="fifo")
+    clock = FakeClock()
+    emulator = Emulator(speed=1.0, clock=clock)
+    old = Adapter(LoopbackPort(emulator), **FAST_LINK)
+    old.upload(table)
+    old.arm()
+    old.start()
+    clock.now = 0.2  # inside the 12th pulse: a unit is ON
+    assert old.status().masks != (0, 0)
+    with Adapter(LoopbackPort(emulator), **FAST_LINK) as new:
+        status = new.status()
+        assert new.session.found_state == DeviceState.RUNNING and new.session.found_masks != (0, 0)
+        assert status.state == DeviceState.IDLE and status.masks == (0, 0) and status.level == 0
+        clock.now = 10.0  # long after the old table would have ended
+        assert new.status().state == DeviceState.IDLE and emulator.device.runs == 0
+    assert emulator.device.log[-1].safety and emulator.reports == []
 
 
 class Silent:
@@ -151,9 +278,9 @@ class Silent:
 def test_timeout_when_nothing_answers():
     started = time.monotonic()
     with Adapter(LoopbackPort(Silent()), timeout=0.05, retries=2) as host, \
-            pytest.raises(LinkTimeout, match=r"no reply to IDENTIFY .* after 3 attempt\(s\) of 0.05 s"):
+            pytest.raises(LinkTimeout, match=r"no reply to OPEN .* after 3 attempt\(s\) of 0.05 s"):
         host.identify()
-    assert time.monotonic() - started < 2.0
+    assert time.monotonic() - started < 5.0  # bounded: 3 x 0.05 s plus scheduling
 
 
 def test_wrong_device_id_is_refused_before_any_upload(table):
@@ -170,16 +297,51 @@ class NotOurs:
     def feed(self, data: bytes) -> bytes:
         from qcontrol.hardware.protocol import encode_frame
 
-        (frame,) = FrameDecoder().feed(data)
-        return encode_frame(frame.type | 0x80, frame.seq, b"ACME" + bytes(24))
+        frames = [f for f in FrameDecoder().feed(data) if isinstance(f, Frame)]
+        return b"".join(encode_frame(f.type | 0x80, f.seq, b"ACME" + bytes(24)) for f in frames)
 
 
 def test_a_device_speaking_another_dialect_is_refused():
     with Adapter(LoopbackPort(NotOurs()), **FAST_LINK) as host, \
             pytest.raises(WrongDevice, match="not a qcontrol"):
         host.identify()
+    with Adapter(LoopbackPort(NotOurs()), session=False, **FAST_LINK) as host, \
+            pytest.raises(WrongDevice, match="not a qcontrol PZT driver"):
+        host.identify()
 
 
+@dataclasses.dataclass(frozen=True)
+class OtherConfig(DeviceConfig):
+    """A device announcing another protocol version or actuator count in IDENTIFY."""
+
+    actuators: int = 2
+    protocol: int = 1
+
+    def identity(self) -> Identity:
+        return dataclasses.replace(super().identity(), actuators=self.actuators, protocol=self.protocol)
+
+
+@pytest.mark.parametrize(("config", "message"), [
+    (OtherConfig(protocol=2), "speaks protocol 2, this host speaks 1"),
+    (OtherConfig(actuators=1), "drives 1 actuator"),
+])
+def test_identity_protocol_and_actuators_are_checked(config, message):
+    with Adapter(LoopbackPort(Emulator(config)), **FAST_LINK) as host, \
+            pytest.raises(WrongDevice, match=message):
+        host.identify()
+
+
+def test_chunks_follow_the_devices_max_payload():
+    table = build_table(pursuit_timeline(), policy="fifo")
+    emulator = Emulator(DeviceConfig(max_payload=68))
+    with Adapter(LoopbackPort(emulator), **FAST_LINK) as host:
+        report = host.run(table)
+    assert report.matches_table and report.identity.max_payload == 68
+    assert report.upload.frames == 2 + -(-table.n_rows // 8)  # BEGIN, 5 chunks of <= 8 rows, VERIFY
+    assert report.simulation is not None  # READ and WRITE pieces were sized by it as well
+
+
+# ---------------------------------------------------------------------- what is never sent
 def test_oversize_table_is_refused_on_the_host_and_by_the_device(table):
     emulator = Emulator(DeviceConfig(max_rows=5))
     with Adapter(LoopbackPort(emulator), **FAST_LINK) as host:
@@ -200,35 +362,157 @@ def test_the_adapter_never_sends_a_table_outside_the_plant_bounds():
     with Adapter(LoopbackPort(emulator), **FAST_LINK) as host:
         with pytest.raises(ValueError, match=r"row 4 commands level 5, outside the plant's bounds \[0, 4\]"):
             host.upload(table, plant=narrow)
-    assert emulator.device.frames_handled == 1  # IDENTIFY only: not one table byte sent
+    assert emulator.device.frames_handled == 2  # OPEN and IDENTIFY only: not one table byte sent
 
 
-def test_stop_interrupts_a_slow_run_and_everything_goes_off():
+def test_a_pulse_shorter_than_the_devices_interval_is_refused_before_any_byte():
+    """High 2: exported with --min-interval 0, the short pulse is refused by the adapter, not the device."""
+    pulse = qc.Timeline(times=[0.0, 0.01, 0.01065], deltas=[1, 1, -1])
+    table = build_table(pulse, min_interval_s=None)
+    emulator = Emulator()
+    with Adapter(LoopbackPort(emulator), **FAST_LINK) as host:
+        refusal = (r"not sent to device 1 .*unit 2\): toggles 0.65 ms after its previous toggle at t=0.01 s "
+                   r"\(an ON pulse 0.65 ms wide\)")
+        with pytest.raises(ValueError, match=refusal) as caught:
+            host.run(table)
+    assert "policy" in str(caught.value) and "fifo" in str(caught.value)  # unit 1 can be released instead
+    assert emulator.device.frames_handled == 2 and emulator.device.state == DeviceState.IDLE
+    lone = build_table(qc.Timeline(times=[0.0, 6.5e-4], deltas=[1, -1]), min_interval_s=None)
+    with Adapter(LoopbackPort(emulator), **FAST_LINK) as host:
+        advice = r"no allocation policy can fix this.*min_on_time_s=0\.0009"
+        with pytest.raises(ValueError, match=advice) as caught:
+            host.upload(lone)
+    assert "'fifo'" not in str(caught.value)
+    # a coarser device limit: 20 device ticks per table tick of 20 us -> 45 table ticks
+    coarse = build_table(qc.Timeline(times=[0.0, 6.5e-4], deltas=[1, -1]), tick_s="20us", min_interval_s=None)
+    with Adapter(LoopbackPort(Emulator(DeviceConfig(min_interval_ticks=60))), **FAST_LINK) as host:
+        assert host.run(coarse).matches_table  # 0.65 ms >= 0.6 ms
+
+
+def test_a_table_beyond_the_devices_32_bit_clock_is_not_sent():
+    far = build_table(qc.Timeline(times=[0.0, 60000.0], deltas=[2, -2]), tick_s="20us")
+    emulator = Emulator()
+    with Adapter(LoopbackPort(emulator), **FAST_LINK) as host, \
+            pytest.raises(ValueError, match=r"t=60000.0 s is beyond the device's 32-bit run clock"):
+        host.upload(far)
+    assert emulator.device.frames_handled == 2
+
+
+# ---------------------------------------------------------------------- runs: stop, abort, timeouts, triggers
+def test_stop_interrupts_a_slow_run_at_a_known_instant():
     table = build_table(pursuit_timeline(), policy="fifo")
-    emulator = Emulator(speed=0.5)  # 0.36 s of command takes 0.7 s of wall time
+    clock = FakeClock()
+    emulator = Emulator(speed=1.0, clock=clock)
     with Adapter(LoopbackPort(emulator), **FAST_LINK) as host:
         host.upload(table)
         host.arm()
         host.start()
-        time.sleep(0.15)
-        host.status()
+        clock.now = 0.15  # exactly 15000 ticks of simulated time
+        assert host.status().clock_ticks == 15_000
         host.stop()
         status = host.status()
         rows = host.executed_rows()
     assert status.state == DeviceState.IDLE and status.masks == (0, 0) and status.level == 0
-    normal = [r for r in rows if not r.safety]
-    assert 0 < len(normal) < table.n_rows
-    assert [(r.tick, r.unit) for r in normal] == [(t, u) for t, _, _, u, _, _ in table.rows()[: len(normal)]]
+    normal = [(r.tick, r.unit) for r in rows if not r.safety]
+    assert normal == [(t, u) for t, _, _, u, _, _ in table.rows() if t <= 15_000]
+    assert all(r.tick == 15_000 and r.state == 0 for r in rows if r.safety)
 
 
-def test_start_on_trigger_through_the_adapter(table):
+class DropsTheLinkDuringTheRun(LoopbackPort):
+    """A loopback whose device loses the link (watchdog, hang-up) after a few STATUS polls."""
+
+    def __init__(self, emulator: Emulator, after: int) -> None:
+        super().__init__(emulator)
+        self.emulator, self.after, self.polls = emulator, after, 0
+
+    def write(self, data: bytes) -> int:
+        frames = [f for f in FrameDecoder().feed(data) if isinstance(f, Frame)]
+        if any(f.type == MsgType.STATUS for f in frames):
+            self.polls += 1
+            if self.polls == self.after:
+                self.emulator.lose_link("test: watchdog")
+        return super().write(data)
+
+
+def test_an_aborted_run_fails_at_once_naming_the_devices_error():
+    table = build_table(pursuit_timeline(), policy="fifo")
+    emulator = Emulator(speed=1.0, clock=FakeClock())  # the clock never moves: the run would never end
+    started = time.monotonic()
+    with Adapter(DropsTheLinkDuringTheRun(emulator, after=3), **FAST_LINK) as host, \
+            pytest.raises(RunAborted, match=r"the run was aborted: the device is IDLE \(last error: "
+                                            r"LINK_LOST\)"):
+        host.run(table, timeout_s=60.0)
+    assert time.monotonic() - started < 10.0  # not the 60 s timeout
+    assert emulator.device.status().masks == (0, 0)
+
+
+def test_a_run_that_does_not_end_times_out_and_the_adapter_sends_stop():
+    table = build_table(pursuit_timeline(), policy="fifo")
+    emulator = Emulator(speed=1.0, clock=FakeClock())
+    with Adapter(LoopbackPort(emulator), **FAST_LINK) as host, \
+            pytest.raises(RunTimeout, match=r"the run did not end within 0.2 s: the device is still "
+                                            r"RUNNING") as caught:
+        host.run(table, timeout_s=0.2)
+    assert "STOP sent after the error" in " ".join(caught.value.__notes__)
+    assert emulator.device.state == DeviceState.IDLE and emulator.device.status().masks == (0, 0)
+    assert default_run_timeout(table) == pytest.approx(2.0 + 1.5 * 0.342)
+
+
+def test_an_exception_on_the_host_during_the_run_sends_stop(monkeypatch):
+    table = build_table(pursuit_timeline(), policy="fifo")
+    emulator = Emulator(speed=1.0, clock=FakeClock())
+    host = Adapter(LoopbackPort(emulator), **FAST_LINK)
+    polls = itertools.count()
+    real_status = host.status
+
+    def interrupted():
+        if next(polls) == 2:
+            raise KeyboardInterrupt
+        return real_status()
+
+    monkeypatch.setattr(host, "status", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        host.run(table)
+    assert emulator.device.state == DeviceState.IDLE and emulator.device.log[-1].safety
+
+
+def test_start_on_a_software_trigger(table):
     emulator = Emulator()
     with Adapter(LoopbackPort(emulator), **FAST_LINK) as host:
-        report = host.run(table, on_trigger=True)
+        report = host.run(table, trigger="software")
     assert report.matches_table
 
 
-def test_a_second_run_needs_the_initial_state():
+def test_start_on_the_hardware_trigger_waits_for_the_trigger_input():
+    table = build_table(saccade_timeline())
+    clock = FakeClock()
+    emulator = Emulator(trigger_after_s=0.5, clock=clock)
+    seen, sent = [], []
+    port = FaultyPort(LoopbackPort(emulator), lambda i, f: (sent.append(frame_type(f)), "pass")[1])
+    with Adapter(port, **FAST_LINK) as host:
+        real_status = host.status
+
+        def status():
+            result = real_status()
+            seen.append(result.state)
+            clock.now += 0.1  # the camera's sync pulse comes 0.5 s after START
+            return result
+
+        host.status = status
+        report = host.run(table, trigger="hardware")
+    assert report.matches_table and seen.count(DeviceState.WAIT_TRIGGER) >= 4 and seen[-1] == DeviceState.DONE
+    assert MsgType.TRIGGER not in sent and sent.count(MsgType.START) == 1  # the input started it
+    # no trigger ever comes: a clear timeout, and STOP leaves the device IDLE
+    never = Emulator()
+    with Adapter(LoopbackPort(never), **FAST_LINK) as host, \
+            pytest.raises(RunTimeout, match="the wait for the hardware trigger did not end within 0.2 s"):
+        host.run(table, trigger="hardware", trigger_timeout_s=0.2)
+    assert never.device.state == DeviceState.IDLE and never.device.runs == 0
+    with pytest.raises(ValueError, match="trigger='camera' must be one of now, software, hardware"):
+        Adapter(LoopbackPort(never)).run(table, trigger="camera")
+
+
+def test_a_second_run_in_one_session_needs_the_initial_state():
     table = build_table(saccade_timeline())
     emulator = Emulator()
     with Adapter(LoopbackPort(emulator), **FAST_LINK) as host:
@@ -237,6 +521,9 @@ def test_a_second_run_needs_the_initial_state():
             host.run(table)
         host.stop()
         assert host.run(table).matches_table
+    with Adapter(LoopbackPort(emulator), **FAST_LINK) as host:  # a new session starts from all OFF
+        report = host.run(table)
+        assert host.session.found_masks != (0, 0) and report.matches_table
 
 
 def test_adapter_option_validation():
@@ -244,4 +531,3 @@ def test_adapter_option_validation():
         Adapter(LoopbackPort(Silent()), timeout=0)
     with pytest.raises(ValueError, match="retries=-1 must be an integer >= 0"):
         Adapter(LoopbackPort(Silent()), retries=-1)
-    assert NakCode.LINK_LOST.name == "LINK_LOST"

@@ -5,19 +5,26 @@ from __future__ import annotations
 import struct
 
 import pytest
-from test_export_timelines import pursuit_timeline, saccade_timeline
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from test_export_timelines import pursuit_timeline, saccade_timeline, timelines
 
 import qcontrol as qc
 from qcontrol.export import SwitchingTable, build_table
-from qcontrol.hardware import Device, DeviceConfig
+from qcontrol.export.table import HEADER_STRUCT, ROW_STRUCT
+from qcontrol.hardware import Device, DeviceConfig, check_table_for_device
+from qcontrol.hardware.device import CLOCK_MAX
 from qcontrol.hardware.protocol import (
     ROWS_PER_CHUNK,
     DeviceState,
     Frame,
     FrameDecoder,
+    Identity,
     MsgType,
     Nak,
     NakCode,
+    SessionInfo,
+    Status,
     encode_frame,
 )
 
@@ -143,7 +150,9 @@ def test_the_device_enforces_its_own_minimum_interval():
     host = Raw(device)
     host.ok(MsgType.BEGIN, fast.header_bytes())
     nak = Nak.unpack(host.chunk(fast, 0, 2).payload)
-    assert nak.code == NakCode.BAD_ROW and "minimum 90 device ticks" in nak.message
+    assert nak.code == NakCode.BAD_ROW and nak.detail == 1
+    assert "actuator 0 unit 1 toggles 0.5 ms (50 device ticks) after its previous toggle at t=0 s; " \
+        "the minimum interval is 0.9 ms (90 device ticks)" in nak.message
     lenient = Raw(Device(DeviceConfig(min_interval_ticks=0)))
     lenient.ok(MsgType.BEGIN, fast.header_bytes())
     assert lenient.chunk(fast, 0, 2).type == MsgType.CHUNK | 0x80
@@ -275,3 +284,266 @@ def test_read_returns_the_log_in_pieces_and_refuses_unknown_resources():
 def test_config_validation():
     with pytest.raises(ValueError, match="units_per_actuator=40 must be an integer in"):
         DeviceConfig(units_per_actuator=40)
+
+
+# ---------------------------------------------------------------------- 32-bit clock
+def test_a_row_beyond_the_32_bit_run_clock_is_refused_and_the_clock_saturates():
+    far = build_table(qc.Timeline(times=[0.0, 60000.0], deltas=[2, -2]), tick_s="20us")  # 3e9 x 2 ticks
+    device = Device()
+    host = Raw(device)
+    host.ok(MsgType.BEGIN, far.header_bytes())
+    nak = Nak.unpack(host.chunk(far, 0, far.n_rows).payload)
+    assert nak.code == NakCode.BAD_TICK and nak.detail == 2 and "overflows the 32-bit run clock" in nak.message
+    assert device.state == DeviceState.IDLE  # discarded
+    # the longest table that fits runs, and the clock never passes 2**32 - 1
+    edge = build_table(qc.Timeline(times=[0.0, 42949.0], deltas=[1, -1]), tick_s="10us")
+    host.upload(edge)
+    host.ok(MsgType.ARM)
+    host.ok(MsgType.START, b"\x00")
+    device.advance(10**12)
+    assert device.state == DeviceState.DONE and device.clock <= CLOCK_MAX
+    assert Status.unpack(host.ok(MsgType.STATUS)).clock_ticks == device.clock
+
+
+# ---------------------------------------------------------------------- stateful fuzz
+FUZZ_TABLES = (
+    build_table(qc.Timeline(times=[0.0, 0.002, 0.004, 0.006], deltas=[1, 1, -1, -1]), policy="fifo"),
+    build_table(qc.Timeline(times=[0.0, 0.002, 0.004, 0.006], deltas=[1, 1, -1, -1]), policy="fifo",
+                tick_s="20us"),
+    build_table(qc.Timeline(times=[0.0, 0.01], deltas=[-3, 1], min_level=-16), tick_s="1ms",
+                plant=qc.Plant.thesis(pair=True)),
+    build_table(qc.Timeline(times=[0.0, 60000.0], deltas=[2, -2]), tick_s="20us"),  # overflows the clock
+    build_table(qc.Timeline(times=[0.0, 40000.0], deltas=[2, -2]), tick_s="1ms"),  # fits: 4e9 ticks
+)
+
+_actions = st.one_of(
+    # whole valid sequences (so runs, overflow and long clocks are reached), then single requests
+    st.tuples(st.sampled_from(["upload", "run"]), st.integers(0, len(FUZZ_TABLES) - 1)),
+    st.tuples(st.just("begin"), st.integers(0, len(FUZZ_TABLES) - 1)),
+    st.tuples(st.just("chunk"), st.integers(0, len(FUZZ_TABLES) - 1), st.integers(0, 6), st.integers(0, 6),
+              st.none() | st.tuples(st.integers(0, 60), st.integers(0, 255))),
+    st.tuples(st.just("verify"), st.integers(0, len(FUZZ_TABLES) - 1), st.booleans()),
+    st.tuples(st.sampled_from(["arm", "stop", "open", "status", "trigger", "identify", "lost", "hw_trigger"])),
+    st.tuples(st.just("start"), st.integers(0, 2)),
+    st.tuples(st.just("read"), st.integers(0, 2), st.integers(0, 100), st.integers(0, 300)),
+    st.tuples(st.just("advance"), st.sampled_from([0, 1, 100, 10**6, 10**10, CLOCK_MAX])),
+    st.tuples(st.just("raw"), st.binary(max_size=40)),
+)
+
+
+def _check_invariants(device: Device) -> None:
+    on = [[k for k in range(1, 17) if device.on[side][k]] for side in (0, 1)]
+    assert not (on[0] and on[1]), "co-activation"
+    assert device.level == len(on[0]) - len(on[1])
+    assert 0 <= device.clock <= CLOCK_MAX
+    Status.unpack(device.status().pack())  # always packable: no u32 overflow anywhere
+    ticks = [r.tick for r in device.log]
+    assert ticks == sorted(ticks)
+    assert all(r.tick <= CLOCK_MAX for r in device.log)
+    if device.state == DeviceState.IDLE:
+        assert device.status().rows_expected == 0
+
+
+@settings(max_examples=250, deadline=None)
+@given(st.lists(_actions, max_size=25))
+def test_stateful_fuzz_of_valid_and_invalid_uploads_never_breaks_the_invariants(actions):
+    device = Device()
+    seq = 0
+    for action in actions:
+        kind = action[0]
+        seq = (seq + 1) % 0xFFFF
+        if kind == "advance":
+            device.advance(action[1])
+        elif kind == "lost":
+            device.link_lost()
+        elif kind == "hw_trigger":
+            device.trigger()
+        elif kind == "raw":
+            device.receive(action[1])
+        elif kind in ("upload", "run"):
+            table = FUZZ_TABLES[action[1]]
+            steps = [(MsgType.BEGIN, table.header_bytes()),
+                     (MsgType.CHUNK, struct.pack("<I", 0) + table.row_bytes()),
+                     (MsgType.VERIFY, struct.pack("<I", table.checksum()))]
+            if kind == "run":
+                steps += [(MsgType.ARM, b""), (MsgType.START, b"\x00")]
+            for request in steps:
+                seq = (seq + 1) % 0xFFFF
+                device.receive(encode_frame(request[0], seq, request[1]))
+        else:
+            if kind == "begin":
+                request = (MsgType.BEGIN, FUZZ_TABLES[action[1]].header_bytes())
+            elif kind == "chunk":
+                table = FUZZ_TABLES[action[1]]
+                a, b = sorted((min(action[2], table.n_rows), min(action[3], table.n_rows)))
+                payload = bytearray(struct.pack("<I", a) + table.row_bytes(a, b))
+                if action[4] is not None and payload:
+                    payload[action[4][0] % len(payload)] = action[4][1]
+                request = (MsgType.CHUNK, bytes(payload))
+            elif kind == "verify":
+                crc = FUZZ_TABLES[action[1]].checksum() ^ (1 if action[2] else 0)
+                request = (MsgType.VERIFY, struct.pack("<I", crc))
+            elif kind == "start":
+                request = (MsgType.START, bytes([action[1]]))
+            elif kind == "read":
+                request = (MsgType.READ, struct.pack("<BIH", *action[1:]))
+            else:
+                request = (MsgType[kind.upper()], b"")
+            replies = [f for f in FrameDecoder().feed(b"\x00" + device.receive(
+                b"\x00" + encode_frame(request[0], seq, request[1]))) if isinstance(f, Frame)]
+            assert [r.seq for r in replies if r.seq != 0xFFFF] == [seq]
+        _check_invariants(device)
+    # whatever happened, OPEN and STOP are answered and leave every unit OFF
+    for kind in (MsgType.OPEN, MsgType.STOP):
+        seq += 1
+        (reply,) = [f for f in FrameDecoder().feed(device.receive(b"\x00" + encode_frame(kind, seq)))
+                    if isinstance(f, Frame) and f.seq == seq]
+        assert reply.type == kind | 0x80
+        assert device.status().masks == (0, 0) and device.state == DeviceState.IDLE
+
+
+# ---------------------------------------------------------------------- host and device agree
+_raw_rows = st.lists(st.tuples(st.sampled_from([0, 0, 1, 3, 6]), st.sampled_from([0, 0, 1]), st.integers(1, 3),
+                               st.integers(0, 1), st.integers(-3, 3)), min_size=1, max_size=6)
+
+
+@settings(max_examples=400, deadline=None)
+@given(_raw_rows, st.sampled_from([0, 1, 2, -1]), st.sampled_from([(0, 16), (-16, 16), (-2, 3), (0, 2)]),
+       st.sampled_from([0, 0, 2, 5]))
+def test_host_table_validation_and_device_row_checks_agree(raw, initial, bounds, min_ticks):
+    """The reviewer's differential check: SwitchingTable accepts exactly what the device accepts."""
+    lo, hi = bounds
+    if not lo <= initial <= hi:
+        return
+    tick, rows = 0, []
+    for dt, a, u, s, lv in raw:
+        tick += dt
+        rows.append((tick, a, u, s, lv))
+    columns = dict(zip(("tick", "actuator", "unit", "state", "level"), map(list, zip(*rows, strict=True)),
+                       strict=True))
+    try:
+        SwitchingTable(**columns, initial_level=initial, min_level=lo, max_level=hi,
+                       min_interval_s=min_ticks * 1e-5)
+        host_ok = True
+    except ValueError:
+        host_ok = False
+    device = Device(DeviceConfig(min_interval_ticks=0))
+    host = Raw(device)
+    mask = (1 << abs(initial)) - 1
+    masks = (mask if initial > 0 else 0, mask if initial < 0 else 0)
+    host.ok(MsgType.BEGIN, HEADER_STRUCT.pack(10_000, len(rows), initial, lo, hi, 16, *masks, min_ticks))
+    reply = host(MsgType.CHUNK, struct.pack("<I", 0) + b"".join(ROW_STRUCT.pack(*r) for r in rows))
+    assert (reply.type == MsgType.CHUNK | 0x80) == host_ok, Nak.unpack(reply.payload) if not host_ok else rows
+
+
+@settings(max_examples=150, deadline=None)
+@given(timelines(pair=False, max_events=8, min_gap=2e-4), st.sampled_from(["fixed", "fifo", "least_used"]),
+       st.sampled_from([0, 20, 90, 150]), st.sampled_from(["10us", "20us"]))
+def test_the_host_interval_check_predicts_the_device_exactly(tl, policy, device_min, tick):
+    """check_table_for_device refuses a table iff the device would refuse its upload."""
+    table = build_table(tl, tick_s=tick, policy=policy, min_interval_s=None)
+    device = Device(DeviceConfig(min_interval_ticks=device_min))
+    try:
+        check_table_for_device(table, device.config.identity())
+        host_ok = True
+    except ValueError as error:
+        host_ok = False
+        assert "not sent" in str(error)
+    host = Raw(device)
+    host.ok(MsgType.BEGIN, table.header_bytes())
+    accepted = all(host.chunk(table, a, min(a + ROWS_PER_CHUNK, table.n_rows)).type == 0x83
+                   for a in range(0, table.n_rows, ROWS_PER_CHUNK))
+    assert accepted == host_ok
+
+
+# ---------------------------------------------------------------------- sessions and the cache
+def test_open_ends_whatever_the_previous_host_left_running():
+    table = build_table(pursuit_timeline(), policy="fifo")
+    device = Device()
+    host = Raw(device)
+    host.upload(table)
+    host.ok(MsgType.ARM)
+    host.ok(MsgType.START, b"\x00")
+    device.advance(20_000)  # 0.2 s: inside the 12th pulse
+    assert device.state == DeviceState.RUNNING and device.level == 1
+    info = SessionInfo.unpack(Raw(device).ok(MsgType.OPEN))  # a new host, same seq numbers even
+    assert info.found_state == DeviceState.RUNNING and info.found_masks[0] and info.session == 1
+    assert device.state == DeviceState.IDLE and device.status().masks == (0, 0) and device.level == 0
+    assert [r.safety for r in device.log][-1] and device.last_error == 0
+    device.advance(10**6)
+    assert device.state == DeviceState.IDLE and device.level == 0  # the old run never resumes
+
+
+def test_a_stale_cache_entry_can_never_swallow_stop_or_open():
+    table = build_table(saccade_timeline())
+    device = Device()
+    first = Raw(device)
+    first.upload(table)
+    first.ok(MsgType.ARM)
+    stop = encode_frame(MsgType.STOP, 77)
+    device.receive(stop)  # cached? STOP is idempotent: never cached, always executed
+    first.upload(table)
+    first.ok(MsgType.ARM)
+    first.ok(MsgType.START, b"\x00")
+    device.run_to_end()
+    assert device.level == 4
+    device.receive(stop)  # the very same frame again: executed again
+    assert device.level == 0 and device.state == DeviceState.IDLE
+    assert device.frames_executed == device.frames_handled
+
+
+def test_non_idempotent_requests_and_their_naks_are_replayed_from_the_cache():
+    device = Device()
+    arm = encode_frame(MsgType.ARM, 5)
+    first, second = device.receive(arm), device.receive(arm)
+    assert first == second and Nak.unpack(FrameDecoder().feed(first)[0].payload).code == NakCode.BAD_STATE
+    assert device.frames_executed == 1
+    device.link_lost()  # the cache does not survive link loss
+    device.receive(arm)
+    assert device.frames_executed == 2
+
+
+def test_link_loss_resets_the_decoder_so_a_half_frame_does_not_spoil_the_next_session():
+    device = Device()
+    device.receive(encode_frame(MsgType.STATUS, 1)[:5])  # the cable goes mid-frame
+    device.link_lost()
+    (reply,) = FrameDecoder().feed(device.receive(encode_frame(MsgType.STATUS, 2)))
+    assert reply.type == MsgType.STATUS | 0x80 and device.frame_errors == 0
+    # without the reset the two pieces would have made one damaged frame
+    other = Device()
+    other.receive(encode_frame(MsgType.STATUS, 1)[:5])
+    assert FrameDecoder().feed(other.receive(encode_frame(MsgType.STATUS, 2)))[0].type == MsgType.NAK
+
+
+def test_requests_longer_than_the_device_max_payload_are_refused():
+    table = build_table(pursuit_timeline(), policy="fifo")
+    device = Device(DeviceConfig(max_payload=68))
+    host = Raw(device)
+    host.ok(MsgType.BEGIN, table.header_bytes())
+    nak = Nak.unpack(host.chunk(table, 0, 9).payload)  # 4 + 72 bytes
+    assert nak.code == NakCode.BAD_LENGTH and "max_payload 68" in nak.message
+    assert host.chunk(table, 0, 8).type == MsgType.CHUNK | 0x80
+    assert Identity.unpack(host.ok(MsgType.IDENTIFY)).max_payload == 68
+    with pytest.raises(ValueError, match=r"max_payload=11 must be an integer in \[12, 248\]"):
+        DeviceConfig(max_payload=11)
+
+
+def test_write_resources_arrive_in_order_and_bad_content_is_refused():
+    got = []
+
+    def writer(data: bytes) -> None:
+        if data == b"bad":
+            raise ValueError("not a plant")
+        got.append(data)
+
+    device = Device(writers={2: writer})
+    host = Raw(device)
+    head = struct.Struct("<BII")
+    assert host.nak(MsgType.WRITE, head.pack(5, 0, 3) + b"abc").code == NakCode.BAD_RESOURCE
+    host.ok(MsgType.WRITE, head.pack(2, 0, 6) + b"abc")
+    assert host.nak(MsgType.WRITE, head.pack(2, 4, 6) + b"ef").code == NakCode.OUT_OF_ORDER
+    assert struct.unpack("<BI", host.ok(MsgType.WRITE, head.pack(2, 3, 6) + b"def")) == (2, 6)
+    assert got == [b"abcdef"]
+    nak = host.nak(MsgType.WRITE, head.pack(2, 0, 3) + b"bad")
+    assert nak.code == NakCode.BAD_DATA and "not a plant" in nak.message
+    assert host.nak(MsgType.WRITE, b"\x02").code == NakCode.BAD_LENGTH

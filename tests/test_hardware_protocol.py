@@ -9,14 +9,19 @@ from hypothesis import strategies as st
 
 from qcontrol.hardware import Device
 from qcontrol.hardware.protocol import (
+    IDEMPOTENT,
     MAX_PAYLOAD,
+    DeviceState,
     Frame,
     FrameDecoder,
     FrameError,
+    Identity,
     MsgType,
+    SessionInfo,
     cobs_decode,
     cobs_encode,
     crc16,
+    crc32,
     encode_frame,
 )
 
@@ -75,6 +80,31 @@ def test_cobs_known_vectors_and_invalid_input():
 @given(st.binary(max_size=300))
 def test_crc16_matches_a_bitwise_implementation(data):
     assert crc16(data) == reference_crc16(data)
+
+
+def reference_crc32(data: bytes) -> int:
+    """Bitwise CRC-32/ISO-HDLC: reflected poly 0xEDB88320, init and final XOR 0xFFFFFFFF."""
+    crc = 0xFFFFFFFF
+    for byte in data:
+        crc ^= byte
+        for _ in range(8):
+            crc = (crc >> 1) ^ 0xEDB88320 if crc & 1 else crc >> 1
+    return crc ^ 0xFFFFFFFF
+
+
+@FAST
+@given(st.binary(max_size=300), st.binary(max_size=50))
+def test_crc32_matches_a_bitwise_implementation_and_continues(head, tail):
+    assert crc32(head + tail) == reference_crc32(head + tail) == crc32(tail, crc32(head))
+
+
+def test_session_and_identity_payloads_round_trip():
+    info = SessionInfo(2**32 - 1, DeviceState.WAIT_TRIGGER, (0xFFFF, 0), 15)
+    assert SessionInfo.unpack(info.pack()) == info
+    ident = Identity(9, 2, 32, 2500, 2**32 - 1, 360, "x" * 300, max_payload=12)
+    back = Identity.unpack(ident.pack())
+    assert back.max_payload == 12 and back.rows_per_chunk == 1 and len(back.name) < 248
+    assert {MsgType(t).name for t in IDEMPOTENT} == {"OPEN", "IDENTIFY", "STATUS", "STOP", "READ"}
 
 
 @FAST

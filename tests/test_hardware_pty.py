@@ -1,5 +1,10 @@
 """The adapter and ``qcontrol send`` against the emulator in a separate process, over real
-pseudo-terminals (``os.openpty``).  Every wait is bounded; execution is in simulated time."""
+pseudo-terminals (``os.openpty``).
+
+Robust on a loaded machine: execution is in simulated time, and where the test needs the
+emulator to have noticed something (a hang-up, the watchdog) it waits — with a bounded
+deadline — for the line the emulator prints about it, instead of sleeping and hoping.
+"""
 
 from __future__ import annotations
 
@@ -17,23 +22,23 @@ from test_export_timelines import designed_timeline, pursuit_timeline, saccade_t
 
 from qcontrol.cli import main
 from qcontrol.export import build_table, read_table
-from qcontrol.hardware import Adapter, DeviceRefused, DeviceState, FaultyPort, FdPort, LinkLost, LinkTimeout
+from qcontrol.hardware import (
+    Adapter,
+    DeviceRefused,
+    DeviceState,
+    FaultyPort,
+    FdPort,
+    LinkLost,
+    LinkTimeout,
+    RunAborted,
+)
 from qcontrol.hardware.protocol import FrameDecoder, MsgType, NakCode
 
 pytestmark = pytest.mark.skipif(not hasattr(os, "openpty"), reason="needs POSIX pseudo-terminals")
 
 EMULATOR = [sys.executable, "-m", "qcontrol.hardware.emulator"]
 LINK = dict(timeout=0.5, retries=3)
-
-
-def _first_line(proc: subprocess.Popen, timeout: float = 60.0) -> str:
-    ready, _, _ = select.select([proc.stdout], [], [], timeout)
-    if not ready:
-        proc.kill()
-        raise AssertionError(f"emulator did not start within {timeout} s")
-    line = proc.stdout.readline().decode()
-    assert line, f"emulator exited: {proc.stderr.read().decode() if proc.stderr else ''}"
-    return line.strip()
+DEADLINE_S = 30.0  # generous, bounded: only a broken emulator takes that long
 
 
 def _stop(proc: subprocess.Popen) -> None:
@@ -46,21 +51,51 @@ def _stop(proc: subprocess.Popen) -> None:
             proc.wait(timeout=10)
 
 
-class EmulatorOnPty:
+class EmulatorProcess:
+    """An emulator subprocess whose stdout lines (its event log) the test can wait for."""
+
+    def __init__(self, argv: list[str]) -> None:
+        self.proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL)
+        self._buffer = b""
+        self.lines: list[str] = []
+
+    def wait_for(self, text: str, timeout: float = DEADLINE_S) -> str:
+        """The first not yet consumed stdout line containing ``text`` (AssertionError after ``timeout``)."""
+        deadline = time.monotonic() + timeout
+        fd = self.proc.stdout.fileno()
+        while True:
+            for i, line in enumerate(self.lines):
+                if text in line:
+                    del self.lines[: i + 1]
+                    return line
+            remaining = deadline - time.monotonic()
+            if remaining <= 0:
+                raise AssertionError(f"the emulator did not print {text!r} within {timeout} s; "
+                                     f"got {self.lines}")
+            ready, _, _ = select.select([fd], [], [], remaining)
+            if ready:
+                data = os.read(fd, 65536)
+                if not data:
+                    raise AssertionError(f"the emulator exited (status {self.proc.poll()}) before {text!r}")
+                self._buffer += data
+                *complete, self._buffer = self._buffer.split(b"\n")
+                self.lines += [x.decode() for x in complete]
+
+    def close(self) -> None:
+        _stop(self.proc)
+
+
+class EmulatorOnPty(EmulatorProcess):
     """``python -m qcontrol.hardware.emulator --port pty``: it owns the pty, prints the path."""
 
     def __init__(self, tmp_path, *extra: str) -> None:
         self.report = tmp_path / f"report-{time.monotonic_ns()}.json"
-        self.proc = subprocess.Popen([*EMULATOR, "--port", "pty", "--report", str(self.report), *extra],
-                                     stdout=subprocess.PIPE, stderr=subprocess.DEVNULL)
-        self.path = _first_line(self.proc).rsplit(" ", 1)[-1]
+        super().__init__([*EMULATOR, "--port", "pty", "--report", str(self.report), *extra])
+        self.path = self.wait_for("listening on").rsplit(" ", 1)[-1]
         assert self.path.startswith("/dev/")
 
     def reports(self) -> list[dict]:
         return json.loads(self.report.read_text()) if self.report.exists() else []
-
-    def close(self) -> None:
-        _stop(self.proc)
 
 
 @pytest.fixture
@@ -83,12 +118,14 @@ def test_qcontrol_send_runs_the_exported_table_end_to_end(emulator, tmp_path, ca
                  "--tick", "10us"]) == 0
     out = capsys.readouterr().out
     assert "executed transitions equal the table" in out and "simulated response" in out
+    assert "session 1; the device was IDLE" in out and "plant from host" in out
     table = read_table(exported)
     (report,) = emulator.reports()
     assert report["transitions"] == [[t, a, u, s, lv] for t, _, a, u, s, lv in table.rows()]
     assert report["final_level"] == table.final_level
-    # the exported file itself can be sent too
-    assert main(["send", str(exported), "--port", emulator.path, "--stop-first"]) == 0
+    assert report["plant"] == table.plant.for_move(table.initial_level, table.final_level).describe()
+    # the exported file itself can be sent too (the new session switches the held level OFF first)
+    assert main(["send", str(exported), "--port", emulator.path]) == 0
     assert len(emulator.reports()) == 2 and emulator.reports()[1]["transitions"] == report["transitions"]
 
 
@@ -100,22 +137,29 @@ def test_send_errors_are_one_line(emulator, tmp_path, capsys):
         "qcontrol: error: wrong device: expected id 8, found id 7 (qcontrol PZT driver emulator)"
     assert main(["send", str(timeline), "--port", "/dev/does-not-exist"]) == 2
     assert "cannot open port '/dev/does-not-exist'" in capsys.readouterr().err
+    exported = tmp_path / "t.json"
+    assert main(["export", str(timeline), "-o", str(exported)]) == 0
+    capsys.readouterr()
+    assert main(["send", str(exported), "--port", emulator.path, "--policy", "fifo", "--tick", "1ms"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("qcontrol: error: --tick, --policy cannot be applied to ") and err.count("\n") == 1
     assert emulator.reports() == []
 
 
 def test_pyserial_adapter_faults_and_recovery_over_the_pty(emulator):
     table = build_table(pursuit_timeline(), policy="fifo")
-    # corrupted bytes on every CHUNK: a clear error, nothing executed
+    # corrupted bytes on every CHUNK: a clear error, nothing executed, STOP discards the half upload
     with Adapter.open(emulator.path, **LINK) as host:
+        host.identify()
         host.port = FaultyPort(host.port, lambda i, f: "corrupt" if FrameDecoder().feed(f)[0].type == 3
                                else "pass")
         with pytest.raises(LinkTimeout, match="no reply to CHUNK"):
-            host.upload(table)
+            host.run(table)
         host.port = host.port.port
         status = host.status()
-        assert status.state == DeviceState.RECEIVING and status.runs == 0 and status.frame_errors == 4
+        assert status.state == DeviceState.IDLE and status.runs == 0 and status.frame_errors == 4
     # dropped and duplicated frames: recovered, executed exactly once
-    plan = {1: "drop", 2: "duplicate", 3: "corrupt"}
+    plan = {2: "drop", 3: "duplicate", 4: "corrupt"}
     with Adapter.open(emulator.path, **LINK) as host:
         host.port = FaultyPort(host.port, lambda i, f: plan.get(i, "pass"))
         report = host.run(table)
@@ -123,24 +167,29 @@ def test_pyserial_adapter_faults_and_recovery_over_the_pty(emulator):
     assert len(emulator.reports()) == 1
 
 
-def test_device_unplugged_mid_upload_then_replugged(tmp_path):
+def test_the_same_device_recovers_after_an_unplug_mid_upload(emulator):
+    """The host's side of the cable goes mid-upload (a real hang-up of the pty): the emulator
+    switches everything OFF and drops the half table; the same process then runs the next one."""
     table = build_table(pursuit_timeline(), policy="fifo")
-    first = EmulatorOnPty(tmp_path)
-    try:
-        with Adapter.open(first.path, **LINK) as host:
-            host.port = FaultyPort(host.port, lambda i, f: (first.proc.kill(), first.proc.wait(10), "drop")[2]
-                                   if i == 3 else "pass")
-            with pytest.raises(LinkLost):
-                host.upload(table)
-        assert first.reports() == []  # the device died holding half a table: nothing ran
-    finally:
-        first.close()
-    second = EmulatorOnPty(tmp_path)
-    try:
-        with Adapter.open(second.path, **LINK) as host:
-            assert host.run(table).matches_table
-    finally:
-        second.close()
+    host = Adapter.open(emulator.path, **LINK)
+
+    def pull_the_cable(i: int, frame: bytes) -> str:
+        if i == 3:  # OPEN, IDENTIFY, BEGIN went through; now the first CHUNK
+            host.port.port.close()
+            return "unplug"
+        return "pass"
+
+    host.port = FaultyPort(host.port, pull_the_cable)
+    with pytest.raises(LinkLost):
+        host.upload(table)
+    emulator.wait_for("link lost")
+    with Adapter.open(emulator.path, session=False, **LINK) as probe:
+        status = probe.status()
+        assert status.state == DeviceState.IDLE and status.rows_expected == 0 and status.runs == 0
+    with Adapter.open(emulator.path, **LINK) as host:
+        assert host.run(table).matches_table
+    (report,) = emulator.reports()
+    assert report["n_transitions"] == table.n_rows
 
 
 def test_timeout_when_the_device_hangs_and_recovery(emulator):
@@ -153,31 +202,74 @@ def test_timeout_when_the_device_hangs_and_recovery(emulator):
                 host.upload(table)
         finally:
             emulator.proc.send_signal(signal.SIGCONT)
-        host.timeout = 2.0
+        host.timeout = 5.0
         host.stop()  # answered; the stale BEGIN replies are ignored by sequence number
         assert host.run(table).matches_table
 
 
-def test_host_hang_up_and_watchdog_switch_everything_off(tmp_path):
+def test_host_hang_up_switches_everything_off(tmp_path):
+    """High 1, deterministically: the test waits for the emulator to report the hang-up
+    before it reopens the port, so a loaded machine cannot hide the link loss."""
     table = build_table(pursuit_timeline(), policy="fifo")
-    emu = EmulatorOnPty(tmp_path, "--watchdog", "0.3", "--speed", "0.05")
+    emu = EmulatorOnPty(tmp_path, "--speed", "0.05")  # 0.36 s of command takes 7 s
     try:
         with Adapter.open(emu.path, **LINK) as host:  # slow run, then the host closes the port
             host.upload(table)
             host.arm()
             host.start()
             assert host.status().state == DeviceState.RUNNING
-        with Adapter.open(emu.path, **LINK) as host:
-            status = host.status()
+        assert "all units OFF" in emu.wait_for("link lost")
+        with Adapter.open(emu.path, session=False, **LINK) as probe:  # look before a session resets it
+            status = probe.status()
             assert status.state == DeviceState.IDLE and status.masks == (0, 0) and status.level == 0
             assert status.last_error == NakCode.LINK_LOST
-            host.request(MsgType.BEGIN, table.header_bytes())  # an upload, then silence
-            time.sleep(1.0)
-            with pytest.raises(DeviceRefused, match="BAD_STATE"):  # the watchdog discarded it
-                host.request(MsgType.VERIFY, table.checksum().to_bytes(4, "little"))
+            info = probe.open_session()
+            assert info.found_state == DeviceState.IDLE and info.found_error == NakCode.LINK_LOST
     finally:
         emu.close()
     assert emu.reports() == []
+
+
+def test_watchdog_switches_everything_off_when_the_host_goes_silent(tmp_path):
+    table = build_table(saccade_timeline())
+    emu = EmulatorOnPty(tmp_path, "--watchdog", "0.3")
+    try:
+        with Adapter.open(emu.path, **LINK) as host:
+            host.request(MsgType.BEGIN, table.header_bytes())  # an upload, then silence
+            assert "watchdog: no valid frame for 0.3 s" in emu.wait_for("watchdog")
+            with pytest.raises(DeviceRefused, match="BAD_STATE"):  # the watchdog discarded it
+                host.request(MsgType.VERIFY, table.checksum().to_bytes(4, "little"))
+            # a finished run holds its level only while frames keep coming
+            report = host.run(table)
+            assert report.matches_table and host.status().level == 4
+            emu.wait_for("watchdog")
+            status = host.status()
+            assert status.level == 0 and status.masks == (0, 0) and status.last_error == NakCode.LINK_LOST
+    finally:
+        emu.close()
+
+
+def test_a_quick_replug_does_not_inherit_the_running_table(tmp_path):
+    """The old host vanishes and a new one opens the port at once — the emulator may or may not
+    have seen the hang-up; either way the new session starts with every unit OFF and no run."""
+    table = build_table(pursuit_timeline(), policy="fifo")
+    emu = EmulatorOnPty(tmp_path, "--speed", "0.05")
+    try:
+        old = Adapter.open(emu.path, **LINK)
+        old.upload(table)
+        old.arm()
+        old.start()
+        old.close()
+        with Adapter.open(emu.path, **LINK) as host:
+            status = host.status()
+            assert host.session.found_state in (DeviceState.RUNNING, DeviceState.IDLE)
+            assert status.state == DeviceState.IDLE and status.masks == (0, 0)
+            with pytest.raises(RunAborted):  # nothing is running any more
+                host.wait(timeout_s=1.0)
+            assert host.run(build_table(saccade_timeline()), timeout_s=20.0).matches_table
+    finally:
+        emu.close()
+    assert [r["n_transitions"] for r in emu.reports()] == [8]  # only the new session's run completed
 
 
 def test_emulator_on_a_test_owned_openpty_through_qcontrol_emulate(tmp_path):
@@ -185,14 +277,13 @@ def test_emulator_on_a_test_owned_openpty_through_qcontrol_emulate(tmp_path):
     tty.setraw(slave)
     path = os.ttyname(slave)
     cli = "import sys; from qcontrol.cli import main; sys.exit(main(sys.argv[1:]))"
-    proc = subprocess.Popen([sys.executable, "-c", cli, "emulate", "--port", path],
-                            stdout=subprocess.PIPE, stderr=subprocess.DEVNULL)
+    emu = EmulatorProcess([sys.executable, "-c", cli, "emulate", "--port", path, "--trigger-after", "0.2"])
     try:
-        assert "serving" in _first_line(proc)
+        emu.wait_for("serving")
         os.close(slave)
         with Adapter(FdPort(master), **LINK) as host:
-            report = host.run(build_table(saccade_timeline()))
+            report = host.run(build_table(saccade_timeline()), trigger="hardware")
         assert report.matches_table and report.simulation["final_level"] == 4
-        assert proc.wait(timeout=20) == 0  # our close was a hang-up: the emulator left
+        assert emu.proc.wait(timeout=DEADLINE_S) == 0  # our close was a hang-up: the emulator left
     finally:
-        _stop(proc)
+        emu.close()

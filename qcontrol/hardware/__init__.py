@@ -2,8 +2,13 @@
 
 Index
 -----
-:class:`Adapter`        host side over a serial port / pyserial URL: identify, upload in
-                        chunks, verify (CRC-32), arm, start (now / on trigger), stop, status
+:class:`Adapter`        host side over a serial port / pyserial URL: session (OPEN), identify,
+                        upload in chunks, verify (CRC-32), arm, start (now / on a software or
+                        hardware trigger), stop, status, ``run``
+:mod:`.target`          :class:`TableTarget` (``run``/``wait`` shared by every backend),
+                        :class:`RunReport`, :class:`UploadResult`
+:mod:`.safety`          :func:`check_table_for_device` (what is checked before anything is sent)
+:mod:`.errors`          :class:`HardwareError` and its subclasses
 :class:`Device`         the device side as firmware implements it: a pure state machine
 :class:`Emulator`       the device against the plant model in simulated time (``qcontrol emulate``)
 :mod:`.protocol`        framing (COBS + CRC-16/CCITT), message types, payloads
@@ -25,21 +30,22 @@ Examples
 (True, [1, 2, 3])
 """
 
-from qcontrol.hardware.adapter import (
-    Adapter,
+from qcontrol.hardware.adapter import Adapter
+from qcontrol.hardware.device import Device, DeviceConfig, ExecutedRow
+from qcontrol.hardware.emulator import Emulator, simulate_executed
+from qcontrol.hardware.errors import (
     DeviceRefused,
     HardwareError,
     LinkLost,
     LinkTimeout,
-    RunReport,
-    UploadResult,
+    RunAborted,
+    RunTimeout,
     WrongDevice,
-    check_table_for_device,
 )
-from qcontrol.hardware.device import Device, DeviceConfig, ExecutedRow
-from qcontrol.hardware.emulator import Emulator, simulate_executed
 from qcontrol.hardware.ports import FaultyPort, FdPort, LoopbackPort, open_port
-from qcontrol.hardware.protocol import DeviceState, Identity, MsgType, Nak, NakCode, Status
+from qcontrol.hardware.protocol import DeviceState, Identity, MsgType, Nak, NakCode, SessionInfo, Status
+from qcontrol.hardware.safety import check_table_for_device
+from qcontrol.hardware.target import RunReport, TableTarget, UploadResult, default_run_timeout
 
 __all__ = [
     "Adapter",
@@ -59,11 +65,16 @@ __all__ = [
     "MsgType",
     "Nak",
     "NakCode",
+    "RunAborted",
     "RunReport",
+    "RunTimeout",
+    "SessionInfo",
     "Status",
+    "TableTarget",
     "UploadResult",
     "WrongDevice",
     "check_table_for_device",
+    "default_run_timeout",
     "open_port",
     "simulate_executed",
 ]

@@ -4,18 +4,25 @@
 (:func:`~qcontrol.hardware.ports.open_port` for serial devices and pyserial URLs).  It is
 stop-and-wait: one request in flight, a fresh sequence number per request, the reply
 awaited for ``timeout`` seconds and the *same* frame resent up to ``retries`` times
-(the device replays its cached reply to a repeat, so a retry never executes twice).
-A ``NAK BAD_FRAME`` (the device saw a damaged frame) triggers an immediate resend.
+(the device replays its cached reply to a repeated non-idempotent request, so a retry
+never executes twice).  A ``NAK BAD_FRAME`` (the device saw a damaged frame) triggers an
+immediate resend.
+
+**Sessions.** Before its first request an adapter opens a session: it sends a lone
+``0x00`` (the device drops any half frame it holds), clears its own input, and sends
+``OPEN``, which switches every unit OFF, discards whatever the device had staged or was
+running, and clears its reply cache.  So a new host never inherits a running table, not
+even after an unplug/replug so quick that the device did not notice the link loss;
+:attr:`Adapter.session` tells what the device had been doing.
 
 Safety on the host side, before a single byte of a table is sent:
+:func:`~qcontrol.hardware.safety.check_table_for_device` (plant bounds, units, tick,
+capacity, 32-bit clock, the device's minimum switching interval); after upload, the
+device's CRC-32 of what it received must equal the table's.  :meth:`Adapter.run` (from
+:class:`~qcontrol.hardware.target.TableTarget`) sends STOP if anything fails after the
+upload began.
 
-* every row's level lies in the plant's bounds (the plant given, else the table's) and
-  in the device's hardware range; units exist on the device;
-* the table's tick is a multiple of the device tick and its size within capacity;
-* after upload, the device's CRC-32 of what it received must equal the table's.
-
-Errors are :class:`HardwareError` subclasses (``OSError``): :class:`LinkTimeout`,
-:class:`LinkLost`, :class:`DeviceRefused` (a NAK, with its code), :class:`WrongDevice`;
+Errors are :class:`~qcontrol.hardware.errors.HardwareError` subclasses (``OSError``);
 a table that must not be sent raises ``ValueError``.
 """
 
@@ -25,26 +32,39 @@ import json
 import os
 import struct
 import time
-from dataclasses import dataclass
 from typing import Any
 
 from qcontrol.export.table import ROW_STRUCT, SwitchingTable
-from qcontrol.hardware.device import RESOURCE_LOG, ExecutedRow
+from qcontrol.hardware.device import ExecutedRow
+from qcontrol.hardware.errors import (
+    DeviceRefused,
+    HardwareError,
+    LinkLost,
+    LinkTimeout,
+    RunAborted,
+    RunTimeout,
+    WrongDevice,
+)
 from qcontrol.hardware.ports import Port, open_port
 from qcontrol.hardware.protocol import (
     MAX_PAYLOAD,
-    ROWS_PER_CHUNK,
+    PROTOCOL_VERSION,
+    RESOURCE_LOG,
+    RESOURCE_PLANT,
+    RESOURCE_SIMULATION,
     SEQ_UNKNOWN,
-    DeviceState,
     Frame,
     FrameDecoder,
     Identity,
     MsgType,
     Nak,
     NakCode,
+    SessionInfo,
     Status,
     encode_frame,
 )
+from qcontrol.hardware.safety import check_table_for_device
+from qcontrol.hardware.target import RunReport, TableTarget, UploadResult
 from qcontrol.plant import Plant
 
 __all__ = [
@@ -53,134 +73,16 @@ __all__ = [
     "HardwareError",
     "LinkLost",
     "LinkTimeout",
+    "RunAborted",
     "RunReport",
+    "RunTimeout",
     "UploadResult",
     "WrongDevice",
     "check_table_for_device",
 ]
 
 
-class HardwareError(OSError):
-    """Base of every link / device error (an ``OSError``: the CLI prints one line)."""
-
-
-class LinkTimeout(HardwareError):
-    """No valid reply within the timeout, after every retry."""
-
-
-class LinkLost(HardwareError):
-    """The port failed (device unplugged, pty closed, read/write error)."""
-
-
-class WrongDevice(HardwareError):
-    """The device is not the one expected (id or protocol)."""
-
-
-class DeviceRefused(HardwareError):
-    """The device answered NAK; ``.nak`` holds the code, detail and its message."""
-
-    def __init__(self, request: str, nak: Nak) -> None:
-        super().__init__(f"device refused {request}: {nak.code_name} ({nak.message})")
-        self.nak = nak
-
-
-@dataclass(frozen=True)
-class UploadResult:
-    """What an upload took: rows, frames and bytes on the wire, resends, wall time."""
-
-    rows: int
-    frames: int
-    bytes_sent: int
-    retransmissions: int
-    seconds: float
-    crc32: int
-
-    @property
-    def rows_per_second(self) -> float:
-        return self.rows / self.seconds if self.seconds > 0 else float("inf")
-
-    @property
-    def bytes_per_second(self) -> float:
-        return self.bytes_sent / self.seconds if self.seconds > 0 else float("inf")
-
-
-@dataclass(frozen=True)
-class RunReport:
-    """Result of :meth:`Adapter.run`: identity, upload, final status, executed rows.
-
-    ``matches_table`` says whether the executed transitions equal the table's rows
-    (tick for tick in device ticks, unit for unit); ``simulation`` is the emulator's
-    simulated response (``None`` on real hardware).
-    """
-
-    identity: Identity
-    upload: UploadResult
-    status: Status
-    executed: tuple[ExecutedRow, ...]
-    matches_table: bool
-    mismatch: str
-    simulation: dict[str, Any] | None
-
-    def to_text(self) -> str:
-        """Human summary (what ``qcontrol send`` prints)."""
-        lines = [
-            f"device {self.identity.device_id} ({self.identity.name}), protocol {self.identity.protocol}, "
-            f"tick {self.identity.tick_ns} ns, capacity {self.identity.max_rows} rows",
-            f"upload: {self.upload.rows} rows in {self.upload.frames} frames, {self.upload.bytes_sent} bytes, "
-            f"{self.upload.retransmissions} resends, {self.upload.seconds * 1e3:.1f} ms "
-            f"({self.upload.rows_per_second:.0f} rows/s), CRC-32 0x{self.upload.crc32:08x} verified",
-            f"device state {self.status.state.name}, level {self.status.level}, "
-            f"{len(self.executed)} transitions executed, runs {self.status.runs}",
-            "executed transitions equal the table" if self.matches_table else f"MISMATCH: {self.mismatch}",
-        ]
-        sim = self.simulation
-        if sim:
-            lines.append(
-                f"simulated response ({sim['plant']}): final {sim['final_angle_deg']:.4f} deg, peak "
-                f"{sim['peak_angle_deg']:.4f} deg, residual vibration {sim['residual_levels']:.3e} levels, "
-                f"settling {sim['settling_time_s'] * 1e3:.2f} ms")
-        return "\n".join(lines)
-
-
-def check_table_for_device(table: SwitchingTable, identity: Identity, plant: Plant | None = None) -> None:
-    """Refuse (``ValueError``) a table this device must not receive.
-
-    Examples
-    --------
-    >>> import qcontrol as qc
-    >>> from qcontrol.export import build_table
-    >>> from qcontrol.hardware import check_table_for_device
-    >>> from qcontrol.hardware.protocol import Identity
-    >>> dev = Identity(1, 2, 16, 10_000, 4096, 90, "emulator")
-    >>> table = build_table(qc.Timeline(times=[0.0], deltas=[4]))
-    >>> check_table_for_device(table, dev, qc.Plant.thesis().replace(max_level=3))
-    Traceback (most recent call last):
-    ...
-    ValueError: row 3 commands level 4, outside the plant's bounds [0, 3]: not sent
-    """
-    model = plant if plant is not None else table.plant
-    lo, hi = (model.min_level, model.max_level) if model is not None else (table.min_level, table.max_level)
-    units = identity.units_per_actuator
-    levels = [table.initial_level, *table.level.tolist()]
-    for i, level in enumerate(levels):
-        if not lo <= level <= hi:
-            where = "the initial level" if i == 0 else f"row {i - 1}"
-            raise ValueError(f"{where} commands level {level}, outside the plant's bounds "
-                             f"[{lo}, {hi}]: not sent")
-        if abs(level) > units:
-            raise ValueError(f"level {level} needs more than the device's {units} units per actuator: not sent")
-    if table.units_per_actuator != units:
-        raise ValueError(f"the table is for {table.units_per_actuator} units per actuator, "
-                         f"the device has {units}")
-    if table.tick_ns % identity.tick_ns:
-        raise ValueError(f"the table tick {table.tick_ns} ns is not a multiple of the device tick "
-                         f"{identity.tick_ns} ns: re-export with --tick {identity.tick_ns / 1000:g}us")
-    if table.n_rows > identity.max_rows:
-        raise ValueError(f"the table has {table.n_rows} rows, more than the device's capacity of "
-                         f"{identity.max_rows}: not sent")
-
-
-class Adapter:
+class Adapter(TableTarget):
     """Host end of the link to one PZT driver.
 
     Parameters
@@ -188,22 +90,26 @@ class Adapter:
     port : Port
         An open port (pyserial ``Serial``, :class:`~qcontrol.hardware.ports.FdPort`, ...).
     timeout : float
-        Seconds to wait for each reply before resending.
+        Seconds to wait for each reply before resending (the device must answer within
+        it; 0.5 s by default).
     retries : int
         Resends of a request before :class:`LinkTimeout`.
     expected_device_id : int, optional
         Refuse (:class:`WrongDevice`) any other device.
+    session : bool
+        Open a session (``OPEN``: all units OFF, device reset) before the first request
+        (default).  ``False`` only to look at a device as it is (diagnostics, tests).
 
     Examples
     --------
     >>> from qcontrol.hardware import Adapter, Emulator, LoopbackPort
     >>> with Adapter(LoopbackPort(Emulator())) as host:
-    ...     host.identify().units_per_actuator, host.status().state.name
-    (16, 'IDLE')
+    ...     host.identify().units_per_actuator, host.status().state.name, host.session.session
+    (16, 'IDLE', 1)
     """
 
     def __init__(self, port: Port, *, timeout: float = 0.5, retries: int = 3,
-                 expected_device_id: int | None = None, poll_s: float = 0.005) -> None:
+                 expected_device_id: int | None = None, poll_s: float = 0.005, session: bool = True) -> None:
         if not timeout > 0:
             raise ValueError(f"{timeout=} must be > 0 seconds")
         if isinstance(retries, bool) or not isinstance(retries, int) or retries < 0:
@@ -215,6 +121,8 @@ class Adapter:
         self.port.timeout = poll_s
         self._decoder = FrameDecoder()
         self._seq = int.from_bytes(os.urandom(2), "little") % SEQ_UNKNOWN
+        self._open_session = session
+        self.session: SessionInfo | None = None
         self.frames_sent = 0
         self.bytes_sent = 0
         self.retransmissions = 0
@@ -222,7 +130,7 @@ class Adapter:
 
     @classmethod
     def open(cls, url: str, *, baudrate: int = 115200, **options: Any) -> Adapter:
-        """Open a serial device path or pyserial URL and wrap it.
+        """Open a serial device path or pyserial URL (115200 8N1, raw) and wrap it.
 
         Examples
         --------
@@ -231,14 +139,14 @@ class Adapter:
         >>> try:
         ...     host.identify()
         ... except LinkTimeout as error:
-        ...     print("timeout")
-        timeout
+        ...     print(str(error).split(" (seq")[0])
+        no reply to OPEN
         >>> host.close()
         """
         return cls(open_port(url, baudrate=baudrate), **options)
 
     def close(self) -> None:
-        """Close the port."""
+        """Close the port (the session ends; the device's link-loss rule switches all units OFF)."""
         self.port.close()
 
     def __enter__(self) -> Adapter:
@@ -260,8 +168,62 @@ class Adapter:
         self.frames_sent += 1
         self.bytes_sent += len(wire)
 
+    def open_session(self) -> SessionInfo:
+        """Start a session: flush the link, then OPEN (all units OFF, device state reset).
+
+        Called automatically before the first request (unless ``session=False``); call
+        it again to reset the device explicitly.
+
+        Examples
+        --------
+        >>> from qcontrol.hardware import Adapter, Emulator, LoopbackPort
+        >>> emulator = Emulator()
+        >>> with Adapter(LoopbackPort(emulator)) as host:
+        ...     host.open_session().describe()
+        'session 1; the device was IDLE with all units OFF'
+        """
+        try:
+            self.port.write(b"\x00")  # a lone delimiter: the device drops any half frame it holds
+        except OSError as error:
+            raise LinkLost(f"link lost while opening the session: {error}") from None
+        reset = getattr(self.port, "reset_input_buffer", None)
+        if reset is not None:
+            reset()
+        self._decoder = FrameDecoder()
+        try:
+            reply = self.request(MsgType.OPEN)
+        except DeviceRefused as error:
+            if error.nak.code in (NakCode.BAD_VERSION, NakCode.UNKNOWN_TYPE):
+                raise WrongDevice(f"the device does not speak protocol {PROTOCOL_VERSION}: {error}") from None
+            raise
+        try:
+            self.session = SessionInfo.unpack(reply.payload)
+        except ValueError as error:
+            raise WrongDevice(f"the device's reply to OPEN is not a session ({error}): not a qcontrol PZT "
+                              f"driver (protocol {PROTOCOL_VERSION})") from None
+        return self.session
+
     def request(self, msg_type: MsgType, payload: bytes = b"", *, what: str | None = None) -> Frame:
-        """Send one request and return the device's reply (a NAK raises :class:`DeviceRefused`)."""
+        """Send one request and return the device's reply (a NAK raises :class:`DeviceRefused`).
+
+        Resends the same frame after ``timeout`` (up to ``retries`` times) or at once after
+        a ``NAK BAD_FRAME``; opens the session first if none is open.
+
+        Examples
+        --------
+        >>> from qcontrol.hardware import Adapter, DeviceRefused, Emulator, LoopbackPort
+        >>> from qcontrol.hardware.protocol import MsgType
+        >>> with Adapter(LoopbackPort(Emulator())) as host:
+        ...     host.request(MsgType.STATUS).type == MsgType.STATUS | 0x80
+        ...     try:
+        ...         host.request(MsgType.ARM)
+        ...     except DeviceRefused as error:
+        ...         print(error.nak.code_name)
+        True
+        BAD_STATE
+        """
+        if self.session is None and self._open_session and msg_type != MsgType.OPEN:
+            self.open_session()
         name = what or MsgType(msg_type).name
         seq = self._next_seq()
         wire = encode_frame(msg_type, seq, payload)
@@ -288,24 +250,43 @@ class Adapter:
                 data = self.port.read(self.port.in_waiting or 1)
             except OSError as error:
                 raise LinkLost(f"link lost: {error}") from None
+            resend = False
             for item in self._decoder.feed(data):
                 if not isinstance(item, Frame) or not item.type & 0x80:
                     continue  # damaged reply (wait, resend) or an echo of a request
-                if item.seq == SEQ_UNKNOWN and item.type == MsgType.NAK:
-                    nak = Nak.unpack(item.payload)
-                    if nak.code == NakCode.BAD_FRAME:
-                        return None
                 if item.seq == seq:
-                    return item
+                    return item  # even if a BAD_FRAME came first in this batch
+                if item.seq == SEQ_UNKNOWN and item.type == MsgType.NAK:
+                    resend = resend or Nak.unpack(item.payload).code == NakCode.BAD_FRAME
+            if resend:
+                return None
         return None
 
     # ------------------------------------------------------------------ commands
     def identify(self) -> Identity:
-        """Who is there (checks ``expected_device_id``)."""
+        """Who is there; refuses another id, another protocol, another actuator count.
+
+        Examples
+        --------
+        >>> from qcontrol.hardware import Adapter, DeviceConfig, Emulator, LoopbackPort
+        >>> with Adapter(LoopbackPort(Emulator(DeviceConfig(device_id=7, max_payload=68)))) as host:
+        ...     i = host.identify()
+        >>> i.device_id, i.rows_per_chunk
+        (7, 8)
+        """
         try:
             identity = Identity.unpack(self.request(MsgType.IDENTIFY).payload)
         except ValueError as error:
             raise WrongDevice(str(error)) from None
+        if identity.protocol != PROTOCOL_VERSION:
+            raise WrongDevice(f"the device ({identity.name}) speaks protocol {identity.protocol}, this host "
+                              f"speaks {PROTOCOL_VERSION}")
+        if identity.actuators != 2:
+            raise WrongDevice(f"the device ({identity.name}) drives {identity.actuators} actuator(s); "
+                              "a qcontrol table needs the antagonistic pair (2)")
+        if identity.rows_per_chunk < 1:
+            raise WrongDevice(f"the device's max_payload={identity.max_payload} bytes cannot hold one "
+                              "table row (needs >= 12)")
         if self.expected_device_id is not None and identity.device_id != self.expected_device_id:
             raise WrongDevice(f"wrong device: expected id {self.expected_device_id}, found id "
                               f"{identity.device_id} ({identity.name})")
@@ -333,13 +314,26 @@ class Adapter:
         self.request(MsgType.TRIGGER)
 
     def upload(self, table: SwitchingTable, *, plant: Plant | None = None) -> UploadResult:
-        """Check, upload (BEGIN, CHUNKs, VERIFY) and verify ``table``; nothing runs yet."""
+        """Check, upload (BEGIN, CHUNKs sized by the device's ``max_payload``, VERIFY); nothing runs.
+
+        Examples
+        --------
+        >>> import qcontrol as qc
+        >>> from qcontrol.export import build_table
+        >>> from qcontrol.hardware import Adapter, DeviceConfig, Emulator, LoopbackPort
+        >>> table = build_table(qc.Timeline(times=[0.0], deltas=[16]))
+        >>> with Adapter(LoopbackPort(Emulator(DeviceConfig(max_payload=68)))) as host:
+        ...     result = host.upload(table)
+        ...     state = host.status().state.name
+        >>> result.rows, result.frames, state   # BEGIN + 2 chunks of 8 rows + VERIFY
+        (16, 4, 'VERIFIED')
+        """
         identity = self._identity or self.identify()
         check_table_for_device(table, identity, plant)
         frames, sent, resends = self.frames_sent, self.bytes_sent, self.retransmissions
         started = time.perf_counter()
         self.request(MsgType.BEGIN, table.header_bytes())
-        per_chunk = min(ROWS_PER_CHUNK, (MAX_PAYLOAD - 4) // ROW_STRUCT.size)
+        per_chunk = identity.rows_per_chunk
         for offset in range(0, table.n_rows, per_chunk):
             stop = min(offset + per_chunk, table.n_rows)
             payload = struct.pack("<I", offset) + table.row_bytes(offset, stop)
@@ -354,24 +348,13 @@ class Adapter:
         return UploadResult(table.n_rows, self.frames_sent - frames, self.bytes_sent - sent,
                             self.retransmissions - resends, time.perf_counter() - started, crc)
 
-    def wait(self, *, until: tuple[DeviceState, ...] = (DeviceState.DONE,), timeout_s: float = 30.0,
-             period_s: float = 0.01) -> Status:
-        """Poll STATUS until the state is one of ``until`` (also a heartbeat for the watchdog)."""
-        deadline = time.monotonic() + timeout_s
-        while True:
-            status = self.status()
-            if status.state in until:
-                return status
-            if time.monotonic() > deadline:
-                raise LinkTimeout(f"device still {status.state.name} after {timeout_s:g} s")
-            time.sleep(period_s)
-
     def read_resource(self, resource: int) -> bytes:
         """Whole READ resource (0: executed log, 1: emulator simulation report)."""
         out = bytearray()
         total = None
+        limit = min((self._identity or self.identify()).max_payload, MAX_PAYLOAD)
         while total is None or len(out) < total:
-            reply = self.request(MsgType.READ, struct.pack("<BIH", resource, len(out), MAX_PAYLOAD))
+            reply = self.request(MsgType.READ, struct.pack("<BIH", resource, len(out), limit))
             _, offset, total = struct.unpack("<BII", reply.payload[:9])
             piece = reply.payload[9:]
             if offset != len(out) or (not piece and len(out) < total):
@@ -380,8 +363,43 @@ class Adapter:
             out += piece
         return bytes(out)
 
+    def write_resource(self, resource: int, data: bytes) -> None:
+        """Write a whole resource with WRITE messages (the emulator's plant is resource 2)."""
+        limit = min((self._identity or self.identify()).max_payload, MAX_PAYLOAD) - 9
+        offset = 0
+        while True:
+            piece = data[offset : offset + limit]
+            self.request(MsgType.WRITE, struct.pack("<BII", resource, offset, len(data)) + piece,
+                         what=f"WRITE of resource {resource}")
+            offset += len(piece)
+            if offset >= len(data):
+                return
+
+    def send_plant(self, plant: Plant) -> bool:
+        """Send the plant the emulator simulates the next run on; ``False`` if the device has
+        no use for one (real firmware answers ``BAD_RESOURCE`` or ``UNKNOWN_TYPE``).
+
+        Examples
+        --------
+        >>> import qcontrol as qc
+        >>> from qcontrol.hardware import Adapter, Emulator, LoopbackPort
+        >>> emulator = Emulator()
+        >>> with Adapter(LoopbackPort(emulator)) as host:
+        ...     host.send_plant(qc.Plant.thesis(order=3))
+        True
+        >>> emulator.session_plant.order
+        3
+        """
+        try:
+            self.write_resource(RESOURCE_PLANT, json.dumps(plant.to_dict(), allow_nan=False).encode("utf-8"))
+        except DeviceRefused as error:
+            if error.nak.code in (NakCode.BAD_RESOURCE, NakCode.UNKNOWN_TYPE):
+                return False
+            raise
+        return True
+
     def executed_rows(self) -> list[ExecutedRow]:
-        """Transitions the device executed in its current / last run."""
+        """Transitions the device executed in its current / last run (device ticks)."""
         blob = self.read_resource(RESOURCE_LOG)
         rows = []
         for i in range(0, len(blob), ROW_STRUCT.size):
@@ -392,32 +410,9 @@ class Adapter:
     def simulation_report(self) -> dict[str, Any] | None:
         """The emulator's simulated response to the last run (``None`` if the device has none)."""
         try:
-            blob = self.read_resource(1)
+            blob = self.read_resource(RESOURCE_SIMULATION)
         except DeviceRefused as error:
             if error.nak.code == NakCode.BAD_RESOURCE:
                 return None
             raise
         return json.loads(blob.decode("utf-8")) if blob else None
-
-    def run(self, table: SwitchingTable, *, plant: Plant | None = None, on_trigger: bool = False,
-            timeout_s: float = 30.0) -> RunReport:
-        """Identify, upload, verify, arm, start, wait for the end, read back what ran."""
-        identity = self.identify()
-        upload = self.upload(table, plant=plant)
-        self.arm()
-        self.start(on_trigger=on_trigger)
-        if on_trigger:
-            self.trigger()
-        status = self.wait(timeout_s=timeout_s)
-        executed = tuple(self.executed_rows())
-        scale = table.tick_ns // identity.tick_ns
-        expected = [(t * scale, a, u, s, lv) for t, _, a, u, s, lv in table.rows()]
-        got = [(r.tick, r.actuator, r.unit, r.state, r.level) for r in executed if not r.safety]
-        mismatch = ""
-        if got != expected:
-            first = next((i for i, (g, e) in enumerate(zip(got, expected, strict=False)) if g != e),
-                         min(len(got), len(expected)))
-            mismatch = (f"{len(got)} executed vs {len(expected)} table rows; first difference at row {first}: "
-                        f"{got[first] if first < len(got) else None} vs "
-                        f"{expected[first] if first < len(expected) else None}")
-        return RunReport(identity, upload, status, executed, not mismatch, mismatch, self.simulation_report())

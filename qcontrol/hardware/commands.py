@@ -2,9 +2,10 @@
 
 ``send FILE --port DEV`` takes a timeline (``qcontrol.timeline/1``; built into a table
 with the same ``--tick/--policy/--min-interval`` options as ``export``) or an exported
-table file (CSV / JSON / C header), uploads, verifies, runs it and prints the device's
-report.  It exits 0 when the executed transitions equal the table, 1 otherwise, and 2
-with one ``qcontrol: error: ...`` line on any link, device or input error.
+table file (CSV / JSON / C header; those options are then refused: the table is already
+built), opens a session (all units OFF), uploads, verifies, runs it and prints the
+device's report.  It exits 0 when the executed transitions equal the table, 1 otherwise,
+and 2 with one ``qcontrol: error: ...`` line on any link, device or input error.
 """
 
 from __future__ import annotations
@@ -12,31 +13,33 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from qcontrol.export.commands import add_table_options, load_timeline, table_from_args
+from qcontrol.export.commands import add_table_options, given_table_options, load_timeline, table_from_args
 from qcontrol.export.formats import loads
+from qcontrol.export.quantize import format_tick
 from qcontrol.export.table import TABLE_FORMAT, SwitchingTable
 from qcontrol.hardware.adapter import Adapter
 from qcontrol.hardware.emulator import add_emulator_arguments, run_emulator
 from qcontrol.plant import Plant
+from qcontrol.scenario import load_plant
 
 __all__ = ["add_hardware_commands"]
 
 
-def _plant_option(args: argparse.Namespace, default: Plant | None) -> Plant | None:
-    if not args.plant:
-        return default
-    from qcontrol.cli import _load_plant  # the CLI's plant-file reader (YAML/JSON)
-
-    return _load_plant(args.plant)
-
-
 def _table(args: argparse.Namespace) -> tuple[SwitchingTable, Plant | None]:
     text = Path(args.file).read_text(encoding="utf-8")
+    given_plant = load_plant(args.plant) if args.plant else None
     if TABLE_FORMAT.split("/")[0] in text[:4000]:
         table = loads(text, where=args.file)
-        return table, _plant_option(args, table.plant)
+        given = given_table_options(args)
+        if given:
+            raise ValueError(
+                f"{', '.join(given)} cannot be applied to {args.file}: it is already a switching table "
+                f"(tick {format_tick(table.tick_s)}, policy {table.policy}, minimum interval "
+                f"{table.min_interval_s * 1e3:g} ms); export the timeline again with those options, or send "
+                "the timeline itself")
+        return table, given_plant if given_plant is not None else table.plant
     timeline = load_timeline(args.file)
-    plant = _plant_option(args, timeline.plant)
+    plant = given_plant if given_plant is not None else timeline.plant
     return table_from_args(args, timeline, plant), plant
 
 
@@ -44,11 +47,13 @@ def _cmd_send(args: argparse.Namespace) -> int:
     table, plant = _table(args)
     with Adapter.open(args.port, baudrate=args.baud, timeout=args.timeout, retries=args.retries,
                       expected_device_id=args.device_id) as host:
-        if args.stop_first:
-            host.stop()
-        report = host.run(table, plant=plant, on_trigger=args.trigger, timeout_s=args.run_timeout)
+        report = host.run(table, plant=plant, trigger=args.trigger, timeout_s=args.run_timeout,
+                          trigger_timeout_s=args.trigger_timeout)
+        session = host.session
     print(f"table: {table.n_rows} rows, tick {table.tick_s * 1e6:g} us, policy {table.policy}, "
           f"levels {table.initial_level} -> {table.final_level}")
+    if session is not None:
+        print(f"{session.describe()}; all units OFF before the upload")
     print(report.to_text())
     return 0 if report.matches_table else 1
 
@@ -65,20 +70,25 @@ def add_hardware_commands(sub: argparse._SubParsersAction) -> None:
     >>> import argparse
     >>> from qcontrol.hardware.commands import add_hardware_commands
     >>> parser = argparse.ArgumentParser(); add_hardware_commands(parser.add_subparsers())
-    >>> parser.parse_args(["send", "tl.json", "--port", "/dev/ttyUSB0"]).retries
-    3
+    >>> args = parser.parse_args(["send", "tl.json", "--port", "/dev/ttyUSB0", "--trigger", "hardware"])
+    >>> args.retries, args.trigger, args.run_timeout
+    (3, 'hardware', None)
     """
     p = sub.add_parser("send", help="upload a timeline or table to a PZT driver, run it, print the report")
     p.add_argument("file", help="timeline JSON, or a switching table (CSV / JSON / C header)")
-    p.add_argument("--port", required=True, help="serial device path or pyserial URL")
+    p.add_argument("--port", required=True, help="serial device path or pyserial URL (115200 8N1 raw)")
     p.add_argument("--baud", type=int, default=115200, help="baud rate (default 115200)")
     p.add_argument("--device-id", type=int, help="refuse any device with another id")
-    p.add_argument("--timeout", type=float, default=0.5, help="seconds to wait for each reply")
-    p.add_argument("--retries", type=int, default=3, help="resends of a request before giving up")
-    p.add_argument("--trigger", action="store_true", help="start on the trigger input (software trigger)")
-    p.add_argument("--stop-first", action="store_true",
-                   help="send STOP (all units OFF) before the upload, so a table from level 0 can start")
-    p.add_argument("--run-timeout", type=float, default=30.0, help="seconds to wait for the run to end")
+    p.add_argument("--timeout", type=float, default=0.5,
+                   help="seconds to wait for each reply before resending (default 0.5)")
+    p.add_argument("--retries", type=int, default=3, help="resends of a request before giving up (default 3)")
+    p.add_argument("--trigger", choices=("software", "hardware"),
+                   help="start on the trigger: 'software' sends TRIGGER at once; 'hardware' waits for the "
+                        "device's trigger input (default: start now)")
+    p.add_argument("--trigger-timeout", type=float, default=60.0,
+                   help="seconds to wait for the hardware trigger (default 60)")
+    p.add_argument("--run-timeout", type=float,
+                   help="seconds to wait for the run to end (default: 2 s + 1.5 x the table's duration)")
     add_table_options(p)
     p.set_defaults(run=_cmd_send)
 

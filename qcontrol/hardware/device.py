@@ -5,31 +5,39 @@ time (:meth:`Device.advance`, in controller ticks), the trigger input
 (:meth:`Device.trigger`) and link loss (:meth:`Device.link_lost`).  It does no I/O, so
 the emulator's serial loop, the tests and a fuzzer drive the very same logic.
 
-Safety rules (docs/protocol.md):
+Safety rules (docs/protocol.md, which also has the per-state acceptance table):
 
+* **Sessions.** ``OPEN`` starts a host session: every unit OFF, any staged or running
+  table discarded, the reply cache cleared, the last error reset; the reply says what the
+  device found (a quick unplug/replug that the I/O loop never noticed shows up there).
 * **Atomic commit.** Rows go to a staging buffer and are checked one by one as they
-  arrive (tick order, unit range, ON/OFF alternation, level column, bounds, no
-  co-activation, one direction per tick, the per-unit minimum interval).  Only a table
-  that is completely received *and* whose CRC-32 matches VERIFY can be armed; only an
-  armed table can start.  Any bad row, gap or checksum failure discards the staging
-  buffer: a broken upload never runs half a command.
+  arrive (tick order, tick × scale < 2³², unit range, ON/OFF alternation, level column,
+  bounds, no co-activation, one direction per tick, the per-unit minimum interval).
+  Only a table that is completely received *and* whose CRC-32 matches VERIFY can be
+  armed; only an armed table can start.  Any bad row, overflow or checksum failure
+  discards the staging buffer: a broken upload never runs half a command.
 * **Stop is always answered**, in every state, and switches every unit OFF.
 * **Link loss** (:meth:`link_lost`, called by the I/O loop on hang-up or watchdog)
-  switches every unit OFF and discards the staged table.
+  switches every unit OFF, discards the staged table, and resets the frame decoder and
+  the reply cache (a half-received frame or a stale cached reply never leaks into the
+  next session).
 * A table starts only if the live unit state equals the table's initial units.
+* The run clock (device ticks, u32) restarts at 0 on START and on the trigger; a row
+  executes as soon as ``clock >= tick × scale``; the clock saturates at 2³² − 1.
 """
 
 from __future__ import annotations
 
 import struct
-import zlib
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 
 from qcontrol.export.table import HEADER_STRUCT, ROW_STRUCT
 from qcontrol.hardware.protocol import (
+    IDEMPOTENT,
     MAX_PAYLOAD,
     PROTOCOL_VERSION,
+    RESOURCE_LOG,
     SEQ_UNKNOWN,
     DeviceState,
     Frame,
@@ -39,15 +47,21 @@ from qcontrol.hardware.protocol import (
     MsgType,
     Nak,
     NakCode,
+    SessionInfo,
     Status,
+    crc32,
     encode_frame,
 )
 
-__all__ = ["Device", "DeviceConfig", "ExecutedRow", "RESOURCE_LOG"]
+__all__ = ["CLOCK_MAX", "RESOURCE_LOG", "Device", "DeviceConfig", "ExecutedRow"]
 
-RESOURCE_LOG = 0
+CLOCK_MAX = 2**32 - 1
 _READ = struct.Struct("<BIH")
 _DATA = struct.Struct("<BII")
+_WRITE = struct.Struct("<BII")
+_WRITTEN = struct.Struct("<BI")
+#: the smallest max_payload a device may announce: a CHUNK of one row (offset + 8 bytes)
+MIN_PAYLOAD = 4 + ROW_STRUCT.size
 
 
 @dataclass(frozen=True)
@@ -56,13 +70,14 @@ class DeviceConfig:
 
     ``min_interval_ticks`` is the device's own per-unit protection (§4.1.2: 0.9 ms at
     the fastest = 90 ticks of 10 µs); a table whose header asks for more is held to
-    that.
+    that.  ``max_payload`` is the largest request payload accepted (a small UART buffer
+    on a microcontroller may want less than the protocol's 248 bytes).
 
     Examples
     --------
     >>> from qcontrol.hardware.device import DeviceConfig
-    >>> DeviceConfig().tick_ns, DeviceConfig().min_interval_ticks
-    (10000, 90)
+    >>> DeviceConfig().tick_ns, DeviceConfig().min_interval_ticks, DeviceConfig().max_payload
+    (10000, 90, 248)
     """
 
     device_id: int = 1
@@ -71,25 +86,35 @@ class DeviceConfig:
     tick_ns: int = 10_000
     max_rows: int = 4096
     min_interval_ticks: int = 90
+    max_payload: int = MAX_PAYLOAD
 
     def __post_init__(self) -> None:
         for name, low, high in (("device_id", 0, 2**32 - 1), ("units_per_actuator", 1, 32),
                                 ("tick_ns", 1, 2**32 - 1), ("max_rows", 0, 2**32 - 1),
-                                ("min_interval_ticks", 0, 2**32 - 1)):
+                                ("min_interval_ticks", 0, 2**32 - 1),
+                                ("max_payload", MIN_PAYLOAD, MAX_PAYLOAD)):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
                 raise ValueError(f"{name}={value!r} must be an integer in [{low}, {high}]")
 
     def identity(self) -> Identity:
+        """The IDENTIFY reply of this device.
+
+        Examples
+        --------
+        >>> from qcontrol.hardware.device import DeviceConfig
+        >>> DeviceConfig(device_id=7, max_payload=68).identity().rows_per_chunk
+        8
+        """
         return Identity(self.device_id, 2, self.units_per_actuator, self.tick_ns, self.max_rows,
-                        self.min_interval_ticks, self.name)
+                        self.min_interval_ticks, self.name, max_payload=self.max_payload)
 
 
 @dataclass(frozen=True)
 class ExecutedRow:
-    """A transition the device really made, at ``tick`` of its run clock.
+    """A transition the device really made, at ``tick`` of its run clock (device ticks).
 
-    ``safety`` marks the all-OFF rows of a STOP or link loss.
+    ``safety`` marks the all-OFF rows of a STOP, an OPEN or a link loss.
     """
 
     tick: int
@@ -100,6 +125,14 @@ class ExecutedRow:
     safety: bool = False
 
     def pack(self) -> bytes:
+        """The READ-log form: a table row with bit 7 of ``state`` set for safety rows.
+
+        Examples
+        --------
+        >>> from qcontrol.hardware.device import ExecutedRow
+        >>> ExecutedRow(5, 0, 1, 0, 0, safety=True).pack().hex()
+        '0500000000018000'
+        """
         return ROW_STRUCT.pack(self.tick, self.actuator, self.unit, self.state | (0x80 if self.safety else 0),
                                self.level)
 
@@ -134,8 +167,12 @@ class Device:
     resources : mapping of int to callable, optional
         Extra READ resources (id -> function returning bytes); resource 0 is the
         executed-transition log.  The emulator adds its simulation report here.
-    on_run_complete : callable, optional
-        Called with the device after a run executes its last row.
+    writers : mapping of int to callable, optional
+        WRITE resources (id -> function taking the complete bytes; a ``ValueError`` it
+        raises is answered ``NAK BAD_DATA``).  Real firmware has none.
+    on_event : callable, optional
+        Called as ``on_event(kind, device)`` with ``kind`` one of ``"open"``,
+        ``"link_lost"`` and ``"run_complete"``.
 
     Examples
     --------
@@ -152,20 +189,26 @@ class Device:
         config: DeviceConfig | None = None,
         *,
         resources: Mapping[int, Callable[[], bytes]] | None = None,
-        on_run_complete: Callable[[Device], None] | None = None,
+        writers: Mapping[int, Callable[[bytes], None]] | None = None,
+        on_event: Callable[[str, Device], None] | None = None,
     ) -> None:
         self.config = config or DeviceConfig()
         self._resources = dict(resources or {})
-        self._on_run_complete = on_run_complete
+        self._writers = dict(writers or {})
+        self._on_event = on_event
         self._decoder = FrameDecoder()
         self._cache: tuple[int, int, bytes, bytes] | None = None
+        self._writes: dict[int, tuple[int, bytearray]] = {}
         self.state = DeviceState.IDLE
         self.on = [[False] * (self.config.units_per_actuator + 1) for _ in range(2)]
         self.level = 0
         self.clock = 0
         self.runs = 0
+        self.session = 0
+        self.opened: SessionInfo | None = None  # what the last OPEN found
         self.run_initial_level = 0
         self.frames_handled = 0
+        self.frames_executed = 0
         self.frame_errors = 0
         self.last_error = 0
         self.log: list[ExecutedRow] = []
@@ -175,7 +218,17 @@ class Device:
 
     # ------------------------------------------------------------------ inputs
     def receive(self, data: bytes) -> bytes:
-        """Feed received bytes; returns the encoded replies (possibly empty)."""
+        """Feed received bytes (any split of the stream); returns the encoded replies.
+
+        Examples
+        --------
+        >>> from qcontrol.hardware.device import Device
+        >>> from qcontrol.hardware.protocol import FrameDecoder, MsgType, encode_frame
+        >>> dev = Device()
+        >>> wire = encode_frame(MsgType.STATUS, 5)
+        >>> dev.receive(wire[:3]), FrameDecoder().feed(dev.receive(wire[3:]))[0].seq
+        (b'', 5)
+        """
         out = bytearray()
         for item in self._decoder.feed(data):
             if isinstance(item, FrameError):
@@ -187,31 +240,70 @@ class Device:
         return bytes(out)
 
     def handle(self, frame: Frame) -> bytes:
-        """Reply to one decoded frame (cached replay for a repeated request)."""
+        """Reply to one decoded frame (a repeated non-idempotent request: the cached reply).
+
+        Examples
+        --------
+        >>> from qcontrol.hardware.device import Device
+        >>> from qcontrol.hardware.protocol import Frame, MsgType
+        >>> dev = Device()
+        >>> arm = Frame(1, MsgType.ARM, 9, b"")
+        >>> dev.handle(arm) == dev.handle(arm), dev.frames_handled, dev.frames_executed
+        (True, 2, 1)
+        """
         self.frames_handled += 1
         key = (frame.seq, frame.type, frame.payload)
-        if self._cache is not None and self._cache[:3] == key:
+        cacheable = frame.type not in IDEMPOTENT
+        if cacheable and self._cache is not None and self._cache[:3] == key:
             return self._cache[3]
+        self.frames_executed += 1
         try:
             if frame.version != PROTOCOL_VERSION:
                 raise _Refusal(NakCode.BAD_VERSION, frame.version,
                                f"protocol version {frame.version} is not {PROTOCOL_VERSION}")
+            if len(frame.payload) > self.config.max_payload:
+                raise _Refusal(NakCode.BAD_LENGTH, len(frame.payload),
+                               f"payload of {len(frame.payload)} bytes exceeds the device's max_payload "
+                               f"{self.config.max_payload}")
             reply_type, payload = self._dispatch(frame)
             reply = encode_frame(reply_type, frame.seq, payload)
         except _Refusal as refusal:
             self.last_error = int(refusal.code)
             nak = Nak(frame.type, refusal.code, refusal.detail, refusal.message)
             reply = encode_frame(MsgType.NAK, frame.seq, nak.pack())
-        self._cache = (*key, reply)
+        if cacheable:
+            self._cache = (*key, reply)
         return reply
 
     def advance(self, ticks: int) -> None:
-        """Let ``ticks`` controller ticks of simulated time pass (executes due rows)."""
+        """Let ``ticks`` device ticks of simulated time pass (executes the rows due).
+
+        The clock saturates at :data:`CLOCK_MAX` (every row is due before that).
+
+        Examples
+        --------
+        >>> import struct, qcontrol as qc
+        >>> from qcontrol.export import build_table
+        >>> from qcontrol.hardware.device import Device
+        >>> from qcontrol.hardware.protocol import MsgType, encode_frame
+        >>> table = build_table(qc.Timeline(times=[0.0, 0.01], deltas=[1, 1]))
+        >>> dev = Device()
+        >>> for seq, (kind, payload) in enumerate([
+        ...         (MsgType.BEGIN, table.header_bytes()),
+        ...         (MsgType.CHUNK, struct.pack("<I", 0) + table.row_bytes()),
+        ...         (MsgType.VERIFY, struct.pack("<I", table.checksum())),
+        ...         (MsgType.ARM, b""), (MsgType.START, b"\\x00")]):
+        ...     _ = dev.receive(encode_frame(kind, seq, payload))
+        >>> dev.level, dev.state.name          # the tick-0 row ran at START
+        (1, 'RUNNING')
+        >>> dev.advance(1000); dev.level, dev.state.name
+        (2, 'DONE')
+        """
         if ticks < 0:
             raise ValueError(f"{ticks=} must be >= 0")
         if self.state != DeviceState.RUNNING:
             return
-        self.clock += ticks
+        self.clock = min(self.clock + ticks, CLOCK_MAX)
         self._execute_due()
 
     def run_to_end(self) -> None:
@@ -228,15 +320,32 @@ class Device:
             self._begin_run()
 
     def link_lost(self) -> None:
-        """Host gone (hang-up or watchdog): all units OFF, staged table discarded."""
-        if self.state != DeviceState.IDLE or self._staging is not None or self._any_on():
+        """Host gone (hang-up or watchdog): all units OFF, staging, decoder and cache reset.
+
+        Examples
+        --------
+        >>> from qcontrol.hardware.device import Device
+        >>> from qcontrol.hardware.protocol import MsgType, encode_frame
+        >>> dev = Device()
+        >>> _ = dev.receive(encode_frame(MsgType.STATUS, 1)[:4])  # half a frame, then the cable goes
+        >>> dev.link_lost()
+        >>> len(dev.receive(encode_frame(MsgType.STATUS, 2))) > 0, dev.frame_errors  # no BAD_FRAME
+        (True, 0)
+        """
+        if self._busy():
             self.last_error = int(NakCode.LINK_LOST)
-        self._all_off()
-        self._staging = None
-        self._table = None
-        self.state = DeviceState.IDLE
+        self._reset_session_state()
+        self._emit("link_lost")
 
     # ------------------------------------------------------------------ queries
+    def busy(self) -> bool:
+        """Whether losing the host now matters: a table staged, armed or running, or a unit ON.
+
+        The watchdog of the I/O loop runs while this is true (a finished run holds its
+        final level only while the session is alive).
+        """
+        return self._busy()
+
     def status(self) -> Status:
         """The STATUS reply's content."""
         staging = self._staging or self._table
@@ -254,13 +363,14 @@ class Device:
         kind = frame.type
         reply = kind | 0x80
         p = frame.payload
+        if kind == MsgType.OPEN:
+            self._expect(p, 0, "OPEN")
+            return reply, self._open().pack()
         if kind == MsgType.IDENTIFY:
             return reply, self.config.identity().pack()
         if kind == MsgType.STOP:
             self._all_off()
-            self._staging = None
-            self._table = None
-            self.state = DeviceState.IDLE
+            self._discard()
             return reply, b""
         if kind == MsgType.STATUS:
             return reply, self.status().pack()
@@ -281,6 +391,7 @@ class Device:
             if p[0] not in (0, 1):
                 raise _Refusal(NakCode.BAD_LENGTH, p[0], f"START mode {p[0]} must be 0 (now) or 1 (trigger)")
             self._check_initial_state()
+            self.clock = 0
             if p[0] == 0:
                 self._begin_run()
             else:
@@ -293,6 +404,8 @@ class Device:
             return reply, b""
         if kind == MsgType.READ:
             return reply, self._read(p)
+        if kind == MsgType.WRITE:
+            return reply, self._write(p)
         raise _Refusal(NakCode.UNKNOWN_TYPE, kind, f"unknown message type 0x{kind:02x}")
 
     @staticmethod
@@ -304,6 +417,31 @@ class Device:
         if self.state != state:
             raise _Refusal(NakCode.BAD_STATE, int(self.state), f"{message} (state is {self.state.name})")
 
+    def _emit(self, kind: str) -> None:
+        if self._on_event is not None:
+            self._on_event(kind, self)
+
+    # ------------------------------------------------------------------ sessions
+    def _open(self) -> SessionInfo:
+        info = SessionInfo(self.session + 1, self.state, self._masks(), self.last_error)
+        self.opened = info
+        self._reset_session_state()
+        self.session += 1
+        self.last_error = 0
+        self._emit("open")
+        return info
+
+    def _reset_session_state(self) -> None:
+        self._all_off()
+        self._discard()
+        self._decoder = FrameDecoder()
+        self._cache = None
+        self._writes.clear()
+
+    def _busy(self) -> bool:
+        return self.state not in (DeviceState.IDLE, DeviceState.DONE) or self._staging is not None \
+            or self._any_on()
+
     # ------------------------------------------------------------------ upload
     def _begin(self, p: bytes) -> bytes:
         self._expect(p, HEADER_STRUCT.size, "BEGIN")
@@ -313,9 +451,7 @@ class Device:
         tick_ns, n_rows, initial, lo, hi, units, mask0, mask1, min_ticks = header
         cfg = self.config
         # a new BEGIN always discards whatever was staged (atomic commit)
-        self._staging = None
-        self._table = None
-        self.state = DeviceState.IDLE
+        self._discard()
         if n_rows > cfg.max_rows:
             raise _Refusal(NakCode.TOO_LARGE, cfg.max_rows,
                            f"table of {n_rows} rows exceeds the device capacity of {cfg.max_rows} rows")
@@ -338,7 +474,7 @@ class Device:
         if sum(shadow[0]) - sum(shadow[1]) != initial or (any(shadow[0]) and any(shadow[1])):
             raise _Refusal(NakCode.BAD_BOUNDS, 0, f"initial masks do not make initial level {initial}")
         scale = tick_ns // cfg.tick_ns
-        self._staging = _Staging(header=header, scale=scale, crc=zlib.crc32(p), shadow=shadow, level=initial)
+        self._staging = _Staging(header=header, scale=scale, crc=crc32(p), shadow=shadow, level=initial)
         self.state = DeviceState.RECEIVED if n_rows == 0 else DeviceState.RECEIVING
         return b""
 
@@ -361,16 +497,25 @@ class Device:
                            f"chunk brings {received + count} rows, more than the {staging.header[1]} announced")
         for i in range(count):
             row = ROW_STRUCT.unpack_from(p, 4 + i * ROW_STRUCT.size)
+            if row[0] * staging.scale > CLOCK_MAX:
+                self._discard()
+                raise _Refusal(NakCode.BAD_TICK, received + i,
+                               f"row {received + i}: tick {row[0]} x {staging.scale} device ticks per table "
+                               "tick overflows the 32-bit run clock; upload discarded")
             problem = self._check_row(staging, row)
             if problem:
                 self._discard()
                 raise _Refusal(NakCode.BAD_ROW, received + i,
                                f"row {received + i}: {problem}; upload discarded")
             staging.rows.append(row)
-        staging.crc = zlib.crc32(p[4:], staging.crc)
+        staging.crc = crc32(p[4:], staging.crc)
         if len(staging.rows) == staging.header[1]:
             self.state = DeviceState.RECEIVED
         return struct.pack("<I", len(staging.rows))
+
+    def _seconds(self, device_ticks: int, unit: float = 1.0) -> str:
+        """``device_ticks`` as a time in ``unit`` seconds (1e-3: milliseconds), 9 digits."""
+        return f"{device_ticks * self.config.tick_ns * 1e-9 / unit:.9g}"
 
     def _check_row(self, staging: _Staging, row: tuple[int, int, int, int, int]) -> str:
         """The firmware's per-row checks (same rules as SwitchingTable); '' if fine."""
@@ -382,14 +527,17 @@ class Device:
             return f"actuator {actuator} / unit {unit} / state {state} out of range"
         shadow = staging.shadow
         if shadow[actuator][unit] == bool(state):
-            return f"unit {actuator}.{unit} is already {'ON' if state else 'OFF'}"
+            return f"actuator {actuator} unit {unit} is already {'ON' if state else 'OFF'}"
         if state and any(shadow[1 - actuator][1:]):
             return "switching ON while the other actuator has units ON (co-activation)"
         previous = staging.last_toggle.get((actuator, unit))
-        interval = max(min_ticks * staging.scale, self.config.min_interval_ticks)
-        if previous is not None and (tick - previous) * staging.scale < max(interval, 1):
-            return (f"unit {actuator}.{unit} toggles {tick - previous} ticks after its previous toggle "
-                    f"(minimum {interval} device ticks)")
+        interval = max(min_ticks * staging.scale, self.config.min_interval_ticks, 1)
+        if previous is not None and (tick - previous) * staging.scale < interval:
+            gap = (tick - previous) * staging.scale
+            return (f"actuator {actuator} unit {unit} toggles {self._seconds(gap, 1e-3)} ms "
+                    f"({gap} device ticks) after its previous toggle at "
+                    f"t={self._seconds(previous * staging.scale)} s; the minimum interval is "
+                    f"{self._seconds(interval, 1e-3)} ms ({interval} device ticks)")
         step = 1 if (actuator == 0) == bool(state) else -1
         last_tick, direction = staging.tick_direction
         if tick == last_tick and direction and step != direction:
@@ -415,7 +563,7 @@ class Device:
             raise _Refusal(NakCode.INCOMPLETE, len(staging.rows),
                            f"only {len(staging.rows)} of {staging.header[1]} rows received")
         (expected,) = struct.unpack("<I", p)
-        crc = staging.crc & 0xFFFFFFFF
+        crc = staging.crc
         if crc != expected:
             self._discard()
             raise _Refusal(NakCode.BAD_CHECKSUM, crc,
@@ -439,7 +587,8 @@ class Device:
 
     def _check_initial_state(self) -> None:
         table = self._table
-        assert table is not None  # guaranteed by the ARMED state
+        if table is None:  # unreachable: ARMED implies a verified table
+            raise _Refusal(NakCode.BAD_STATE, int(self.state), "no verified table")
         wanted = (table.header[6], table.header[7])
         if self._masks() != wanted:
             raise _Refusal(NakCode.STATE_MISMATCH, self._masks()[0] | self._masks()[1] << 16,
@@ -447,9 +596,8 @@ class Device:
                            f"from 0x{wanted[0]:x}/0x{wanted[1]:x} (STOP switches all OFF)")
 
     def _begin_run(self) -> None:
-        assert self._table is not None  # only an armed (verified) table starts
         self.state = DeviceState.RUNNING
-        self.run_initial_level = self._table.header[2]
+        self.run_initial_level = self._table.header[2] if self._table is not None else self.level
         self.clock = 0
         self.log = []
         self._next_row = 0
@@ -457,21 +605,20 @@ class Device:
 
     def _execute_due(self) -> None:
         table = self._table
-        assert table is not None
-        rows = table.rows
-        while self._next_row < len(rows) and rows[self._next_row][0] * table.scale <= self.clock:
+        rows = table.rows if table is not None else []
+        scale = table.scale if table is not None else 1
+        while self._next_row < len(rows) and rows[self._next_row][0] * scale <= self.clock:
             tick, actuator, unit, state, level = rows[self._next_row]
             self.on[actuator][unit] = bool(state)
             self.level = level
-            self.log.append(ExecutedRow(tick * table.scale, actuator, unit, state, level))
+            self.log.append(ExecutedRow(tick * scale, actuator, unit, state, level))
             self._next_row += 1
         if self._next_row == len(rows):
             self.state = DeviceState.DONE
             self.runs += 1
             self._staging = None
             self._table = None
-            if self._on_run_complete is not None:
-                self._on_run_complete(self)
+            self._emit("run_complete")
 
     def _all_off(self) -> None:
         running = self.state in (DeviceState.RUNNING, DeviceState.WAIT_TRIGGER, DeviceState.DONE)
@@ -484,6 +631,7 @@ class Device:
                         self.log.append(ExecutedRow(self.clock, side, k, 0, self.level, safety=True))
         self.level = 0
 
+    # ------------------------------------------------------------------ resources
     def _read(self, p: bytes) -> bytes:
         self._expect(p, _READ.size, "READ")
         resource, offset, size = _READ.unpack(p)
@@ -493,7 +641,36 @@ class Device:
             blob = self._resources[resource]()
         else:
             raise _Refusal(NakCode.BAD_RESOURCE, resource, f"no resource {resource}")
-        size = min(size, MAX_PAYLOAD - _DATA.size)
+        size = min(size, self.config.max_payload - _DATA.size)
         if resource == RESOURCE_LOG:
             size -= size % ROW_STRUCT.size
         return _DATA.pack(resource, offset, len(blob)) + blob[offset : offset + size]
+
+    def _write(self, p: bytes) -> bytes:
+        if len(p) < _WRITE.size:
+            raise _Refusal(NakCode.BAD_LENGTH, len(p),
+                           "WRITE payload must be resource u8, offset u32, total u32, bytes")
+        resource, offset, total = _WRITE.unpack_from(p)
+        if resource not in self._writers:
+            raise _Refusal(NakCode.BAD_RESOURCE, resource, f"no writable resource {resource}")
+        if total > 65536:
+            raise _Refusal(NakCode.TOO_LARGE, 65536, f"WRITE of {total} bytes exceeds 65536")
+        expected_total, buffer = self._writes.get(resource, (total, bytearray()))
+        if offset == 0:
+            expected_total, buffer = total, bytearray()
+        if offset != len(buffer) or total != expected_total:
+            raise _Refusal(NakCode.OUT_OF_ORDER, len(buffer),
+                           f"WRITE at offset {offset} of {total}, expected offset {len(buffer)} of "
+                           f"{expected_total}")
+        buffer += p[_WRITE.size :]
+        if len(buffer) > total:
+            self._writes.pop(resource, None)
+            raise _Refusal(NakCode.TOO_LARGE, total, f"WRITE brings {len(buffer)} bytes, more than {total}")
+        self._writes[resource] = (total, buffer)
+        if len(buffer) == total:
+            del self._writes[resource]
+            try:
+                self._writers[resource](bytes(buffer))
+            except ValueError as error:
+                raise _Refusal(NakCode.BAD_DATA, resource, f"resource {resource}: {error}") from None
+        return _WRITTEN.pack(resource, len(buffer))

@@ -8,8 +8,16 @@ default a started table runs to its end at once (``speed=inf``); a finite ``spee
 (simulated seconds per wall second) makes a run take wall time, so STOP and link loss can
 interrupt it.
 
-The report is served over the protocol as READ resource 1 (JSON), and kept in
-:attr:`Emulator.reports` (``--report FILE`` writes them).
+**Which plant.** The host sends the table's plant (WRITE resource
+:data:`RESOURCE_PLANT`, JSON of ``Plant.to_dict``) before it runs a table; the emulator
+then simulates on exactly the model the command was designed and exported for.  Without
+one it uses its own plant (``--plant FILE``, default the thesis's 2nd-order model with
+both actuators, levels −16..16) and says so in the report (``plant_source``); when a
+host plant replaces an explicit ``--plant`` it prints a note.
+
+The report is served over the protocol as READ resource :data:`RESOURCE_SIMULATION`
+(JSON), and kept in :attr:`Emulator.reports` (``--report FILE`` writes them; strict JSON,
+``null`` where a figure does not exist, e.g. the settling time of a zero net move).
 
 Run it on a port::
 
@@ -17,8 +25,11 @@ Run it on a port::
     qcontrol emulate --port /dev/ttyUSB0                     # or a device path / pyserial URL
 
 Link loss: a hang-up of the port (read error, end of file) switches every unit OFF; so
-does the watchdog, when no valid frame arrives for ``watchdog_s`` while an upload or a run
-is in progress.
+does the watchdog, when no valid frame arrives for ``watchdog_s`` while the device is
+busy (a table staged, armed or running, *or any unit ON*: a finished run holds its final
+level only while the host keeps the session alive, e.g. by polling STATUS).  Each such
+event, and every session OPEN and completed run, is printed on stdout by ``qcontrol
+emulate``.
 """
 
 from __future__ import annotations
@@ -29,7 +40,7 @@ import math
 import os
 import sys
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -38,14 +49,13 @@ import numpy as np
 from qcontrol import metrics
 from qcontrol.hardware.device import Device, DeviceConfig
 from qcontrol.hardware.ports import FdPort, Port, open_port
-from qcontrol.hardware.protocol import DeviceState
+from qcontrol.hardware.protocol import RESOURCE_PLANT, RESOURCE_SIMULATION, DeviceState
 from qcontrol.plant import Plant
 from qcontrol.simulate import Response, residual
 from qcontrol.timeline import Timeline
 
-__all__ = ["RESOURCE_SIMULATION", "Emulator", "main", "simulate_executed"]
+__all__ = ["RESOURCE_PLANT", "RESOURCE_SIMULATION", "Emulator", "main", "simulate_executed"]
 
-RESOURCE_SIMULATION = 1
 REPORT_FORMAT = "qcontrol.emulator_report/1"
 
 
@@ -54,7 +64,8 @@ def simulate_executed(plant: Plant, rows: Sequence[Any], *, tick_s: float, initi
     """Simulated response to executed transitions (``tick, actuator, unit, state, level``).
 
     The plant is chosen for the move explicitly (``plant.for_move``); the response is
-    the exact closed form from rest at ``initial_level``.
+    the exact closed form from rest at ``initial_level``.  ``overshoot`` and
+    ``settling_time_s`` are ``None`` for a zero net move (they are relative to the move).
 
     Examples
     --------
@@ -64,6 +75,9 @@ def simulate_executed(plant: Plant, rows: Sequence[Any], *, tick_s: float, initi
     >>> r = simulate_executed(qc.Plant.thesis(), rows, tick_s=1e-5, initial_level=0)
     >>> r["final_level"], round(r["final_angle_deg"], 4), round(r["overshoot"], 3)
     (2, 1.2814, 0.544)
+    >>> pulse = [(0, 0, 1, 1, 1), (5000, 0, 1, 0, 0)]
+    >>> simulate_executed(qc.Plant.thesis(), pulse, tick_s=1e-5, initial_level=0)["settling_time_s"] is None
+    True
     """
     times: list[float] = []
     deltas: list[int] = []
@@ -84,7 +98,6 @@ def simulate_executed(plant: Plant, rows: Sequence[Any], *, tick_s: float, initi
     model = plant.for_move(initial_level, command.final_level)
     res = residual(model, command)
     moved = command.final_level != initial_level
-    settle = metrics.settling_time(model, command, band) if moved else math.nan
     quiet = metrics.quiet_time(model, command, 0.01) if command.n_events else 0.0
     t = np.arange(0.0, max(quiet, command.end_time) + 0.05, sample_period_s)
     angle = Response(model, command).angle(t)
@@ -96,9 +109,9 @@ def simulate_executed(plant: Plant, rows: Sequence[Any], *, tick_s: float, initi
         "end_time_s": command.end_time,
         "final_angle_deg": float(model.angle_of_level(command.final_level)),
         "peak_angle_deg": float(angle.max()) if angle.size else 0.0,
-        "overshoot": metrics.overshoot(model, command) if moved else math.nan,
+        "overshoot": metrics.overshoot(model, command) if moved else None,
         "residual_levels": res.amplitude,
-        "settling_time_s": settle,
+        "settling_time_s": metrics.settling_time(model, command, band) if moved else None,
         "samples": {"period_s": sample_period_s, "angle_deg": [round(float(a), 9) for a in angle]},
     }
 
@@ -111,10 +124,20 @@ class Emulator:
     config : DeviceConfig, optional
         Identity and limits of the emulated driver.
     plant : Plant, optional
-        Model the executed command is simulated on (default: the thesis's 2nd-order
-        model with both actuators, levels -16..16).
+        Model the executed command is simulated on when the host sends none (default:
+        the thesis's 2nd-order model with both actuators, levels -16..16).
     speed : float
         Simulated seconds per wall second while a table runs (``inf``: at once).
+    report_path : path, optional
+        Write every run report (JSON list) there.
+    trigger_after_s : float, optional
+        The emulated *hardware* trigger input fires this many wall seconds after a table
+        starts waiting for it (``None``: only a software TRIGGER starts it).
+    clock : callable
+        Wall clock in seconds (``time.monotonic``; tests pass a fake to step time).
+    on_message : callable, optional
+        Receives one line per event (session opened, link lost, watchdog, run complete,
+        plant notes); ``qcontrol emulate`` prints them.
 
     Examples
     --------
@@ -122,65 +145,130 @@ class Emulator:
     >>> from qcontrol.export import build_table
     >>> from qcontrol.hardware import Adapter, Emulator, LoopbackPort
     >>> emulator = Emulator()
+    >>> tl = qc.Timeline(times=[0.0, 0.012], deltas=[3, 1], plant=qc.Plant.thesis(order=3))
     >>> with Adapter(LoopbackPort(emulator)) as host:
-    ...     report = host.run(build_table(qc.Timeline(times=[0.0, 0.012], deltas=[3, 1])))
-    >>> report.matches_table, emulator.reports[-1]["final_level"]
-    (True, 4)
+    ...     report = host.run(build_table(tl))
+    >>> report.matches_table, emulator.reports[-1]["final_level"], emulator.reports[-1]["plant_source"]
+    (True, 4, 'host')
     """
 
     def __init__(self, config: DeviceConfig | None = None, *, plant: Plant | None = None,
-                 speed: float = math.inf, report_path: str | Path | None = None) -> None:
+                 speed: float = math.inf, report_path: str | Path | None = None,
+                 trigger_after_s: float | None = None, clock: Callable[[], float] = time.monotonic,
+                 on_message: Callable[[str], None] | None = None) -> None:
         if not speed > 0:
             raise ValueError(f"{speed=} must be > 0 (simulated seconds per wall second; inf = at once)")
+        if trigger_after_s is not None and not trigger_after_s >= 0:
+            raise ValueError(f"{trigger_after_s=} must be >= 0 seconds (or None)")
         self.config = config or DeviceConfig()
+        self.own_plant_given = plant is not None
         self.plant = plant or Plant.thesis(pair=True)
+        self.session_plant: Plant | None = None
         self.speed = float(speed)
         self.report_path = Path(report_path) if report_path else None
+        self.trigger_after_s = trigger_after_s
         self.reports: list[dict[str, Any]] = []
+        self._clock = clock
+        self._on_message = on_message
         self.device = Device(self.config, resources={RESOURCE_SIMULATION: self._report_bytes},
-                             on_run_complete=self._completed)
-        self._run_started_wall: float | None = None
+                             writers={RESOURCE_PLANT: self._set_plant}, on_event=self._event)
+        self._running_since: float | None = None
+        self._waiting_since: float | None = None
 
     # ------------------------------------------------------------------ device hooks
+    def _say(self, text: str) -> None:
+        if self._on_message is not None:
+            self._on_message(text)
+
+    def _event(self, kind: str, device: Device) -> None:
+        if kind == "run_complete":
+            self._completed(device)
+            return
+        self.session_plant = None  # a new session (or none) simulates on the emulator's plant again
+        if kind == "open" and device.opened is not None:
+            self._say(f"{device.opened.describe()}: all units OFF")
+
+    def _set_plant(self, data: bytes) -> None:
+        try:
+            plant = Plant.from_dict(json.loads(data.decode("utf-8")), where="plant sent by the host")
+        except (TypeError, KeyError, UnicodeDecodeError) as error:
+            raise ValueError(f"not a plant: {error}") from None
+        if self.own_plant_given and plant != self.plant:
+            self._say(f"note: the host's plant ({plant.describe()}) replaces the emulator's --plant "
+                      f"({self.plant.describe()}) for this session")
+        self.session_plant = plant
+
     def _completed(self, device: Device) -> None:
         rows = [(r.tick, r.actuator, r.unit, r.state, r.level) for r in device.executed_rows()]
-        report = simulate_executed(self.plant, rows, tick_s=self.config.tick_ns * 1e-9,
+        plant = self.session_plant or self.plant
+        if self.session_plant is not None:
+            source = "host"
+        elif self.own_plant_given:
+            source = "emulator --plant"
+        else:
+            source = "emulator default (thesis 2nd order, levels -16..16)"
+        report = simulate_executed(plant, rows, tick_s=self.config.tick_ns * 1e-9,
                                    initial_level=device.run_initial_level)
         report = {"format": REPORT_FORMAT, "device_id": self.config.device_id, "run": device.runs,
-                  "tick_s": self.config.tick_ns * 1e-9, "transitions": [list(r) for r in rows], **report}
+                  "tick_s": self.config.tick_ns * 1e-9, "plant_source": source,
+                  "transitions": [list(r) for r in rows], **report}
         self.reports.append(report)
         if self.report_path is not None:
-            self.report_path.write_text(json.dumps(self.reports, indent=1), encoding="utf-8")
+            self.report_path.write_text(json.dumps(self.reports, indent=1, allow_nan=False), encoding="utf-8")
+        self._say(f"run {device.runs} complete: {len(rows)} transitions, final level {device.level} "
+                  f"(simulated on {source} plant)")
 
     def _report_bytes(self) -> bytes:
         if not self.reports:
             return b""
         summary = {k: v for k, v in self.reports[-1].items() if k not in ("samples", "transitions")}
-        return json.dumps(summary).encode("utf-8")
+        return json.dumps(summary, allow_nan=False).encode("utf-8")
 
     # ------------------------------------------------------------------ feeding
     def feed(self, data: bytes) -> bytes:
-        """Bytes in from the host -> reply bytes (and execution in simulated time)."""
-        before = self.device.state
+        """Bytes in from the host -> reply bytes (and execution in simulated time).
+
+        Examples
+        --------
+        >>> from qcontrol.hardware import Emulator
+        >>> from qcontrol.hardware.protocol import FrameDecoder, MsgType, encode_frame
+        >>> FrameDecoder().feed(Emulator().feed(encode_frame(MsgType.STATUS, 1)))[0].type == 0x88
+        True
+        """
+        self.tick()  # bring simulated time up to now, so the reply (e.g. STATUS) is current
         reply = self.device.receive(data)
-        if self.device.state == DeviceState.RUNNING and before != DeviceState.RUNNING:
-            self._run_started_wall = time.monotonic()
         self.tick()
         return reply
 
     def tick(self) -> None:
-        """Advance a running table: to its end (``speed=inf``) or by the elapsed wall time."""
+        """Advance a running table (to its end, or by the elapsed wall time × speed) and
+        fire the emulated hardware trigger when it is due."""
         device = self.device
+        now = self._clock()
+        if device.state == DeviceState.WAIT_TRIGGER:
+            if self._waiting_since is None:
+                self._waiting_since = now
+            if self.trigger_after_s is not None and now - self._waiting_since >= self.trigger_after_s:
+                device.trigger()
+        else:
+            self._waiting_since = None
         if device.state != DeviceState.RUNNING:
+            self._running_since = None
             return
         if math.isinf(self.speed):
             device.run_to_end()
             return
-        if self._run_started_wall is None:
-            self._run_started_wall = time.monotonic()
-        elapsed = (time.monotonic() - self._run_started_wall) * self.speed
-        target = int(elapsed / (self.config.tick_ns * 1e-9))
+        if self._running_since is None:
+            self._running_since = now
+        elapsed = (now - self._running_since) * self.speed
+        target = int(elapsed / (self.config.tick_ns * 1e-9) + 1e-6)  # whole ticks elapsed (no float shortfall)
         device.advance(max(0, target - device.clock))
+
+    def lose_link(self, reason: str) -> None:
+        """The I/O loop lost the host (``reason`` is printed): all units OFF, session over."""
+        was_busy = self.device.busy()
+        self.device.link_lost()
+        self._say(f"{reason}: all units OFF" + ("" if was_busy else " (nothing was running)"))
 
     # ------------------------------------------------------------------ I/O loop
     def serve(self, port: Port, *, watchdog_s: float | None = 2.0, reconnect: bool = False,
@@ -188,24 +276,34 @@ class Emulator:
         """Serve the protocol on ``port`` until hang-up (or ``max_seconds``); returns why.
 
         With ``reconnect`` (a pty the emulator owns) a hang-up switches all units OFF
-        and the loop waits for the host to come back.
+        and the loop waits for the host to come back.  The watchdog switches all units
+        OFF when no valid frame arrived for ``watchdog_s`` while the device is busy.
+
+        Examples
+        --------
+        >>> from qcontrol.hardware import Emulator
+        >>> from qcontrol.hardware.ports import open_port
+        >>> port = open_port("loop://")  # a loopback: the emulator hears only itself
+        >>> Emulator().serve(port, max_seconds=0.05)
+        'time limit'
+        >>> port.close()
         """
-        last_frame = time.monotonic()
+        last_frame = self._clock()
         started = last_frame
         handled = self.device.frames_handled
         connected = False
-        while max_seconds is None or time.monotonic() - started < max_seconds:
+        while max_seconds is None or self._clock() - started < max_seconds:
             try:
                 data = port.read(port.in_waiting or 1)
             except OSError as error:
-                if connected or self.device.state != DeviceState.IDLE:
-                    self.device.link_lost()
+                if connected or self.device.busy():
+                    self.lose_link(f"link lost ({error})")
                 connected = False
                 if not reconnect:
                     return f"link lost: {error}"
                 time.sleep(0.01)
                 continue
-            now = time.monotonic()
+            now = self._clock()
             if data:
                 connected = True
                 reply = self.feed(data)
@@ -216,9 +314,8 @@ class Emulator:
                     last_frame = now
             else:
                 self.tick()
-            busy = self.device.state not in (DeviceState.IDLE, DeviceState.DONE)
-            if watchdog_s is not None and busy and now - last_frame > watchdog_s:
-                self.device.link_lost()
+            if watchdog_s is not None and self.device.busy() and now - last_frame > watchdog_s:
+                self.lose_link(f"watchdog: no valid frame for {watchdog_s:g} s")
         return "time limit"
 
 
@@ -253,32 +350,37 @@ def add_emulator_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--baud", type=int, default=115200, help="baud rate of a real serial port")
     p.add_argument("--device-id", type=int, default=1, help="device id reported by IDENTIFY")
     p.add_argument("--capacity", type=int, default=4096, help="maximum table rows")
+    p.add_argument("--max-payload", type=int, default=DeviceConfig().max_payload,
+                   help="largest request payload the device accepts (bytes, 12..248)")
     p.add_argument("--tick", default="10us", help="device tick (default 10us = 100 kHz)")
-    p.add_argument("--min-interval", default="0.9ms", help="per-unit minimum switching interval")
-    p.add_argument("--plant", help="plant YAML/JSON to simulate on (default: thesis 2nd order, -16..16)")
+    p.add_argument("--min-interval", default="0.9ms", help="per-unit minimum switching interval (0 disables)")
+    p.add_argument("--plant", help="plant YAML/JSON to simulate on when the host sends none "
+                                   "(default: thesis 2nd order, levels -16..16)")
     p.add_argument("--speed", type=float, default=math.inf,
                    help="simulated seconds per wall second while running (default: inf, at once)")
     p.add_argument("--watchdog", type=float, default=2.0,
-                   help="seconds without a valid frame during an upload/run before all units go OFF")
+                   help="seconds without a valid frame while busy (upload, run, or any unit ON) before all "
+                        "units go OFF")
+    p.add_argument("--trigger-after", type=float,
+                   help="the emulated hardware trigger input fires this many seconds after a table starts "
+                        "waiting for it (default: never; a software TRIGGER still works)")
     p.add_argument("--report", help="write the run reports (executed transitions, response) to this JSON")
     p.add_argument("--max-seconds", type=float, help="exit after this many seconds")
 
 
 def run_emulator(args: argparse.Namespace) -> int:
     """Build the emulator the options describe and serve until the link ends."""
-    from qcontrol.export.quantize import parse_tick
+    from qcontrol.export.quantize import parse_interval, parse_tick
+    from qcontrol.scenario import load_plant
 
-    tick_ns = round(parse_tick(args.tick) * 1e9)
-    min_ticks = math.ceil(parse_tick(args.min_interval) / (tick_ns * 1e-9) - 1e-9) \
-        if args.min_interval not in ("0", "none", "off") else 0
+    tick_ns = round(parse_tick(args.tick, name="--tick") * 1e9)
+    interval = parse_interval(args.min_interval, name="--min-interval")
+    min_ticks = math.ceil(interval / (tick_ns * 1e-9) - 1e-9) if interval else 0
     config = DeviceConfig(device_id=args.device_id, max_rows=args.capacity, tick_ns=tick_ns,
-                          min_interval_ticks=min_ticks)
-    plant = None
-    if args.plant:
-        from qcontrol.cli import _load_plant  # the CLI's plant-file reader (YAML/JSON)
-
-        plant = _load_plant(args.plant)
-    emulator = Emulator(config, plant=plant, speed=args.speed, report_path=args.report)
+                          min_interval_ticks=min_ticks, max_payload=args.max_payload)
+    plant = load_plant(args.plant) if args.plant else None
+    emulator = Emulator(config, plant=plant, speed=args.speed, report_path=args.report,
+                        trigger_after_s=args.trigger_after, on_message=lambda text: print(text, flush=True))
     if args.port == "pty":
         why = _serve_pty(emulator, args.watchdog, args.max_seconds)
     else:

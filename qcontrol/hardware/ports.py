@@ -94,6 +94,7 @@ class FdPort:
         return struct.unpack("i", raw)[0]
 
     def read(self, size: int = 1) -> bytes:
+        """Up to ``size`` bytes; waits ``timeout`` for the first; ``OSError`` on hang-up."""
         ready, _, _ = select.select([self.fd], [], [], self.timeout)
         if not ready:
             return b""
@@ -102,7 +103,17 @@ class FdPort:
             raise OSError(errno.EIO, "the other side hung up (end of file)")
         return data
 
+    def reset_input_buffer(self) -> None:
+        """Discard whatever has been received and not read yet (as pyserial's)."""
+        while select.select([self.fd], [], [], 0)[0]:
+            try:
+                if not os.read(self.fd, 4096):
+                    return
+            except OSError:
+                return
+
     def write(self, data: bytes) -> int:
+        """Write everything (waits up to 2 s for the other side to read; ``OSError`` after)."""
         view = memoryview(bytes(data))
         while view:
             _, ready, _ = select.select([], [self.write_fd], [], 2.0)
@@ -113,6 +124,7 @@ class FdPort:
         return len(data)
 
     def close(self) -> None:
+        """Close the descriptor(s)."""
         for fd in {self.fd, self.write_fd}:
             try:
                 os.close(fd)
@@ -147,12 +159,18 @@ class LoopbackPort:
         return len(self._buffer)
 
     def write(self, data: bytes) -> int:
+        """Deliver ``data`` to the target at once; its reply waits for :meth:`read`."""
         if self.closed:
             raise OSError(errno.EIO, "port is closed")
         self._buffer += self.target.feed(bytes(data))
         return len(data)
 
+    def reset_input_buffer(self) -> None:
+        """Discard unread replies."""
+        self._buffer.clear()
+
     def read(self, size: int = 1) -> bytes:
+        """Up to ``size`` buffered bytes; sleeps ``timeout`` when there are none."""
         if self.closed:
             raise OSError(errno.EIO, "port is closed")
         if not self._buffer:
@@ -164,6 +182,7 @@ class LoopbackPort:
         return out
 
     def close(self) -> None:
+        """Further reads and writes raise ``OSError``."""
         self.closed = True
 
 
@@ -179,7 +198,8 @@ class FaultyPort:
     ``"pass"``, ``"drop"`` (never sent), ``"duplicate"`` (sent twice), ``"corrupt"``
     (one byte flipped, the delimiter kept) or ``"unplug"`` (this and every later
     read/write raise :class:`OSError`, as when the cable is pulled; ``on_unplug`` is
-    called once, e.g. to tell an emulated device).
+    called once, e.g. to tell an emulated device).  A bare delimiter (the ``0x00`` an
+    adapter sends before OPEN) is not a frame: it passes without consulting the plan.
 
     Examples
     --------
@@ -218,12 +238,16 @@ class FaultyPort:
             raise OSError(errno.EIO, "device unplugged")
 
     def write(self, data: bytes) -> int:
+        """Split ``data`` into frames and apply the plan to each."""
         self._check()
         self._pending += data
         while b"\x00" in self._pending:
             end = self._pending.index(b"\x00") + 1
             frame = bytes(self._pending[:end])
             del self._pending[:end]
+            if frame == b"\x00":
+                self.port.write(frame)
+                continue
             action = self.plan(len(self.log), frame)
             if action not in ACTIONS:
                 raise ValueError(f"fault plan returned {action=}; expected one of {', '.join(ACTIONS)}")
@@ -245,8 +269,17 @@ class FaultyPort:
         return len(data)
 
     def read(self, size: int = 1) -> bytes:
+        """Read from the wrapped port (``OSError`` once unplugged)."""
         self._check()
         return self.port.read(size)
 
+    def reset_input_buffer(self) -> None:
+        """Discard unread input of the wrapped port."""
+        self._check()
+        reset = getattr(self.port, "reset_input_buffer", None)
+        if reset is not None:
+            reset()
+
     def close(self) -> None:
+        """Close the wrapped port."""
         self.port.close()

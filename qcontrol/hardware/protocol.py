@@ -6,13 +6,18 @@ Framing
 ``crc`` = CRC-16/CCITT-FALSE (poly 0x1021, init 0xFFFF, as :func:`binascii.crc_hqx`)
 over everything before it.  The packet is COBS-encoded (so it holds no zero byte) and
 terminated by a single ``0x00``; a receiver resynchronises at the next zero after any
-damage.  Packets are at most :data:`MAX_PACKET` bytes.
+damage.  Packets are at most :data:`MAX_PACKET` bytes, so a frame on the wire is at most
+:data:`MAX_FRAME` bytes (COBS adds one code byte per started 254-byte block: 254 + 2,
+plus the delimiter).
 
 Every request carries a fresh sequence number; the reply echoes it.  A device answers a
-repeated request (same seq, type and payload — a retransmission, or a duplicated frame)
-with its cached reply *without executing it again*, so the host can retry any request
-after a timeout.  A frame that fails its CRC is answered with ``NAK BAD_FRAME`` on seq
-:data:`SEQ_UNKNOWN`, which makes the host retransmit at once.
+repeated non-idempotent request (same seq, type and payload — a retransmission, or a
+duplicated frame) with its cached reply *without executing it again*, so the host can
+retry any request after a timeout; the idempotent requests (:data:`IDEMPOTENT`: OPEN,
+IDENTIFY, STATUS, STOP, READ) are executed every time.  A frame that fails its CRC is
+answered with ``NAK BAD_FRAME`` on seq :data:`SEQ_UNKNOWN`, which makes the host
+retransmit at once.  A session starts with ``OPEN`` (all units OFF, reply cache and
+decoder reset), see docs/protocol.md.
 
 Everything here is pure: encoders return bytes, :class:`FrameDecoder` is fed bytes and
 returns frames; it never raises on input, whatever the bytes.
@@ -22,13 +27,19 @@ from __future__ import annotations
 
 import binascii
 import struct
+import zlib
 from dataclasses import dataclass
 from enum import IntEnum
 
 __all__ = [
+    "IDEMPOTENT",
+    "MAX_FRAME",
     "MAX_PACKET",
     "MAX_PAYLOAD",
     "PROTOCOL_VERSION",
+    "RESOURCE_LOG",
+    "RESOURCE_PLANT",
+    "RESOURCE_SIMULATION",
     "ROWS_PER_CHUNK",
     "SEQ_UNKNOWN",
     "DeviceState",
@@ -39,19 +50,29 @@ __all__ = [
     "MsgType",
     "Nak",
     "NakCode",
+    "SessionInfo",
     "Status",
     "cobs_decode",
     "cobs_encode",
     "crc16",
+    "crc32",
     "encode_frame",
+    "nak_code_name",
 ]
 
 PROTOCOL_VERSION = 1
-MAX_PACKET = 254  # one COBS block: encoded frame <= 256 bytes with the delimiter
+MAX_PACKET = 254  # version + type + seq + payload + crc
+MAX_FRAME = MAX_PACKET + 2 + 1  # COBS: 254 bytes -> 256 (two code bytes), + the 0x00 delimiter
 MAX_PAYLOAD = MAX_PACKET - 6
 ROWS_PER_CHUNK = (MAX_PAYLOAD - 4) // 8  # CHUNK = offset u32 + 8-byte rows -> 30 rows
 SEQ_UNKNOWN = 0xFFFF
 MAGIC = b"QCPZ"
+#: READ resource: the executed-transition log of the current / last run (every device)
+RESOURCE_LOG = 0
+#: READ resource of the emulator: JSON report of the simulated response to the last run
+RESOURCE_SIMULATION = 1
+#: WRITE resource of the emulator: JSON plant (``Plant.to_dict``) to simulate this session's runs on
+RESOURCE_PLANT = 2
 
 
 class MsgType(IntEnum):
@@ -67,7 +88,14 @@ class MsgType(IntEnum):
     STATUS = 0x08
     READ = 0x09
     TRIGGER = 0x0A
+    OPEN = 0x0B
+    WRITE = 0x0C
     NAK = 0xFF
+
+
+#: requests a device executes every time (never answered from its reply cache): executing
+#: one twice is harmless, and a stale cache entry can never swallow a STOP or an OPEN
+IDEMPOTENT = frozenset({MsgType.OPEN, MsgType.IDENTIFY, MsgType.STATUS, MsgType.STOP, MsgType.READ})
 
 
 class NakCode(IntEnum):
@@ -88,6 +116,7 @@ class NakCode(IntEnum):
     BAD_RESOURCE = 13
     BAD_BOUNDS = 14
     LINK_LOST = 15
+    BAD_DATA = 16
 
 
 class DeviceState(IntEnum):
@@ -113,6 +142,23 @@ def crc16(data: bytes) -> int:
     '0x29b1'
     """
     return binascii.crc_hqx(data, 0xFFFF)
+
+
+def crc32(data: bytes, value: int = 0) -> int:
+    """CRC-32/ISO-HDLC (``zlib.crc32``): the table checksum VERIFY compares.
+
+    Parameters: width 32, poly 0x04C11DB7 (reflected 0xEDB88320), init 0xFFFFFFFF,
+    reflected in and out, final XOR 0xFFFFFFFF; ``value`` continues a running CRC.
+
+    Examples
+    --------
+    >>> from qcontrol.hardware.protocol import crc32
+    >>> hex(crc32(b"123456789"))  # the catalogue check value of CRC-32/ISO-HDLC
+    '0xcbf43926'
+    >>> crc32(b"6789", crc32(b"12345")) == crc32(b"123456789")
+    True
+    """
+    return zlib.crc32(data, value) & 0xFFFFFFFF
 
 
 def cobs_encode(data: bytes) -> bytes:
@@ -225,6 +271,15 @@ class FrameDecoder:
         self._limit = max_packet + max_packet // 254 + 2
 
     def feed(self, data: bytes) -> list[Frame | FrameError]:
+        """Decode ``data`` (any split of the stream); complete frames and errors, in order.
+
+        Examples
+        --------
+        >>> from qcontrol.hardware.protocol import FrameDecoder, encode_frame
+        >>> wire = encode_frame(0x08, 3)
+        >>> d = FrameDecoder(); d.feed(wire[:2]), d.feed(wire[2:])[0].seq
+        ([], 3)
+        """
         out: list[Frame | FrameError] = []
         start = 0
         data = bytes(data)
@@ -270,18 +325,23 @@ class FrameDecoder:
 _IDENTITY = struct.Struct("<4sBIBBIIHI")
 _STATUS = struct.Struct("<BIIIbIIIIIB")
 _NAK = struct.Struct("<BBI")
+_SESSION = struct.Struct("<IBIIB")
 
 
 @dataclass(frozen=True)
 class Identity:
     """Reply to IDENTIFY: who the device is and what it accepts.
 
+    ``max_payload`` is the largest request payload the device takes (the host sizes its
+    CHUNKs by it); ``actuators`` must be 2 and ``protocol`` :data:`PROTOCOL_VERSION` for
+    this host to talk to it.
+
     Examples
     --------
     >>> from qcontrol.hardware.protocol import Identity
-    >>> i = Identity(7, 2, 16, 10_000, 4096, 90, "emulator")
-    >>> Identity.unpack(i.pack()) == i
-    True
+    >>> i = Identity(7, 2, 16, 10_000, 4096, 90, "emulator", max_payload=68)
+    >>> Identity.unpack(i.pack()) == i, i.rows_per_chunk
+    (True, 8)
     """
 
     device_id: int
@@ -292,24 +352,89 @@ class Identity:
     min_interval_ticks: int
     name: str
     protocol: int = PROTOCOL_VERSION
+    max_payload: int = MAX_PAYLOAD
+
+    @property
+    def rows_per_chunk(self) -> int:
+        """Rows per CHUNK this host sends to the device (``(max_payload - 4) // 8``, ≤ 30)."""
+        return max(0, (min(self.max_payload, MAX_PAYLOAD) - 4) // 8)
 
     def pack(self) -> bytes:
+        """The IDENTIFY reply payload."""
         head = _IDENTITY.pack(MAGIC, self.protocol, self.device_id, self.actuators,
-                              self.units_per_actuator, self.tick_ns, self.max_rows, MAX_PAYLOAD,
+                              self.units_per_actuator, self.tick_ns, self.max_rows, self.max_payload,
                               self.min_interval_ticks)
         return head + self.name.encode("ascii", "replace")[: MAX_PAYLOAD - _IDENTITY.size]
 
     @classmethod
     def unpack(cls, payload: bytes) -> Identity:
+        """Parse an IDENTIFY reply payload (``ValueError`` if it is not one of ours)."""
         if len(payload) < _IDENTITY.size:
             raise ValueError(f"IDENTITY payload of {len(payload)} bytes is too short")
-        magic, protocol, device_id, actuators, units, tick_ns, max_rows, _, min_ticks = \
+        magic, protocol, device_id, actuators, units, tick_ns, max_rows, max_payload, min_ticks = \
             _IDENTITY.unpack(payload[: _IDENTITY.size])
         if magic != MAGIC:
             raise ValueError(f"the device answered with magic {magic!r}, not {MAGIC!r}: not a qcontrol "
                              "PZT driver")
         name = payload[_IDENTITY.size :].decode("ascii", "replace")
-        return cls(device_id, actuators, units, tick_ns, max_rows, min_ticks, name, protocol)
+        return cls(device_id, actuators, units, tick_ns, max_rows, min_ticks, name, protocol, max_payload)
+
+
+@dataclass(frozen=True)
+class SessionInfo:
+    """Reply to OPEN: the session number and what the device found when the session began.
+
+    ``found_state`` / ``found_masks`` / ``found_error`` describe the device *before* OPEN
+    switched everything OFF (e.g. ``RUNNING`` and ON units after a host crash or a quick
+    unplug/replug the device did not notice; ``LINK_LOST`` if it did).
+
+    Examples
+    --------
+    >>> from qcontrol.hardware.protocol import DeviceState, NakCode, SessionInfo
+    >>> s = SessionInfo(3, DeviceState.RUNNING, (0b11, 0), NakCode.LINK_LOST)
+    >>> SessionInfo.unpack(s.pack()) == s, s.describe()
+    (True, 'session 3; the device was RUNNING with units ON (0x3/0x0), last error LINK_LOST')
+    """
+
+    session: int
+    found_state: DeviceState
+    found_masks: tuple[int, int]
+    found_error: int
+
+    def pack(self) -> bytes:
+        """The OPEN reply payload."""
+        return _SESSION.pack(self.session, int(self.found_state), self.found_masks[0], self.found_masks[1],
+                             self.found_error)
+
+    @classmethod
+    def unpack(cls, payload: bytes) -> SessionInfo:
+        """Parse an OPEN reply payload."""
+        if len(payload) != _SESSION.size:
+            raise ValueError(f"OPEN reply payload of {len(payload)} bytes, expected {_SESSION.size}")
+        session, state, m0, m1, error = _SESSION.unpack(payload)
+        return cls(session, DeviceState(state), (m0, m1), error)
+
+    def describe(self) -> str:
+        """One line: what the new session found."""
+        units = (f"units ON (0x{self.found_masks[0]:x}/0x{self.found_masks[1]:x})" if any(self.found_masks)
+                 else "all units OFF")
+        error = f", last error {nak_code_name(self.found_error)}" if self.found_error else ""
+        return f"session {self.session}; the device was {self.found_state.name} with {units}{error}"
+
+
+def nak_code_name(code: int) -> str:
+    """Symbolic name of a NAK / last-error code; ``"UNKNOWN(n)"`` for one this host does not know.
+
+    Examples
+    --------
+    >>> from qcontrol.hardware.protocol import nak_code_name
+    >>> nak_code_name(15), nak_code_name(99)
+    ('LINK_LOST', 'UNKNOWN(99)')
+    """
+    try:
+        return NakCode(code).name
+    except ValueError:
+        return f"UNKNOWN({code})"
 
 
 @dataclass(frozen=True)
@@ -338,12 +463,14 @@ class Status:
     last_error: int
 
     def pack(self) -> bytes:
+        """The STATUS reply payload."""
         return _STATUS.pack(int(self.state), self.rows_expected, self.rows_received, self.clock_ticks,
                             self.level, self.masks[0], self.masks[1], self.executed, self.runs,
                             self.frame_errors, self.last_error)
 
     @classmethod
     def unpack(cls, payload: bytes) -> Status:
+        """Parse a STATUS reply payload."""
         if len(payload) != _STATUS.size:
             raise ValueError(f"STATUS payload of {len(payload)} bytes, expected {_STATUS.size}")
         state, expected, received, clock, level, m0, m1, executed, runs, errors, last = _STATUS.unpack(payload)
@@ -368,11 +495,13 @@ class Nak:
     message: str
 
     def pack(self) -> bytes:
+        """The NAK payload (message truncated to fit)."""
         text = self.message.encode("ascii", "replace")[: MAX_PAYLOAD - _NAK.size]
         return _NAK.pack(self.request, self.code, self.detail) + text
 
     @classmethod
     def unpack(cls, payload: bytes) -> Nak:
+        """Parse a NAK payload."""
         if len(payload) < _NAK.size:
             raise ValueError(f"NAK payload of {len(payload)} bytes is too short")
         request, code, detail = _NAK.unpack(payload[: _NAK.size])
@@ -381,7 +510,4 @@ class Nak:
     @property
     def code_name(self) -> str:
         """Symbolic name of the code (``"UNKNOWN(n)"`` for a code this host does not know)."""
-        try:
-            return NakCode(self.code).name
-        except ValueError:
-            return f"UNKNOWN({self.code})"
+        return nak_code_name(self.code)
