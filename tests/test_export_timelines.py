@@ -97,14 +97,10 @@ def test_pursuit_helper_is_a_pulse_train_ending_on():
 
 def designed_timeline(kind: str) -> qc.Timeline:
     """``qc.saccade`` (MSDSVS, 0 -> 4, 2nd order) or ``qc.pursuit`` (Table 13-like ramp, 3rd
-    order) from the synthesis packages; skips the calling test while one is not there."""
-    import pytest
-
+    order) from the synthesis packages."""
     if kind == "saccade":
-        module = pytest.importorskip("qcontrol.synth.saccade")
-        return module.saccade(qc.Plant.thesis(), start_level=0, target_level=4)
-    module = pytest.importorskip("qcontrol.synth.pursuit")
+        return qc.saccade(qc.Plant.thesis(), start_level=0, target_level=4)
     plant = qc.Plant.thesis(order=3)
     profile = qc.profiles.Profile.named("ramp", duration=0.36, amplitude=1, units="levels",
                                         degrees_per_level=plant.degrees_per_level)
-    return module.pursuit(plant, profile, duration=0.36, start_level=0, target_level=1, pulses=20)
+    return qc.pursuit(plant, profile, duration=0.36, start_level=0, target_level=1, pulses=20)
