@@ -165,20 +165,32 @@ class Profile:
         duration: float,
         derivative: Callable[[np.ndarray], np.ndarray] | None = None,
     ) -> Profile:
-        """Wrap a vectorised callable ``t [s] -> degrees above the start level``.
+        """Wrap a callable ``t [s] -> degrees above the start level``.
 
+        A vectorised callable is used as is; one that only takes scalars (e.g. built on
+        :func:`math.sin`, or ``min``) fails on an array probe and is then applied element
+        by element (:class:`numpy.vectorize`).  The same holds for ``derivative``.
         Without ``derivative`` the rate is a central difference (step 1 µs).
 
         Examples
         --------
-        >>> import numpy as np
+        >>> import math
         >>> from qcontrol.profiles import Profile
         >>> p = Profile.from_callable(lambda t: 2.0 * t, duration=0.5)
         >>> round(float(p.derivative(0.25)), 6)
         2.0
+        >>> q = Profile.from_callable(lambda t: math.sin(t), duration=0.5)  # scalar-only
+        >>> [round(v, 4) for v in q([0.0, 0.5]).tolist()]
+        [0.0, 0.4794]
         """
         if not callable(function):
             raise ValueError(f"function={function!r} must be callable")
+        if derivative is not None and not callable(derivative):
+            raise ValueError(f"derivative={derivative!r} must be callable")
+        probe = np.linspace(0.0, float(duration), 3) if isinstance(duration, (int, float)) else None
+        function = _elementwise_if_scalar(function, probe)
+        if derivative is not None:
+            derivative = _elementwise_if_scalar(derivative, probe)
         return cls("callable", duration, function=function, rate_function=derivative)
 
     @classmethod
@@ -254,6 +266,20 @@ class Profile:
         if self.shape == "callable":
             return f"callable over {self.duration * 1e3:g} ms"
         return f"{self.shape}, {self.amplitude_deg:.4g} deg over {self.duration * 1e3:g} ms"
+
+
+def _elementwise_if_scalar(function: Callable[[np.ndarray], np.ndarray],
+                           probe: np.ndarray | None) -> Callable[[np.ndarray], np.ndarray]:
+    """``function`` if it maps an array probe to an array, else its element-wise form."""
+    if probe is None:
+        return function
+    try:
+        out = np.asarray(function(probe), dtype=float)
+    except (TypeError, ValueError):  # math.sin(array), min(array, 1.0), float(array), ...
+        out = None
+    if out is not None and out.shape in (probe.shape, ()):
+        return function
+    return np.vectorize(function, otypes=[float])
 
 
 def _unit_scale(units: str, degrees_per_level: float) -> float:

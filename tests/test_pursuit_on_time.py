@@ -9,7 +9,7 @@ from hypothesis import strategies as st
 
 import qcontrol as qc
 from qcontrol.export import build_table
-from qcontrol.synth.pursuit.tracking import on_durations, on_side
+from qcontrol.synth.pursuit.tracking import on_durations
 
 P3 = qc.Plant.thesis(order=3)
 W = 0.9e-3  # §4.1.2: a unit switched every 0.9 ms at the fastest
@@ -51,27 +51,98 @@ def test_unconstrained_table13_test2_needs_the_option_to_export():
         build_table(free, tick_s="10us", policy="fifo", min_interval_s=W)
 
 
-@given(st.sampled_from(["ramp", "half_sine", "half_triangle", "abs_sine"]),
-       st.floats(0.25, 0.6), st.integers(0, 6), st.sampled_from([(0, 1), (1, 0), (0, -1), (-1, 0)]),
-       st.sampled_from(["targets", "rms"]))
-@settings(max_examples=20, deadline=None)
-def test_property_on_time_bounds_and_levels(shape, duration, extra, move, objective):
-    plant = qc.Plant.thesis(order=3, pair=True)
-    pulses = int(np.ceil(2 * 11.4 * duration)) + extra  # the Nyquist rule of §6.3.2
+PAIR = qc.Plant.thesis(order=3, pair=True)
+EXTREMES = [(0, 1), (1, 0), (0, -1), (-1, 0), (15, 16), (16, 15), (-15, -16), (-16, -15)]
+
+
+def single_unit_levels(start: int, target: int, units: int) -> set[int]:
+    """Levels left by toggling the only unit in the right state (written here independently).
+
+    At level ``p`` on the increment's actuator, ``|p|`` units are ON and ``units − |p|``
+    OFF; moving toward larger ``|p|`` turns one OFF unit ON, toward smaller one ON unit OFF.
+    """
+    out = set()
+    for here, there in ((start, target), (target, start)):
+        pool = units - abs(here) if abs(there) > abs(here) else abs(here)
+        if pool == 1:
+            out.add(here)
+    return out
+
+
+def exportable(tl: qc.Timeline) -> None:
+    """The export's exact per-unit rule (fifo meets it whenever any allocation can)."""
+    build_table(tl, policy="fifo", min_interval_s=W)
+
+
+@pytest.mark.parametrize("move", EXTREMES)
+@pytest.mark.parametrize("objective", ["targets", "rms"])
+def test_extreme_increments_export_under_the_per_unit_rule(move, objective):
+    # the review's case: 15 -> 16 dips 16 -> 15 -> 16 toggle the one OFF unit of level 15
     start, target = move
+    tl = qc.pursuit(PAIR, "ramp", duration=0.5, pulses=18, start_level=start,
+                    target_level=target, min_on_time_s=W, objective=objective)
+    exportable(tl)
+    build_table(tl, policy="least_used", min_interval_s=W)
+    assert qc.residual(PAIR, tl).amplitude < 0.01 and tl.final_level == target
+    assert set(tl.meta["min_interval_levels"]) == (
+        single_unit_levels(start, target, 16) or {max(start, target, key=abs)})
+
+
+def test_the_top_increment_needed_the_inner_level_constrained():
+    # without the limit, 15 -> 16 has stays on level 15 shorter than 0.9 ms: one unit serves
+    # them, so no allocation can export it; with the limit every such stay is long enough
+    free = qc.pursuit(PAIR, "ramp", duration=0.5, pulses=18, start_level=15, target_level=16)
+    with pytest.raises(ValueError, match="OFF gap"):
+        exportable(free)
+    tl = qc.pursuit(PAIR, "ramp", duration=0.5, pulses=18, start_level=15, target_level=16,
+                    min_on_time_s=W)
+    levels = np.concatenate(([15], tl.levels))
+    stays = np.diff(tl.times)[levels[1:-1] == 15]
+    assert stays.size and stays.min() >= W - 1e-12
+
+
+@given(st.sampled_from(["ramp", "half_sine", "half_triangle", "abs_sine"]),
+       st.floats(0.25, 0.6), st.integers(0, 6), st.integers(-16, 15), st.booleans(),
+       st.sampled_from(["targets", "rms"]))
+@settings(max_examples=25, deadline=None)
+def test_property_every_increment_exports_and_stays_in_bounds(shape, duration, extra, low,
+                                                              upward, objective):
+    pulses = int(np.ceil(2 * 11.4 * duration)) + extra  # the Nyquist rule of §6.3.2
+    start, target = (low, low + 1) if upward else (low + 1, low)
+    direction = target - start
     try:
-        tl = qc.pursuit(plant, shape, duration=duration, pulses=pulses, start_level=start,
-                        target_level=target, min_on_time_s=W, objective=objective)
+        tl = qc.pursuit(PAIR, shape, duration=duration, pulses=pulses, start_level=start,
+                        target_level=target, min_on_time_s=W, objective=objective,
+                        amplitude=float(direction))
     except qc.synth.pursuit.InfeasiblePrimitiveError:
         return  # eq 61: a target out of reach is reported, not returned
     lo, hi = sorted((start, target))
     assert lo <= tl.levels.min() and tl.levels.max() <= hi
-    durations = unit_on_times(tl)
-    assert durations.size == 0 or durations.min() >= W - 1e-9
-    normalised = (tl.deltas * (1 if target > start else -1)).astype(int)
-    np.testing.assert_allclose(
-        np.sort(on_durations(tl.times, normalised, on_level=on_side(start, target - start))),
-        np.sort(durations), atol=1e-12)
+    exportable(tl)
+    held = single_unit_levels(start, target, 16) or {max(start, target, key=abs)}
+    levels = np.concatenate(([start], tl.levels))
+    for level in held:  # every closed stay on a single-unit level lasts the interval
+        stays = np.diff(tl.times)[levels[1:-1] == level]
+        assert stays.size == 0 or stays.min() >= W - 1e-9
+        side = (level - start) * direction
+        np.testing.assert_allclose(
+            np.sort(on_durations(tl.times, tl.deltas * direction, on_level=side)),
+            np.sort(stays), atol=1e-12)
+
+
+@pytest.mark.parametrize("units", [1, 2, 3])
+def test_few_unit_actuators_constrain_the_right_levels(units):
+    # with n units the single-unit levels move: n = 1 constrains both levels of 0 <-> 1
+    plant = PAIR.replace(units_per_actuator=units, min_level=-units, max_level=units)
+    for low in range(-units, units):
+        for start, target in ((low, low + 1), (low + 1, low)):
+            tl = qc.pursuit(plant, "half_sine", duration=0.407, pulses=20, start_level=start,
+                            target_level=target, min_on_time_s=W,
+                            amplitude=float(target - start))
+            held = single_unit_levels(start, target, units) or {max(start, target, key=abs)}
+            assert set(tl.meta["min_interval_levels"]) == held, (start, target)
+            exportable(tl)
+            assert qc.residual(plant, tl).amplitude < 0.01 and tl.final_level == target
 
 
 def test_option_validation_and_meta():

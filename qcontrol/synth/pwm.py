@@ -20,19 +20,34 @@
     ``u = (y⁽ⁿ⁾ − C Aⁿ x)/(C Aⁿ⁻¹ B)``, exact for the linear plant; derivatives beyond
     the profile's analytic first one by finite differences on a 0.1 ms grid).
 
-Both return :class:`~qcontrol.Timeline`, so every metric and plot applies.  Both assume
-the linear angle map ``Θ = Ψ p`` (eq 36) and keep the levels within the increment
-(eq 47's bounds).
+Both work in the normalised level coordinate of the increment, like Algorithm 1
+(:func:`~qcontrol.synth.pursuit.targets.desired_motion`): with a measured level table
+(``level_angles_deg``, Fig 71) the angle is a static, piecewise-linear map of the level,
+linear within the increment, so the reference is the level whose angle is the desired
+one and the LQR regulates the level (``Q`` on the level error).  Both check that the
+profile stays within the increment and keep the levels within it (eq 47's bounds), and
+both return :class:`~qcontrol.Timeline`, so every metric and plot applies.
+
+PWM-LQR weights: ``R_opt = weight_input = 1`` and ``Q_opt = weight_position · CᵀC`` with
+``weight_position = 1e3``, chosen by one global rule, stated and reproducible with
+:func:`lqr_weight_sweep` (``python benchmarks/bench_pursuit.py --lqr-weights``): on the
+decade grid ``1e0 … 1e6``, the weight with the smallest mean RMS error over the four
+Table 13 profiles on the third-order plant the comparison is made on.  The baseline is
+thus tuned in its own favour, once, and the same default is used on every profile and
+plant (the best weight of a single profile differs: 1e2 on test 4, 1e5 on the Fig 73
+ramp of the second-order plant; docs/pursuit.md prints the sweep).
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 from scipy.linalg import expm
 
+from qcontrol.metrics import rms_error
 from qcontrol.plant import Plant
 from qcontrol.synth.base import Method, Option, PursuitTask
 from qcontrol.synth.pursuit.targets import (
@@ -46,15 +61,26 @@ from qcontrol.synth.pursuit.targets import (
 from qcontrol.timeline import Exposure, Timeline
 
 __all__ = [
+    "DEFAULT_WEIGHT_POSITION",
     "LQR_METHOD",
     "OPEN_LOOP_METHOD",
+    "WEIGHT_GRID",
+    "WeightSweep",
     "design_pwm_lqr",
     "design_pwm_open_loop",
+    "level_model",
+    "lqr_gain",
+    "lqr_weight_sweep",
     "pwm_lqr",
     "pwm_open_loop",
 ]
 
 _EDGE = 1e-9  # duty fractions closer than this to 0 or 1 are rounded (no sub-ns pulses)
+#: ``Q_opt`` weight of the level error (``R_opt = 1``): the smallest mean RMS over the four
+#: Table 13 profiles (3rd-order plant) on :data:`WEIGHT_GRID` (:func:`lqr_weight_sweep`)
+DEFAULT_WEIGHT_POSITION = 1e3
+#: the fixed grid of ``weight_position`` values the default is chosen on
+WEIGHT_GRID = (1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6)
 
 
 def _hold_final(x_final: float) -> int:
@@ -121,11 +147,19 @@ def _augmented(a: np.ndarray, b: np.ndarray, span: float) -> tuple[np.ndarray, n
     return full[:n, :n], full[:n, n:]
 
 
-def _reference_trajectory(a, b, c, angle, rate, times: np.ndarray, step: float):
-    """Reference states at ``times`` and inputs averaged over each sample (model inversion)."""
+def _reference_trajectory(
+    a: np.ndarray, b: np.ndarray, c: np.ndarray,
+    level: Callable[[np.ndarray], np.ndarray], rate: Callable[[np.ndarray], np.ndarray],
+    times: np.ndarray, step: float,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Reference states at ``times`` and inputs averaged over each sample (model inversion).
+
+    ``level`` and ``rate`` are the reference output (the level coordinate) and its
+    first derivative; higher derivatives are finite differences on a 0.1 ms grid.
+    """
     n = a.shape[0]
     fine = np.arange(times[0], times[-1] + step + 1e-12, 1e-4)
-    derivatives = [angle(fine), rate(fine)]
+    derivatives = [level(fine), rate(fine)]
     while len(derivatives) <= n:
         derivatives.append(np.gradient(derivatives[-1], fine))
     observability = _observability(a, c)
@@ -142,6 +176,49 @@ def _reference_trajectory(a, b, c, angle, rate, times: np.ndarray, step: float):
     return x_ref, u_ref
 
 
+def level_model(plant: Plant):
+    """State-space model from the command level to the *level coordinate* of the output.
+
+    ``plant.to_state_space()`` with ``Ψ = 1`` and no level table: the angle is the
+    static map :meth:`Plant.angle_of_level` of this output, linear within an increment.
+    This is the model ``pwm_lqr`` samples (ZOH) and designs its LQR gain on.
+
+    Examples
+    --------
+    >>> import control, qcontrol as qc
+    >>> from qcontrol.synth.pwm import level_model
+    >>> round(float(control.dcgain(level_model(qc.Plant.thesis(order=3)))), 12)
+    1.0
+    """
+    return plant.replace(degrees_per_level=1.0, level_angles_deg=None).to_state_space()
+
+
+def lqr_gain(plant: Plant, *, sample_rate_hz: float = 1000.0, weight_position: float = 1e3,
+             weight_input: float = 1.0) -> np.ndarray:
+    """The PWM-LQR gain: :func:`control.dlqr` on the ZOH :func:`level_model` (eq 39).
+
+    ``Q_opt = weight_position · CᵀC`` (the level error squared), ``R_opt =
+    weight_input``; ``S_opt`` is the Riccati solution, so the infinite-horizon gain is
+    the finite-horizon optimum of eq 39.
+
+    Examples
+    --------
+    >>> import qcontrol as qc
+    >>> from qcontrol.synth.pwm import lqr_gain
+    >>> lqr_gain(qc.Plant.thesis()).shape
+    (1, 2)
+    """
+    import control
+
+    system = level_model(plant)
+    c = np.asarray(system.C, dtype=float)
+    discrete = control.sample_system(system, 1.0 / sample_rate_hz, method="zoh")
+    q = weight_position * (c.T @ c)  # eq 39: Q_opt on the level error
+    r = np.array([[weight_input]])  # eq 39: R_opt
+    k_gain, _, _ = control.dlqr(discrete, q, r)  # S_opt = Riccati solution (infinite horizon)
+    return np.asarray(k_gain, dtype=float)
+
+
 def design_pwm_lqr(plant: Plant, task: PursuitTask, options: Mapping[str, Any]) -> Timeline:
     """Registry entry of :func:`pwm_lqr`.
 
@@ -155,8 +232,6 @@ def design_pwm_lqr(plant: Plant, task: PursuitTask, options: Mapping[str, Any]) 
     >>> bool(tl.n_switches > 100), int(tl.levels.min()), int(tl.levels.max())
     (True, 0, 1)
     """
-    import control
-
     direction = increment(task)
     model = plant.for_move(task.start_level, task.target_level)
     rate_hz = float(options.get("sample_rate_hz", 1000.0))
@@ -164,23 +239,22 @@ def design_pwm_lqr(plant: Plant, task: PursuitTask, options: Mapping[str, Any]) 
     tick = float(options.get("tick_s", 1e-5))
     if not 0 < tick <= step:
         raise ValueError(f"tick_s={tick!r} must be in (0, 1/sample_rate_hz = {step!r}]")
-    system = model.to_state_space()
+    weight_position = float(options.get("weight_position", DEFAULT_WEIGHT_POSITION))
+    weight_input = float(options.get("weight_input", 1.0))
+    system = level_model(model)
     a, b, c = (np.asarray(m, dtype=float) for m in (system.A, system.B, system.C))
-    discrete = control.sample_system(system, step, method="zoh")
-    psi = model.degrees_per_level
-    q = float(options.get("weight_position", 1e4)) * (c.T @ c) / psi**2  # eq 39: Q_opt (levels²)
-    q = q + 1e-9 * np.eye(a.shape[0])
-    r = np.array([[float(options.get("weight_input", 1.0))]])  # eq 39: R_opt
-    k_gain, _, _ = control.dlqr(discrete, q, r)  # S_opt = Riccati solution (infinite horizon)
-    k_gain = np.asarray(k_gain, dtype=float)
-    start_angle = float(model.angle_of_level(task.start_level))
+    k_gain = lqr_gain(model, sample_rate_hz=rate_hz, weight_position=weight_position,
+                      weight_input=weight_input)
+    desired = desired_motion(model, task, lag_compensation=False)  # checks eq 47's range
+    span = float(model.angle_of_level(task.target_level) - model.angle_of_level(task.start_level))
     times = np.arange(int(round(task.duration * rate_hz))) * step
-    x_ref, u_ref = _reference_trajectory(
-        a, b, c, lambda t: start_angle + task.profile(t), task.profile.derivative, times, step)
+    x_ref, u_ref = _reference_trajectory(  # the level p = p_k + direction · x (normalised)
+        a, b, c, lambda t: task.start_level + direction * desired(t),
+        lambda t: direction * task.profile.derivative(t) / span, times, step)
     lo, hi = sorted((task.start_level, task.target_level))
     phi_full, gamma_full = _augmented(a, b, step)
     rest = np.zeros(a.shape[0])
-    rest[0] = start_angle
+    rest[0] = task.start_level
     x = np.linalg.solve(_observability(a, c), rest)  # at rest on the start level
     event_times: list[float] = []
     event_levels: list[int] = []
@@ -203,8 +277,7 @@ def design_pwm_lqr(plant: Plant, task: PursuitTask, options: Mapping[str, Any]) 
             event_times.append(t)
             event_levels.append(base)
             x = phi_full @ x + gamma_full[:, 0] * base
-    final = task.start_level + direction * _hold_final(
-        float(task.profile(task.duration)) / (direction * psi))
+    final = task.start_level + direction * _hold_final(float(desired(task.duration)))
     event_times.append(task.duration)
     event_levels.append(final)
     levels = np.asarray(event_levels)
@@ -215,9 +288,9 @@ def design_pwm_lqr(plant: Plant, task: PursuitTask, options: Mapping[str, Any]) 
         min_level=plant.min_level, max_level=plant.max_level, exposures=(task.window,),
         plant=model,
         meta={"method": "pwm_lqr", "sample_rate_hz": rate_hz,
-              "weight_position": float(options.get("weight_position", 1e4)),
-              "weight_input": float(options.get("weight_input", 1.0)),
-              "lqr_gain": k_gain.reshape(-1).tolist(), "tick_s": tick,
+              "weight_position": weight_position, "weight_input": weight_input,
+              "lqr_gain": k_gain.reshape(-1).tolist(), "lqr_model": "level coordinate (Psi = 1)",
+              "tick_s": tick,
               "quantizer": "leading-edge PWM per sample, duty on the tick grid"},
     )
 
@@ -243,7 +316,8 @@ LQR_METHOD = Method(
     design=design_pwm_lqr,
     options=(
         Option("sample_rate_hz", float, 1000.0, "controller sampling rate", minimum=50.0),
-        Option("weight_position", float, 1e4, "Q_opt weight on the position error (levels^2)",
+        Option("weight_position", float, DEFAULT_WEIGHT_POSITION, "Q_opt weight on the level "
+               "error (levels^2; default: best mean RMS on Table 13 over 1e0..1e6)",
                minimum=0.0),
         Option("weight_input", float, 1.0, "R_opt weight on the input (levels^2)",
                minimum=1e-12),
@@ -252,6 +326,18 @@ LQR_METHOD = Method(
     ),
     model="the plant's state-space model (python-control), ZOH at the sampling rate",
 )
+
+
+_SHARED_PARAMETERS = """plant : Plant
+        Second- or third-order model; the command is evaluated on it (no design model).
+    profile : Profile, callable or str
+        Desired angle in degrees above the start level on ``[0, duration]`` (a callable
+        may be vectorised or scalar), or a shape name of
+        :data:`qcontrol.profiles.SHAPES`; it must stay within the increment (eq 47).
+    duration : float, optional
+        Desired-motion time in seconds (required unless ``profile`` is a Profile).
+    start_level, target_level : int
+        The increment ``Θ_k -> Θ_k+1`` (one level apart)."""
 
 
 def pwm_open_loop(
@@ -264,8 +350,34 @@ def pwm_open_loop(
     pulses: int | None = None,
     exposure: Exposure | tuple[float, float] | None = None,
     lag_compensation: bool = False,
+    amplitude: float | None = None,
+    velocity: float | None = None,
+    units: str | None = None,
 ) -> Timeline:
     """Open-loop PWM with the same pulse grid as :func:`qcontrol.pursuit` (Table 13).
+
+    Pulse ``j`` starts on the eq 45 grid and lasts ``T/m · x_tar,j`` (duty = the
+    target's fraction of the level, eq 48's targets); no dynamics are modelled.
+
+    Parameters
+    ----------
+    {shared}
+    pulses : int
+        Number of pulses ``m`` over ``duration`` (as for :func:`qcontrol.pursuit`).
+    exposure : Exposure or (start, end), optional
+        Image-acquisition window recorded in the timeline (default the whole duration).
+    lag_compensation : bool
+        Apply eq 42 to the targets (default False: the thesis's PWM ignores dynamics);
+        needs a third-order plant.
+    amplitude, velocity, units
+        Size of a named shape, as for :func:`qcontrol.pursuit` (signed, default one
+        level toward ``target_level``).
+
+    Returns
+    -------
+    Timeline
+        Levels within the increment; ``meta`` records method, pulses, lag compensation
+        and control frequency.
 
     Examples
     --------
@@ -274,9 +386,13 @@ def pwm_open_loop(
     >>> tl = qc.pwm_open_loop(p3, "half_triangle", duration=0.36, pulses=20)
     >>> tl.meta["pulses"], int(tl.final_level)
     (20, 0)
+    >>> part = qc.pwm_open_loop(p3, "ramp", duration=0.2, pulses=4, amplitude=0.4)
+    >>> [round(float(w), 4) for w in part.times[1::2] - part.times[::2]]  # 10..40 % of 50 ms
+    [0.005, 0.01, 0.015, 0.02]
     """
     task = make_task(plant, profile, duration=duration, start_level=start_level,
-                     target_level=target_level, pulses=pulses, exposure=exposure)
+                     target_level=target_level, pulses=pulses, exposure=exposure,
+                     amplitude=amplitude, velocity=velocity, units=units)
     return OPEN_LOOP_METHOD(plant, task, lag_compensation=lag_compensation)
 
 
@@ -289,11 +405,44 @@ def pwm_lqr(
     target_level: int = 1,
     exposure: Exposure | tuple[float, float] | None = None,
     sample_rate_hz: float = 1000.0,
-    weight_position: float = 1e4,
+    weight_position: float = DEFAULT_WEIGHT_POSITION,
     weight_input: float = 1.0,
     tick_s: float = 1e-5,
+    amplitude: float | None = None,
+    velocity: float | None = None,
+    units: str | None = None,
 ) -> Timeline:
     """LQR feedback with PWM-quantized input at ``sample_rate_hz`` (Fig 73).
+
+    :func:`lqr_gain` on the :func:`level_model` sampled at ``sample_rate_hz``; the
+    feedback ``ũ_k = u_ref,k − K (x_k − x_ref,k)`` is quantized by leading-edge PWM
+    within each sample and the plant state is propagated exactly under the quantized
+    input (see the module docstring).
+
+    Parameters
+    ----------
+    {shared}
+    exposure : Exposure or (start, end), optional
+        Image-acquisition window recorded in the timeline (default the whole duration).
+    sample_rate_hz : float
+        Controller sampling rate (default 1 kHz, Fig 73).
+    weight_position : float
+        ``Q_opt`` weight of the squared level error (eq 39).  The default
+        (:data:`DEFAULT_WEIGHT_POSITION`, 1e3) has the smallest mean RMS over the four
+        Table 13 profiles on :data:`WEIGHT_GRID` (:func:`lqr_weight_sweep`); it is used
+        for every profile.
+    weight_input : float
+        ``R_opt`` weight of the squared input (levels²).
+    tick_s : float
+        PWM time resolution (the 100 kHz controller's 10 µs tick).
+    amplitude, velocity, units
+        Size of a named shape, as for :func:`qcontrol.pursuit`.
+
+    Returns
+    -------
+    Timeline
+        High-frequency switching within the increment; ``meta`` records the rate,
+        weights, gain (level coordinate) and quantizer.
 
     Examples
     --------
@@ -304,6 +453,66 @@ def pwm_lqr(
     True
     """
     task = make_task(plant, profile, duration=duration, start_level=start_level,
-                     target_level=target_level, exposure=exposure)
+                     target_level=target_level, exposure=exposure, amplitude=amplitude,
+                     velocity=velocity, units=units)
     return LQR_METHOD(plant, task, sample_rate_hz=sample_rate_hz,
                       weight_position=weight_position, weight_input=weight_input, tick_s=tick_s)
+
+
+pwm_open_loop.__doc__ = pwm_open_loop.__doc__.replace("{shared}", _SHARED_PARAMETERS)
+pwm_lqr.__doc__ = pwm_lqr.__doc__.replace("{shared}", _SHARED_PARAMETERS)
+
+
+@dataclass(frozen=True)
+class WeightSweep:
+    """RMS error and switch count of :func:`pwm_lqr` per ``weight_position``.
+
+    Attributes
+    ----------
+    weights : tuple of float
+        The grid.
+    rms_deg : tuple of float
+        RMS error over the task's window on the plant (degrees), per weight.
+    switches : tuple of int
+        ``Timeline.n_switches`` per weight.
+    """
+
+    weights: tuple[float, ...]
+    rms_deg: tuple[float, ...]
+    switches: tuple[int, ...]
+
+    @property
+    def best(self) -> float:
+        """The weight with the smallest RMS error (the first one on a tie)."""
+        return self.weights[int(np.argmin(self.rms_deg))]
+
+
+def lqr_weight_sweep(plant: Plant, task: PursuitTask,
+                     weights: tuple[float, ...] = WEIGHT_GRID, **options: Any) -> WeightSweep:
+    """Run :func:`pwm_lqr` for every ``weight_position`` of ``weights`` on ``task``.
+
+    The documented default :data:`DEFAULT_WEIGHT_POSITION` is the weight of
+    :data:`WEIGHT_GRID` with the smallest mean of ``rms_deg`` over the sweeps of the four
+    Table 13 tasks (``scenarios/table13_test*.yaml``, 3rd-order plant);
+    ``python benchmarks/bench_pursuit.py --lqr-weights`` prints them and the Fig 73 ramp.
+
+    Examples
+    --------
+    >>> import qcontrol as qc
+    >>> from qcontrol.synth.pursuit import make_task
+    >>> from qcontrol.synth.pwm import lqr_weight_sweep
+    >>> p = qc.Plant.thesis()
+    >>> sweep = lqr_weight_sweep(p, make_task(p, "ramp", duration=0.229), (1e2, 1e4))
+    >>> len(sweep.rms_deg), sweep.best in (1e2, 1e4)
+    (2, True)
+    """
+    start_angle = float(plant.angle_of_level(task.start_level))
+    window = (task.window.start, task.window.end)
+    rms: list[float] = []
+    switches: list[int] = []
+    for weight in weights:
+        command = LQR_METHOD(plant, task, weight_position=weight, **options)
+        rms.append(float(rms_error(plant, command, lambda t: start_angle + task.profile(t),
+                                   window)))
+        switches.append(int(command.n_switches))
+    return WeightSweep(tuple(float(w) for w in weights), tuple(rms), tuple(switches))

@@ -44,10 +44,11 @@ from qcontrol.synth.pursuit.tracking import (
     InfeasiblePrimitiveError,
     Primitive,
     Tracking,
+    constrained_sides,
     equivalent_impulse,
+    iter_track,
     max_displacement,
     on_durations,
-    on_side,
     primitive_response,
     track,
 )
@@ -61,8 +62,10 @@ __all__ = [
     "Tail",
     "TailError",
     "Tracking",
+    "constrained_sides",
     "design_pursuit",
     "equivalent_impulse",
+    "iter_track",
     "make_task",
     "max_displacement",
     "optimise_timings",
@@ -105,9 +108,10 @@ def design_pursuit(plant: Plant, task: PursuitTask, options: Mapping[str, Any]) 
     desired = desired_motion(model, task, lag_compensation=lag)
     t_on, t_target = on_grid(task.duration, pulses, end=window.end if with_tail else None)
     min_on = float(options.get("min_on_time_s") or 0.0)
+    sides = constrained_sides(task.start_level, direction, plant.units_per_actuator)
     tracking = track(design_plant, desired, t_on, t_target, start_level=task.start_level,
                      direction=direction, tolerance=float(options.get("tolerance", 0.001)),
-                     min_interval=min_on)
+                     min_interval=min_on, closing_on=with_tail)
     times, deltas = tracking.steps()
     merged = Timeline.from_steps(times, deltas, initial_level=task.start_level,
                                  min_level=plant.min_level, max_level=plant.max_level)
@@ -136,6 +140,8 @@ def design_pursuit(plant: Plant, task: PursuitTask, options: Mapping[str, Any]) 
             model, times, deltas, task.start_level,
             lambda t: start_angle + task.profile(t), (window.start, window.end),
             bounds=(float(t_on[0]), float(t_target[-1])), min_on_time=min_on,
+            hold_levels=[task.start_level + direction * side for side in sides],
+            closing_switch=float(t_target[-1]) if with_tail else None,
         )
         optimised = Timeline.from_steps(snap_coincident(optimum.times), deltas,
                                         initial_level=task.start_level,
@@ -147,25 +153,35 @@ def design_pursuit(plant: Plant, task: PursuitTask, options: Mapping[str, Any]) 
                     tracking_switches=int(np.abs(deltas).sum()))
     tail_switches = 0
     if with_tail:
-        side = on_side(task.start_level, direction)
         tail = vibration_tail(design_plant, times, deltas * direction, earliest=window.end,
-                              next_on=float(t_target[-1]), min_on_time=min_on, on_level=side)
-        stays = on_durations(np.concatenate((times, tail.times)),
-                             np.concatenate((deltas * direction, tail.deltas)), on_level=side)
-        if min_on and np.any(stays < min_on - 1e-12):
-            raise ValueError(
-                f"the vibration-suppression tail keeps a unit ON for {np.min(stays) * 1e3:.3f}"
-                f" ms, less than min_on_time_s = {min_on * 1e3:g} ms")
+                              next_on=float(t_target[-1]), min_on_time=min_on, sides=sides)
         tail_switches = tail.n_switches
         times = np.concatenate((times, tail.times))
         deltas = np.concatenate((deltas, np.asarray(tail.deltas, dtype=np.int64) * direction))
         meta.update(tail_on_added=tail.on_added, tail_residual_before=tail.residual_amplitude,
                     tail_undamped_reference_s=list(tail.undamped),
                     tail_times_s=list(tail.times))
-    meta.update(tail=with_tail, tail_switches=tail_switches)
-    return Timeline.from_steps(times, deltas, initial_level=task.start_level,
-                               min_level=plant.min_level, max_level=plant.max_level,
-                               exposures=(window,), plant=model, meta=meta)
+    meta.update(tail=with_tail, tail_switches=tail_switches,
+                min_interval_levels=[task.start_level + direction * side for side in sides])
+    command = Timeline.from_steps(times, deltas, initial_level=task.start_level,
+                                  min_level=plant.min_level, max_level=plant.max_level,
+                                  exposures=(window,), plant=model, meta=meta)
+    if min_on:
+        _check_stays(command, sides, direction, min_on)
+    return command
+
+
+def _check_stays(command: Timeline, sides: tuple[int, ...], direction: int,
+                 min_on: float) -> None:
+    """Raise if a stay on a single-unit side is shorter than ``min_on`` (never expected)."""
+    normalised = command.deltas * direction
+    for side in sides:
+        stays = on_durations(command.times, normalised, on_level=side)
+        if np.any(stays < min_on - 1e-12):
+            level = command.initial_level + direction * side
+            raise ValueError(
+                f"the command stays on level {level} for {np.min(stays) * 1e3:.3f} ms, less "
+                f"than min_on_time_s = {min_on * 1e3:g} ms (one unit serves that level)")
 
 
 METHOD = Method(
@@ -208,7 +224,8 @@ def pursuit(
     tolerance: float = 0.001,
     min_on_time_s: float = 0.0,
     amplitude: float | None = None,
-    units: str = "levels",
+    velocity: float | None = None,
+    units: str | None = None,
 ) -> Timeline:
     """Smooth-pursuit command within one level increment (Algorithm 1 + tail).
 
@@ -219,8 +236,10 @@ def pursuit(
         on its second-order part with the lag compensation of eq 42.
     profile : Profile, callable or str
         Desired angle in degrees above the start level as a function of time on
-        ``[0, duration]``, or a shape name (``ramp``, ``half_triangle``, ``half_sine``,
-        ``abs_sine``, ``constant_velocity``) of ``amplitude`` (default one level).
+        ``[0, duration]`` (a callable may be vectorised or scalar), or a shape name
+        (``ramp``, ``half_triangle``, ``half_sine``, ``abs_sine``,
+        ``constant_velocity``).  It must stay within the increment (eq 47), else
+        ``ValueError``.
     duration : float
         Desired-motion time in seconds.
     start_level, target_level : int
@@ -242,15 +261,24 @@ def pursuit(
         eq 60's bracket and ``meta["target_misses"]`` lists ``[j, miss]``; beyond it
         :class:`InfeasiblePrimitiveError` is raised.  0 makes every miss an error.
     min_on_time_s : float
-        Shortest time a unit may stay ON (the thesis's drivers switch a unit every 0.9 ms
-        at the fastest).  A pulse (or a hold between dips) Algorithm 1 would make
-        shorter moves to the admissible instant with the smallest target error; the
-        primitive is listed in ``meta["interval_limited_primitives"]``.  Stays on the
-        lower level are not limited: export such a command with a wear-levelling
-        allocation (``fifo``/``least_used``), which serves consecutive pulses with
-        different units.  0 (default): Algorithm 1 exactly as in the thesis.
-    amplitude, units : float, str
-        Size of a named shape (default one level toward ``target_level``).
+        Shortest time between two switches of one unit (the thesis's drivers switch a
+        unit every 0.9 ms at the fastest).  It limits the stays on the levels that only
+        one unit can leave (``meta["min_interval_levels"]``, see
+        :func:`~qcontrol.synth.pursuit.tracking.constrained_sides`: the upper level of
+        ``0 ↔ ±1``, level ±15 of ``±15 ↔ ±16``, the ON side otherwise).  A pulse, gap or
+        hold Algorithm 1 would make shorter moves to the admissible instant with the
+        smallest target error; the primitive is listed in
+        ``meta["interval_limited_primitives"]``.  Stays on the other level are served by
+        a different, rested unit each time: export with a wear-levelling allocation
+        (``fifo``/``least_used``).  0 (default): Algorithm 1 exactly as in the thesis.
+    amplitude : float, optional
+        Peak (a ramp's final) displacement of a named shape in ``units``, signed (above
+        the start level; default one level toward ``target_level``).
+    velocity : float, optional
+        Signed speed of ``constant_velocity`` in ``units`` per second (default one level
+        over ``duration``).
+    units : {"levels", "degrees"}, optional
+        Units of ``amplitude`` / ``velocity`` (default levels); only for shape names.
 
     Returns
     -------
@@ -262,6 +290,9 @@ def pursuit(
     ------
     InfeasiblePrimitiveError
         A target is out of reach of its primitive (eq 61); the error names it.
+    ValueError
+        The profile leaves the increment, options are inconsistent (e.g. ``amplitude``
+        with a callable), or the Nyquist rule ``m / T ≥ 2 fn`` is broken.
 
     Examples
     --------
@@ -279,6 +310,6 @@ def pursuit(
     """
     task = make_task(plant, profile, duration=duration, start_level=start_level,
                      target_level=target_level, pulses=pulses, exposure=exposure,
-                     amplitude=amplitude, units=units)
+                     amplitude=amplitude, velocity=velocity, units=units)
     return METHOD(plant, task, objective=objective, tail=tail, lag_compensation=lag_compensation,
                   tolerance=tolerance, min_on_time_s=min_on_time_s)

@@ -18,7 +18,7 @@ started from Algorithm 1.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -79,6 +79,8 @@ def optimise_timings(
     *,
     bounds: tuple[float, float],
     min_on_time: float = 0.0,
+    hold_levels: Sequence[int] | None = None,
+    closing_switch: float | None = None,
     sample_period: float = 5e-4,
     report_period: float = 1e-4,
     max_iterations: int = 400,
@@ -100,8 +102,16 @@ def optimise_timings(
     bounds : (float, float)
         Every instant stays in ``[lo, hi]``; instants keep their order.
     min_on_time : float
-        Every rising-to-falling pair of consecutive instants (a unit ON) stays at least
-        this long (s), as in the warm start (``deltas`` alternating within one increment).
+        Every stay on a level of ``hold_levels`` (between consecutive instants) lasts at
+        least this long (s), as in the warm start.
+    hold_levels : sequence of int, optional
+        Levels whose stays one unit serves alone
+        (:func:`~qcontrol.synth.pursuit.tracking.constrained_sides`); default: the level
+        of larger ``|level|`` reached (the unit's ON level).
+    closing_switch : float, optional
+        A switch that follows the pattern at this instant (the tail's ON): a final stay
+        on a ``hold_levels`` level then also lasts ``min_on_time`` (the last instant
+        stays ``min_on_time`` before it).
     sample_period : float
         Sampling of the objective (0.5 ms: well below the 11–16 Hz dynamics, and 5x
         cheaper per iteration than the metric's 0.1 ms).
@@ -161,21 +171,26 @@ def optimise_timings(
     order = np.zeros((max(n - 1, 0), n))
     order[np.arange(n - 1), np.arange(n - 1)] = -1.0
     order[np.arange(n - 1), np.arange(1, n)] = 1.0
-    levels = initial_level + np.cumsum(deltas)
-    on_value = max(set(levels.tolist()) | {initial_level}, key=abs)  # the unit's ON level
-    floor = np.where(levels[:-1] == on_value, min_on_time / _MS, 0.0)
+    levels = np.rint(initial_level + np.cumsum(deltas)).astype(int)
+    if hold_levels is None:
+        hold_levels = [max(set(levels.tolist()) | {initial_level}, key=abs)]  # the ON level
+    held = np.isin(levels, list(hold_levels))
+    floor = np.where(held[:-1], min_on_time / _MS, 0.0)
     constraints = ([{"type": "ineq", "fun": lambda u: order @ u - floor, "jac": lambda u: order}]
                    if n > 1 else [])
+    upper = np.full(n, hi)
+    if closing_switch is not None and n and held[-1]:  # the final stay ends at closing_switch
+        upper[-1] = min(hi, closing_switch - min_on_time)
     result = minimize(
         objective,
-        np.clip(times, lo, hi) / _MS,
+        np.clip(times, lo, upper) / _MS,
         jac=True,
         method="SLSQP",
-        bounds=[(lo / _MS, hi / _MS)] * n,
+        bounds=[(lo / _MS, u / _MS) for u in upper.tolist()],
         constraints=constraints,
         options={"maxiter": max_iterations, "ftol": 1e-12},
     )
-    best = np.clip(np.sort(result.x * _MS), lo, hi)
+    best = np.clip(np.sort(result.x * _MS), lo, upper)
     rms_after = rms(best)
     if not rms_after <= rms_before:  # never return something worse than the warm start
         best, rms_after = times, rms_before

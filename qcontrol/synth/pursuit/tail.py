@@ -105,7 +105,7 @@ def undamped_tail_phases(amplitude: float, phase: float, natural_frequency: floa
     """
     if not 0 <= amplitude <= 2:
         raise ValueError(f"{amplitude=} must be in [0, 2]: two unit switches cancel at most 2 levels")
-    alpha = math.acos(1.0 - amplitude**2 / 2.0)  # eq 67
+    alpha = 2.0 * math.asin(amplitude / 2.0)  # eq 67: acos(1 − B²/2), exact for small B too
     phi1 = (phase + math.pi / 2.0 - alpha / 2.0) % (2.0 * math.pi)  # eq 65
     phi2 = phi1 + alpha  # eq 66
     return phi1 / natural_frequency, phi2 / natural_frequency  # eq 68
@@ -157,24 +157,29 @@ def _pair(plant: Plant, w0: complex, t0: float, pole: complex, horizon: float, *
 
 
 def _double_pair(plant: Plant, w0: complex, t0: float, pole: complex, horizon: float,
-                 gap: float) -> tuple[float, float, float, float]:
-    """Two ``−1, +1`` pairs, each keeping the unit ON at least ``gap`` (a dip of an
-    ON-at-``Θ_k`` increment), cancelling a residual too small for one such pair.
+                 gap: float, *, hold: float = 0.0, earliest: float = -math.inf
+                 ) -> tuple[float, float, float, float]:
+    """Two ``−1, +1`` pairs whose dips last at least ``gap`` (stays on ``Θ_k`` that one
+    unit serves, see :func:`~qcontrol.synth.pursuit.tracking.constrained_sides`),
+    cancelling a residual too small for one such pair.
 
     With damping the pair of eqs 62–63 obeys ``|R − 1| e^{−ζωn d} = 1``, so it is at
     most ``ln(1 + |R|)/(ζωn)`` long: a small residual needs a short dip.  The first pair
-    (length exactly ``gap``, start scanned over one damped period) enlarges the
-    residual; the second is then the earliest pair at least ``gap`` long.  The first
-    pair's length (a few multiples of ``gap``) and start (over one damped period) are
-    scanned on a fixed grid; the combination whose last switch comes first wins.
+    (length a few multiples of ``gap``, start scanned over one damped period on a fixed
+    grid, not before ``earliest``) enlarges the residual; the second is then the
+    earliest pair at least ``gap`` long that starts ``hold`` after the first ends (the
+    stay on ``Θ_k+1`` between them, when that side is constrained too).  The
+    combination whose last switch comes first wins.
     """
     best: tuple[float, float, float, float] | None = None
+    start = max(t0, earliest)
     for first in (1.0, 1.5, 2.0, 3.0, 4.0, 6.0):
         dip = first * gap
-        for t1 in np.arange(t0, t0 + plant.period, plant.period / 64).tolist():
+        for t1 in np.arange(start, start + plant.period, plant.period / 64).tolist():
             r = (w0 * cmath.exp(pole * (t1 - t0)) - 1.0) * cmath.exp(pole * dip) + 1.0
             try:
-                t3, t4 = _pair(plant, r, t1 + dip, pole, horizon, min_gap=gap)
+                t3, t4 = _pair(plant, r, t1 + dip, pole, horizon, min_gap=gap,
+                               min_t1=t1 + dip + hold)
             except TailError:
                 continue
             if best is None or t4 < best[3]:
@@ -196,7 +201,7 @@ def vibration_tail(
     next_on: float | None = None,
     horizon_periods: float = 3.0,
     min_on_time: float = 0.0,
-    on_level: int = 1,
+    sides: tuple[int, ...] = (1,),
 ) -> Tail:
     """The minimum-switch tail (eq 64) that cancels the vibration of ``times, deltas``.
 
@@ -213,11 +218,16 @@ def vibration_tail(
     horizon_periods : float
         Search horizon for the pair, in damped periods.
     min_on_time : float
-        Shortest stay (s) on the side ``on_level`` (0 or 1, normalised) where the unit is
-        ON.  Before the pair (side 1) the pair waits; inside it (side 0, the dip) a pair
-        too short is replaced by a later branch, or — since a damped pair is at most
-        ``ln(1 + |R|)/(ζωn)`` long — by two pairs of long-enough dips (4 switches, see
-        :func:`_double_pair`).  0: the earliest pair, as in the thesis.
+        Shortest stay (s) on each normalised side in ``sides`` (0 = ``Θ_k``,
+        1 = ``Θ_k+1``: the levels one unit serves alone, see
+        :func:`~qcontrol.synth.pursuit.tracking.constrained_sides`).  A constrained
+        side 1 makes the pair wait until the stay before it is long enough; a
+        constrained side 0 (the dip inside the pair) replaces a pair too short by a
+        later branch, or — since a damped pair is at most ``ln(1 + |R|)/(ζωn)`` long —
+        by two pairs of long-enough dips (4 switches, see :func:`_double_pair`).
+        0: the earliest pair, as in the thesis.
+    sides : tuple of int
+        The constrained sides (default ``(1,)``, the ON side of ``0 → 1``).
 
     Examples
     --------
@@ -262,14 +272,17 @@ def vibration_tail(
         # the stay before the pair is on side 1, the one inside the pair on side 0
         stay_start = t0 if on_added else last
         horizon = horizon_periods * plant.period
+        dip = min_on_time if 0 in sides else 0.0
+        hold = min_on_time if 1 in sides else 0.0
+        earliest_pair = stay_start + hold if hold else -math.inf
         try:
-            pair: tuple[float, ...] = _pair(
-                plant, w, t0, pole, horizon, min_gap=min_on_time if on_level == 0 else 0.0,
-                min_t1=stay_start + min_on_time if on_level == 1 else -math.inf)
+            pair: tuple[float, ...] = _pair(plant, w, t0, pole, horizon, min_gap=dip,
+                                            min_t1=earliest_pair)
         except TailError:
-            if not (min_on_time > 0 and on_level == 0):
+            if not dip:
                 raise
-            pair = _double_pair(plant, w, t0, pole, horizon, min_on_time)  # 4 switches
+            pair = _double_pair(plant, w, t0, pole, horizon, dip, hold=hold,
+                                earliest=earliest_pair)  # 4 switches
         tail_times += list(pair)
         tail_deltas += [-1, 1] * (len(pair) // 2)  # eq 70
     return Tail(tuple(tail_times), tuple(tail_deltas), on_added, amplitude, phase, t0, undamped)

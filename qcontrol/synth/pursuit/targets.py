@@ -25,8 +25,10 @@ from qcontrol.synth.base import PursuitTask
 from qcontrol.timeline import Exposure
 
 __all__ = [
+    "RANGE_SLACK",
     "DesiredMotion",
     "check_control_frequency",
+    "check_within_increment",
     "desired_motion",
     "increment",
     "make_task",
@@ -47,7 +49,8 @@ def make_task(
     pulses: int | None = None,
     exposure: Exposure | tuple[float, float] | None = None,
     amplitude: float | None = None,
-    units: str = "levels",
+    velocity: float | None = None,
+    units: str | None = None,
 ) -> PursuitTask:
     """A :class:`PursuitTask` from the keyword form of :func:`qcontrol.pursuit`.
 
@@ -56,9 +59,10 @@ def make_task(
     plant : Plant
         Supplies Ψ (degrees per level) to convert a named shape given in levels.
     profile : Profile, callable or str
-        A :class:`~qcontrol.profiles.Profile`; a vectorised callable ``t [s] -> degrees
-        above the start level`` on ``[0, duration]``; or a shape name of
-        :data:`qcontrol.profiles.SHAPES` (``ramp``, ``half_triangle``, ...).
+        A :class:`~qcontrol.profiles.Profile`; a callable ``t [s] -> degrees above the
+        start level`` on ``[0, duration]`` (vectorised, or scalar: it is then applied
+        element by element); or a shape name of :data:`qcontrol.profiles.SHAPES`
+        (``ramp``, ``half_triangle``, ...).
     duration : float, optional
         Length of the desired motion in seconds (required unless ``profile`` is a
         Profile, whose duration is used).
@@ -68,10 +72,27 @@ def make_task(
         Number of pulse primitives ``m`` over ``duration``.
     exposure : Exposure or (start, end), optional
         Image-acquisition window (default: the whole duration).
-    amplitude, units : float, str
-        For a named shape: peak displacement (default one level toward
-        ``target_level``) in ``"levels"`` or ``"degrees"``; for ``constant_velocity``
-        ``amplitude`` is the speed in units per second.
+    amplitude : float, optional
+        For a named shape other than ``constant_velocity``: its peak (a ramp's final)
+        displacement in ``units``, *signed* like every profile (above the start level):
+        positive moves up, so a downward increment needs a negative amplitude.  Default:
+        one level toward ``target_level``.  The motion must stay within the increment
+        (``0 < amplitude ≤ 1`` level toward the target, with a slack of
+        :data:`RANGE_SLACK`), see :func:`check_within_increment`.
+    velocity : float, optional
+        For ``constant_velocity``: the signed speed in ``units`` per second (default one
+        level over ``duration`` toward ``target_level``).
+    units : {"levels", "degrees"}, optional
+        Units of ``amplitude`` / ``velocity`` (default levels: one level is the angle
+        between ``start_level`` and ``target_level``, Ψ for the linear map of eq 36 or
+        the step of a measured level table).
+
+    Raises
+    ------
+    ValueError
+        ``amplitude``, ``velocity`` or ``units`` given with a profile that is not a shape
+        name (they would be ignored), ``amplitude`` for ``constant_velocity`` or
+        ``velocity`` for another shape, an unknown shape, no duration.
 
     Examples
     --------
@@ -80,6 +101,10 @@ def make_task(
     >>> task = make_task(qc.Plant.thesis(), "half_sine", duration=0.407, pulses=20)
     >>> task.profile.shape, round(float(task.profile(0.2035)), 4), task.pulses
     ('half_sine', 0.6407, 20)
+    >>> down = make_task(qc.Plant.thesis(), "ramp", duration=0.3, start_level=1,
+    ...                  target_level=0, amplitude=-0.5)
+    >>> round(float(down.profile(0.3)), 5)  # half a level toward level 0
+    -0.32035
     """
     if isinstance(profile, Profile):
         if duration is not None and abs(duration - profile.duration) > 1e-12:
@@ -88,18 +113,36 @@ def make_task(
         duration = profile.duration
     if duration is None:
         raise ValueError("duration=None: give the desired motion's duration in seconds")
+    if not isinstance(profile, str):
+        given = {name: value for name, value in
+                 (("amplitude", amplitude), ("velocity", velocity), ("units", units))
+                 if value is not None}
+        if given:
+            raise ValueError(
+                f"{', '.join(f'{k}={v!r}' for k, v in given.items())} only apply to a named "
+                "shape; a Profile or callable already gives the motion in degrees above the "
+                "start level")
     if isinstance(profile, str):
         if profile not in SHAPES:
             raise ValueError(f"{profile=} is not one of {', '.join(SHAPES)}")
         direction = 1.0 if target_level >= start_level else -1.0
+        units = "levels" if units is None else units
+        # a level of this increment in degrees: Ψ, or the step of a measured level table
+        per_level = abs(float(plant.angle_of_level(target_level) - plant.angle_of_level(start_level)))
         if profile == "constant_velocity":
-            speed = direction / duration if amplitude is None else amplitude
+            if amplitude is not None:
+                raise ValueError(f"{amplitude=} does not apply to constant_velocity: give "
+                                 "velocity= (signed speed in units per second)")
+            speed = direction / duration if velocity is None else velocity
             profile = Profile.named(profile, duration=duration, velocity=speed, units=units,
-                                    degrees_per_level=plant.degrees_per_level)
+                                    degrees_per_level=per_level)
         else:
+            if velocity is not None:
+                raise ValueError(f"{velocity=} only applies to constant_velocity, not "
+                                 f"{profile!r} (give amplitude=)")
             peak = direction if amplitude is None else amplitude
             profile = Profile.named(profile, duration=duration, amplitude=peak, units=units,
-                                    degrees_per_level=plant.degrees_per_level)
+                                    degrees_per_level=per_level)
     elif not isinstance(profile, Profile):
         profile = Profile.from_callable(profile, duration=duration)
     if exposure is not None and not isinstance(exposure, Exposure):
@@ -185,10 +228,89 @@ class DesiredMotion:
         return (level - self.start_level) * self.direction
 
 
+RANGE_SLACK = 0.1  # level: how far a profile may overshoot the increment's ends
+
+
+def check_within_increment(plant: Plant, task: PursuitTask) -> tuple[float, float]:
+    """Check the profile stays within ``[Θ_k, Θ_k+1]`` (eq 47); its normalised range.
+
+    Every pursuit command (Algorithm 1, open-loop PWM, PWM-LQR) moves within one level
+    increment, so ``θ(p_k) + θ_d(t)`` must lie between the angles of ``start_level`` and
+    ``target_level`` on the whole of ``[0, duration]`` (sampled every 0.1 ms, at least
+    2001 points, plus a sampled profile's own points), with a slack of
+    :data:`RANGE_SLACK` (0.1 level) for a motion that overshoots a level slightly
+    (e.g. a profile the user lag-compensated already).  A profile of the wrong sign or
+    larger than the level is refused here, instead of surfacing as an infeasible
+    primitive or an empty PWM command.
+
+    The eq 42 term ``τ θ̇_d`` of a lag-compensated design is *not* bounded here: it
+    takes the targets past the level by ``τ|θ̇_d|`` (0.09 level on Table 13 test 4,
+    0.13 on a 250 ms ``|sin|``), and whether the carried vibration still reaches them
+    is eq 61's test — :class:`~qcontrol.synth.pursuit.tracking.InfeasiblePrimitiveError`
+    says so when a target outside the increment is the one missed.
+
+    Returns
+    -------
+    (float, float)
+        Smallest and largest normalised value of the profile (0 at ``Θ_k``, 1 at
+        ``Θ_k+1``).
+
+    Raises
+    ------
+    ValueError
+        Naming the profile, the range it spans and the range allowed.
+
+    Examples
+    --------
+    >>> import qcontrol as qc
+    >>> from qcontrol.synth.pursuit.targets import check_within_increment, make_task
+    >>> p = qc.Plant.thesis()
+    >>> check_within_increment(p, make_task(p, "half_sine", duration=0.4))
+    (0.0, 1.0)
+    >>> check_within_increment(p, make_task(p, "ramp", duration=0.4, amplitude=1.5))  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    ValueError: profile='ramp, 0.9611 deg over 400 ms' leaves the increment 0 -> 1: ...
+    """
+    direction = increment(task)
+    for name in ("start_level", "target_level"):
+        level = getattr(task, name)
+        if not plant.min_level <= level <= plant.max_level:
+            raise ValueError(
+                f"{name}={level} is outside the plant's levels [{plant.min_level}, "
+                f"{plant.max_level}] (negative levels need the antagonistic pair, "
+                "Plant.thesis(pair=True))")
+    profile = task.profile
+    n = max(2001, int(math.ceil(task.duration / 1e-4)) + 1)
+    times = np.union1d(np.linspace(0.0, task.duration, n), np.asarray(profile.sample_times))
+    start_angle = float(plant.angle_of_level(task.start_level))
+    span = float(plant.angle_of_level(task.target_level)) - start_angle  # Θ_k+1 − Θ_k, signed
+    values = np.asarray(profile(times), dtype=float) * np.ones_like(times)
+    if not np.all(np.isfinite(values)):
+        raise ValueError(f"profile={profile.describe()!r} returns non-finite values")
+    x = values / span  # normalised: linear between two levels, also for a level table
+    outside = (x < -RANGE_SLACK) | (x > 1.0 + RANGE_SLACK)
+    if np.any(outside):
+        first = times[int(np.flatnonzero(outside)[0])]
+        raise ValueError(
+            f"profile={profile.describe()!r} leaves the increment {task.start_level} -> "
+            f"{task.target_level}: it spans {float(np.min(values)):+.4f} to "
+            f"{float(np.max(values)):+.4f} deg above the start level "
+            f"({float(np.min(x)):+.4f} to {float(np.max(x)):+.4f} of the level, first beyond "
+            f"at t={first * 1e3:.2f} ms) but must stay within 0 to {span:+.4f} deg (0 to 1 "
+            f"of the level toward target_level, eq 47; slack {RANGE_SLACK:g} level). A named "
+            "shape's amplitude (or velocity) is signed, above the start level: use a "
+            f"magnitude of at most one level with the sign {'+' if direction > 0 else '-'} "
+            "for this increment")
+    return float(np.min(x)), float(np.max(x))
+
+
 def desired_motion(plant: Plant, task: PursuitTask, *, lag_compensation: bool) -> DesiredMotion:
     """The task's desired motion, normalised, with eq 42's lag term if asked.
 
-    ``lag_compensation=True`` needs a third-order ``plant`` (its ``τ`` is used).
+    ``lag_compensation=True`` needs a third-order ``plant`` (its ``τ`` is used).  The
+    profile is first checked to stay within the increment
+    (:func:`check_within_increment`).
 
     Examples
     --------
@@ -205,6 +327,7 @@ def desired_motion(plant: Plant, task: PursuitTask, *, lag_compensation: bool) -
         if plant.time_constant_s is None:
             raise ValueError("lag_compensation=True needs a third-order plant (eq 42 uses its τ)")
         tau = plant.time_constant_s
+    check_within_increment(plant, task)
     return DesiredMotion(plant, task.profile, task.start_level, increment(task), tau)
 
 

@@ -30,7 +30,7 @@ then it is unique.  If it does not, the target is out of reach (eq 61) and
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 
 import numpy as np
@@ -43,7 +43,9 @@ __all__ = [
     "Primitive",
     "Tracking",
     "equivalent_impulse",
+    "iter_track",
     "max_displacement",
+    "constrained_sides",
     "on_durations",
     "on_side",
     "primitive_response",
@@ -178,23 +180,45 @@ class InfeasiblePrimitiveError(ValueError):
         the other ``±Δθ_max`` of eq 61).
     degrees_per_level : float
         Ψ, to read the numbers in degrees.
+    target : float or None
+        The normalised target ``x_tar,j`` (0 at ``Θ_k``, 1 at ``Θ_k+1``), if known.
+
+    The message ends with advice that depends on the case: a target beyond the
+    increment (only the eq 42 lag term ``τ θ̇_d`` can put it there, the profile itself
+    is checked to stay inside), a target further than one pulse reaches (eq 61: a
+    longer primitive reaches further, so *fewer* pulses or a slower profile), or a
+    response that the carried vibration already takes past the target.
     """
 
     def __init__(self, primitive: int, time: float, required: float,
-                 achievable: tuple[float, float], degrees_per_level: float) -> None:
+                 achievable: tuple[float, float], degrees_per_level: float,
+                 target: float | None = None) -> None:
         self.primitive = primitive
         self.time = time
         self.required = required
         self.achievable = achievable
         self.degrees_per_level = degrees_per_level
+        self.target = target
         low, high = achievable
         psi = degrees_per_level
+        if target is not None and not 0.0 <= target <= 1.0:
+            advice = (f"its target x = {target:.4f} of the level lies outside the increment: "
+                      "the eq 42 lag term tau*d(theta_d)/dt pushes a fast end of the profile "
+                      "past the level; use a profile that is slower there, "
+                      "lag_compensation=False, or a tolerance that accepts the miss")
+        elif (high > 0 and required > high) or (low < 0 and required < low):
+            advice = ("the target is further than one pulse reaches (eq 61: a longer "
+                      "primitive reaches further): use fewer pulses (down to the Nyquist "
+                      "limit) or a slower profile")
+        else:
+            advice = ("the vibration carried from earlier primitives already takes the "
+                      "response past the target, and a pulse only pushes further: use a "
+                      "smoother or slower profile, or another number of pulses")
         super().__init__(
             f"primitive j={primitive} (target at t={time * 1e3:.3f} ms) is infeasible (eq 61): "
             f"it must add {required:+.4f} level ({required * psi:+.4f} deg) but can only add "
             f"between {low:+.4f} and {high:+.4f} level ({low * psi:+.4f} to {high * psi:+.4f} "
-            f"deg); short by {_shortfall(required, achievable) * psi:.4f} deg. Use more pulses "
-            "or a slower profile"
+            f"deg); short by {_shortfall(required, achievable) * psi:.4f} deg; {advice}"
         )
 
     @property
@@ -291,6 +315,7 @@ def track(
     direction: int = 1,
     tolerance: float = 0.0,
     min_interval: float = 0.0,
+    closing_on: bool = False,
 ) -> Tracking:
     """Run Algorithm 1 over the primitives ``t_on[j] -> t_target[j]``.
 
@@ -310,14 +335,19 @@ def track(
         (e.g. a target exactly on ``Θ_k+1`` that the free response undershoots by
         1e-4 level).  0 (default) raises on any infeasible primitive.
     min_interval : float
-        Shortest time (s) a unit may stay ON: every stay on the upper level (a rising
-        pulse, or the hold between two dips) lasts at least this long (the drivers'
-        fastest switching, 0.9 ms in §4.1.2).  Stays on the lower level are left free:
-        a wear-levelling allocation serves consecutive pulses with different units (see
-        :func:`on_durations`).  When the root of eq 59 would violate it, the OFF instant
-        moves to the admissible instant with the smallest target error (a zero-width or
-        a long-enough pulse); the miss is recorded (``interval_limited``), not raised.
-        0 (default) is Algorithm 1 exactly as in the thesis.
+        Shortest time (s) between two switches of one unit (the drivers' fastest
+        switching, 0.9 ms in §4.1.2).  Every stay on a side of :func:`constrained_sides`
+        (the levels from which only one unit of the actuator can leave: the one that
+        just switched) lasts at least this long; the other side is served by a
+        different, rested unit each time under a wear-levelling allocation.  When the
+        root of eq 59 would violate it, the OFF instant moves to the admissible instant
+        with the smallest target error (a zero-width or a long-enough pulse or gap); the
+        miss is recorded (``interval_limited``), not raised.  0 (default) is Algorithm 1
+        exactly as in the thesis.
+    closing_on : bool
+        A step onto ``Θ_k+1`` follows at the last target instant when tracking ends on
+        ``Θ_k`` (the tail's ON of the eq 64 parity case): with ``min_interval`` the last
+        stay on ``Θ_k`` is then a closed stay and is constrained too.
 
     Raises
     ------
@@ -336,19 +366,66 @@ def track(
     >>> bool(np.allclose(y, np.sin(np.pi * (t_on + 0.018) / 0.36), atol=1e-12))  # eq 48 hit
     True
     """
+    primitives = tuple(iter_track(plant, desired, t_on, t_target, start_level=start_level,
+                                  direction=direction, tolerance=tolerance,
+                                  min_interval=min_interval, closing_on=closing_on))
+    return Tracking(primitives, start_level, direction)
+
+
+def iter_track(
+    plant: Plant,
+    desired: Callable[[np.ndarray], np.ndarray],
+    t_on: np.ndarray,
+    t_target: np.ndarray,
+    *,
+    start_level: int = 0,
+    direction: int = 1,
+    tolerance: float = 0.0,
+    min_interval: float = 0.0,
+    closing_on: bool = False,
+) -> Iterator[Primitive]:
+    """Algorithm 1 one primitive at a time (the real-time form of :func:`track`).
+
+    Same parameters as :func:`track`; each ``next()`` solves one OFF instant (eq 59 in
+    eq 60's bracket) from the carried equivalent impulse, so the time one call takes is
+    the controller's latency per primitive (``benchmarks/bench_pursuit.py``).
+
+    Examples
+    --------
+    >>> import numpy as np, qcontrol as qc
+    >>> from qcontrol.synth.pursuit.tracking import iter_track
+    >>> p = qc.Plant.thesis(order=3).second_order_part()
+    >>> t_on = np.arange(20) * 0.018
+    >>> steps = iter_track(p, lambda t: np.sin(np.pi * t / 0.36), t_on, t_on + 0.018)
+    >>> first = next(steps)
+    >>> first.index, first.a_on, bool(first.t_on <= first.t_off <= first.t_target)
+    (1, 1, True)
+    """
     if plant.order != 2:
         raise ValueError(f"plant.order={plant.order} must be 2: Algorithm 1 designs on eq 43")
     if not (math.isfinite(min_interval) and min_interval >= 0):
         raise ValueError(f"{min_interval=} must be a non-negative number of seconds")
+    return _iter_track(plant, desired, np.asarray(t_on, dtype=float),
+                       np.asarray(t_target, dtype=float), start_level, direction, tolerance,
+                       min_interval, closing_on)
+
+
+def _iter_track(plant: Plant, desired: Callable[[np.ndarray], np.ndarray], t_on: np.ndarray,
+                t_target: np.ndarray, start_level: int, direction: int, tolerance: float,
+                min_interval: float, closing_on: bool) -> Iterator[Primitive]:
+    """The loop of Algorithm 1 (lines 1-10); see :func:`track`."""
     targets = np.asarray(desired(np.asarray(t_target, dtype=float)), dtype=float)  # eq 48
     plan = _sign_plan(targets)
+    sides = constrained_sides(start_level, direction, plant.units_per_actuator)
     residual = (0.0, 0.0, float(t_on[0]))  # at rest at Θ_k: A_r,1 = 0
-    primitives: list[Primitive] = []
     switches: dict[float, int] = {}  # the command so far, simultaneous steps merged
     for j, (start, end, target) in enumerate(zip(t_on.tolist(), t_target.tolist(),
                                                  targets.tolist(), strict=True), 1):
         a_on, a_off, reference, crossing = plan[j - 1]
-        next_on = plan[j][0] if j < len(plan) else 0  # the next primitive's ON step at `end`
+        if j < len(plan):
+            next_on = plan[j][0]  # the next primitive's ON step at `end`
+        else:  # the tail's ON of eq 64 closes a last stay on Θ_k
+            next_on = 1 if closing_on and reference == 0 else 0
 
         def miss(t_off: float, a_on: int = a_on, a_off: int = a_off, start: float = start,
                  end: float = end, target: float = target, ref: int = reference,
@@ -366,7 +443,7 @@ def track(
             free = _free_position(plant, residual, reference - a_on - a_off, end)
             reach = sorted((low + target - free, high + target - free))
             error = InfeasiblePrimitiveError(j, end, target - free, (reach[0], reach[1]),
-                                             plant.degrees_per_level)
+                                             plant.degrees_per_level, target)
             if error.shortfall > tolerance:
                 raise error
             t_off, missed = (start, low) if abs(low) < abs(high) else (end, high)
@@ -379,7 +456,7 @@ def track(
         limited = False
         if min_interval > 0:
             admissible = _admissible(switches, start, a_on, a_off, end, next_on, min_interval,
-                                     on_side(start_level, direction))
+                                     sides)
             if not admissible(t_off):
                 candidates = [t for t in (start, end, start + min_interval, end - min_interval,
                                           _last_switch(switches, start) + min_interval)
@@ -387,18 +464,17 @@ def track(
                 if not candidates:
                     raise ValueError(
                         f"primitive j={j}: no OFF instant in [{start * 1e3:.3f}, "
-                        f"{end * 1e3:.3f}] ms keeps the unit ON for {min_interval=} s; "
-                        "use fewer pulses")
+                        f"{end * 1e3:.3f}] ms keeps every stay on the single-unit side(s) "
+                        f"{sides} for {min_interval=} s; use fewer pulses")
                 t_off = min(candidates, key=lambda t: (abs(miss(t)), t))
                 missed, limited = miss(t_off), True
         if a_on:
             switches[start] = switches.get(start, 0) + a_on
         switches[t_off] = switches.get(t_off, 0) + a_off
         b_eqv, phi_eqv = equivalent_impulse(plant, residual, a_on, start, a_off, t_off)
-        primitives.append(Primitive(j, start, end, a_on, a_off, t_off, target, reference,
-                                    b_eqv, phi_eqv, crossing, missed, limited))
+        yield Primitive(j, start, end, a_on, a_off, t_off, target, reference, b_eqv, phi_eqv,
+                        crossing, missed, limited)
         residual = (b_eqv, phi_eqv, t_off)  # Algorithm 1 line 10
-    return Tracking(tuple(primitives), start_level, direction)
 
 
 def _sign_plan(targets: np.ndarray) -> list[tuple[int, int, int, bool]]:
@@ -440,16 +516,56 @@ def on_side(start_level: int, direction: int) -> int:
     return 1 if abs(start_level + direction) > abs(start_level) else 0
 
 
+def constrained_sides(start_level: int, direction: int, units_per_actuator: int
+                      ) -> tuple[int, ...]:
+    """Normalised levels (0 = ``Θ_k``, 1 = ``Θ_k+1``) whose stays one unit serves alone.
+
+    The increment toggles one unit of the actuator on the side of its outer level
+    (``|level|`` larger: the positive actuator for ``k ↔ k+1 ≥ 1``, the antagonist for
+    ``−k ↔ −k−1``).  At the outer level ``|outer|`` of its units are ON, at the inner one
+    ``units − |inner|`` are OFF.  Leaving a level toggles one of those candidates; if
+    there is only one, it is the unit that has just switched to get there, so every
+    stay on that level is a gap between two switches of one unit and must last the
+    drivers' minimum interval:
+
+    * the outer level of ``0 ↔ ±1`` (one unit ON);
+    * the inner level of ``±(n−1) ↔ ±n`` (one unit OFF), ``n = units_per_actuator``;
+    * both for a one-unit actuator.
+
+    If neither side is single-unit, the outer (ON) side is constrained; the other side
+    is then always served by a unit that rested through a constrained stay (a
+    first-on-first-off allocation picks it), so one constrained side suffices.
+
+    Examples
+    --------
+    >>> from qcontrol.synth.pursuit.tracking import constrained_sides
+    >>> constrained_sides(0, 1, 16), constrained_sides(1, -1, 16), constrained_sides(4, 1, 16)
+    ((1,), (0,), (1,))
+    >>> constrained_sides(15, 1, 16), constrained_sides(16, -1, 16), constrained_sides(-15, -1, 16)
+    ((0,), (1,), (0,))
+    >>> constrained_sides(0, 1, 1)
+    (0, 1)
+    """
+    outer_side = on_side(start_level, direction)
+    inner = min(abs(start_level), abs(start_level + direction))
+    sides = set()
+    if inner + 1 == 1:  # one unit ON at the outer level: it must switch OFF again
+        sides.add(outer_side)
+    if units_per_actuator - inner == 1:  # one unit OFF at the inner level: it must switch ON
+        sides.add(1 - outer_side)
+    return tuple(sorted(sides or {outer_side}))
+
+
 def on_durations(times: np.ndarray | list[float], deltas: np.ndarray | list[int], *,
                  on_level: int = 1) -> np.ndarray:
-    """How long the unit stays ON each time the level sits on the ON side (s).
+    """How long the level sits on the side ``on_level`` each time it gets there (s).
 
     Within one increment the normalised level alternates between 0 (``Θ_k``) and 1
-    (``Θ_k+1``), starting at 0; ``on_level`` is the side where the unit is ON
-    (:func:`on_side`).  Every stay there is one unit ON from its rising to its falling
-    edge, whatever the allocation, while stays on the other side can be served by a
-    *different* unit each time under a wear-levelling allocation.  A stay still open at
-    the last switch (or before the first) is not included.
+    (``Θ_k+1``), starting at 0.  On a side of :func:`constrained_sides` every stay is
+    the time between two switches of one unit, whatever the allocation (on the ON side
+    :func:`on_side` of ``0 ↔ ±1`` the unit's ON time); stays on the other side can be
+    served by a *different* unit each time under a wear-levelling allocation.  A stay
+    still open at the last switch (or before the first) is not included.
 
     Examples
     --------
@@ -464,8 +580,9 @@ def on_durations(times: np.ndarray | list[float], deltas: np.ndarray | list[int]
 
 
 def _admissible(switches: dict[float, int], start: float, a_on: int, a_off: int, end: float,
-                next_on: int, interval: float, on_level: int) -> Callable[[float], bool]:
-    """Whether an OFF instant keeps every stay on the ON side ``interval`` long."""
+                next_on: int, interval: float, sides: tuple[int, ...]
+                ) -> Callable[[float], bool]:
+    """Whether an OFF instant keeps every stay on the ``sides`` ``interval`` long."""
 
     def check(t_off: float) -> bool:
         trial = dict(switches)
@@ -482,8 +599,8 @@ def _admissible(switches: dict[float, int], start: float, a_on: int, a_off: int,
                 times, deltas = times[:-1], deltas[:-1]  # ... or cancels this step
             else:
                 times, deltas = times + [end], deltas + [next_on]
-        durations = on_durations(times, deltas, on_level=on_level)
-        return bool(np.all(durations >= interval - 1e-12))
+        return all(bool(np.all(on_durations(times, deltas, on_level=side) >= interval - 1e-12))
+                   for side in sides)
 
     return check
 
