@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+import typing
 from pathlib import Path
 
 import numpy as np
@@ -10,7 +12,8 @@ import pytest
 import qcontrol as qc
 from qcontrol.profiles import Profile
 from qcontrol.synth import get_method
-from qcontrol.synth.pursuit import make_task
+from qcontrol.synth.pursuit import InfeasiblePrimitiveError, make_task, optimise_timings
+from qcontrol.synth.pwm import _reference_trajectory
 
 P3 = qc.Plant.thesis(order=3)
 P2 = P3.second_order_part()
@@ -108,6 +111,94 @@ def test_rms_objective_keeps_the_pattern_order_and_bounds():
     assert rms_joint < 0.5 * rms_greedy
 
 
+def test_rms_objective_optimises_on_the_evaluation_plant():
+    # the same optimiser run on the 2nd-order design model (no lag) is clearly worse on P3:
+    # qc.pursuit(P3, objective="rms") must be optimising on P3 itself
+    profile = Profile.named("half_triangle", duration=0.36)
+    window = (0.0, 0.36)
+    greedy = qc.pursuit(P3, profile, pulses=20, tail=False)
+    joint = qc.pursuit(P3, profile, pulses=20, tail=False, objective="rms")
+    on_design = optimise_timings(P2, greedy.times, greedy.deltas, 0, profile, window,
+                                 bounds=window)
+    assert on_design.rms_after < on_design.rms_before  # it did optimise, on P2
+    design_on_p3 = qc.metrics.rms_error(
+        P3, qc.Timeline.from_steps(on_design.times, greedy.deltas), profile, window)
+    assert qc.metrics.rms_error(P3, joint, profile, window) < 0.5 * design_on_p3
+
+
+@pytest.mark.parametrize("design", ["pursuit", "pwm_open_loop", "pwm_lqr"])
+@pytest.mark.parametrize(("amplitude", "start", "target"),
+                         [(1.5, 0, 1), (-0.5, 0, 1), (0.5, 1, 0), (-1.5, 4, 3)])
+def test_profiles_leaving_the_increment_are_refused_up_front(design, amplitude, start, target):
+    # before: InfeasiblePrimitiveError advising "more pulses", or an empty PWM command
+    task = make_task(P3, "ramp", duration=0.3, start_level=start, target_level=target,
+                     pulses=18, amplitude=amplitude)
+    with pytest.raises(ValueError, match=r"leaves the increment .*amplitude .* is signed") as info:
+        get_method(design)(P3, task)
+    assert not isinstance(info.value, InfeasiblePrimitiveError)
+    # a profile that overshoots by less than the slack (0.1 level) is still accepted
+    qc.pursuit(P3, "ramp", duration=0.3, pulses=18, amplitude=1.05, tolerance=1.0)
+
+
+def test_levels_outside_the_plant_are_refused():
+    with pytest.raises(ValueError, match=r"target_level=-1 is outside the plant's levels \[0, 16\]"):
+        qc.pursuit(P3, "ramp", duration=0.3, pulses=18, target_level=-1)
+
+
+def test_infeasible_primitives_get_advice_that_fits_the_case():
+    cv = Profile.named("constant_velocity", duration=0.08, velocity=8.0, units="degrees")
+    with pytest.raises(InfeasiblePrimitiveError, match="use fewer pulses") as far:
+        qc.pursuit(P3, cv, pulses=10, exposure=(0.0, 0.035), tolerance=0.0)
+    assert far.value.required > far.value.achievable[1] > 0  # beyond one pulse's reach
+    assert qc.pursuit(P3, cv, pulses=7, exposure=(0.0, 0.035)).meta["pulses"] == 7  # fewer: ok
+    with pytest.raises(InfeasiblePrimitiveError, match="carried from earlier primitives"):
+        qc.pursuit(P3, cv, pulses=9, exposure=(0.0, 0.035), tolerance=0.0)
+    # |sin| in 250 ms: at its end eq 42's τθ̇_d puts the last target 0.126 level below Θ_k
+    with pytest.raises(InfeasiblePrimitiveError, match="lies outside the increment") as out:
+        qc.pursuit(P3, "abs_sine", duration=0.25, pulses=9)
+    assert out.value.target == pytest.approx(-0.005 * 2 * math.pi / 0.25, rel=1e-6)
+
+
+def test_scalar_callables_work_like_vectorised_ones():
+    vectorised = qc.pursuit(P3, lambda t: 0.6407 * np.sin(np.pi * t / 0.407), duration=0.407,
+                            pulses=20)
+    scalar = qc.pursuit(P3, lambda t: 0.6407 * math.sin(math.pi * t / 0.407), duration=0.407,
+                        pulses=20)  # before: a raw numpy TypeError
+    np.testing.assert_allclose(scalar.times, vectorised.times, atol=1e-12)
+    clipped = qc.pwm_lqr(P3, lambda t: 0.6407 * min(t / 0.3, 1.0), duration=0.36)
+    assert clipped.final_level == 1
+
+
+def test_shape_size_options_are_explicit():
+    with pytest.raises(ValueError, match=r"amplitude=0.5 only apply to a named shape"):
+        qc.pursuit(P3, lambda t: t, duration=0.3, pulses=18, amplitude=0.5)  # was ignored
+    with pytest.raises(ValueError, match=r"units='degrees' only apply to a named shape"):
+        qc.pwm_open_loop(P3, Profile.named("ramp", duration=0.3), pulses=18, units="degrees")
+    with pytest.raises(ValueError, match=r"amplitude=8.0 does not apply to constant_velocity"):
+        qc.pursuit(P3, "constant_velocity", duration=0.08, pulses=7, amplitude=8.0)
+    with pytest.raises(ValueError, match=r"velocity=2.0 only applies to constant_velocity"):
+        qc.pursuit(P3, "ramp", duration=0.3, pulses=18, velocity=2.0)
+    by_velocity = qc.pursuit(P3, "constant_velocity", duration=0.08, pulses=7, velocity=8.0,
+                             units="degrees", exposure=(0.0, 0.035))
+    profile = Profile.named("constant_velocity", duration=0.08, velocity=8.0, units="degrees")
+    assert by_velocity == qc.pursuit(P3, profile, pulses=7, exposure=(0.0, 0.035))
+    down = qc.pursuit(P3, "half_sine", duration=0.407, pulses=20, start_level=1,
+                      target_level=0, amplitude=-0.5)
+    assert 0 <= down.levels.min() and down.levels.max() <= 1
+
+
+def test_public_functions_document_parameters_and_returns():
+    for function in (qc.pursuit, qc.pwm_open_loop, qc.pwm_lqr):
+        doc = function.__doc__
+        for section in ("Parameters\n    ----------", "Returns\n    -------", "Examples"):
+            assert section in doc, (function.__name__, section)
+        assert "{shared}" not in doc
+        for name in ("profile", "duration", "start_level, target_level", "amplitude"):
+            assert f"\n    {name}" in doc, (function.__name__, name)
+    hints = typing.get_type_hints(_reference_trajectory)
+    assert set(hints) == {"a", "b", "c", "level", "rate", "times", "step", "return"}
+
+
 def test_table13_algorithm1_beats_open_loop_pwm_on_the_varying_velocity_profiles(table13):
     for i in (2, 3, 4):
         ours, _ = _rms(table13[i], "Algorithm 1")
@@ -124,8 +215,11 @@ def test_table13_best_of_algorithm1_and_rms_timings_reaches_the_thesis(table13):
 
 
 def test_table13_ramp_shortfall_is_the_midpoint_crossing(table13):
-    # Algorithm 1 alone misses the thesis on the ramp (and loses to open-loop PWM there):
-    # the whole step onto Θ_k+1 at the midpoint primitive overshoots between targets
+    # Algorithm 1 alone misses the thesis on the ramp (and loses to open-loop PWM there).
+    # The midpoint primitive jc is a single step onto Θ_k+1, placed late so that the
+    # response reaches its target t_on,jc+1 exactly; until then the level sits on Θ_k and
+    # the response falls behind the rising ramp: the worst error is an *undershoot*
+    # before that target, and the step's response overshoots afterwards (primitive jc+1)
     greedy, result = _rms(table13[1], "Algorithm 1")
     pwm, _ = _rms(table13[1], "open-loop PWM")
     assert greedy > THESIS_TABLE13[1] and greedy > pwm
@@ -134,11 +228,13 @@ def test_table13_ramp_shortfall_is_the_midpoint_crossing(table13):
     period = 0.5 / 18
     t = (np.arange(5000) + 0.5) * 1e-4
     error = qc.simulate(P3, tl, t) - Profile.named("ramp", duration=0.5)(t)
-    worst = t[np.argmax(np.abs(error))]
-    assert (jc - 1) * period <= worst <= (jc + 1) * period
-    near = (t >= (jc - 1) * period) & (t < (jc + 2) * period)
+    worst = int(np.argmax(np.abs(error)))
+    assert error[worst] < 0 and (jc - 1) * period <= t[worst] < jc * period
+    after = (t >= jc * period) & (t < (jc + 1) * period)
+    assert np.max(error[after]) > 0.5 * abs(error[worst])  # the overshoot comes later
+    near = (t >= (jc - 1) * period) & (t < (jc + 1) * period)
     share = np.sum(error[near] ** 2) / np.sum(error**2)
-    assert share > 0.5  # 3 of 18 primitives carry most of the squared error
+    assert share > 0.5  # 2 of 18 primitives carry most of the squared error
 
 
 def test_table13_pwm_lqr_switches_far_more(table13):

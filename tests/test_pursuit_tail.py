@@ -7,7 +7,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 import qcontrol as qc
@@ -64,13 +64,14 @@ def test_tail_cancels_any_residual_within_the_increment(times, end_on_upper, zet
 
 @settings(max_examples=40, deadline=None)
 @given(amplitude=st.floats(0.0, 2.0), phase=st.floats(-math.pi, math.pi))
+@example(amplitude=1e-9, phase=0.0)  # acos(1 − B²/2) rounds to 0 for B this small
 def test_undamped_phases_cancel_the_residual_vector(amplitude, phase):
     # eqs 65-68 on the thesis's complex plane (Fig 83): B e^{jΦ} − e^{jφ1} + e^{jφ2} = 0
     wn = 71.6
     t1, t2 = undamped_tail_phases(amplitude, phase, wn)
     assert 0 <= t1 <= t2
     total = amplitude * cmath.exp(1j * phase) - cmath.exp(1j * wn * t1) + cmath.exp(1j * wn * t2)
-    assert abs(total) < 1e-9
+    assert abs(total) < 1e-12 * max(1.0, amplitude) + 1e-15
 
 
 def test_undamped_phases_reject_residuals_two_switches_cannot_cancel():

@@ -2,12 +2,20 @@
 
 from __future__ import annotations
 
-import control
+from pathlib import Path
+
 import numpy as np
 import pytest
+from scipy.linalg import solve_discrete_are
+from scipy.signal import cont2discrete
 
 import qcontrol as qc
+import qcontrol.synth.pwm as pwm
 from qcontrol.profiles import Profile
+from qcontrol.synth import get_method
+from qcontrol.synth.pwm import DEFAULT_WEIGHT_POSITION
+
+SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
 
 P2 = qc.Plant.thesis()
 P3 = qc.Plant.thesis(order=3)
@@ -51,14 +59,96 @@ def test_lqr_tracks_the_slow_ramp_with_high_frequency_switching():
     assert np.min(np.diff(tl.times)) >= 1e-5 - 1e-12
 
 
-def test_lqr_gain_is_a_stabilising_dlqr_of_the_zoh_model():
-    tl = qc.pwm_lqr(P3, "half_sine", duration=0.407)
+def _level_model(plant):
+    """(A, B, C) from level to level coordinate, written here from eqs 5 and 40."""
+    wn, zeta = plant.natural_frequency, plant.damping_ratio
+    if plant.time_constant_s is None:
+        return (np.array([[0.0, 1.0], [-wn**2, -2 * zeta * wn]]), np.array([[0.0], [wn**2]]),
+                np.array([[1.0, 0.0]]))
+    tau = plant.time_constant_s  # states: lagged input, output, its rate
+    a = np.array([[-1 / tau, 0.0, 0.0], [0.0, 0.0, 1.0], [wn**2, -wn**2, -2 * zeta * wn]])
+    return a, np.array([[1 / tau], [0.0], [0.0]]), np.array([[0.0, 1.0, 0.0]])
+
+
+@pytest.mark.parametrize("plant", [P2, P3], ids=["2nd", "3rd"])
+def test_lqr_gain_is_the_dlqr_of_the_documented_q_and_r(plant):
+    # independently: ZOH (scipy) and the discrete Riccati equation, Q = w CᵀC, R = 1
+    tl = qc.pwm_lqr(plant, "half_sine", duration=0.407)
     gain = np.asarray(tl.meta["lqr_gain"]).reshape(1, -1)
-    discrete = control.sample_system(P3.to_state_space(), 1e-3, method="zoh")
-    closed = np.asarray(discrete.A) - np.asarray(discrete.B) @ gain
-    assert np.max(np.abs(np.linalg.eigvals(closed))) < 1.0
-    open_loop = np.max(np.abs(np.linalg.eigvals(np.asarray(discrete.A))))
-    assert np.max(np.abs(np.linalg.eigvals(closed))) < open_loop  # faster than the plant
+    a, b, c = _level_model(plant)
+    ad, bd, *_ = cont2discrete((a, b, c, np.zeros((1, 1))), 1e-3, method="zoh")
+    q = tl.meta["weight_position"] * c.T @ c
+    r = np.array([[tl.meta["weight_input"]]])
+    assert tl.meta["weight_position"] == DEFAULT_WEIGHT_POSITION and r[0, 0] == 1.0
+    s = solve_discrete_are(ad, bd, q, r)
+    expected = np.linalg.solve(r + bd.T @ s @ bd, bd.T @ s @ ad)
+    np.testing.assert_allclose(gain, expected, rtol=1e-6)
+    closed = ad - bd @ gain
+    assert np.max(np.abs(np.linalg.eigvals(closed))) < np.max(np.abs(np.linalg.eigvals(ad))) < 1
+
+
+def test_lqr_feedback_is_applied(monkeypatch):
+    # with K = 0 the loop is open (feed-forward u_ref only) and tracking degrades
+    profile = Profile.named("half_sine", duration=0.407)
+    window = (0.0, 0.407)
+    closed = qc.metrics.rms_error(P3, qc.pwm_lqr(P3, profile), profile, window)
+    monkeypatch.setattr(pwm, "lqr_gain", lambda plant, **kw: np.zeros((1, 3)))
+    opened = qc.pwm_lqr(P3, profile)
+    assert opened.meta["lqr_gain"] == (0.0, 0.0, 0.0)
+    assert qc.metrics.rms_error(P3, opened, profile, window) > 3 * closed
+
+
+def test_default_weight_is_the_documented_rule_and_lqr_switches_far_more():
+    # rule (pwm.py, docs/pursuit.md): the weight of the decade grid with the smallest mean
+    # RMS over the four Table 13 profiles on the 3rd-order plant; R = 1
+    sweeps, ours = [], []
+    for i in range(1, 5):
+        scenario = qc.load_scenario(SCENARIOS / f"table13_test{i}.yaml")
+        task = scenario.cases[0][1]
+        sweeps.append(pwm.lqr_weight_sweep(scenario.plant, task))
+        ours.append(get_method("pursuit")(scenario.plant, task).n_switches)
+    assert pwm.WEIGHT_GRID == (1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6)
+    mean = np.mean([sw.rms_deg for sw in sweeps], axis=0)
+    assert pwm.WEIGHT_GRID[int(np.argmin(mean))] == DEFAULT_WEIGHT_POSITION
+    at_default = pwm.WEIGHT_GRID.index(DEFAULT_WEIGHT_POSITION)
+    for sweep, n in zip(sweeps, ours, strict=True):  # the docs' "order of magnitude" claim
+        assert sweep.switches[at_default] >= 10 * n
+    # ... which holds for this tuning, not for every one: saturated weights go bang-bang
+    assert min(sw.switches[-1] for sw in sweeps) < max(ours)
+
+
+def test_level_table_plants_are_tracked_in_the_level_coordinate():
+    # a measured table whose first level is 0.833 deg is, within 0 -> 1, the linear map
+    # with Ψ = 0.833: every method must give the same command on both
+    base = qc.Plant.thesis(order=3)
+    table = (0.0, 0.833, *(0.833 + 0.6 * np.arange(1, 16)).tolist())
+    tabled = base.replace(level_angles_deg=table)
+    linear = base.replace(degrees_per_level=0.833)
+    profile = Profile.named("half_sine", duration=0.407, units="degrees", amplitude=0.833)
+    for design in (qc.pwm_lqr, lambda p, f: qc.pwm_open_loop(p, f, pulses=20),
+                   lambda p, f: qc.pursuit(p, f, pulses=20)):
+        a, b = design(tabled, profile), design(linear, profile)
+        assert a.deltas.tolist() == b.deltas.tolist()
+        np.testing.assert_allclose(a.times, b.times, atol=1e-12)
+    lqr = qc.pwm_lqr(tabled, profile)
+    assert qc.metrics.rms_error(tabled, lqr, profile, (0.0, 0.407)) < 0.01
+    # a named shape in levels is a level of *this* increment (0.833 deg here)
+    named = qc.pwm_lqr(tabled, "half_sine", duration=0.407)
+    np.testing.assert_allclose(named.times, lqr.times, atol=1e-12)
+
+
+def test_baselines_take_the_shape_size_and_refuse_profiles_outside_the_increment():
+    half = qc.pwm_open_loop(P3, "half_sine", duration=0.407, pulses=20, amplitude=0.4)
+    full = qc.pwm_open_loop(P3, "half_sine", duration=0.407, pulses=20, amplitude=0.8)
+    np.testing.assert_allclose(np.diff(half.times)[::2], np.diff(full.times)[::2] / 2, atol=1e-12)
+    degrees = qc.pwm_lqr(P3, "ramp", duration=0.3, amplitude=0.6407, units="degrees")
+    assert degrees.times.tolist() == qc.pwm_lqr(P3, "ramp", duration=0.3).times.tolist()
+    for design in (lambda **kw: qc.pwm_open_loop(P3, "ramp", duration=0.3, pulses=18, **kw),
+                   lambda **kw: qc.pwm_lqr(P3, "ramp", duration=0.3, **kw)):
+        for kwargs in ({"amplitude": 1.5}, {"amplitude": -0.5},
+                       {"amplitude": 0.5, "start_level": 1, "target_level": 0}):
+            with pytest.raises(ValueError, match="leaves the increment"):
+                design(**kwargs)  # before: an empty open-loop command, or a clipped LQR
 
 
 def test_lqr_feedback_beats_open_loop_pwm_on_table13_profiles():

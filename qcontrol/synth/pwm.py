@@ -137,14 +137,42 @@ def design_pwm_open_loop(plant: Plant, task: PursuitTask, options: Mapping[str, 
     )
 
 
-def _augmented(a: np.ndarray, b: np.ndarray, span: float) -> tuple[np.ndarray, np.ndarray]:
-    """``(e^{A τ}, ∫₀^τ e^{A s} ds B)`` by one matrix exponential of ``[[A, B], [0, 0]]``."""
+def _augmented(a: np.ndarray, b: np.ndarray, span: float) -> np.ndarray:
+    """``[[e^{Aτ}, ∫₀^τ e^{As} ds B], [0, 1]]`` by one matrix exponential of ``[[A, B], [0, 0]]``.
+
+    Applied to ``[x; u]`` it gives ``[x(τ); u]`` under the constant input ``u`` (exact ZOH).
+    """
     n = a.shape[0]
     block = np.zeros((n + 1, n + 1))
     block[:n, :n] = a
     block[:n, n:] = b
-    full = expm(block * span)
-    return full[:n, :n], full[:n, n:]
+    return expm(block * span)
+
+
+class _HoldMaps:
+    """Exact state maps over the PWM sub-intervals, cached by their length in ticks.
+
+    A sub-interval of ``k`` ticks is the ``k``-th power of the one-tick map (exact; the
+    powers are cached), so a sample costs matrix products instead of two matrix
+    exponentials; a length that is not a whole number of ticks uses :func:`expm`.
+    """
+
+    def __init__(self, a: np.ndarray, b: np.ndarray, step: float, tick: float) -> None:
+        self._a, self._b, self._tick = a, b, tick
+        self._one_tick = _augmented(a, b, tick)
+        self._cache: dict[int | float, np.ndarray] = {}
+
+    def _map(self, span: float) -> np.ndarray:
+        ticks = span / self._tick
+        key: int | float = int(round(ticks)) if abs(ticks - round(ticks)) < 1e-9 else span
+        if key not in self._cache:
+            self._cache[key] = (np.linalg.matrix_power(self._one_tick, key)
+                                if isinstance(key, int) else _augmented(self._a, self._b, span))
+        return self._cache[key]
+
+    def apply(self, span: float, x: np.ndarray, level: int) -> np.ndarray:
+        """State after ``span`` seconds at the constant input ``level``."""
+        return (self._map(span) @ np.append(x, float(level)))[:-1]
 
 
 def _reference_trajectory(
@@ -252,7 +280,7 @@ def design_pwm_lqr(plant: Plant, task: PursuitTask, options: Mapping[str, Any]) 
         a, b, c, lambda t: task.start_level + direction * desired(t),
         lambda t: direction * task.profile.derivative(t) / span, times, step)
     lo, hi = sorted((task.start_level, task.target_level))
-    phi_full, gamma_full = _augmented(a, b, step)
+    hold = _HoldMaps(a, b, step, tick)
     rest = np.zeros(a.shape[0])
     rest[0] = task.start_level
     x = np.linalg.solve(_observability(a, c), rest)  # at rest on the start level
@@ -270,13 +298,12 @@ def design_pwm_lqr(plant: Plant, task: PursuitTask, options: Mapping[str, Any]) 
         if fraction > 0.0:  # PWM inside the sample: ⌊ũ⌋+1 for fraction·T, then ⌊ũ⌋
             event_times += [t, t + fraction * step]
             event_levels += [base + 1, base]
-            phi_on, gamma_on = _augmented(a, b, fraction * step)
-            phi_off, gamma_off = _augmented(a, b, (1.0 - fraction) * step)
-            x = phi_off @ (phi_on @ x + gamma_on[:, 0] * (base + 1)) + gamma_off[:, 0] * base
+            ticks = int(round(fraction * step / tick))
+            x = hold.apply(step - ticks * tick, hold.apply(ticks * tick, x, base + 1), base)
         else:
             event_times.append(t)
             event_levels.append(base)
-            x = phi_full @ x + gamma_full[:, 0] * base
+            x = hold.apply(step, x, base)
     final = task.start_level + direction * _hold_final(float(desired(task.duration)))
     event_times.append(task.duration)
     event_levels.append(final)

@@ -19,9 +19,18 @@ For two switches at ``t₁ < t₂`` after a residual ``R(t) = w e^{s(t − t₀)
 ``(R(t₁) − 1) e^{s(t₂ − t₁)} + 1 = 0`` splits into a modulus equation, solved in closed
 form for ``d = t₂ − t₁ = ln|R(t₁) − 1| / (ζωn)``, and a phase equation in ``t₁`` alone,
 ``Im[(R(t₁) − 1) e^{s d(t₁)}] = 0`` with negative real part, which is bracketed on a grid
-and solved by :func:`scipy.optimize.brentq` (guaranteed convergence).  The undamped phases
-of eqs 65–68 are computed as the reference the damped solution is compared with (the
-damped instants lie slightly after them, as §6.3.4 says).
+and solved by :func:`scipy.optimize.brentq` (guaranteed convergence).
+
+Why a grid and not a search started from the undamped phases of eqs 65–68: the damped
+phase condition has a root on *every* branch (one per damped period), the thesis wants
+the one whose last switch comes first, and the drivers' limit (``min_on_time``) may rule
+out the earliest branches; a bracket grown from the undamped ``t_vs1`` finds *a* root
+near it, not provably the earliest admissible one, and eqs 65–68 are undefined for a
+residual above 2 levels.  So every sign change on a grid of ``T_d/128`` (finer for small
+``ζ``) over the horizon is bracketed and solved, and the earliest admissible pair is
+kept.  The undamped instants are stored (:attr:`Tail.undamped`) as the reference the
+refined solution is checked against: it tends to them as ``ζ → 0`` and lies slightly
+after them at ``ζ = 0.19``, as §6.3.4 says (``tests/test_pursuit_tail.py``).
 """
 
 from __future__ import annotations
