@@ -7,9 +7,11 @@ description: >
   Desired-motion / acquisition times 300/100, 300/210, 310/180, 310/240, 510/90,
   510/390 ms; pulses from the control frequencies of Table 14 (60 Hz x 300 ms = 18,
   97 Hz x 310 ms = 30, 59 Hz x 510 ms = 30). The thesis does not state the three
-  velocity profiles (only Fig 85 shows them); here: a ramp (tests 5-6), a cosine
-  S-curve (7-8) and a slow-then-fast two-speed motion (9-10), each from level 0 to
-  level 1. Designed on the second-order part of the 3rd-order chapter VI model (eq 42
+  velocity profiles (only Fig 85 shows them); here: a ramp (tests 5-6), a piecewise-linear
+  curve through 11 samples of the cosine S-curve (1 - cos(pi t/T))/2 at t = 0, T/10, ..., T
+  (7-8) and a slow-then-fast two-segment polyline (9-10), each from level 0 to level 1.
+  The thesis's Table 15 (hardware): settling improved by 209, 43, 393, 97, 208, 239 ms and
+  switches reduced by 23, 8, 16, 8, 28, 5 in tests 5-10. Designed on the second-order part of the 3rd-order chapter VI model (eq 42
   lag compensation) and evaluated on the 3rd-order plant; settling into a 2 % band of
   the one-level move, measured from t = 0.
 plant:

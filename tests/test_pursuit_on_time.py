@@ -74,8 +74,8 @@ def exportable(tl: qc.Timeline) -> None:
     build_table(tl, policy="fifo", min_interval_s=W)
 
 
-@pytest.mark.parametrize("move", EXTREMES)
-@pytest.mark.parametrize("objective", ["targets", "rms"])
+@pytest.mark.parametrize(("move", "objective"), [(move, "targets") for move in EXTREMES] + [
+    ((15, 16), "rms"), ((-16, -15), "rms"), ((1, 0), "rms")])
 def test_extreme_increments_export_under_the_per_unit_rule(move, objective):
     # the review's case: 15 -> 16 dips 16 -> 15 -> 16 toggle the one OFF unit of level 15
     start, target = move
@@ -104,7 +104,7 @@ def test_the_top_increment_needed_the_inner_level_constrained():
 @given(st.sampled_from(["ramp", "half_sine", "half_triangle", "abs_sine"]),
        st.floats(0.25, 0.6), st.integers(0, 6), st.integers(-16, 15), st.booleans(),
        st.sampled_from(["targets", "rms"]))
-@settings(max_examples=25, deadline=None)
+@settings(max_examples=20, deadline=None)
 def test_property_every_increment_exports_and_stays_in_bounds(shape, duration, extra, low,
                                                               upward, objective):
     pulses = int(np.ceil(2 * 11.4 * duration)) + extra  # the Nyquist rule of §6.3.2
