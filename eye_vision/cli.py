@@ -15,7 +15,7 @@ from pathlib import Path
 
 from eye_vision.camera import Camera
 from eye_vision.motion import exposure_path
-from qcontrol.plant import Plant
+from qcontrol.cli_support import plant_for_timeline, run_command
 from qcontrol.timeline import Exposure, Timeline
 
 __all__ = ["main"]
@@ -29,7 +29,7 @@ def _camera(args: argparse.Namespace) -> Camera:
 
 def _cmd_motion(args: argparse.Namespace) -> int:
     timeline = Timeline.from_json(Path(args.timeline).read_text(encoding="utf-8"))
-    plant = timeline.plant or Plant.thesis()
+    plant, origin = plant_for_timeline(timeline, args.plant)
     camera = _camera(args)
     if args.exposure:
         windows = [Exposure(*args.exposure)]
@@ -37,7 +37,7 @@ def _cmd_motion(args: argparse.Namespace) -> int:
         windows = list(timeline.exposures)
     else:
         raise ValueError("the timeline has no exposures; give --exposure START END (seconds)")
-    print(f"plant: {plant.describe()}")
+    print(f"plant: {plant.describe()} [{origin}]")
     print(f"camera: {camera.width}x{camera.height}, f = {camera.focal_length_px:.2f} px "
           f"({camera.pixels_per_degree():.3f} px/deg), axis {args.axis}")
     for window in windows:
@@ -73,6 +73,7 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--exposure", type=float, nargs=2, metavar=("START", "END"),
                    help="window in seconds (default: the timeline's exposures)")
     p.add_argument("--axis", choices=("pan", "tilt"), default="pan")
+    p.add_argument("--plant", help="plant YAML/JSON (default: the timeline's, else the thesis's)")
     camera_args(p)
     p.set_defaults(run=_cmd_motion)
 
@@ -93,15 +94,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     focal length: 554.256 px; 9.6746 px/deg
     0
     """
-    args = _parser().parse_args(argv)
-    try:
-        return args.run(args)
-    except (ValueError, OSError) as error:
-        message = str(error).splitlines()[0] if str(error) else type(error).__name__
-        if isinstance(error, OSError) and error.filename and error.strerror:
-            message = f"{error.filename}: {error.strerror}"
-        print(f"eye-vision: error: {message}", file=sys.stderr)
-        return 2
+    return run_command("eye-vision", _parser(), argv)
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -24,10 +24,10 @@ from pathlib import Path
 import numpy as np
 
 from qcontrol import metrics
+from qcontrol.cli_support import plant_for_timeline, run_command
 from qcontrol.export.commands import add_export_commands
 from qcontrol.hardware.commands import add_hardware_commands
-from qcontrol.plant import Plant
-from qcontrol.scenario import load_plant, load_scenario, run_scenario, shipped_scenarios_dir
+from qcontrol.scenario import load_scenario, run_scenario, shipped_scenarios_dir
 from qcontrol.scenario.outputs import write_outputs
 from qcontrol.simulate import Response, residual
 from qcontrol.synth import METHODS
@@ -41,17 +41,9 @@ def _progress(message: str) -> None:
     print(message, file=sys.stderr, flush=True)
 
 
-_load_plant = load_plant  # deprecated private alias; use qcontrol.scenario.load_plant
-
-
 def _cmd_simulate(args: argparse.Namespace) -> int:
     timeline = Timeline.from_json(Path(args.timeline).read_text(encoding="utf-8"))
-    if args.plant:
-        plant, origin = load_plant(args.plant), args.plant
-    elif timeline.plant is not None:
-        plant, origin = timeline.plant, "carried by the timeline"
-    else:
-        plant, origin = Plant.thesis(), "thesis 2nd-order default (the timeline carries none)"
+    plant, origin = plant_for_timeline(timeline, args.plant)
     print(f"plant: {plant.describe()} [{origin}]")
     print(f"timeline: {timeline.n_events} events, {timeline.n_switches} unit switches, "
           f"levels {timeline.initial_level} -> {timeline.final_level}, "
@@ -204,16 +196,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     >>> main(["compare", "no-such-file.yaml"])  # errors are one line on stderr, status 2
     2
     """
-    parser = _parser()
-    args = parser.parse_args(argv)
-    try:
-        return args.run(args)
-    except (ValueError, OSError) as error:
-        message = str(error).splitlines()[0] if str(error) else type(error).__name__
-        if isinstance(error, OSError) and error.filename and error.strerror:
-            message = f"{error.filename}: {error.strerror}"
-        print(f"qcontrol: error: {message}", file=sys.stderr)
-        return 2
+    return run_command("qcontrol", _parser(), argv)
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -13,6 +13,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from qcontrol.cli_support import plant_for_timeline
 from qcontrol.export.allocation import POLICIES
 from qcontrol.export.formats import FORMATS, c_identifier, dumps, write_table
 from qcontrol.export.quantize import (
@@ -119,10 +120,7 @@ def _cmd_export(args: argparse.Namespace) -> int:
           f"levels {table.initial_level} -> {table.final_level}, min unit interval checked "
           f"{table.min_interval_s * 1e3:g} ms", file=log)
     if timeline.n_events:
-        if plant is not None:
-            judged, origin = plant, ("--plant " + args.plant) if args.plant else "carried by the timeline"
-        else:
-            judged, origin = Plant.thesis(), "thesis 2nd-order default (the timeline carries none)"
+        judged, origin = plant_for_timeline(timeline, args.plant)
         report = quantization_report(timeline, table.tick_s, plant=judged, band=args.band)
         print(f"quantization: {report.to_text()} [{origin}]", file=log)
     usage = table.usage()

@@ -1,0 +1,64 @@
+"""Small helpers shared by the command-line tools (``qcontrol``, its subcommand modules and
+``eye-vision``): how a timeline file's plant is chosen, and how errors become one line."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+
+from qcontrol.plant import Plant
+from qcontrol.scenario import load_plant
+from qcontrol.timeline import Timeline
+
+__all__ = ["plant_for_timeline", "run_command"]
+
+DEFAULT_PLANT_NOTE = "thesis 2nd-order default (the timeline carries none)"
+
+
+def plant_for_timeline(timeline: Timeline, plant_file: str | None = None) -> tuple[Plant, str]:
+    """The plant to use for a timeline file, and where it came from (for the user).
+
+    Order: an explicit plant file, else the plant the timeline carries, else the thesis's
+    second-order plant (said so in the returned note).
+
+    Examples
+    --------
+    >>> import qcontrol as qc
+    >>> from qcontrol.cli_support import plant_for_timeline
+    >>> plant_for_timeline(qc.Timeline.step(0, 2))[1]
+    'thesis 2nd-order default (the timeline carries none)'
+    >>> plant_for_timeline(qc.Timeline.step(0, 2, plant=qc.Plant.thesis(order=3)))[1]
+    'carried by the timeline'
+    """
+    if plant_file:
+        return load_plant(plant_file), f"--plant {plant_file}"
+    if timeline.plant is not None:
+        return timeline.plant, "carried by the timeline"
+    return Plant.thesis(), DEFAULT_PLANT_NOTE
+
+
+def run_command(prog: str, parser: argparse.ArgumentParser, argv: Sequence[str] | None) -> int:
+    """Parse ``argv`` and run the chosen subcommand (``args.run``); bad input (``ValueError``,
+    ``OSError``) becomes one line ``<prog>: error: ...`` on stderr and exit status 2.
+
+    Examples
+    --------
+    >>> import argparse
+    >>> from qcontrol.cli_support import run_command
+    >>> parser = argparse.ArgumentParser(prog="demo")
+    >>> def fail(args):
+    ...     raise ValueError("speed=-1 must be >= 0\\nmore detail")
+    >>> parser.set_defaults(run=fail)
+    >>> run_command("demo", parser, [])
+    2
+    """
+    args = parser.parse_args(argv)
+    try:
+        return args.run(args)
+    except (ValueError, OSError) as error:
+        message = str(error).splitlines()[0] if str(error) else type(error).__name__
+        if isinstance(error, OSError) and error.filename and error.strerror:
+            message = f"{error.filename}: {error.strerror}"
+        print(f"{prog}: error: {message}", file=sys.stderr)
+        return 2
