@@ -1,15 +1,18 @@
 """Benchmark: saccade design time per move (median), for each objective and level mode.
 
-Run: ``python benchmarks/bench_saccade.py [--repeats 5]``.  For every move 0 -> N,
-N = 1..16, on the thesis plant, prints the median design time of ``qc.saccade`` per
-objective × level mode, the median over the 16 moves, and the same for the peer run side
-by side in the same process:
+Run: ``python benchmarks/bench_saccade.py [--repeats 5] [--zvd-repeats 3]``.  For every
+move 0 -> N, N = 1..16, on the thesis plant, prints the median design time of
+``qc.saccade`` per objective × level mode (the robust ZVD-like column with its own, smaller
+repeat count), the median over the 16 moves, and the same for the peer run side by side in
+the same process (also a median over ``--repeats`` runs), with a check that the peer's
+answer agrees with ours:
 
 * peer — the published MSDSVS recipe of Schultz & Ueda as the thesis describes it (§6.3.4):
   nested loops over amplitude patterns of 3 switch instants, and for each pattern a
   numerical solver (``scipy.optimize.root``) started from a grid of instants; the earliest
   converged solution of the fewest-switch patterns is kept.  Same objective, no
   certificate.  (Four-instant patterns are left out of the peer: it would only be slower.)
+  ``agree`` says whether it found our switch count and our last switch time (to 1 µs).
 
 The issue's target: ≤ 50 ms median per move for ``min_switches``.
 """
@@ -69,13 +72,16 @@ def peer_msdsvs(plant: qc.Plant, move: int) -> tuple[tuple[int, ...], float] | N
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--zvd-repeats", type=int, default=3)
     args = parser.parse_args()
     plant = qc.Plant.thesis()
     qc.saccade(plant, 0, 4)  # warm imports
     print(f"median design time per move [ms] over {args.repeats} repeats, thesis plant")
-    header = ["N"] + [f"{o} {lv}" for o, lv in MODES] + ["peer nested loops", "peer/ours"]
+    header = ["N"] + [f"{o} {lv}" for o, lv in MODES] + ["peer nested loops", "peer/ours",
+                                                         "agree"]
     print("  ".join(f"{h:>22}" for h in header))
     print("(peer/ours: the peer against min_switches bounded, the same objective)")
+    agreements = 0
     per_mode: dict[str, list[float]] = {f"{o} {lv}": [] for o, lv in MODES}
     peers, ratios = [], []
     for n in range(1, 17):
@@ -83,20 +89,27 @@ def main() -> None:
         for objective, levels in MODES:
             robust = "zvd" if levels.endswith("zvd") else "none"
             mode = levels.split()[0]
-            repeats = 1 if robust == "zvd" else args.repeats
+            repeats = args.zvd_repeats if robust == "zvd" else args.repeats
             options = {"objective": objective, "levels": mode, "robust": robust}
             seconds = median_seconds(lambda o=options, n=n: qc.saccade(plant, 0, n, **o), repeats)
             per_mode[f"{objective} {levels}"].append(seconds)
             row.append(f"{1e3 * seconds:>22.2f}")
-        peer = median_seconds(lambda n=n: peer_msdsvs(plant, n), 1)
+        peer = median_seconds(lambda n=n: peer_msdsvs(plant, n), args.repeats)
         ours = per_mode["min_switches bounded"][-1]
         peers.append(peer)
         ratios.append(peer / ours)
-        row += [f"{1e3 * peer:>22.1f}", f"{peer / ours:>22.1f}"]
+        mine = qc.saccade(plant, 0, n)
+        found = peer_msdsvs(plant, n)
+        agree = (found is not None and sum(map(abs, found[0])) == mine.n_switches
+                 and abs(found[1] - mine.end_time) < 1e-6)
+        agreements += agree
+        row += [f"{1e3 * peer:>22.1f}", f"{peer / ours:>22.1f}",
+                f"{'yes' if agree else 'NO ' + str(found):>22}"]
         print("  ".join(row))
     medians = ["median"] + [f"{1e3 * statistics.median(v):.2f}" for v in per_mode.values()]
     medians += [f"{1e3 * statistics.median(peers):.1f}", f"{statistics.median(ratios):.1f}"]
     print("  ".join(f"{m:>22}" for m in medians))
+    print(f"peer agrees with ours on {agreements} of 16 moves")
     target = 1e3 * statistics.median(per_mode["min_switches bounded"])
     print(f"min_switches bounded: median {target:.2f} ms per move (target <= 50 ms): "
           f"{'met' if target <= 50 else 'NOT met'}")

@@ -3,8 +3,9 @@ name: saccade_tick
 description: >
   Tick-aware commands for a controller with a coarse 1 ms tick: the continuous MSDSVS design
   rounded to the tick (what a naive export does) against the design made on the tick grid
-  (a MILP over every tick of one damped period, proven optimal on the grid) with a residual
-  bound of 0.01 level. The residual column is exact on the design model.
+  (small MILPs over every toggle count and last tick of one damped period, scipy/HiGHS with
+  deterministic node limits, proven optimal on the grid) with a residual bound of 0.01
+  level. The residual column is exact on the design model.
 plant:
   preset: thesis
 task:

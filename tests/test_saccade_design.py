@@ -129,7 +129,7 @@ def test_second_order_design_on_the_third_order_plant_rings():
 # ---------------------------------------------------------------------- constraints
 def test_min_interval_and_cap_are_respected():
     design = qc.design_saccade(PLANT, 0, 4, objective="min_time", levels="actuator",
-                               min_interval=0.005, max_units_per_instant=10)
+                               min_interval_s=0.005, max_units_per_instant=10)
     tl = design.timeline
     assert np.min(np.diff(tl.times)) >= 0.005 - 1e-12
     assert np.max(np.abs(tl.deltas)) <= 10
@@ -144,16 +144,109 @@ def test_a_binding_cap_changes_the_command_and_the_claim():
     free = qc.saccade(PLANT, 0, 6)
     assert free.deltas.tolist() == [3, 1, 2]
     capped = qc.design_saccade(PLANT, 0, 6, max_units_per_instant=2)
-    assert capped.timeline.deltas.tolist() == [2, 2, 2]
+    assert max(abs(capped.timeline.deltas)) <= 2
     assert capped.timeline.end_time > free.end_time
     assert capped.optimality == "best_found" and "cap" in capped.certificate
-    with pytest.raises(ValueError, match="in the searched space"):
-        qc.saccade(PLANT, 0, 6, max_units_per_instant=1)  # needs 6 instants: not searched
+    assert qc.residual(capped.timeline.plant, capped.timeline).amplitude < 1e-9
+
+
+@pytest.mark.parametrize(("target", "options", "reviewer_end_ms"), [
+    (2, {}, 28.17), (4, {}, 43.41), (2, {"levels": "actuator"}, 28.17),
+    (2, {"levels": "actuator", "objective": "min_time"}, 28.17),
+])
+def test_a_cap_alone_serves_moves_that_exist(target, options, reviewer_end_ms):
+    """Defect 1: with max_units_per_instant=1 and no interval these failed although valid
+    commands exist (the reviewer's, e.g. (1, 1, -1, 1) at 0 / 0.1 / 10.69 / 28.17 ms)."""
+    design = qc.design_saccade(PLANT, 0, target, max_units_per_instant=1, **options)
+    assert design.success, design.message
+    tl = design.timeline
+    assert np.max(np.abs(tl.deltas)) <= 1
+    assert qc.residual(tl.plant, tl).amplitude < 1e-9
+    assert 1e3 * tl.end_time <= reviewer_end_ms + 0.01
+    assert design.optimality == "best_found"  # the infimum (merged switches) is not attained
+    assert "not attained" in design.certificate
+    assert design.search["complete"] is False
+    # adding a constraint can only cost time: the driver interval gives a later command
+    slower = qc.design_saccade(PLANT, 0, target, max_units_per_instant=1, min_interval_s=0.9e-3,
+                               **options)
+    assert slower.timeline.end_time >= tl.end_time - 1e-12
+
+
+def test_near_merge_commands_approach_the_unattained_infimum():
+    """The cap-1 command for 0 -> 2 is the uncapped (2, -1, 1) optimum with its 2 split
+    0.1 ms apart: its last switch is later, but by less than the spacing."""
+    free = qc.saccade(PLANT, 0, 2)
+    capped = qc.saccade(PLANT, 0, 2, max_units_per_instant=1)
+    assert free.deltas.tolist() == [2, -1, 1] and capped.deltas.tolist() == [1, 1, -1, 1]
+    assert capped.times[1] == pytest.approx(1e-4, abs=1e-12)  # MERGE_SPACING_S
+    assert 0 < capped.end_time - free.end_time < 1e-4
+
+
+def test_cap_completeness_is_claimed_only_when_no_merge_can_break_it():
+    """Defect 1: ``complete_for(4)`` was True with a cap of 1 (merges of 4-event patterns)."""
+    from qcontrol.synth.saccade.search import SearchLimits
+
+    capped = SearchLimits(0, 4, 1, 0.0, 2 * math.pi, 10, merge_spacing=0.01)
+    assert not capped.complete_for(4) and "not attained" in capped.incomplete_note()
+    assert SearchLimits(0, 4, 8, 0.0, 2 * math.pi, 10).complete_for(10)  # 8 >= 10 - 2
+    assert not SearchLimits(0, 4, 7, 0.0, 2 * math.pi, 10).complete_for(10)
+    # a slack cap keeps the proof: the unconstrained optimum meets it
+    assert qc.design_saccade(PLANT, 0, 4, max_units_per_instant=8).optimality == "proven"
+
+
+def test_incomplete_min_time_failure_says_in_the_searched_space():
+    """Defect 5: the min_time fallback claimed non-existence after an incomplete search."""
+    design = qc.design_saccade(PLANT, 0, 2, objective="min_time", levels="actuator",
+                               max_units_per_instant=1, horizon_s=0.012)
+    assert not design.success and design.search["complete"] is False
+    assert "in the searched space (" in design.message
+
+
+def test_min_time_certificate_does_not_claim_sufficiency():
+    """Defect 8: Pontryagin's principle is used as a necessary condition only."""
+    from qcontrol.synth.saccade import time_optimal
+
+    tl = qc.saccade(PLANT, 0, 4, objective="min_time", levels="actuator")
+    assert "necessary condition" in tl.meta["certificate"]
+    assert "sufficient" not in tl.meta["certificate"]
+    assert "necessary and sufficient" not in (time_optimal.__doc__ or "")
+
+
+def test_options_use_the_seconds_suffix():
+    """Defect 9: tick_s / min_interval_s / horizon_s like the scenarios and qc.pursuit."""
+    tl = qc.saccade(PLANT, 0, 4, min_interval_s=0.9e-3, horizon_s=0.05)
+    assert tl.meta["search"]["min_interval_ms"] == pytest.approx(0.9)
+    assert tl.meta["search"]["horizon_ms"] == pytest.approx(50.0)
+    with pytest.raises(TypeError):
+        qc.saccade(PLANT, 0, 4, tick=1e-3)
+
+
+def test_package_modules_import_no_private_names_and_document_public_functions():
+    """Defect 9: grid/robust imported _nominal and _search_meta; finish/finish_times looked
+    public without examples."""
+    import ast
+    import importlib
+    import inspect
+    import pkgutil
+
+    import qcontrol.synth.saccade as package
+
+    for info in pkgutil.iter_modules(package.__path__):
+        module = importlib.import_module(f"{package.__name__}.{info.name}")
+        tree = ast.parse(inspect.getsource(module))
+        for node in ast.walk(tree):
+            if isinstance(node, ast.ImportFrom) and (node.module or "").startswith("qcontrol"):
+                private = [a.name for a in node.names if a.name.startswith("_")]
+                assert not private, f"{info.name} imports {private} from {node.module}"
+        for node in tree.body:
+            if isinstance(node, ast.FunctionDef) and not node.name.startswith("_"):
+                doc = ast.get_docstring(node) or ""
+                assert ">>>" in doc, f"{info.name}.{node.name} has no example"
 
 
 def test_thesis_driver_interval_does_not_change_bounded_msdsvs():
     free = qc.saccade(PLANT, 0, 8)
-    driver = qc.design_saccade(PLANT, 0, 8, min_interval=0.9e-3)
+    driver = qc.design_saccade(PLANT, 0, 8, min_interval_s=0.9e-3)
     assert driver.timeline.deltas.tolist() == free.deltas.tolist()
     assert driver.optimality == "proven"  # the unconstrained optimum meets the interval
     assert "meets the minimum interval" in driver.certificate
@@ -165,38 +258,40 @@ def test_impossible_requests_are_clear_errors():
     with pytest.raises(ValueError, match="outside the antagonistic pair's level range"):
         qc.saccade(PLANT, 0, -17, levels="pair")
     with pytest.raises(ValueError, match="no zero-vibration command with at most 12 switches"):
-        qc.saccade(PLANT, 0, 4, min_interval=0.03)  # 3 instants 30 ms apart cannot cancel
+        qc.saccade(PLANT, 0, 4, min_interval_s=0.03)  # 3 instants 30 ms apart cannot cancel
     with pytest.raises(ValueError, match="max_switches=3 is below the 4 toggles"):
         qc.saccade(PLANT, 0, 4, max_switches=3)
     with pytest.raises(ValueError, match="objective='fast' must be one of"):
         qc.saccade(PLANT, 0, 4, objective="fast")
     with pytest.raises(ValueError, match="robust='zv' must be one of"):
         qc.saccade(PLANT, 0, 4, robust="zv")
-    with pytest.raises(ValueError, match="min_interval=-0.001 must be a finite number"):
-        qc.saccade(PLANT, 0, 4, min_interval=-0.001)
+    with pytest.raises(ValueError, match="min_interval_s=-0.001 must be a finite number"):
+        qc.saccade(PLANT, 0, 4, min_interval_s=-0.001)
     with pytest.raises(ValueError, match="max_units_per_instant=0 must be a positive integer"):
         qc.saccade(PLANT, 0, 4, max_units_per_instant=0)
     with pytest.raises(ValueError, match="tolerance=0 must be a positive number"):
         qc.saccade(PLANT, 0, 4, tolerance=0)
-    with pytest.raises(ValueError, match="tick=-1 must be a positive number"):
-        qc.saccade(PLANT, 0, 4, tick=-1)
+    with pytest.raises(ValueError, match="tick_s=-1 must be a positive number"):
+        qc.saccade(PLANT, 0, 4, tick_s=-1)
+    with pytest.raises(ValueError, match="horizon_s=0 must be a positive number"):
+        qc.saccade(PLANT, 0, 4, horizon_s=0)
     with pytest.raises(ValueError, match="plant='thesis' must be a qcontrol.Plant"):
         qc.saccade("thesis", 0, 4)
 
 
 def test_failed_design_reports_instead_of_raising():
-    design = qc.design_saccade(PLANT, 0, 4, min_interval=0.03)
+    design = qc.design_saccade(PLANT, 0, 4, min_interval_s=0.03)
     assert not design.success and design.timeline is None
-    assert "raise max_switches or horizon" in design.message
+    assert "raise max_switches or horizon_s" in design.message
 
 
 def test_horizon_limits_the_search():
-    short = qc.saccade(PLANT, 0, 4, horizon=0.030)  # 43 ms is too late: more switches
+    short = qc.saccade(PLANT, 0, 4, horizon_s=0.030)  # 43 ms is too late: more switches
     assert short.end_time <= 0.030 and short.n_switches == 8
     assert short.meta["optimality"] == "proven"
     # below the bounded time optimum (UM-ZV, 23.76 ms) nothing exists at any switch count
     with pytest.raises(ValueError, match="ends within 20.0 ms"):
-        qc.saccade(PLANT, 0, 4, horizon=0.020)
+        qc.saccade(PLANT, 0, 4, horizon_s=0.020)
 
 
 # ---------------------------------------------------------------------- registry, CLI
@@ -220,10 +315,13 @@ def test_cli_sensitivity(tmp_path, capsys):
     plot, vectors = tmp_path / "s.png", tmp_path / "v.png"
     assert main(["sensitivity", str(path), "-o", str(plot), "--vectors", str(vectors)]) == 0
     out = capsys.readouterr().out
-    assert "frequency: max residual over +-10% = 9.58" in out
+    assert "frequency: max residual over +-10% = 9.76" in out and "of the move" in out
+    assert "(9.58" in out  # the same as a fraction of an unshaped step's residual
     assert plot.stat().st_size > 0 and vectors.stat().st_size > 0
     assert main(["sensitivity", str(path), "--band", "1.5"]) == 2
     assert "--band 1.5 must be a relative error" in capsys.readouterr().err
+    assert main(["sensitivity", str(path), "--limit", "-1"]) == 2  # printed "<= -100 %" before
+    assert "--limit -1.0 must be a fraction of the move in (0, 1]" in capsys.readouterr().err
     plant_file = tmp_path / "plant.yaml"
     plant_file.write_text("plant: {preset: thesis_third_order}\n", encoding="utf-8")
     assert main(["sensitivity", str(path), "--plant", str(plant_file)]) == 0
@@ -235,7 +333,7 @@ def test_compare_prints_the_sweep_columns(capsys):
     assert main(["compare", str(shipped_scenarios()["saccade_robust"])]) == 0
     out = capsys.readouterr().out
     for header in ("switches", "last switch [ms]", "settling [ms]", "peak velocity [deg/s]",
-                   "residual [levels]", "max residual +-10 % fn [%]"):
+                   "residual [levels]", "max residual +-10 % fn [% of move]"):
         assert header in out
     assert "zv (not implementable)" in out
 

@@ -56,19 +56,20 @@ def _earliest_three(plant, pattern, horizon):
     return best
 
 
-def _earliest_four(plant, pattern, horizon):
+def _earliest_four(plant, pattern, horizon, gap=1e-6):
     best = math.inf
     grid = np.linspace(0.1, 0.9, 5) * horizon
     cons = [{"type": "eq", "fun": lambda x: _r(plant, [0.0, *x], pattern).real},
             {"type": "eq", "fun": lambda x: _r(plant, [0.0, *x], pattern).imag},
-            {"type": "ineq", "fun": lambda x: np.array([x[0], x[1] - x[0], x[2] - x[1]]) - 1e-6}]
+            {"type": "ineq", "fun": lambda x: np.array([x[0], x[1] - x[0], x[2] - x[1]]) - gap}]
     for start in itertools.product(grid, grid, grid):
         if not start[0] < start[1] < start[2]:
             continue
         sol = minimize(lambda x: x[2], start, constraints=cons, method="SLSQP",
                        bounds=[(0, horizon)] * 3, options={"ftol": 1e-13, "maxiter": 300})
         x = sol.x
-        if abs(_r(plant, [0.0, *x], pattern)) < 1e-8 and 0 < x[0] < x[1] < x[2] <= horizon:
+        if (abs(_r(plant, [0.0, *x], pattern)) < 1e-8 and 0 < x[0] < x[1] < x[2] <= horizon
+                and min(x[0], x[1] - x[0], x[2] - x[1]) >= gap * (1 - 1e-6)):
             best = min(best, x[2])
     return best
 
@@ -109,6 +110,21 @@ def test_min_switches_matches_an_independent_exhaustive_search(move, levels, low
     assert tl.end_time <= earliest + 1e-9
     assert tl.end_time == pytest.approx(earliest, abs=1e-7)
     assert design.optimality == "proven"
+
+
+def test_capped_design_against_an_independent_search_with_switches_apart():
+    """Cap 1, 0 -> 2: every unit pattern of 4 events solved by SLSQP with all switches at
+    least the near-merge spacing (0.1 ms) apart: ours is no later (it may also use closer
+    switches at interior stationary points), and no earlier than the unattained infimum."""
+    design = qc.design_saccade(PLANT, 0, 2, max_units_per_instant=1)
+    horizon = 2 * math.pi / PLANT.damped_frequency
+    patterns = [p for p in itertools.product((1, -1), repeat=4)
+                if sum(p) == 2 and min(np.cumsum(p)) >= 0 and max(np.cumsum(p)) <= 2]
+    spaced = min(_earliest_four(PLANT, p, horizon, gap=1e-4) for p in patterns)
+    assert design.timeline.end_time <= spaced + 1e-9
+    assert design.timeline.end_time == pytest.approx(spaced, abs=1e-7)
+    infimum = qc.saccade(PLANT, 0, 2).end_time  # (2, -1, 1): the merged limit, cap broken
+    assert design.timeline.end_time > infimum
 
 
 def _lp_feasible(plant, move, lower, upper, horizon, step):
@@ -155,7 +171,10 @@ def test_min_time_bang_bang_structure():
 def test_designs_are_deterministic_in_process_and_across_processes():
     calls = [dict(target_level=7), dict(target_level=2, levels="actuator"),
              dict(target_level=9, objective="min_time", levels="pair"),
-             dict(target_level=4, robust="zvd")]
+             dict(target_level=4, robust="zvd"), dict(target_level=2, max_units_per_instant=1),
+             dict(target_level=4, tick_s=1e-3, tolerance=0.01),
+             dict(target_level=5, tick_s=1e-5), dict(target_level=3, tick_s=1e-5,
+                                                       objective="min_time", levels="actuator")]
     here = [qc.saccade(PLANT, 0, **kw) for kw in calls]
     again = [qc.saccade(PLANT, 0, **kw) for kw in calls]
     assert all(a == b for a, b in zip(here, again, strict=True))

@@ -40,8 +40,10 @@ def test_robust_n4_stays_below_5_percent_over_10_percent_frequency_error(robust4
     assert worst <= 0.05
     nominal = qc.saccade(PLANT, 0, 4)
     assert max(relative_residual(PLANT, nominal, f) for f in (0.9, 1.1)) > 0.05
-    assert robust4.meta["robustness"]["max_residual_pm10_pct"] == pytest.approx(
-        100 * worst, abs=1e-3)
+    step_amplitude = 1 / math.sqrt(1 - PLANT.damping_ratio**2)  # a unit step's envelope
+    assert robust4.meta["robustness"]["max_residual_pm10_pct_of_move"] == pytest.approx(
+        100 * worst * step_amplitude, abs=1e-3)
+    assert robust4.meta["robustness"]["max_residual_pm10_pct_of_move"] <= 5.0
 
 
 def test_robust_command_has_zero_frequency_and_damping_derivative(robust4):
@@ -68,9 +70,27 @@ def test_robust_price_is_reported(robust4):
     assert running.min() >= 0 and running.max() <= 4
 
 
+def test_robust_min_time_uses_the_actuator_range():
+    """Defect 4: robust min_time with the actuator range returned the bounded answer
+    [3, -2, 3, -2, 2] at 56.58 ms; the bang-bang (16, -16, 16, -16, 4) is at 43.47 ms."""
+    tl = qc.saccade(PLANT, 0, 4, robust="zvd", objective="min_time", levels="actuator")
+    assert 1e3 * tl.end_time <= 43.5
+    kappa = PLANT.decay_rate / PLANT.damped_frequency
+    assert np.max(np.abs(zvd_equations(kappa, tl.deltas, tl.times * PLANT.damped_frequency))) \
+        < 1e-9
+    worst = max(qc.residual(PLANT.replace(natural_frequency_hz=14.4 * f), tl).amplitude / 4
+                for f in np.linspace(0.9, 1.1, 401))
+    assert worst <= 0.05  # of the move
+    running = np.concatenate(([0], tl.levels))
+    assert running.min() >= 0 and running.max() <= 16
+    certificate = tl.meta["certificate"]
+    assert "of the 36 toggles allowed" in certificate  # |move| + 2 * range, stated
+    assert "bang-bang pattern" in certificate and tl.meta["search"]["max_switches"] == 36
+
+
 def test_robust_and_tick_cannot_be_combined():
-    with pytest.raises(ValueError, match="robust='zvd' cannot be combined with tick"):
-        qc.saccade(PLANT, 0, 4, robust="zvd", tick=1e-3, tolerance=0.01)
+    with pytest.raises(ValueError, match="robust='zvd' cannot be combined with tick_s"):
+        qc.saccade(PLANT, 0, 4, robust="zvd", tick_s=1e-3, tolerance=0.01)
 
 
 # ---------------------------------------------------------------------- tick grid
@@ -79,7 +99,7 @@ def test_naive_rounding_breaks_the_bound_that_the_tick_aware_design_meets():
     for target in (4, 8):
         continuous = qc.saccade(PLANT, 0, target)
         rounded = round_to_ticks(continuous, tick)
-        aware = qc.saccade(PLANT, 0, target, tick=tick, tolerance=bound)
+        aware = qc.saccade(PLANT, 0, target, tick_s=tick, tolerance=bound)
         assert qc.residual(continuous.plant, rounded).amplitude > bound
         assert qc.residual(aware.plant, aware).amplitude <= bound
         ticks = aware.times / tick
@@ -119,7 +139,7 @@ def _brute_tick(plant, move, lower, upper, tick, horizon_ticks, tolerance, max_s
 @pytest.mark.parametrize("tol", [0.03, 0.01])
 def test_tick_grid_milp_matches_an_exhaustive_grid_search(tol):
     tick = 2e-3
-    tl = qc.saccade(PLANT, 0, 1, tick=tick, tolerance=tol)
+    tl = qc.saccade(PLANT, 0, 1, tick_s=tick, tolerance=tol)
     key = (tl.n_switches, int(round(tl.end_time / tick)))
     horizon = int(math.floor(2 * math.pi / PLANT.damped_frequency / tick + 1e-9))
     circle = _brute_tick(PLANT, 1, 0, 1, tick, horizon, tol, 5)
@@ -129,21 +149,85 @@ def test_tick_grid_milp_matches_an_exhaustive_grid_search(tol):
     assert tl.meta["optimality"] == "proven"
 
 
-@pytest.mark.parametrize("objective", ["min_switches", "min_time"])
-def test_fine_ticks_split_a_switch_of_the_continuous_design(objective):
-    tick, bound = 1e-5, 1e-4
-    continuous = qc.saccade(PLANT, 0, 4, objective=objective)
-    assert qc.residual(PLANT, round_to_ticks(continuous, tick)).amplitude > bound
-    design = qc.design_saccade(PLANT, 0, 4, objective=objective, tick=tick, tolerance=bound)
-    assert design.success and design.optimality == "best_found"
+@pytest.mark.parametrize(("target", "objective", "levels"), [
+    (1, "min_switches", "bounded"), (4, "min_switches", "bounded"), (8, "min_switches", "bounded"),
+    (4, "min_time", "actuator"),
+])
+def test_10us_ticks_meet_the_default_tolerance(target, objective, levels):
+    """Defect 3: at 10 µs the default 1e-6 level is met (it failed after a 10-s MILP before)."""
+    tick = 1e-5
+    continuous = qc.saccade(PLANT, 0, target, objective=objective, levels=levels)
+    assert qc.residual(continuous.plant, round_to_ticks(continuous, tick)).amplitude > 1e-5
+    design = qc.design_saccade(PLANT, 0, target, objective=objective, levels=levels, tick_s=tick)
+    assert design.success, design.message
     tl = design.timeline
-    assert tl.meta["search"]["full_grid"] is False
-    assert "split search" in tl.meta["search"]["method"]
-    assert qc.residual(PLANT, tl).amplitude <= bound
-    assert tl.n_switches == continuous.n_switches  # a split keeps the toggle count
+    assert qc.residual(tl.plant, tl).amplitude <= 1e-6  # the default tolerance
     np.testing.assert_allclose(tl.times / tick, np.rint(tl.times / tick), atol=1e-6)
+    assert tl.times[0] == 0.0 and np.all(np.diff(np.rint(tl.times / tick)) >= 1)
     running = np.concatenate(([0], tl.levels))
-    assert running.min() >= 0 and running.max() <= 4
+    assert running.min() >= tl.min_level and running.max() <= tl.max_level
+    assert tl.meta["optimality"] == "best_found" and not tl.meta["search"]["full_grid"]
+    assert "trim" in tl.meta["search"]["method"] and "trim switches" in design.certificate
+    # the trims keep the command close to the continuous optimum
+    assert tl.end_time <= continuous.end_time + 0.010
+    assert tl.n_switches <= continuous.n_switches + 2
+
+
+def test_tick_failure_says_what_was_searched():
+    """Defect 3: the failure names the searched space instead of claiming non-existence."""
+    design = qc.design_saccade(PLANT, 0, 4, tick_s=1e-4)  # 0.1 ms: rounding costs ~5e-3
+    assert not design.success
+    assert "was found in the searched space" in design.message
+    assert "configurations" in design.message and "points" in design.message
+    assert "no command on the 0.0001-s tick grid meets" not in design.message
+    assert design.search["box_points"] > 0
+
+
+def test_tick_designs_use_scipy_milp_with_deterministic_limits(monkeypatch):
+    """Defect 2: node limits, never a wall-clock limit (results must not depend on speed)."""
+    from qcontrol.synth.saccade import grid
+
+    seen = []
+
+    def recording(*args, **kwargs):
+        seen.append(dict(kwargs["options"]))
+        return grid_milp(*args, **kwargs)
+
+    grid_milp = grid.milp
+    monkeypatch.setattr(grid, "milp", recording)
+    tl = qc.saccade(PLANT, 0, 4, tick_s=1e-3, tolerance=0.01)
+    assert seen and all("time_limit" not in o and o["node_limit"] == grid.MILP_NODE_LIMIT
+                        and o["disp"] is False for o in seen)
+    assert tl.meta["optimality"] == "proven"
+
+
+def test_tick_milp_budget_is_deterministic_and_stated(monkeypatch):
+    """Defect 2: when the deterministic work budget runs out the answer says so."""
+    from qcontrol.synth.saccade import grid
+
+    monkeypatch.setattr(grid, "MILP_WORK_BUDGET", 0)
+    first = qc.design_saccade(PLANT, 0, 4, tick_s=1e-3, tolerance=0.01)
+    again = qc.design_saccade(PLANT, 0, 4, tick_s=1e-3, tolerance=0.01)
+    assert first.timeline == again.timeline
+    assert first.optimality == "best_found" and "work budget of 0 nodes" in first.certificate
+    assert qc.residual(PLANT, first.timeline).amplitude <= 0.01
+    # with no incumbent either, the failure names the budget
+    hopeless = qc.design_saccade(PLANT, 0, 4, tick_s=1e-3, tolerance=1e-6)
+    assert not hopeless.success and "work budget of 0 nodes ran out" in hopeless.message
+
+
+def test_compare_output_has_no_solver_banner():
+    """Defect 9: HiGHS printed its banner into ``qcontrol compare`` output."""
+    import subprocess
+    import sys
+
+    from qcontrol.scenario import shipped_scenarios
+
+    script = ("import sys\nfrom qcontrol.cli import main\n"
+              f"sys.exit(main(['compare', {str(shipped_scenarios()['saccade_tick'])!r}]))\n")
+    out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                         check=True).stdout
+    assert "tick-aware 1 ms" in out and "HiGHS" not in out and "Running" not in out
 
 
 def test_round_to_ticks_validates_and_merges():
@@ -196,15 +280,55 @@ def test_sensitivity_curve_of_msdsvs():
     assert curve.relative[np.argmin(np.abs(curve.errors))] < 1e-12
     lo, hi = curve.within(0.05)
     assert lo < 0 < hi
-    worst = max_residual(PLANT, tl, band=0.1)
+    worst = max_residual(PLANT, tl, band=0.1, reference="step")
     dense = max(relative_residual(PLANT, tl, f) for f in np.linspace(0.9, 1.1, 2001))
     assert worst >= dense - 1e-9 and worst == pytest.approx(dense, abs=1e-4)
+    # the issue's measure is the fraction of the move: a step's envelope 1/sqrt(1-zeta^2) more
+    of_move = max_residual(PLANT, tl, band=0.1)
+    assert of_move == pytest.approx(worst / math.sqrt(1 - PLANT.damping_ratio**2), rel=1e-6)
+    amplitude = max(qc.residual(PLANT.replace(natural_frequency_hz=14.4 * f), tl).amplitude
+                    for f in np.linspace(0.9, 1.1, 2001))
+    assert of_move == pytest.approx(amplitude / 4, abs=1e-4)
     with pytest.raises(ValueError, match="parameter='mass' must be one of"):
         sensitivity(PLANT, tl, parameter="mass")
     with pytest.raises(ValueError, match="errors must be finite"):
         sensitivity(PLANT, tl, errors=[-1.0])
     with pytest.raises(ValueError, match="band=1.0 must be a relative error"):
         max_residual(PLANT, tl, band=1.0)
+
+
+def test_sensitivity_reduces_the_base_plant_to_the_move():
+    """Defect 6: with the base plant a 0 -> 16 command was judged at 14.4 Hz, not 16.1 Hz."""
+    tl = qc.saccade(PLANT, 0, 16)
+    base = sensitivity(PLANT, tl, errors=[-0.1, 0.0, 0.1])
+    design = sensitivity(tl.plant, tl, errors=[-0.1, 0.0, 0.1])
+    assert base.of_move[1] < 1e-12  # zero residual at zero error, as designed
+    np.testing.assert_allclose(base.of_move, design.of_move, atol=1e-15)
+    assert max_residual(PLANT, tl) == pytest.approx(max_residual(tl.plant, tl), abs=1e-12)
+    assert max_residual(PLANT, tl) < 0.15  # was 22 % when centred on 14.4 Hz
+    # an independent check at +5 % of 16.1 Hz
+    off = qc.residual(tl.plant.replace(natural_frequency_hz=16.1 * 1.05), tl).amplitude / 16
+    assert sensitivity(PLANT, tl, errors=[0.05]).of_move[0] == pytest.approx(off, rel=1e-12)
+    with pytest.raises(ValueError, match="net move is zero"):
+        sensitivity(PLANT, qc.Timeline(times=[0.0, 0.01], deltas=[1, -1]))
+
+
+def test_shapers_validate_their_levels():
+    """Defect 7: out-of-range, fractional and zero moves were accepted."""
+    from qcontrol.synth import get_method
+    from qcontrol.synth.base import SaccadeTask
+
+    for shaper in (um_zv, zv, zvd):
+        with pytest.raises(ValueError, match="target_level=20 is outside the plant's level range"):
+            shaper(PLANT, 0, 20)
+        with pytest.raises(ValueError, match="target_level=2.5 must be an integer level"):
+            shaper(PLANT, 0, 2.5)
+        with pytest.raises(ValueError, match="start_level=3 equals target_level"):
+            shaper(PLANT, 3, 3)
+    with pytest.raises(ValueError, match="target_level=20 is outside"):
+        get_method("um_zv")(PLANT, SaccadeTask(0, 20))
+    tl = um_zv(PLANT, 2, 9)
+    assert (tl.min_level, tl.max_level) == (PLANT.min_level, PLANT.max_level)
 
 
 # ---------------------------------------------------------------------- plots
@@ -228,3 +352,17 @@ def test_saccade_and_sensitivity_figures(tmp_path):
     lines = fig.axes[0].get_lines()
     assert len(fig.axes) == 2 and len(lines) >= 2
     np.testing.assert_allclose(lines[0].get_ydata()[5], 0.0, atol=1e-9)  # nominal: zero
+    assert "% of the move" in fig.axes[0].get_ylabel()
+
+
+def test_figures_reduce_the_base_plant_to_the_move():
+    """Defect 6: vector diagram and saccade figure used the base plant's 14.4 Hz for 0 -> 16."""
+    from matplotlib.figure import Figure
+
+    tl = qc.saccade(PLANT, 0, 16)
+    assert abs(draw_vectors(Figure().subplots(), PLANT, tl)) < 1e-12
+    fig = saccade_figure(PLANT, tl, horizon=0.2)
+    angle = fig.axes[1].get_lines()[0]
+    after = angle.get_xdata() > 1e3 * tl.end_time
+    expected = qc.simulate(tl.plant, tl, angle.get_xdata()[after] / 1e3)
+    np.testing.assert_allclose(angle.get_ydata()[after], expected, atol=1e-9)

@@ -4,9 +4,12 @@
   e^{jωd tᵢ}`` (its contribution to the residual vibration at the last switch, eqs
   62–63); drawn head to tail they close exactly for a zero-vibration command (solid,
   damped model).  The same switches with the damping ignored are dashed, as in Fig 83.
-* :func:`sensitivity_figure` — residual vibration (percent of a step's) against the
-  relative error of ``fn`` and of ``ζ`` for one or more commands.
+* :func:`sensitivity_figure` — residual vibration (percent of the move, or of a step's)
+  against the relative error of ``fn`` and of ``ζ`` for one or more commands.
 * :func:`saccade_figure` — command levels, angle response and the vector diagram.
+
+Every function reduces the plant to each command's move with ``plant.for_move`` first
+(the amplitude-dependent frequency of §3.2.2), so the base plant can be passed.
 """
 
 from __future__ import annotations
@@ -19,14 +22,14 @@ from matplotlib.figure import Figure
 
 from qcontrol.plant import Plant
 from qcontrol.simulate import Command, Response
-from qcontrol.synth.saccade.sensitivity import sensitivity
+from qcontrol.synth.saccade.sensitivity import move_plant, sensitivity
 from qcontrol.synth.saccade.timing import Oscillator
 
 __all__ = ["draw_vectors", "saccade_figure", "sensitivity_figure", "vector_diagram"]
 
 
 def _chain(plant: Plant, command: Command, *, damped: bool) -> np.ndarray:
-    osc = Oscillator.of(plant)
+    osc = Oscillator.of(move_plant(plant, command))
     t = np.asarray(command.times, dtype=float)
     a = np.asarray(command.deltas, dtype=float)
     decay = np.exp(-osc.decay_rate * (t[-1] - t)) if damped else np.ones_like(t)
@@ -46,6 +49,8 @@ def draw_vectors(ax: Axes, plant: Plant, command: Command, *, undamped: bool = T
     >>> p = qc.Plant.thesis()
     >>> ax = Figure().subplots()
     >>> abs(draw_vectors(ax, p, qc.saccade(p, 0, 4))) < 1e-12   # closes: zero vibration
+    True
+    >>> abs(draw_vectors(ax, p, qc.saccade(p, 0, 16))) < 1e-12  # base plant: 16.1 Hz applied
     True
     """
     if len(command.times) == 0:
@@ -102,6 +107,7 @@ def sensitivity_figure(
     errors: np.ndarray | None = None,
     band: float | None = 0.1,
     limit: float | None = 0.05,
+    reference: str = "move",
     title: str = "",
 ) -> Figure:
     """Fig 12-style sensitivity curves: residual vibration vs ``fn`` and ``ζ`` error.
@@ -116,7 +122,9 @@ def sensitivity_figure(
     band : float, optional
         Shade ``±band`` (e.g. the ±10 % robustness requirement).
     limit : float, optional
-        Draw the acceptable residual (fraction of a step's, e.g. 5 %).
+        Draw the acceptable residual (a fraction, e.g. 5 %).
+    reference : {"move", "step"}
+        Residual as a fraction of the move (the issue's measure) or of a step's.
 
     Examples
     --------
@@ -133,14 +141,15 @@ def sensitivity_figure(
                                    ("natural frequency", "damping ratio"), strict=True):
         for label, command in commands:
             curve = sensitivity(plant, command, parameter=parameter, errors=errors)
-            ax.plot(100 * curve.errors, 100 * curve.relative, label=label)
+            ax.plot(100 * curve.errors, 100 * curve.values(reference), label=label)
         if band is not None:
             ax.axvspan(-100 * band, 100 * band, color="0.92", lw=0)
         if limit is not None:
             ax.axhline(100 * limit, color="k", ls=":", lw=1)
         ax.set_xlabel(f"{name} error [%]")
         ax.grid(True, alpha=0.3)
-    axes[0].set_ylabel("residual vibration [% of a step's]")
+    axes[0].set_ylabel("residual vibration [% of the move]" if reference == "move"
+                       else "residual vibration [% of a step's]")
     axes[0].legend(loc="best", fontsize="small")
     fig.suptitle(title or f"sensitivity on {plant.describe()}", fontsize="small")
     return fig
@@ -159,6 +168,9 @@ def saccade_figure(plant: Plant, command: Command, *,
     >>> fig = saccade_figure(p, qc.saccade(p, 0, 4), compare=[("step", qc.Timeline.step(0, 4))])
     >>> len(fig.axes)
     3
+    >>> line = saccade_figure(p, qc.saccade(p, 0, 16)).axes[1].get_lines()[0]
+    >>> bool(abs(line.get_ydata()[-1] - p.angle_of_level(16)) < 1e-6)  # at rest: 16.1 Hz used
+    True
     """
     entries = [("saccade", command)] + list(compare)
     end = max(float(np.max(c.times)) if len(c.times) else 0.0 for _, c in entries)
@@ -175,7 +187,7 @@ def saccade_figure(plant: Plant, command: Command, *,
         levels = float(cmd.initial_level) + np.concatenate(([0.0], np.cumsum(deltas),
                                                              [deltas.sum()]))
         ax_level.step(1e3 * times, levels, where="post", label=label)
-        ax_angle.plot(1e3 * t, Response(plant, cmd).angle(t), label=label)
+        ax_angle.plot(1e3 * t, Response(move_plant(plant, cmd), cmd).angle(t), label=label)
     ax_level.set_ylabel("level")
     ax_angle.set_ylabel("angle [deg]")
     ax_angle.set_xlabel("time [ms]")

@@ -135,7 +135,7 @@ def _window_switches(ev: Evaluation) -> float:
 
 
 def _robust_residual(ev: Evaluation) -> float:
-    """Largest residual vibration (% of a step's) over ±10 % natural-frequency error."""
+    """Largest residual vibration (% of the move) over ±10 % natural-frequency error."""
     return 100.0 * max_residual(ev.plant, ev.command, band=0.1)
 
 
@@ -176,7 +176,8 @@ _SPECS = (
     MetricSpec("max_exposure_motion_deg", "max motion in exposure [deg]",
                frozenset({"saccade", "scan"}), _max_motion, digits=4),
     MetricSpec("total_time_ms", "total time [ms]", frozenset({"scan"}), _total_time, digits=1),
-    MetricSpec("robust_residual_pct", "max residual +-10 % fn [%]", _SACCADE, _robust_residual,
+    MetricSpec("robust_residual_pct", "max residual +-10 % fn [% of move]", _SACCADE,
+               _robust_residual,
                digits=2),
 )
 

@@ -12,8 +12,9 @@ Modules
 ``search``        exhaustive pattern search with branch-and-bound on the last switch
 ``time_optimal``  bang-bang extremals certified by Pontryagin's principle
 ``robust``        ZVD-like commands (zero derivative of the residual in ``ωn``, §3.3)
-``grid``          tick-aware design (MILP on the controller's grid, cvxpy + HiGHS)
-``splits``        fine-tick design: one switch of the continuous optimum split in two
+``ticks``         residual on a tick grid, naive rounding
+``grid``          tick-aware design (MILPs on coarse grids, scipy/HiGHS; trims on fine ones)
+``trims``         fine-tick design: the continuous optimum on ticks closed by two unit trims
 ``shapers``       ZV / ZVD (continuous references) and UM-ZV
 ``sensitivity``   residual vibration vs frequency / damping error (Fig 12)
 ``design``        :func:`saccade` / :func:`design_saccade` and the result object
@@ -29,11 +30,11 @@ from qcontrol.synth.saccade.design import (
     design_saccade,
     saccade,
 )
-from qcontrol.synth.saccade.grid import round_to_ticks
 from qcontrol.synth.saccade.methods import METHODS
 from qcontrol.synth.saccade.patterns import LEVEL_MODES
 from qcontrol.synth.saccade.sensitivity import SensitivityCurve, max_residual, sensitivity
 from qcontrol.synth.saccade.shapers import ReferenceCommand, um_zv, zv, zvd
+from qcontrol.synth.saccade.ticks import round_to_ticks
 
 __all__ = ["LEVEL_MODES", "METHODS", "OBJECTIVES", "ROBUSTNESS", "ReferenceCommand",
            "SaccadeDesign", "SaccadeRequest", "SensitivityCurve", "design_saccade",

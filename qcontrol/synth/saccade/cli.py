@@ -1,8 +1,9 @@
 """``qcontrol sensitivity TIMELINE.json``: robustness of a command to model errors.
 
-Prints the largest residual vibration over ``±band`` relative error of the natural
-frequency and of the damping ratio, and the widest error interval keeping it below
-``--limit``; ``-o`` writes the Fig 12-style curves, ``--vectors`` the Fig 83-style
+Prints the largest residual vibration (percent of the move, the issue's measure; and of
+an unshaped step's) over ``±band`` relative error of the natural frequency and of the
+damping ratio, and the widest error interval keeping it below ``--limit`` (a fraction of
+the move); ``-o`` writes the Fig 12-style curves, ``--vectors`` the Fig 83-style
 switch-vector diagram.
 """
 
@@ -11,8 +12,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from qcontrol.plant import Plant
-from qcontrol.scenario import load_plant
+from qcontrol.cli_support import plant_for_timeline
 from qcontrol.simulate import residual
 from qcontrol.synth.saccade.sensitivity import max_residual, sensitivity
 from qcontrol.timeline import Timeline
@@ -22,30 +22,33 @@ __all__ = ["add_saccade_commands"]
 
 def _cmd_sensitivity(args: argparse.Namespace) -> int:
     timeline = Timeline.from_json(Path(args.timeline).read_text(encoding="utf-8"))
-    if args.plant:
-        plant, origin = load_plant(args.plant), args.plant
-    elif timeline.plant is not None:
-        plant, origin = timeline.plant, "carried by the timeline"
-    else:
-        plant, origin = Plant.thesis(), "thesis 2nd-order default (the timeline carries none)"
+    plant, origin = plant_for_timeline(timeline, args.plant)
     plant = plant.for_move(timeline.initial_level, timeline.final_level)
     if timeline.final_level == timeline.initial_level:
         raise ValueError("the timeline's net move is zero: the residual relative to a step is "
                          "undefined")
     if not 0 < args.band < 1:
         raise ValueError(f"--band {args.band!r} must be a relative error in (0, 1)")
+    if not 0 < args.limit <= 1:
+        raise ValueError(f"--limit {args.limit!r} must be a fraction of the move in (0, 1] "
+                         "(e.g. 0.05 for 5 %)")
+    move = abs(timeline.final_level - timeline.initial_level)
+    nominal = residual(plant, timeline)
     print(f"plant: {plant.describe()} [{origin}]")
     print(f"timeline: {timeline.n_switches} switches, levels {timeline.initial_level} -> "
           f"{timeline.final_level}, last switch {timeline.end_time * 1e3:.3f} ms, nominal "
-          f"residual {residual(plant, timeline).relative:.3%} of a step")
+          f"residual {nominal.amplitude / move:.3%} of the move "
+          f"({nominal.relative:.3%} of a step's)")
     for parameter in ("frequency", "damping"):
         worst = max_residual(plant, timeline, band=args.band, parameter=parameter)
+        step = max_residual(plant, timeline, band=args.band, parameter=parameter,
+                            reference="step")
         curve = sensitivity(plant, timeline, parameter=parameter)
         span = curve.within(args.limit)
         where = ("never" if span is None else f"{100 * span[0]:+.1f} % .. {100 * span[1]:+.1f} %"
                  " (sampled)")
-        print(f"{parameter}: max residual over +-{args.band:.0%} = {worst:.3%} of a step; "
-              f"<= {args.limit:.0%} for errors {where}")
+        print(f"{parameter}: max residual over +-{args.band:.0%} = {worst:.3%} of the move "
+              f"({step:.3%} of a step's); <= {args.limit:.0%} of the move for errors {where}")
     if args.output:
         from qcontrol.plots.saccade import sensitivity_figure
 
@@ -78,7 +81,7 @@ def add_saccade_commands(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--plant", help="plant YAML/JSON (default: the timeline's, else the thesis's)")
     p.add_argument("--band", type=float, default=0.1, help="relative error band (0.1 = +-10 %%)")
     p.add_argument("--limit", type=float, default=0.05,
-                   help="acceptable residual, fraction of a step's (default 0.05)")
+                   help="acceptable residual, fraction of the move (default 0.05)")
     p.add_argument("-o", "--output", help="write the sensitivity curves (PNG)")
     p.add_argument("--vectors", help="write the switch-vector diagram (PNG)")
     p.set_defaults(run=_cmd_sensitivity)

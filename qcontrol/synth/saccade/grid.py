@@ -2,224 +2,338 @@
 
 Rounding a continuous zero-vibration command to a coarse tick (1 ms) moves every switch
 vector along the spiral of Fig 83 and the vectors no longer close; even at 10 µs the
-error (``≈ |A| ωn e^{σt} tick/2`` per switch) is far above 1e-6 of a level.  Designing
-*on* the grid instead is a small mixed-integer linear program (cvxpy + HiGHS):
+error (``≈ |A| ωn e^{σt} tick/2`` per switch) is far above 1e-6 of a level.  Two designs:
 
-* integers ``u_k, d_k ≥ 0`` (units switched up / down at tick ``k``), binaries ``s_k``
-  (a switch at ``k``: ``s_k ≤ u_k + d_k ≤ 2·cap·s_k``) and ``y_k`` (``k`` is at or before
-  the last switch: ``y_k ≥ s_k``, ``y_k ≥ y_{k+1}``, ``y_k ≤ Σ_{j≥k} s_j``);
-* ``Σ (u_k − d_k) = p1 − p0``, every partial sum within the level bounds (eq 47),
-  ``u_k + d_k ≤ cap · s_k``, at most one switch in any window shorter than the minimum
-  interval;
-* residual: ``|c| e^{−σ t_N} |Σ A_k e^{(σ+jωd) t_k}| ≤ tolerance`` (eqs 62–63) where
-  ``t_N`` is the last switch — linear because the right-hand side
-  ``tolerance e^{σ t_N}/|c| = Σ_N (y_N − y_{N+1}) tolerance e^{σ t_N}/|c|`` is linear in
-  ``y``; the circle is replaced by an inscribed 16-gon (so the bound is guaranteed);
-* lexicographic objective, two solves: ``min Σ(u+d)`` then the earliest last switch
-  (``min_switches``), or the reverse (``min_time``).
+**Coarse grids** (at most :data:`FULL_GRID_TICKS` ticks in the horizon): every tick is
+searched with small mixed-integer programs (:func:`scipy.optimize.milp`, HiGHS).  For a
+fixed toggle count ``S`` and last tick ``N`` the program is a feasibility problem in the
+integers ``u_k, d_k ≥ 0`` (units switched up / down at tick ``k ≤ N``):
 
-If the horizon spans at most ``400`` ticks the whole grid is used and the MILP optimum
-is *proven* on the grid.  On finer grids the continuous optimum with one switch split in
-two (:mod:`.splits`) is tried first, then the MILP restricted to windows of ticks around
-the continuous optimum's switches (both *best found*).  Every result is re-verified with
-:func:`qcontrol.residual`.
+* ``Σ (u_k − d_k) = p1 − p0``, ``Σ (u_k + d_k) = S``, every partial sum within the level
+  bounds (eq 47), ``u_k + d_k ≤ cap``, at most one switching tick in any window shorter
+  than the minimum interval (binaries ``s_k``);
+* switches at ticks 0 and ``N`` (``A₀ ≠ 0``, ``A_N ≠ 0`` through one binary each: a shift
+  in time does not change the residual, so the first switch is at 0 without loss);
+* residual at the last switch ``|c| e^{−σ t_N} |Σ A_k e^{(σ+jωd) t_k}| ≤ tolerance``
+  (eqs 62–63): a constant bound on ``|R|`` for fixed ``N``, the circle replaced by an
+  inscribed 16-gon (so the bound is guaranteed).
+
+``min_switches`` scans ``(S, N)`` in lexicographic order, ``min_time`` scans ``N`` (with
+``S ≤ max_switches``) and then minimises ``S`` at the first feasible ``N``.  The first
+feasible problem is the optimum on the grid — *proven* when every earlier problem was
+proven infeasible.  Each program stops at a fixed node limit and the whole scan at a fixed
+work budget, never at a wall-clock limit, so the result does not depend on the machine.
+
+**Fine grids** (e.g. 10 µs): the continuous optimum on integer ticks with two unit trim
+switches solved exactly and rounded (:mod:`.trims`), *best found*.
+
+Every result is re-verified with :func:`qcontrol.residual` by the caller.
 """
 
 from __future__ import annotations
 
 import math
 import warnings
+from dataclasses import dataclass
 
 import numpy as np
+from scipy.optimize import Bounds, LinearConstraint, milp
 
 from qcontrol.simulate import residual
-from qcontrol.synth.saccade.design import (
-    SaccadeDesign,
-    SaccadeRequest,
-    _nominal,
-    _search_meta,
-    finish_times,
-)
-from qcontrol.synth.saccade.splits import MAX_GAP_TICKS, split_search
+from qcontrol.synth.saccade.design import Draft, SaccadeDesign, SaccadeRequest
+from qcontrol.synth.saccade.ticks import TickGrid
+from qcontrol.synth.saccade.trims import POINT_BUDGET, trim_search
 from qcontrol.timeline import Timeline
 
-__all__ = ["FULL_GRID_TICKS", "MILP_TIME_LIMIT_S", "WINDOW_TICKS", "design_on_ticks", "round_to_ticks"]
+__all__ = ["FULL_GRID_TICKS", "MILP_NODE_LIMIT", "MILP_WORK_BUDGET", "design_on_ticks"]
 
-FULL_GRID_TICKS = 400
-WINDOW_TICKS = 12
-MILP_TIME_LIMIT_S = 10.0
+FULL_GRID_TICKS = 160
+MILP_NODE_LIMIT = 1000  # branch-and-bound nodes per program (deterministic)
+MILP_WORK_BUDGET = 4_000  # nodes per scan (a program stopped at its limit counts the limit)
 _SIDES = 16
 
 
-def round_to_ticks(timeline: Timeline, tick: float) -> Timeline:
-    """Naive quantization: every switch moved to the nearest tick (coinciding ones merged).
+@dataclass(frozen=True)
+class _Program:
+    """Outcome of one fixed-``(S, N)`` program."""
 
-    This is what exporting a continuous design to a ``tick``-period controller does;
-    compare its residual with a tick-aware design (:func:`design_on_ticks`).
-
-    Examples
-    --------
-    >>> import qcontrol as qc
-    >>> from qcontrol.synth.saccade.grid import round_to_ticks
-    >>> p = qc.Plant.thesis()
-    >>> tl = qc.saccade(p, 0, 4)
-    >>> rounded = round_to_ticks(tl, 1e-3)
-    >>> [round(t, 6) for t in rounded.times.tolist()]
-    [0.0, 0.021, 0.043]
-    >>> qc.residual(p, rounded).amplitude > 0.02   # levels: rounding broke the cancellation
-    True
-    """
-    if not (math.isfinite(tick) and tick > 0):
-        raise ValueError(f"{tick=} must be a positive number of seconds")
-    ticks = np.rint(np.asarray(timeline.times) / tick)
-    return Timeline.from_steps(ticks * tick, timeline.deltas.tolist(),
-                               initial_level=timeline.initial_level,
-                               min_level=timeline.min_level, max_level=timeline.max_level,
-                               exposures=timeline.exposures, plant=timeline.plant,
-                               meta={**dict(timeline.meta), "rounded_to_tick_s": tick})
+    status: str  # "feasible", "infeasible" or "limit"
+    amplitudes: np.ndarray | None
+    toggles: int
+    work: int
 
 
-def _ticks(request: SaccadeRequest, horizon_s: float) -> tuple[np.ndarray, Timeline | None]:
-    """Grid ticks of the MILP, and the continuous seed design (``None`` on a full grid)."""
-    tick = request.tick
-    count = int(math.floor(horizon_s / tick + 1e-9))
-    if count <= FULL_GRID_TICKS:
-        return np.arange(count + 1), None
-    seed = _nominal(request)
-    if not seed.success:
-        raise ValueError(f"tick={tick!r} s: the horizon spans {count} ticks and no continuous "
-                         f"design exists to centre a window on ({seed.message})")
-    centres = np.rint(np.asarray(seed.timeline.times) / tick).astype(int)
-    near = {int(c + w) for c in centres for w in range(-WINDOW_TICKS, WINDOW_TICKS + 1)}
-    return np.array(sorted(k for k in near if 0 <= k <= count)), seed.timeline
-
-
-def _solve(request: SaccadeRequest, ticks: np.ndarray, tolerance: float):
-    import cvxpy as cp
-
-    osc = request.oscillator
-    lower, upper = request.bounds[0] - request.start_level, request.bounds[1] - request.start_level
+def _program(request: SaccadeRequest, grid: TickGrid, last: int, *, toggles: int | None,
+             top: int, tolerance: float, minimise: bool) -> _Program:
+    """Ticks ``0..last``: exactly ``toggles`` (or at most ``top``) toggles, or the fewest."""
+    n = last + 1
+    lower = request.bounds[0] - request.start_level
+    upper = request.bounds[1] - request.start_level
     cap = request.max_units_per_instant or (upper - lower)
-    n = ticks.size
-    t = ticks * request.tick
-    coefficient = next(abs(m.coefficient) for m in request.plant.modes() if m.oscillatory)
-    phasor = np.exp((osc.decay_rate + 1j * osc.damped_frequency) * t)  # eqs 62-63
+    gap = int(math.ceil(request.min_interval_s / grid.tick - 1e-9))
+    windows = gap > 1
+    # variables: up[0..n), down[0..n), sign of A_0, sign of A_N, switch s[0..n) (windows)
+    nv = 2 * n + 2 + (n if windows else 0)
+    iu, idn, ib = 0, n, 2 * n
+    rows: list[np.ndarray] = []
+    lo: list[float] = []
+    hi: list[float] = []
 
-    up = cp.Variable(n, integer=True)
-    down = cp.Variable(n, integer=True)
-    switch = cp.Variable(n, boolean=True)
-    before = cp.Variable(n, boolean=True)
-    a = up - down
-    level = cp.cumsum(a)
-    later = np.triu(np.ones((n, n)))  # later[k, j] = 1 for j >= k
-    # switch_k = 1 iff units toggle at tick k (no empty "switch" may stretch the last-switch
-    # time and with it the residual bound below)
-    constraints = [up >= 0, down >= 0, up <= cap * switch, down <= cap * switch,
-                   switch <= up + down,
-                   level >= lower, level <= upper, cp.sum(a) == request.move,
-                   before >= switch, before <= later @ switch]
-    if n > 1:
-        constraints.append(before[1:] <= before[:-1])
-    last = cp.hstack([before[:-1] - before[1:], before[-1:]]) if n > 1 else before
-    bound = (tolerance * np.cos(np.pi / _SIDES) / coefficient) * (np.exp(osc.decay_rate * t) @ last)
-    for m in range(_SIDES):
-        rot = phasor * np.exp(-2j * np.pi * m / _SIDES)
-        constraints.append(rot.real @ a <= bound)
-    if request.min_interval > 0:
+    def add(row: np.ndarray, low: float, high: float) -> None:
+        rows.append(row)
+        lo.append(low)
+        hi.append(high)
+
+    cumulative = np.tril(np.ones((n, n)))
+    for k in range(n):  # eq 47: running level within the bounds
+        row = np.zeros(nv)
+        row[iu:iu + n] = cumulative[k]
+        row[idn:idn + n] = -cumulative[k]
+        add(row, lower, upper)
+        if cap < 2 * (upper - lower):
+            row = np.zeros(nv)
+            row[iu + k] = row[idn + k] = 1.0
+            add(row, -np.inf, cap)
+    net = np.zeros(nv)
+    net[iu:iu + n], net[idn:idn + n] = 1.0, -1.0
+    add(net, request.move, request.move)
+    count = np.zeros(nv)
+    count[iu:iu + n] = count[idn:idn + n] = 1.0
+    add(count, *((toggles, toggles) if toggles is not None else (abs(request.move), top)))
+    big = cap + 1
+    for k, b in ((0, ib), (last, ib + 1)):  # A_k != 0: A_k >= 1 - big*b, A_k <= -1 + big*(1-b)
+        row = np.zeros(nv)
+        row[iu + k], row[idn + k], row[b] = 1.0, -1.0, big
+        add(row, 1.0, np.inf)
+        add(row, -np.inf, big - 1.0)
+    if windows:
+        isw = 2 * n + 2
         for k in range(n):
-            inside = np.flatnonzero((t >= t[k]) & (t < t[k] + request.min_interval - 1e-12))
-            if inside.size > 1:
-                constraints.append(cp.sum(switch[inside]) <= 1)
-    toggles = cp.sum(up + down)
-    duration = cp.sum(before)
-    stages = ((toggles, duration) if request.objective == "min_switches"
-              else (duration, toggles))
+            row = np.zeros(nv)
+            row[iu + k] = row[idn + k] = 1.0
+            row[isw + k] = -2.0 * cap
+            add(row, -np.inf, 0.0)
+            row = np.zeros(nv)
+            row[isw + k:isw + min(k + gap, n)] = 1.0
+            add(row, -np.inf, 1.0)
+    phasor = grid.phasors(np.arange(n))
+    radius = grid.bound(tolerance, last) * math.cos(math.pi / _SIDES)
+    for m in range(_SIDES):  # residual inside the inscribed 16-gon (eqs 62-63)
+        rot = (phasor * np.exp(-2j * math.pi * m / _SIDES)).real
+        row = np.zeros(nv)
+        row[iu:iu + n], row[idn:idn + n] = rot, -rot
+        add(row, -np.inf, radius)
+    upper_bounds = np.concatenate((np.full(2 * n, float(cap)), np.ones(nv - 2 * n)))
+    cost = np.zeros(nv)
+    if minimise:
+        cost[iu:iu + 2 * n] = 1.0
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        result = milp(cost, integrality=np.ones(nv), bounds=Bounds(np.zeros(nv), upper_bounds),
+                      constraints=LinearConstraint(np.array(rows), lo, hi),
+                      options={"disp": False, "node_limit": MILP_NODE_LIMIT,
+                               "mip_rel_gap": 1e-9})
+    nodes = getattr(result, "mip_node_count", None)
+    work = int(nodes) if nodes else (1 if result.status in (0, 2) else MILP_NODE_LIMIT)
+    if result.x is None:
+        return _Program("infeasible" if result.status == 2 else "limit", None, 0, work)
+    amplitudes = np.rint(result.x[iu:iu + n] - result.x[idn:idn + n]).astype(int)
+    used = int(np.rint(np.sum(result.x[iu:iu + 2 * n])))
+    proven = result.status == 0
+    return _Program("feasible" if proven or not minimise else "limit", amplitudes, used, work)
+
+
+def _checked(request: SaccadeRequest, grid: TickGrid, last: int, **kwargs) -> _Program:
+    """A program whose solution is re-verified exactly (tightened if the solver slipped)."""
+    tolerance = request.tolerance
+    work = 0
+    for _ in range(4):
+        program = _program(request, grid, last, tolerance=tolerance, **kwargs)
+        work += program.work
+        if program.amplitudes is None:
+            return _Program(program.status, None, 0, work)
+        keep = np.flatnonzero(program.amplitudes)
+        draft = Timeline(times=keep * grid.tick, deltas=program.amplitudes[keep].tolist(),
+                         initial_level=request.start_level, min_level=request.bounds[0],
+                         max_level=request.bounds[1])
+        if residual(request.plant, draft).amplitude <= request.tolerance:
+            return _Program(program.status, program.amplitudes, program.toggles, work)
+        tolerance *= 0.5
+    return _Program("limit", None, 0, work)
+
+
+def _scan(request: SaccadeRequest, grid: TickGrid, count: int, top: int,
+          incumbent: tuple[int, int] | None):
+    """First feasible program in the objective's order, up to an ``incumbent`` key.
+
+    Returns ``(program or None, last tick, every earlier program proven infeasible, work,
+    budget exhausted)``.  The key is ``(toggles, last tick)`` for ``min_switches`` and
+    ``(last tick, toggles)`` for ``min_time``; programs at or after the incumbent's key are
+    not solved (except the fewest-toggles program at the incumbent's last tick).
+    """
+    work = 0
     proven = True
-    bound_first: list = []
-    for objective in stages:
-        problem = cp.Problem(cp.Minimize(objective), constraints + bound_first)
-        with warnings.catch_warnings():  # accuracy is re-verified exactly by the caller
-            warnings.filterwarnings("ignore", message="Solution may be inaccurate")
-            problem.solve(solver=cp.HIGHS, time_limit=MILP_TIME_LIMIT_S, output_flag=False)
-        if problem.status not in ("optimal", "optimal_inaccurate"):
-            if (a.value is None or problem.status != "user_limit"
-                    or round(float(np.sum(a.value))) != request.move):
-                return None, problem.status
-            proven = False  # time limit: the incumbent is feasible but not proven optimal
-        bound_first = [objective <= round(float(objective.value))]
-    amplitudes = np.rint(a.value).astype(int)
-    keep = np.flatnonzero(amplitudes != 0)
-    return (t[keep], amplitudes[keep]), "optimal" if proven else "time limit"
+    if request.objective == "min_switches":
+        order = [(s, last) for s in range(abs(request.move), top + 1, 2)
+                 for last in range(1, count + 1)
+                 if incumbent is None or (s, last) < incumbent]
+    else:
+        order = [(None, last) for last in range(1, count + 1)
+                 if incumbent is None or last < incumbent[0]]
+        if incumbent is not None:
+            order.append((None, incumbent[0]))
+    for toggles, last in order:
+        if work > MILP_WORK_BUDGET:
+            return None, None, False, work, True
+        program = _checked(request, grid, last, toggles=toggles, top=top, minimise=False)
+        work += program.work
+        if program.status == "limit":
+            proven = False
+        if program.amplitudes is None:
+            continue
+        if request.objective == "min_time":  # fewest toggles at the earliest last tick
+            fewest = _checked(request, grid, last, toggles=None, top=top, minimise=True)
+            work += fewest.work
+            if fewest.amplitudes is not None:
+                proven = proven and fewest.status == "feasible"
+                program = fewest
+            else:
+                proven = False
+        return program, last, proven, work, False
+    return None, None, proven, work, False
 
 
-def design_on_ticks(request: SaccadeRequest) -> SaccadeDesign:
-    """Tick-grid MILP design for a validated request with ``tick`` set (see module doc).
+def _trim(request: SaccadeRequest, grid: TickGrid, count: int, seed: Draft | SaccadeDesign):
+    """Trim search around the continuous seed (``None`` if there is no seed)."""
+    if isinstance(seed, SaccadeDesign):
+        return None
+    limits = request.limits(horizon_periods=1.0)
+    return trim_search(
+        grid, seed.times, seed.pattern, objective=request.objective,
+        tolerance=request.tolerance, lower=limits.lower, upper=limits.upper,
+        cap=request.max_units_per_instant,
+        min_gap=max(int(math.ceil(request.min_interval_s / grid.tick - 1e-9)), 1),
+        horizon=count)
+
+
+def _trim_scope(seed: Draft, result) -> str:
+    return (f"the continuous optimum {list(seed.pattern)} with its switches on integer ticks "
+            f"moved by up to +-{result.radius} ticks and two unit trim switches (split off "
+            "or added) solved exactly and rounded to the grid: "
+            f"{result.configs} configurations, {result.points} points"
+            + (f", stopped at the budget of {POINT_BUDGET} points" if result.exhausted else ""))
+
+
+def _on_full_grid(request: SaccadeRequest, grid: TickGrid, count: int,
+                  seed: Draft | SaccadeDesign, search: dict) -> Draft | SaccadeDesign:
+    top = request.limits(horizon_periods=1.0).max_switches
+    trimmed = _trim(request, grid, count, seed)
+    incumbent = None
+    if trimmed is not None and trimmed.ticks is not None and sum(
+            map(abs, trimmed.amplitudes)) <= top:
+        toggles, last = sum(map(abs, trimmed.amplitudes)), trimmed.ticks[-1]
+        incumbent = (toggles, last) if request.objective == "min_switches" else (last, toggles)
+    program, last, proven, work, exhausted = _scan(request, grid, count, top, incumbent)
+    search.update(method="tick MILP (scipy.optimize.milp, HiGHS) per toggle count and last "
+                         "tick, started from a trim-search incumbent",
+                  milp_node_limit=MILP_NODE_LIMIT, milp_work_budget=MILP_WORK_BUDGET,
+                  milp_work=work, residual_polygon=f"inscribed {_SIDES}-gon",
+                  incumbent=list(incumbent) if incumbent is not None else None)
+    order = ("(toggles, last tick)" if request.objective == "min_switches"
+             else "last tick, then toggles")
+    space = f"every tick of the {count}-tick horizon, at most {top} toggles"
+    if program is None and incumbent is not None:
+        why = (f"the MILP work budget of {MILP_WORK_BUDGET} nodes ran out" if exhausted else
+               "not every program was proven infeasible" if not proven else "")
+        optimal = not why
+        certificate = (
+            f"{'optimal' if optimal else 'best found'} on the {grid.tick:g}-s tick grid "
+            f"({space}): found by the trim search ({_trim_scope(seed, trimmed)}); the MILP "
+            f"programs ordered by {order} before it were "
+            + ("all proven infeasible with the residual inside the "
+               f"{_SIDES}-gon inscribed in the tolerance circle" if optimal else
+               f"solved until {why}"))
+        return Draft(tuple(float(k) * grid.tick for k in trimmed.ticks), trimmed.amplitudes,
+                     "proven" if optimal else "best_found", certificate, search,
+                     {"last_tick": int(trimmed.ticks[-1])})
+    if program is None:
+        why = (f"the MILP work budget of {MILP_WORK_BUDGET} nodes ran out" if exhausted else
+               "every program was infeasible" + ("" if proven else
+                                                 " or stopped at its node limit"))
+        trims = ("" if trimmed is None else f"; trim search: {_trim_scope(seed, trimmed)}")
+        return SaccadeDesign.failed(
+            f"no command on the {grid.tick:g}-s tick grid meets tolerance="
+            f"{request.tolerance:g} levels with at most {top} toggles within "
+            f"{count} ticks ({why}{trims}); raise tolerance or horizon_s, or use a finer tick",
+            search)
+    keep = np.flatnonzero(program.amplitudes)
+    limit_note = ("" if proven else f"; some programs stopped at the {MILP_NODE_LIMIT}-node "
+                  "limit, so earlier candidates were not all excluded")
+    certificate = (
+        f"{'optimal' if proven else 'best found'} on the {grid.tick:g}-s tick grid ({space}): "
+        f"the MILP programs in order of {order} were solved and this is the first feasible "
+        f"one, with the residual at the last switch inside the {_SIDES}-gon inscribed in the "
+        f"{request.tolerance:g}-level circle{limit_note}"
+    )
+    return Draft(tuple(float(t) for t in keep * grid.tick),
+                 tuple(int(a) for a in program.amplitudes[keep]),
+                 "proven" if proven else "best_found", certificate, search,
+                 {"last_tick": int(last)})
+
+
+def _on_fine_grid(request: SaccadeRequest, grid: TickGrid, count: int,
+                  seed: Draft | SaccadeDesign, search: dict) -> Draft | SaccadeDesign:
+    if isinstance(seed, SaccadeDesign):
+        return SaccadeDesign.failed(
+            f"tick_s={grid.tick:g}: the horizon spans {count} ticks, so the design starts from "
+            f"the continuous optimum, and there is none ({seed.message})", search)
+    result = _trim(request, grid, count, seed)
+    search.update(method="fine-tick trim search around the continuous optimum",
+                  seed_pattern=list(seed.pattern), trim_configurations=result.configs,
+                  box_points=result.points, box_radius_ticks=result.radius,
+                  point_budget=POINT_BUDGET)
+    scope = _trim_scope(seed, result)
+    if result.ticks is None:
+        error = grid.coefficient * abs(grid.pole) * grid.tick / 2  # |c| ωn tick/2
+        return SaccadeDesign.failed(
+            f"no command on the {grid.tick:g}-s tick grid meeting tolerance="
+            f"{request.tolerance:g} levels was found in the searched space ({scope}); a "
+            f"half-tick error on one unit switch alone costs up to {error:.1e} levels here: "
+            "raise tolerance or use a finer tick", search)
+    rule = ("the fewest toggles, then the earliest last switch" if request.objective ==
+            "min_switches" else "the earliest last switch, then the fewest toggles")
+    certificate = (f"best found on the {grid.tick:g}-s tick grid: {scope}; {rule} among the "
+                   f"members of the first box radius with one meeting the tolerance "
+                   f"{request.tolerance:g} levels")
+    return Draft(tuple(float(k) * grid.tick for k in result.ticks), result.amplitudes,
+                 "best_found", certificate, search, {"last_tick": int(result.ticks[-1])})
+
+
+def design_on_ticks(request: SaccadeRequest, seed: Draft | SaccadeDesign
+                    ) -> Draft | SaccadeDesign:
+    """Tick-grid design for a validated request with ``tick_s`` set (see module doc).
+
+    ``seed`` is the continuous design of the same request (used on fine grids).
 
     Examples
     --------
     >>> import qcontrol as qc
-    >>> from qcontrol.synth.saccade.design import SaccadeRequest
-    >>> from qcontrol.synth.saccade.grid import design_on_ticks
     >>> p = qc.Plant.thesis()
-    >>> d = design_on_ticks(SaccadeRequest.build(p, 0, 4, tick=1e-3, tolerance=0.02))
+    >>> d = qc.design_saccade(p, 0, 4, tick_s=1e-3, tolerance=0.02)
     >>> d.optimality, bool(qc.residual(p, d.timeline).amplitude <= 0.02)
     ('proven', True)
     >>> bool(all(abs(t / 1e-3 - round(t / 1e-3)) < 1e-9 for t in d.timeline.times))
     True
     """
-    if request.robust != "none":
-        raise ValueError(f"robust={request.robust!r} cannot be combined with tick: the tick "
-                         "grid design bounds the residual on the nominal model only")
-    osc = request.oscillator
-    limits = request.limits(horizon_periods=1.0, max_switches=abs(request.move) + 8)
-    horizon_s = float(osc.time(limits.horizon))
-    ticks, seed = _ticks(request, horizon_s)
-    full = seed is None
-    search = _search_meta(request, limits, None)
-    search.update(tick_s=request.tick, grid_ticks=int(ticks.size), full_grid=full,
-                  milp="cvxpy + HiGHS, residual circle as an inscribed 16-gon")
-    if seed is not None:
-        split = split_search(request, seed)
-        if split is not None:
-            search.update(method="split search (one switch of the continuous optimum split "
-                                 f"in two, up to {MAX_GAP_TICKS} ticks apart)")
-            certificate = (
-                f"best found on the {request.tick:g}-s tick grid: the continuous optimum with "
-                "one switch split into two instants (same toggles), every split gap up to "
-                f"{MAX_GAP_TICKS} ticks solved exactly and rounded to the grid; residual at "
-                f"most {request.tolerance:g} levels"
-            )
-            return finish_times(request, split[0] * request.tick, split[1],
-                                optimality="best_found", certificate=certificate,
-                                search=search)
-    tolerance = request.tolerance
-    status = "optimal"
-    for _ in range(4):  # tighten if the solver's feasibility tolerance let the bound slip
-        solution, status = _solve(request, ticks, tolerance)
-        if solution is None:
-            why = (f"the MILP stopped at its {MILP_TIME_LIMIT_S:g}-s time limit without one"
-                   if status == "user_limit" else f"MILP status: {status}")
-            return SaccadeDesign(None, False,
-                                 f"no command on the {request.tick:g}-s tick grid meets "
-                                 f"tolerance={request.tolerance:g} levels within "
-                                 f"{1e3 * horizon_s:.1f} ms ({why}); raise tolerance or "
-                                 "horizon, or use a finer tick", "none", "", search)
-        times, amplitudes = solution
-        draft = Timeline(times=times, deltas=amplitudes.tolist(),
-                         initial_level=request.start_level, min_level=request.bounds[0],
-                         max_level=request.bounds[1])
-        if residual(request.plant, draft).amplitude <= request.tolerance:
-            break
-        tolerance *= 0.5
-    scope = ("every tick of the horizon" if full else
-             f"windows of +-{WINDOW_TICKS} ticks around the continuous optimum's switches")
-    proven = full and status == "optimal"
-    solved = ("MILP solved to optimality" if status == "optimal" else
-              f"MILP stopped at its {MILP_TIME_LIMIT_S:g}-s time limit (incumbent kept)")
-    certificate = (
-        f"{'optimal' if proven else 'best found'} on the {request.tick:g}-s tick grid ({scope}): "
-        f"{solved} for {request.objective} with the residual bounded by "
-        f"{request.tolerance:g} levels (16-gon inside the circle) at the last switch"
-    )
-    return finish_times(request, times, amplitudes, optimality="proven" if proven else "best_found",
-                        certificate=certificate, search=search)
+    grid = TickGrid.of(request.plant, request.tick_s)
+    limits = request.limits(horizon_periods=1.0)
+    horizon_s = float(request.oscillator.time(limits.horizon))
+    count = int(math.floor(horizon_s / grid.tick + 1e-9))
+    search = request.search_summary(limits)
+    search.update(tick_s=grid.tick, horizon_ticks=count, full_grid=count <= FULL_GRID_TICKS)
+    if count < 2:
+        return SaccadeDesign.failed(f"tick_s={grid.tick:g} leaves {count} tick(s) in the "
+                                    f"{1e3 * horizon_s:.1f}-ms horizon; use a finer tick", search)
+    if count <= FULL_GRID_TICKS:
+        return _on_full_grid(request, grid, count, seed, search)
+    return _on_fine_grid(request, grid, count, seed, search)

@@ -18,9 +18,9 @@ from qcontrol.plant import Plant
 from qcontrol.simulate import Command
 from qcontrol.synth.base import Method, Option, SaccadeTask
 from qcontrol.synth.saccade.design import OBJECTIVES, ROBUSTNESS, design_saccade
-from qcontrol.synth.saccade.grid import round_to_ticks
 from qcontrol.synth.saccade.patterns import LEVEL_MODES
 from qcontrol.synth.saccade.shapers import um_zv, zv, zvd
+from qcontrol.synth.saccade.ticks import round_to_ticks
 
 __all__ = ["METHODS", "design_msdsvs"]
 
@@ -35,7 +35,7 @@ _OPTIONS = (
            minimum=1, optional=True),
     Option("tick_s", float, None, "controller tick (s): design on the grid k*tick",
            minimum=1e-9, optional=True),
-    Option("tick_rounding", str, "aware", "aware: MILP on the tick grid; naive: round the "
+    Option("tick_rounding", str, "aware", "aware: design on the tick grid; naive: round the "
            "continuous design (for comparison)", choices=("aware", "naive")),
     Option("tolerance", float, 1e-6, "largest residual vibration accepted (levels)",
            minimum=1e-15),
@@ -67,11 +67,11 @@ def design_msdsvs(plant: Plant, task: SaccadeTask, options: Mapping[str, Any]) -
         objective=options.get("objective", "min_switches"),
         levels=options.get("levels", "bounded"),
         robust=options.get("robust", "none"),
-        min_interval=options.get("min_interval_s", 0.0),
+        min_interval_s=options.get("min_interval_s", 0.0),
         max_units_per_instant=options.get("max_units_per_instant"),
-        tick=None if naive else tick,
+        tick_s=None if naive else tick,
         tolerance=options.get("tolerance", 1e-6),
-        horizon=options.get("horizon_s"),
+        horizon_s=options.get("horizon_s"),
         max_switches=options.get("max_switches"),
         exposures=task.exposures,
     )

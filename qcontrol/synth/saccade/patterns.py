@@ -15,9 +15,11 @@ or lies on the boundary.  Stationarity of ``θₙ`` under ``Re R = Im R = 0`` (F
 derivative ``Aᵢ (κ+j) e^{(κ+j)θᵢ}``) forces ``cos(θᵢ + φ) = 0`` for every free interior
 switch: *interior switches are spaced by whole multiples of π*.  The boundary is where
 switches merge (a pattern with fewer events, enumerated separately) or where a minimum
-interval ``δ`` is active.  A :class:`Structure` places every event at ``0``, at ``θ`` or
-at ``T`` plus a fixed offset, which turns each case into one closure problem
-(:mod:`.timing`).
+interval ``δ`` is active.  A merge that would switch more units at once than a cap allows
+is not a command at all: the earliest solution is then an infimum that is not attained,
+approached by keeping the switches a small spacing ``δ`` apart — the same faces as an
+active minimum interval.  A :class:`Structure` places every event at ``0``, at ``θ`` or at
+``T`` plus a fixed offset, which turns each case into one closure problem (:mod:`.timing`).
 """
 
 from __future__ import annotations
@@ -31,7 +33,8 @@ import numpy as np
 
 from qcontrol.plant import Plant
 
-__all__ = ["LEVEL_MODES", "Structure", "amplitude_patterns", "level_bounds", "structures"]
+__all__ = ["LEVEL_MODES", "Structure", "amplitude_patterns", "breaks_cap", "level_bounds",
+           "structures"]
 
 LEVEL_MODES = ("bounded", "actuator", "pair")
 _FIXED, _THETA, _T = 0, 1, 2
@@ -121,7 +124,8 @@ class Structure:
 
     ``bases[i]`` is 0 (fixed at the origin), 1 (moves with the free angle ``θ``) or 2
     (moves with ``T``); ``offsets[i]`` is added (rad).  ``name`` says which stationarity
-    or boundary case it is.
+    or boundary case it is; ``clusters`` gives the sizes of the groups of consecutive
+    events held ``δ`` apart on a boundary face (``None`` for interior structures).
 
     Examples
     --------
@@ -134,6 +138,7 @@ class Structure:
     name: str
     bases: tuple[int, ...]
     offsets: tuple[float, ...]
+    clusters: tuple[int, ...] | None = None
 
     def angles(self, theta: float, t: float) -> tuple[float, ...]:
         """Event angles for the free angles ``θ`` and ``T``."""
@@ -173,18 +178,41 @@ class Structure:
         return theta_min, gap
 
 
-def structures(events: int, horizon: float, min_interval: float) -> tuple[Structure, ...]:
+def breaks_cap(pattern: tuple[int, ...], clusters: tuple[int, ...], cap: int) -> bool:
+    """Whether merging every multi-event cluster of ``pattern`` would exceed ``cap`` units.
+
+    A near-merge face is needed (with no minimum interval) only where the merge itself is
+    not allowed; an allowed merge is a pattern with fewer events, enumerated anyway.
+
+    Examples
+    --------
+    >>> from qcontrol.synth.saccade.patterns import breaks_cap
+    >>> breaks_cap((1, 1, -1, 1), (2, 1, 1), 1), breaks_cap((1, 1, -1, 1), (1, 2, 1), 1)
+    (True, False)
+    """
+    start = 0
+    for size in clusters:
+        if size > 1 and abs(sum(pattern[start:start + size])) <= cap:
+            return False
+        start += size
+    return True
+
+
+def structures(events: int, horizon: float, face_spacing: float) -> tuple[Structure, ...]:
     """Timing structures that contain the earliest solution of an ``events``-event pattern.
 
     * 3 events: ``(0, θ, T)`` — isolated solutions.
     * ≥ 4 events, interior stationary points: ``(0, θ, θ + m₃π, …, θ + m_{n−1}π, T)`` with
       ``0 < m₃ < … < m_{n−1}`` and ``θ + m_{n−1}π < horizon``.
-    * 4 events with a minimum interval ``δ > 0``, the three boundary faces:
-      ``(0, δ, θ, T)``, ``(0, θ, θ + δ, T)``, ``(0, θ, T, T + δ)``.
+    * ≥ 4 events with a face spacing ``δ > 0`` (an active minimum interval, or the
+      near-merge spacing under a cap): the events split into three clusters of consecutive
+      events at ``0``, ``θ`` and ``T``, ``δ`` apart inside a cluster — for 4 events the
+      three faces ``(0, δ, θ, T)``, ``(0, θ, θ + δ, T)``, ``(0, θ, T, T + δ)``.
 
     With ``δ = 0`` this list is complete for every pattern (merged switches are other
-    patterns); with ``δ > 0`` it is complete up to 4 events (faces with two active
-    intervals are over-determined and generically empty).
+    patterns).  With ``δ > 0`` it is complete up to 4 events (faces with two active
+    intervals are over-determined and generically empty); from 5 events on, faces mixing
+    active intervals with free stationary switches are not built.
 
     Examples
     --------
@@ -193,7 +221,9 @@ def structures(events: int, horizon: float, min_interval: float) -> tuple[Struct
     >>> [s.name for s in structures(4, 2 * math.pi, 0.0)]
     ['interior m=(1,)']
     >>> [s.name for s in structures(4, 2 * math.pi, 0.08)]
-    ['interior m=(1,)', 'theta2=delta', 'theta3=theta2+delta', 'T=theta3+delta']
+    ['interior m=(1,)', 'clusters (1, 1, 2)', 'clusters (1, 2, 1)', 'clusters (2, 1, 1)']
+    >>> structures(4, 2 * math.pi, 0.08)[2].angles(1.0, 3.0)
+    (0.0, 1.0, 1.08, 3.0)
     """
     if events < 3:
         return ()
@@ -209,11 +239,11 @@ def structures(events: int, horizon: float, min_interval: float) -> tuple[Struct
             (_FIXED,) + (_THETA,) * (events - 2) + (_T,),
             (0.0, 0.0) + tuple(m * math.pi for m in ms) + (0.0,),
         ))
-    if events == 4 and min_interval > 0:
-        d = min_interval
-        found += [
-            Structure("theta2=delta", (_FIXED, _FIXED, _THETA, _T), (0.0, d, 0.0, 0.0)),
-            Structure("theta3=theta2+delta", (_FIXED, _THETA, _THETA, _T), (0.0, 0.0, d, 0.0)),
-            Structure("T=theta3+delta", (_FIXED, _THETA, _T, _T), (0.0, 0.0, 0.0, d)),
-        ]
+    if face_spacing > 0:
+        d = face_spacing
+        for cut in itertools.combinations(range(1, events), 2):  # compositions into 3 parts
+            sizes = (cut[0], cut[1] - cut[0], events - cut[1])
+            bases = sum(((b,) * n for b, n in zip((_FIXED, _THETA, _T), sizes, strict=True)), ())
+            offsets = sum((tuple(i * d for i in range(n)) for n in sizes), ())
+            found.append(Structure(f"clusters {sizes}", bases, offsets, sizes))
     return tuple(found)

@@ -10,8 +10,11 @@ sum times another constant, so one extra complex condition makes the residual fl
 ``Σ Aᵢ e^{(κ+j)θᵢ} = 0``  and  ``Σ Aᵢ θᵢ e^{(κ+j)θᵢ} = 0``  (four real equations).
 
 Five events give four unknown instants: isolated solutions.  For every integer pattern
-of five events (in order of the objective) the equations are solved with
-:func:`scipy.optimize.root` (MINPACK ``hybr``, analytic Jacobian) from a fixed
+of five events (in order of the objective: toggles for ``min_switches``; for ``min_time``
+first the bang-bang patterns that alternate between the level bounds — the shape
+Pontryagin's principle gives a time-optimal command of the oscillator and its
+``ωn``-sensitivity — then every pattern up to ``|Δ| + 2·range`` toggles) the equations are
+solved with :func:`scipy.optimize.root` (MINPACK ``hybr``, analytic Jacobian) from a fixed
 (unscrambled Sobol) set of starting gaps, so the result is deterministic; it is the
 *best found*, not a proven optimum (patterns of six or more events are not searched).
 """
@@ -24,13 +27,14 @@ import numpy as np
 from scipy.optimize import root
 from scipy.stats import qmc
 
-from qcontrol.synth.saccade.design import SaccadeDesign, SaccadeRequest, _search_meta, finish
+from qcontrol.synth.saccade.design import Draft, SaccadeDesign, SaccadeRequest
 from qcontrol.synth.saccade.patterns import amplitude_patterns
 from qcontrol.synth.saccade.search import Candidate, SearchLimits
 from qcontrol.synth.saccade.sensitivity import max_residual
 from qcontrol.synth.saccade.timing import Oscillator
+from qcontrol.timeline import Timeline
 
-__all__ = ["design_zvd", "zvd_equations"]
+__all__ = ["bang_bang_patterns", "design_zvd", "zvd_equations"]
 
 _EVENTS = 5
 _STARTS = 32
@@ -153,12 +157,59 @@ def _solve_all(osc: Oscillator, patterns: list[tuple[int, ...]], unit: np.ndarra
     return best
 
 
-def design_zvd(request: SaccadeRequest) -> SaccadeDesign:
+def bang_bang_patterns(move: int, lower: int, upper: int, events: int = _EVENTS
+                       ) -> list[tuple[int, ...]]:
+    """``events``-event patterns holding the level bounds alternately, then the target.
+
+    Levels (relative to the start) ``hi, lo, hi, …`` or ``lo, hi, lo, …`` for
+    ``events − 1`` arcs, then ``move``; patterns with a zero step are left out.
+
+    Examples
+    --------
+    >>> from qcontrol.synth.saccade.robust import bang_bang_patterns
+    >>> bang_bang_patterns(4, 0, 16)
+    [(16, -16, 16, -16, 4)]
+    >>> bang_bang_patterns(4, -16, 16)
+    [(16, -32, 32, -32, 20), (-16, 32, -32, 32, -12)]
+    """
+    found = []
+    for first, other in ((upper, lower), (lower, upper)):
+        levels = (0,) + tuple(first if i % 2 == 0 else other for i in range(events - 1)) + (move,)
+        pattern = tuple(b - a for a, b in zip(levels, levels[1:], strict=False))
+        if 0 not in pattern and pattern not in found:
+            found.append(pattern)
+    return found
+
+
+def _price(request: SaccadeRequest, draft: Draft) -> dict:
+    """Switches, duration and ±10 % robustness of ``draft`` against the nominal design."""
+    from qcontrol.synth.saccade.design import design_saccade
+
+    timeline = Timeline(times=np.asarray(draft.times), deltas=list(draft.pattern),
+                        initial_level=request.start_level, min_level=request.bounds[0],
+                        max_level=request.bounds[1])
+    nominal = design_saccade(request.plant, request.start_level, request.target_level,
+                             objective=request.objective, levels=request.levels,
+                             min_interval_s=request.min_interval_s,
+                             max_units_per_instant=request.max_units_per_instant)
+    price = {"max_residual_pm10_pct_of_move": 100 * max_residual(request.plant, timeline,
+                                                                 band=0.1),
+             "nominal_switches": None, "nominal_last_switch_ms": None,
+             "nominal_max_residual_pm10_pct_of_move": None}
+    if nominal.success:
+        price.update(nominal_switches=nominal.timeline.n_switches,
+                     nominal_last_switch_ms=1e3 * nominal.timeline.end_time,
+                     nominal_max_residual_pm10_pct_of_move=100 * max_residual(
+                         request.plant, nominal.timeline, band=0.1))
+    return price
+
+
+def design_zvd(request: SaccadeRequest) -> Draft | SaccadeDesign:
     """Robust (ZVD-like) saccade for a validated request; reports the price paid.
 
     The price is measured against the non-robust design of the same request: extra
     switches and extra duration, and the largest residual over ±10 % frequency error
-    for both (stored in ``meta["robustness"]``).
+    (percent of the move) for both (``extra["robustness"]``).
 
     Examples
     --------
@@ -166,14 +217,12 @@ def design_zvd(request: SaccadeRequest) -> SaccadeDesign:
     >>> from qcontrol.synth.saccade.design import SaccadeRequest
     >>> from qcontrol.synth.saccade.robust import design_zvd
     >>> d = design_zvd(SaccadeRequest.build(qc.Plant.thesis(), 0, 4, robust="zvd"))
-    >>> d.timeline.n_switches, d.timeline.meta["robustness"]["max_residual_pm10_pct"] < 5
+    >>> sum(map(abs, d.pattern)), d.extra["robustness"]["max_residual_pm10_pct_of_move"] < 5
     (6, True)
     """
-    from qcontrol.synth.saccade.design import design_saccade
-
     osc = request.oscillator
     move = request.move
-    limits = request.limits(horizon_periods=2.0, max_switches=abs(move) + 8)
+    limits = request.limits(horizon_periods=2.0)
     unit = qmc.Sobol(d=_EVENTS - 1, scramble=False).random_base2(int(math.log2(_STARTS)))
     unit = 0.02 + 0.96 * unit  # starting gaps as fractions of the span (Sobol, fixed)
 
@@ -181,53 +230,63 @@ def design_zvd(request: SaccadeRequest) -> SaccadeDesign:
         switches = float(sum(abs(x) for x in pattern))
         return (switches, end) if request.objective == "min_switches" else (end, switches)
 
+    def better(found: Candidate | None, best: Candidate | None) -> Candidate | None:
+        if found is not None and (best is None or rank(found.pattern, found.end)
+                                  < rank(best.pattern, best.end)):
+            return found
+        return best
+
     best: Candidate | None = None
+    bang = []
+    if request.objective == "min_time":
+        cap = limits.cap
+        bang = [p for p in bang_bang_patterns(move, limits.lower, limits.upper)
+                if cap is None or max(map(abs, p)) <= cap]
+        best = better(_solve_all(osc, bang, unit, limits, rank), best)
     examined = 0
     truncated = False
-    for switches in range(max(abs(move), _EVENTS), limits.max_switches + 1):
-        patterns = list(amplitude_patterns(move, switches, _EVENTS, limits.lower, limits.upper,
-                                           limits.cap))
+    reached = 0
+    first = abs(move) if abs(move) >= _EVENTS else abs(move) + 2 * math.ceil(
+        (_EVENTS - abs(move)) / 2)
+    for switches in range(first, limits.max_switches + 1, 2):
+        patterns = [p for p in amplitude_patterns(move, switches, _EVENTS, limits.lower,
+                                                  limits.upper, limits.cap) if p not in bang]
         if examined + len(patterns) > _MAX_PATTERNS:
             patterns = patterns[:_MAX_PATTERNS - examined]
             truncated = True
         examined += len(patterns)
-        found = _solve_all(osc, patterns, unit, limits, rank)
-        if found is not None and (best is None or rank(found.pattern, found.end)
-                                  < rank(best.pattern, best.end)):
-            best = found
+        reached = switches
+        best = better(_solve_all(osc, patterns, unit, limits, rank), best)
         if truncated or (best is not None and request.objective == "min_switches"):
             break
-    search = _search_meta(request, limits, None)
-    search.update(events=_EVENTS, patterns_examined=examined, starts_per_pattern=_STARTS,
+    search = request.search_summary(limits)
+    search.update(events=_EVENTS, patterns_examined=examined + len(bang),
+                  bang_bang_patterns=[list(p) for p in bang], starts_per_pattern=_STARTS,
                   truncated=truncated)
+    window = 1e3 * float(osc.time(limits.horizon))
     if best is None:
-        return finish(request, None, optimality="none", certificate="", search=search,
-                      failure=(f"no ZVD-like command of {_EVENTS} events with at most "
-                               f"{limits.max_switches} switches found within "
-                               f"{1e3 * float(osc.time(limits.horizon)):.1f} ms; raise "
-                               "max_switches or horizon"))
-    nominal = design_saccade(request.plant, request.start_level, request.target_level,
-                             objective=request.objective, levels=request.levels,
-                             min_interval=request.min_interval,
-                             max_units_per_instant=request.max_units_per_instant)
-    robustness = {"max_residual_pm10_pct": None, "nominal_switches": None,
-                  "nominal_last_switch_ms": None, "nominal_max_residual_pm10_pct": None}
-    if nominal.success:
-        robustness.update(nominal_switches=nominal.timeline.n_switches,
-                          nominal_last_switch_ms=1e3 * nominal.timeline.end_time,
-                          nominal_max_residual_pm10_pct=100 * max_residual(
-                              request.plant, nominal.timeline, band=0.1))
+        return SaccadeDesign.failed(
+            f"no ZVD-like command of {_EVENTS} events with at most {limits.max_switches} "
+            f"switches found within {window:.1f} ms; raise max_switches or horizon_s", search)
+    bounds = f"levels in [{request.bounds[0]}, {request.bounds[1]}]"
+    if truncated:
+        scope = (f"the {_EVENTS}-event integer patterns with {bounds} in order of toggles up "
+                 f"to {reached} of the {limits.max_switches} toggles allowed")
+    elif request.objective == "min_switches":
+        scope = (f"every {_EVENTS}-event integer pattern with {bounds} and at most {reached} "
+                 "toggles (the first count with a solution)")
+    else:
+        scope = (f"every {_EVENTS}-event integer pattern with {bounds} and at most "
+                 f"{limits.max_switches} toggles")
     certificate = (
-        f"best found: every {_EVENTS}-event integer pattern (in order of the objective, "
-        f"{examined} examined) solved for zero residual and zero d(residual)/d(omega_n) from "
-        f"{_STARTS} fixed starting points; patterns with other event counts not searched"
+        f"best found: {scope} ({examined} examined"
+        + (f", stopped at the budget of {_MAX_PATTERNS} patterns" if truncated else "") + ")"
+        + (f", plus the bang-bang pattern{'s' if len(bang) > 1 else ''} alternating between "
+           f"the level bounds ({', '.join(str(list(p)) for p in bang)})" if bang else "")
+        + f", solved for zero residual and zero d(residual)/d(omega_n) from {_STARTS} fixed "
+        f"starting points within {window:.1f} ms; patterns with other event counts not searched"
     )
-    design = finish(request, best, optimality="best_found", certificate=certificate,
-                    search=search, method="msdsvs")
-    if design.success:
-        robustness["max_residual_pm10_pct"] = 100 * max_residual(request.plant, design.timeline,
-                                                                 band=0.1)
-        design = SaccadeDesign(design.timeline.with_meta(robustness=robustness), True,
-                               design.message, design.optimality, design.certificate,
-                               design.search)
-    return design
+    draft = Draft.of(request, best, optimality="best_found", certificate=certificate,
+                     search=search)
+    return Draft(draft.times, draft.pattern, draft.optimality, draft.certificate, draft.search,
+                 {**dict(draft.extra), "robustness": _price(request, draft)})

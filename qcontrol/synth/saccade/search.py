@@ -7,6 +7,11 @@ as one vectorised batch (:mod:`.timing`) with a branch-and-bound on the last swi
 angle: grid cells are refined in increasing order of a lower estimate of ``T`` and the
 scan stops when no remaining cell can beat the best root found.
 
+With a cap on the units switched at one instant and no minimum interval, a pattern's
+earliest solution may merge switches into one that breaks the cap: that infimum is not
+attained.  The near-merge faces (:func:`.patterns.structures`, switches a small spacing
+apart) give commands just above it, and the search is then reported as incomplete.
+
 Two-event patterns are checked exactly: ``A₁ + A₂ e^{(κ+j)T} = 0`` needs ``T = mπ`` and
 ``|A₁/A₂| = e^{κmπ}``, which integers never meet for ``κ > 0`` unless by coincidence
 (checked to 1e-12).  One event never cancels.
@@ -19,13 +24,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from qcontrol.synth.saccade.patterns import Structure, amplitude_patterns, structures
+from qcontrol.synth.saccade.patterns import Structure, amplitude_patterns, breaks_cap, structures
 from qcontrol.synth.saccade.timing import ClosureBatch, Oscillator, closure_cells, refine
 
 __all__ = ["Candidate", "SearchLimits", "SearchOutcome", "earliest_switches", "fewest_switches"]
 
 _SEPARATION = 1e-6  # rad: with no minimum interval, events closer than this count as merged
-_MAX_PROBLEMS = 250_000  # closure problems per search before 4+-event patterns are dropped
+_MAX_PROBLEMS = 60_000  # closure problems per search before the most-event patterns are dropped
 
 
 @dataclass(frozen=True)
@@ -93,6 +98,9 @@ class SearchLimits:
         within ``horizon`` can have).
     spacing : float
         Root-scan grid spacing (rad).
+    merge_spacing : float
+        With a cap and no minimum interval: how far apart (rad) switches whose merge would
+        break the cap are kept on the near-merge faces; 0 for none.
     """
 
     lower: int
@@ -103,22 +111,33 @@ class SearchLimits:
     max_switches: int
     max_events: int | None = None
     spacing: float = 2 * math.pi / 1024
+    merge_spacing: float = 0.0
 
     @property
     def separation(self) -> float:
         return max(self.min_interval, _SEPARATION)
+
+    @property
+    def face_spacing(self) -> float:
+        """Spacing of the boundary faces: the minimum interval, else the near-merge spacing."""
+        if self.min_interval > 0:
+            return self.min_interval
+        return self.merge_spacing if self.cap is not None else 0.0
 
     def event_limit(self, switches: int) -> int:
         """Most events worth enumerating for ``switches`` toggles.
 
         An interior stationary point of ``n`` events spans ``(n − 3)π`` at least, so
         beyond ``2 + ⌈horizon/π⌉`` events only boundary faces remain, which are patterns
-        with fewer events (merged switches) unless a minimum interval is active; the
-        4-event faces of an active interval are always included.
+        with fewer events (merged switches) unless a face spacing is active; the 4-event
+        faces are then always included, and under a cap the fewest events that can carry
+        ``switches`` toggles (``⌈switches/cap⌉``).
         """
         stationary = 2 + int(math.ceil(self.horizon / math.pi - 1e-12))
-        if self.min_interval > 0:
+        if self.face_spacing > 0:
             stationary = max(stationary, 4)
+        if self.cap is not None:
+            stationary = max(stationary, -(-switches // self.cap))
         limit = min(switches, stationary)
         return limit if self.max_events is None else min(limit, self.max_events)
 
@@ -127,21 +146,29 @@ class SearchLimits:
 
         Without a minimum interval or a cap, yes: the earliest solution of a larger pattern
         is a stationary point (enumerated) or a merge of switches (a smaller pattern).  A
-        merge may break a cap, and a minimum interval adds faces that are enumerated only
-        for 4 events, so with either, only while no pattern can have 5 or more events.
+        minimum interval adds faces that are complete only for 4 events, so then only
+        while no pattern can have 5 or more events.  With a cap alone, only if no merge can
+        break it: a merge that leaves 3 or more events joins at most ``switches − 2``
+        units, so ``cap ≥ switches − 2`` is needed — otherwise a pattern's earliest
+        solution may be an infimum that is not attained.
         """
         capped = self.max_events is not None and self.max_events < min(
             switches, 2 + int(math.ceil(self.horizon / math.pi - 1e-12)))
-        constrained = self.min_interval > 0 or self.cap is not None
-        return not capped and (not constrained or switches < 5)
+        if self.min_interval > 0:
+            return not capped and switches < 5
+        return not capped and (self.cap is None or self.cap >= switches - 2)
 
     def incomplete_note(self) -> str:
         """What :meth:`complete_for` leaves out, in words."""
         if self.max_events is not None:
             return f"patterns with more than {self.max_events} events were not searched"
-        return ("with a minimum interval or a cap, patterns of 5 or more events were searched "
-                "only at interior stationary points (faces with active intervals or merges "
-                "that break the cap are not enumerated)")
+        if self.min_interval > 0:
+            return ("with a minimum interval, patterns of 5 or more events were searched only "
+                    "at interior stationary points and on faces with every interval active")
+        return (f"with a cap of {self.cap} units and no minimum interval, a merge of "
+                "switches can break the cap: such earliest solutions are infima that are not "
+                f"attained, approached on near-merge faces with the switches "
+                f"{self.merge_spacing:.4g} rad of damped phase apart")
 
 
 @dataclass(frozen=True)
@@ -203,6 +230,11 @@ class ProblemSet:
         self.theta_min.append(bounds[0])
         self.gap.append(bounds[1])
         self.offset.append(structure.last_offset)
+
+    def truncate(self, size: int) -> None:
+        """Drop every problem added after the first ``size``."""
+        for name in ("entries", "alpha", "beta", "gamma", "theta_min", "gap", "offset"):
+            del getattr(self, name)[size:]
 
     def batch(self, horizon: float) -> ClosureBatch:
         offset = np.asarray(self.offset, dtype=float)
@@ -271,11 +303,12 @@ def fewest_switches(osc: Oscillator, move: int, limits: SearchLimits) -> SearchO
             complete = False
             if limits.incomplete_note() not in notes:
                 notes.append(limits.incomplete_note())
-        problems, found, within = _collect(osc, move, limits, (switches,),
-                                           limits.event_limit(switches))
-        if not within:
+        problems, found, skipped = _collect(osc, move, limits, (switches,),
+                                            limits.event_limit(switches))
+        if skipped is not None:
             complete = False
-            notes.append(f"search truncated after {_MAX_PROBLEMS} closure problems")
+            notes.append(f"{switches}-toggle patterns with {skipped} or more events skipped "
+                         f"(budget of {_MAX_PROBLEMS} closure problems)")
         total += len(problems.entries)
         best = _earliest(osc, problems, limits, lambda c, i: (c.end, c.events, i))
         found += [best] if best is not None else []
@@ -286,13 +319,21 @@ def fewest_switches(osc: Oscillator, move: int, limits: SearchLimits) -> SearchO
 
 
 def _collect(osc: Oscillator, move: int, limits: SearchLimits, counts: tuple[int, ...],
-             top: int) -> tuple[ProblemSet, list[Candidate], bool]:
-    """Problems of every pattern with up to ``top`` events; ``False`` if over budget."""
+             top: int) -> tuple[ProblemSet, list[Candidate], int | None]:
+    """Problems of every pattern with up to ``top`` events, fewest events first.
+
+    If the budget of closure problems would be exceeded, the event count being collected
+    is dropped with every larger one and returned as the third value (else ``None``), so
+    the outcome is deterministic and bounded.
+    """
     problems = ProblemSet.empty()
     found: list[Candidate] = []
-    for switches in counts:
-        for events in range(2, min(top, limits.event_limit(switches)) + 1):
-            shapes = structures(events, limits.horizon, limits.min_interval)
+    for events in range(2, top + 1):
+        mark = len(problems.entries)
+        for switches in counts:
+            if events > limits.event_limit(switches):
+                continue
+            shapes = structures(events, limits.horizon, limits.face_spacing)
             for pattern in amplitude_patterns(move, switches, events, limits.lower,
                                               limits.upper, limits.cap):
                 if events == 2:
@@ -300,10 +341,14 @@ def _collect(osc: Oscillator, move: int, limits: SearchLimits, counts: tuple[int
                     found += [candidate] if candidate is not None else []
                     continue
                 for structure in shapes:
+                    if (structure.clusters is not None and limits.min_interval == 0
+                            and not breaks_cap(pattern, structure.clusters, limits.cap)):
+                        continue  # near-merge face of an allowed merge: a smaller pattern
                     problems.add(osc, pattern, structure, limits.separation)
                 if len(problems.entries) > _MAX_PROBLEMS:
-                    return problems, found, False
-    return problems, found, True
+                    problems.truncate(mark)
+                    return problems, found, events
+    return problems, found, None
 
 
 def earliest_switches(osc: Oscillator, move: int, limits: SearchLimits) -> SearchOutcome:
@@ -311,7 +356,7 @@ def earliest_switches(osc: Oscillator, move: int, limits: SearchLimits) -> Searc
 
     Used for ``min_time`` when the bang-bang optimum (:mod:`.time_optimal`) violates a
     minimum interval or a cap.  If the batch would exceed a fixed budget of closure
-    problems, patterns with the most events are dropped and the outcome says so.
+    problems, the patterns with the most events are dropped and the outcome says so.
 
     Examples
     --------
@@ -329,15 +374,10 @@ def earliest_switches(osc: Oscillator, move: int, limits: SearchLimits) -> Searc
     top = max((limits.event_limit(s) for s in counts), default=0)
     notes: list[str] = []
     complete = True
-    problems, found, within = _collect(osc, move, limits, counts, top)
-    while not within and top > 3:
-        notes.append(f"patterns with {top} events skipped (more than {_MAX_PROBLEMS} "
-                     "closure problems)")
-        complete = False
-        top -= 1
-        problems, found, within = _collect(osc, move, limits, counts, top)
-    if not within:
-        notes.append(f"search truncated after {_MAX_PROBLEMS} closure problems")
+    problems, found, skipped = _collect(osc, move, limits, counts, top)
+    if skipped is not None:
+        notes.append(f"patterns with {skipped} or more events skipped (budget of "
+                     f"{_MAX_PROBLEMS} closure problems)")
         complete = False
     if not all(limits.complete_for(s) for s in counts):
         complete = False

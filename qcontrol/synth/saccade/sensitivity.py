@@ -2,10 +2,15 @@
 
 The command is kept fixed and evaluated on plants whose natural frequency or damping
 ratio is off by a relative error ``e`` (``fn(1 + e)`` or ``ζ(1 + e)``); the residual
-vibration after the last switch is computed exactly (:func:`qcontrol.residual`), as a
-fraction of an unshaped step's of the same move (``Residual.relative``).  The thesis's
-Fig 12 plots RMS position error against the parameter; the residual vibration used
-here is the quantity a vibration-suppressing command is judged by (DESIGN.md).
+vibration after the last switch is computed exactly (:func:`qcontrol.residual`).  The
+nominal plant is first reduced to the command's move with ``plant.for_move(p0, p1)``
+(amplitude-dependent frequency, §3.2.2), so the base plant and the design plant give the
+same curve.  Two normalisations are reported: the issue's *fraction of the move*
+(envelope at the last switch in levels divided by ``|p1 − p0|``) and the classical
+*fraction of an unshaped step's* residual (``Residual.relative``); they differ by the
+step's overshoot envelope ``1/√(1−ζ²)`` (1.019 for ζ = 0.19).  The thesis's Fig 12 plots
+RMS position error against the parameter; the residual vibration used here is the
+quantity a vibration-suppressing command is judged by (DESIGN.md).
 """
 
 from __future__ import annotations
@@ -18,9 +23,11 @@ from scipy.optimize import minimize_scalar
 from qcontrol.plant import Plant
 from qcontrol.simulate import Command, residual
 
-__all__ = ["PARAMETERS", "SensitivityCurve", "max_residual", "sensitivity"]
+__all__ = ["PARAMETERS", "REFERENCES", "SensitivityCurve", "max_residual", "move_plant",
+           "sensitivity"]
 
 PARAMETERS = ("frequency", "damping")
+REFERENCES = ("move", "step")
 
 
 @dataclass(frozen=True)
@@ -37,16 +44,25 @@ class SensitivityCurve:
         Residual amplitude as a fraction of an unshaped step's (1.0 = no suppression).
     amplitude : ndarray
         Residual amplitude in levels.
+    of_move : ndarray
+        Residual amplitude as a fraction of the move ``|p1 − p0|`` (the issue's measure).
     """
 
     parameter: str
     errors: np.ndarray
     relative: np.ndarray
     amplitude: np.ndarray
+    of_move: np.ndarray
 
-    def within(self, limit: float) -> tuple[float, float] | None:
-        """The widest error interval around 0 on which ``relative ≤ limit`` (sampled)."""
-        ok = self.relative <= limit
+    def values(self, reference: str = "move") -> np.ndarray:
+        """``of_move`` (``reference="move"``) or ``relative`` (``"step"``)."""
+        if reference not in REFERENCES:
+            raise ValueError(f"{reference=} must be one of {', '.join(REFERENCES)}")
+        return self.of_move if reference == "move" else self.relative
+
+    def within(self, limit: float, reference: str = "move") -> tuple[float, float] | None:
+        """The widest error interval around 0 on which the residual is ``≤ limit`` (sampled)."""
+        ok = self.values(reference) <= limit
         centre = int(np.argmin(np.abs(self.errors)))
         if not ok[centre]:
             return None
@@ -64,6 +80,29 @@ def _perturbed(plant: Plant, parameter: str, error: float) -> Plant:
                              large_stroke_frequency_hz=None)
     return plant.replace(damping_ratio=plant.damping_ratio * (1 + error),
                          large_stroke_frequency_hz=None)
+
+
+def move_plant(plant: Plant, command: Command) -> Plant:
+    """``plant.for_move`` for the command's net move (idempotent on a design plant).
+
+    Examples
+    --------
+    >>> import qcontrol as qc
+    >>> from qcontrol.synth.saccade.sensitivity import move_plant
+    >>> move_plant(qc.Plant.thesis(), qc.Timeline.step(0, 16)).natural_frequency_hz
+    16.1
+    """
+    start = int(command.initial_level)
+    final = start + int(round(float(np.sum(np.asarray(command.deltas, dtype=float)))))
+    return plant.for_move(start, final)
+
+
+def _move_size(command: Command) -> float:
+    move = abs(float(np.sum(np.asarray(command.deltas, dtype=float))))
+    if not move > 0:
+        raise ValueError("the command's net move is zero: a residual relative to the move is "
+                         "undefined")
+    return move
 
 
 def _check(parameter: str, errors: np.ndarray) -> None:
@@ -85,7 +124,8 @@ def sensitivity(
     Parameters
     ----------
     plant : Plant
-        Nominal (design) model; pass ``plant.for_move(...)`` for amplitude dependence.
+        Nominal model; reduced to the command's move with ``plant.for_move`` (so the
+        base plant and the design plant give the same curve).
     command : Command
         Timeline or reference shaper.
     parameter : {"frequency", "damping"}
@@ -99,34 +139,45 @@ def sensitivity(
     >>> from qcontrol.synth.saccade.sensitivity import sensitivity
     >>> p = qc.Plant.thesis()
     >>> curve = sensitivity(p, qc.saccade(p, 0, 4), errors=[-0.1, 0.0, 0.1])
-    >>> [round(float(x), 3) for x in curve.relative]
+    >>> [round(float(x), 3) for x in curve.of_move]       # fraction of the 4-level move
+    [0.098, 0.0, 0.084]
+    >>> [round(float(x), 3) for x in curve.relative]      # fraction of a step's residual
     [0.096, 0.0, 0.083]
     """
     values = np.linspace(-0.3, 0.3, 121) if errors is None else np.asarray(errors, dtype=float)
     _check(parameter, values)
-    results = [residual(_perturbed(plant, parameter, float(e)), command) for e in values]
+    move = _move_size(command)
+    nominal = move_plant(plant, command)
+    results = [residual(_perturbed(nominal, parameter, float(e)), command) for e in values]
+    amplitude = np.array([r.amplitude for r in results])
     return SensitivityCurve(
         parameter,
         values,
         np.array([r.relative for r in results]),
-        np.array([r.amplitude for r in results]),
+        amplitude,
+        amplitude / move,
     )
 
 
 def max_residual(plant: Plant, command: Command, *, band: float = 0.1,
-                 parameter: str = "frequency", samples: int = 201) -> float:
-    """Largest relative residual vibration over the error band ``[−band, +band]``.
+                 parameter: str = "frequency", samples: int = 201,
+                 reference: str = "move") -> float:
+    """Largest residual vibration over the error band ``[−band, +band]``.
 
-    Sampled on ``samples`` points, then the largest sample is refined by a bounded
-    scalar maximisation between its neighbours.
+    As a fraction of the move (``reference="move"``, the issue's measure) or of an
+    unshaped step's residual (``"step"``).  Sampled on ``samples`` points, then the
+    largest sample is refined by a bounded scalar maximisation between its neighbours.
+    ``plant`` is reduced to the command's move first (:func:`move_plant`).
 
     Examples
     --------
     >>> import qcontrol as qc
     >>> from qcontrol.synth.saccade.sensitivity import max_residual
     >>> p = qc.Plant.thesis()
-    >>> round(max_residual(p, qc.Timeline.step(0, 4), band=0.1), 3)  # a step: 1 everywhere
+    >>> round(max_residual(p, qc.Timeline.step(0, 4), band=0.1, reference="step"), 3)
     1.0
+    >>> round(max_residual(p, qc.Timeline.step(0, 4), band=0.1), 4)  # 1/sqrt(1 - 0.19**2)
+    1.0185
     """
     if not (np.isfinite(band) and 0 < band < 1):
         raise ValueError(f"{band=} must be a relative error in (0, 1)")
@@ -134,12 +185,19 @@ def max_residual(plant: Plant, command: Command, *, band: float = 0.1,
         raise ValueError(f"{samples=} must be >= 3")
     curve = sensitivity(plant, command, parameter=parameter,
                         errors=np.linspace(-band, band, samples))
-    i = int(np.argmax(curve.relative))
+    values = curve.values(reference)
+    nominal = move_plant(plant, command)
+    scale = _move_size(command) if reference == "move" else None
+
+    def value(error: float) -> float:
+        r = residual(_perturbed(nominal, parameter, error), command)
+        return r.amplitude / scale if scale is not None else r.relative
+
+    i = int(np.argmax(values))
     lo = curve.errors[max(i - 1, 0)]
     hi = curve.errors[min(i + 1, samples - 1)]
     if hi <= lo:
-        return float(curve.relative[i])
-    best = minimize_scalar(
-        lambda e: -residual(_perturbed(plant, parameter, float(e)), command).relative,
-        bounds=(float(lo), float(hi)), method="bounded", options={"xatol": 1e-7})
-    return float(max(curve.relative[i], -best.fun))
+        return float(values[i])
+    best = minimize_scalar(lambda e: -value(float(e)), bounds=(float(lo), float(hi)),
+                           method="bounded", options={"xatol": 1e-7})
+    return float(max(values[i], -best.fun))

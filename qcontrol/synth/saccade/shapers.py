@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 
 from qcontrol.plant import Plant
-from qcontrol.synth.saccade.patterns import Structure
+from qcontrol.synth.saccade.patterns import Structure, level_bounds
 from qcontrol.synth.saccade.search import ProblemSet
 from qcontrol.synth.saccade.timing import Oscillator, closure_cells, refine
 from qcontrol.timeline import Exposure, Timeline
@@ -84,9 +84,17 @@ class ReferenceCommand:
         return float(self.times[-1]) if self.times.size else 0.0
 
 
+def _move_plant(plant: Plant, start_level: int, target_level: int) -> Plant:
+    """The move's plant after checking the levels (integers within the actuator range)."""
+    level_bounds(plant, start_level, target_level, "actuator")
+    if start_level == target_level:
+        raise ValueError(f"start_level={start_level} equals target_level: nothing to shape")
+    return plant.for_move(start_level, target_level)
+
+
 def _shaper(name: str, plant: Plant, start_level: int, target_level: int,
             exposures: tuple[Exposure, ...], impulses: int) -> ReferenceCommand:
-    design = plant.for_move(start_level, target_level)
+    design = _move_plant(plant, start_level, target_level)
     osc = Oscillator.of(design)
     k = math.exp(-osc.kappa * math.pi)  # K = e^{−ζπ/√(1−ζ²)}
     # ZV: [1, K]/(1+K); ZVD: [1, 2K, K²]/(1+K)² (binomial coefficients of (1 + K)^n)
@@ -100,6 +108,9 @@ def _shaper(name: str, plant: Plant, start_level: int, target_level: int,
 def zv(plant: Plant, start_level: int, target_level: int,
        exposures: tuple[Exposure, ...] = ()) -> ReferenceCommand:
     """Continuous zero-vibration shaper applied to the move (two impulses, half a period).
+
+    ``start_level`` and ``target_level`` must be different integer levels of the plant's
+    range (``ValueError`` otherwise), as for :func:`zvd` and :func:`um_zv`.
 
     Examples
     --------
@@ -140,11 +151,11 @@ def um_zv(plant: Plant, start_level: int, target_level: int,
     >>> tl = um_zv(p, 0, 2)
     >>> tl.deltas.tolist(), round(tl.end_time * 1e3, 2), qc.residual(p, tl).amplitude < 1e-12
     ([2, -2, 2], 23.76, True)
+    >>> (tl.min_level, tl.max_level)   # the actuator's range (the levels are 2, 0, 2)
+    (0, 16)
     """
-    design = plant.for_move(start_level, target_level)
+    design = _move_plant(plant, start_level, target_level)
     move = target_level - start_level
-    if move == 0:
-        raise ValueError("start_level equals target_level: nothing to shape")
     osc = Oscillator.of(design)
     problems = ProblemSet.empty()
     problems.add(osc, (move, -move, move), Structure("free", (0, 1, 2), (0.0, 0.0, 0.0)), 1e-9)
@@ -152,8 +163,7 @@ def um_zv(plant: Plant, start_level: int, target_level: int,
     roots = [r for c in closure_cells(osc.kappa, batch) for r in refine(osc.kappa, batch, c)]
     root = min(roots, key=lambda r: r.t)
     times = [0.0, float(osc.time(root.theta)), float(osc.time(root.t))]
-    lo, hi = min(start_level, target_level), max(start_level, target_level)
     return Timeline(times=times, deltas=[move, -move, move], initial_level=start_level,
-                    min_level=min(lo, design.min_level), max_level=max(hi, design.max_level),
+                    min_level=design.min_level, max_level=design.max_level,
                     exposures=exposures, plant=design,
                     meta={"method": "um_zv", "pattern": [move, -move, move]})

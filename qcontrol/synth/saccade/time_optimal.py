@@ -1,24 +1,30 @@
-"""Time-optimal saccades: bang-bang between the level bounds, certified by Pontryagin.
+"""Time-optimal saccades: bang-bang between the level bounds, from Pontryagin's principle.
 
 Nulling the oscillatory mode at the last switch ``T`` is a linear terminal condition on
 the command: ``∫₀^T e^{(σ+jωd)t} du(t) = 0``.  It is the same as steering the
-second-order oscillator with that mode (poles ``−σ ± jωd``) to rest at the target
-level, with input ``u(t) ∈ [lo, hi]``.  For this linear time-optimal problem
-Pontryagin's maximum principle is necessary *and sufficient* (linear dynamics, convex
-compact input set, point target; e.g. Lee & Markus 1967, ch. 2): a control is
-time-optimal iff it is bang-bang, ``u = hi`` where the switching function
-``η(t) = e^{σt} cos(ωd t + φ)`` is positive and ``u = lo`` where it is negative.  The
-zeros of ``η`` are exactly ``π/ωd`` apart, so an extremal is
+second-order oscillator with that mode (poles ``−σ ± jωd``) to rest at the target level,
+with input ``u(t) ∈ [lo, hi]``.  (For a third-order plant only this oscillatory pair is
+part of the terminal condition; the lag mode is left free and reported.)
 
-``lo|hi`` on ``[0, θ₂)``, alternating at ``θ₂, θ₂ + π, …, θ₂ + (k−2)π``, then the target
-level at ``T``,  with ``θ₂ ≤ π`` and ``T − θ_last ≤ π`` (no other zero of ``η``).
+* *Existence*: the input set is compact and convex and the dynamics linear, so if the
+  target can be reached at all, a time-optimal control exists (Filippov's theorem).
+* *Necessity*: Pontryagin's maximum principle says a time-optimal control is an
+  extremal: ``u = hi`` where the switching function ``η(t) = e^{σt} cos(ωd t + φ)`` is
+  positive and ``u = lo`` where it is negative (the system is normal, so ``η`` vanishes
+  only at isolated instants).  The zeros of ``η`` are exactly ``π/ωd`` apart, so an
+  extremal is ``lo|hi`` on ``[0, θ₂)``, alternating at ``θ₂, θ₂ + π, …, θ₂ + (k−2)π``,
+  then the target level at ``T``, with ``θ₂ ≤ π`` and ``T − θ_last ≤ π``.
 
-Since ``lo`` and ``hi`` are integers this control is an integer command: the optimum
-over all measurable inputs in ``[lo, hi]`` is attained by a switching command, so it is
-also the optimum over integer patterns — with no restriction on the number of events.
-The optimum is unique (the system is normal), so ties cannot occur.  A minimum interval
-or a cap on units per instant are extra constraints; if the extremal violates them it is
-only a lower bound and :func:`.search.earliest_switches` takes over.
+The principle is not used as a sufficient condition (for a point target whose holding
+input lies on the bound — the bounded mode — sufficiency is not guaranteed in general).
+Instead :func:`bang_bang` solves *every* extremal that ends within the horizon and keeps
+the earliest: by existence and necessity that is the optimum.  For a normal linear
+system the time-optimal control is unique, so ties cannot occur.  Since ``lo`` and ``hi``
+are integers the optimal control is an integer command: the optimum over all measurable
+inputs in ``[lo, hi]`` is also the optimum over integer patterns, with no restriction on
+the number of events.  A minimum interval or a cap on units per instant are extra
+constraints; if the extremal violates them it is only a lower bound and
+:func:`.search.earliest_switches` takes over.
 """
 
 from __future__ import annotations

@@ -1,0 +1,106 @@
+"""Residual vibration of commands whose switches sit on a controller's tick grid.
+
+A switch at tick ``k`` contributes ``A e^{(σ + jωd) k·tick}`` to the residual vector
+(eqs 62–63); the envelope of the vibration left at the last switch ``t_N`` is, in levels,
+``|c| e^{−σ t_N} |Σ Aᵢ e^{(σ+jωd) tᵢ}|`` with ``c`` the oscillatory mode's step
+coefficient — the quantity :func:`qcontrol.residual` reports.  :class:`TickGrid` evaluates
+it for many commands at once (the fine-tick search) and gives the matching bound on
+``|R|`` for a fixed last tick (the tick MILP).  :func:`round_to_ticks` is the naive
+export every tick-aware design is compared with.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from qcontrol.plant import Plant
+from qcontrol.synth.saccade.timing import Oscillator
+from qcontrol.timeline import Timeline
+
+__all__ = ["TickGrid", "round_to_ticks"]
+
+
+@dataclass(frozen=True)
+class TickGrid:
+    """The grid ``k · tick`` of one design plant, with its residual measure.
+
+    Examples
+    --------
+    >>> import qcontrol as qc
+    >>> from qcontrol.synth.saccade.ticks import TickGrid
+    >>> p = qc.Plant.thesis()
+    >>> grid = TickGrid.of(p, 1e-3)
+    >>> tl = qc.Timeline(times=[0.0, 0.012], deltas=[2, 2])
+    >>> r = grid.residual([[0, 12]], [[2, 2]])[0]
+    >>> bool(abs(r - qc.residual(p, tl).amplitude) < 1e-12)
+    True
+    """
+
+    oscillator: Oscillator
+    coefficient: float
+    tick: float
+
+    @classmethod
+    def of(cls, plant: Plant, tick: float) -> TickGrid:
+        """The grid of ``plant``'s oscillatory mode (``|c|`` from :meth:`Plant.modes`)."""
+        if not (math.isfinite(tick) and tick > 0):
+            raise ValueError(f"{tick=} must be a positive number of seconds")
+        coefficient = next(abs(m.coefficient) for m in plant.modes() if m.oscillatory)
+        return cls(Oscillator.of(plant), float(coefficient), float(tick))
+
+    @property
+    def pole(self) -> complex:
+        """``σ + jωd`` (1/s)."""
+        return complex(self.oscillator.decay_rate, self.oscillator.damped_frequency)
+
+    def phasors(self, ticks) -> np.ndarray:
+        """``e^{(σ+jωd) k·tick}`` for integer ticks ``k`` (any shape)."""
+        return np.exp(self.pole * self.tick * np.asarray(ticks, dtype=float))  # eqs 62-63
+
+    def bound(self, tolerance: float, last_tick: int) -> float:
+        """Largest ``|R|`` whose envelope at ``last_tick`` is ``tolerance`` levels."""
+        return tolerance * math.exp(self.oscillator.decay_rate * last_tick * self.tick) / (
+            self.coefficient)
+
+    def residual(self, ticks, amplitudes) -> np.ndarray:
+        """Envelope in levels at the last switch, one value per row of ``ticks``.
+
+        ``ticks`` and ``amplitudes`` have shape ``(commands, events)``, sorted in time
+        along each row (the last column is the last switch).
+        """
+        k = np.asarray(ticks, dtype=float)
+        a = np.asarray(amplitudes, dtype=float)
+        vector = np.sum(a * self.phasors(k), axis=-1)
+        return self.coefficient * np.exp(-self.oscillator.decay_rate * self.tick * k[..., -1]) * (
+            np.abs(vector))
+
+
+def round_to_ticks(timeline: Timeline, tick: float) -> Timeline:
+    """Naive quantization: every switch moved to the nearest tick (coinciding ones merged).
+
+    This is what exporting a continuous design to a ``tick``-period controller does;
+    compare its residual with a tick-aware design (``qc.saccade(..., tick_s=tick)``).
+
+    Examples
+    --------
+    >>> import qcontrol as qc
+    >>> from qcontrol.synth.saccade.ticks import round_to_ticks
+    >>> p = qc.Plant.thesis()
+    >>> tl = qc.saccade(p, 0, 4)
+    >>> rounded = round_to_ticks(tl, 1e-3)
+    >>> [round(t, 6) for t in rounded.times.tolist()]
+    [0.0, 0.021, 0.043]
+    >>> qc.residual(p, rounded).amplitude > 0.02   # levels: rounding broke the cancellation
+    True
+    """
+    if not (math.isfinite(tick) and tick > 0):
+        raise ValueError(f"{tick=} must be a positive number of seconds")
+    ticks = np.rint(np.asarray(timeline.times) / tick)
+    return Timeline.from_steps(ticks * tick, timeline.deltas.tolist(),
+                               initial_level=timeline.initial_level,
+                               min_level=timeline.min_level, max_level=timeline.max_level,
+                               exposures=timeline.exposures, plant=timeline.plant,
+                               meta={**dict(timeline.meta), "rounded_to_tick_s": tick})

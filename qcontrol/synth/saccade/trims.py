@@ -1,0 +1,255 @@
+"""Fine-tick designs: the continuous optimum on integer ticks, closed by two unit *trims*.
+
+On a fine grid (10 µs: thousands of ticks per period) the tick MILP of :mod:`.grid` is
+too large, and rounding the continuous optimum leaves ``≈ |A| ωn e^{σt} tick/2`` per
+switch — far above 1e-6 of a level.  Two real equations (eqs 62–63) can be met exactly by
+two continuous instants, so the search here keeps every switch of the continuous optimum
+on an integer tick (moved by up to ``±W`` ticks: the *box*) and adds or splits off two
+**unit** switches (``±1`` level, the trims) whose instants are solved exactly
+(vectorised Newton on ``α + u e^{sθ} + v e^{sT} = 0``) and then rounded.  A unit trim
+rounded by at most one tick errs by only ``≈ |c| ωn tick`` whatever the move, and the box
+gives a 2- or 3-dimensional family of exact solutions, so enough rounded members exist for
+a tight tolerance; every member is checked exactly (:class:`.ticks.TickGrid`).
+
+Trims (per configuration, two of them):
+
+* split off a seed switch of the same sign (``A → A − σ`` plus ``σ``): same toggles;
+* split off with the opposite sign (``A → A + σ`` plus ``−σ``): two more toggles;
+* a new ``+1``/``−1`` pair near two seed switches: two more toggles;
+
+optionally one more unit part of a seed switch is kept on its own tick (a third box
+dimension).  The box radius grows in rounds; the search stops after the first round with
+a member meeting the tolerance (fewest toggles first for ``min_switches``), or after a
+fixed budget of points.  The result is the *best found*; everything is deterministic.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from qcontrol.synth.saccade.ticks import TickGrid
+
+__all__ = ["POINT_BUDGET", "ROUNDS", "TrimConfig", "TrimResult", "trim_configs", "trim_search"]
+
+ROUNDS = {2: (8, 16, 32, 64, 128), 3: (3, 6, 10, 16, 24), 4: (1, 2, 3, 4, 6)}
+POINT_BUDGET = 3_000_000  # box points solved per search (deterministic bound on the work)
+_NEWTON = 6
+_STEP_LIMIT_S = 4e-3  # largest Newton step on a trim instant (s)
+
+
+@dataclass(frozen=True)
+class TrimConfig:
+    """Fixed switches (amplitude, seed parent) and two unit trims (sign, seed parent).
+
+    Examples
+    --------
+    >>> from qcontrol.synth.saccade.trims import TrimConfig
+    >>> c = TrimConfig(0, (1, 1, 1), (0, 1, 2), ((1, 0), (1, 2)))
+    >>> c.dims, c.toggles
+    (2, 5)
+    """
+
+    extra: int
+    fixed: tuple[int, ...]
+    parents: tuple[int, ...]
+    trims: tuple[tuple[int, int], tuple[int, int]]
+
+    @property
+    def dims(self) -> int:
+        """Box dimensions: every fixed switch but the first moves on the grid."""
+        return len(self.fixed) - 1
+
+    @property
+    def toggles(self) -> int:
+        return sum(abs(a) for a in self.fixed) + 2
+
+
+def _options(amplitude: int) -> list[tuple[int, int, int]]:
+    """(reduced amplitude, trim sign, extra toggles) for one trim taken from a switch."""
+    sign = 1 if amplitude > 0 else -1
+    out = [(amplitude + sign, -sign, 2)]
+    if abs(amplitude) >= 2:
+        out.insert(0, (amplitude - sign, sign, 0))
+    return out
+
+
+def trim_configs(pattern: tuple[int, ...], cap: int | None, extras: tuple[int, ...]
+                 ) -> list[TrimConfig]:
+    """Every trim configuration of a seed pattern with ``extra`` toggles in ``extras``.
+
+    Examples
+    --------
+    >>> from qcontrol.synth.saccade.trims import trim_configs
+    >>> [(c.fixed, c.parents, c.trims) for c in trim_configs((3, 1, 2), None, (0,))][:2]
+    [((1, 1, 2), (0, 1, 2), ((1, 0), (1, 0))), ((2, 1, 1), (0, 1, 2), ((1, 0), (1, 2)))]
+    >>> len(trim_configs((2, 1, 1), None, (0,)))    # two same-sign trims need 2 spare units
+    0
+    """
+    n0 = len(pattern)
+    base: list[tuple[int, tuple[int, ...], tuple[tuple[int, int], tuple[int, int]]]] = []
+    for i, j in itertools.combinations_with_replacement(range(n0), 2):
+        for ri, si, ei in _options(pattern[i]):
+            follow = _options(ri) if i == j else _options(pattern[j])
+            for rj, sj, ej in follow:
+                fixed = list(pattern)
+                fixed[i] = ri
+                fixed[j] = rj
+                trims = ((si, i), (sj, j)) if i != j else tuple(sorted(((si, i), (sj, j))))
+                base.append((ei + ej, tuple(fixed), trims))
+    for i, j in itertools.permutations(range(n0), 2):
+        base.append((2, tuple(pattern), ((1, i), (-1, j))))
+    configs = []
+    for extra, fixed, trims in base:
+        if extra not in extras or 0 in fixed or (cap is not None and max(map(abs, fixed)) > cap):
+            continue
+        parents = tuple(range(n0))
+        configs.append(TrimConfig(extra, fixed, parents, trims))
+        for k, a in enumerate(fixed):  # one more unit part on its own tick: a third dimension
+            if abs(a) >= 2:
+                sign = 1 if a > 0 else -1
+                split = list(fixed)
+                split[k] = a - sign
+                configs.append(TrimConfig(extra, tuple(split) + (sign,), parents + (k,), trims))
+    unique = sorted(set(configs), key=lambda c: (c.extra, c.dims, c.fixed, c.parents, c.trims))
+    return [c for c in unique if c.dims in ROUNDS]
+
+
+@dataclass(frozen=True)
+class TrimResult:
+    """Best member found: sorted ticks (first at 0) and amplitudes, and what was searched."""
+
+    ticks: tuple[int, ...] | None
+    amplitudes: tuple[int, ...] | None
+    residual: float
+    configs: int
+    points: int
+    radius: int
+    exhausted: bool
+
+
+def _box(dims: int, radius: int, inner: int) -> np.ndarray:
+    axis = np.arange(-radius, radius + 1)
+    grid = np.stack(np.meshgrid(*([axis] * dims), indexing="ij"), axis=-1).reshape(-1, dims)
+    return grid[np.abs(grid).max(axis=1) > inner]
+
+
+def _newton(grid: TickGrid, alpha: np.ndarray, signs: tuple[int, int], x: np.ndarray,
+            y: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Solve ``α + u e^{sx} + v e^{sy} = 0`` for the trim instants ``x, y`` (s), vectorised."""
+    s = grid.pole
+    u, v = float(signs[0]), float(signs[1])
+    for _ in range(_NEWTON):
+        ex, ey = np.exp(s * x), np.exp(s * y)
+        f = alpha + u * ex + v * ey  # eqs 62-63
+        j1, j2 = u * s * ex, v * s * ey
+        det = j1.real * j2.imag - j2.real * j1.imag
+        with np.errstate(divide="ignore", invalid="ignore"):
+            dx = -(f.real * j2.imag - j2.real * f.imag) / det
+            dy = -(j1.real * f.imag - j1.imag * f.real) / det
+        x = x + np.clip(np.nan_to_num(dx), -_STEP_LIMIT_S, _STEP_LIMIT_S)
+        y = y + np.clip(np.nan_to_num(dy), -_STEP_LIMIT_S, _STEP_LIMIT_S)
+    ex, ey = np.exp(s * x), np.exp(s * y)
+    scale = np.abs(alpha) + np.abs(ex) + np.abs(ey)
+    converged = np.abs(alpha + u * ex + v * ey) <= 1e-9 * scale
+    return x, y, converged
+
+
+def trim_search(grid: TickGrid, times: tuple[float, ...], pattern: tuple[int, ...], *,
+                objective: str, tolerance: float, lower: int, upper: int, cap: int | None,
+                min_gap: int, horizon: int) -> TrimResult:
+    """Best tick command near the continuous design ``(times, pattern)`` (see module doc).
+
+    Levels ``lower``/``upper`` are relative to the start; ``min_gap`` is the smallest
+    number of ticks between switches (≥ 1); ``horizon`` the latest last tick.
+
+    Examples
+    --------
+    >>> import qcontrol as qc
+    >>> from qcontrol.synth.saccade.ticks import TickGrid
+    >>> from qcontrol.synth.saccade.trims import trim_search
+    >>> p = qc.Plant.thesis()
+    >>> seed = qc.saccade(p, 0, 8)
+    >>> out = trim_search(TickGrid.of(p, 1e-5), tuple(seed.times), tuple(seed.deltas.tolist()),
+    ...                   objective="min_switches", tolerance=1e-6, lower=0, upper=8, cap=None,
+    ...                   min_gap=1, horizon=7073)
+    >>> sum(map(abs, out.amplitudes)), out.residual <= 1e-6
+    (8, True)
+    """
+    seed_ticks = np.rint(np.asarray(times) / grid.tick).astype(np.int64)
+    seed_times = np.asarray(times, dtype=float)
+    groups = ((0,), (2,)) if objective == "min_switches" else ((0, 2),)
+    points = 0
+    configs_seen = 0
+    radius = 0
+    for extras in groups:
+        configs = trim_configs(tuple(pattern), cap, extras)
+        configs_seen += len(configs)
+        for r in range(len(ROUNDS[2])):
+            best_key, best = None, None
+            for index, config in enumerate(configs):
+                width = ROUNDS[config.dims][r]
+                radius = max(radius, width)
+                inner = ROUNDS[config.dims][r - 1] if r else -1
+                if inner >= horizon:
+                    continue  # the whole shell lies beyond the horizon
+                offsets = _box(config.dims, width, inner)
+                if points + len(offsets) > POINT_BUDGET:
+                    return TrimResult(*(best or (None, None, math.inf)), configs_seen, points,
+                                      radius, True)
+                points += len(offsets)
+                found = _members(grid, config, seed_ticks, seed_times, offsets, objective,
+                                 tolerance, lower, upper, min_gap, horizon)
+                if found is not None and (best_key is None or (found[0], index) < best_key):
+                    best_key, best = (found[0], index), found[1]
+            if best is not None:
+                return TrimResult(*best, configs_seen, points, radius, False)
+    return TrimResult(None, None, math.inf, configs_seen, points, radius, False)
+
+
+def _members(grid: TickGrid, config: TrimConfig, seed_ticks: np.ndarray,
+             seed_times: np.ndarray, offsets: np.ndarray, objective: str, tolerance: float,
+             lower: int, upper: int, min_gap: int, horizon: int):
+    """The best rounded member of one configuration over one shell of the box."""
+    fixed_ticks = np.concatenate(
+        (np.zeros((len(offsets), 1), np.int64),
+         seed_ticks[list(config.parents[1:])][None, :] + offsets), axis=1)
+    # element-wise sum, not BLAS: the same result whatever the thread count
+    alpha = np.sum(grid.phasors(fixed_ticks) * np.asarray(config.fixed, dtype=float), axis=1)
+    (su, pu), (sv, pv) = config.trims
+    x0 = np.full(len(offsets), seed_times[pu])
+    y0 = np.full(len(offsets), seed_times[pv] + (2 * grid.tick if pu == pv else 0.0))
+    x, y, ok = _newton(grid, alpha, (su, sv), x0, y0)
+    rows = np.flatnonzero(ok & (np.abs(x) < horizon * grid.tick) & (np.abs(y) < horizon * grid.tick))
+    if rows.size == 0:
+        return None
+    amplitudes = np.asarray(config.fixed + (su, sv), dtype=float)
+    kx = np.floor(x[rows] / grid.tick).astype(np.int64)
+    ky = np.floor(y[rows] / grid.tick).astype(np.int64)
+    best = None
+    for dx, dy in itertools.product((0, 1), repeat=2):
+        ticks = np.concatenate((fixed_ticks[rows], (kx + dx)[:, None], (ky + dy)[:, None]), axis=1)
+        order = np.argsort(ticks, axis=1, kind="stable")
+        ticks = np.take_along_axis(ticks, order, axis=1)
+        ticks -= ticks[:, :1]  # the residual at the last switch is shift-invariant
+        amps = amplitudes[order]
+        levels = np.cumsum(amps, axis=1)
+        good = (np.all(np.diff(ticks, axis=1) >= min_gap, axis=1) & (ticks[:, -1] <= horizon)
+                & (levels.min(axis=1) >= lower) & (levels.max(axis=1) <= upper))
+        rows_ok = np.flatnonzero(good)
+        if rows_ok.size == 0:
+            continue
+        value = grid.residual(ticks[rows_ok], amps[rows_ok])
+        for h in np.flatnonzero(value <= tolerance):
+            row = rows_ok[h]
+            last = int(ticks[row, -1])
+            toggles = int(np.abs(amps[row]).sum())
+            key = ((toggles, last) if objective == "min_switches" else (last, toggles)) + (
+                float(value[h]), tuple(int(k) for k in ticks[row]))
+            if best is None or key < best[0]:
+                best = (key, (tuple(int(k) for k in ticks[row]),
+                              tuple(int(a) for a in amps[row]), float(value[h])))
+    return best
