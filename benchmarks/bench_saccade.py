@@ -15,6 +15,11 @@ answer agrees with ours:
   ``agree`` says whether it found our switch count and our last switch time (to 1 µs).
 
 The issue's target: ≤ 50 ms median per move for ``min_switches``.
+
+``--tick SECONDS [--tolerance LEVELS]`` prints the tick-aware table instead (docs/saccades.md):
+for every move 0 -> N and both objectives (``min_switches`` bounded, ``min_time`` actuator),
+the continuous design, its naive rounding to the tick (residual) and the tick-aware design
+(switches, last switch, residual, optimality) with its median design time.
 """
 
 from __future__ import annotations
@@ -28,6 +33,7 @@ import numpy as np
 from scipy.optimize import root
 
 import qcontrol as qc
+from qcontrol.synth.saccade import round_to_ticks
 
 MODES = (("min_switches", "bounded"), ("min_switches", "actuator"), ("min_time", "bounded"),
          ("min_time", "actuator"), ("min_time", "pair"), ("min_switches", "bounded zvd"))
@@ -69,12 +75,53 @@ def peer_msdsvs(plant: qc.Plant, move: int) -> tuple[tuple[int, ...], float] | N
     return None
 
 
+TICK_MODES = (("min_switches", "bounded"), ("min_time", "actuator"))
+
+
+def tick_table(plant: qc.Plant, tick: float, tolerance: float, repeats: int) -> None:
+    """Naive rounding against the tick-aware design, N = 1..16, with design times."""
+    print(f"tick {tick:g} s, tolerance {tolerance:g} levels, thesis plant; design time: median "
+          f"of {repeats} run(s)")
+    columns = ("objective", "N", "cont sw", "cont last ms", "naive residual", "aware sw",
+               "aware last ms", "aware residual", "optimality", "design ms")
+    print("  ".join(f"{c:>14}" for c in columns))
+    for objective, levels in TICK_MODES:
+        times, failures = [], []
+        for n in range(1, 17):
+            options = {"objective": objective, "levels": levels}
+            continuous = qc.saccade(plant, 0, n, **options)
+            naive = qc.residual(continuous.plant, round_to_ticks(continuous, tick)).amplitude
+            seconds = median_seconds(lambda n=n, o=options: qc.design_saccade(
+                plant, 0, n, tick_s=tick, tolerance=tolerance, **o), repeats)
+            times.append(seconds)
+            design = qc.design_saccade(plant, 0, n, tick_s=tick, tolerance=tolerance, **options)
+            row = [objective, str(n), str(continuous.n_switches),
+                   f"{1e3 * continuous.end_time:.2f}", f"{naive:.2e}"]
+            if design.success:
+                tl = design.timeline
+                row += [str(tl.n_switches), f"{1e3 * tl.end_time:.2f}",
+                        f"{qc.residual(tl.plant, tl).amplitude:.2e}", design.optimality]
+            else:
+                failures.append(n)
+                row += ["-", "-", "-", "failed"]
+            print("  ".join(f"{c:>14}" for c in row + [f"{1e3 * seconds:.1f}"]))
+        print(f"{objective} {levels}: median design time {1e3 * statistics.median(times):.1f} ms,"
+              f" worst {1e3 * max(times):.1f} ms; failed moves: {failures or 'none'}")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--zvd-repeats", type=int, default=3)
+    parser.add_argument("--tick", type=float, default=None,
+                        help="print the tick-aware table for this tick (s) instead")
+    parser.add_argument("--tolerance", type=float, default=1e-6,
+                        help="residual bound of the tick-aware table (levels)")
     args = parser.parse_args()
     plant = qc.Plant.thesis()
+    if args.tick is not None:
+        tick_table(plant, args.tick, args.tolerance, args.repeats)
+        return
     qc.saccade(plant, 0, 4)  # warm imports
     print(f"median design time per move [ms] over {args.repeats} repeats, thesis plant")
     header = ["N"] + [f"{o} {lv}" for o, lv in MODES] + ["peer nested loops", "peer/ours",

@@ -6,7 +6,9 @@ description: >
   with respect to the natural frequency, which also flattens it in the damping ratio), the
   unity-magnitude UM-ZV shaper (+4 -4 +4) and the continuous ZV / ZVD shapers, which need
   non-integer amplitudes and are shown for reference only. The last column is the largest
-  residual vibration over a +-10 % natural-frequency error, in percent of a step's.
+  residual vibration over a +-10 % natural-frequency error, in percent of the move (the
+  envelope after the last switch divided by the 4 levels moved; an unshaped step's own
+  residual is 1/sqrt(1 - zeta^2) = 1.019 of the move).
 plant:
   preset: thesis
 task:

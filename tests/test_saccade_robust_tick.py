@@ -147,6 +147,21 @@ def test_tick_grid_milp_matches_an_exhaustive_grid_search(tol):
     # the MILP bounds the residual by a 16-gon inscribed in the tolerance circle
     assert circle <= key <= inner
     assert tl.meta["optimality"] == "proven"
+    # the certificate states that sandwich instead of plain optimality for the circle
+    assert f"no command earlier in that order has a residual <= {tol * math.cos(math.pi / 16):.3g}" \
+        in tl.meta["certificate"]
+
+
+def test_tick_grid_failure_claims_only_what_the_milp_proved():
+    """A proven-infeasible scan covers the inscribed 16-gon, not the whole tolerance circle."""
+    tick, tol = 2e-3, 1e-3
+    design = qc.design_saccade(PLANT, 0, 1, tick_s=tick, tolerance=tol, max_switches=3)
+    assert not design.success
+    inner = tol * math.cos(math.pi / 16)
+    assert "every MILP program was proven infeasible" in design.message
+    assert f"none has a residual <= {inner:.3g} levels" in design.message
+    horizon = design.search["horizon_ticks"]
+    assert _brute_tick(PLANT, 1, 0, 1, tick, horizon, inner, 3) == (None, None)
 
 
 @pytest.mark.parametrize(("target", "objective", "levels"), [
@@ -214,6 +229,9 @@ def test_tick_milp_budget_is_deterministic_and_stated(monkeypatch):
     # with no incumbent either, the failure names the budget
     hopeless = qc.design_saccade(PLANT, 0, 4, tick_s=1e-3, tolerance=1e-6)
     assert not hopeless.success and "work budget of 0 nodes ran out" in hopeless.message
+    # an unfinished scan is not a proof of non-existence
+    assert "was found in the searched space" in hopeless.message
+    assert "no command on the 0.001-s tick grid meets" not in hopeless.message
 
 
 def test_compare_output_has_no_solver_banner():
@@ -236,6 +254,20 @@ def test_round_to_ticks_validates_and_merges():
     assert rounded.times.tolist() == [0.0, 0.001] and rounded.deltas.tolist() == [2, 1]
     with pytest.raises(ValueError, match="tick=0.0 must be a positive number"):
         round_to_ticks(tl, 0.0)
+
+
+def test_rounded_design_does_not_keep_the_continuous_claims():
+    """The naive export used to carry the continuous design's meta: residual 1e-15, proven."""
+    continuous = qc.saccade(PLANT, 0, 4)
+    rounded = round_to_ticks(continuous, 1e-3)
+    exact = qc.residual(continuous.plant, rounded).amplitude
+    assert exact > 0.02
+    assert rounded.meta["residual_levels"] == exact
+    assert rounded.meta["optimality"] == "none"
+    assert rounded.meta["continuous_optimality"] == "proven"
+    assert rounded.meta["last_switch_ms"] == pytest.approx(1e3 * rounded.end_time)
+    assert list(rounded.meta["pattern"]) == rounded.deltas.tolist()
+    assert "no residual bound" in rounded.meta["certificate"]
 
 
 # ---------------------------------------------------------------------- shapers
@@ -353,6 +385,21 @@ def test_saccade_and_sensitivity_figures(tmp_path):
     assert len(fig.axes) == 2 and len(lines) >= 2
     np.testing.assert_allclose(lines[0].get_ydata()[5], 0.0, atol=1e-9)  # nominal: zero
     assert "% of the move" in fig.axes[0].get_ylabel()
+
+
+def test_sensitivity_figure_labels_each_normalisation():
+    """Both units are labelled and plotted as named (move vs unshaped step: 1/sqrt(1-zeta^2))."""
+    tl = qc.saccade(PLANT, 0, 4)
+    errors = np.array([-0.1, 0.0, 0.1])
+    curve = sensitivity(PLANT, tl, errors=errors)
+    for reference, values in (("move", curve.of_move), ("step", curve.relative)):
+        fig = sensitivity_figure(PLANT, [("msdsvs", tl)], errors=errors, reference=reference)
+        np.testing.assert_allclose(fig.axes[0].get_lines()[0].get_ydata(), 100 * values)
+        assert ("unshaped step" in fig.axes[0].get_ylabel()) == (reference == "step")
+    np.testing.assert_allclose(curve.of_move[[0, 2]] / curve.relative[[0, 2]],
+                               1 / math.sqrt(1 - PLANT.damping_ratio**2))
+    with pytest.raises(ValueError, match="reference='rms' must be one of move, step"):
+        sensitivity_figure(PLANT, [("msdsvs", tl)], reference="rms")
 
 
 def test_figures_reduce_the_base_plant_to_the_move():

@@ -4,8 +4,9 @@
   e^{jωd tᵢ}`` (its contribution to the residual vibration at the last switch, eqs
   62–63); drawn head to tail they close exactly for a zero-vibration command (solid,
   damped model).  The same switches with the damping ignored are dashed, as in Fig 83.
-* :func:`sensitivity_figure` — residual vibration (percent of the move, or of a step's)
-  against the relative error of ``fn`` and of ``ζ`` for one or more commands.
+* :func:`sensitivity_figure` — residual vibration against the relative error of ``fn``
+  and of ``ζ`` for one or more commands, in percent of the move ``|p1 − p0|`` (the issue's
+  measure, the default) or, with ``reference="step"``, of an unshaped step's residual.
 * :func:`saccade_figure` — command levels, angle response and the vector diagram.
 
 Every function reduces the plant to each command's move with ``plant.for_move`` first
@@ -26,6 +27,12 @@ from qcontrol.synth.saccade.sensitivity import move_plant, sensitivity
 from qcontrol.synth.saccade.timing import Oscillator
 
 __all__ = ["draw_vectors", "saccade_figure", "sensitivity_figure", "vector_diagram"]
+
+
+_RESIDUAL_LABELS = {  # the two normalisations of .sensitivity (they differ by 1/sqrt(1-zeta^2))
+    "move": "residual vibration [% of the move |p1 - p0|]",
+    "step": "residual vibration [% of an unshaped step's residual]",
+}
 
 
 def _chain(plant: Plant, command: Command, *, damped: bool) -> np.ndarray:
@@ -124,7 +131,8 @@ def sensitivity_figure(
     limit : float, optional
         Draw the acceptable residual (a fraction, e.g. 5 %).
     reference : {"move", "step"}
-        Residual as a fraction of the move (the issue's measure) or of a step's.
+        Residual in percent of the move ``|p1 − p0|`` (the issue's measure; the same unit
+        as ``qcontrol compare``'s robustness column) or of an unshaped step's residual.
 
     Examples
     --------
@@ -132,9 +140,11 @@ def sensitivity_figure(
     >>> from qcontrol.plots.saccade import sensitivity_figure
     >>> p = qc.Plant.thesis()
     >>> fig = sensitivity_figure(p, [("msdsvs", qc.saccade(p, 0, 4))], errors=[-0.1, 0, 0.1])
-    >>> len(fig.axes)
-    2
+    >>> len(fig.axes), fig.axes[0].get_ylabel()
+    (2, 'residual vibration [% of the move |p1 - p0|]')
     """
+    if reference not in _RESIDUAL_LABELS:
+        raise ValueError(f"{reference=} must be one of {', '.join(_RESIDUAL_LABELS)}")
     fig = Figure(figsize=(9, 4), layout="constrained")
     axes = fig.subplots(1, 2, sharey=True)
     for ax, parameter, name in zip(axes, ("frequency", "damping"),
@@ -148,8 +158,7 @@ def sensitivity_figure(
             ax.axhline(100 * limit, color="k", ls=":", lw=1)
         ax.set_xlabel(f"{name} error [%]")
         ax.grid(True, alpha=0.3)
-    axes[0].set_ylabel("residual vibration [% of the move]" if reference == "move"
-                       else "residual vibration [% of a step's]")
+    axes[0].set_ylabel(_RESIDUAL_LABELS[reference])
     axes[0].legend(loc="best", fontsize="small")
     fig.suptitle(title or f"sensitivity on {plant.describe()}", fontsize="small")
     return fig

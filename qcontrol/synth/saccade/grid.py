@@ -143,6 +143,16 @@ def _program(request: SaccadeRequest, grid: TickGrid, last: int, *, toggles: int
     return _Program("feasible" if proven or not minimise else "limit", amplitudes, used, work)
 
 
+def _inner(request: SaccadeRequest) -> float:
+    """Radius of the inscribed 16-gon's inner circle: what the MILP's infeasibility covers."""
+    return request.tolerance * math.cos(math.pi / _SIDES)
+
+
+def _sandwich(request: SaccadeRequest) -> str:
+    return (f"so no command earlier in that order has a residual <= {_inner(request):.3g} "
+            f"levels; one between that and {request.tolerance:g} could be missed")
+
+
 def _checked(request: SaccadeRequest, grid: TickGrid, last: int, **kwargs) -> _Program:
     """A program whose solution is re-verified exactly (tightened if the solver slipped)."""
     tolerance = request.tolerance
@@ -251,24 +261,31 @@ def _on_full_grid(request: SaccadeRequest, grid: TickGrid, count: int,
             f"({space}): found by the trim search ({_trim_scope(seed, trimmed)}); the MILP "
             f"programs ordered by {order} before it were "
             + ("all proven infeasible with the residual inside the "
-               f"{_SIDES}-gon inscribed in the tolerance circle" if optimal else
-               f"solved until {why}"))
+               f"{_SIDES}-gon inscribed in the tolerance circle ({_sandwich(request)})"
+               if optimal else f"solved until {why}"))
         return Draft(tuple(float(k) * grid.tick for k in trimmed.ticks), trimmed.amplitudes,
                      "proven" if optimal else "best_found", certificate, search,
                      {"last_tick": int(trimmed.ticks[-1])})
     if program is None:
-        why = (f"the MILP work budget of {MILP_WORK_BUDGET} nodes ran out" if exhausted else
-               "every program was infeasible" + ("" if proven else
-                                                 " or stopped at its node limit"))
         trims = ("" if trimmed is None else f"; trim search: {_trim_scope(seed, trimmed)}")
+        if proven and not exhausted:
+            claim = (f"no command on the {grid.tick:g}-s tick grid with at most {top} toggles "
+                     f"within {count} ticks has its residual inside the {_SIDES}-gon inscribed "
+                     f"in the tolerance={request.tolerance:g}-level circle (every MILP program "
+                     f"was proven infeasible, so none has a residual <= "
+                     f"{_inner(request):.3g} levels")
+        else:
+            why = (f"the MILP work budget of {MILP_WORK_BUDGET} nodes ran out" if exhausted
+                   else "some programs stopped at their node limit")
+            claim = (f"no command on the {grid.tick:g}-s tick grid meeting tolerance="
+                     f"{request.tolerance:g} levels with at most {top} toggles within {count} "
+                     f"ticks was found in the searched space ({why}")
         return SaccadeDesign.failed(
-            f"no command on the {grid.tick:g}-s tick grid meets tolerance="
-            f"{request.tolerance:g} levels with at most {top} toggles within "
-            f"{count} ticks ({why}{trims}); raise tolerance or horizon_s, or use a finer tick",
-            search)
+            f"{claim}{trims}); raise tolerance or horizon_s, or use a finer tick", search)
     keep = np.flatnonzero(program.amplitudes)
-    limit_note = ("" if proven else f"; some programs stopped at the {MILP_NODE_LIMIT}-node "
-                  "limit, so earlier candidates were not all excluded")
+    limit_note = (f" ({_sandwich(request)})" if proven else
+                  f"; some programs stopped at the {MILP_NODE_LIMIT}-node limit, so earlier "
+                  "candidates were not all excluded")
     certificate = (
         f"{'optimal' if proven else 'best found'} on the {grid.tick:g}-s tick grid ({space}): "
         f"the MILP programs in order of {order} were solved and this is the first feasible "

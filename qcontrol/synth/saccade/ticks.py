@@ -17,6 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from qcontrol.plant import Plant
+from qcontrol.simulate import residual
 from qcontrol.synth.saccade.timing import Oscillator
 from qcontrol.timeline import Timeline
 
@@ -95,12 +96,24 @@ def round_to_ticks(timeline: Timeline, tick: float) -> Timeline:
     [0.0, 0.021, 0.043]
     >>> qc.residual(p, rounded).amplitude > 0.02   # levels: rounding broke the cancellation
     True
+    >>> rounded.meta["optimality"], rounded.meta["residual_levels"] > 0.02   # meta says so too
+    ('none', True)
     """
     if not (math.isfinite(tick) and tick > 0):
         raise ValueError(f"{tick=} must be a positive number of seconds")
     ticks = np.rint(np.asarray(timeline.times) / tick)
-    return Timeline.from_steps(ticks * tick, timeline.deltas.tolist(),
-                               initial_level=timeline.initial_level,
-                               min_level=timeline.min_level, max_level=timeline.max_level,
-                               exposures=timeline.exposures, plant=timeline.plant,
-                               meta={**dict(timeline.meta), "rounded_to_tick_s": tick})
+    rounded = Timeline.from_steps(ticks * tick, timeline.deltas.tolist(),
+                                  initial_level=timeline.initial_level,
+                                  min_level=timeline.min_level, max_level=timeline.max_level,
+                                  exposures=timeline.exposures, plant=timeline.plant)
+    meta = {**dict(timeline.meta), "rounded_to_tick_s": tick}
+    if "optimality" in meta:  # a design's claims hold for the continuous command only
+        meta.update(continuous_optimality=meta["optimality"], optimality="none",
+                    certificate=f"the continuous design rounded to the nearest {tick:g}-s tick "
+                                "(naive export): no residual bound holds after rounding",
+                    pattern=rounded.deltas.tolist(), switches=rounded.n_switches,
+                    last_switch_ms=1e3 * rounded.end_time)
+    if timeline.plant is not None and len(rounded.times):
+        check = residual(timeline.plant, rounded)
+        meta.update(residual_levels=check.amplitude, lag_residual_levels=check.lag_amplitude)
+    return rounded.replace(meta=meta)
