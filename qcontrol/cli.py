@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 import time
 from collections.abc import Sequence
@@ -43,7 +44,20 @@ def _progress(message: str) -> None:
 
 def _cmd_simulate(args: argparse.Namespace) -> int:
     timeline = Timeline.from_json(Path(args.timeline).read_text(encoding="utf-8"))
+    if not (math.isfinite(args.dt) and args.dt > 0):
+        raise ValueError(f"--dt {args.dt!r} must be a positive sample period in seconds")
+    if not 0 < args.band < 1:
+        raise ValueError(f"--band {args.band!r} must be a fraction of the move in (0, 1)")
+    if args.until is not None and not (math.isfinite(args.until)
+                                       and args.until > timeline.start_time):
+        raise ValueError(f"--until {args.until!r} must be a time in seconds after the first "
+                         f"switch ({timeline.start_time!r} s)")
     plant, origin = plant_for_timeline(timeline, args.plant)
+    moved = plant.for_move(timeline.initial_level, timeline.final_level)
+    if moved.natural_frequency_hz != plant.natural_frequency_hz:
+        origin += (f"; {moved.natural_frequency_hz:g} Hz for this "
+                   f"{abs(timeline.final_level - timeline.initial_level)}-level move (§3.2.2)")
+    plant = moved
     print(f"plant: {plant.describe()} [{origin}]")
     print(f"timeline: {timeline.n_events} events, {timeline.n_switches} unit switches, "
           f"levels {timeline.initial_level} -> {timeline.final_level}, "
@@ -129,6 +143,7 @@ def _cmd_demo(args: argparse.Namespace) -> int:
     print(out / "report.md")
     if failures:
         _progress(f"{failures} (case, method) pair(s) could not be designed; see report.md")
+        return 1
     return 0
 
 

@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -57,6 +57,8 @@ class Mode:
 
 
 def _finite(name: str, value: Any) -> float:
+    if isinstance(value, (str, bytes, bool)):
+        raise ValueError(f"{name}={value!r} must be a real number")
     try:
         number = float(value)
     except (TypeError, ValueError):
@@ -165,6 +167,13 @@ class Plant:
         set_(self, "min_level", lo)
         set_(self, "max_level", hi)
         if self.level_angles_deg is not None:
+            if isinstance(self.level_angles_deg, (str, bytes)) or not isinstance(
+                self.level_angles_deg, Iterable
+            ):
+                raise ValueError(
+                    f"level_angles_deg={self.level_angles_deg!r} must be a sequence of angles "
+                    "[deg], one per level"
+                )
             table = tuple(
                 _finite(f"level_angles_deg[{i}]", v) for i, v in enumerate(self.level_angles_deg)
             )
@@ -465,11 +474,15 @@ class Plant:
         >>> import qcontrol as qc
         >>> qc.Plant.thesis().for_move(0, 16).natural_frequency_hz
         16.1
+        >>> qc.Plant.thesis().for_move(0, 16).name
+        'thesis 2nd order (14.4 Hz, zeta 0.19), 16.1 Hz for a 16-level move'
         """
-        return self.replace(
-            natural_frequency_hz=self.frequency_for_move(start_level, target_level),
-            large_stroke_frequency_hz=None,
-        )
+        frequency = self.frequency_for_move(start_level, target_level)
+        name = self.name
+        if name and frequency != self.natural_frequency_hz:
+            name = f"{name}, {frequency:g} Hz for a {abs(target_level - start_level)}-level move"
+        return self.replace(natural_frequency_hz=frequency, large_stroke_frequency_hz=None,
+                            name=name)
 
     def second_order_part(self) -> Plant:
         """The plant without its lag (what eq 42 designs on for a third-order plant)."""
@@ -580,7 +593,7 @@ class Plant:
                 "thesis_pair": {"order": 2, "pair": True},
                 "thesis_third_order": {"order": 3, "pair": False},
             }
-            if preset not in presets:
+            if not isinstance(preset, str) or preset not in presets:
                 raise ValueError(
                     f"{where}.preset: {preset!r} is not one of {', '.join(presets)}"
                 )
@@ -604,8 +617,12 @@ class Plant:
             zeta = fields.pop("damping_ratio")
         except KeyError as missing:
             raise ValueError(f"{where}: missing required key {missing.args[0]}") from None
-        if "level_angles_deg" in fields and fields["level_angles_deg"] is not None:
-            fields["level_angles_deg"] = tuple(fields["level_angles_deg"])
+        angles = fields.get("level_angles_deg")
+        if angles is not None:
+            if not isinstance(angles, (list, tuple)):
+                raise ValueError(f"{where}.level_angles_deg: {angles!r} must be a list of "
+                                 "angles [deg], one per level")
+            fields["level_angles_deg"] = tuple(angles)
         psi = fields.pop("degrees_per_level", None)
         try:
             fields["degrees_per_level"] = _gain(fn, psi, residue)
@@ -635,5 +652,7 @@ def _gain(natural_frequency_hz: float, degrees_per_level: float | None, residue:
         raise ValueError("give degrees_per_level or residue, not both")
     if residue is None:
         return 0.6407 if degrees_per_level is None else degrees_per_level
-    wn = 2.0 * math.pi * _finite("natural_frequency_hz", natural_frequency_hz)
-    return _finite("residue", residue) / wn**2
+    fn = _finite("natural_frequency_hz", natural_frequency_hz)
+    if fn <= 0:
+        raise ValueError(f"natural_frequency_hz={fn!r} must be > 0")
+    return _finite("residue", residue) / (2.0 * math.pi * fn) ** 2

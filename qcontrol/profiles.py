@@ -122,11 +122,13 @@ class Profile:
                 raise ValueError("constant_velocity needs velocity= (units/s)")
             if amplitude is not None:
                 raise ValueError("give velocity or amplitude for constant_velocity, not both")
-            return cls(shape, duration, amplitude_deg=float(velocity) * scale * duration)
+            return cls(shape, duration,
+                       amplitude_deg=_real("velocity", velocity) * scale * duration)
         if velocity is not None:
             raise ValueError(f"velocity= only applies to constant_velocity, not {shape!r}")
         _value_and_rate(shape, np.zeros(1), 1.0, 1.0)  # validates the name
-        return cls(shape, duration, amplitude_deg=(1.0 if amplitude is None else amplitude) * scale)
+        peak = 1.0 if amplitude is None else _real("amplitude", amplitude)
+        return cls(shape, duration, amplitude_deg=peak * scale)
 
     @classmethod
     def from_samples(
@@ -146,8 +148,8 @@ class Profile:
         >>> float(p(0.05)), p.duration
         (0.15, 0.2)
         """
-        t = np.asarray(times, dtype=float)
-        v = np.asarray(values, dtype=float) * _unit_scale(units, degrees_per_level)
+        t = _real_array("times", times)
+        v = _real_array("values", values) * _unit_scale(units, degrees_per_level)
         if t.ndim != 1 or t.size < 2 or t.shape != v.shape:
             raise ValueError("samples need two equally long lists of at least 2 times and values")
         if not (np.all(np.isfinite(t)) and np.all(np.isfinite(v))):
@@ -288,3 +290,23 @@ def _unit_scale(units: str, degrees_per_level: float) -> float:
     if units == "degrees":
         return 1.0
     raise ValueError(f"units={units!r} must be 'levels' or 'degrees'")
+
+
+def _real(name: str, value: Any) -> float:
+    """``value`` as a float, or a ``ValueError`` naming ``name``."""
+    if isinstance(value, (str, bytes, bool)):
+        raise ValueError(f"{name}={value!r} must be a number")
+    try:
+        return float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name}={value!r} must be a number") from None
+
+
+def _real_array(name: str, values: Any) -> np.ndarray:
+    """``values`` as a float array, or a ``ValueError`` naming ``name``."""
+    if isinstance(values, (str, bytes, Mapping)):
+        raise ValueError(f"{name}={values!r} must be a list of numbers")
+    try:
+        return np.asarray(values, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name}={values!r} must be a list of numbers") from None

@@ -32,6 +32,7 @@ from qcontrol.plant import Plant
 __all__ = ["Exposure", "Timeline", "TIMELINE_FORMAT"]
 
 TIMELINE_FORMAT = "qcontrol.timeline/1"
+_MAX_DELTA = 2**31  # far beyond any level range; keeps int64 sums exact
 _FORMAT_RE = re.compile(r"^qcontrol\.timeline/(\d+)(?:\.(\d+))?$")
 
 
@@ -101,29 +102,42 @@ def _as_times(values: Any) -> np.ndarray:
     return times
 
 
-def _as_deltas(values: Any) -> np.ndarray:
+def _as_deltas(values: Any, times: np.ndarray | None = None) -> np.ndarray:
     raw = np.array(values, dtype=object).reshape(-1)
     out = np.empty(raw.size, dtype=np.int64)
     for i, value in enumerate(raw):
-        if isinstance(value, bool):
-            raise ValueError(f"deltas[{i}]={value!r} must be a nonzero integer")
-        if isinstance(value, (int, np.integer)):
-            number = int(value)
-        else:
-            try:
-                as_float = float(value)
-            except (TypeError, ValueError):
-                raise ValueError(f"deltas[{i}]={value!r} must be a nonzero integer") from None
-            if not (math.isfinite(as_float) and as_float.is_integer()):
-                raise ValueError(
-                    f"deltas[{i}]={value!r} must be a nonzero integer: the units are ON/OFF, "
-                    "so a level changes by whole units only"
-                )
-            number = int(as_float)
-        if number == 0:
-            raise ValueError(f"deltas[{i}] is 0: every event must change the level")
-        out[i] = number
+        try:
+            out[i] = _as_delta(i, value)
+        except ValueError as error:
+            if times is not None and i < times.size:
+                raise ValueError(f"event {i} at t={float(times[i])!r} s: {error}") from None
+            raise
     return out
+
+
+def _as_delta(i: int, value: Any) -> int:
+    """One level change as an integer (``ValueError`` naming ``deltas[i]`` otherwise)."""
+    if isinstance(value, bool):
+        raise ValueError(f"deltas[{i}]={value!r} must be a nonzero integer")
+    if isinstance(value, (int, np.integer)):
+        number = int(value)
+    else:
+        try:
+            as_float = float(value)
+        except (TypeError, ValueError):
+            raise ValueError(f"deltas[{i}]={value!r} must be a nonzero integer") from None
+        if not (math.isfinite(as_float) and as_float.is_integer()):
+            raise ValueError(
+                f"deltas[{i}]={value!r} must be a nonzero integer: the units are ON/OFF, "
+                "so a level changes by whole units only"
+            )
+        number = int(as_float)
+    if number == 0:
+        raise ValueError(f"deltas[{i}] is 0: every event must change the level")
+    if abs(number) > _MAX_DELTA:
+        raise ValueError(f"deltas[{i}]={number} is far outside any level range "
+                         f"(|delta| <= {_MAX_DELTA})")
+    return number
 
 
 def _as_int(name: str, value: Any) -> int:
@@ -208,7 +222,7 @@ class Timeline:
     def __post_init__(self) -> None:
         set_ = object.__setattr__
         times = _as_times(self.times)
-        deltas = _as_deltas(self.deltas)
+        deltas = _as_deltas(self.deltas, times)
         if times.size != deltas.size:
             raise ValueError(
                 f"times has {times.size} entries but deltas has {deltas.size}; "
@@ -237,6 +251,8 @@ class Timeline:
         set_(self, "exposures", _as_exposures(self.exposures))
         if self.plant is not None and not isinstance(self.plant, Plant):
             raise ValueError(f"plant must be a qcontrol.Plant or None, got {self.plant!r}")
+        if not isinstance(self.meta, Mapping):
+            raise ValueError(f"meta={self.meta!r} must be a mapping (a JSON object)")
         set_(self, "meta", _check_json_value(dict(self.meta), "meta"))
 
     # ------------------------------------------------------------------ constructors
@@ -500,6 +516,8 @@ class Timeline:
             times.append(event["t"])
             deltas.append(event["delta"])
         exposures = []
+        if not isinstance(data.get("exposures", []), list):
+            raise ValueError("'exposures' must be a list of {\"start\": ..., \"end\": ...}")
         for i, item in enumerate(data.get("exposures", [])):
             if not isinstance(item, Mapping) or not {"start", "end"} <= set(item) <= {"start", "end", "label"}:
                 raise ValueError(f"exposures[{i}]={item!r} must have 'start', 'end' (and optional 'label')")
@@ -552,6 +570,8 @@ class Timeline:
 
 
 def _as_exposures(values: Iterable[Any]) -> tuple[Exposure, ...]:
+    if isinstance(values, (str, bytes, Mapping, Exposure)) or not isinstance(values, Iterable):
+        raise ValueError(f"exposures={values!r} must be a sequence of Exposure or (start, end)")
     out = []
     for i, item in enumerate(values):
         if isinstance(item, Exposure):

@@ -104,3 +104,108 @@ def test_simulate_default_plant_is_announced(tmp_path, capsys):
     path.write_text(qc.Timeline(times=[0.0], deltas=[2]).to_json())
     assert main(["simulate", str(path)]) == 0
     assert "thesis 2nd-order default (the timeline carries none)" in capsys.readouterr().out
+
+
+_TIMELINE = {"format": "qcontrol.timeline/1", "events": [{"t": 0.0, "delta": 2}]}
+_SCENARIO = "version: 1\nplant: {preset: thesis}\ntask: {kind: saccade, target_level: 2}\n"
+
+
+def _malformed_inputs():
+    """(file name, content, extra args, expected message part) a user might really feed in."""
+    thesis = qc.Plant.thesis().to_dict()
+    return [
+        ("expo.json", json.dumps({**_TIMELINE, "exposures": 5}), [], "'exposures' must be a list"),
+        ("meta.json", json.dumps({**_TIMELINE, "meta": [1]}), [], "meta=[1] must be a mapping"),
+        ("huge.json", json.dumps({**_TIMELINE, "max_level": 16,
+                                  "events": [{"t": 0.0, "delta": 10**23}]}), [],
+         "event 0 at t=0.0 s: deltas[0]=100000000000000000000000 is far outside"),
+        ("half.json", json.dumps({**_TIMELINE, "events": [{"t": 0.0, "delta": 1},
+                                                           {"t": 0.01, "delta": 1.5}]}), [],
+         "event 1 at t=0.01 s: deltas[1]=1.5 must be a nonzero integer"),
+        ("angles.json", json.dumps({**_TIMELINE, "plant": {**thesis, "level_angles_deg": 5}}), [],
+         "plant.level_angles_deg: 5 must be a list"),
+        ("fn0.json", json.dumps({**_TIMELINE, "plant": {
+            "order": 2, "natural_frequency_hz": 0, "damping_ratio": 0.19, "residue": 6650}}), [],
+         "natural_frequency_hz=0.0 must be > 0"),
+        ("ok.json", json.dumps(_TIMELINE), ["--dt", "0", "--csv", "x.csv"],
+         "--dt 0.0 must be a positive sample period"),
+        ("ok.json", json.dumps(_TIMELINE), ["--dt", "-1", "--csv", "x.csv"],
+         "--dt -1.0 must be a positive sample period"),
+        ("kind.yaml", "version: 1\nplant: {preset: thesis}\ntask: {kind: [saccade]}\n"
+                      "methods: [step]\n", [], "task.kind: ['saccade'] is not one of"),
+        ("include.yaml", _SCENARIO + "methods: [step]\nmetrics: {include: [[1]]}\n", [],
+         "metrics.include[0]: [1] is not a metric"),
+        ("preset.yaml", "version: 1\nplant: {preset: [thesis]}\ntask: {kind: saccade}\n"
+                        "methods: [step]\n", [], "plant.preset: ['thesis'] is not one of"),
+        ("method.yaml", _SCENARIO + "methods: [teleport]\n", [], "teleport"),
+        ("broken.yaml", _SCENARIO + "methods: [step\n", [], "not valid YAML"),
+        ("string.yaml", "version: 1\nplant: {preset: thesis, natural_frequency_hz: '14.4'}\n"
+                        "task: {kind: saccade, target_level: 2}\nmethods: [step]\n", [],
+         "natural_frequency_hz='14.4' must be a real number"),
+    ]
+
+
+@pytest.mark.parametrize(("name", "content", "extra", "message"), _malformed_inputs(),
+                         ids=[case[0] + ("".join(case[2])) for case in _malformed_inputs()])
+def test_malformed_files_are_one_line_errors(tmp_path, capsys, name, content, extra, message):
+    path = tmp_path / name
+    path.write_text(content, encoding="utf-8")
+    command = "compare" if name.endswith(".yaml") else "simulate"
+    assert main([command, str(path), *extra]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("qcontrol: error: "), err
+    assert message in err, err
+
+
+@pytest.mark.parametrize("name", ["expo.json", "huge.json", "kind.yaml", "broken.yaml"])
+def test_malformed_files_in_a_subprocess(tmp_path, name):
+    _, content, extra, message = next(c for c in _malformed_inputs() if c[0] == name)
+    path = tmp_path / name
+    path.write_text(content, encoding="utf-8")
+    proc = run("qcontrol", "compare" if name.endswith(".yaml") else "simulate", str(path), *extra)
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr
+    assert proc.stderr.count("\n") == 1 and message in proc.stderr
+
+
+def test_yaml_exponents_without_a_dot_are_numbers(tmp_path, capsys):
+    """PyYAML (YAML 1.1) reads ``1e-4`` as a string; scenarios read it as YAML 1.2 does."""
+    path = tmp_path / "exp.yaml"
+    path.write_text(_SCENARIO + "methods: [step]\nmetrics: {sample_period_s: 1e-4, band: 2e-2}\n",
+                    encoding="utf-8")
+    scenario = qc.load_scenario(path)
+    assert scenario.metrics.sample_period_s == 1e-4 and scenario.metrics.band == 0.02
+
+
+def test_simulate_applies_the_amplitude_dependent_frequency(tmp_path, capsys):
+    """A 16-level step without a plant runs on 16.1 Hz (§3.2.2), as `compare` does."""
+    path = tmp_path / "t16.json"
+    path.write_text(qc.Timeline.step(0, 16).to_json(), encoding="utf-8")
+    assert main(["simulate", str(path)]) == 0
+    out = capsys.readouterr().out
+    assert "16.1 Hz for this 16-level move" in out
+    expected = qc.metrics.settling_time(qc.Plant.thesis().for_move(0, 16), qc.Timeline.step(0, 16))
+    assert f"settling time (2% band, from first switch): {expected * 1e3:.3f} ms" in out
+    assert abs(expected - 0.19699) < 1e-4
+
+
+def test_demo_fails_when_a_scenario_cannot_be_designed(tmp_path, capsys):
+    folder = tmp_path / "scenarios"
+    folder.mkdir()
+    (folder / "impossible.yaml").write_text(
+        _SCENARIO.replace("target_level: 2", "target_level: 4")
+        + "methods: [{name: msdsvs, min_interval_s: 0.03}]\n", encoding="utf-8")
+    assert main(["demo", "--scenarios", str(folder), "-o", str(tmp_path / "demo")]) == 1
+    assert "could not be designed" in capsys.readouterr().err
+    assert (tmp_path / "demo" / "report.md").exists()
+
+
+def test_broken_pipe_is_quiet(tmp_path):
+    path = tmp_path / "t.json"
+    path.write_text(qc.Timeline.step(0, 2).to_json(), encoding="utf-8")
+    exe = Path(sys.executable).parent / "qcontrol"
+    reader = subprocess.Popen(["head", "-c", "1"], stdin=subprocess.PIPE, stdout=subprocess.DEVNULL)
+    proc = subprocess.run([str(exe), "simulate", str(path), "--csv", "/dev/stdout"],
+                          stdout=reader.stdin, stderr=subprocess.PIPE, text=True, timeout=300)
+    reader.stdin.close()
+    reader.wait()
+    assert "Traceback" not in proc.stderr and "Broken pipe" not in proc.stderr

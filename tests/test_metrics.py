@@ -81,10 +81,20 @@ def test_settling_rejects_bad_band(band):
 
 
 def test_never_outside_band_is_zero():
-    held = qc.Timeline.step(0, 1, at=-50.0)  # switched long ago: settled at t = 0 already
-    assert metrics.settling_time(SECOND, held, reference_time=-50.0) > 0.2
+    # a band wider than the whole swing (peak 1.54 levels = 0.99 deg from a start 0.64 deg
+    # below the target): the response never leaves it, so the settling time is 0
+    step = qc.Timeline.step(0, 1)
+    peak = (1 + metrics.overshoot(SECOND, step)) * SECOND.degrees_per_level
+    assert metrics.settling_time(SECOND, step, band_deg=1.01 * SECOND.degrees_per_level) == 0.0
+    # just below the initial offset, the response starts outside the band: positive time
+    assert metrics.settling_time(SECOND, step, band_deg=0.99 * SECOND.degrees_per_level) > 0.0
+    assert peak - SECOND.degrees_per_level < 0.99 * SECOND.degrees_per_level  # overshoot inside
+    # a command that never moves is settled from the start
     assert metrics.settling_time(SECOND, qc.Timeline(times=[], deltas=[], initial_level=2),
                                  band_deg=0.1) == 0.0
+    # measured from long before the switch, the time includes the wait
+    held = qc.Timeline.step(0, 1, at=-50.0)
+    assert metrics.settling_time(SECOND, held, reference_time=-50.0) > 0.2
 
 
 def test_overshoot_peak_time_rise_time_analytic():

@@ -55,6 +55,7 @@ Schema
 from __future__ import annotations
 
 import math
+import re
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -167,6 +168,21 @@ class _Path:
         return value
 
 
+class _Loader(yaml.SafeLoader):
+    """Safe YAML loader that also reads ``1e-4`` (no dot) as a float, as YAML 1.2 does."""
+
+
+_Loader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9_]+)[eE][-+]?[0-9]+$"),
+    list("-+0123456789."),
+)
+
+
+def _read_yaml(text: str) -> Any:
+    return yaml.load(text, Loader=_Loader)  # noqa: S506 - a SafeLoader subclass
+
+
 def load_scenario(path: str | Path) -> Scenario:
     """Read and validate a scenario YAML file.
 
@@ -210,7 +226,7 @@ def load_plant(path: str | Path) -> Plant:
     except OSError as error:
         raise ScenarioError(f"{path}: cannot read the plant file ({error.strerror})") from None
     try:
-        data = yaml.safe_load(text)
+        data = _read_yaml(text)
     except yaml.YAMLError as error:
         raise ScenarioError(f"{path}: not valid YAML/JSON ({error})") from None
     if isinstance(data, Mapping) and set(data) == {"plant"}:
@@ -233,7 +249,7 @@ def parse_scenario(text: str, *, source: str = "<string>", default_name: str = "
     """
     check = _Path(source)
     try:
-        data = yaml.safe_load(text)
+        data = _read_yaml(text)
     except yaml.YAMLError as error:
         mark = getattr(error, "problem_mark", None)
         where = f"line {mark.line + 1}" if mark is not None else "YAML"
@@ -285,7 +301,7 @@ def _cases(check: _Path, value: Any, plant: Plant) -> tuple[str, tuple[tuple[str
     if not isinstance(value, Mapping):
         raise check.error("task", "must be a mapping with a 'kind' key")
     kind = value.get("kind")
-    if kind not in _TASK_KEYS:
+    if not isinstance(kind, str) or kind not in _TASK_KEYS:
         raise check.error("task.kind", f"{kind!r} is not one of {', '.join(_TASK_KEYS)}")
     allowed = ("kind", "cases") + _TASK_KEYS[kind]
     check.mapping(value, "task", allowed)
@@ -468,7 +484,7 @@ def _metrics(check: _Path, value: Any) -> MetricSettings:
         if not isinstance(include, list) or not include:
             raise check.error("metrics.include", "must be a non-empty list of metric names")
         for i, name in enumerate(include):
-            if name not in METRICS:
+            if not isinstance(name, str) or name not in METRICS:
                 raise check.error(f"metrics.include[{i}]",
                                   f"{name!r} is not a metric; known: {', '.join(METRICS)}")
         include = tuple(include)
