@@ -70,7 +70,15 @@ class Camera:
 
     @classmethod
     def from_field_of_view(cls, width: int, height: int, *, horizontal_fov_deg: float) -> Camera:
-        """Camera whose ``width`` columns span ``horizontal_fov_deg``."""
+        """Camera whose ``width`` columns span ``horizontal_fov_deg``.
+
+        Examples
+        --------
+        >>> from eye_vision import Camera
+        >>> cam = Camera.from_field_of_view(640, 480, horizontal_fov_deg=90.0)
+        >>> round(cam.focal_length_px, 6), cam.principal_point   # f = (640/2) / tan(45°)
+        (320.0, (319.5, 239.5))
+        """
         if not 0 < horizontal_fov_deg < 180:
             raise ValueError(f"horizontal_fov_deg={horizontal_fov_deg!r} must be in (0, 180)")
         f = (width / 2.0) / math.tan(math.radians(horizontal_fov_deg) / 2.0)
@@ -123,11 +131,28 @@ class Camera:
         Eq 20 (``ΔI = f tan θ``, valid for pure rotation with ``d ≈ d'`` and
         ``cos θ ≈ 1``): content moves by ``−f tan(pan)`` columns and ``−f tan(tilt)``
         rows.  Arrays broadcast.
+
+        Examples
+        --------
+        >>> from eye_vision import Camera
+        >>> cam = Camera(640, 480, 500.0)
+        >>> rows, cols = cam.content_shift_px(pan_deg=1.0, tilt_deg=-2.0)
+        >>> round(float(rows), 3), round(float(cols), 3)   # -f tan(tilt), -f tan(pan)
+        (17.46, -8.728)
+        >>> cam.content_shift_px(pan_deg=[0.0, 45.0])[1].round(6).tolist()   # arrays broadcast
+        [-0.0, -500.0]
         """
         pan = np.radians(np.asarray(pan_deg, dtype=float))
         tilt = np.radians(np.asarray(tilt_deg, dtype=float))
         return (-self.focal_length_px * np.tan(tilt), -self.focal_length_px * np.tan(pan))
 
     def pixels_per_degree(self) -> float:
-        """Image-centre shift per degree of rotation, ``f · tan(1°)`` pixels."""
+        """Image-centre shift per degree of rotation, ``f · tan(1°)`` pixels.
+
+        Examples
+        --------
+        >>> from eye_vision import Camera
+        >>> round(Camera(640, 480, 500.0).pixels_per_degree(), 4)   # 500 tan(1°)
+        8.7275
+        """
         return self.focal_length_px * math.tan(math.radians(1.0))

@@ -31,6 +31,15 @@ class ExposurePath:
         Mechanism angle at each sample.
     shift_rows, shift_cols : ndarray
         Content shift in pixels relative to the exposure start (eq 20).
+
+    Examples
+    --------
+    >>> import qcontrol as qc, eye_vision as ev
+    >>> p, cam = qc.Plant.thesis(), ev.Camera(640, 480, 554.3)
+    >>> moving = ev.exposure_path(p, qc.Timeline.step(0, 4), (0.0, 0.01), cam, samples=100)
+    >>> still = ev.exposure_path(p, qc.saccade(p, 0, 4), (0.05, 0.06), cam, samples=100)
+    >>> [round(v, 3) for v in moving.extent_px], [round(v, 3) for v in still.extent_px]  # (rows, cols)
+    ([0.0, 8.416], [0.0, 0.0])
     """
 
     times: np.ndarray

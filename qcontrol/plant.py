@@ -49,6 +49,13 @@ class Mode:
         Coefficient of ``exp(s_k t)`` in the step response (levels per level).
     oscillatory : bool
         True for a complex pair (the vibration mode), False for a real pole (the lag).
+
+    Examples
+    --------
+    >>> import qcontrol as qc
+    >>> (mode,) = qc.Plant.thesis().modes()
+    >>> mode.oscillatory, round(abs(mode.coefficient), 4)  # 2·|residue| = 1/√(1−ζ²)
+    (True, 1.0186)
     """
 
     pole: complex
@@ -347,7 +354,14 @@ class Plant:
         return 2.0 * math.pi / self.damped_frequency
 
     def poles(self) -> tuple[complex, ...]:
-        """All poles in rad/s (the complex pair, then the lag pole if third order)."""
+        """All poles in rad/s (the complex pair, then the lag pole if third order).
+
+        Examples
+        --------
+        >>> import qcontrol as qc
+        >>> [complex(round(s.real, 2), round(s.imag, 2)) for s in qc.Plant.thesis(order=3).poles()]
+        [(-13.61+70.32j), (-13.61-70.32j), (-200+0j)]
+        """
         s1 = complex(-self.decay_rate, self.damped_frequency)
         poles: tuple[complex, ...] = (s1, s1.conjugate())
         if self.time_constant_s is not None:
@@ -426,7 +440,17 @@ class Plant:
         return np.where(level < grid[0], below, np.where(level > grid[-1], above, inner))
 
     def angle_slope(self, level: np.ndarray | float) -> np.ndarray:
-        """``dΘ/dp`` in degrees per level at a level coordinate (for velocities)."""
+        """``dΘ/dp`` in degrees per level at a level coordinate (for velocities).
+
+        Examples
+        --------
+        >>> import qcontrol as qc
+        >>> float(qc.Plant.thesis().angle_slope(3.0))  # linear model: Ψ everywhere
+        0.6407
+        >>> table = qc.Plant.second_order(14.4, 0.19, max_level=2, level_angles_deg=(0.0, 0.6, 1.4))
+        >>> table.angle_slope([0.5, 1.5]).round(9).tolist()  # slope of each measured segment
+        [0.6, 0.8]
+        """
         level = np.asarray(level, dtype=float)
         if self.level_angles_deg is None:
             return np.full_like(level, self.degrees_per_level)
@@ -485,7 +509,15 @@ class Plant:
                             name=name)
 
     def second_order_part(self) -> Plant:
-        """The plant without its lag (what eq 42 designs on for a third-order plant)."""
+        """The plant without its lag (what eq 42 designs on for a third-order plant).
+
+        Examples
+        --------
+        >>> import qcontrol as qc
+        >>> p = qc.Plant.thesis(order=3).second_order_part()
+        >>> p.order, p.natural_frequency_hz, p.time_constant_s
+        (2, 11.4, None)
+        """
         return self.replace(time_constant_s=None)
 
     # ------------------------------------------------------------------ python-control
@@ -576,6 +608,19 @@ class Plant:
 
         Accepts ``degrees_per_level`` or ``residue`` (K of eq 5), and ``preset``
         (``thesis`` / ``thesis_third_order`` / ``thesis_pair``) with overrides.
+
+        Examples
+        --------
+        >>> import qcontrol as qc
+        >>> qc.Plant.from_dict({"preset": "thesis", "damping_ratio": 0.2}).damping_ratio
+        0.2
+        >>> p = qc.Plant.from_dict({"natural_frequency_hz": 14.4, "damping_ratio": 0.19, "residue": 6650.3})
+        >>> round(p.degrees_per_level, 4)  # Ψ = K / ωn²
+        0.8124
+        >>> qc.Plant.from_dict({"natural_frequency_hz": 14.4, "dampnig_ratio": 0.19})  # doctest: +ELLIPSIS
+        Traceback (most recent call last):
+        ...
+        ValueError: plant: unknown key(s) dampnig_ratio; allowed: ...
         """
         if not isinstance(data, Mapping):
             raise ValueError(f"{where}: must be a mapping of plant fields, got {data!r}")
@@ -631,7 +676,14 @@ class Plant:
             raise ValueError(f"{where}: {error}") from None
 
     def describe(self) -> str:
-        """One-line human description of the model (used in reports)."""
+        """One-line human description of the model (used in reports).
+
+        Examples
+        --------
+        >>> import qcontrol as qc
+        >>> qc.Plant.thesis(order=3).describe()
+        'order 3, fn 11.4 Hz, zeta 0.19, 0.6407 deg/level, tau 5 ms, levels 0..16'
+        """
         text = (
             f"order {self.order}, fn {self.natural_frequency_hz:g} Hz, "
             f"zeta {self.damping_ratio:g}, {self.degrees_per_level:g} deg/level"

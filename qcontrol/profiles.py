@@ -113,6 +113,16 @@ class Profile:
             Ψ used to convert levels to degrees.
         velocity : float
             For ``constant_velocity``: the speed (instead of ``amplitude``).
+
+        Examples
+        --------
+        >>> from qcontrol.profiles import Profile
+        >>> ramp = Profile.named("ramp", duration=0.5, amplitude=1.0)  # one level of 0.6407 deg
+        >>> float(ramp(0.25)), float(ramp.derivative(0.25))
+        (0.32035, 1.2814)
+        >>> cv = Profile.named("constant_velocity", duration=0.2, velocity=8.0, units="degrees")
+        >>> round(cv.amplitude_deg, 6)  # 8 deg/s for 0.2 s
+        1.6
         """
         scale = _unit_scale(units, degrees_per_level)
         if shape == "samples":
@@ -198,7 +208,20 @@ class Profile:
     @classmethod
     def from_spec(cls, spec: Mapping[str, Any], *, duration: float, degrees_per_level: float,
                   where: str = "profile") -> Profile:
-        """Build from a scenario's ``profile`` mapping (errors name the field)."""
+        """Build from a scenario's ``profile`` mapping (errors name the field).
+
+        Examples
+        --------
+        >>> from qcontrol.profiles import Profile
+        >>> p = Profile.from_spec({"shape": "half_sine", "amplitude": 0.5}, duration=0.4,
+        ...                       degrees_per_level=0.6407)
+        >>> p.describe()
+        'half_sine, 0.3204 deg over 400 ms'
+        >>> Profile.from_spec({"shape": "ramp", "amplitdue": 1}, duration=0.4, degrees_per_level=0.6407)
+        Traceback (most recent call last):
+        ...
+        ValueError: profile: unknown key(s) amplitdue; allowed: amplitude, shape, times, units, values, velocity
+        """
         if not isinstance(spec, Mapping):
             raise ValueError(f"{where}: must be a mapping with a 'shape' key, got {spec!r}")
         allowed = {"shape", "amplitude", "units", "velocity", "times", "values"}
@@ -240,7 +263,15 @@ class Profile:
         return value
 
     def derivative(self, t: np.ndarray | float) -> np.ndarray:
-        """Desired angular velocity in degrees/s at ``t`` (0 outside the duration)."""
+        """Desired angular velocity in degrees/s at ``t`` (0 outside the duration).
+
+        Examples
+        --------
+        >>> from qcontrol.profiles import Profile
+        >>> p = Profile.from_samples([0.0, 0.1, 0.2], [0.0, 0.3, 0.3])
+        >>> [round(v, 6) for v in p.derivative([-0.05, 0.05, 0.15, 0.25]).tolist()]  # deg/s
+        [0.0, 3.0, 0.0, 0.0]
+        """
         t = np.asarray(t, dtype=float)
         tc = self._clamped(t)
         if self.shape == "callable":
@@ -262,7 +293,16 @@ class Profile:
         return np.where((t < 0) | (t > self.duration), 0.0, rate)
 
     def describe(self) -> str:
-        """Short human description."""
+        """Short human description.
+
+        Examples
+        --------
+        >>> from qcontrol.profiles import Profile
+        >>> Profile.named("abs_sine", duration=0.407).describe()
+        'abs_sine, 0.6407 deg over 407 ms'
+        >>> Profile.from_samples([0.0, 0.1], [0.0, 0.2]).describe()
+        'samples (2 points) over 100 ms'
+        """
         if self.shape == "samples":
             return f"samples ({len(self.sample_times)} points) over {self.duration * 1e3:g} ms"
         if self.shape == "callable":

@@ -116,7 +116,17 @@ class Response:
         return self._times
 
     def levels(self, t: np.ndarray | float, *, derivative: int = 0) -> np.ndarray:
-        """Level coordinate (or its ``derivative``-th time derivative) at ``t``."""
+        """Level coordinate (or its ``derivative``-th time derivative) at ``t``.
+
+        Examples
+        --------
+        >>> import qcontrol as qc
+        >>> r = qc.Response(qc.Plant.thesis(), qc.Timeline(times=[0.0], deltas=[2]))
+        >>> r.levels([-0.1, 0.0, 5.0]).round(6).tolist()  # rest at 0, then settled at 2
+        [0.0, 0.0, 2.0]
+        >>> float(r.levels(0.0, derivative=1)), float(r.levels(0.0, derivative=2)) > 0  # rate 0, kick
+        (0.0, True)
+        """
         if derivative < 0:
             raise ValueError(f"derivative={derivative!r} must be >= 0")
         t = np.asarray(t, dtype=float)
@@ -136,11 +146,32 @@ class Response:
         return out.reshape(t.shape)
 
     def angle(self, t: np.ndarray | float) -> np.ndarray:
-        """Angle in degrees at ``t``."""
+        """Angle in degrees at ``t``.
+
+        Examples
+        --------
+        >>> import numpy as np, qcontrol as qc
+        >>> p = qc.Plant.thesis()
+        >>> r = qc.Response(p, qc.Timeline(times=[0.0], deltas=[1]))
+        >>> peak = np.pi / p.damped_frequency
+        >>> round(float(r.angle(peak)), 4)  # Ψ·(1 + e^{-ζπ/√(1-ζ²)}) degrees
+        0.9895
+        """
         return self.plant.angle_of_level(self.levels(t))
 
     def velocity(self, t: np.ndarray | float) -> np.ndarray:
-        """Angular velocity in degrees per second at ``t``."""
+        """Angular velocity in degrees per second at ``t``.
+
+        Examples
+        --------
+        >>> import numpy as np, qcontrol as qc
+        >>> p = qc.Plant.thesis()
+        >>> r = qc.Response(p, qc.Timeline(times=[0.0], deltas=[1]))
+        >>> float(r.velocity(0.0)), abs(float(r.velocity(np.pi / p.damped_frequency))) < 1e-9  # rest, peak
+        (0.0, True)
+        >>> round(float(r.velocity(0.005)), 2)  # Ψ ωn/√(1−ζ²) e^{−σt} sin(ωd t), deg/s
+        23.28
+        """
         rate = self.levels(t, derivative=1)
         if self.plant.level_angles_deg is None:
             return self.plant.degrees_per_level * rate
@@ -250,7 +281,19 @@ class Residual:
     relative: float
 
     def deviation(self, plant: Plant, t: np.ndarray | float) -> np.ndarray:
-        """Deviation from the final level (levels) at ``t ≥ time``."""
+        """Deviation from the final level (levels) at ``t ≥ time``.
+
+        Examples
+        --------
+        >>> import qcontrol as qc
+        >>> p = qc.Plant.thesis()
+        >>> tl = qc.Timeline(times=[0.0], deltas=[1])
+        >>> r = qc.residual(p, tl)
+        >>> t = 0.05
+        >>> simulated = float(qc.simulate(p, tl, t)) / p.degrees_per_level - 1.0   # levels
+        >>> round(float(r.deviation(p, t)), 9) == round(simulated, 9)
+        True
+        """
         dt = np.asarray(t, dtype=float) - self.time
         out = (
             self.amplitude

@@ -70,6 +70,16 @@ class Exposure:
         return round(self.end - self.start, 15)
 
     def to_dict(self) -> dict[str, Any]:
+        """Plain-data form (an item of the ``exposures`` list of Timeline JSON).
+
+        Examples
+        --------
+        >>> from qcontrol import Exposure
+        >>> Exposure(0.1, 0.133, "frame 1").to_dict()
+        {'start': 0.1, 'end': 0.133, 'label': 'frame 1'}
+        >>> Exposure(0.0, 0.01).to_dict()  # an empty label is left out
+        {'start': 0.0, 'end': 0.01}
+        """
         data: dict[str, Any] = {"start": self.start, "end": self.end}
         if self.label:
             data["label"] = self.label
@@ -307,7 +317,19 @@ class Timeline:
         return cls(times=times, deltas=deltas, initial_level=start_level, **fields)
 
     def replace(self, **changes: Any) -> Timeline:
-        """Copy with fields changed (validated again)."""
+        """Copy with fields changed (validated again).
+
+        Examples
+        --------
+        >>> import qcontrol as qc
+        >>> tl = qc.Timeline(times=[0.0], deltas=[2])
+        >>> tl.replace(initial_level=1).final_level
+        3
+        >>> tl.replace(max_level=1)
+        Traceback (most recent call last):
+        ...
+        ValueError: event 0 at t=0.0 s (delta +2) takes the level to 2, outside the bounds [0, 1]
+        """
         fields = {
             "times": self.times,
             "deltas": self.deltas,
@@ -322,7 +344,15 @@ class Timeline:
         return Timeline(**fields)
 
     def with_meta(self, **meta: Any) -> Timeline:
-        """Copy with metadata keys added or replaced."""
+        """Copy with metadata keys added or replaced.
+
+        Examples
+        --------
+        >>> import qcontrol as qc
+        >>> tl = qc.Timeline(times=[0.0], deltas=[1], meta={"method": "step"})
+        >>> dict(tl.with_meta(note="demo").meta)
+        {'method': 'step', 'note': 'demo'}
+        """
         merged = _thaw(self.meta)
         merged.update(meta)
         return self.replace(meta=merged)
@@ -404,7 +434,14 @@ class Timeline:
         return {k: np.asarray(v) for k, v in sorted(toggles.items())}
 
     def unit_switch_counts(self) -> dict[int, int]:
-        """Number of toggles of each unit under the fixed allocation order."""
+        """Number of toggles of each unit under the fixed allocation order.
+
+        Examples
+        --------
+        >>> import qcontrol as qc
+        >>> qc.Timeline(times=[0.0, 0.01, 0.02], deltas=[2, -1, 1]).unit_switch_counts()
+        {1: 1, 2: 3}
+        """
         return {k: int(v.size) for k, v in self.unit_switch_times().items()}
 
     # ------------------------------------------------------------------ transforms
@@ -464,7 +501,15 @@ class Timeline:
 
     # ------------------------------------------------------------------ JSON
     def to_dict(self) -> dict[str, Any]:
-        """Plain-data form in the ``qcontrol.timeline/1`` format (see DESIGN.md)."""
+        """Plain-data form in the ``qcontrol.timeline/1`` format (see DESIGN.md).
+
+        Examples
+        --------
+        >>> import qcontrol as qc
+        >>> d = qc.Timeline(times=[0.0, 0.01], deltas=[2, -1]).to_dict()
+        >>> d["format"], d["events"]
+        ('qcontrol.timeline/1', [{'t': 0.0, 'delta': 2}, {'t': 0.01, 'delta': -1}])
+        """
         data: dict[str, Any] = {
             "format": TIMELINE_FORMAT,
             "initial_level": self.initial_level,
@@ -482,12 +527,37 @@ class Timeline:
         return data
 
     def to_json(self, *, indent: int | None = 2) -> str:
-        """JSON text; floats are written exactly (``repr``), so the round trip is exact."""
+        """JSON text; floats are written exactly (``repr``), so the round trip is exact.
+
+        Examples
+        --------
+        >>> import qcontrol as qc
+        >>> tl = qc.Timeline(times=[0.1], deltas=[1])
+        >>> text = tl.to_json(indent=None)          # one line; the default indents by 2
+        >>> text.split(", ")[0], "\\n" in text, "\\n" in tl.to_json()
+        ('{"format": "qcontrol.timeline/1"', False, True)
+        >>> qc.Timeline.from_json(text).times.tolist()
+        [0.1]
+        """
         return json.dumps(self.to_dict(), indent=indent)
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> Timeline:
-        """Read the ``qcontrol.timeline/1`` plain-data form (refuses other major versions)."""
+        """Read the ``qcontrol.timeline/1`` plain-data form (refuses other major versions).
+
+        Examples
+        --------
+        >>> import qcontrol as qc
+        >>> tl = qc.Timeline.from_dict({"format": "qcontrol.timeline/1",
+        ...                             "events": [{"t": 0.0, "delta": 3}]})
+        >>> tl.final_level, tl.max_level
+        (3, 16)
+        >>> qc.Timeline.from_dict({"format": "qcontrol.timeline/2"})
+        Traceback (most recent call last):
+        ...
+        ValueError: format 'qcontrol.timeline/2': major version 2 is not supported; this reader
+        understands qcontrol.timeline/1
+        """
         if not isinstance(data, Mapping):
             raise ValueError("a timeline document must be a JSON object")
         fmt = data.get("format")
@@ -536,7 +606,19 @@ class Timeline:
 
     @classmethod
     def from_json(cls, text: str) -> Timeline:
-        """Parse JSON text written by :meth:`to_json`."""
+        """Parse JSON text written by :meth:`to_json`.
+
+        Examples
+        --------
+        >>> import qcontrol as qc
+        >>> tl = qc.Timeline.step(0, 4, at=0.01)
+        >>> qc.Timeline.from_json(tl.to_json()) == tl
+        True
+        >>> qc.Timeline.from_json("{")
+        Traceback (most recent call last):
+        ...
+        ValueError: not valid JSON: Expecting property name enclosed in double quotes: line 1 column 2 (char 1)
+        """
         try:
             data = json.loads(text)
         except json.JSONDecodeError as error:

@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import enum
 import importlib
 import inspect
 import pkgutil
+import re
 
 import pytest
 
@@ -52,3 +54,97 @@ FUNCTIONS = [(name, obj) for name, obj in PUBLIC if inspect.isfunction(obj)]
 def test_public_functions_have_runnable_examples(name, obj):
     doc = inspect.getdoc(obj) or ""
     assert "Examples\n--------" in doc and ">>> " in doc, f"{name} needs an Examples section"
+
+
+def _public_methods():
+    """``(name, class, attribute, function)`` of every public method of a public class."""
+    for name, cls in PUBLIC:
+        if not inspect.isclass(cls):
+            continue
+        for attr, member in vars(cls).items():
+            if attr.startswith("_"):
+                continue
+            function = member.__func__ if isinstance(member, (classmethod, staticmethod)) else member
+            if inspect.isfunction(function):
+                yield f"{name}.{attr}", cls, attr, function
+
+
+METHODS = sorted(_public_methods(), key=lambda item: item[0])
+
+#: Low-level I/O primitives: one Examples section in the class docstring calls every
+#: listed method (checked by test_class_examples_exercise_the_exempt_methods) instead of
+#: one section per method.  Class -> (methods, reason).
+CLASS_EXAMPLE_COVERS = {
+    "qcontrol.hardware.ports.Port": (
+        ("read", "write", "close"),
+        "typing.Protocol stubs of pyserial's interface; the example drives pyserial's loop://"),
+    "qcontrol.hardware.ports.FdPort": (
+        ("read", "write", "reset_input_buffer", "close"),
+        "raw file-descriptor I/O; the example runs it on a pty and on a pipe pair"),
+    "qcontrol.hardware.ports.LoopbackPort": (
+        ("read", "write", "reset_input_buffer", "close"),
+        "in-process wire to an emulator; one example shows a reply, a flush and the closed port"),
+    "qcontrol.hardware.ports.FaultyPort": (
+        ("read", "write", "reset_input_buffer", "close"),
+        "pass-through wrapper of a port; its fault plan is the point, shown once"),
+    "qcontrol.hardware.nifpga.NiFpgaTarget": (
+        ("identify", "status", "upload", "arm", "start", "trigger", "stop", "executed_rows", "close"),
+        "register and DMA-FIFO plumbing of an nifpga.Session; the example runs it on a fake session"),
+}
+
+#: Public methods that cannot run in a doctest at all.  Method -> reason.
+NOT_RUNNABLE = {
+    "qcontrol.hardware.nifpga.NiFpgaTarget.open": (
+        "opens a real nifpga.Session on NI hardware (extra 'nifpga', absent here); its "
+        "missing-extra ImportError is pinned in tests/test_hardware_nifpga.py"),
+}
+
+EXEMPT = {f"{cls}.{attr}" for cls, (attrs, _) in CLASS_EXAMPLE_COVERS.items() for attr in attrs}
+EXEMPT |= set(NOT_RUNNABLE)
+CHECKED_METHODS = [(name, function) for name, _, _, function in METHODS if name not in EXEMPT]
+
+
+def _has_examples(doc: str) -> bool:
+    return "Examples\n--------" in doc and ">>> " in doc
+
+
+@pytest.mark.parametrize(("name", "function"), CHECKED_METHODS, ids=[name for name, _ in CHECKED_METHODS])
+def test_public_methods_have_runnable_examples(name, function):
+    assert _has_examples(inspect.getdoc(function) or ""), f"{name} needs an Examples section"
+
+
+def test_the_exemptions_name_real_public_methods():
+    names = {name for name, *_ in METHODS}
+    assert EXEMPT <= names, f"stale exemptions: {sorted(EXEMPT - names)}"
+    assert len(CHECKED_METHODS) > 90  # the exemptions stay a short list
+
+
+@pytest.mark.parametrize("class_name", sorted(CLASS_EXAMPLE_COVERS))
+def test_class_examples_exercise_the_exempt_methods(class_name):
+    cls = dict(PUBLIC)[class_name]
+    doc = inspect.getdoc(cls) or ""
+    assert _has_examples(doc), f"{class_name} needs a class-level Examples section"
+    examples = doc.split("Examples\n--------", 1)[1]
+    calls = "\n".join(line for line in examples.splitlines() if line.lstrip().startswith((">>> ", "... ")))
+    attrs, _reason = CLASS_EXAMPLE_COVERS[class_name]
+    missing = [attr for attr in attrs if not re.search(rf"\.{attr}\(", calls)]
+    assert not missing, f"the class example of {class_name} never calls {missing}"
+
+
+def _is_protocol(cls: type) -> bool:
+    return bool(getattr(cls, "_is_protocol", False))  # typing.is_protocol from Python 3.13
+
+
+CLASSES = [(name, obj) for name, obj in PUBLIC if inspect.isclass(obj)
+           and not issubclass(obj, (BaseException, enum.Enum)) and not _is_protocol(obj)]
+
+
+@pytest.mark.parametrize(("name", "cls"), CLASSES, ids=[name for name, _ in CLASSES])
+def test_public_classes_have_an_example(name, cls):
+    docs = [inspect.getdoc(cls) or ""]
+    for member in vars(cls).values():
+        function = member.__func__ if isinstance(member, (classmethod, staticmethod)) else member
+        if inspect.isfunction(function):
+            docs.append(inspect.getdoc(function) or "")
+    assert any(_has_examples(doc) for doc in docs), \
+        f"{name} needs an Examples section in its docstring or in one of its methods'"

@@ -82,7 +82,15 @@ class UnitState:
 
     @classmethod
     def start(cls, units: int, initially_on: Sequence[int], t0: float) -> UnitState:
-        """Fresh bookkeeping: ``initially_on`` (1-based units) ON since ``t0``, none switched."""
+        """Fresh bookkeeping: ``initially_on`` (1-based units) ON since ``t0``, none switched.
+
+        Examples
+        --------
+        >>> from qcontrol.export.allocation import UnitState
+        >>> s = UnitState.start(4, [1, 2], 0.0)
+        >>> s.on.tolist(), s.switches.tolist(), s.last_switch.tolist()
+        ([True, True, False, False], [0, 0, 0, 0], [-inf, -inf, -inf, -inf])
+        """
         on = np.zeros(units, dtype=bool)
         on[np.asarray(list(initially_on), dtype=int) - 1] = True
         return cls(
@@ -94,11 +102,29 @@ class UnitState:
         )
 
     def total_on_time(self, t: float) -> np.ndarray:
-        """ON time of every unit up to ``t`` (including a current ON stretch)."""
+        """ON time of every unit up to ``t`` (including a current ON stretch).
+
+        Examples
+        --------
+        >>> from qcontrol.export.allocation import UnitState
+        >>> s = UnitState.start(3, [1], 0.0)
+        >>> s.toggle(1, 0.1)                   # unit 2 ON at 0.1 s
+        >>> s.total_on_time(0.5).round(9).tolist()
+        [0.5, 0.4, 0.0]
+        """
         return self.on_time + np.where(self.on, t - self.on_since, 0.0)
 
     def toggle(self, index: int, t: float) -> None:
-        """Switch unit ``index + 1`` at ``t`` (updates ON time, counts, last switch)."""
+        """Switch unit ``index + 1`` at ``t`` (updates ON time, counts, last switch).
+
+        Examples
+        --------
+        >>> from qcontrol.export.allocation import UnitState
+        >>> s = UnitState.start(2, [1], 0.0)
+        >>> s.toggle(0, 0.25)                  # unit 1 OFF after 0.25 s ON
+        >>> s.on.tolist(), s.on_time.tolist(), s.switches.tolist(), s.last_switch.tolist()
+        ([False, False], [0.25, 0.0], [1, 0], [0.25, -inf])
+        """
         if self.on[index]:
             self.on_time[index] += t - self.on_since[index]
         else:
@@ -114,11 +140,29 @@ class AllocationPolicy(Protocol):
     name: str
 
     def choose_on(self, state: UnitState, t: float) -> int:
-        """Index of the OFF unit to turn ON at time ``t``."""
+        """Index of the OFF unit to turn ON at time ``t``.
+
+        Examples
+        --------
+        >>> from qcontrol.export.allocation import POLICIES, UnitState
+        >>> state = UnitState.start(4, [1], 0.0)      # unit 1 ON, units 2-4 OFF
+        >>> state.toggle(1, 0.1); state.toggle(1, 0.2)   # unit 2 made a pulse
+        >>> {name: policy.choose_on(state, 0.5) for name, policy in POLICIES.items()}   # 0-based
+        {'fixed': 1, 'fifo': 2, 'least_used': 2}
+        """
         ...
 
     def choose_off(self, state: UnitState, t: float) -> int:
-        """Index of the ON unit to turn OFF at time ``t``."""
+        """Index of the ON unit to turn OFF at time ``t``.
+
+        Examples
+        --------
+        >>> from qcontrol.export.allocation import POLICIES, UnitState
+        >>> state = UnitState.start(4, [1, 2], 0.0)
+        >>> state.toggle(1, 0.1); state.toggle(1, 0.2)   # unit 2 OFF, then ON again at 0.2 s
+        >>> {name: policy.choose_off(state, 0.5) for name, policy in POLICIES.items()}   # 0-based
+        {'fixed': 1, 'fifo': 0, 'least_used': 0}
+        """
         ...
 
 
@@ -144,11 +188,27 @@ class FixedOrder:
     name: str = "fixed"
 
     def choose_on(self, state: UnitState, t: float) -> int:
-        """The lowest-numbered OFF unit (index ``unit - 1``)."""
+        """The lowest-numbered OFF unit (index ``unit - 1``).
+
+        Examples
+        --------
+        >>> from qcontrol.export.allocation import FixedOrder, UnitState
+        >>> state = UnitState.start(4, [1, 3], 0.0)
+        >>> FixedOrder().choose_on(state, 0.0)   # unit 2 (index 1): the lowest OFF unit
+        1
+        """
         return int(np.flatnonzero(~state.on)[0])
 
     def choose_off(self, state: UnitState, t: float) -> int:
-        """The highest-numbered ON unit (last in, first out)."""
+        """The highest-numbered ON unit (last in, first out).
+
+        Examples
+        --------
+        >>> from qcontrol.export.allocation import FixedOrder, UnitState
+        >>> state = UnitState.start(4, [1, 3], 0.0)
+        >>> FixedOrder().choose_off(state, 0.0)  # unit 3 (index 2): the highest ON unit
+        2
+        """
         return int(np.flatnonzero(state.on)[-1])
 
 
@@ -168,12 +228,30 @@ class FirstOnFirstOff:
     name: str = "fifo"
 
     def choose_on(self, state: UnitState, t: float) -> int:
-        """The OFF unit that has rested longest (earliest last switch; ties: lowest)."""
+        """The OFF unit that has rested longest (earliest last switch; ties: lowest).
+
+        Examples
+        --------
+        >>> from qcontrol.export.allocation import FirstOnFirstOff, UnitState
+        >>> state = UnitState.start(3, [], 0.0)
+        >>> state.toggle(1, 0.0); state.toggle(1, 0.01)   # unit 2 pulsed; units 1 and 3 never switched
+        >>> FirstOnFirstOff().choose_on(state, 0.02)
+        0
+        """
         index = np.arange(state.on.size)
         return _first_by((state.last_switch, index), np.flatnonzero(~state.on))
 
     def choose_off(self, state: UnitState, t: float) -> int:
-        """The ON unit that has been ON longest (earliest ON; ties: lowest)."""
+        """The ON unit that has been ON longest (earliest ON; ties: lowest).
+
+        Examples
+        --------
+        >>> from qcontrol.export.allocation import FirstOnFirstOff, UnitState
+        >>> state = UnitState.start(3, [2], 0.0)
+        >>> state.toggle(0, 0.01)                 # unit 1 ON at 10 ms; unit 2 ON since 0
+        >>> FirstOnFirstOff().choose_off(state, 0.02)
+        1
+        """
         index = np.arange(state.on.size)
         return _first_by((state.on_since, index), np.flatnonzero(state.on))
 
@@ -196,12 +274,30 @@ class LeastUsed:
     name: str = "least_used"
 
     def choose_on(self, state: UnitState, t: float) -> int:
-        """The OFF unit with the fewest switches so far (then least ON time; lowest)."""
+        """The OFF unit with the fewest switches so far (then least ON time; lowest).
+
+        Examples
+        --------
+        >>> from qcontrol.export.allocation import LeastUsed, UnitState
+        >>> state = UnitState.start(3, [], 0.0)
+        >>> state.toggle(0, 0.0); state.toggle(0, 0.01); state.toggle(1, 0.02); state.toggle(1, 0.03)
+        >>> LeastUsed().choose_on(state, 0.04)    # unit 3 has never switched
+        2
+        """
         index = np.arange(state.on.size)
         return _first_by((state.switches, state.total_on_time(t), index), np.flatnonzero(~state.on))
 
     def choose_off(self, state: UnitState, t: float) -> int:
-        """The ON unit with the most accumulated ON time (then most switches; lowest)."""
+        """The ON unit with the most accumulated ON time (then most switches; lowest).
+
+        Examples
+        --------
+        >>> from qcontrol.export.allocation import LeastUsed, UnitState
+        >>> state = UnitState.start(3, [1, 2], 0.0)
+        >>> state.toggle(0, 0.1); state.toggle(0, 0.3)   # unit 1 was OFF for 0.2 s
+        >>> LeastUsed().choose_off(state, 0.5)            # unit 2: ON for 0.5 s against 0.3 s
+        1
+        """
         index = np.arange(state.on.size)
         keys = (-state.total_on_time(t), -state.switches, index)
         return _first_by(keys, np.flatnonzero(state.on))
@@ -324,6 +420,14 @@ class Allocation:
         Name of the policy used.
     usage : UnitUsage
         Switch counts, ON time and shortest intervals per unit.
+
+    Examples
+    --------
+    >>> import qcontrol as qc
+    >>> from qcontrol.export import allocate
+    >>> a = allocate(qc.Timeline(times=[0.0, 0.01], deltas=[2, -1]), "fifo")
+    >>> a.n_rows, a.unit.tolist(), a.state.tolist(), a.level.tolist(), a.event.tolist()
+    (3, [1, 2, 1], [1, 1, 0], [1, 2, 1], [0, 0, 1])
     """
 
     time: np.ndarray

@@ -256,7 +256,16 @@ class QuantizationReport:
         return self.settling_quantized_s - self.settling_exact_s
 
     def to_dict(self) -> dict[str, float | str]:
-        """Plain numbers (for JSON / table metadata)."""
+        """Plain numbers (for JSON / table metadata).
+
+        Examples
+        --------
+        >>> import qcontrol as qc
+        >>> from qcontrol.export import quantization_report
+        >>> d = quantization_report(qc.saccade(qc.Plant.thesis(), 0, 4), "1ms").to_dict()
+        >>> d["tick_s"], round(d["max_shift_s"] * 1e6, 3), round(d["residual_quantized_levels"], 4)
+        (0.001, 364.016, 0.0367)
+        """
         return {
             "tick_s": self.tick_s,
             "plant": self.plant.describe(),
@@ -272,7 +281,18 @@ class QuantizationReport:
         }
 
     def to_text(self) -> str:
-        """Human summary (used by ``qcontrol export``)."""
+        """Human summary (used by ``qcontrol export``).
+
+        Examples
+        --------
+        >>> import qcontrol as qc
+        >>> from qcontrol.export import quantization_report
+        >>> print(quantization_report(qc.saccade(qc.Plant.thesis(), 0, 4), "10us").to_text())
+        ... # doctest: +ELLIPSIS
+        tick 10us: switches moved by <= 4.016 us (rms 2.326 us); residual vibration ... -> 3.790e-04
+        levels (added +3.790e-04, difference envelope 3.790e-04 = 0.038% of a level); settling (2%)
+        39.025 -> 39.025 ms; plant: order 2, fn 14.4 Hz, zeta 0.19, 0.6407 deg/level, levels 0..16
+        """
         return (
             f"tick {format_tick(self.tick_s)}: switches moved by <= {self.max_shift_s * 1e6:.3f} us "
             f"(rms {self.rms_shift_s * 1e6:.3f} us); residual vibration {self.residual_exact:.3e} -> "

@@ -340,11 +340,31 @@ class SwitchingTable:
     # ------------------------------------------------------------------ constructors
     @classmethod
     def from_timeline(cls, timeline: Timeline, **options: Any) -> SwitchingTable:
-        """Same as :func:`build_table` (``SwitchingTable.from_timeline(tl, tick_s=...)``)."""
+        """Same as :func:`build_table` (``SwitchingTable.from_timeline(tl, tick_s=...)``).
+
+        Examples
+        --------
+        >>> import qcontrol as qc
+        >>> from qcontrol.export import SwitchingTable, build_table
+        >>> tl = qc.Timeline(times=[0.0, 0.002], deltas=[1, 1])
+        >>> SwitchingTable.from_timeline(tl, policy="fifo") == build_table(tl, policy="fifo")
+        True
+        """
         return build_table(timeline, **options)
 
     def replace(self, **changes: Any) -> SwitchingTable:
-        """Copy with fields changed (validated again)."""
+        """Copy with fields changed (validated again).
+
+        Examples
+        --------
+        >>> import qcontrol as qc
+        >>> from qcontrol.export import build_table
+        >>> table = build_table(qc.Timeline(times=[0.0, 0.0005], deltas=[1, -1]), min_interval_s=None)
+        >>> table.replace(min_interval_s=0.9e-3)   # doctest: +ELLIPSIS
+        Traceback (most recent call last):
+        ...
+        ValueError: row 1 (tick 50, t=0.0005 s, actuator 0, unit 1): toggles 0.5 ms after its previous ...
+        """
         fields = {name: getattr(self, name) for name in self.__dataclass_fields__}
         fields.update(changes)
         return SwitchingTable(**fields)
@@ -381,7 +401,15 @@ class SwitchingTable:
         return int(round(ns))
 
     def final_units(self) -> tuple[tuple[int, int], ...]:
-        """``(actuator, unit)`` pairs ON after the last row (start of a follow-up table)."""
+        """``(actuator, unit)`` pairs ON after the last row (start of a follow-up table).
+
+        Examples
+        --------
+        >>> import qcontrol as qc
+        >>> from qcontrol.export import build_table
+        >>> build_table(qc.Timeline(times=[0.0, 0.01], deltas=[3, -1])).final_units()
+        ((0, 1), (0, 2))
+        """
         on = set(self.initial_units)
         for a, u, s in zip(self.actuator.tolist(), self.unit.tolist(), self.state.tolist(), strict=True):
             (on.add if s else on.discard)((a, u))

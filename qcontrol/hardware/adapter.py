@@ -146,7 +146,21 @@ class Adapter(TableTarget):
         return cls(open_port(url, baudrate=baudrate), **options)
 
     def close(self) -> None:
-        """Close the port (the session ends; the device's link-loss rule switches all units OFF)."""
+        """Close the port (the session ends; the device's link-loss rule switches all units OFF).
+
+        Examples
+        --------
+        >>> from qcontrol.hardware import Adapter, Emulator, LinkLost, LoopbackPort
+        >>> host = Adapter(LoopbackPort(Emulator()))
+        >>> host.identify().device_id
+        1
+        >>> host.close()
+        >>> try:
+        ...     host.status()
+        ... except LinkLost as error:
+        ...     print(error)
+        link lost while sending: [Errno 5] port is closed
+        """
         self.port.close()
 
     def __enter__(self) -> Adapter:
@@ -294,23 +308,89 @@ class Adapter(TableTarget):
         return identity
 
     def status(self) -> Status:
-        """The device's state, upload progress, clock, live units and counters."""
+        """The device's state, upload progress, clock, live units and counters.
+
+        Examples
+        --------
+        >>> from qcontrol.hardware import Adapter, Emulator, LoopbackPort
+        >>> with Adapter(LoopbackPort(Emulator())) as host:
+        ...     s = host.status()
+        >>> s.state.name, s.level, s.masks, s.runs
+        ('IDLE', 0, (0, 0), 0)
+        """
         return Status.unpack(self.request(MsgType.STATUS).payload)
 
     def stop(self) -> None:
-        """Stop whatever runs and switch every unit OFF (always answered)."""
+        """Stop whatever runs and switch every unit OFF (always answered).
+
+        Examples
+        --------
+        >>> import qcontrol as qc
+        >>> from qcontrol.export import build_table
+        >>> from qcontrol.hardware import Adapter, Emulator, LoopbackPort
+        >>> frozen = Emulator(speed=1.0, clock=lambda: 0.0)   # simulated time stands still
+        >>> with Adapter(LoopbackPort(frozen)) as host:
+        ...     _ = host.upload(build_table(qc.Timeline(times=[0.0, 0.5], deltas=[3, 1])))
+        ...     host.arm(); host.start()
+        ...     running = host.status()
+        ...     host.stop()
+        ...     stopped = host.status()
+        >>> (running.state.name, running.level), (stopped.state.name, stopped.level, stopped.masks)
+        (('RUNNING', 3), ('IDLE', 0, (0, 0)))
+        """
         self.request(MsgType.STOP)
 
     def arm(self) -> None:
-        """Arm the verified table."""
+        """Arm the verified table.
+
+        Examples
+        --------
+        >>> import qcontrol as qc
+        >>> from qcontrol.export import build_table
+        >>> from qcontrol.hardware import Adapter, Emulator, LoopbackPort
+        >>> with Adapter(LoopbackPort(Emulator())) as host:
+        ...     _ = host.upload(build_table(qc.Timeline(times=[0.0], deltas=[1])))
+        ...     host.arm()
+        ...     host.status().state.name
+        'ARMED'
+        """
         self.request(MsgType.ARM)
 
     def start(self, *, on_trigger: bool = False) -> None:
-        """Start the armed table now, or when the trigger input fires."""
+        """Start the armed table now, or when the trigger input fires.
+
+        Examples
+        --------
+        >>> import qcontrol as qc
+        >>> from qcontrol.export import build_table
+        >>> from qcontrol.hardware import Adapter, Emulator, LoopbackPort
+        >>> table = build_table(qc.Timeline(times=[0.0, 0.01], deltas=[1, 1]))
+        >>> with Adapter(LoopbackPort(Emulator())) as host:   # the emulator runs a table at once
+        ...     _ = host.upload(table); host.arm()
+        ...     host.start()
+        ...     s = host.status()
+        >>> s.state.name, s.level
+        ('DONE', 2)
+        """
         self.request(MsgType.START, bytes([1 if on_trigger else 0]))
 
     def trigger(self) -> None:
-        """Software trigger (stands in for the trigger input of a table started on trigger)."""
+        """Software trigger (stands in for the trigger input of a table started on trigger).
+
+        Examples
+        --------
+        >>> import qcontrol as qc
+        >>> from qcontrol.export import build_table
+        >>> from qcontrol.hardware import Adapter, Emulator, LoopbackPort
+        >>> with Adapter(LoopbackPort(Emulator())) as host:
+        ...     _ = host.upload(build_table(qc.Timeline(times=[0.0], deltas=[2]))); host.arm()
+        ...     host.start(on_trigger=True)
+        ...     waiting = host.status().state.name
+        ...     host.trigger()
+        ...     done = host.status()
+        >>> waiting, done.state.name, done.level
+        ('WAIT_TRIGGER', 'DONE', 2)
+        """
         self.request(MsgType.TRIGGER)
 
     def upload(self, table: SwitchingTable, *, plant: Plant | None = None) -> UploadResult:
@@ -349,7 +429,21 @@ class Adapter(TableTarget):
                             self.retransmissions - resends, time.perf_counter() - started, crc)
 
     def read_resource(self, resource: int) -> bytes:
-        """Whole READ resource (0: executed log, 1: emulator simulation report)."""
+        """Whole READ resource (0: executed log, 1: emulator simulation report).
+
+        Examples
+        --------
+        >>> import qcontrol as qc
+        >>> from qcontrol.export import build_table
+        >>> from qcontrol.export.table import ROW_STRUCT
+        >>> from qcontrol.hardware import Adapter, Emulator, LoopbackPort
+        >>> from qcontrol.hardware.protocol import RESOURCE_LOG
+        >>> with Adapter(LoopbackPort(Emulator())) as host:
+        ...     _ = host.run(build_table(qc.Timeline(times=[0.0, 0.01], deltas=[2, -1])))
+        ...     log = host.read_resource(RESOURCE_LOG)
+        >>> len(log) // ROW_STRUCT.size, ROW_STRUCT.unpack_from(log, 0)   # tick, actuator, unit, state, level
+        (3, (0, 0, 1, 1, 1))
+        """
         out = bytearray()
         total = None
         limit = min((self._identity or self.identify()).max_payload, MAX_PAYLOAD)
@@ -364,7 +458,20 @@ class Adapter(TableTarget):
         return bytes(out)
 
     def write_resource(self, resource: int, data: bytes) -> None:
-        """Write a whole resource with WRITE messages (the emulator's plant is resource 2)."""
+        """Write a whole resource with WRITE messages (the emulator's plant is resource 2).
+
+        Examples
+        --------
+        >>> import json, qcontrol as qc
+        >>> from qcontrol.hardware import Adapter, Emulator, LoopbackPort
+        >>> from qcontrol.hardware.protocol import RESOURCE_PLANT
+        >>> emulator = Emulator()
+        >>> plant = qc.Plant.thesis(order=3)
+        >>> with Adapter(LoopbackPort(emulator)) as host:
+        ...     host.write_resource(RESOURCE_PLANT, json.dumps(plant.to_dict()).encode())
+        >>> emulator.session_plant == plant
+        True
+        """
         limit = min((self._identity or self.identify()).max_payload, MAX_PAYLOAD) - 9
         offset = 0
         while True:
@@ -399,7 +506,19 @@ class Adapter(TableTarget):
         return True
 
     def executed_rows(self) -> list[ExecutedRow]:
-        """Transitions the device executed in its current / last run (device ticks)."""
+        """Transitions the device executed in its current / last run (device ticks).
+
+        Examples
+        --------
+        >>> import qcontrol as qc
+        >>> from qcontrol.export import build_table
+        >>> from qcontrol.hardware import Adapter, Emulator, LoopbackPort
+        >>> with Adapter(LoopbackPort(Emulator())) as host:
+        ...     _ = host.run(build_table(qc.Timeline(times=[0.0, 0.02], deltas=[1, 1])))
+        ...     rows = host.executed_rows()
+        >>> [(r.tick, r.unit, r.state, r.level) for r in rows]
+        [(0, 1, 1, 1), (2000, 2, 1, 2)]
+        """
         blob = self.read_resource(RESOURCE_LOG)
         rows = []
         for i in range(0, len(blob), ROW_STRUCT.size):
@@ -408,7 +527,20 @@ class Adapter(TableTarget):
         return rows
 
     def simulation_report(self) -> dict[str, Any] | None:
-        """The emulator's simulated response to the last run (``None`` if the device has none)."""
+        """The emulator's simulated response to the last run (``None`` if the device has none).
+
+        Examples
+        --------
+        >>> import qcontrol as qc
+        >>> from qcontrol.export import build_table
+        >>> from qcontrol.hardware import Adapter, Emulator, LoopbackPort
+        >>> with Adapter(LoopbackPort(Emulator())) as host:
+        ...     before = host.simulation_report()
+        ...     _ = host.run(build_table(qc.Timeline(times=[0.0], deltas=[2], plant=qc.Plant.thesis())))
+        ...     after = host.simulation_report()
+        >>> before, after["final_level"], round(after["final_angle_deg"], 4), after["plant_source"]
+        (None, 2, 1.2814, 'host')
+        """
         try:
             blob = self.read_resource(RESOURCE_SIMULATION)
         except DeviceRefused as error:

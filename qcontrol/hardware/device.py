@@ -115,6 +115,13 @@ class ExecutedRow:
     """A transition the device really made, at ``tick`` of its run clock (device ticks).
 
     ``safety`` marks the all-OFF rows of a STOP, an OPEN or a link loss.
+
+    Examples
+    --------
+    >>> from qcontrol.hardware.device import ExecutedRow
+    >>> row = ExecutedRow(tick=2000, actuator=0, unit=3, state=1, level=3)
+    >>> row.safety, row.pack().hex()
+    (False, 'd007000000030103')
     """
 
     tick: int
@@ -307,7 +314,22 @@ class Device:
         self._execute_due()
 
     def run_to_end(self) -> None:
-        """Advance simulated time to the last row of a running table."""
+        """Advance simulated time to the last row of a running table.
+
+        Examples
+        --------
+        >>> import qcontrol as qc
+        >>> from qcontrol.export import build_table
+        >>> from qcontrol.hardware import Adapter, Emulator, LoopbackPort
+        >>> frozen = Emulator(speed=1.0, clock=lambda: 0.0)   # simulated time stands still
+        >>> with Adapter(LoopbackPort(frozen)) as host:
+        ...     _ = host.upload(build_table(qc.Timeline(times=[0.0, 0.3], deltas=[2, 1]))); host.arm()
+        ...     host.start()
+        ...     before = frozen.device.level, frozen.device.state.name
+        ...     frozen.device.run_to_end()
+        >>> before, (frozen.device.level, frozen.device.state.name, frozen.device.clock)
+        ((2, 'RUNNING'), (3, 'DONE', 30000))
+        """
         if self.state == DeviceState.RUNNING and self._table is not None and self._table.rows:
             last = self._table.rows[-1][0] * self._table.scale
             self.advance(max(0, last - self.clock))
@@ -315,7 +337,21 @@ class Device:
             self.advance(0)
 
     def trigger(self) -> None:
-        """The external trigger input (camera sync): starts a table waiting for it."""
+        """The external trigger input (camera sync): starts a table waiting for it.
+
+        Examples
+        --------
+        >>> import qcontrol as qc
+        >>> from qcontrol.export import build_table
+        >>> from qcontrol.hardware import Adapter, Emulator, LoopbackPort
+        >>> emulator = Emulator()
+        >>> with Adapter(LoopbackPort(emulator)) as host:
+        ...     _ = host.upload(build_table(qc.Timeline(times=[0.0], deltas=[1]))); host.arm()
+        ...     host.start(on_trigger=True)
+        ...     emulator.device.trigger()        # the camera's sync pulse on the trigger input
+        ...     host.status().state.name
+        'DONE'
+        """
         if self.state == DeviceState.WAIT_TRIGGER:
             self._begin_run()
 
@@ -343,11 +379,34 @@ class Device:
 
         The watchdog of the I/O loop runs while this is true (a finished run holds its
         final level only while the session is alive).
+
+        Examples
+        --------
+        >>> import qcontrol as qc
+        >>> from qcontrol.export import build_table
+        >>> from qcontrol.hardware import Adapter, Emulator, LoopbackPort
+        >>> emulator = Emulator()
+        >>> with Adapter(LoopbackPort(emulator)) as host:
+        ...     idle = emulator.device.busy()
+        ...     _ = host.run(build_table(qc.Timeline(times=[0.0], deltas=[1])))
+        ...     holding = emulator.device.busy()   # the run is done but unit 1 is still ON
+        ...     host.stop()
+        ...     stopped = emulator.device.busy()
+        >>> idle, holding, stopped
+        (False, True, False)
         """
         return self._busy()
 
     def status(self) -> Status:
-        """The STATUS reply's content."""
+        """The STATUS reply's content.
+
+        Examples
+        --------
+        >>> from qcontrol.hardware.device import Device, DeviceConfig
+        >>> s = Device(DeviceConfig(device_id=7)).status()
+        >>> s.state.name, s.rows_received, s.level, s.masks
+        ('IDLE', 0, 0, (0, 0))
+        """
         staging = self._staging or self._table
         expected = staging.header[1] if staging else 0
         received = len(staging.rows) if staging else 0
@@ -355,7 +414,20 @@ class Device:
                       len(self.log), self.runs, self.frame_errors, self.last_error)
 
     def executed_rows(self) -> list[ExecutedRow]:
-        """Transitions made in the current / last run (including safety OFFs)."""
+        """Transitions made in the current / last run (including safety OFFs).
+
+        Examples
+        --------
+        >>> import qcontrol as qc
+        >>> from qcontrol.export import build_table
+        >>> from qcontrol.hardware import Adapter, Emulator, LoopbackPort
+        >>> emulator = Emulator()
+        >>> with Adapter(LoopbackPort(emulator)) as host:
+        ...     _ = host.run(build_table(qc.Timeline(times=[0.0], deltas=[2])))
+        ...     host.stop()                       # the OFF rows of a STOP are safety rows
+        >>> [(r.unit, r.state, r.level, r.safety) for r in emulator.device.executed_rows()]
+        [(1, 1, 1, False), (2, 1, 2, False), (1, 0, 1, True), (2, 0, 0, True)]
+        """
         return list(self.log)
 
     # ------------------------------------------------------------------ dispatch

@@ -242,7 +242,24 @@ class Emulator:
 
     def tick(self) -> None:
         """Advance a running table (to its end, or by the elapsed wall time × speed) and
-        fire the emulated hardware trigger when it is due."""
+        fire the emulated hardware trigger when it is due.
+
+        Examples
+        --------
+        >>> import qcontrol as qc
+        >>> from qcontrol.export import build_table
+        >>> from qcontrol.hardware import Adapter, Emulator, LoopbackPort
+        >>> now = [0.0]                                   # a wall clock the example steps by hand
+        >>> emulator = Emulator(speed=1.0, clock=lambda: now[0])
+        >>> with Adapter(LoopbackPort(emulator)) as host:
+        ...     _ = host.upload(build_table(qc.Timeline(times=[0.0, 0.01], deltas=[1, 1]))); host.arm()
+        ...     host.start()
+        ...     now[0] = 0.005; emulator.tick()
+        ...     halfway = emulator.device.level
+        ...     now[0] = 0.011; emulator.tick()
+        >>> halfway, emulator.device.level, emulator.device.state.name
+        (1, 2, 'DONE')
+        """
         device = self.device
         now = self._clock()
         if device.state == DeviceState.WAIT_TRIGGER:
@@ -265,7 +282,25 @@ class Emulator:
         device.advance(max(0, target - device.clock))
 
     def lose_link(self, reason: str) -> None:
-        """The I/O loop lost the host (``reason`` is printed): all units OFF, session over."""
+        """The I/O loop lost the host (``reason`` is printed): all units OFF, session over.
+
+        Examples
+        --------
+        >>> import qcontrol as qc
+        >>> from qcontrol.export import build_table
+        >>> from qcontrol.hardware import Adapter, Emulator, LoopbackPort
+        >>> from qcontrol.hardware.protocol import nak_code_name
+        >>> emulator = Emulator(on_message=print)
+        >>> host = Adapter(LoopbackPort(emulator))
+        >>> _ = host.run(build_table(qc.Timeline(times=[0.0], deltas=[3])))
+        session 1; the device was IDLE with all units OFF: all units OFF
+        run 1 complete: 3 transitions, final level 3 (simulated on emulator default (thesis 2nd order,
+        levels -16..16) plant)
+        >>> emulator.lose_link("cable pulled")
+        cable pulled: all units OFF
+        >>> emulator.device.level, nak_code_name(emulator.device.status().last_error)   # units were ON
+        (0, 'LINK_LOST')
+        """
         was_busy = self.device.busy()
         self.device.link_lost()
         self._say(f"{reason}: all units OFF" + ("" if was_busy else " (nothing was running)"))

@@ -58,7 +58,15 @@ COMMAND_STOP, COMMAND_TRIGGER = 5, 6
 
 @dataclass(frozen=True)
 class FpgaNames:
-    """Names of the FIFO, controls and indicators of the FPGA VI (see the module docstring)."""
+    """Names of the FIFO, controls and indicators of the FPGA VI (see the module docstring).
+
+    Examples
+    --------
+    >>> from qcontrol.hardware.nifpga import FpgaNames
+    >>> names = FpgaNames(fifo="RowsDMA")        # a VI with its own FIFO name
+    >>> names.fifo, names.command, names.state
+    ('RowsDMA', 'Command', 'State')
+    """
 
     fifo: str = "TableFIFO"
     log_fifo: str = "LogFIFO"
@@ -144,16 +152,38 @@ class NiFpgaTarget(TableTarget):
 
     Examples
     --------
-    >>> from qcontrol.hardware.nifpga import NiFpgaTarget
+    >>> import qcontrol as qc
+    >>> from qcontrol.export import build_table
+    >>> from qcontrol.hardware.nifpga import FpgaNames, NiFpgaTarget
     >>> class Register:
-    ...     def __init__(self, value): self.value = value
-    ...     def read(self): return self.value
-    >>> values = {"DeviceID": 3, "DeviceTickNs": 10_000, "Capacity": 4096, "DeviceUnits": 16,
-    ...           "DeviceMinIntervalTicks": 90}
-    >>> class Session:
-    ...     registers = {name: Register(v) for name, v in values.items()}
-    >>> NiFpgaTarget(Session()).identify().min_interval_ticks
+    ...     def __init__(self, fpga, name): self.fpga, self.name = fpga, name
+    ...     def read(self): return self.fpga.values.get(self.name, 0)
+    ...     def write(self, value):          # this fake FPGA acknowledges a command at once
+    ...         self.fpga.values[self.name] = 0 if self.name == "Command" else value
+    ...         self.fpga.log.append((self.name, value))
+    >>> class Fifo:
+    ...     def write(self, data, timeout_ms): self.words = list(data)
+    >>> class Session:                       # nifpga.Session look-alike
+    ...     def __init__(self):
+    ...         self.values = {"DeviceID": 3, "DeviceTickNs": 10_000, "Capacity": 4096,
+    ...                        "DeviceUnits": 16, "DeviceMinIntervalTicks": 90}
+    ...         self.log, self.fifos = [], {"TableFIFO": Fifo()}
+    ...         self.registers = {n: Register(self, n) for n in vars(FpgaNames()).values()}
+    ...     def close(self): self.log.append("closed")
+    >>> session = Session()
+    >>> target = NiFpgaTarget(session)
+    >>> target.identify().min_interval_ticks
     90
+    >>> result = target.upload(build_table(qc.Timeline(times=[0.0, 0.01], deltas=[1, 1])))
+    >>> result.rows, [hex(w) for w in session.fifos["TableFIFO"].words]
+    (2, ['0x10101', '0x3e800020102'])
+    >>> target.arm(); target.start(on_trigger=True); target.trigger(); target.stop()
+    >>> [v for name, v in session.log if name == "Command"]  # STOP VERIFY ARM START-on-trigger TRIGGER STOP
+    [5, 1, 2, 4, 6, 5]
+    >>> target.status().state.name, target.executed_rows()   # this fake executes nothing
+    ('IDLE', [])
+    >>> target.close(); session.log[-1]
+    'closed'
     """
 
     def __init__(self, session: Any, *, names: FpgaNames | None = None, timeout: float = 1.0) -> None:

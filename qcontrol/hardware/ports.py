@@ -24,7 +24,16 @@ __all__ = ["FaultyPort", "FdPort", "LoopbackPort", "Port", "open_port"]
 
 
 class Port(Protocol):
-    """The part of pyserial's ``Serial`` the hardware code uses."""
+    """The part of pyserial's ``Serial`` the hardware code uses.
+
+    Examples
+    --------
+    >>> from qcontrol.hardware.ports import open_port
+    >>> port = open_port("loop://")     # pyserial's loopback has the Port interface
+    >>> port.write(b"\\x00"), port.in_waiting, port.read(1)
+    (1, 1, b'\\x00')
+    >>> port.close()
+    """
 
     timeout: float | None
 
@@ -75,6 +84,15 @@ class FdPort:
     >>> port.read(16)
     b'hello'
     >>> port.close(); os.close(slave)
+    >>> read_end, write_end = os.pipe()
+    >>> loop = FdPort(read_end, write_fd=write_end, timeout=0.0)   # a pipe: it reads what it writes
+    >>> loop.write(b"stale"), loop.in_waiting
+    (5, 5)
+    >>> loop.reset_input_buffer(); loop.read(16)
+    b''
+    >>> loop.write(b"ping"), loop.read(16)
+    (4, b'ping')
+    >>> loop.close()
     """
 
     def __init__(self, fd: int, *, timeout: float | None = 0.01, write_fd: int | None = None) -> None:
@@ -146,6 +164,12 @@ class LoopbackPort:
     >>> port = LoopbackPort(Echo())
     >>> port.write(b"abc"), port.read(10)
     (3, b'ABC')
+    >>> _ = port.write(b"xyz"); port.reset_input_buffer(); port.in_waiting
+    0
+    >>> port.close(); port.read(1)
+    Traceback (most recent call last):
+    ...
+    OSError: [Errno 5] port is closed
     """
 
     def __init__(self, target, *, timeout: float | None = 0.005) -> None:
@@ -209,6 +233,13 @@ class FaultyPort:
     >>> port = FaultyPort(LoopbackPort(Echo()), lambda i, f: "duplicate" if i == 0 else "drop")
     >>> port.write(b"a\\x00b\\x00"), port.read(10), port.log
     (4, b'a\\x00a\\x00', ['duplicate', 'drop'])
+    >>> port.plan = lambda i, f: "pass"
+    >>> _ = port.write(b"c\\x00"); port.port.in_waiting
+    2
+    >>> port.reset_input_buffer(); port.port.in_waiting
+    0
+    >>> port.close(); port.port.closed
+    True
     """
 
     def __init__(self, port: Port, plan: Callable[[int, bytes], str], *,

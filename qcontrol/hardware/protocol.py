@@ -215,7 +215,14 @@ def cobs_decode(data: bytes) -> bytes | None:
 
 @dataclass(frozen=True)
 class Frame:
-    """A decoded, CRC-checked packet."""
+    """A decoded, CRC-checked packet.
+
+    Examples
+    --------
+    >>> from qcontrol.hardware.protocol import FrameDecoder, MsgType, encode_frame
+    >>> FrameDecoder().feed(encode_frame(MsgType.STATUS, 7, b"hi"))
+    [Frame(version=1, type=8, seq=7, payload=b'hi')]
+    """
 
     version: int
     type: int
@@ -225,7 +232,14 @@ class Frame:
 
 @dataclass(frozen=True)
 class FrameError:
-    """A damaged frame the decoder dropped (bad COBS, bad CRC, too short or too long)."""
+    """A damaged frame the decoder dropped (bad COBS, bad CRC, too short or too long).
+
+    Examples
+    --------
+    >>> from qcontrol.hardware.protocol import FrameDecoder
+    >>> FrameDecoder().feed(bytes([5, 1, 0]))   # a COBS code pointing past the delimiter
+    [FrameError(reason='invalid COBS encoding')]
+    """
 
     reason: str
 
@@ -360,7 +374,15 @@ class Identity:
         return max(0, (min(self.max_payload, MAX_PAYLOAD) - 4) // 8)
 
     def pack(self) -> bytes:
-        """The IDENTIFY reply payload."""
+        """The IDENTIFY reply payload.
+
+        Examples
+        --------
+        >>> from qcontrol.hardware.protocol import Identity
+        >>> payload = Identity(7, 2, 16, 10_000, 4096, 90, "emu").pack()
+        >>> payload[:4], len(payload)   # magic, then the fixed fields and the name
+        (b'QCPZ', 28)
+        """
         head = _IDENTITY.pack(MAGIC, self.protocol, self.device_id, self.actuators,
                               self.units_per_actuator, self.tick_ns, self.max_rows, self.max_payload,
                               self.min_interval_ticks)
@@ -368,7 +390,18 @@ class Identity:
 
     @classmethod
     def unpack(cls, payload: bytes) -> Identity:
-        """Parse an IDENTIFY reply payload (``ValueError`` if it is not one of ours)."""
+        """Parse an IDENTIFY reply payload (``ValueError`` if it is not one of ours).
+
+        Examples
+        --------
+        >>> from qcontrol.hardware.protocol import Identity
+        >>> Identity.unpack(Identity(7, 2, 16, 10_000, 4096, 90, "emu").pack()).name
+        'emu'
+        >>> Identity.unpack(b"ELSE" + bytes(30))
+        Traceback (most recent call last):
+        ...
+        ValueError: the device answered with magic b'ELSE', not b'QCPZ': not a qcontrol PZT driver
+        """
         if len(payload) < _IDENTITY.size:
             raise ValueError(f"IDENTITY payload of {len(payload)} bytes is too short")
         magic, protocol, device_id, actuators, units, tick_ns, max_rows, max_payload, min_ticks = \
@@ -402,20 +435,45 @@ class SessionInfo:
     found_error: int
 
     def pack(self) -> bytes:
-        """The OPEN reply payload."""
+        """The OPEN reply payload.
+
+        Examples
+        --------
+        >>> from qcontrol.hardware.protocol import DeviceState, SessionInfo
+        >>> SessionInfo(1, DeviceState.IDLE, (0, 0), 0).pack().hex()
+        '0100000000000000000000000000'
+        """
         return _SESSION.pack(self.session, int(self.found_state), self.found_masks[0], self.found_masks[1],
                              self.found_error)
 
     @classmethod
     def unpack(cls, payload: bytes) -> SessionInfo:
-        """Parse an OPEN reply payload."""
+        """Parse an OPEN reply payload.
+
+        Examples
+        --------
+        >>> from qcontrol.hardware.protocol import DeviceState, SessionInfo
+        >>> SessionInfo.unpack(SessionInfo(2, DeviceState.DONE, (0b1, 0), 0).pack()).found_state.name
+        'DONE'
+        >>> SessionInfo.unpack(b"short")
+        Traceback (most recent call last):
+        ...
+        ValueError: OPEN reply payload of 5 bytes, expected 14
+        """
         if len(payload) != _SESSION.size:
             raise ValueError(f"OPEN reply payload of {len(payload)} bytes, expected {_SESSION.size}")
         session, state, m0, m1, error = _SESSION.unpack(payload)
         return cls(session, DeviceState(state), (m0, m1), error)
 
     def describe(self) -> str:
-        """One line: what the new session found."""
+        """One line: what the new session found.
+
+        Examples
+        --------
+        >>> from qcontrol.hardware.protocol import DeviceState, SessionInfo
+        >>> SessionInfo(1, DeviceState.IDLE, (0, 0), 0).describe()
+        'session 1; the device was IDLE with all units OFF'
+        """
         units = (f"units ON (0x{self.found_masks[0]:x}/0x{self.found_masks[1]:x})" if any(self.found_masks)
                  else "all units OFF")
         error = f", last error {nak_code_name(self.found_error)}" if self.found_error else ""
@@ -463,14 +521,33 @@ class Status:
     last_error: int
 
     def pack(self) -> bytes:
-        """The STATUS reply payload."""
+        """The STATUS reply payload.
+
+        Examples
+        --------
+        >>> from qcontrol.hardware.protocol import DeviceState, Status
+        >>> len(Status(DeviceState.IDLE, 0, 0, 0, 0, (0, 0), 0, 0, 0, 0).pack())   # bytes
+        35
+        """
         return _STATUS.pack(int(self.state), self.rows_expected, self.rows_received, self.clock_ticks,
                             self.level, self.masks[0], self.masks[1], self.executed, self.runs,
                             self.frame_errors, self.last_error)
 
     @classmethod
     def unpack(cls, payload: bytes) -> Status:
-        """Parse a STATUS reply payload."""
+        """Parse a STATUS reply payload.
+
+        Examples
+        --------
+        >>> from qcontrol.hardware.protocol import DeviceState, Status
+        >>> s = Status.unpack(Status(DeviceState.RUNNING, 4, 4, 120, -2, (0, 0b11), 2, 1, 0, 0).pack())
+        >>> s.state.name, s.level, s.masks
+        ('RUNNING', -2, (0, 3))
+        >>> Status.unpack(bytes(34))
+        Traceback (most recent call last):
+        ...
+        ValueError: STATUS payload of 34 bytes, expected 35
+        """
         if len(payload) != _STATUS.size:
             raise ValueError(f"STATUS payload of {len(payload)} bytes, expected {_STATUS.size}")
         state, expected, received, clock, level, m0, m1, executed, runs, errors, last = _STATUS.unpack(payload)
@@ -495,13 +572,28 @@ class Nak:
     message: str
 
     def pack(self) -> bytes:
-        """The NAK payload (message truncated to fit)."""
+        """The NAK payload (message truncated to fit).
+
+        Examples
+        --------
+        >>> from qcontrol.hardware.protocol import Nak, NakCode
+        >>> Nak(0x03, NakCode.OUT_OF_ORDER, 60, "expected row offset 60").pack()[:6].hex()
+        '03083c000000'
+        """
         text = self.message.encode("ascii", "replace")[: MAX_PAYLOAD - _NAK.size]
         return _NAK.pack(self.request, self.code, self.detail) + text
 
     @classmethod
     def unpack(cls, payload: bytes) -> Nak:
-        """Parse a NAK payload."""
+        """Parse a NAK payload.
+
+        Examples
+        --------
+        >>> from qcontrol.hardware.protocol import Nak
+        >>> n = Nak.unpack(bytes([0x07, 0x05, 2, 0, 0, 0]) + b"ARM needs a verified table")
+        >>> n.request, n.code_name, n.message
+        (7, 'BAD_STATE', 'ARM needs a verified table')
+        """
         if len(payload) < _NAK.size:
             raise ValueError(f"NAK payload of {len(payload)} bytes is too short")
         request, code, detail = _NAK.unpack(payload[: _NAK.size])

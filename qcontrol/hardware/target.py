@@ -57,7 +57,15 @@ def default_run_timeout(table: SwitchingTable) -> float:
 
 @dataclass(frozen=True)
 class UploadResult:
-    """What an upload took: rows, frames and bytes on the wire, resends, wall time, CRC-32."""
+    """What an upload took: rows, frames and bytes on the wire, resends, wall time, CRC-32.
+
+    Examples
+    --------
+    >>> from qcontrol.hardware.target import UploadResult
+    >>> u = UploadResult(rows=16, frames=4, bytes_sent=240, retransmissions=0, seconds=0.002, crc32=0)
+    >>> u.rows_per_second, u.bytes_per_second
+    (8000.0, 120000.0)
+    """
 
     rows: int
     frames: int
@@ -173,11 +181,26 @@ class TableTarget:
 
     # -- overridden by backends that simulate (the emulator over the serial protocol)
     def send_plant(self, plant: Plant) -> bool:
-        """Give the device the plant to simulate the next run on; ``False`` if it has no use for one."""
+        """Give the device the plant to simulate the next run on; ``False`` if it has no use for one.
+
+        Examples
+        --------
+        >>> import qcontrol as qc
+        >>> from qcontrol.hardware.nifpga import NiFpgaTarget
+        >>> NiFpgaTarget(session=None).send_plant(qc.Plant.thesis())   # an FPGA does not simulate
+        False
+        """
         return False
 
     def simulation_report(self) -> dict[str, Any] | None:
-        """The device's simulated response to the last run (``None``: the device does not simulate)."""
+        """The device's simulated response to the last run (``None``: the device does not simulate).
+
+        Examples
+        --------
+        >>> from qcontrol.hardware.nifpga import NiFpgaTarget
+        >>> NiFpgaTarget(session=None).simulation_report() is None   # no simulated response on hardware
+        True
+        """
         return None
 
     # -- the shared sequence

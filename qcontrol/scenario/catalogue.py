@@ -24,7 +24,16 @@ __all__ = ["DEFAULT_METRICS", "METRICS", "Evaluation", "MetricSettings", "Metric
 
 @dataclass(frozen=True)
 class MetricSettings:
-    """How results are measured (the ``metrics`` block of a scenario)."""
+    """How results are measured (the ``metrics`` block of a scenario).
+
+    Examples
+    --------
+    >>> from qcontrol.scenario import parse_scenario
+    >>> s = parse_scenario("{version: 1, plant: {preset: thesis}, task: {kind: saccade,"
+    ...                    " target_level: 4}, methods: [step], metrics: {band: 0.05}}")
+    >>> s.metrics.band, s.metrics.sample_period_s, s.metrics.include
+    (0.05, 0.0001, None)
+    """
 
     band: float = 0.02
     sample_period_s: float = 1e-4
@@ -35,7 +44,17 @@ class MetricSettings:
 
 @dataclass(frozen=True)
 class Evaluation:
-    """What a metric sees: the evaluation plant, the command, the task and the settings."""
+    """What a metric sees: the evaluation plant, the command, the task and the settings.
+
+    Examples
+    --------
+    >>> import qcontrol as qc
+    >>> from qcontrol.scenario.catalogue import METRICS, Evaluation, MetricSettings
+    >>> from qcontrol.synth.base import SaccadeTask
+    >>> ev = Evaluation(qc.Plant.thesis(), qc.Timeline.step(0, 4), SaccadeTask(0, 4), MetricSettings())
+    >>> round(METRICS["overshoot_pct"].compute(ev), 2)   # 100 e^{-ζπ/√(1-ζ²)} for a step
+    54.45
+    """
 
     plant: Plant
     command: Command
@@ -59,6 +78,17 @@ class MetricSpec:
     scientific: bool = False
 
     def format(self, value: float) -> str:
+        """Display text of ``value`` (``n/a`` for NaN or ``None``).
+
+        Examples
+        --------
+        >>> import math
+        >>> from qcontrol.scenario.catalogue import METRICS
+        >>> METRICS["settling_time_ms"].format(220.25064), METRICS["n_switches"].format(4.0)
+        ('220.25', '4')
+        >>> METRICS["residual_vibration"].format(4.0742), METRICS["overshoot_pct"].format(math.nan)
+        ('4.07e+00', 'n/a')
+        """
         if value is None or (isinstance(value, float) and math.isnan(value)):
             return "n/a"
         if self.scientific:

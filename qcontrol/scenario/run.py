@@ -32,6 +32,16 @@ class CaseResult:
 
     ``error`` holds the method's message when it could not design this case (e.g. an
     infeasible request); ``command`` is then ``None`` and ``metrics`` empty.
+
+    Examples
+    --------
+    >>> import qcontrol as qc
+    >>> from qcontrol.scenario import parse_scenario
+    >>> s = parse_scenario("{version: 1, plant: {preset: thesis}, task: {kind: saccade,"
+    ...                    " target_level: 16}, methods: [msdsvs]}")
+    >>> case = qc.run_scenario(s).results[0]
+    >>> case.case, case.method, case.success, case.design_plant.natural_frequency_hz  # §3.2.2 rule
+    ('0->16', 'msdsvs', True, 16.1)
     """
 
     case: str
@@ -76,7 +86,22 @@ class ScenarioResult:
     metric_names: tuple[str, ...]
 
     def get(self, case: str, method: str) -> CaseResult:
-        """The result of ``method`` (label) on ``case`` (label)."""
+        """The result of ``method`` (label) on ``case`` (label).
+
+        Examples
+        --------
+        >>> import qcontrol as qc
+        >>> from qcontrol.scenario import parse_scenario
+        >>> res = qc.run_scenario(parse_scenario(
+        ...     "{version: 1, plant: {preset: thesis}, task: {kind: saccade, target_level: 4},"
+        ...     " methods: [step, msdsvs]}"))
+        >>> res.get("0->4", "msdsvs").command.deltas.tolist()
+        [2, 1, 1]
+        >>> res.get("0->4", "zv")
+        Traceback (most recent call last):
+        ...
+        KeyError: "no result for case '0->4' and method 'zv'"
+        """
         for result in self.results:
             if result.case == case and result.method == method:
                 return result
@@ -87,7 +112,18 @@ class ScenarioResult:
         return all(result.success for result in self.results)
 
     def rows(self) -> list[list[str]]:
-        """Header row then one row per (case, method), values formatted for display."""
+        """Header row then one row per (case, method), values formatted for display.
+
+        Examples
+        --------
+        >>> import qcontrol as qc
+        >>> from qcontrol.scenario import parse_scenario
+        >>> res = qc.run_scenario(parse_scenario(
+        ...     "{version: 1, plant: {preset: thesis}, task: {kind: saccade, target_level: 4},"
+        ...     " methods: [step], metrics: {include: [n_switches, overshoot_pct]}}"))
+        >>> res.rows()
+        [['case', 'method', 'switches', 'overshoot [%]'], ['0->4', 'step', '4', '54.45']]
+        """
         header = ["case", "method"] + [METRICS[name].header for name in self.metric_names]
         rows = [header]
         for result in self.results:
@@ -103,14 +139,42 @@ class ScenarioResult:
         return rows
 
     def to_markdown(self) -> str:
-        """GitHub-flavoured markdown table of :meth:`rows`."""
+        """GitHub-flavoured markdown table of :meth:`rows`.
+
+        Examples
+        --------
+        >>> import qcontrol as qc
+        >>> from qcontrol.scenario import parse_scenario
+        >>> res = qc.run_scenario(parse_scenario(
+        ...     "{version: 1, plant: {preset: thesis}, task: {kind: saccade, target_level: 4},"
+        ...     " methods: [step, msdsvs], metrics: {include: [settling_time_ms]}}"))
+        >>> print(res.to_markdown())
+        | case | method | settling [ms] |
+        |---|---|---|
+        | 0->4 | step | 220.25 |
+        | 0->4 | msdsvs | 39.02 |
+        """
         rows = self.rows()
         lines = ["| " + " | ".join(rows[0]) + " |", "|" + "---|" * len(rows[0])]
         lines += ["| " + " | ".join(row) + " |" for row in rows[1:]]
         return "\n".join(lines)
 
     def to_text(self) -> str:
-        """Aligned plain-text table (what ``qcontrol compare`` prints)."""
+        """Aligned plain-text table (what ``qcontrol compare`` prints).
+
+        Examples
+        --------
+        >>> import qcontrol as qc
+        >>> from qcontrol.scenario import parse_scenario
+        >>> res = qc.run_scenario(parse_scenario(
+        ...     "{version: 1, plant: {preset: thesis}, task: {kind: saccade, target_level: [1, 4]},"
+        ...     " methods: [msdsvs], metrics: {include: [n_switches, overshoot_pct]}}"))
+        >>> print(res.to_text())
+        case  method  switches  overshoot [%]
+        ----  ------  --------  -------------
+        0->1  msdsvs         3           0.00
+        0->4  msdsvs         4           0.00
+        """
         rows = self.rows()
         widths = [max(len(row[i]) for row in rows) for i in range(len(rows[0]))]
         text = []
@@ -123,7 +187,19 @@ class ScenarioResult:
         return "\n".join(text)
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON-serialisable summary (metrics in the header units, NaN as null)."""
+        """JSON-serialisable summary (metrics in the header units, NaN as null).
+
+        Examples
+        --------
+        >>> import json, qcontrol as qc
+        >>> from qcontrol.scenario import parse_scenario
+        >>> res = qc.run_scenario(parse_scenario(
+        ...     "{version: 1, plant: {preset: thesis}, task: {kind: saccade, target_level: 4},"
+        ...     " methods: [step], metrics: {include: [n_switches]}}"))
+        >>> d = json.loads(json.dumps(res.to_dict()))       # plain JSON data
+        >>> d["kind"], d["metric_units"], d["results"][0]["metrics"]
+        ('saccade', {'n_switches': 'switches'}, {'n_switches': 4.0})
+        """
         def clean(value: float):
             return None if isinstance(value, float) and math.isnan(value) else value
 

@@ -97,7 +97,17 @@ class ScenarioError(ValueError):
 
 @dataclass(frozen=True)
 class MethodChoice:
-    """One method to run, with its validated options and a column label."""
+    """One method to run, with its validated options and a column label.
+
+    Examples
+    --------
+    >>> from qcontrol.scenario import parse_scenario
+    >>> s = parse_scenario("{version: 1, plant: {preset: thesis}, task: {kind: saccade, target_level: 4},"
+    ...                    " methods: [{name: msdsvs, label: fastest, objective: min_time}]}")
+    >>> (choice,) = s.methods
+    >>> choice.label, choice.method.name, choice.options["objective"], choice.options["levels"]
+    ('fastest', 'msdsvs', 'min_time', 'bounded')
+    """
 
     method: Method
     options: Mapping[str, Any]

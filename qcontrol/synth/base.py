@@ -32,6 +32,14 @@ class SaccadeTask:
     """Point-to-point move from ``start_level`` to ``target_level`` starting at t = 0.
 
     ``exposures`` are camera frames to evaluate (e.g. 30 fps frames after the command).
+
+    Examples
+    --------
+    >>> from qcontrol import Exposure
+    >>> from qcontrol.synth.base import SaccadeTask
+    >>> task = SaccadeTask(0, 4, exposures=[Exposure(0.05, 0.06, "frame 1")])
+    >>> task.kind, task.label, task.exposures[0].label
+    ('saccade', '0->4', 'frame 1')
     """
 
     start_level: int
@@ -59,6 +67,14 @@ class PursuitTask:
     the RMS error is evaluated there.  ``pulses`` is the test condition's number of
     pulse primitives (Table 13), used by pulse-based methods unless their own ``pulses``
     option overrides it.
+
+    Examples
+    --------
+    >>> from qcontrol.profiles import Profile
+    >>> from qcontrol.synth.base import PursuitTask
+    >>> task = PursuitTask(Profile.named("ramp", duration=0.36), 0.36, pulses=20)
+    >>> task.kind, task.label, (task.window.start, task.window.end)
+    ('pursuit', 'ramp 360 ms', (0.0, 0.36))
     """
 
     profile: Profile
@@ -109,6 +125,13 @@ class ScanTask:
 
     Frame ``j`` is exposed for ``exposure_s``; the move to the next level starts when the
     exposure ends and lasts ``move_time_s`` before the next exposure opens.
+
+    Examples
+    --------
+    >>> from qcontrol.synth.base import ScanTask
+    >>> scan = ScanTask((0, 4, 8), exposure_s=0.033, move_time_s=0.06)
+    >>> scan.label, scan.move_starts, [e.label for e in scan.exposures]
+    ('scan 0-4-8', (0.033, 0.126), ['frame 0', 'frame 1', 'frame 2'])
     """
 
     levels: tuple[int, ...]
@@ -172,7 +195,19 @@ class Option:
     optional: bool = False  # None allowed
 
     def check(self, value: Any, *, where: str) -> Any:
-        """Return ``value`` validated (ints accepted for floats), or raise naming it."""
+        """Return ``value`` validated (ints accepted for floats), or raise naming it.
+
+        Examples
+        --------
+        >>> from qcontrol.synth.base import Option
+        >>> tick = Option("tick_s", float, None, minimum=0.0, optional=True)
+        >>> tick.check(1, where="methods[0]"), tick.check(None, where="methods[0]")   # int -> float
+        (1.0, None)
+        >>> tick.check(-1e-5, where="methods[0]")
+        Traceback (most recent call last):
+        ...
+        ValueError: methods[0].tick_s: -1e-05 must be >= 0.0
+        """
         if value is None and self.optional:
             return None
         kinds = self.kind if isinstance(self.kind, tuple) else (self.kind,)
@@ -230,7 +265,19 @@ class Method:
     model: str = "the scenario plant"
 
     def resolve_options(self, given: Mapping[str, Any], *, where: str) -> Mapping[str, Any]:
-        """Defaults filled in, unknown names refused, values validated."""
+        """Defaults filled in, unknown names refused, values validated.
+
+        Examples
+        --------
+        >>> from qcontrol.synth import get_method
+        >>> opts = get_method("msdsvs").resolve_options({"objective": "min_time"}, where="methods[0]")
+        >>> opts["objective"], opts["levels"], opts["min_interval_s"]   # given, then defaults
+        ('min_time', 'bounded', 0.0)
+        >>> get_method("step").resolve_options({"objective": "min_time"}, where="methods[0]")
+        Traceback (most recent call last):
+        ...
+        ValueError: methods[0]: unknown option(s) objective for method 'step'; allowed: none
+        """
         known = {option.name: option for option in self.options}
         unknown = sorted(set(given) - set(known))
         if unknown:

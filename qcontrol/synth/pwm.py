@@ -502,6 +502,13 @@ class WeightSweep:
         RMS error over the task's window on the plant (degrees), per weight.
     switches : tuple of int
         ``Timeline.n_switches`` per weight.
+
+    Examples
+    --------
+    >>> from qcontrol.synth.pwm import WeightSweep
+    >>> sweep = WeightSweep(weights=(1e2, 1e3, 1e4), rms_deg=(0.05, 0.03, 0.04), switches=(40, 52, 61))
+    >>> sweep.best
+    1000.0
     """
 
     weights: tuple[float, ...]

@@ -39,6 +39,15 @@ class RmsOptimum:
     ``times`` are the optimised instants (the warm start if the optimiser did not
     improve); ``rms_before`` / ``rms_after`` the RMS errors (degrees) of the warm start
     and of ``times``; ``success`` and ``message`` come from the optimiser.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from qcontrol.synth.pursuit.optimise import RmsOptimum
+    >>> res = RmsOptimum(np.array([0.0, 0.0102]), rms_before=0.04, rms_after=0.01, success=True,
+    ...                  message="Optimization terminated successfully", iterations=12)
+    >>> round(res.gain, 6)          # 1 - 0.01/0.04: three quarters of the RMS error removed
+    0.75
     """
 
     times: np.ndarray

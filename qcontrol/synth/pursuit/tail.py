@@ -72,6 +72,14 @@ class Tail:
     undamped : tuple of float
         Eqs 65–68 reference instants ``(t_vs1, t_vs2)`` (undamped model); empty if the
         residual needs no pair or ``B_track > 2`` (eq 67 undefined).
+
+    Examples
+    --------
+    >>> import numpy as np, qcontrol as qc
+    >>> from qcontrol.synth.pursuit.tail import vibration_tail
+    >>> tail = vibration_tail(qc.Plant.thesis(), np.array([0.0]), np.array([1]), earliest=0.0)
+    >>> tail.deltas, tail.n_switches, tail.residual_amplitude, [round(t * 1e3, 2) for t in tail.times]
+    ((-1, 1), 2, 1.0, [15.72, 23.76])
     """
 
     times: tuple[float, ...]

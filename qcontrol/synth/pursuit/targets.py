@@ -215,7 +215,19 @@ class DesiredMotion:
     lag_compensation_s: float
 
     def angle(self, t: np.ndarray | float) -> np.ndarray:
-        """``θ_des(t)`` in degrees above the start level (eq 42 if compensated)."""
+        """``θ_des(t)`` in degrees above the start level (eq 42 if compensated).
+
+        Examples
+        --------
+        >>> import qcontrol as qc
+        >>> from qcontrol.synth.pursuit.targets import desired_motion, make_task
+        >>> p3 = qc.Plant.thesis(order=3)
+        >>> task = make_task(p3, "ramp", duration=0.5)      # one level (0.6407 deg) in 0.5 s
+        >>> plain = desired_motion(p3, task, lag_compensation=False)
+        >>> led = desired_motion(p3, task, lag_compensation=True)   # eq 42: + τ θ̇_d = 5 ms × 1.2814 deg/s
+        >>> plain.angle([0.0, 0.25]).round(6).tolist(), led.angle([0.0, 0.25]).round(6).tolist()
+        ([0.0, 0.32035], [0.006407, 0.326757])
+        """
         value = self.profile(t)
         if self.lag_compensation_s:
             value = value + self.lag_compensation_s * self.profile.derivative(t)  # eq 42

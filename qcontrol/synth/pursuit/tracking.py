@@ -241,6 +241,16 @@ class Primitive:
     equivalent impulse at ``t_off`` (eqs 55–56); ``miss`` the accepted target error
     (levels, 0 when eq 59 was solved exactly); ``interval_limited`` is True when the
     root of eq 59 was moved to respect the drivers' minimum switching interval.
+
+    Examples
+    --------
+    >>> import numpy as np, qcontrol as qc
+    >>> from qcontrol.synth.pursuit.tracking import track
+    >>> p = qc.Plant.thesis(order=3).second_order_part()
+    >>> t_on = np.arange(20) * 0.018
+    >>> first = track(p, lambda t: np.minimum(t / 0.36, 1.0), t_on, t_on + 0.018).primitives[0]
+    >>> first.a_on, first.a_off, round(first.t_off * 1e3, 3), round(first.target, 3)  # ON for 0.92 ms
+    (1, -1, 0.922, 0.05)
     """
 
     index: int
@@ -293,7 +303,20 @@ class Tracking:
         return tuple((p.index, p.miss) for p in self.primitives if p.miss != 0.0)
 
     def steps(self) -> tuple[np.ndarray, np.ndarray]:
-        """Switch instants and level changes (unmerged; zero-width pulses included)."""
+        """Switch instants and level changes (unmerged; zero-width pulses included).
+
+        Examples
+        --------
+        >>> import numpy as np, qcontrol as qc
+        >>> from qcontrol.synth.pursuit.tracking import track
+        >>> p = qc.Plant.thesis(order=3).second_order_part()
+        >>> t_on = np.arange(20) * 0.018
+        >>> times, deltas = track(p, lambda t: np.minimum(t / 0.36, 1.0), t_on, t_on + 0.018).steps()
+        >>> times[:4].round(5).tolist(), deltas[:4].tolist()     # ON/OFF pulses of the first primitives
+        ([0.0, 0.00092, 0.018, 0.01939], [1, -1, 1, -1])
+        >>> int(deltas.sum())                                    # ends one level up
+        1
+        """
         times: list[float] = []
         deltas: list[int] = []
         for p in self.primitives:

@@ -79,7 +79,20 @@ class SaccadeRequest:
     @classmethod
     def build(cls, plant: Plant, start_level: int, target_level: int, **options: Any
               ) -> SaccadeRequest:
-        """Validate the options and pick the design plant for the move."""
+        """Validate the options and pick the design plant for the move.
+
+        Examples
+        --------
+        >>> import qcontrol as qc
+        >>> from qcontrol.synth.saccade.design import SaccadeRequest
+        >>> r = SaccadeRequest.build(qc.Plant.thesis(), 0, 16, levels="pair")
+        >>> r.bounds, r.plant.natural_frequency_hz, r.plant.min_level   # §3.2.2 rule, both actuators
+        ((-16, 16), 16.1, -16)
+        >>> SaccadeRequest.build(qc.Plant.thesis(), 0, 4, objective="fast")
+        Traceback (most recent call last):
+        ...
+        ValueError: objective='fast' must be one of min_switches, min_time
+        """
         if not isinstance(plant, Plant):
             raise ValueError(f"plant={plant!r} must be a qcontrol.Plant")
         objective = options.get("objective", "min_switches")
@@ -144,6 +157,15 @@ class SaccadeRequest:
         """Search limits in the angle domain (relative levels, rad).
 
         ``max_switches`` overrides :attr:`default_max_switches` unless the request set one.
+
+        Examples
+        --------
+        >>> import qcontrol as qc
+        >>> from qcontrol.synth.saccade.design import SaccadeRequest
+        >>> r = SaccadeRequest.build(qc.Plant.thesis(), 0, 4, min_interval_s=0.9e-3)
+        >>> lim = r.limits(horizon_periods=1.0)
+        >>> lim.lower, lim.upper, round(lim.min_interval, 4), round(lim.horizon, 4), lim.max_switches
+        (0, 4, 0.0799, 6.2832, 12)
         """
         osc = self.oscillator
         horizon = (osc.angle(self.horizon_s) if self.horizon_s is not None
@@ -232,7 +254,20 @@ class Draft:
     def of(cls, request: SaccadeRequest, candidate: Candidate, *, optimality: str,
            certificate: str, search: Mapping[str, Any],
            extra: Mapping[str, Any] | None = None) -> Draft:
-        """A draft from a search candidate (angles converted to seconds)."""
+        """A draft from a search candidate (angles converted to seconds).
+
+        Examples
+        --------
+        >>> import qcontrol as qc
+        >>> from qcontrol.synth.saccade.design import Draft, SaccadeRequest
+        >>> from qcontrol.synth.saccade.search import fewest_switches
+        >>> request = SaccadeRequest.build(qc.Plant.thesis(), 0, 4)
+        >>> limits = request.limits(horizon_periods=1.0)
+        >>> best = fewest_switches(request.oscillator, request.move, limits).best
+        >>> draft = Draft.of(request, best, optimality="proven", certificate="exhaustive", search={})
+        >>> draft.pattern, [round(t * 1e3, 2) for t in draft.times], draft.extra["structure"]  # ms
+        ((2, 1, 1), [0.0, 20.89, 43.36], 'free')
+        """
         osc = request.oscillator
         times = (0.0,) + tuple(float(osc.time(a)) for a in candidate.angles[1:])
         return cls(times, tuple(candidate.pattern), optimality, certificate, dict(search),

@@ -141,7 +141,16 @@ class Structure:
     clusters: tuple[int, ...] | None = None
 
     def angles(self, theta: float, t: float) -> tuple[float, ...]:
-        """Event angles for the free angles ``θ`` and ``T``."""
+        """Event angles for the free angles ``θ`` and ``T``.
+
+        Examples
+        --------
+        >>> import math
+        >>> from qcontrol.synth.saccade.patterns import Structure
+        >>> s = Structure("interior", (0, 1, 1, 2), (0.0, 0.0, math.pi, 0.0))  # switches 2, 3 π apart
+        >>> [round(a, 4) for a in s.angles(0.5, 5.0)]
+        [0.0, 0.5, 3.6416, 5.0]
+        """
         origin = (0.0, theta, t)
         return tuple(origin[b] + o for b, o in zip(self.bases, self.offsets, strict=True))
 
@@ -151,7 +160,19 @@ class Structure:
         return self.offsets[-1]
 
     def coefficients(self, pattern: tuple[int, ...], phasor) -> tuple[complex, complex, complex]:
-        """``(α, β, γ)`` of the closure problem for ``pattern`` (``phasor(x) = e^{(κ+j)x}``)."""
+        """``(α, β, γ)`` of the closure problem for ``pattern`` (``phasor(x) = e^{(κ+j)x}``).
+
+        Examples
+        --------
+        >>> import math, qcontrol as qc
+        >>> from qcontrol.synth.saccade.patterns import Structure
+        >>> from qcontrol.synth.saccade.timing import Oscillator
+        >>> osc = Oscillator.of(qc.Plant.thesis())
+        >>> s = Structure("interior", (0, 1, 1, 2), (0.0, 0.0, math.pi, 0.0))
+        >>> alpha, beta, gamma = s.coefficients((1, -1, 1, 1), osc.phasor)
+        >>> alpha, round(beta.real, 4), gamma   # β = −1 + e^{(κ+j)π} = −1 − e^{κπ}
+        ((1+0j), -2.8367, (1+0j))
+        """
         sums = [0j, 0j, 0j]
         for a, b, o in zip(pattern, self.bases, self.offsets, strict=True):
             sums[b] += a * complex(phasor(o))
@@ -161,6 +182,18 @@ class Structure:
         """``(θ_min, gap)`` making consecutive events at least ``separation`` apart.
 
         ``None`` if two events on the same base are closer than that (invalid structure).
+
+        Examples
+        --------
+        >>> import math
+        >>> from qcontrol.synth.saccade.patterns import Structure
+        >>> Structure("free", (0, 1, 2), (0.0, 0.0, 0.0)).limits(0.1)
+        (0.1, 0.1)
+        >>> theta_min, gap = Structure("interior", (0, 1, 1, 2), (0.0, 0.0, math.pi, 0.0)).limits(0.1)
+        >>> theta_min, round(gap, 4)   # T must follow the switch at θ + π
+        (0.1, 3.2416)
+        >>> Structure("cluster", (0, 1, 1, 2), (0.0, 0.0, 0.05, 0.0)).limits(0.1) is None  # 0.05 < 0.1
+        True
         """
         theta_min, gap = separation, separation
         pairs = zip(zip(self.bases, self.offsets, strict=True),

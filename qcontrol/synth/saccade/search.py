@@ -65,7 +65,17 @@ class Candidate:
         return self.angles[-1]
 
     def violations(self, limits: SearchLimits) -> tuple[str, ...]:
-        """The minimum-interval and cap constraints of ``limits`` this candidate breaks."""
+        """The minimum-interval and cap constraints of ``limits`` this candidate breaks.
+
+        Examples
+        --------
+        >>> from qcontrol.synth.saccade.search import Candidate, SearchLimits
+        >>> c = Candidate((2, -1, 1), (0.0, 0.7, 2.1), "free")
+        >>> c.violations(SearchLimits(0, 2, None, 0.5, 6.3, 8))        # intervals 0.7, 1.4 rad
+        ()
+        >>> c.violations(SearchLimits(0, 2, 1, 1.0, 6.3, 8))
+        ('an interval of 0.7 rad is below the minimum 1 rad', '2 units switch at once (cap 1)')
+        """
         out = []
         gaps = [b - a for a, b in zip(self.angles, self.angles[1:], strict=False)]
         if limits.min_interval > 0 and gaps and min(gaps) < limits.min_interval:
@@ -132,6 +142,16 @@ class SearchLimits:
         with fewer events (merged switches) unless a face spacing is active; the 4-event
         faces are then always included, and under a cap the fewest events that can carry
         ``switches`` toggles (``⌈switches/cap⌉``).
+
+        Examples
+        --------
+        >>> import math
+        >>> from qcontrol.synth.saccade.search import SearchLimits
+        >>> one_period = SearchLimits(0, 4, None, 0.0, 2 * math.pi, 10)
+        >>> one_period.event_limit(3), one_period.event_limit(10)     # 2 + ⌈2π/π⌉ = 4 at most
+        (3, 4)
+        >>> SearchLimits(0, 4, 2, 0.0, 2 * math.pi, 10).event_limit(10)   # a cap of 2 needs 5 events
+        5
         """
         stationary = 2 + int(math.ceil(self.horizon / math.pi - 1e-12))
         if self.face_spacing > 0:
@@ -151,6 +171,16 @@ class SearchLimits:
         break it: a merge that leaves 3 or more events joins at most ``switches − 2``
         units, so ``cap ≥ switches − 2`` is needed — otherwise a pattern's earliest
         solution may be an infimum that is not attained.
+
+        Examples
+        --------
+        >>> import math
+        >>> from qcontrol.synth.saccade.search import SearchLimits
+        >>> SearchLimits(0, 4, None, 0.0, 2 * math.pi, 10).complete_for(10)
+        True
+        >>> interval = SearchLimits(0, 4, None, 0.08, 2 * math.pi, 10)
+        >>> interval.complete_for(4), interval.complete_for(5)
+        (True, False)
         """
         capped = self.max_events is not None and self.max_events < min(
             switches, 2 + int(math.ceil(self.horizon / math.pi - 1e-12)))
@@ -159,7 +189,15 @@ class SearchLimits:
         return not capped and (self.cap is None or self.cap >= switches - 2)
 
     def incomplete_note(self) -> str:
-        """What :meth:`complete_for` leaves out, in words."""
+        """What :meth:`complete_for` leaves out, in words.
+
+        Examples
+        --------
+        >>> import math
+        >>> from qcontrol.synth.saccade.search import SearchLimits
+        >>> SearchLimits(0, 4, None, 0.0, 2 * math.pi, 10, max_events=3).incomplete_note()
+        'patterns with more than 3 events were not searched'
+        """
         if self.max_events is not None:
             return f"patterns with more than {self.max_events} events were not searched"
         if self.min_interval > 0:
@@ -178,6 +216,16 @@ class SearchOutcome:
     ``complete`` is True when every pattern of the search space was examined with a
     complete set of timing structures (so the optimum is proven up to the root scan's
     grid); ``notes`` say what was skipped otherwise.
+
+    Examples
+    --------
+    >>> import math, qcontrol as qc
+    >>> from qcontrol.synth.saccade.search import SearchLimits, fewest_switches
+    >>> from qcontrol.synth.saccade.timing import Oscillator
+    >>> out = fewest_switches(Oscillator.of(qc.Plant.thesis()), 4,
+    ...                       SearchLimits(0, 4, None, 0.0, 2 * math.pi, 10))
+    >>> out.best.pattern, out.switch_counts, out.complete, out.notes
+    ((2, 1, 1), (4,), True, ())
     """
 
     best: Candidate | None

@@ -55,13 +55,36 @@ class SensitivityCurve:
     of_move: np.ndarray
 
     def values(self, reference: str = "move") -> np.ndarray:
-        """``of_move`` (``reference="move"``) or ``relative`` (``"step"``)."""
+        """``of_move`` (``reference="move"``) or ``relative`` (``"step"``).
+
+        Examples
+        --------
+        >>> import numpy as np, qcontrol as qc
+        >>> from qcontrol.synth.saccade.sensitivity import sensitivity
+        >>> p = qc.Plant.thesis()
+        >>> curve = sensitivity(p, qc.saccade(p, 0, 4), errors=np.array([-0.1, 0.0, 0.1]))
+        >>> curve.values("move").round(4).tolist(), curve.values("step").round(4).tolist()  # ratio 1/√(1−ζ²)
+        ([0.0976, 0.0, 0.0845], [0.0958, 0.0, 0.0829])
+        """
         if reference not in REFERENCES:
             raise ValueError(f"{reference=} must be one of {', '.join(REFERENCES)}")
         return self.of_move if reference == "move" else self.relative
 
     def within(self, limit: float, reference: str = "move") -> tuple[float, float] | None:
-        """The widest error interval around 0 on which the residual is ``≤ limit`` (sampled)."""
+        """The widest error interval around 0 on which the residual is ``≤ limit`` (sampled).
+
+        Examples
+        --------
+        >>> import numpy as np, qcontrol as qc
+        >>> from qcontrol.synth.saccade.sensitivity import sensitivity
+        >>> p = qc.Plant.thesis()
+        >>> errors = np.linspace(-0.2, 0.2, 9)                       # 5 % steps of fn
+        >>> zv = sensitivity(p, qc.saccade(p, 0, 4), errors=errors)
+        >>> [round(e, 2) for e in zv.within(0.05)], [round(e, 2) for e in zv.within(0.1)]  # 5 %, 10 %
+        ([-0.05, 0.05], [-0.1, 0.1])
+        >>> sensitivity(p, qc.Timeline.step(0, 4), errors=errors).within(0.05) is None   # a step always rings
+        True
+        """
         ok = self.values(reference) <= limit
         centre = int(np.argmin(np.abs(self.errors)))
         if not ok[centre]:

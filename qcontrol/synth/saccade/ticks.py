@@ -46,7 +46,16 @@ class TickGrid:
 
     @classmethod
     def of(cls, plant: Plant, tick: float) -> TickGrid:
-        """The grid of ``plant``'s oscillatory mode (``|c|`` from :meth:`Plant.modes`)."""
+        """The grid of ``plant``'s oscillatory mode (``|c|`` from :meth:`Plant.modes`).
+
+        Examples
+        --------
+        >>> import qcontrol as qc
+        >>> from qcontrol.synth.saccade.ticks import TickGrid
+        >>> grid = TickGrid.of(qc.Plant.thesis(), 1e-5)
+        >>> grid.tick, round(grid.coefficient, 4), round(grid.oscillator.damped_frequency, 2)  # 1/√(1−ζ²)
+        (1e-05, 1.0186, 88.83)
+        """
         if not (math.isfinite(tick) and tick > 0):
             raise ValueError(f"{tick=} must be a positive number of seconds")
         coefficient = next(abs(m.coefficient) for m in plant.modes() if m.oscillatory)
@@ -58,11 +67,31 @@ class TickGrid:
         return complex(self.oscillator.decay_rate, self.oscillator.damped_frequency)
 
     def phasors(self, ticks) -> np.ndarray:
-        """``e^{(σ+jωd) k·tick}`` for integer ticks ``k`` (any shape)."""
+        """``e^{(σ+jωd) k·tick}`` for integer ticks ``k`` (any shape).
+
+        Examples
+        --------
+        >>> import qcontrol as qc
+        >>> from qcontrol.synth.saccade.ticks import TickGrid
+        >>> grid = TickGrid.of(qc.Plant.thesis(), 1e-3)
+        >>> z = grid.phasors([0, 10])
+        >>> complex(z[0]), round(float(abs(z[1])), 4)            # |e^{σ·10 ms}| = e^{0.1719}
+        ((1+0j), 1.1876)
+        """
         return np.exp(self.pole * self.tick * np.asarray(ticks, dtype=float))  # eqs 62-63
 
     def bound(self, tolerance: float, last_tick: int) -> float:
-        """Largest ``|R|`` whose envelope at ``last_tick`` is ``tolerance`` levels."""
+        """Largest ``|R|`` whose envelope at ``last_tick`` is ``tolerance`` levels.
+
+        Examples
+        --------
+        >>> import math, qcontrol as qc
+        >>> from qcontrol.synth.saccade.ticks import TickGrid
+        >>> grid = TickGrid.of(qc.Plant.thesis(), 1e-5)
+        >>> b = grid.bound(1e-6, 4336)                     # 1e-6 level at a last switch of 43.36 ms
+        >>> bool(math.isclose(b * grid.coefficient * math.exp(-grid.oscillator.decay_rate * 0.04336), 1e-6))
+        True
+        """
         return tolerance * math.exp(self.oscillator.decay_rate * last_tick * self.tick) / (
             self.coefficient)
 
@@ -71,6 +100,17 @@ class TickGrid:
 
         ``ticks`` and ``amplitudes`` have shape ``(commands, events)``, sorted in time
         along each row (the last column is the last switch).
+
+        Examples
+        --------
+        >>> import qcontrol as qc
+        >>> from qcontrol.synth.saccade.ticks import TickGrid
+        >>> p = qc.Plant.thesis()
+        >>> grid = TickGrid.of(p, 1e-5)
+        >>> r = grid.residual([[0, 2089, 4336], [0, 2089, 4337]], [[2, 1, 1], [2, 1, 1]])
+        >>> tl = qc.Timeline(times=[0.0, 0.02089, 0.04336], deltas=[2, 1, 1])
+        >>> bool(abs(r[0] - qc.residual(p, tl).amplitude) < 1e-15), r.round(6).tolist()
+        (True, [0.000379, 0.000543])
         """
         k = np.asarray(ticks, dtype=float)
         a = np.asarray(amplitudes, dtype=float)

@@ -55,7 +55,20 @@ class BangBang:
     arcs: tuple[int, ...]
 
     def violations(self, limits: SearchLimits) -> tuple[str, ...]:
-        """Constraints of ``limits`` (minimum interval, cap) the extremal breaks."""
+        """Constraints of ``limits`` (minimum interval, cap) the extremal breaks.
+
+        Examples
+        --------
+        >>> import math, qcontrol as qc
+        >>> from qcontrol.synth.saccade.search import SearchLimits
+        >>> from qcontrol.synth.saccade.time_optimal import bang_bang
+        >>> from qcontrol.synth.saccade.timing import Oscillator
+        >>> bb = bang_bang(Oscillator.of(qc.Plant.thesis()), 4, 0, 16, horizon=2 * math.pi)
+        >>> bb.violations(SearchLimits(0, 16, None, 0.0, 2 * math.pi, 40))
+        ()
+        >>> bb.violations(SearchLimits(0, 16, 4, 0.0, 2 * math.pi, 40))   # all 16 units at once
+        ('16 units switch at once (cap 4)',)
+        """
         return self.candidate.violations(limits)
 
 

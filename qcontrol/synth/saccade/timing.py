@@ -66,7 +66,16 @@ class Oscillator:
 
     @classmethod
     def of(cls, plant: Plant) -> Oscillator:
-        """The oscillatory pole ``−σ + jωd`` of ``plant`` (from :meth:`Plant.modes`)."""
+        """The oscillatory pole ``−σ + jωd`` of ``plant`` (from :meth:`Plant.modes`).
+
+        Examples
+        --------
+        >>> import qcontrol as qc
+        >>> from qcontrol.synth.saccade.timing import Oscillator
+        >>> osc = Oscillator.of(qc.Plant.thesis(order=3))   # the complex pair of eq 41
+        >>> round(osc.decay_rate, 3), round(osc.damped_frequency, 3)   # ζωn, ωn√(1−ζ²) at 11.4 Hz
+        (13.609, 70.324)
+        """
         for mode in plant.modes():
             if mode.oscillatory:
                 return cls(float(-mode.pole.real), float(mode.pole.imag))
@@ -78,19 +87,58 @@ class Oscillator:
         return self.decay_rate / self.damped_frequency
 
     def angle(self, t: float | np.ndarray) -> float | np.ndarray:
-        """Damped phase ``θ = ωd t`` (rad) of a time in seconds."""
+        """Damped phase ``θ = ωd t`` (rad) of a time in seconds.
+
+        Examples
+        --------
+        >>> import qcontrol as qc
+        >>> from qcontrol.synth.saccade.timing import Oscillator
+        >>> round(Oscillator.of(qc.Plant.thesis()).angle(0.01), 4)   # ωd · 10 ms, rad
+        0.8883
+        """
         return self.damped_frequency * t
 
     def time(self, theta: float | np.ndarray) -> float | np.ndarray:
-        """Time in seconds of a damped phase ``θ`` (rad)."""
+        """Time in seconds of a damped phase ``θ`` (rad).
+
+        Examples
+        --------
+        >>> import math, qcontrol as qc
+        >>> from qcontrol.synth.saccade.timing import Oscillator
+        >>> round(Oscillator.of(qc.Plant.thesis()).time(math.pi) * 1e3, 2)   # half a damped period, ms
+        35.37
+        """
         return theta / self.damped_frequency
 
     def phasor(self, theta: complex | np.ndarray) -> complex | np.ndarray:
-        """``e^{(κ+j)θ}``: the vector of a unit switch at phase ``θ`` (eqs 62–63)."""
+        """``e^{(κ+j)θ}``: the vector of a unit switch at phase ``θ`` (eqs 62–63).
+
+        Examples
+        --------
+        >>> import math, qcontrol as qc
+        >>> from qcontrol.synth.saccade.timing import Oscillator
+        >>> osc = Oscillator.of(qc.Plant.thesis())
+        >>> z = osc.phasor(math.pi)
+        >>> round(float(z.real), 4), round(math.exp(osc.kappa * math.pi), 4)   # −e^{κπ}: half a turn, grown
+        (-1.8367, 1.8367)
+        """
         return np.exp((self.kappa + 1j) * np.asarray(theta))
 
     def residual_vector(self, times, deltas) -> complex:
-        """``R = Σ Aᵢ e^{(σ + jωd) tᵢ}`` (eqs 62–63 times ``e^{σ t_N}``); zero ⇔ no vibration."""
+        """``R = Σ Aᵢ e^{(σ + jωd) tᵢ}`` (eqs 62–63 times ``e^{σ t_N}``); zero ⇔ no vibration.
+
+        Examples
+        --------
+        >>> import qcontrol as qc
+        >>> from qcontrol.synth.saccade.timing import Oscillator
+        >>> p = qc.Plant.thesis()
+        >>> osc = Oscillator.of(p)
+        >>> zv = qc.saccade(p, 0, 4)                       # a zero-vibration design closes R
+        >>> bool(abs(osc.residual_vector(zv.times, zv.deltas)) < 1e-12)
+        True
+        >>> round(abs(osc.residual_vector([0.0], [4])), 4)  # a step leaves R = 4
+        4.0
+        """
         t = np.asarray(times, dtype=float)
         a = np.asarray(deltas, dtype=float)
         return complex(np.sum(a * np.exp((self.decay_rate + 1j * self.damped_frequency) * t)))
@@ -110,6 +158,19 @@ class ClosureBatch:
         Required ``T − θ`` (rad).
     t_max : ndarray of float, shape (P,)
         Largest admissible ``T`` (rad).
+
+    Examples
+    --------
+    >>> import numpy as np, qcontrol as qc
+    >>> from qcontrol.synth.saccade.timing import ClosureBatch, Oscillator, closure_cells, refine
+    >>> osc = Oscillator.of(qc.Plant.thesis())
+    >>> pair = lambda a, b: np.array([a, b])
+    >>> batch = ClosureBatch(pair(1 + 0j, 2 + 0j), pair(-1 + 0j, 1 + 0j), pair(1 + 0j, 1 + 0j),
+    ...                      pair(1e-6, 1e-6), pair(6.0, 6.0), pair(1e-6, 1e-6), pair(6.0, 6.0))
+    >>> batch.size                                      # patterns +1 -1 +1 and +2 +1 +1
+    2
+    >>> sorted({r.index for c in closure_cells(osc.kappa, batch) for r in refine(osc.kappa, batch, c)})
+    [0, 1]
     """
 
     alpha: np.ndarray
@@ -127,7 +188,20 @@ class ClosureBatch:
 
 @dataclass(frozen=True)
 class Root:
-    """An admissible root of problem ``index`` of a batch: angles ``θ`` and ``T`` (rad)."""
+    """An admissible root of problem ``index`` of a batch: angles ``θ`` and ``T`` (rad).
+
+    Examples
+    --------
+    >>> import numpy as np, qcontrol as qc
+    >>> from qcontrol.synth.saccade.timing import ClosureBatch, Oscillator, closure_cells, refine
+    >>> osc = Oscillator.of(qc.Plant.thesis())
+    >>> one = lambda v: np.array([v])
+    >>> batch = ClosureBatch(one(2 + 0j), one(1 + 0j), one(1 + 0j), one(1e-6), one(6.0),
+    ...                      one(1e-6), one(6.0))      # pattern +2 +1 +1
+    >>> (root,) = [r for c in closure_cells(osc.kappa, batch) for r in refine(osc.kappa, batch, c)]
+    >>> root.index, round(float(osc.time(root.theta)) * 1e3, 2), round(float(osc.time(root.t)) * 1e3, 2)
+    (0, 20.89, 43.36)
+    """
 
     index: int
     theta: float
@@ -141,6 +215,18 @@ class Cell:
     ``lower`` is a lower estimate of ``T`` for a root in the cell (the sort key);
     ``tangent`` marks a local minimum of ``|Im q|`` (a possible root pair) rather than a
     sign change.
+
+    Examples
+    --------
+    >>> import numpy as np, qcontrol as qc
+    >>> from qcontrol.synth.saccade.timing import ClosureBatch, Oscillator, closure_cells
+    >>> osc = Oscillator.of(qc.Plant.thesis())
+    >>> one = lambda v: np.array([v])
+    >>> batch = ClosureBatch(one(1 + 0j), one(-1 + 0j), one(1 + 0j), one(1e-6), one(6.0),
+    ...                      one(1e-6), one(6.0))      # pattern +1 -1 +1
+    >>> (cell,) = closure_cells(osc.kappa, batch)
+    >>> cell.tangent, round(cell.left, 4), round(cell.right, 4), cell.lower <= 2.1105  # T of its root
+    (False, 1.3926, 1.3988, True)
     """
 
     lower: float  # lower estimate of T for a root in the cell (sort key)

@@ -120,7 +120,22 @@ def trim_configs(pattern: tuple[int, ...], cap: int | None, extras: tuple[int, .
 
 @dataclass(frozen=True)
 class TrimResult:
-    """Best member found: sorted ticks (first at 0) and amplitudes, and what was searched."""
+    """Best member found: sorted ticks (first at 0) and amplitudes, and what was searched.
+
+    Examples
+    --------
+    >>> import qcontrol as qc
+    >>> from qcontrol.synth.saccade.ticks import TickGrid
+    >>> from qcontrol.synth.saccade.trims import trim_search
+    >>> p = qc.Plant.thesis()
+    >>> seed = qc.saccade(p, 0, 4)
+    >>> out = trim_search(TickGrid.of(p, 1e-4), tuple(seed.times), tuple(seed.deltas.tolist()),
+    ...                   objective="min_switches", tolerance=1e-3, lower=0, upper=4, cap=None,
+    ...                   min_gap=1, horizon=707)
+    >>> tl = qc.Timeline(times=[k * 1e-4 for k in out.ticks], deltas=out.amplitudes)
+    >>> out.exhausted, out.residual <= 1e-3, bool(abs(qc.residual(p, tl).amplitude - out.residual) < 1e-12)
+    (False, True, True)
+    """
 
     ticks: tuple[int, ...] | None
     amplitudes: tuple[int, ...] | None
