@@ -336,8 +336,8 @@ def quantization_report(
     >>> import qcontrol as qc
     >>> from qcontrol.export import quantization_report
     >>> p = qc.Plant.thesis()
-    >>> half = 3.14159265 / p.damped_frequency          # two-switch ZV-like move
-    >>> tl = qc.Timeline(times=[0.0, half], deltas=[1, 1], plant=p)
+    >>> half = 3.14159265 / p.damped_frequency          # two switches half a period apart
+    >>> tl = qc.Timeline(times=[0.0, half], deltas=[1, 1], plant=p)  # (not zero-vibration)
     >>> r = quantization_report(tl, "1ms")
     >>> r.max_shift_s <= 0.5e-3, r.residual_difference < 0.04
     (True, True)

@@ -197,12 +197,16 @@ class SearchLimits:
         >>> from qcontrol.synth.saccade.search import SearchLimits
         >>> SearchLimits(0, 4, None, 0.0, 2 * math.pi, 10, max_events=3).incomplete_note()
         'patterns with more than 3 events were not searched'
+        >>> SearchLimits(0, 4, None, 0.0, 2 * math.pi, 10).incomplete_note()
+        'nothing: every pattern and structure within the horizon was searched'
         """
         if self.max_events is not None:
             return f"patterns with more than {self.max_events} events were not searched"
         if self.min_interval > 0:
             return ("with a minimum interval, patterns of 5 or more events were searched only "
                     "at interior stationary points and on faces with every interval active")
+        if self.cap is None:
+            return "nothing: every pattern and structure within the horizon was searched"
         return (f"with a cap of {self.cap} units and no minimum interval, a merge of "
                 "switches can break the cap: such earliest solutions are infima that are not "
                 f"attained, approached on near-merge faces with the switches "
