@@ -103,7 +103,8 @@ def _cmd_design(args: argparse.Namespace) -> int:
 
 def _cmd_compare(args: argparse.Namespace) -> int:
     scenario = load_scenario(args.scenario)
-    result = run_scenario(scenario, progress=_progress if args.verbose else None)
+    chatty = args.verbose or sys.stderr.isatty()  # a terminal sees progress; a pipe does not
+    result = run_scenario(scenario, progress=_progress if chatty else None)
     if args.format == "json":
         print(json.dumps(result.to_dict(), indent=2))
     elif args.format == "markdown":
@@ -184,7 +185,8 @@ def _parser() -> argparse.ArgumentParser:
     p = sub.add_parser("compare", help="print methods x metrics for a scenario")
     p.add_argument("scenario", help="scenario YAML")
     p.add_argument("--format", choices=("text", "markdown", "json"), default="text")
-    p.add_argument("--verbose", action="store_true", help="progress on stderr")
+    p.add_argument("--verbose", action="store_true",
+                   help="progress on stderr (default when stderr is a terminal)")
     p.add_argument("--strict", action="store_true", help="exit 1 if any method failed a case")
     p.set_defaults(run=_cmd_compare)
 

@@ -209,3 +209,11 @@ def test_broken_pipe_is_quiet(tmp_path):
     reader.stdin.close()
     reader.wait()
     assert "Traceback" not in proc.stderr and "Broken pipe" not in proc.stderr
+
+
+def test_compare_shows_progress_on_a_terminal_only(capsys, monkeypatch):
+    assert main(["compare", str(STEP)]) == 0
+    assert capsys.readouterr().err == ""  # captured stderr is not a terminal
+    monkeypatch.setattr(sys.stderr, "isatty", lambda: True)
+    assert main(["compare", str(STEP)]) == 0
+    assert "0->4" in capsys.readouterr().err
