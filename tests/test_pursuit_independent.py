@@ -90,6 +90,17 @@ def test_table13_ramp_shortfall_is_the_algorithm_not_the_code():
     profile = _profile("ramp", 0.5)
     times, deltas, _, _ = thesis_algorithm1(PLANT3, profile, 0.5, 18)
     independent = qc.Timeline(times, deltas)
+    ours = qc.pursuit(PLANT3, profile, duration=0.5, pulses=18, tail=False)
     pwm = qc.pwm_open_loop(PLANT3, profile, duration=0.5, pulses=18)
-    rms = [qc.metrics.rms_error(PLANT3, tl, profile, (0.0, 0.5)) for tl in (independent, pwm)]
-    assert rms[0] == pytest.approx(0.0409, abs=5e-5) and rms[1] == pytest.approx(0.0198, abs=5e-5)
+    rms = {name: qc.metrics.rms_error(PLANT3, tl, profile, (0.0, 0.5))
+           for name, tl in (("independent", independent), ("ours", ours), ("pwm", pwm))}
+    assert rms["independent"] == pytest.approx(rms["ours"], rel=1e-6)
+    assert rms["independent"] > 1.5 * rms["pwm"]  # the documented shortfall (0.0409 vs 0.0198)
+    # on the other three profiles Algorithm 1 is ahead of the open-loop PWM
+    for shape, duration, pulses in TABLE13[1:]:
+        profile = _profile(shape, duration)
+        times, deltas, _, _ = thesis_algorithm1(PLANT3, profile, duration, pulses)
+        pwm = qc.pwm_open_loop(PLANT3, profile, duration=duration, pulses=pulses)
+        window = (0.0, duration)
+        assert qc.metrics.rms_error(PLANT3, qc.Timeline(times, deltas), profile, window) \
+            < qc.metrics.rms_error(PLANT3, pwm, profile, window)
