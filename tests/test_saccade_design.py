@@ -279,6 +279,26 @@ def test_impossible_requests_are_clear_errors():
         qc.saccade("thesis", 0, 4)
 
 
+def test_numpy_integers_are_accepted_and_booleans_refused():
+    """Review 2, finding 8: np.int64 options were refused, tolerance=True was read as 1.0."""
+    plain = qc.saccade(PLANT, 0, 4, max_units_per_instant=2, max_switches=8)
+    numpy_ints = qc.saccade(PLANT, np.int64(0), np.int64(4), max_units_per_instant=np.int64(2),
+                            max_switches=np.int64(8), min_interval_s=np.float64(0.0))
+    assert numpy_ints.deltas.tolist() == plain.deltas.tolist()
+    assert np.array_equal(numpy_ints.times, plain.times)
+    assert type(numpy_ints.meta["search"]["max_units_per_instant"]) is int  # JSON-safe
+    with pytest.raises(ValueError, match="tolerance=True must be a positive number"):
+        qc.saccade(PLANT, 0, 4, tolerance=True)
+    with pytest.raises(ValueError, match="max_switches=True must be a positive integer"):
+        qc.saccade(PLANT, 0, 4, max_switches=True)
+    with pytest.raises(ValueError, match="min_interval_s=False must be a finite number"):
+        qc.saccade(PLANT, 0, 4, min_interval_s=False)
+    with pytest.raises(ValueError, match="tick_s=True must be a positive number"):
+        qc.saccade(PLANT, 0, 4, tick_s=True)
+    with pytest.raises(ValueError, match="max_units_per_instant=2.0 must be a positive integer"):
+        qc.saccade(PLANT, 0, 4, max_units_per_instant=2.0)
+
+
 def test_failed_design_reports_instead_of_raising():
     design = qc.design_saccade(PLANT, 0, 4, min_interval_s=0.03)
     assert not design.success and design.timeline is None

@@ -88,6 +88,36 @@ def test_robust_min_time_uses_the_actuator_range():
     assert "bang-bang pattern" in certificate and tl.meta["search"]["max_switches"] == 36
 
 
+def test_robust_design_of_a_heavily_damped_plant_fails_cleanly():
+    """Review 2, finding 4: zeta 0.95 raised numpy.linalg.LinAlgError (singular matrix)."""
+    heavy = qc.Plant.second_order(14.4, 0.95, degrees_per_level=0.64)
+    design = qc.design_saccade(heavy, 0, 4, robust="zvd")
+    if design.success:  # any command returned must be ZVD-like on that plant
+        kappa = heavy.decay_rate / heavy.damped_frequency
+        angles = design.timeline.times * heavy.damped_frequency
+        assert np.max(np.abs(zvd_equations(kappa, design.timeline.deltas, angles))) < 1e-6
+    else:
+        assert "5-event integer patterns examined" in design.message
+    # a moderately heavy plant still gets a robust command
+    assert qc.design_saccade(heavy.replace(damping_ratio=0.7), 0, 4, robust="zvd").success
+
+
+def test_robust_failure_names_the_five_event_parity_limit():
+    """Review 2, finding 5: cap 1 said 'raise max_switches or horizon_s', but five ±1 events
+    never sum to 4."""
+    design = qc.design_saccade(PLANT, 0, 4, robust="zvd", max_units_per_instant=1)
+    assert not design.success
+    assert "uses exactly 5 events" in design.message
+    assert "five events of ±1 unit always sum to an odd number" in design.message
+    assert "max_units_per_instant to 2 or more" in design.message
+    assert "raise max_switches" not in design.message
+    # an odd move is possible with cap 1 (+1 -1 +1 -1 +1 patterns exist)
+    assert qc.design_saccade(PLANT, 0, 3, robust="zvd", max_units_per_instant=1).success
+    short = qc.design_saccade(PLANT, 0, 4, robust="zvd", max_switches=4)
+    assert "the fewest is 6" in short.message and "raise max_switches to at least 6" in \
+        short.message
+
+
 def test_robust_and_tick_cannot_be_combined():
     with pytest.raises(ValueError, match="robust='zvd' cannot be combined with tick_s"):
         qc.saccade(PLANT, 0, 4, robust="zvd", tick_s=1e-3, tolerance=0.01)

@@ -11,6 +11,7 @@ the design model with :func:`qcontrol.residual` here before it becomes a Timelin
 from __future__ import annotations
 
 import math
+import numbers
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from types import MappingProxyType
@@ -42,6 +43,25 @@ MERGE_SPACING_S = 1e-4  # s: near-merge spacing under a cap when no minimum inte
 
 def _empty() -> Mapping[str, Any]:
     return MappingProxyType({})
+
+
+def _is_integer(value: Any) -> bool:
+    """An integer (Python or numpy), not a bool."""
+    return isinstance(value, numbers.Integral) and not isinstance(value, (bool, np.bool_))
+
+
+def _is_number(value: Any) -> bool:
+    """A real number (Python or numpy), not a bool."""
+    return isinstance(value, numbers.Real) and not isinstance(value, (bool, np.bool_))
+
+
+def _plain(value: Any) -> Any:
+    """numpy integers and floats as Python ``int``/``float`` (other values unchanged)."""
+    if _is_integer(value):
+        return int(value)
+    if _is_number(value):
+        return float(value)
+    return value
 
 
 @dataclass(frozen=True)
@@ -107,7 +127,7 @@ class SaccadeRequest:
         if levels == "pair":
             units = plant.units_per_actuator
             design = design.replace(min_level=-units, max_level=units)
-        fields = dict(options)
+        fields = {name: _plain(value) for name, value in options.items()}
         fields.update(plant=design, start_level=int(start_level), target_level=int(target_level),
                       bounds=bounds, objective=objective, robust=robust, levels=levels,
                       exposures=tuple(options.get("exposures", ())))
@@ -117,22 +137,22 @@ class SaccadeRequest:
 
     def _check(self) -> None:
         min_interval_s = self.min_interval_s
-        if not (isinstance(min_interval_s, (int, float)) and math.isfinite(min_interval_s)
+        if not (_is_number(min_interval_s) and math.isfinite(min_interval_s)
                 and min_interval_s >= 0):
             raise ValueError(f"{min_interval_s=} must be a finite number of seconds >= 0")
         cap = self.max_units_per_instant
-        if cap is not None and (isinstance(cap, bool) or not isinstance(cap, int) or cap < 1):
+        if cap is not None and not (_is_integer(cap) and cap >= 1):
             raise ValueError(f"max_units_per_instant={cap!r} must be a positive integer or None")
         for name in ("tick_s", "horizon_s"):
             value = getattr(self, name)
-            if value is not None and not (isinstance(value, (int, float)) and
-                                          math.isfinite(value) and value > 0):
+            if value is not None and not (_is_number(value) and math.isfinite(value)
+                                          and value > 0):
                 raise ValueError(f"{name}={value!r} must be a positive number of seconds or None")
         tolerance = self.tolerance
-        if not (isinstance(tolerance, (int, float)) and math.isfinite(tolerance) and tolerance > 0):
+        if not (_is_number(tolerance) and math.isfinite(tolerance) and tolerance > 0):
             raise ValueError(f"{tolerance=} must be a positive number of levels")
         top = self.max_switches
-        if top is not None and (isinstance(top, bool) or not isinstance(top, int) or top < 1):
+        if top is not None and not (_is_integer(top) and top >= 1):
             raise ValueError(f"max_switches={top!r} must be a positive integer or None")
         if top is not None and top < abs(self.move):
             raise ValueError(f"max_switches={top} is below the {abs(self.move)} toggles the move "

@@ -97,7 +97,11 @@ def _newton(kappa: float, a: np.ndarray, y: np.ndarray, delta: float, span: floa
     eye = np.eye(y.shape[-1])
     for _ in range(iterations):
         jt = np.swapaxes(jac, -1, -2)
-        lhs = jt @ jac + damping[:, None, None] * eye
+        normal = jt @ jac
+        # Levenberg-Marquardt damping relative to the scale of JᵀJ, so the system stays
+        # regular however large e^{κθ} makes the entries (heavily damped plants)
+        scale = np.trace(normal, axis1=-2, axis2=-1) / y.shape[-1] + np.finfo(float).tiny
+        lhs = normal + (damping * scale)[:, None, None] * eye
         step = np.linalg.solve(lhs, -(jt @ value[..., None]))[..., 0]
         trial = y + step
         t_value, t_jac, _ = _system(kappa, a, trial, delta, span)
@@ -179,6 +183,35 @@ def bang_bang_patterns(move: int, lower: int, upper: int, events: int = _EVENTS
         if 0 not in pattern and pattern not in found:
             found.append(pattern)
     return found
+
+
+def _failure(request: SaccadeRequest, limits: SearchLimits, examined: int, window: float
+             ) -> str:
+    """Why no robust command was found, and what would actually help."""
+    move = request.move
+    widest = limits.upper - limits.lower if limits.cap is None else limits.cap
+    feasible = [s for s in range(_EVENTS, _EVENTS * widest + 1)
+                if next(amplitude_patterns(move, s, _EVENTS, limits.lower, limits.upper,
+                                           limits.cap), None) is not None]
+    where = (f"{request.start_level} -> {request.target_level} with levels in "
+             f"[{request.bounds[0]}, {request.bounds[1]}]"
+             + ("" if limits.cap is None else
+                f" and at most max_units_per_instant={limits.cap} units per switch"))
+    if not feasible:
+        if limits.cap == 1 and move % 2 == 0:
+            advice = (f" (five events of ±1 unit always sum to an odd number, the move is "
+                      f"{move}); set max_units_per_instant to 2 or more, or use robust='none'")
+        else:
+            advice = "; raise max_units_per_instant or widen levels, or use robust='none'"
+        return (f"the robust (ZVD-like) design uses exactly {_EVENTS} events, and no "
+                f"{_EVENTS}-event integer pattern makes the move {where}{advice}")
+    if feasible[0] > limits.max_switches:
+        return (f"no {_EVENTS}-event integer pattern makes the move {where} with at most "
+                f"max_switches={limits.max_switches} toggles (the fewest is {feasible[0]}); "
+                f"raise max_switches to at least {feasible[0]}")
+    return (f"none of the {examined} {_EVENTS}-event integer patterns examined ({where}, at "
+            f"most {limits.max_switches} toggles) has a ZVD-like solution within "
+            f"{window:.1f} ms; raise horizon_s or max_switches")
 
 
 def _price(request: SaccadeRequest, draft: Draft) -> dict:
@@ -265,9 +298,8 @@ def design_zvd(request: SaccadeRequest) -> Draft | SaccadeDesign:
                   truncated=truncated)
     window = 1e3 * float(osc.time(limits.horizon))
     if best is None:
-        return SaccadeDesign.failed(
-            f"no ZVD-like command of {_EVENTS} events with at most {limits.max_switches} "
-            f"switches found within {window:.1f} ms; raise max_switches or horizon_s", search)
+        return SaccadeDesign.failed(_failure(request, limits, examined + len(bang), window),
+                                    search)
     bounds = f"levels in [{request.bounds[0]}, {request.bounds[1]}]"
     if truncated:
         scope = (f"the {_EVENTS}-event integer patterns with {bounds} in order of toggles up "
