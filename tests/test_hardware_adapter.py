@@ -10,6 +10,7 @@ import dataclasses
 import itertools
 import json
 import math
+import re
 import struct
 import time
 
@@ -236,7 +237,8 @@ def test_device_unplugged_mid_upload_that_the_device_never_noticed(table):
     """The cable goes mid-upload; the device is not told (no hang-up signal on this link).  The
     next host's OPEN finds the half upload, discards it, and the next run is clean."""
     emulator = Emulator()
-    port = FaultyPort(LoopbackPort(emulator), lambda i, f: "unplug" if i == 3 else "pass")
+    port = FaultyPort(LoopbackPort(emulator),
+                      lambda i, f: "unplug" if frame_type(f) == MsgType.CHUNK else "pass")
     with pytest.raises(LinkLost, match="device unplugged") as caught, Adapter(port, **FAST_LINK) as host:
         host.run(table)
     assert "STOP not sent: the link is gone" in " ".join(caught.value.__notes__)
@@ -517,8 +519,14 @@ def test_a_second_run_in_one_session_needs_the_initial_state():
     emulator = Emulator()
     with Adapter(LoopbackPort(emulator), **FAST_LINK) as host:
         host.run(table)
-        with pytest.raises(DeviceRefused, match="STATE_MISMATCH"):
+        sent = host.frames_sent
+        held = re.escape("the table starts from level 0 (units ON 0x0/0x0) but the device holds level 4 (units "
+                         "ON 0xf/0x0, the end of its last run): not sent. Build the table from those units "
+                         "(build_table(..., initial_units=[(0, 1), (0, 2), (0, 3), (0, 4)]))")
+        with pytest.raises(ValueError, match=held):
             host.run(table)
+        assert host.frames_sent == sent + 2  # IDENTIFY and STATUS: not one byte of the table
+        assert emulator.device.state == DeviceState.DONE and emulator.device.level == 4  # no STOP either
         host.stop()
         assert host.run(table).matches_table
     with Adapter(LoopbackPort(emulator), **FAST_LINK) as host:  # a new session starts from all OFF
@@ -527,7 +535,8 @@ def test_a_second_run_in_one_session_needs_the_initial_state():
 
 
 def test_adapter_option_validation():
-    with pytest.raises(ValueError, match="timeout=0 must be > 0"):
-        Adapter(LoopbackPort(Silent()), timeout=0)
+    for bad in (0, -1.0, math.nan, math.inf):
+        with pytest.raises(ValueError, match=rf"timeout={bad!r} must be a positive, finite number of seconds"):
+            Adapter(LoopbackPort(Silent()), timeout=bad)
     with pytest.raises(ValueError, match="retries=-1 must be an integer >= 0"):
         Adapter(LoopbackPort(Silent()), retries=-1)

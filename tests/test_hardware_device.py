@@ -247,7 +247,10 @@ def test_a_table_starts_only_from_its_initial_unit_state():
     host.upload(up)
     host.ok(MsgType.ARM)
     nak = host.nak(MsgType.START, b"\x00")
-    assert nak.code == NakCode.STATE_MISMATCH and "STOP switches all OFF" in nak.message
+    assert nak.code == NakCode.STATE_MISMATCH and nak.message == (
+        "the device holds level 4 (units ON 0xf/0x0), the table starts from level 0 with units 0x0/0x0: a "
+        "table must start from the units the device holds (all OFF after OPEN, STOP or link loss; else the "
+        "final units of the previous run)")
     down = build_table(qc.Timeline(times=[0.0], deltas=[-4], initial_level=4), initial_units=up.final_units())
     host.upload(down)
     host.ok(MsgType.ARM)
@@ -524,8 +527,9 @@ def test_requests_longer_than_the_device_max_payload_are_refused():
     assert nak.code == NakCode.BAD_LENGTH and "max_payload 68" in nak.message
     assert host.chunk(table, 0, 8).type == MsgType.CHUNK | 0x80
     assert Identity.unpack(host.ok(MsgType.IDENTIFY)).max_payload == 68
-    with pytest.raises(ValueError, match=r"max_payload=11 must be an integer in \[12, 248\]"):
-        DeviceConfig(max_payload=11)
+    for bad in (11, 12, 23):  # BEGIN's 24-byte header must fit
+        with pytest.raises(ValueError, match=rf"max_payload={bad} must be an integer in \[24, 248\]"):
+            DeviceConfig(max_payload=bad)
 
 
 def test_write_resources_arrive_in_order_and_bad_content_is_refused():

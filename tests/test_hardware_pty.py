@@ -198,7 +198,8 @@ def test_timeout_when_the_device_hangs_and_recovery(emulator):
         host.identify()
         emulator.proc.send_signal(signal.SIGSTOP)
         try:
-            with pytest.raises(LinkTimeout, match=r"no reply to BEGIN .* 2 attempt\(s\) of 0.2 s"):
+            # the upload's first request (STATUS: which units the device holds) gets no answer
+            with pytest.raises(LinkTimeout, match=r"no reply to STATUS .* 2 attempt\(s\) of 0.2 s"):
                 host.upload(table)
         finally:
             emulator.proc.send_signal(signal.SIGCONT)

@@ -9,6 +9,7 @@ Index
 :class:`UnitUsage`           per-unit switch counts, ON time, shortest toggle interval
 :func:`quantization_report`  residual vibration / settling of the snapped vs the exact command
 :func:`interval_conflict`    whether *any* allocation meets the minimum switching interval
+:func:`from_rest`            prepend the designed move from rest (level 0) to a timeline's initial level
 :func:`parse_tick`           ``"10us"``, ``"2.5us"``, ``"1ms"``, ``"400kHz"`` -> seconds
 :func:`write_table`, :func:`read_table`, :func:`dumps`, :func:`loads`
                              the three formats (``csv``, ``json``, ``c``), one table
@@ -64,6 +65,7 @@ from qcontrol.export.quantize import (
     snap_ticks,
     tick_times,
 )
+from qcontrol.export.rest import from_rest
 from qcontrol.export.table import (
     COLUMNS,
     DEFAULT_MIN_INTERVAL_S,
@@ -97,6 +99,7 @@ __all__ = [
     "from_c_header",
     "from_csv",
     "from_json",
+    "from_rest",
     "get_policy",
     "interval_conflict",
     "loads",

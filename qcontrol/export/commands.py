@@ -12,6 +12,7 @@ from __future__ import annotations
 import argparse
 import sys
 from pathlib import Path
+from typing import Any
 
 from qcontrol.cli_support import plant_for_timeline
 from qcontrol.export.allocation import POLICIES
@@ -23,13 +24,14 @@ from qcontrol.export.quantize import (
     parse_tick,
     quantization_report,
 )
+from qcontrol.export.rest import describe_from_rest, from_rest
 from qcontrol.export.table import DEFAULT_MIN_INTERVAL_S, SwitchingTable, build_table
 from qcontrol.plant import Plant
 from qcontrol.scenario import load_plant
 from qcontrol.timeline import Timeline
 
 __all__ = ["TABLE_OPTION_DEFAULTS", "add_export_commands", "add_table_options", "given_table_options",
-           "load_timeline", "table_from_args"]
+           "load_timeline", "table_from_args", "table_plant", "timeline_from_args"]
 
 #: defaults of the table options (``None`` in argparse, so a command can tell what was given)
 TABLE_OPTION_DEFAULTS = {"tick": format_tick(DEFAULT_TICK_S), "policy": "fixed",
@@ -57,11 +59,20 @@ def load_timeline(path: str) -> Timeline:
         raise ValueError(f"{path}: {error}") from None
 
 
-def _plant(args: argparse.Namespace, timeline: Timeline) -> Plant | None:
-    """The plant the user gave (``--plant``) or the timeline carries; ``None`` if neither."""
+def table_plant(args: argparse.Namespace, timeline: Timeline) -> tuple[Plant | None, str]:
+    """The plant the user gave (``--plant``) or the timeline carries (``None`` if neither),
+    and where it came from (named in bounds errors).
+
+    Examples
+    --------
+    >>> import argparse, qcontrol as qc
+    >>> from qcontrol.export.commands import table_plant
+    >>> table_plant(argparse.Namespace(plant=None), qc.Timeline.step(0, 2, plant=qc.Plant.thesis()))[1]
+    "the timeline's plant"
+    """
     if getattr(args, "plant", None):
-        return load_plant(args.plant)
-    return timeline.plant
+        return load_plant(args.plant), f"the plant of --plant {args.plant}"
+    return timeline.plant, "the timeline's plant"
 
 
 def given_table_options(args: argparse.Namespace) -> list[str]:
@@ -75,11 +86,17 @@ def given_table_options(args: argparse.Namespace) -> list[str]:
     >>> given_table_options(p.parse_args(["--policy", "fifo"]))
     ['--policy']
     """
-    return [f"--{name.replace('_', '-')}" for name in TABLE_OPTION_DEFAULTS if getattr(args, name) is not None]
+    given = [f"--{name.replace('_', '-')}" for name in TABLE_OPTION_DEFAULTS if getattr(args, name) is not None]
+    return [*given, "--from-rest"] if getattr(args, "from_rest", False) else given
 
 
-def table_from_args(args: argparse.Namespace, timeline: Timeline, plant: Plant | None) -> SwitchingTable:
-    """Build the table the ``--tick/--policy/--min-interval`` options describe.
+def table_from_args(args: argparse.Namespace, timeline: Timeline, plant: Plant | None,
+                    plant_origin: str | None = None) -> SwitchingTable:
+    """Build the table the ``--tick/--policy/--min-interval/--from-rest`` options describe.
+
+    With ``--from-rest`` a timeline that does not start at level 0 is preceded by the
+    designed move from rest (:func:`~qcontrol.export.from_rest`, on ``plant``); the table's
+    ``timeline_meta["from_rest"]`` says so (:func:`~qcontrol.export.rest.describe_from_rest`).
 
     Examples
     --------
@@ -93,17 +110,47 @@ def table_from_args(args: argparse.Namespace, timeline: Timeline, plant: Plant |
     ValueError: tick collision: events 0 (t=0.0 s) and 1 (t=0.0005 s) both snap to tick 0 at
     tick=0.001 s; use a finer tick or separate the switches
     """
+    options = _table_options(args)
+    timeline = timeline_from_args(args, timeline, plant)
+    return build_table(timeline, tick_s=options["tick"], policy=options["policy"],
+                       min_interval_s=options["min_interval"], plant=plant, plant_origin=plant_origin)
+
+
+def _table_options(args: argparse.Namespace) -> dict[str, Any]:
+    """tick (s), policy, min_interval (s) from the options, defaults filled in, names in errors."""
     options = {name: getattr(args, name) if getattr(args, name) is not None else default
                for name, default in TABLE_OPTION_DEFAULTS.items()}
-    tick = parse_tick(options["tick"], name="--tick")
-    interval = parse_interval(options["min_interval"], name="--min-interval")
-    return build_table(timeline, tick_s=tick, policy=options["policy"], min_interval_s=interval, plant=plant)
+    options["tick"] = parse_tick(options["tick"], name="--tick")
+    options["min_interval"] = parse_interval(options["min_interval"], name="--min-interval")
+    return options
+
+
+def timeline_from_args(args: argparse.Namespace, timeline: Timeline, plant: Plant | None) -> Timeline:
+    """The timeline with ``--from-rest`` applied (the designed move from level 0 prepended
+    when it starts elsewhere, :func:`~qcontrol.export.from_rest`); else unchanged.
+
+    Examples
+    --------
+    >>> import argparse, qcontrol as qc
+    >>> from qcontrol.export.commands import add_table_options, timeline_from_args
+    >>> p = argparse.ArgumentParser(); add_table_options(p)
+    >>> step = qc.Timeline.step(4, 8, plant=qc.Plant.thesis())
+    >>> timeline_from_args(p.parse_args([]), step, step.plant).initial_level
+    4
+    >>> timeline_from_args(p.parse_args(["--from-rest"]), step, step.plant).initial_level
+    0
+    """
+    if not getattr(args, "from_rest", False):
+        return timeline
+    options = _table_options(args)
+    return from_rest(timeline, plant, tick_s=options["tick"], min_interval_s=options["min_interval"])
 
 
 def _cmd_export(args: argparse.Namespace) -> int:
     timeline = load_timeline(args.timeline)
-    plant = _plant(args, timeline)
-    table = table_from_args(args, timeline, plant)
+    plant, origin = table_plant(args, timeline)
+    timeline = timeline_from_args(args, timeline, plant)  # the exact command the report judges
+    table = table_from_args(args, timeline, plant, origin)
     fmt = args.format
     if fmt is None:
         suffix = Path(args.output).suffix.lower() if args.output else ""
@@ -116,6 +163,8 @@ def _cmd_export(args: argparse.Namespace) -> int:
     else:
         name = args.name if args.name is not None else c_identifier(Path(args.output).stem)
         write_table(table, args.output, fmt, name=name if fmt == "c" else None)
+    if describe_from_rest(timeline.meta):
+        print(describe_from_rest(timeline.meta), file=log)
     print(f"table: {table.n_rows} rows, tick {format_tick(table.tick_s)}, policy {table.policy}, "
           f"levels {table.initial_level} -> {table.final_level}, min unit interval checked "
           f"{table.min_interval_s * 1e3:g} ms", file=log)
@@ -124,13 +173,18 @@ def _cmd_export(args: argparse.Namespace) -> int:
         report = quantization_report(timeline, table.tick_s, plant=judged, band=args.band)
         print(f"quantization: {report.to_text()} [{origin}]", file=log)
     usage = table.usage()
-    print(f"unit wear: max {usage.max_switches} switches on one unit, {usage.total_switches} in all, "
+    print(f"unit wear: max {_count(usage.max_switches, 'switch', 'switches')} on one unit, "
+          f"{usage.total_switches} in all, "
           f"max ON time {usage.max_on_time_s * 1e3:.3f} ms", file=log)
     if args.usage:
         print(usage.to_text(), file=log)
     if args.output is not None:
         print(f"wrote {args.output}", file=log)
     return 0
+
+
+def _count(n: int, one: str, many: str) -> str:
+    return f"{n} {one if n == 1 else many}"
 
 
 def add_table_options(p: argparse.ArgumentParser) -> None:
@@ -154,6 +208,9 @@ def add_table_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--min-interval",
                    help="minimum interval between two toggles of one unit (default 0.9ms; 0 disables)")
     p.add_argument("--plant", help="plant YAML/JSON (default: the timeline's)")
+    p.add_argument("--from-rest", action="store_true",
+                   help="a timeline that does not start at level 0: prepend the move from rest (a qc.saccade "
+                        "0 -> its initial level on the plant), since a driver starts every session all OFF")
 
 
 def add_export_commands(sub: argparse._SubParsersAction) -> None:

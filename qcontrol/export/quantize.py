@@ -293,13 +293,16 @@ class QuantizationReport:
         levels (added +3.790e-04, difference envelope 3.790e-04 = 0.038% of a level); settling (2%)
         39.025 -> 39.025 ms; plant: order 2, fn 14.4 Hz, zeta 0.19, 0.6407 deg/level, levels 0..16
         """
+        if math.isnan(self.settling_exact_s) and math.isnan(self.settling_quantized_s):
+            settling = "n/a (no net move)"
+        else:
+            settling = f"{self.settling_exact_s * 1e3:.3f} -> {self.settling_quantized_s * 1e3:.3f} ms"
         return (
             f"tick {format_tick(self.tick_s)}: switches moved by <= {self.max_shift_s * 1e6:.3f} us "
             f"(rms {self.rms_shift_s * 1e6:.3f} us); residual vibration {self.residual_exact:.3e} -> "
             f"{self.residual_quantized:.3e} levels (added {self.residual_added:+.3e}, "
             f"difference envelope {self.residual_difference:.3e} = {self.residual_difference:.3%} "
-            f"of a level); settling ({self.band:.0%}) {self.settling_exact_s * 1e3:.3f} -> "
-            f"{self.settling_quantized_s * 1e3:.3f} ms; plant: {self.plant.describe()}"
+            f"of a level); settling ({self.band:.0%}) {settling}; plant: {self.plant.describe()}"
         )
 
 

@@ -38,7 +38,14 @@ from qcontrol.export.allocation import (
     policies_meeting_interval,
     unit_usage,
 )
-from qcontrol.export.quantize import DEFAULT_TICK_S, parse_tick, shown_seconds, snap_ticks, tick_times
+from qcontrol.export.quantize import (
+    DEFAULT_TICK_S,
+    parse_interval,
+    parse_tick,
+    shown_seconds,
+    snap_ticks,
+    tick_times,
+)
 from qcontrol.plant import Plant
 from qcontrol.timeline import Exposure, Timeline
 
@@ -566,9 +573,10 @@ def build_table(
     *,
     tick_s: float | str = DEFAULT_TICK_S,
     policy: str | AllocationPolicy = "fixed",
-    min_interval_s: float | None = DEFAULT_MIN_INTERVAL_S,
+    min_interval_s: float | str | None = DEFAULT_MIN_INTERVAL_S,
     plant: Plant | None = None,
     initial_units: Sequence[tuple[int, int]] | None = None,
+    plant_origin: str | None = None,
 ) -> SwitchingTable:
     """Switching table of a timeline: snap to the tick, allocate units, check, freeze.
 
@@ -580,15 +588,19 @@ def build_table(
         Controller tick (default 10 µs; strings like ``"2.5us"`` accepted).
     policy : str or AllocationPolicy
         ``"fixed"`` (thesis), ``"fifo"`` or ``"least_used"`` (wear levelling).
-    min_interval_s : float or None
-        Minimum interval between two toggles of one unit (default 0.9 ms, §4.1.2);
-        ``None`` or 0 disables the check.  The policy changes per-unit intervals, so a
+    min_interval_s : float, str or None
+        Minimum interval between two toggles of one unit in seconds (default 0.9 ms,
+        §4.1.2; strings like ``"0.9ms"`` accepted, as for ``tick_s``); ``None``, 0 or
+        ``"off"`` disables the check.  The policy changes per-unit intervals, so a
         table the fixed order refuses may pass with ``fifo``.
     plant : Plant, optional
         Carried into the table's metadata (default: the timeline's); its
         ``units_per_actuator`` and level bounds are enforced.
     initial_units : sequence of (actuator, unit), optional
         Units ON at the start (default: fixed order of the initial level).
+    plant_origin : str, optional
+        Where the plant came from, for the bounds error (e.g. ``"--plant eye.yaml"``);
+        default: the timeline's plant, or the plant passed as ``plant=``.
 
     Raises
     ------
@@ -605,11 +617,14 @@ def build_table(
     [1, 2, 1, 2]
     """
     tick = parse_tick(tick_s)
+    if isinstance(min_interval_s, str):
+        min_interval_s = parse_interval(min_interval_s, name="min_interval_s")
     design_plant = plant if plant is not None else timeline.plant
     units = design_plant.units_per_actuator if design_plant is not None else 16
     if design_plant is not None:
         lo, hi = design_plant.min_level, design_plant.max_level
-        source = "the plant passed as plant=" if plant is not None else "the timeline's plant"
+        source = plant_origin or ("the plant passed as plant=" if plant is not None and plant != timeline.plant
+                                  else "the timeline's plant")
         levels = np.concatenate(([timeline.initial_level], timeline.levels))
         bad = np.flatnonzero((levels < lo) | (levels > hi))
         if bad.size:

@@ -34,8 +34,8 @@ import struct
 import time
 from typing import Any
 
-from qcontrol.export.table import ROW_STRUCT, SwitchingTable
-from qcontrol.hardware.device import ExecutedRow
+from qcontrol.export.table import HEADER_STRUCT, ROW_STRUCT, SwitchingTable
+from qcontrol.hardware.device import MIN_PAYLOAD, ExecutedRow
 from qcontrol.hardware.errors import (
     DeviceRefused,
     HardwareError,
@@ -63,8 +63,8 @@ from qcontrol.hardware.protocol import (
     Status,
     encode_frame,
 )
-from qcontrol.hardware.safety import check_table_for_device
-from qcontrol.hardware.target import RunReport, TableTarget, UploadResult
+from qcontrol.hardware.safety import check_start_units, check_table_for_device
+from qcontrol.hardware.target import RunReport, TableTarget, UploadResult, check_wait_seconds
 from qcontrol.plant import Plant
 
 __all__ = [
@@ -110,8 +110,7 @@ class Adapter(TableTarget):
 
     def __init__(self, port: Port, *, timeout: float = 0.5, retries: int = 3,
                  expected_device_id: int | None = None, poll_s: float = 0.005, session: bool = True) -> None:
-        if not timeout > 0:
-            raise ValueError(f"{timeout=} must be > 0 seconds")
+        check_wait_seconds("timeout", timeout)
         if isinstance(retries, bool) or not isinstance(retries, int) or retries < 0:
             raise ValueError(f"{retries=} must be an integer >= 0")
         self.port = port
@@ -143,6 +142,8 @@ class Adapter(TableTarget):
         no reply to OPEN
         >>> host.close()
         """
+        if isinstance(baudrate, bool) or not isinstance(baudrate, int) or baudrate <= 0:
+            raise ValueError(f"{baudrate=} must be a positive integer (bits per second)")
         return cls(open_port(url, baudrate=baudrate), **options)
 
     def close(self) -> None:
@@ -278,7 +279,8 @@ class Adapter(TableTarget):
 
     # ------------------------------------------------------------------ commands
     def identify(self) -> Identity:
-        """Who is there; refuses another id, another protocol, another actuator count.
+        """Who is there; refuses another id, another protocol, another actuator count, and a
+        ``max_payload`` below :data:`~qcontrol.hardware.device.MIN_PAYLOAD` (no table would fit).
 
         Examples
         --------
@@ -298,9 +300,10 @@ class Adapter(TableTarget):
         if identity.actuators != 2:
             raise WrongDevice(f"the device ({identity.name}) drives {identity.actuators} actuator(s); "
                               "a qcontrol table needs the antagonistic pair (2)")
-        if identity.rows_per_chunk < 1:
-            raise WrongDevice(f"the device's max_payload={identity.max_payload} bytes cannot hold one "
-                              "table row (needs >= 12)")
+        if identity.max_payload < MIN_PAYLOAD:
+            raise WrongDevice(f"the device ({identity.name}) announces max_payload={identity.max_payload} "
+                              f"bytes; an upload needs >= {MIN_PAYLOAD} (BEGIN carries the "
+                              f"{HEADER_STRUCT.size}-byte table header): no table can be sent to it")
         if self.expected_device_id is not None and identity.device_id != self.expected_device_id:
             raise WrongDevice(f"wrong device: expected id {self.expected_device_id}, found id "
                               f"{identity.device_id} ({identity.name})")
@@ -393,8 +396,14 @@ class Adapter(TableTarget):
         """
         self.request(MsgType.TRIGGER)
 
-    def upload(self, table: SwitchingTable, *, plant: Plant | None = None) -> UploadResult:
+    def upload(self, table: SwitchingTable, *, plant: Plant | None = None,
+               start_units: tuple[int, int] | None = None) -> UploadResult:
         """Check, upload (BEGIN, CHUNKs sized by the device's ``max_payload``, VERIFY); nothing runs.
+
+        Refused before a byte of it is sent (``ValueError``): a table the device must not
+        run (:func:`~qcontrol.hardware.safety.check_table_for_device`) and one that does not
+        start from the units the device holds (:func:`~qcontrol.hardware.safety.check_start_units`:
+        in a new session every unit is OFF, so the table must start at level 0).
 
         Examples
         --------
@@ -410,6 +419,8 @@ class Adapter(TableTarget):
         """
         identity = self._identity or self.identify()
         check_table_for_device(table, identity, plant)
+        # else START could only fail: nothing sent (``start_units``: the caller just asked the device)
+        check_start_units(table, self.start_units() if start_units is None else start_units)
         frames, sent, resends = self.frames_sent, self.bytes_sent, self.retransmissions
         started = time.perf_counter()
         self.request(MsgType.BEGIN, table.header_bytes())

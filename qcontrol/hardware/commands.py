@@ -1,11 +1,13 @@
 """``qcontrol send`` and ``qcontrol emulate``: thin CLI handlers over the hardware package.
 
 ``send FILE --port DEV`` takes a timeline (``qcontrol.timeline/1``; built into a table
-with the same ``--tick/--policy/--min-interval`` options as ``export``) or an exported
-table file (CSV / JSON / C header; those options are then refused: the table is already
-built), opens a session (all units OFF), uploads, verifies, runs it and prints the
-device's report.  It exits 0 when the executed transitions equal the table, 1 otherwise,
-and 2 with one ``qcontrol: error: ...`` line on any link, device or input error.
+with the same ``--tick/--policy/--min-interval/--from-rest`` options as ``export``) or an
+exported table file (CSV / JSON / C header; those options are then refused: the table is
+already built), opens a session (all units OFF), uploads, verifies, runs it and prints the
+device's report.  A session starts with every unit OFF, so the table must start at level
+0: one that does not is refused before the port is even opened (``--from-rest`` prepends
+the designed move from rest).  It exits 0 when the executed transitions equal the table,
+1 otherwise, and 2 with one ``qcontrol: error: ...`` line on any link, device or input error.
 """
 
 from __future__ import annotations
@@ -13,12 +15,22 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from qcontrol.export.commands import add_table_options, given_table_options, load_timeline, table_from_args
+from qcontrol.export.commands import (
+    add_table_options,
+    given_table_options,
+    load_timeline,
+    table_from_args,
+    table_plant,
+    timeline_from_args,
+)
 from qcontrol.export.formats import loads
 from qcontrol.export.quantize import format_tick
+from qcontrol.export.rest import describe_from_rest
 from qcontrol.export.table import TABLE_FORMAT, SwitchingTable
 from qcontrol.hardware.adapter import Adapter
-from qcontrol.hardware.emulator import add_emulator_arguments, run_emulator
+from qcontrol.hardware.emulator import add_emulator_arguments, check_int_option, run_emulator
+from qcontrol.hardware.safety import check_start_units
+from qcontrol.hardware.target import check_wait_seconds
 from qcontrol.plant import Plant
 from qcontrol.scenario import load_plant
 
@@ -39,18 +51,32 @@ def _table(args: argparse.Namespace) -> tuple[SwitchingTable, Plant | None]:
                 "the timeline itself")
         return table, given_plant if given_plant is not None else table.plant
     timeline = load_timeline(args.file)
-    plant = given_plant if given_plant is not None else timeline.plant
-    return table_from_args(args, timeline, plant), plant
+    plant, origin = table_plant(args, timeline)
+    return table_from_args(args, timeline_from_args(args, timeline, plant), plant, origin), plant
+
+
+def _check_send_options(args: argparse.Namespace) -> None:
+    check_int_option("--baud", args.baud, 1, 2**31 - 1)
+    check_wait_seconds("--timeout", args.timeout)
+    check_int_option("--retries", args.retries, 0, 1000)
+    if args.device_id is not None:
+        check_int_option("--device-id", args.device_id, 0, 2**32 - 1)
+    check_wait_seconds("--run-timeout", args.run_timeout, optional=True)
+    check_wait_seconds("--trigger-timeout", args.trigger_timeout)
 
 
 def _cmd_send(args: argparse.Namespace) -> int:
+    _check_send_options(args)
     table, plant = _table(args)
+    check_start_units(table, (0, 0))  # the session about to open switches every unit OFF
     with Adapter.open(args.port, baudrate=args.baud, timeout=args.timeout, retries=args.retries,
                       expected_device_id=args.device_id) as host:
         report = host.run(table, plant=plant, trigger=args.trigger, timeout_s=args.run_timeout,
                           trigger_timeout_s=args.trigger_timeout)
         session = host.session
-    print(f"table: {table.n_rows} rows, tick {table.tick_s * 1e6:g} us, policy {table.policy}, "
+    if describe_from_rest(table.timeline_meta):
+        print(describe_from_rest(table.timeline_meta))
+    print(f"table: {table.n_rows} rows, tick {format_tick(table.tick_s)}, policy {table.policy}, "
           f"levels {table.initial_level} -> {table.final_level}")
     if session is not None:
         print(f"{session.describe()}; all units OFF before the upload")

@@ -53,15 +53,17 @@ from qcontrol.hardware.protocol import (
     encode_frame,
 )
 
-__all__ = ["CLOCK_MAX", "RESOURCE_LOG", "Device", "DeviceConfig", "ExecutedRow"]
+__all__ = ["CLOCK_MAX", "MIN_PAYLOAD", "RESOURCE_LOG", "Device", "DeviceConfig", "ExecutedRow"]
 
 CLOCK_MAX = 2**32 - 1
 _READ = struct.Struct("<BIH")
 _DATA = struct.Struct("<BII")
 _WRITE = struct.Struct("<BII")
 _WRITTEN = struct.Struct("<BI")
-#: the smallest max_payload a device may announce: a CHUNK of one row (offset + 8 bytes)
-MIN_PAYLOAD = 4 + ROW_STRUCT.size
+#: the smallest max_payload a device may announce: every request of an upload must fit.
+#: BEGIN's table header (24 bytes) is the largest fixed one; a CHUNK of one row needs
+#: 4 + 8 = 12, a READ that returns one log row 9 + 8 = 17, a WRITE 9 + 1 = 10.
+MIN_PAYLOAD = max(HEADER_STRUCT.size, 4 + ROW_STRUCT.size, _DATA.size + ROW_STRUCT.size, _WRITE.size + 1)
 
 
 @dataclass(frozen=True)
@@ -71,13 +73,18 @@ class DeviceConfig:
     ``min_interval_ticks`` is the device's own per-unit protection (§4.1.2: 0.9 ms at
     the fastest = 90 ticks of 10 µs); a table whose header asks for more is held to
     that.  ``max_payload`` is the largest request payload accepted (a small UART buffer
-    on a microcontroller may want less than the protocol's 248 bytes).
+    on a microcontroller may want less than the protocol's 248 bytes), at least
+    :data:`MIN_PAYLOAD` = 24 bytes (BEGIN carries the 24-byte table header).
 
     Examples
     --------
     >>> from qcontrol.hardware.device import DeviceConfig
     >>> DeviceConfig().tick_ns, DeviceConfig().min_interval_ticks, DeviceConfig().max_payload
     (10000, 90, 248)
+    >>> DeviceConfig(max_payload=23)
+    Traceback (most recent call last):
+    ...
+    ValueError: max_payload=23 must be an integer in [24, 248]
     """
 
     device_id: int = 1
@@ -205,6 +212,7 @@ class Device:
         self._on_event = on_event
         self._decoder = FrameDecoder()
         self._cache: tuple[int, int, bytes, bytes] | None = None
+        self._last_open: tuple[tuple[int, int, bytes], int, bytes] | None = None
         self._writes: dict[int, tuple[int, bytearray]] = {}
         self.state = DeviceState.IDLE
         self.on = [[False] * (self.config.units_per_actuator + 1) for _ in range(2)]
@@ -263,6 +271,10 @@ class Device:
         cacheable = frame.type not in IDEMPOTENT
         if cacheable and self._cache is not None and self._cache[:3] == key:
             return self._cache[3]
+        if self._last_open is not None and self._last_open[:2] == (key, self.frames_executed):
+            # the same OPEN again with nothing executed since (its reply was lost): executing it
+            # again would change only the session number and what it reports having found
+            return self._last_open[2]
         self.frames_executed += 1
         try:
             if frame.version != PROTOCOL_VERSION:
@@ -280,6 +292,8 @@ class Device:
             reply = encode_frame(MsgType.NAK, frame.seq, nak.pack())
         if cacheable:
             self._cache = (*key, reply)
+        if frame.type == MsgType.OPEN:
+            self._last_open = (key, self.frames_executed, reply)
         return reply
 
     def advance(self, ticks: int) -> None:
@@ -497,6 +511,7 @@ class Device:
     def _open(self) -> SessionInfo:
         info = SessionInfo(self.session + 1, self.state, self._masks(), self.last_error)
         self.opened = info
+        self.log = []  # the new session's log: only the OFF rows of this OPEN (the reply says what it found)
         self._reset_session_state()
         self.session += 1
         self.last_error = 0
@@ -508,6 +523,7 @@ class Device:
         self._discard()
         self._decoder = FrameDecoder()
         self._cache = None
+        self._last_open = None
         self._writes.clear()
 
     def _busy(self) -> bool:
@@ -522,8 +538,9 @@ class Device:
         header = HEADER_STRUCT.unpack(p)
         tick_ns, n_rows, initial, lo, hi, units, mask0, mask1, min_ticks = header
         cfg = self.config
-        # a new BEGIN always discards whatever was staged (atomic commit)
+        # a new BEGIN always discards whatever was staged (atomic commit) and the last run's log
         self._discard()
+        self.log = []
         if n_rows > cfg.max_rows:
             raise _Refusal(NakCode.TOO_LARGE, cfg.max_rows,
                            f"table of {n_rows} rows exceeds the device capacity of {cfg.max_rows} rows")
@@ -662,10 +679,14 @@ class Device:
         if table is None:  # unreachable: ARMED implies a verified table
             raise _Refusal(NakCode.BAD_STATE, int(self.state), "no verified table")
         wanted = (table.header[6], table.header[7])
-        if self._masks() != wanted:
-            raise _Refusal(NakCode.STATE_MISMATCH, self._masks()[0] | self._masks()[1] << 16,
-                           f"units ON are 0x{self._masks()[0]:x}/0x{self._masks()[1]:x}, the table starts "
-                           f"from 0x{wanted[0]:x}/0x{wanted[1]:x} (STOP switches all OFF)")
+        live = self._masks()
+        if live != wanted:
+            held = "all units OFF" if live == (0, 0) else f"units ON 0x{live[0]:x}/0x{live[1]:x}"
+            raise _Refusal(NakCode.STATE_MISMATCH, live[0] | live[1] << 16,
+                           f"the device holds level {self.level} ({held}), the table starts from level "
+                           f"{table.header[2]} with units 0x{wanted[0]:x}/0x{wanted[1]:x}: a table must start "
+                           "from the units the device holds (all OFF after OPEN, STOP or link loss; else the "
+                           "final units of the previous run)")
 
     def _begin_run(self) -> None:
         self.state = DeviceState.RUNNING

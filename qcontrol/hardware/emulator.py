@@ -47,9 +47,10 @@ from typing import Any
 import numpy as np
 
 from qcontrol import metrics
-from qcontrol.hardware.device import Device, DeviceConfig
+from qcontrol.export.quantize import format_tick, parse_interval, parse_tick
+from qcontrol.hardware.device import MIN_PAYLOAD, Device, DeviceConfig
 from qcontrol.hardware.ports import FdPort, Port, open_port
-from qcontrol.hardware.protocol import RESOURCE_PLANT, RESOURCE_SIMULATION, DeviceState
+from qcontrol.hardware.protocol import MAX_PAYLOAD, RESOURCE_PLANT, RESOURCE_SIMULATION, DeviceState
 from qcontrol.plant import Plant
 from qcontrol.simulate import Response, residual
 from qcontrol.timeline import Timeline
@@ -158,8 +159,8 @@ class Emulator:
                  on_message: Callable[[str], None] | None = None) -> None:
         if not speed > 0:
             raise ValueError(f"{speed=} must be > 0 (simulated seconds per wall second; inf = at once)")
-        if trigger_after_s is not None and not trigger_after_s >= 0:
-            raise ValueError(f"{trigger_after_s=} must be >= 0 seconds (or None)")
+        if trigger_after_s is not None and not (math.isfinite(trigger_after_s) and trigger_after_s >= 0):
+            raise ValueError(f"{trigger_after_s=} must be a finite number of seconds >= 0 (or None)")
         self.config = config or DeviceConfig()
         self.own_plant_given = plant is not None
         self.plant = plant or Plant.thesis(pair=True)
@@ -323,6 +324,8 @@ class Emulator:
         'time limit'
         >>> port.close()
         """
+        if watchdog_s is not None and not (math.isfinite(watchdog_s) and watchdog_s > 0):
+            raise ValueError(f"{watchdog_s=} must be a positive, finite number of seconds (None: no watchdog)")
         last_frame = self._clock()
         started = last_frame
         handled = self.device.frames_handled
@@ -383,19 +386,21 @@ def add_emulator_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--port", required=True,
                    help="serial device path, pyserial URL, or 'pty' to create a pseudo-terminal")
     p.add_argument("--baud", type=int, default=115200, help="baud rate of a real serial port")
-    p.add_argument("--device-id", type=int, default=1, help="device id reported by IDENTIFY")
-    p.add_argument("--capacity", type=int, default=4096, help="maximum table rows")
+    p.add_argument("--device-id", type=int, default=1, help="device id reported by IDENTIFY (0..2^32-1)")
+    p.add_argument("--capacity", type=int, default=4096, help="maximum table rows (0..2^32-1)")
     p.add_argument("--max-payload", type=int, default=DeviceConfig().max_payload,
-                   help="largest request payload the device accepts (bytes, 12..248)")
-    p.add_argument("--tick", default="10us", help="device tick (default 10us = 100 kHz)")
-    p.add_argument("--min-interval", default="0.9ms", help="per-unit minimum switching interval (0 disables)")
+                   help=f"largest request payload the device accepts (bytes, {MIN_PAYLOAD}..{MAX_PAYLOAD})")
+    p.add_argument("--tick", default="10us",
+                   help="device tick, a whole number of nanoseconds (default 10us = 100 kHz)")
+    p.add_argument("--min-interval", default="0.9ms",
+                   help="per-unit minimum switching interval, rounded up to whole ticks (0 disables)")
     p.add_argument("--plant", help="plant YAML/JSON to simulate on when the host sends none "
                                    "(default: thesis 2nd order, levels -16..16)")
     p.add_argument("--speed", type=float, default=math.inf,
                    help="simulated seconds per wall second while running (default: inf, at once)")
-    p.add_argument("--watchdog", type=float, default=2.0,
+    p.add_argument("--watchdog", default="2",
                    help="seconds without a valid frame while busy (upload, run, or any unit ON) before all "
-                        "units go OFF")
+                        "units go OFF (default 2; 'off' disables it)")
     p.add_argument("--trigger-after", type=float,
                    help="the emulated hardware trigger input fires this many seconds after a table starts "
                         "waiting for it (default: never; a software TRIGGER still works)")
@@ -403,26 +408,109 @@ def add_emulator_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--max-seconds", type=float, help="exit after this many seconds")
 
 
-def run_emulator(args: argparse.Namespace) -> int:
-    """Build the emulator the options describe and serve until the link ends."""
-    from qcontrol.export.quantize import parse_interval, parse_tick
-    from qcontrol.scenario import load_plant
+def check_int_option(name: str, value: int, low: int, high: int) -> None:
+    """Refuse (``ValueError`` naming the option) an integer option outside ``[low, high]``.
 
-    tick_ns = round(parse_tick(args.tick, name="--tick") * 1e9)
+    Examples
+    --------
+    >>> from qcontrol.hardware.emulator import check_int_option
+    >>> check_int_option("--capacity", -1, 0, 2**32 - 1)
+    Traceback (most recent call last):
+    ...
+    ValueError: --capacity=-1 must be an integer in [0, 4294967295]
+    """
+    if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
+        raise ValueError(f"{name}={value!r} must be an integer in [{low}, {high}]")
+
+
+def _seconds_option(name: str, value: float | None, *, zero: bool = False, infinite: bool = False) -> None:
+    if value is None:
+        return
+    ok = (value >= 0 if zero else value > 0) and (math.isfinite(value) or (infinite and value > 0))
+    if not ok:
+        bound = ">= 0" if zero else "> 0"
+        raise ValueError(f"{name}={value!r} must be a number of seconds {bound}"
+                         + (" (inf: at once)" if infinite else ", finite"))
+
+
+def device_config_from_args(args: argparse.Namespace) -> tuple[DeviceConfig, str]:
+    """The :class:`DeviceConfig` of ``qcontrol emulate``'s options, and a line describing it.
+
+    Every option is checked and named in errors; the tick must be a whole number of
+    nanoseconds (the protocol carries ``tick_ns``), never rounded; the minimum interval is
+    rounded *up* to whole ticks (the safe side), and the line says so when it was.
+
+    Examples
+    --------
+    >>> import argparse
+    >>> from qcontrol.hardware.emulator import add_emulator_arguments, device_config_from_args
+    >>> p = argparse.ArgumentParser(); add_emulator_arguments(p)
+    >>> print(device_config_from_args(p.parse_args(["--port", "pty", "--tick", "7us"]))[1])
+    device: tick 7us, minimum interval 0.903 ms (129 ticks; --min-interval 0.9ms rounded up to whole
+    ticks), capacity 4096 rows, max payload 248 bytes
+    >>> device_config_from_args(p.parse_args(["--port", "pty", "--tick", "1.5ns"]))
+    Traceback (most recent call last):
+    ...
+    ValueError: --tick='1.5ns' must be a whole number of nanoseconds in [1, 4294967295] (it is 1.5 ns)
+    """
+    check_int_option("--baud", args.baud, 1, 2**31 - 1)
+    check_int_option("--device-id", args.device_id, 0, 2**32 - 1)
+    check_int_option("--capacity", args.capacity, 0, 2**32 - 1)
+    check_int_option("--max-payload", args.max_payload, MIN_PAYLOAD, MAX_PAYLOAD)
+    exact_ns = parse_tick(args.tick, name="--tick") * 1e9
+    tick_ns = round(exact_ns)
+    if abs(exact_ns - tick_ns) > 1e-6 * max(1.0, exact_ns) or not 1 <= tick_ns <= 2**32 - 1:
+        raise ValueError(f"--tick={args.tick!r} must be a whole number of nanoseconds in [1, {2**32 - 1}] "
+                         f"(it is {exact_ns:.6g} ns)")
     interval = parse_interval(args.min_interval, name="--min-interval")
-    min_ticks = math.ceil(interval / (tick_ns * 1e-9) - 1e-9) if interval else 0
+    exact_ticks = interval / (tick_ns * 1e-9)
+    min_ticks = math.ceil(exact_ticks - 1e-9) if interval else 0
+    check_int_option("--min-interval (in device ticks)", min_ticks, 0, 2**32 - 1)
     config = DeviceConfig(device_id=args.device_id, max_rows=args.capacity, tick_ns=tick_ns,
                           min_interval_ticks=min_ticks, max_payload=args.max_payload)
+    rounded = (f"; --min-interval {args.min_interval} rounded up to whole ticks"
+               if abs(exact_ticks - min_ticks) > 1e-9 * max(1.0, exact_ticks) else "")
+    line = (f"device: tick {format_tick(tick_ns * 1e-9)}, minimum interval "
+            f"{min_ticks * tick_ns * 1e-6:.6g} ms ({min_ticks} ticks{rounded}), capacity {args.capacity} rows, "
+            f"max payload {args.max_payload} bytes")
+    return config, line
+
+
+def _watchdog_option(text: str) -> float | None:
+    if str(text).strip().lower() in ("off", "none"):
+        return None
+    try:
+        value = float(text)
+    except ValueError:
+        raise ValueError(f"--watchdog={text!r} must be a number of seconds > 0, or 'off'") from None
+    if not (math.isfinite(value) and value > 0):
+        raise ValueError(f"--watchdog={text!r} must be a positive, finite number of seconds, or 'off'")
+    return value
+
+
+def run_emulator(args: argparse.Namespace) -> int:
+    """Build the emulator the options describe and serve until the link ends.
+
+    Every option is checked first (``ValueError`` naming it; see :func:`device_config_from_args`).
+    """
+    from qcontrol.scenario import load_plant
+
+    config, described = device_config_from_args(args)
+    watchdog = _watchdog_option(args.watchdog)
+    _seconds_option("--speed", args.speed, infinite=True)
+    _seconds_option("--trigger-after", args.trigger_after, zero=True)
+    _seconds_option("--max-seconds", args.max_seconds)
     plant = load_plant(args.plant) if args.plant else None
     emulator = Emulator(config, plant=plant, speed=args.speed, report_path=args.report,
                         trigger_after_s=args.trigger_after, on_message=lambda text: print(text, flush=True))
+    print(described + (f", watchdog {watchdog:g} s" if watchdog is not None else ", watchdog off"), flush=True)
     if args.port == "pty":
-        why = _serve_pty(emulator, args.watchdog, args.max_seconds)
+        why = _serve_pty(emulator, watchdog, args.max_seconds)
     else:
         port = open_port(args.port, baudrate=args.baud, timeout=0.01)
         print(f"qcontrol emulator (device id {args.device_id}) serving {args.port}", flush=True)
         try:
-            why = emulator.serve(port, watchdog_s=args.watchdog, max_seconds=args.max_seconds)
+            why = emulator.serve(port, watchdog_s=watchdog, max_seconds=args.max_seconds)
         finally:
             port.close()
     print(f"emulator stopped: {why}; {emulator.device.runs} run(s)", file=sys.stderr, flush=True)
@@ -436,8 +524,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     --------
     >>> from qcontrol.hardware.emulator import main
     >>> main(["--port", "loop://", "--max-seconds", "0.05"])
+    device: tick 10us, minimum interval 0.9 ms (90 ticks), capacity 4096 rows, max payload 248 bytes,
+    watchdog 2 s
     qcontrol emulator (device id 1) serving loop://
     0
+    >>> main(["--port", "loop://", "--watchdog", "nan"])
+    2
     """
     parser = argparse.ArgumentParser(prog="python -m qcontrol.hardware.emulator",
                                      description="Emulated PZT driver speaking the qcontrol protocol.")

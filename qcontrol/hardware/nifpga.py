@@ -45,7 +45,7 @@ from qcontrol.export.table import HEADER_STRUCT, ROW_STRUCT, SwitchingTable
 from qcontrol.hardware.device import ExecutedRow
 from qcontrol.hardware.errors import DeviceRefused, LinkTimeout
 from qcontrol.hardware.protocol import DeviceState, Identity, Nak, Status, nak_code_name
-from qcontrol.hardware.safety import check_table_for_device
+from qcontrol.hardware.safety import check_start_units, check_table_for_device
 from qcontrol.hardware.target import TableTarget, UploadResult
 from qcontrol.plant import Plant
 
@@ -229,9 +229,19 @@ class NiFpgaTarget(TableTarget):
             # nak_code_name: "UNKNOWN(n)" for a code this host does not know, never a ValueError
             raise DeviceRefused(what, Nak(code, error, 0, f"FPGA error {nak_code_name(error)}"))
 
-    def upload(self, table: SwitchingTable, *, plant: Plant | None = None) -> UploadResult:
-        """Check the table, write the header controls and the FIFO, verify (CRC-32 on the FPGA)."""
+    def start_units(self) -> tuple[int, int]:
+        """``(0, 0)``: :meth:`upload` sends STOP first, so every table starts from all units OFF."""
+        return (0, 0)
+
+    def upload(self, table: SwitchingTable, *, plant: Plant | None = None,
+               start_units: tuple[int, int] | None = None) -> UploadResult:
+        """Check the table, write the header controls and the FIFO, verify (CRC-32 on the FPGA).
+
+        STOP goes first (all units OFF), so the table must start at level 0 with every unit
+        OFF (else ``ValueError``, nothing written); ``start_units`` is therefore not used.
+        """
         check_table_for_device(table, self.identify(), plant)
+        check_start_units(table, self.start_units())  # always all OFF here (STOP below)
         started = time.perf_counter()
         n = self.names
         self._command(COMMAND_STOP, "STOP before upload")

@@ -14,7 +14,7 @@ from qcontrol.hardware.device import CLOCK_MAX
 from qcontrol.hardware.protocol import Identity
 from qcontrol.plant import Plant
 
-__all__ = ["check_table_for_device"]
+__all__ = ["check_start_units", "check_table_for_device", "mask_units"]
 
 
 def check_table_for_device(table: SwitchingTable, identity: Identity, plant: Plant | None = None) -> None:
@@ -84,3 +84,58 @@ def check_table_for_device(table: SwitchingTable, identity: Identity, plant: Pla
         table.check_unit_interval(min_ticks, rule="the device's minimum switching interval")
     except ValueError as error:
         raise ValueError(f"not sent to device {identity.device_id} ({identity.name}): {error}") from None
+
+
+def mask_units(masks: tuple[int, int]) -> list[tuple[int, int]]:
+    """The ``(actuator, unit)`` pairs ON in a pair of unit masks (bit ``k − 1`` = unit ``k``).
+
+    Examples
+    --------
+    >>> from qcontrol.hardware.safety import mask_units
+    >>> mask_units((0b101, 0)), mask_units((0, 0b1))
+    ([(0, 1), (0, 3)], [(1, 1)])
+    """
+    return [(side, bit + 1) for side, mask in enumerate(masks) for bit in range(mask.bit_length())
+            if mask >> bit & 1]
+
+
+def check_start_units(table: SwitchingTable, masks: tuple[int, int]) -> None:
+    """Refuse (``ValueError``) a table that does not start from the units the device holds.
+
+    The device starts a table only if its live ON units equal the table's initial units
+    (docs/protocol.md, rule 2), and nothing but a run switches units ON; every session
+    begins with all units OFF (OPEN), as do STOP and a link loss.  So a table that starts
+    elsewhere is refused here, before its upload, with what to do instead: a timeline that
+    starts at level 0 from rest, or the move from rest prepended
+    (:func:`qcontrol.export.from_rest`, ``--from-rest``); a table continuing a run the
+    device still holds must be allocated from exactly those units (``initial_units``).
+
+    Examples
+    --------
+    >>> import qcontrol as qc
+    >>> from qcontrol.export import build_table
+    >>> from qcontrol.hardware.safety import check_start_units
+    >>> check_start_units(build_table(qc.Timeline(times=[0.0], deltas=[2])), (0, 0))   # fine
+    >>> check_start_units(build_table(qc.Timeline.step(4, 8)), (0, 0))
+    Traceback (most recent call last):
+    ...
+    ValueError: the table starts from level 4 (units ON 0xf/0x0) but the device holds every unit OFF
+    (level 0, as every session starts): not sent. Send a timeline that starts at level 0, or prepend the
+    move from rest 0 -> 4 (--from-rest of qcontrol send / export, on the timeline;
+    qcontrol.export.from_rest)
+    """
+    wanted = (table.initial_mask(0), table.initial_mask(1))
+    live = (int(masks[0]), int(masks[1]))
+    if live == wanted:
+        return
+    start = f"the table starts from level {table.initial_level} (units ON 0x{wanted[0]:x}/0x{wanted[1]:x})"
+    if live == (0, 0):
+        raise ValueError(f"{start} but the device holds every unit OFF (level 0, as every session starts): "
+                         "not sent. Send a timeline that starts at level 0, or prepend the move from rest "
+                         f"0 -> {table.initial_level} (--from-rest of qcontrol send / export, on the timeline; "
+                         "qcontrol.export.from_rest)")
+    level = live[0].bit_count() - live[1].bit_count()
+    raise ValueError(f"{start} but the device holds level {level} (units ON 0x{live[0]:x}/0x{live[1]:x}, the "
+                     "end of its last run): not sent. Build the table from those units "
+                     f"(build_table(..., initial_units={mask_units(live)})), or stop() first (all OFF) and "
+                     "send a table that starts at level 0")

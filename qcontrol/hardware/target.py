@@ -8,7 +8,9 @@ once, on top of the commands a backend provides (``identify``, ``upload``, ``arm
 :class:`~qcontrol.hardware.Adapter` and :class:`~qcontrol.hardware.nifpga.NiFpgaTarget`
 derive from it, so both run a table the same way:
 
-1. identify the device and check the table against it (nothing sent if it fails);
+1. identify the device and check the table against it, and against the units the device
+   holds (a table starts only from those: all OFF in a new session); nothing is sent if
+   it fails;
 2. upload and verify (atomic on the device), send the plant for simulation if the device
    takes one, arm, start (now, or on a software or hardware trigger);
 3. wait for the end — at most :func:`default_run_timeout` (derived from the table's
@@ -22,6 +24,7 @@ the link itself is gone (then the device switches everything OFF on its own).
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -31,13 +34,33 @@ from qcontrol.export.table import SwitchingTable
 from qcontrol.hardware.device import ExecutedRow
 from qcontrol.hardware.errors import HardwareError, LinkLost, RunAborted, RunTimeout
 from qcontrol.hardware.protocol import DeviceState, Identity, Status, nak_code_name
-from qcontrol.hardware.safety import check_table_for_device
+from qcontrol.hardware.safety import check_start_units, check_table_for_device
 from qcontrol.plant import Plant
 
-__all__ = ["TRIGGERS", "RunReport", "TableTarget", "UploadResult", "default_run_timeout"]
+__all__ = ["TRIGGERS", "RunReport", "TableTarget", "UploadResult", "check_wait_seconds", "default_run_timeout"]
 
 #: how a run starts: at once, on a software TRIGGER, or on the device's trigger input
 TRIGGERS = ("now", "software", "hardware")
+
+
+def check_wait_seconds(name: str, value: float | None, *, optional: bool = False) -> None:
+    """Refuse (``ValueError`` naming ``name``) a wait that is not a positive, finite number of
+    seconds (``None`` allowed when ``optional``: the default is used).
+
+    Examples
+    --------
+    >>> from qcontrol.hardware.target import check_wait_seconds
+    >>> check_wait_seconds("timeout_s", 2.5); check_wait_seconds("timeout_s", None, optional=True)
+    >>> check_wait_seconds("--run-timeout", float("nan"))
+    Traceback (most recent call last):
+    ...
+    ValueError: --run-timeout=nan must be a positive, finite number of seconds
+    """
+    if value is None and optional:
+        return
+    number = not isinstance(value, bool) and isinstance(value, (int, float))
+    if not (number and math.isfinite(value) and value > 0):
+        raise ValueError(f"{name}={value!r} must be a positive, finite number of seconds")
 
 
 def default_run_timeout(table: SwitchingTable) -> float:
@@ -172,7 +195,8 @@ class TableTarget:
     """Base of the backends: :meth:`run` and :meth:`wait` over the basic commands.
 
     A subclass provides ``identify() -> Identity``, ``status() -> Status``,
-    ``upload(table, plant=) -> UploadResult``, ``arm()``, ``start(on_trigger=)``,
+    ``upload(table, plant=, start_units=) -> UploadResult`` (refusing a table that does not
+    start from ``start_units``, by default :meth:`start_units`), ``arm()``, ``start(on_trigger=)``,
     ``trigger()``, ``stop()`` and ``executed_rows() -> list[ExecutedRow]``; it may
     override :meth:`send_plant` and :meth:`simulation_report` (a simulating device).
     """
@@ -202,6 +226,27 @@ class TableTarget:
         True
         """
         return None
+
+    def start_units(self) -> tuple[int, int]:
+        """The ON-unit masks the device will hold when a table uploaded now starts.
+
+        The live units (STATUS): uploading does not switch units, and a table starts only
+        from exactly the units the device holds.  A backend whose upload switches all
+        OFF first returns ``(0, 0)``.
+
+        Examples
+        --------
+        >>> import qcontrol as qc
+        >>> from qcontrol.export import build_table
+        >>> from qcontrol.hardware import Adapter, Emulator, LoopbackPort
+        >>> with Adapter(LoopbackPort(Emulator())) as host:
+        ...     fresh = host.start_units()             # a new session: all OFF
+        ...     _ = host.run(build_table(qc.Timeline(times=[0.0], deltas=[3])))
+        ...     held = host.start_units()              # the run ended holding units 1..3
+        >>> fresh, held
+        ((0, 0), (7, 0))
+        """
+        return self.status().masks
 
     # -- the shared sequence
     def wait(self, *, until: tuple[DeviceState, ...] = (DeviceState.DONE,),
@@ -271,11 +316,15 @@ class TableTarget:
         mode = "now" if trigger is None else trigger
         if mode not in TRIGGERS:
             raise ValueError(f"{trigger=} must be one of {', '.join(TRIGGERS)} (or None: now)")
+        check_wait_seconds("timeout_s", timeout_s, optional=True)
+        check_wait_seconds("trigger_timeout_s", trigger_timeout_s)
         identity = self.identify()
         check_table_for_device(table, identity, plant)  # before anything is sent
+        start_units = self.start_units()
+        check_start_units(table, start_units)
         model = plant if plant is not None else table.plant
         try:
-            upload = self.upload(table, plant=plant)
+            upload = self.upload(table, plant=plant, start_units=start_units)
             sent_plant = self.send_plant(model) if model is not None else False
             self.arm()
             self.start(on_trigger=mode != "now")
