@@ -197,9 +197,15 @@ def test_cap_completeness_is_claimed_only_when_no_merge_can_break_it():
 def test_incomplete_min_time_failure_says_in_the_searched_space():
     """Defect 5: the min_time fallback claimed non-existence after an incomplete search."""
     design = qc.design_saccade(PLANT, 0, 2, objective="min_time", levels="actuator",
-                               max_units_per_instant=1, horizon_s=0.012)
+                               max_units_per_instant=1, horizon_s=0.017)
     assert not design.success and design.search["complete"] is False
     assert "in the searched space (" in design.message
+    assert "(16.439 ms) is a lower bound" in design.message
+    # below the unconstrained optimum (16.44 ms) non-existence is proven, and said so
+    early = qc.design_saccade(PLANT, 0, 2, objective="min_time", levels="actuator",
+                              max_units_per_instant=1, horizon_s=0.012)
+    assert not early.success and "(integer or not)" in early.message
+    assert "a proven lower bound" in early.message
 
 
 def test_min_time_certificate_does_not_claim_sufficiency():
@@ -297,6 +303,20 @@ def test_numpy_integers_are_accepted_and_booleans_refused():
         qc.saccade(PLANT, 0, 4, tick_s=True)
     with pytest.raises(ValueError, match="max_units_per_instant=2.0 must be a positive integer"):
         qc.saccade(PLANT, 0, 4, max_units_per_instant=2.0)
+
+
+def test_min_time_horizon_failure_states_the_lower_bound():
+    """Review 2, finding 9: the message suggested relaxing constraints that were not set and
+    omitted the proven time-optimal 17.36 ms."""
+    design = qc.design_saccade(PLANT, 0, 4, objective="min_time", levels="actuator",
+                               horizon_s=0.01)
+    assert not design.success
+    assert "the time-optimal command ends at 17.363 ms" in design.message
+    assert "raise horizon_s to at least 0.01736" in design.message
+    assert "min_interval_s" not in design.message
+    assert "max_units_per_instant" not in design.message
+    assert qc.design_saccade(PLANT, 0, 4, objective="min_time", levels="actuator",
+                             horizon_s=0.01737).success
 
 
 def test_failed_design_reports_instead_of_raising():

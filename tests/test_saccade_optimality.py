@@ -127,6 +127,44 @@ def test_capped_design_against_an_independent_search_with_switches_apart():
     assert design.timeline.end_time > infimum
 
 
+def brute_force_earliest(plant, move, lower, upper, horizon, max_switches, max_events=4):
+    """Earliest last switch over every pattern with at most ``max_switches`` toggles."""
+    best = math.inf
+    for switches in range(abs(move), max_switches + 1, 2):
+        for events in range(3, min(switches, max_events) + 1):
+            values = [a for a in range(-switches, switches + 1) if a]
+            for pattern in itertools.product(values, repeat=events):
+                levels = np.cumsum(pattern)
+                if (sum(pattern) != move or sum(map(abs, pattern)) != switches
+                        or levels.min() < lower or levels.max() > upper):
+                    continue
+                solve = _earliest_three if events == 3 else _earliest_four
+                best = min(best, solve(plant, pattern, horizon))
+    return best
+
+
+def test_min_time_respects_max_switches_and_matches_an_independent_search():
+    """Review 2, finding 1: min_time returned the bang-bang command whatever max_switches
+    said (36 toggles for max_switches=12) and called it proven."""
+    for levels, top in (("actuator", 12), ("pair", 40), ("bounded", 4)):
+        design = qc.design_saccade(PLANT, 0, 4, objective="min_time", levels=levels,
+                                   max_switches=top)
+        assert design.success and design.timeline.n_switches <= top
+        assert "is a lower bound" in design.certificate
+        assert f"exceed max_switches={top}" in design.certificate
+    # 0 -> 1 on levels 0..4 with at most 5 toggles: the bang-bang (4, -4, 1) needs 9
+    plant = PLANT.replace(max_level=4)
+    design = qc.design_saccade(plant, 0, 1, objective="min_time", levels="actuator",
+                               max_switches=5)
+    horizon = 2 * math.pi / plant.damped_frequency
+    earliest = brute_force_earliest(plant, 1, 0, 4, horizon, 5)
+    assert design.timeline.n_switches <= 5
+    assert design.timeline.end_time == pytest.approx(earliest, abs=1e-7)
+    assert design.optimality == "proven"  # exhaustive within the toggle bound
+    unbounded = qc.saccade(plant, 0, 1, objective="min_time", levels="actuator")
+    assert unbounded.n_switches == 9 and unbounded.end_time < design.timeline.end_time
+
+
 def _lp_feasible(plant, move, lower, upper, horizon, step):
     k = int(round(horizon / step))
     u = cp.Variable(k)

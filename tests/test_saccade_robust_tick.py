@@ -84,8 +84,24 @@ def test_robust_min_time_uses_the_actuator_range():
     running = np.concatenate(([0], tl.levels))
     assert running.min() >= 0 and running.max() <= 16
     certificate = tl.meta["certificate"]
-    assert "of the 36 toggles allowed" in certificate  # |move| + 2 * range, stated
-    assert "bang-bang pattern" in certificate and tl.meta["search"]["max_switches"] == 36
+    # review 2, finding 1: the bound stated was 36 toggles while 68 were returned; the
+    # robust min_time default is |move| + 4 * range, which admits the five-event bang-bang
+    assert tl.n_switches == 68 and tl.meta["search"]["max_switches"] == 68
+    assert "of the 68 toggles allowed" in certificate
+    assert "bang-bang pattern" in certificate
+
+
+def test_robust_min_time_respects_max_switches():
+    """Review 2, finding 1: the bang-bang patterns bypassed max_switches."""
+    free = qc.saccade(PLANT, 0, 4, robust="zvd", objective="min_time")
+    assert free.deltas.tolist() == [4, -4, 4, -4, 4]  # 20 toggles = |move| + 4 * range
+    capped = qc.saccade(PLANT, 0, 4, robust="zvd", objective="min_time", max_switches=12)
+    assert capped.n_switches <= 12 and capped.meta["search"]["max_switches"] == 12
+    assert list(capped.meta["search"]["bang_bang_patterns"]) == []
+    assert capped.end_time > free.end_time
+    kappa = PLANT.decay_rate / PLANT.damped_frequency
+    angles = capped.times * PLANT.damped_frequency
+    assert np.max(np.abs(zvd_equations(kappa, capped.deltas, angles))) < 1e-9
 
 
 def test_robust_design_of_a_heavily_damped_plant_fails_cleanly():

@@ -70,7 +70,8 @@ class SaccadeRequest:
 
     Times are in seconds; ``horizon_s`` and ``max_switches`` are ``None`` for the
     defaults (one damped period, two for ``robust="zvd"``; ``|move| + 8`` toggles for
-    ``min_switches``, ``|move| + 2·range`` for ``min_time``).
+    ``min_switches``, ``|move| + 2·range`` for ``min_time``, ``|move| + 4·range`` for
+    robust ``min_time``).
 
     Examples
     --------
@@ -168,10 +169,16 @@ class SaccadeRequest:
 
     @property
     def default_max_switches(self) -> int:
-        """``|move| + 8`` for ``min_switches``; ``|move| + 2·range`` for ``min_time``."""
+        """``|move| + 8`` for ``min_switches``; ``|move| + 2·range`` for ``min_time``.
+
+        ``|move| + 2·range`` is exactly the toggle count of the two-arc bang-bang command
+        (hi, lo, target) that is time-optimal here; with ``robust="zvd"`` it is
+        ``|move| + 4·range``, the five-event pattern alternating between the bounds.
+        """
         if self.objective == "min_switches":
             return abs(self.move) + 8
-        return abs(self.move) + 2 * (self.bounds[1] - self.bounds[0])
+        arcs = 4 if self.robust == "zvd" else 2
+        return abs(self.move) + arcs * (self.bounds[1] - self.bounds[0])
 
     def limits(self, *, horizon_periods: float, max_switches: int | None = None) -> SearchLimits:
         """Search limits in the angle domain (relative levels, rad).
@@ -432,7 +439,7 @@ def _fastest(request: SaccadeRequest) -> Draft | SaccadeDesign:
     osc = request.oscillator
     limits = request.limits(horizon_periods=1.0)
     extremal = bang_bang(osc, request.move, limits.lower, limits.upper, horizon=limits.horizon)
-    problems = extremal.violations(limits) if extremal is not None else ("none found",)
+    problems = extremal.violations(limits) if extremal is not None else ()
     if extremal is not None and not problems:
         certificate = (
             "time-optimal over every command with levels in "
@@ -446,23 +453,47 @@ def _fastest(request: SaccadeRequest) -> Draft | SaccadeDesign:
         return Draft.of(request, extremal.candidate, optimality="proven",
                         certificate=certificate, search=request.search_summary(limits),
                         extra={"arcs_levels": [request.start_level + a for a in extremal.arcs]})
+    if extremal is None:
+        # no extremal ends within the horizon, so (existence + necessity) no command of
+        # any kind does; constraints only remove commands.  Say when the optimum ends.
+        later = bang_bang(osc, request.move, limits.lower, limits.upper,
+                          horizon=max(2 * limits.horizon, 4 * math.pi))
+        window = 1e3 * float(osc.time(limits.horizon))
+        end = None if later is None else float(osc.time(later.candidate.end))
+        when = ("" if end is None else
+                f": the time-optimal command ends at {1e3 * end:.3f} ms (a bang-bang "
+                f"extremal, Pontryagin; a proven lower bound), raise horizon_s to at least "
+                f"{end:.6g} s")
+        return SaccadeDesign.failed(
+            f"no command with levels in [{request.bounds[0]}, {request.bounds[1]}] (integer or "
+            f"not) nulls the vibration within the horizon of {window:.1f} ms{when}",
+            request.search_summary(limits))
     outcome = earliest_switches(osc, request.move, limits)
     search = request.search_summary(limits, outcome)
-    bound = ("" if extremal is None else
-             "the unconstrained time-optimal command "
+    bound = ("the unconstrained time-optimal command "
              f"({1e3 * float(osc.time(extremal.candidate.end)):.3f} ms) is a lower bound but "
              f"{'; '.join(problems)}; ")
     if outcome.best is None:
+        relax = [name for name, value in (("min_interval_s", request.min_interval_s),
+                                          ("max_units_per_instant",
+                                           request.max_units_per_instant),
+                                          ("max_switches", request.max_switches)) if value]
+        relax = relax or ["max_switches"]  # only the default toggle bound was binding
         return SaccadeDesign.failed(
             f"no zero-vibration command with at most {limits.max_switches} switches meets the "
-            f"constraints within the horizon{_searched(outcome)}; relax min_interval_s / "
-            "max_units_per_instant or raise horizon_s", search, bound)
-    certificate = (bound + "best over integer patterns with at most "
-                   f"{limits.max_switches} toggles and every event count/structure searched"
+            f"constraints within the horizon{_searched(outcome)}; {bound}relax "
+            + " / ".join(relax) + " or raise horizon_s", search, bound)
+    proven = outcome.complete
+    certificate = (bound + ("earliest last switch" if proven else "best")
+                   + " over integer patterns with at most "
+                   f"{limits.max_switches} toggles and levels in [{request.bounds[0]}, "
+                   f"{request.bounds[1]}], every event count/structure searched"
                    + (" (" + "; ".join(outcome.notes) + ")" if outcome.notes else "")
-                   + "".join("; " + note for note in _attained_note(request, outcome.best)))
-    return Draft.of(request, outcome.best, optimality="best_found", certificate=certificate,
-                    search=search)
+                   + "".join("; " + note for note in _attained_note(request, outcome.best))
+                   + (f" (ties: fewer toggles; roots located on a {limits.spacing:.4g}-rad "
+                      "grid with root-pair detection and refined by brentq)" if proven else ""))
+    return Draft.of(request, outcome.best, optimality="proven" if proven else "best_found",
+                    certificate=certificate, search=search)
 
 
 def _nominal(request: SaccadeRequest) -> Draft | SaccadeDesign:
@@ -523,8 +554,11 @@ def design_saccade(
         Latest last switch searched, seconds (default one damped period; two with
         ``robust="zvd"``).
     max_switches : int, optional
-        Largest ``Σ|Aᵢ|`` examined (default ``|p1 − p0| + 8`` for ``min_switches``,
-        ``|p1 − p0| + 2·range`` for ``min_time``).
+        Largest ``Σ|Aᵢ|`` of the command, respected by every design path (default
+        ``|p1 − p0| + 8`` for ``min_switches``, ``|p1 − p0| + 2·range`` for ``min_time``,
+        ``|p1 − p0| + 4·range`` for robust ``min_time``).  When the time-optimal
+        bang-bang command needs more toggles it is reported as a lower bound and the
+        pattern search within the budget takes over.
     exposures : sequence of Exposure
         Camera frames carried by the Timeline.
 

@@ -274,7 +274,8 @@ def design_zvd(request: SaccadeRequest) -> Draft | SaccadeDesign:
     if request.objective == "min_time":
         cap = limits.cap
         bang = [p for p in bang_bang_patterns(move, limits.lower, limits.upper)
-                if cap is None or max(map(abs, p)) <= cap]
+                if (cap is None or max(map(abs, p)) <= cap)
+                and sum(map(abs, p)) <= limits.max_switches]
         best = better(_solve_all(osc, bang, unit, limits, rank), best)
     examined = 0
     truncated = False

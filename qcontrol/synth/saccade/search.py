@@ -65,7 +65,7 @@ class Candidate:
         return self.angles[-1]
 
     def violations(self, limits: SearchLimits) -> tuple[str, ...]:
-        """The minimum-interval and cap constraints of ``limits`` this candidate breaks.
+        """The minimum-interval, cap and toggle-count limits this candidate breaks.
 
         Examples
         --------
@@ -75,6 +75,8 @@ class Candidate:
         ()
         >>> c.violations(SearchLimits(0, 2, 1, 1.0, 6.3, 8))
         ('an interval of 0.7 rad is below the minimum 1 rad', '2 units switch at once (cap 1)')
+        >>> c.violations(SearchLimits(0, 2, None, 0.0, 6.3, 2))
+        ('4 unit toggles exceed max_switches=2',)
         """
         out = []
         gaps = [b - a for a, b in zip(self.angles, self.angles[1:], strict=False)]
@@ -84,6 +86,8 @@ class Candidate:
         largest = max(abs(a) for a in self.pattern)
         if limits.cap is not None and largest > limits.cap:
             out.append(f"{largest} units switch at once (cap {limits.cap})")
+        if self.switches > limits.max_switches:
+            out.append(f"{self.switches} unit toggles exceed max_switches={limits.max_switches}")
         return tuple(out)
 
 
