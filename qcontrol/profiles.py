@@ -75,10 +75,7 @@ class Profile:
     rate_function: Callable[[np.ndarray], np.ndarray] | None = field(default=None, repr=False)
 
     def __post_init__(self) -> None:
-        if not (isinstance(self.duration, (int, float)) and math.isfinite(self.duration)
-                and self.duration > 0):
-            raise ValueError(f"duration={self.duration!r} must be a positive number of seconds")
-        object.__setattr__(self, "duration", float(self.duration))
+        object.__setattr__(self, "duration", _duration(self.duration))
         if self.shape not in SHAPES + ("callable",):
             raise ValueError(f"shape={self.shape!r} is not one of {', '.join(SHAPES)}")
         if not math.isfinite(self.amplitude_deg):
@@ -95,6 +92,7 @@ class Profile:
         units: str = "levels",
         degrees_per_level: float = 0.6407,
         velocity: float | None = None,
+        direction: int = 1,
     ) -> Profile:
         """A named shape of :data:`SHAPES` (except ``samples``).
 
@@ -105,14 +103,21 @@ class Profile:
             ``constant_velocity``.
         duration : float
             Length of the motion in seconds.
-        amplitude : float
-            Peak (or final, for a ramp) displacement, in ``units`` (default 1 level).
+        amplitude : float, optional
+            Peak (or final, for a ramp) displacement, in ``units``, signed; not for
+            ``constant_velocity``.  Default: one level in ``direction``.
         units : {"levels", "degrees"}
             Units of ``amplitude`` (and ``velocity``: levels/s or degrees/s).
         degrees_per_level : float
-            Ψ used to convert levels to degrees.
-        velocity : float
-            For ``constant_velocity``: the speed (instead of ``amplitude``).
+            Degrees of one level, to convert levels (Ψ, or the step of a measured level
+            table: :func:`qcontrol.synth.pursuit.targets.level_step_deg`).
+        velocity : float, optional
+            For ``constant_velocity`` only: the signed speed.  Default: one level over
+            ``duration`` in ``direction``.
+        direction : {1, -1}
+            Sign of the default size (``+1``: up; ``-1`` for a downward increment).  The
+            pursuit functions and scenarios pass the sign of ``target_level −
+            start_level``, so an omitted size is always one level toward the target.
 
         Examples
         --------
@@ -123,21 +128,26 @@ class Profile:
         >>> cv = Profile.named("constant_velocity", duration=0.2, velocity=8.0, units="degrees")
         >>> round(cv.amplitude_deg, 6)  # 8 deg/s for 0.2 s
         1.6
+        >>> float(Profile.named("half_sine", duration=0.4, direction=-1)(0.2))  # one level down
+        -0.6407
         """
         scale = _unit_scale(units, degrees_per_level)
+        duration = _duration(duration)
+        if direction not in (1, -1) or isinstance(direction, bool):
+            raise ValueError(f"{direction=} must be 1 or -1 (the sign of the default size)")
         if shape == "samples":
             raise ValueError("shape 'samples' needs Profile.from_samples(times, values)")
         if shape == "constant_velocity":
-            if velocity is None:
-                raise ValueError("constant_velocity needs velocity= (units/s)")
             if amplitude is not None:
-                raise ValueError("give velocity or amplitude for constant_velocity, not both")
-            return cls(shape, duration,
-                       amplitude_deg=_real("velocity", velocity) * scale * duration)
+                raise ValueError(f"{amplitude=} does not apply to constant_velocity: give "
+                                 "velocity= (signed speed in units per second)")
+            speed = direction / duration if velocity is None else _real("velocity", velocity)
+            return cls(shape, duration, amplitude_deg=speed * scale * duration)
         if velocity is not None:
-            raise ValueError(f"velocity= only applies to constant_velocity, not {shape!r}")
+            raise ValueError(f"{velocity=} only applies to constant_velocity, not {shape!r} "
+                             "(give amplitude=)")
         _value_and_rate(shape, np.zeros(1), 1.0, 1.0)  # validates the name
-        peak = 1.0 if amplitude is None else _real("amplitude", amplitude)
+        peak = float(direction) if amplitude is None else _real("amplitude", amplitude)
         return cls(shape, duration, amplitude_deg=peak * scale)
 
     @classmethod
@@ -181,8 +191,11 @@ class Profile:
 
         A vectorised callable is used as is; one that only takes scalars (e.g. built on
         :func:`math.sin`, or ``min``) fails on an array probe and is then applied element
-        by element (:class:`numpy.vectorize`).  The same holds for ``derivative``.
-        Without ``derivative`` the rate is a central difference (step 1 µs).
+        by element.  The same holds for ``derivative``.  Without ``derivative`` the rate
+        is a central difference (step 1 µs).  What the callable returns is checked on a
+        probe and on every evaluation: real numbers (not complex), one per time (an
+        array that broadcasts to the times' shape, or a scalar); anything else is a
+        ``ValueError`` naming ``profile`` and the shape returned vs expected.
 
         Examples
         --------
@@ -194,21 +207,30 @@ class Profile:
         >>> q = Profile.from_callable(lambda t: math.sin(t), duration=0.5)  # scalar-only
         >>> [round(v, 4) for v in q([0.0, 0.5]).tolist()]
         [0.0, 0.4794]
+        >>> Profile.from_callable(lambda t: t[:, None], duration=0.5)  # doctest: +ELLIPSIS
+        Traceback (most recent call last):
+        ...
+        ValueError: profile: the callable returned shape (3, 1) for times of shape (3,); ...
         """
         if not callable(function):
             raise ValueError(f"function={function!r} must be callable")
         if derivative is not None and not callable(derivative):
             raise ValueError(f"derivative={derivative!r} must be callable")
         probe = np.linspace(0.0, float(duration), 3) if isinstance(duration, (int, float)) else None
-        function = _elementwise_if_scalar(function, probe)
+        function = _elementwise_if_scalar(function, probe, "profile")
         if derivative is not None:
-            derivative = _elementwise_if_scalar(derivative, probe)
+            derivative = _elementwise_if_scalar(derivative, probe, "profile derivative")
         return cls("callable", duration, function=function, rate_function=derivative)
 
     @classmethod
     def from_spec(cls, spec: Mapping[str, Any], *, duration: float, degrees_per_level: float,
-                  where: str = "profile") -> Profile:
+                  direction: int = 1, where: str = "profile") -> Profile:
         """Build from a scenario's ``profile`` mapping (errors name the field).
+
+        ``degrees_per_level`` and ``direction`` are as for :meth:`named`; scenarios call
+        this through :func:`qcontrol.synth.pursuit.targets.profile_from_spec`, which
+        passes the increment's own level step and sign (the rule of
+        :func:`qcontrol.pursuit`).
 
         Examples
         --------
@@ -243,7 +265,7 @@ class Profile:
                 return profile
             return cls.named(shape, duration=duration, amplitude=spec.get("amplitude"),
                              units=units, degrees_per_level=degrees_per_level,
-                             velocity=spec.get("velocity"))
+                             velocity=spec.get("velocity"), direction=direction)
         except ValueError as error:
             raise ValueError(f"{where}: {error}") from None
 
@@ -255,7 +277,7 @@ class Profile:
         """Desired angle in degrees above the start level at ``t`` (held outside)."""
         tc = self._clamped(t)
         if self.shape == "callable":
-            return np.asarray(self.function(tc), dtype=float) * np.ones_like(tc)
+            return _angles(self.function(tc), tc.shape, "profile")
         if self.shape == "samples":
             return np.interp(tc, self.sample_times, self.sample_values_deg)
         value, _ = _value_and_rate(self.shape, tc / self.duration, self.amplitude_deg,
@@ -276,7 +298,7 @@ class Profile:
         tc = self._clamped(t)
         if self.shape == "callable":
             if self.rate_function is not None:
-                rate = np.asarray(self.rate_function(tc), dtype=float) * np.ones_like(tc)
+                rate = _angles(self.rate_function(tc), tc.shape, "profile derivative")
             else:
                 h = 1e-6
                 rate = (self(tc + h) - self(tc - h)) / (
@@ -310,18 +332,68 @@ class Profile:
         return f"{self.shape}, {self.amplitude_deg:.4g} deg over {self.duration * 1e3:g} ms"
 
 
+_SCALAR_ONLY = object()  # marker: the callable refused an array argument
+
+
 def _elementwise_if_scalar(function: Callable[[np.ndarray], np.ndarray],
-                           probe: np.ndarray | None) -> Callable[[np.ndarray], np.ndarray]:
-    """``function`` if it maps an array probe to an array, else its element-wise form."""
+                           probe: np.ndarray | None, name: str) -> Callable[[np.ndarray], np.ndarray]:
+    """``function`` if it maps an array probe to angles, else its element-wise form.
+
+    The output is checked (:func:`_angles`): a wrongly shaped, complex or non-numeric
+    result is a ``ValueError`` here instead of numpy's "setting an array element with a
+    sequence" or a ``ComplexWarning`` later.
+    """
     if probe is None:
         return function
     try:
-        out = np.asarray(function(probe), dtype=float)
+        out = function(probe)
     except (TypeError, ValueError):  # math.sin(array), min(array, 1.0), float(array), ...
-        out = None
-    if out is not None and out.shape in (probe.shape, ()):
+        out = _SCALAR_ONLY
+    if out is not _SCALAR_ONLY:
+        _angles(out, probe.shape, name)
         return function
-    return np.vectorize(function, otypes=[float])
+    _angles(function(float(probe[0])), (), name)  # a scalar-only callable: a real scalar
+
+    def elementwise(t: np.ndarray) -> np.ndarray:
+        t = np.asarray(t, dtype=float)
+        values = [float(_angles(function(float(v)), (), name)) for v in t.reshape(-1).tolist()]
+        return np.asarray(values, dtype=float).reshape(t.shape)
+
+    return elementwise
+
+
+def _angles(out: Any, shape: tuple[int, ...], name: str) -> np.ndarray:
+    """``out`` as real floats of ``shape`` (broadcast), or a ``ValueError`` naming ``name``."""
+    values = np.asarray(out)
+    if values.dtype.kind == "c":
+        raise ValueError(f"{name}: the callable returned complex values (e.g. "
+                         f"{complex(values.reshape(-1)[0])}); it must return real angles in "
+                         "degrees")
+    if values.dtype.kind not in "biuf":
+        try:
+            if any(v is None for v in values.reshape(-1).tolist()):
+                raise TypeError("None is not a number")
+            values = values.astype(float)
+        except (TypeError, ValueError):
+            raise ValueError(f"{name}: the callable returned {out!r:.60}, not numbers; it "
+                             "must return real angles in degrees") from None
+    try:
+        broadcast = np.broadcast_shapes(values.shape, shape)
+    except ValueError:
+        broadcast = None
+    if broadcast != shape:
+        raise ValueError(
+            f"{name}: the callable returned shape {values.shape} for times of shape {shape}; "
+            f"it must return one angle per time (an array of shape {shape}, or a scalar)")
+    return np.broadcast_to(values.astype(float), shape).copy()
+
+
+def _duration(value: Any) -> float:
+    """``value`` as a positive, finite number of seconds, or a ``ValueError``."""
+    if not (isinstance(value, (int, float)) and not isinstance(value, bool)
+            and math.isfinite(value) and value > 0):
+        raise ValueError(f"duration={value!r} must be a positive number of seconds")
+    return float(value)
 
 
 def _unit_scale(units: str, degrees_per_level: float) -> float:
@@ -337,9 +409,12 @@ def _real(name: str, value: Any) -> float:
     if isinstance(value, (str, bytes, bool)):
         raise ValueError(f"{name}={value!r} must be a number")
     try:
-        return float(value)
+        number = float(value)
     except (TypeError, ValueError):
         raise ValueError(f"{name}={value!r} must be a number") from None
+    if not math.isfinite(number):
+        raise ValueError(f"{name}={value!r} must be a finite number")
+    return number
 
 
 def _real_array(name: str, values: Any) -> np.ndarray:

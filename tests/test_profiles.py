@@ -51,7 +51,7 @@ def test_samples_and_callable():
         ({"shape": "zigzag"}, "shape.*not one of"),
         ({"shape": "ramp", "amplitud": 1}, "unknown key.*amplitud"),
         ({"shape": "ramp", "units": "radians"}, "units"),
-        ({"shape": "constant_velocity"}, "velocity"),
+        ({"shape": "constant_velocity", "amplitude": 1}, "does not apply to constant_velocity"),
         ({"shape": "ramp", "velocity": 1}, "only applies"),
         ({"shape": "samples", "times": [0, 0.1], "values": [0, 1]}, "duration_s"),
         ({"shape": "samples", "times": [0.1, 0.2], "values": [0, 1]}, "start at 0"),
@@ -67,3 +67,55 @@ def test_all_shapes_listed():
                            "constant_velocity", "samples"}
     with pytest.raises(ValueError, match="duration"):
         Profile.named("ramp", duration=0.0)
+
+
+@pytest.mark.parametrize(
+    ("function", "match"),
+    [
+        (lambda t: np.asarray(t)[..., None], r"returned shape \(3, 1\) for times of shape \(3,\)"),
+        (lambda t: np.array([0.3, 0.2]), r"returned shape \(2,\) for times of shape \(3,\)"),
+        (lambda t: 0.3 + 0j * np.asarray(t), r"returned complex values"),
+        (lambda t: complex(t, 0.0), r"returned complex values"),  # scalar-only, complex
+        (lambda t: None, r"returned None, not numbers"),
+        (lambda t: "a", r"returned 'a', not numbers"),
+    ],
+)
+def test_callables_returning_anything_but_one_real_angle_per_time_are_refused(function, match):
+    # review 5b: numpy's "setting an array element with a sequence.", or a ComplexWarning
+    with pytest.raises(ValueError, match=r"^profile: the callable " + match):
+        Profile.from_callable(function, duration=0.4)
+
+
+def test_callable_outputs_are_checked_on_every_evaluation_too():
+    fixed = Profile.from_callable(lambda t: np.zeros(3), duration=0.4)  # fits the 3-point probe
+    with pytest.raises(ValueError, match=r"returned shape \(3,\) for times of shape \(5,\)"):
+        fixed(np.linspace(0.0, 0.4, 5))
+    rate = Profile.from_callable(lambda t: t, duration=0.4, derivative=lambda t: np.ones(3))
+    with pytest.raises(ValueError, match=r"^profile derivative: the callable returned shape"):
+        rate.derivative(np.linspace(0.0, 0.4, 7))
+    # what is fine: scalars (broadcast), length-1 arrays, lists, scalar-only callables
+    for ok in (lambda t: 0.3, lambda t: np.array([0.3]), lambda t: [0.3] * np.size(t),
+               lambda t: min(float(t), 0.3)):
+        np.testing.assert_allclose(Profile.from_callable(ok, duration=0.4)([0.35, 0.4]), 0.3)
+
+
+@pytest.mark.parametrize("name", ["amplitude", "velocity"])
+@pytest.mark.parametrize("value", [float("nan"), float("inf")])
+def test_sizes_must_be_finite_and_the_error_names_the_parameter(name, value):
+    # review 5b: amplitude=nan was reported as amplitude_deg=nan
+    shape = "constant_velocity" if name == "velocity" else "ramp"
+    with pytest.raises(ValueError, match=rf"^{name}={value!r} must be a finite number"):
+        Profile.named(shape, duration=0.3, **{name: value})
+
+
+def test_the_default_size_is_one_level_in_the_given_direction():
+    down = Profile.named("half_sine", duration=0.4, direction=-1, degrees_per_level=0.8)
+    assert float(down(0.2)) == pytest.approx(-0.8)
+    cv = Profile.named("constant_velocity", duration=0.4, direction=-1, degrees_per_level=0.8)
+    assert float(cv.derivative(0.1)) == pytest.approx(-0.8 / 0.4)  # one level over the duration
+    assert Profile.named("ramp", duration=0.4).amplitude_deg == PSI  # up by default
+    spec = Profile.from_spec({"shape": "abs_sine"}, duration=0.4, degrees_per_level=0.8,
+                             direction=-1)
+    assert spec.amplitude_deg == -0.8
+    with pytest.raises(ValueError, match=r"direction=0 must be 1 or -1"):
+        Profile.named("ramp", duration=0.4, direction=0)

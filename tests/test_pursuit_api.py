@@ -3,16 +3,19 @@
 from __future__ import annotations
 
 import math
+import re
 import typing
 from pathlib import Path
 
 import numpy as np
 import pytest
+import yaml
 
 import qcontrol as qc
 from qcontrol.profiles import Profile
+from qcontrol.scenario import ScenarioError, parse_scenario
 from qcontrol.synth import get_method
-from qcontrol.synth.pursuit import InfeasiblePrimitiveError, make_task, optimise_timings
+from qcontrol.synth.pursuit import InfeasiblePrimitiveError, make_task, optimise_timings, track
 from qcontrol.synth.pwm import _reference_trajectory
 
 P3 = qc.Plant.thesis(order=3)
@@ -196,7 +199,7 @@ def test_public_functions_document_parameters_and_returns():
         for name in ("profile", "duration", "start_level, target_level", "amplitude"):
             assert f"\n    {name}" in doc, (function.__name__, name)
     hints = typing.get_type_hints(_reference_trajectory)
-    assert set(hints) == {"a", "b", "c", "level", "rate", "times", "step", "return"}
+    assert set(hints) == {"a", "b", "c", "level", "rate", "times", "end", "return"}
 
 
 def test_table13_algorithm1_beats_open_loop_pwm_on_the_varying_velocity_profiles(table13):
@@ -279,3 +282,92 @@ def test_tracking_at_8_deg_s_then_settling():
     pwm = result.get(ours.case, "open-loop PWM")
     assert ours.metrics["rms_error_deg"] < pwm.metrics["rms_error_deg"]
     assert ours.metrics["settling_time_ms"] < pwm.metrics["settling_time_ms"]
+
+
+TABLE = [0.0, 0.833, 1.5, 2.1, 2.6, 3.0, 3.4, 3.8, 4.2, 4.6, 5.0, 5.4, 5.8, 6.2, 6.6, 7.0, 7.4]
+
+
+def _scenario(plant: str, start: int, target: int, profile: str, methods: str = "[pursuit]",
+              pulses: int = 20):
+    return parse_scenario(f"""
+version: 1
+plant: {plant}
+task: {{kind: pursuit, duration_s: 0.407, start_level: {start}, target_level: {target},
+        profile: {profile}, pulses: {pulses}}}
+methods: {methods}
+""")
+
+
+@pytest.mark.parametrize("profile", ["{shape: half_sine}", "{shape: constant_velocity}",
+                                     "{shape: ramp, amplitude: 0.5}"])
+@pytest.mark.parametrize(("start", "target"), [(0, 1), (1, 0), (3, 4), (5, 4)])
+def test_scenarios_size_named_shapes_like_the_python_api(profile, start, target):
+    # review 5b: a scenario defaulted to +1 level (a 1 -> 0 scenario failed every method)
+    # and took Ψ for a level of a measured table (0.6407 instead of the increment's step)
+    spec = yaml.safe_load(profile)
+    options = {k: v for k, v in spec.items() if k != "shape"}
+    if target < start:
+        options = {k: -v for k, v in options.items()}
+    for plant_yaml, plant in (("{preset: thesis_third_order}", P3),
+                              ("{order: 2, natural_frequency_hz: 14.4, damping_ratio: 0.19, "
+                               f"level_angles_deg: {TABLE}}}",
+                               qc.Plant.thesis().replace(level_angles_deg=TABLE))):
+        scenario = _scenario(plant_yaml, start, target,
+                             yaml.safe_dump({**spec, **options}, default_flow_style=True).strip())
+        task = scenario.cases[0][1]
+        api = make_task(plant, spec["shape"], duration=0.407, start_level=start,
+                        target_level=target, **options)
+        t = np.linspace(0.0, 0.407, 41)
+        np.testing.assert_array_equal(task.profile(t), api.profile(t))
+        step = abs(float(plant.angle_of_level(target) - plant.angle_of_level(start)))
+        size = options.get("amplitude", 1.0 if target > start else -1.0)
+        if spec["shape"] != "constant_velocity":  # the peak is `size` levels of this increment
+            assert np.max(np.abs(task.profile(np.linspace(0, 0.407, 4071)))) == pytest.approx(
+                abs(size) * step, rel=1e-6)
+
+
+def test_a_downward_scenario_runs_every_method_as_the_api_does():
+    scenario = _scenario("{preset: thesis_third_order}", 1, 0, "{shape: half_sine}",
+                         "[pursuit, pwm_open_loop, pwm_lqr]")
+    result = qc.run_scenario(scenario)
+    assert result.success, [r.error for r in result.results]
+    ours = result.results[0].command
+    assert ours == qc.pursuit(P3, "half_sine", duration=0.407, pulses=20, start_level=1,
+                              target_level=0)
+    assert ours.final_level == 0 and 0 <= ours.levels.min() and ours.levels.max() <= 1
+
+
+def test_scenario_pulses_error_names_the_field():
+    with pytest.raises(ScenarioError, match=r"task\.pulses: -1 must be a positive integer"):
+        _scenario("{preset: thesis}", 0, 1, "{shape: ramp}", pulses=-1)
+    with pytest.raises(ValueError, match=r"^amplitude=nan must be a finite number"):
+        qc.pursuit(P3, "ramp", duration=0.5, pulses=18, amplitude=float("nan"))
+
+
+def test_eq_61_advice_tells_the_profile_from_the_lag_term():
+    # review 5b: a 2nd-order plant (no lag term) was told that eq 42 pushed the target out
+    with pytest.raises(InfeasiblePrimitiveError, match=r"because the profile itself does: it "
+                                                       r"overshoots the level") as own:
+        qc.pursuit(P2, "ramp", duration=0.5, pulses=18, amplitude=1.05)
+    message = str(own.value)
+    assert "lag_compensation=False" not in message and "amplitude of at most one level" in message
+    assert own.value.target == own.value.profile_target == pytest.approx(1.05)
+    # the tolerance the message names accepts the miss
+    needed = float(re.search(r"tolerance >= ([0-9.e-]+)", message).group(1))
+    assert needed == pytest.approx(own.value.shortfall, rel=1e-3)
+    accepted = qc.pursuit(P2, "ramp", duration=0.5, pulses=18, amplitude=1.05,
+                          tolerance=needed * 1.001)
+    assert accepted.meta["target_misses"][-1][0] == 18
+    # third order: the profile overshoots, and eq 42 adds τθ̇_d on top
+    with pytest.raises(InfeasiblePrimitiveError, match=r"because the profile itself does "
+                                                       r"\(x = 1.0500 without the eq 42 lag"):
+        qc.pursuit(P3, "ramp", duration=0.5, pulses=18, amplitude=1.05)
+    # the lag term alone: |sin| in 250 ms ends on Θ_k, eq 42 puts the target below it
+    with pytest.raises(InfeasiblePrimitiveError, match=r"the profile itself does not \(x = "
+                                                       r"0.0000\).*lag_compensation=False") as lag:
+        qc.pursuit(P3, "abs_sine", duration=0.25, pulses=9)
+    assert lag.value.profile_target == pytest.approx(0.0, abs=1e-12)
+    # a plain callable handed to `track` has no lag-free form: neutral wording
+    t_on = np.arange(18) * 0.5 / 18
+    with pytest.raises(InfeasiblePrimitiveError, match="bring the desired motion within the level"):
+        track(P2, lambda t: np.minimum(1.05 * t / 0.5, 1.05), t_on, t_on + 0.5 / 18)

@@ -9,6 +9,7 @@ from hypothesis import strategies as st
 
 import qcontrol as qc
 from qcontrol.export import build_table
+from qcontrol.synth.pursuit import IntervalLimitError, iter_track
 from qcontrol.synth.pursuit.tracking import on_durations
 
 P3 = qc.Plant.thesis(order=3)
@@ -114,8 +115,8 @@ def test_property_every_increment_exports_and_stays_in_bounds(shape, duration, e
         tl = qc.pursuit(PAIR, shape, duration=duration, pulses=pulses, start_level=start,
                         target_level=target, min_on_time_s=W, objective=objective,
                         amplitude=float(direction))
-    except qc.synth.pursuit.InfeasiblePrimitiveError:
-        return  # eq 61: a target out of reach is reported, not returned
+    except (qc.synth.pursuit.InfeasiblePrimitiveError, IntervalLimitError):
+        return  # eq 61 or the limit: a target out of reach is reported, not returned
     lo, hi = sorted((start, target))
     assert lo <= tl.levels.min() and tl.levels.max() <= hi
     exportable(tl)
@@ -163,3 +164,47 @@ def test_small_residual_on_a_downward_increment_gets_two_long_enough_dips():
     assert unit_on_times(tl).min() >= W - 1e-12
     assert qc.residual(P3, tl).amplitude < 1e-9
     assert tl.final_level == 0
+
+
+def test_a_limit_as_long_as_a_primitive_is_refused():
+    # review 5b: 0.05 s against 27.8 ms primitives returned 3 switches and misses of up to
+    # -0.954 level, visible only in meta["target_misses"]
+    with pytest.raises(ValueError, match=r"min_on_time_s=0.05 must be shorter than a primitive "
+                                         r"\(duration / pulses = 0.0277778 s\)"):
+        qc.pursuit(P3, "ramp", duration=0.5, pulses=18, min_on_time_s=0.05)
+    t_on = np.arange(18) * 0.5 / 18
+    with pytest.raises(ValueError, match=r"min_on_time_s = 0.03 s must be shorter than a primitive"):
+        next(iter_track(P3.second_order_part(), lambda t: t / 0.5, t_on, t_on + 0.5 / 18,
+                        min_interval=0.03))
+
+
+def test_misses_forced_by_the_limit_obey_interval_tolerance():
+    with pytest.raises(IntervalLimitError, match=r"primitive j=1 \(target at t=27.778 ms\): with "
+                                                 r"min_on_time_s=0.005 s .* misses it by -0.0656 "
+                                                 r"level .* more than interval_tolerance=0.05") as e:
+        qc.pursuit(P3, "ramp", duration=0.5, pulses=18, min_on_time_s=0.005)
+    assert e.value.primitive == 1 and e.value.t_off == 0.0  # the first pulse would be empty
+    # accepted with a larger tolerance; the miss is the real one, on the design model
+    tl = qc.pursuit(P3, "ramp", duration=0.5, pulses=18, min_on_time_s=0.005,
+                    interval_tolerance=1.0)
+    first = dict(tl.meta["target_misses"])[1]
+    assert first == pytest.approx(e.value.miss, abs=1e-12)
+    period = 0.5 / 18
+    reached = qc.level_response(P3.second_order_part(), tl, np.array([period]))[0]
+    target = (period + P3.time_constant_s) / 0.5  # eq 42 target of a one-level ramp
+    assert reached - target == pytest.approx(first, abs=1e-9)
+    # the thesis's 0.9 ms costs far less than the default tolerance (0.0133 level here)
+    assert max(abs(m) for _, m in qc.pursuit(P3, "half_triangle", duration=0.36, pulses=20,
+                                               min_on_time_s=W).meta["target_misses"]) < 0.02
+
+
+@pytest.mark.parametrize("move", [(0, 1), (1, 0), (15, 16), (16, 15), (-1, 0), (0, -1)])
+@pytest.mark.parametrize("exposure", [None, (0.0, 0.2)])
+def test_settling_on_the_nearest_end_respects_the_limit(move, exposure):
+    start, target = move
+    tl = qc.pursuit(PAIR, "half_sine", duration=0.4, pulses=20, start_level=start,
+                    target_level=target, min_on_time_s=W, settle_level="nearest",
+                    exposure=exposure, amplitude=float(target - start))
+    exportable(tl)
+    assert tl.final_level == start  # the half sine ends on the start level
+    assert qc.residual(PAIR, tl).amplitude < 1e-9

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import numpy as np
@@ -168,3 +169,59 @@ def test_lqr_options_are_validated():
         qc.pwm_lqr(P2, "ramp", duration=0.2, sample_rate_hz=10.0)
     with pytest.raises(ValueError, match="pulses=None and the task sets no pulses"):
         qc.pwm_open_loop(P2, "ramp", duration=0.2)
+
+
+@pytest.mark.parametrize("duration", [0.2295, 0.2305, 0.22951])
+def test_lqr_covers_durations_that_are_not_whole_samples(duration):
+    # review 5b: 0.2295 raised "times must increase strictly", 0.2305 stopped at 0.230
+    tl = qc.pwm_lqr(P2, "ramp", duration=duration)
+    samples = math.ceil(duration * 1000 - 1e-9)
+    assert tl.meta["samples"] == samples  # the last, partial sample ends at `duration`
+    assert tl.meta["last_sample_s"] == pytest.approx(duration - (samples - 1) * 1e-3, abs=1e-12)
+    assert tl.times[-1] <= duration and tl.final_level == 1
+    ramp = Profile.named("ramp", duration=duration)
+    assert qc.metrics.rms_error(P2, tl, ramp, (0.0, duration)) < 0.005
+
+
+def test_lqr_partial_last_sample_leaves_the_earlier_samples_alone():
+    # feedback is causal: the same motion cut at 230.5 ms or 231.5 ms gives the same
+    # command until the reference's end effects (a few 0.1 ms finite differences)
+    short, long = (qc.pwm_lqr(P2, "constant_velocity", duration=d, velocity=2.5, units="degrees")
+                   for d in (0.2305, 0.2315))
+    early = short.times < 0.228
+    np.testing.assert_array_equal(short.times[early], long.times[long.times < 0.228])
+    np.testing.assert_array_equal(short.deltas[early], long.deltas[long.times < 0.228])
+    assert (short.meta["samples"], long.meta["samples"]) == (231, 232)
+
+
+def test_lqr_refuses_a_duration_shorter_than_one_sample():
+    with pytest.raises(ValueError, match=r"duration=0.0005 s is shorter than one controller "
+                                         r"sample \(1/sample_rate_hz = 0.001 s\)"):
+        qc.pwm_lqr(P2, "ramp", duration=0.0005)  # was an IndexError
+    assert qc.pwm_lqr(P2, "ramp", duration=0.0015).meta["samples"] == 2
+
+
+@pytest.mark.parametrize("design", ["pwm_open_loop", "pwm_lqr"])
+def test_baselines_hold_the_nearer_end_unless_told_the_target(design):
+    def run(shape, **options):
+        return getattr(qc, design)(P3, shape, duration=0.407, **options,
+                                   **({"pulses": 20} if design == "pwm_open_loop" else {}))
+
+    near, aimed = run("half_sine"), run("half_sine", settle_level="target")
+    assert near.meta["settle_level"] == "nearest" and aimed.meta["settle_level"] == "target"
+    assert near.final_level == 0 and aimed.final_level == 1  # the half sine ends on Θ_k
+    before = near.times < 0.407  # the same command until the hold at the motion's end
+    np.testing.assert_array_equal(aimed.times[aimed.times < 0.407], near.times[before])
+    np.testing.assert_array_equal(aimed.deltas[aimed.times < 0.407], near.deltas[before])
+    assert run("ramp").final_level == run("ramp", settle_level="target").final_level == 1
+    with pytest.raises(ValueError, match="settle_level: 'start' is not allowed"):
+        run("ramp", settle_level="start")
+
+
+@pytest.mark.parametrize("design", [qc.pwm_open_loop, qc.pwm_lqr])
+def test_baselines_refuse_a_callable_of_the_wrong_shape(design):
+    # review 5b: "setting an array element with a sequence." from numpy
+    with pytest.raises(ValueError, match=r"profile: the callable returned shape \(3, 1\) for "
+                                         r"times of shape \(3,\)"):
+        design(P3, lambda t: 0.6 * np.sin(np.pi * np.asarray(t) / 0.407)[..., None],
+               duration=0.407, **({"pulses": 20} if design is qc.pwm_open_loop else {}))

@@ -10,6 +10,7 @@ Algorithm 1 (Fig 77).
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Sequence
 
 import numpy as np
@@ -44,8 +45,8 @@ def pursuit_figure(
         Image-acquisition window, shaded on every panel (default: the first timeline's
         first exposure, if any).
     horizon : float, optional
-        End of the time axis in seconds (default: until every command rings below 1 % of
-        a level).
+        End of the time axis in seconds, positive (default: until every command rings
+        below 1 % of a level).
 
     Returns
     -------
@@ -67,6 +68,9 @@ def pursuit_figure(
         raise ValueError("entries must hold at least one (label, plant, timeline)")
     if exposure is None:
         exposure = next((tl.exposures[0] for _, _, tl in entries if tl.exposures), None)
+    if horizon is not None and not (isinstance(horizon, (int, float)) and not isinstance(horizon, bool)
+                                    and math.isfinite(horizon) and horizon > 0):
+        raise ValueError(f"{horizon=} must be a positive, finite end of the time axis in seconds")
     horizon = auto_horizon(entries) if horizon is None else float(horizon)
     start = -0.02 * horizon
     t = np.linspace(start, horizon, samples)

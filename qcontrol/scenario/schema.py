@@ -65,9 +65,9 @@ from typing import Any
 import yaml
 
 from qcontrol.plant import Plant
-from qcontrol.profiles import Profile
 from qcontrol.scenario.catalogue import METRICS, MetricSettings
 from qcontrol.synth import Method, PursuitTask, SaccadeTask, ScanTask, Task, get_method
+from qcontrol.synth.pursuit.targets import profile_from_spec
 from qcontrol.timeline import Exposure
 
 __all__ = [
@@ -404,8 +404,10 @@ def _pursuit(check: _Path, fields: Mapping[str, Any], where: str, plant: Plant):
     start = _level(check, fields.get("start_level", 0), f"{where}.start_level", plant)
     target = _level(check, fields.get("target_level", start + 1), f"{where}.target_level", plant)
     try:
-        profile = Profile.from_spec(fields["profile"], duration=duration,
-                                    degrees_per_level=plant.degrees_per_level,
+        # the rule of qc.pursuit: a level is this increment's step, the default size one
+        # level toward target_level
+        profile = profile_from_spec(plant, fields["profile"], duration=duration,
+                                    start_level=start, target_level=target,
                                     where=f"{where}.profile")
     except ValueError as error:
         raise ScenarioError(f"{check.source}: {error}") from None
@@ -419,6 +421,8 @@ def _pursuit(check: _Path, fields: Mapping[str, Any], where: str, plant: Plant):
     pulses = fields.get("pulses")
     if pulses is not None:
         pulses = check.integer(pulses, f"{where}.pulses")
+        if pulses < 1:
+            raise check.error(f"{where}.pulses", f"{pulses!r} must be a positive integer")
     try:
         return [PursuitTask(profile, duration, start, target, exposure, pulses)]
     except ValueError as error:

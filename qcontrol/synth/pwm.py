@@ -20,6 +20,11 @@
     ``u = (y⁽ⁿ⁾ − C Aⁿ x)/(C Aⁿ⁻¹ B)``, exact for the linear plant; derivatives beyond
     the profile's analytic first one by finite differences on a 0.1 ms grid).
 
+After the motion both hold a level from ``duration`` on: by default the end of the
+increment nearer the profile's final value (``settle_level="nearest"``; the pursuit's
+tail lands on ``target_level`` by default, eq 64 — ``settle_level="target"`` gives the
+baselines that behaviour, ``"nearest"`` gives it to :func:`qcontrol.pursuit`).
+
 Both work in the normalised level coordinate of the increment, like Algorithm 1
 (:func:`~qcontrol.synth.pursuit.targets.desired_motion`): with a measured level table
 (``level_angles_deg``, Fig 71) the angle is a static, piecewise-linear map of the level,
@@ -40,6 +45,7 @@ ramp of the second-order plant; docs/pursuit.md prints the sweep).
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
@@ -51,11 +57,13 @@ from qcontrol.metrics import rms_error
 from qcontrol.plant import Plant
 from qcontrol.synth.base import Method, Option, PursuitTask
 from qcontrol.synth.pursuit.targets import (
+    SETTLE_LEVELS,
     ProfileLike,
     desired_motion,
     increment,
     make_task,
     on_grid,
+    settle_side,
     task_pulses,
 )
 from qcontrol.timeline import Exposure, Timeline
@@ -73,6 +81,7 @@ __all__ = [
     "lqr_weight_sweep",
     "pwm_lqr",
     "pwm_open_loop",
+    "sample_instants",
 ]
 
 _EDGE = 1e-9  # duty fractions closer than this to 0 or 1 are rounded (no sub-ns pulses)
@@ -81,11 +90,6 @@ _EDGE = 1e-9  # duty fractions closer than this to 0 or 1 are rounded (no sub-ns
 DEFAULT_WEIGHT_POSITION = 1e3
 #: the fixed grid of ``weight_position`` values the default is chosen on
 WEIGHT_GRID = (1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6)
-
-
-def _hold_final(x_final: float) -> int:
-    """Normalised level held after the motion: the nearer end of the increment."""
-    return 1 if x_final >= 0.5 else 0
 
 
 def _observability(a: np.ndarray, c: np.ndarray) -> np.ndarray:
@@ -125,7 +129,8 @@ def design_pwm_open_loop(plant: Plant, task: PursuitTask, options: Mapping[str, 
         if fraction > 0.0:  # a full-width pulse ends exactly on the next ON (they merge)
             times += [start, end if fraction == 1.0 else start + fraction * period]
             deltas += [1, -1]
-    if _hold_final(float(desired(task.duration))):
+    settle_level = options.get("settle_level", "nearest")
+    if settle_side(desired, settle_level):  # hold Θ_k+1 after the motion
         times.append(task.duration)
         deltas.append(1)
     return Timeline.from_steps(
@@ -133,7 +138,7 @@ def design_pwm_open_loop(plant: Plant, task: PursuitTask, options: Mapping[str, 
         min_level=plant.min_level, max_level=plant.max_level, exposures=(task.window,),
         plant=model,
         meta={"method": "pwm_open_loop", "pulses": pulses, "lag_compensation": lag,
-              "control_frequency_hz": pulses / task.duration},
+              "control_frequency_hz": pulses / task.duration, "settle_level": settle_level},
     )
 
 
@@ -178,15 +183,16 @@ class _HoldMaps:
 def _reference_trajectory(
     a: np.ndarray, b: np.ndarray, c: np.ndarray,
     level: Callable[[np.ndarray], np.ndarray], rate: Callable[[np.ndarray], np.ndarray],
-    times: np.ndarray, step: float,
+    times: np.ndarray, end: float,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Reference states at ``times`` and inputs averaged over each sample (model inversion).
+    """Reference states at the sample ``times`` and inputs averaged over each sample.
 
+    Model inversion; the last sample ends at ``end`` (it may be a partial one).
     ``level`` and ``rate`` are the reference output (the level coordinate) and its
     first derivative; higher derivatives are finite differences on a 0.1 ms grid.
     """
     n = a.shape[0]
-    fine = np.arange(times[0], times[-1] + step + 1e-12, 1e-4)
+    fine = np.arange(times[0], end + 1e-12, 1e-4)
     derivatives = [level(fine), rate(fine)]
     while len(derivatives) <= n:
         derivatives.append(np.gradient(derivatives[-1], fine))
@@ -247,6 +253,36 @@ def lqr_gain(plant: Plant, *, sample_rate_hz: float = 1000.0, weight_position: f
     return np.asarray(k_gain, dtype=float)
 
 
+def sample_instants(duration: float, sample_rate_hz: float) -> tuple[np.ndarray, np.ndarray]:
+    """Start instants and lengths of the controller's samples over ``[0, duration]``.
+
+    Samples are ``1/sample_rate_hz`` long; when ``duration`` is not a whole number of
+    them the last one is the partial sample that ends exactly at ``duration`` (the
+    motion's end, where the final level is held).  A duration shorter than one sample
+    is refused.
+
+    Examples
+    --------
+    >>> from qcontrol.synth.pwm import sample_instants
+    >>> starts, lengths = sample_instants(0.0035, 1000.0)
+    >>> starts.round(6).tolist(), lengths.round(6).tolist()
+    ([0.0, 0.001, 0.002, 0.003], [0.001, 0.001, 0.001, 0.0005])
+    >>> sample_instants(0.0005, 1000.0)
+    Traceback (most recent call last):
+    ...
+    ValueError: duration=0.0005 s is shorter than one controller sample (1/sample_rate_hz = 0.001 s)
+    """
+    step = 1.0 / sample_rate_hz
+    if duration < step * (1.0 - 1e-9):
+        raise ValueError(f"{duration=} s is shorter than one controller sample "
+                         f"(1/sample_rate_hz = {step:g} s)")
+    count = max(1, math.ceil(duration * sample_rate_hz - 1e-9))  # the last may be partial
+    starts = np.arange(count) * step
+    lengths = np.minimum(step, duration - starts)
+    lengths[-1] = duration - starts[-1]  # ends exactly at the motion's end
+    return starts, lengths
+
+
 def design_pwm_lqr(plant: Plant, task: PursuitTask, options: Mapping[str, Any]) -> Timeline:
     """Registry entry of :func:`pwm_lqr`.
 
@@ -275,10 +311,10 @@ def design_pwm_lqr(plant: Plant, task: PursuitTask, options: Mapping[str, Any]) 
                       weight_input=weight_input)
     desired = desired_motion(model, task, lag_compensation=False)  # checks eq 47's range
     span = float(model.angle_of_level(task.target_level) - model.angle_of_level(task.start_level))
-    times = np.arange(int(round(task.duration * rate_hz))) * step
+    times, lengths = sample_instants(task.duration, rate_hz)
     x_ref, u_ref = _reference_trajectory(  # the level p = p_k + direction · x (normalised)
         a, b, c, lambda t: task.start_level + direction * desired(t),
-        lambda t: direction * task.profile.derivative(t) / span, times, step)
+        lambda t: direction * task.profile.derivative(t) / span, times, task.duration)
     lo, hi = sorted((task.start_level, task.target_level))
     hold = _HoldMaps(a, b, step, tick)
     rest = np.zeros(a.shape[0])
@@ -286,25 +322,26 @@ def design_pwm_lqr(plant: Plant, task: PursuitTask, options: Mapping[str, Any]) 
     x = np.linalg.solve(_observability(a, c), rest)  # at rest on the start level
     event_times: list[float] = []
     event_levels: list[int] = []
-    for k, t in enumerate(times.tolist()):
+    for k, (t, length) in enumerate(zip(times.tolist(), lengths.tolist(), strict=True)):
         wanted = float(u_ref[k] - (k_gain @ (x - x_ref[:, k])).item())  # ũ_k = u_ref − K(x − x_ref)
         wanted = min(max(wanted, lo), hi)
         base = int(np.floor(wanted))
-        fraction = round((wanted - base) * step / tick) * tick / step  # duty on the tick grid
-        if base >= hi or fraction < _EDGE:
-            base, fraction = min(base, hi), 0.0
-        elif fraction > 1.0 - _EDGE:
-            base, fraction = base + 1, 0.0
-        if fraction > 0.0:  # PWM inside the sample: ⌊ũ⌋+1 for fraction·T, then ⌊ũ⌋
-            event_times += [t, t + fraction * step]
+        # duty on the tick grid; the ON part stays inside the sample (a partial last one too)
+        ticks = min(round((wanted - base) * length / tick), math.floor(length / tick + 1e-9))
+        if base >= hi or ticks == 0:
+            base, ticks = min(base, hi), 0
+        elif ticks * tick > length * (1.0 - _EDGE):
+            base, ticks = base + 1, 0
+        if ticks:  # PWM inside the sample: ⌊ũ⌋+1 for `ticks` ticks, then ⌊ũ⌋
+            event_times += [t, t + ticks * tick]
             event_levels += [base + 1, base]
-            ticks = int(round(fraction * step / tick))
-            x = hold.apply(step - ticks * tick, hold.apply(ticks * tick, x, base + 1), base)
+            x = hold.apply(length - ticks * tick, hold.apply(ticks * tick, x, base + 1), base)
         else:
             event_times.append(t)
             event_levels.append(base)
-            x = hold.apply(step, x, base)
-    final = task.start_level + direction * _hold_final(float(desired(task.duration)))
+            x = hold.apply(length, x, base)
+    settle_level = options.get("settle_level", "nearest")
+    final = task.start_level + direction * settle_side(desired, settle_level)
     event_times.append(task.duration)
     event_levels.append(final)
     levels = np.asarray(event_levels)
@@ -317,7 +354,8 @@ def design_pwm_lqr(plant: Plant, task: PursuitTask, options: Mapping[str, Any]) 
         meta={"method": "pwm_lqr", "sample_rate_hz": rate_hz,
               "weight_position": weight_position, "weight_input": weight_input,
               "lqr_gain": k_gain.reshape(-1).tolist(), "lqr_model": "level coordinate (Psi = 1)",
-              "tick_s": tick,
+              "tick_s": tick, "samples": int(times.size), "settle_level": settle_level,
+              "last_sample_s": float(lengths[-1]),
               "quantizer": "leading-edge PWM per sample, duty on the tick grid"},
     )
 
@@ -332,6 +370,9 @@ OPEN_LOOP_METHOD = Method(
                minimum=1, optional=True),
         Option("lag_compensation", bool, False, "apply eq 42 to the targets (the thesis's "
                "PWM does not)"),
+        Option("settle_level", str, "nearest", "level held after the motion: 'nearest' end "
+               "of the increment to the profile's end (default), or 'target' (as the "
+               "pursuit's tail, eq 64)", choices=SETTLE_LEVELS),
     ),
     model="no dynamics (duty = target fraction of the level)",
 )
@@ -350,6 +391,9 @@ LQR_METHOD = Method(
                minimum=1e-12),
         Option("tick_s", float, 1e-5, "PWM time resolution (the 100 kHz controller's 10 us tick)",
                minimum=1e-9),
+        Option("settle_level", str, "nearest", "level held after the motion: 'nearest' end "
+               "of the increment to the profile's end (default), or 'target' (as the "
+               "pursuit's tail, eq 64)", choices=SETTLE_LEVELS),
     ),
     model="the plant's state-space model (python-control), ZOH at the sampling rate",
 )
@@ -364,7 +408,12 @@ _SHARED_PARAMETERS = """plant : Plant
     duration : float, optional
         Desired-motion time in seconds (required unless ``profile`` is a Profile).
     start_level, target_level : int
-        The increment ``Θ_k -> Θ_k+1`` (one level apart)."""
+        The increment ``Θ_k -> Θ_k+1`` (one level apart).
+    settle_level : {"nearest", "target"}
+        Level held from ``duration`` on: ``"nearest"`` (default) the end of the increment
+        nearer the profile's final value (a half sine holds ``start_level``);
+        ``"target"`` always ``target_level``, like the default of
+        :func:`qcontrol.pursuit` (whose tail lands there by the thesis's eq 64)."""
 
 
 def pwm_open_loop(
@@ -377,6 +426,7 @@ def pwm_open_loop(
     pulses: int | None = None,
     exposure: Exposure | tuple[float, float] | None = None,
     lag_compensation: bool = False,
+    settle_level: str = "nearest",
     amplitude: float | None = None,
     velocity: float | None = None,
     units: str | None = None,
@@ -420,7 +470,8 @@ def pwm_open_loop(
     task = make_task(plant, profile, duration=duration, start_level=start_level,
                      target_level=target_level, pulses=pulses, exposure=exposure,
                      amplitude=amplitude, velocity=velocity, units=units)
-    return OPEN_LOOP_METHOD(plant, task, lag_compensation=lag_compensation)
+    return OPEN_LOOP_METHOD(plant, task, lag_compensation=lag_compensation,
+                            settle_level=settle_level)
 
 
 def pwm_lqr(
@@ -435,6 +486,7 @@ def pwm_lqr(
     weight_position: float = DEFAULT_WEIGHT_POSITION,
     weight_input: float = 1.0,
     tick_s: float = 1e-5,
+    settle_level: str = "nearest",
     amplitude: float | None = None,
     velocity: float | None = None,
     units: str | None = None,
@@ -452,7 +504,10 @@ def pwm_lqr(
     exposure : Exposure or (start, end), optional
         Image-acquisition window recorded in the timeline (default the whole duration).
     sample_rate_hz : float
-        Controller sampling rate (default 1 kHz, Fig 73).
+        Controller sampling rate (default 1 kHz, Fig 73).  A ``duration`` that is not a
+        whole number of samples ends with a partial sample (PWM within it as in the
+        others), so the command covers exactly ``[0, duration]``; a duration shorter
+        than one sample is a ``ValueError`` (:func:`sample_instants`).
     weight_position : float
         ``Q_opt`` weight of the squared level error (eq 39).  The default
         (:data:`DEFAULT_WEIGHT_POSITION`, 1e3) has the smallest mean RMS over the four
@@ -483,7 +538,8 @@ def pwm_lqr(
                      target_level=target_level, exposure=exposure, amplitude=amplitude,
                      velocity=velocity, units=units)
     return LQR_METHOD(plant, task, sample_rate_hz=sample_rate_hz,
-                      weight_position=weight_position, weight_input=weight_input, tick_s=tick_s)
+                      weight_position=weight_position, weight_input=weight_input, tick_s=tick_s,
+                      settle_level=settle_level)
 
 
 pwm_open_loop.__doc__ = pwm_open_loop.__doc__.replace("{shared}", _SHARED_PARAMETERS)

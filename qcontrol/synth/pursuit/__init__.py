@@ -7,7 +7,11 @@ A pursuit command has two parts:
    the targets sampled on the desired motion (eqs 46–61), with the midpoint reference
    switch of Figs 79–80 (:mod:`.tracking`);
 2. a **vibration-suppression tail** after the window: the fewest extra switches that
-   land on ``Θ_k+1`` with no residual vibration (eqs 62–71, :mod:`.tail`).
+   land on ``Θ_k+1`` with no residual vibration (eqs 62–71, :mod:`.tail`).  That is the
+   thesis's parity rule and the default (``settle_level="target"``), also for a profile
+   that ends back on ``Θ_k`` (half triangle, half sine, ``|sin|``);
+   ``settle_level="nearest"`` mirrors the rule to land on the end of the increment
+   nearer the profile's end, as the PWM baselines do by default.
 
 Model: Algorithm 1 designs on the *second-order* model (eq 43).  Given a third-order
 plant (eq 40) it designs on :meth:`Plant.second_order_part` and feeds it the lag
@@ -32,16 +36,20 @@ from qcontrol.synth.base import Method, Option, PursuitTask
 from qcontrol.synth.pursuit.optimise import RmsOptimum, optimise_timings, snap_coincident
 from qcontrol.synth.pursuit.tail import Tail, TailError, undamped_tail_phases, vibration_tail
 from qcontrol.synth.pursuit.targets import (
+    SETTLE_LEVELS,
     ProfileLike,
     check_control_frequency,
     desired_motion,
     increment,
     make_task,
     on_grid,
+    settle_side,
     task_pulses,
 )
 from qcontrol.synth.pursuit.tracking import (
+    INTERVAL_TOLERANCE,
     InfeasiblePrimitiveError,
+    IntervalLimitError,
     Primitive,
     Tracking,
     constrained_sides,
@@ -57,6 +65,7 @@ from qcontrol.timeline import Exposure, Timeline
 __all__ = [
     "METHOD",
     "InfeasiblePrimitiveError",
+    "IntervalLimitError",
     "Primitive",
     "RmsOptimum",
     "Tail",
@@ -102,16 +111,28 @@ def design_pursuit(plant: Plant, task: PursuitTask, options: Mapping[str, Any]) 
     if objective not in OBJECTIVES:
         raise ValueError(f"{objective=} must be one of {', '.join(OBJECTIVES)}")
     with_tail = bool(options.get("tail", True))
+    settle_level = options.get("settle_level", "target")
+    if settle_level == "nearest" and not with_tail:
+        raise ValueError(f"{settle_level=} needs tail=True: tracking only (tail=False) ends "
+                         "where Algorithm 1's last primitive leaves the reference")
     pulses = task_pulses(task, options.get("pulses"))
     check_control_frequency(design_plant, task.duration, pulses)
     window = task.window
     desired = desired_motion(model, task, lag_compensation=lag)
+    settle = settle_side(desired, settle_level)  # 1: Θ_k+1 (eq 64), 0: Θ_k (mirrored)
     t_on, t_target = on_grid(task.duration, pulses, end=window.end if with_tail else None)
     min_on = float(options.get("min_on_time_s") or 0.0)
+    if min_on >= task.duration / pulses:
+        raise ValueError(
+            f"min_on_time_s={min_on:g} must be shorter than a primitive (duration / pulses = "
+            f"{task.duration / pulses:g} s): a pulse could only be empty or fill it; use "
+            "fewer pulses or a smaller limit")
     sides = constrained_sides(task.start_level, direction, plant.units_per_actuator)
     tracking = track(design_plant, desired, t_on, t_target, start_level=task.start_level,
                      direction=direction, tolerance=float(options.get("tolerance", 0.001)),
-                     min_interval=min_on, closing_on=with_tail)
+                     min_interval=min_on, closing_on=with_tail, settle=settle,
+                     interval_tolerance=float(options.get("interval_tolerance",
+                                                          INTERVAL_TOLERANCE)))
     times, deltas = tracking.steps()
     merged = Timeline.from_steps(times, deltas, initial_level=task.start_level,
                                  min_level=plant.min_level, max_level=plant.max_level)
@@ -131,6 +152,7 @@ def design_pursuit(plant: Plant, task: PursuitTask, options: Mapping[str, Any]) 
         "tracking_switches": int(np.abs(deltas).sum()),
         "target_misses": [[j, miss] for j, miss in tracking.misses],
         "min_on_time_s": min_on,
+        "settle_level": settle_level,
         "interval_limited_primitives": [p.index for p in tracking.primitives
                                         if p.interval_limited],
     }
@@ -154,7 +176,8 @@ def design_pursuit(plant: Plant, task: PursuitTask, options: Mapping[str, Any]) 
     tail_switches = 0
     if with_tail:
         tail = vibration_tail(design_plant, times, deltas * direction, earliest=window.end,
-                              next_on=float(t_target[-1]), min_on_time=min_on, sides=sides)
+                              next_on=float(t_target[-1]), min_on_time=min_on, sides=sides,
+                              settle=settle)
         tail_switches = tail.n_switches
         times = np.concatenate((times, tail.times))
         deltas = np.concatenate((deltas, np.asarray(tail.deltas, dtype=np.int64) * direction))
@@ -204,6 +227,12 @@ METHOD = Method(
         Option("min_on_time_s", float, 0.0, "shortest time a unit stays ON (the drivers' "
                "0.9 ms, §4.1.2; export with a wear-levelling policy); 0 = unconstrained",
                minimum=0.0),
+        Option("interval_tolerance", float, INTERVAL_TOLERANCE, "largest target miss (levels) "
+               "accepted when min_on_time_s moves an OFF instant, before it raises",
+               minimum=0.0),
+        Option("settle_level", str, "target", "'target': the tail lands on target_level "
+               "(eq 64, the thesis); 'nearest': on the end of the increment nearer the "
+               "profile's end", choices=SETTLE_LEVELS),
     ),
     model="the 2nd-order part (eq 43); eq 42 lag compensation for a 3rd-order plant",
 )
@@ -223,6 +252,8 @@ def pursuit(
     lag_compensation: bool | None = None,
     tolerance: float = 0.001,
     min_on_time_s: float = 0.0,
+    interval_tolerance: float = INTERVAL_TOLERANCE,
+    settle_level: str = "target",
     amplitude: float | None = None,
     velocity: float | None = None,
     units: str | None = None,
@@ -271,6 +302,20 @@ def pursuit(
         ``meta["interval_limited_primitives"]``.  Stays on the other level are served by
         a different, rested unit each time: export with a wear-levelling allocation
         (``fifo``/``least_used``).  0 (default): Algorithm 1 exactly as in the thesis.
+        Must be shorter than a primitive (``duration / pulses``).
+    interval_tolerance : float
+        Largest target miss (levels, default 0.05; the 0.9 ms limit costs at most 0.02
+        on Table 13) accepted when ``min_on_time_s`` moves an OFF instant; a larger
+        one raises :class:`IntervalLimitError` naming the primitive and the miss.
+    settle_level : {"target", "nearest"}
+        Where the tail lands.  ``"target"`` (default): on ``target_level``, the
+        thesis's parity rule (§6.3.4, eq 64: the first ON after the window is included
+        "to make ΣA = 1") — also when the profile ends back on ``start_level`` (half
+        triangle, half sine, ``|sin|``: the command then steps up after the motion).
+        ``"nearest"``: on the end of the increment nearer the profile's final value,
+        the rule mirrored (ending there: a ``+1, −1`` bump; else the next eq 45 instant
+        steps back first) — what :func:`~qcontrol.pwm_open_loop` and
+        :func:`~qcontrol.pwm_lqr` do by default.  Needs ``tail=True``.
     amplitude : float, optional
         Peak (a ramp's final) displacement of a named shape in ``units``, signed (above
         the start level; default one level toward ``target_level``).
@@ -290,6 +335,8 @@ def pursuit(
     ------
     InfeasiblePrimitiveError
         A target is out of reach of its primitive (eq 61); the error names it.
+    IntervalLimitError
+        ``min_on_time_s`` forces a target miss above ``interval_tolerance``.
     ValueError
         The profile leaves the increment, options are inconsistent (e.g. ``amplitude``
         with a callable), or the Nyquist rule ``m / T ≥ 2 fn`` is broken.
@@ -301,6 +348,9 @@ def pursuit(
     >>> tl = qc.pursuit(p3, "half_sine", duration=0.407, pulses=20)
     >>> tl.meta["tail_switches"], tl.final_level  # ends on Θ_k: next ON, then -1, +1
     (3, 1)
+    >>> back = qc.pursuit(p3, "half_sine", duration=0.407, pulses=20, settle_level="nearest")
+    >>> back.meta["tail_switches"], back.final_level  # mirrored: +1, -1 on Θ_k
+    (2, 0)
     >>> bool(qc.residual(p3, tl).amplitude < 0.01)
     True
     >>> rms = qc.metrics.rms_error(p3, tl, lambda t: qc.profiles.Profile.named(
@@ -312,4 +362,5 @@ def pursuit(
                      target_level=target_level, pulses=pulses, exposure=exposure,
                      amplitude=amplitude, velocity=velocity, units=units)
     return METHOD(plant, task, objective=objective, tail=tail, lag_compensation=lag_compensation,
-                  tolerance=tolerance, min_on_time_s=min_on_time_s)
+                  tolerance=tolerance, min_on_time_s=min_on_time_s,
+                  interval_tolerance=interval_tolerance, settle_level=settle_level)

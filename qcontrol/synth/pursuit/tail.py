@@ -15,6 +15,15 @@ land on ``Θ_k+1`` (eq 64, parity rule):
 * tracking ends on ``Θ_k`` (``ΣAᵢ = 0``): the next periodic ON instant of eq 45 after the
   window is included (``+1``), then the same two switches ``−1, +1``.
 
+That is the thesis's rule and the default: the command settles on ``Θ_k+1`` (the target
+level) whatever the profile does after the window — also when the profile itself ends on
+``Θ_k`` (a half triangle, half sine or ``|sin|``).  ``settle=0`` mirrors the rule to land on
+``Θ_k`` instead (``settle_level="nearest"`` of :func:`qcontrol.pursuit` for such
+profiles): ending on ``Θ_k`` the pair is ``+1, −1`` (a bump, 2 switches), ending on
+``Θ_k+1`` the next eq 45 instant steps down first (``−1``, 3 switches).  The mirrored pair
+for a residual ``w`` is the ``−1, +1`` pair for ``−w`` (the modal state is linear in the
+steps), so the same solver serves both.
+
 For two switches at ``t₁ < t₂`` after a residual ``R(t) = w e^{s(t − t₀)}`` the condition
 ``(R(t₁) − 1) e^{s(t₂ − t₁)} + 1 = 0`` splits into a modulus equation, solved in closed
 form for ``d = t₂ − t₁ = ln|R(t₁) − 1| / (ζωn)``, and a phase equation in ``t₁`` alone,
@@ -64,9 +73,13 @@ class Tail:
     times, deltas : tuple
         The tail's switch instants (s) and normalised steps (eqs 70–71).
     on_added : bool
-        True in the ``ΣAᵢ = 0`` parity case (the next ON of eq 45 is included).
+        True in the parity case: tracking ends on the other side than the one the tail
+        lands on, so the next eq 45 instant is included (an ON step onto ``Θ_k+1`` by
+        default, eq 64; a step down onto ``Θ_k`` for ``settle=0``).
     residual_amplitude, residual_phase : float
-        ``B_track`` and ``Φ_track`` (levels, rad) before the two-switch pair, at ``t0``.
+        ``B_track`` and ``Φ_track`` (levels, rad) before the two-switch pair, at ``t0``
+        (for ``settle=0`` the phase is that of the negated residual, which the mirrored
+        pair cancels).
     t0 : float
         Time origin of the phases (start of the pair's search).
     undamped : tuple of float
@@ -219,6 +232,7 @@ def vibration_tail(
     horizon_periods: float = 3.0,
     min_on_time: float = 0.0,
     sides: tuple[int, ...] = (1,),
+    settle: int = 1,
 ) -> Tail:
     """The minimum-switch tail (eq 64) that cancels the vibration of ``times, deltas``.
 
@@ -231,7 +245,8 @@ def vibration_tail(
     earliest : float
         No tail switch before this instant (the end of the exposure window).
     next_on : float, optional
-        The next periodic ON instant of eq 45 (needed when the deltas sum to 0).
+        The next periodic instant of eq 45 (needed when the deltas do not already sum
+        to ``settle``).
     horizon_periods : float
         Search horizon for the pair, in damped periods.
     min_on_time : float
@@ -245,6 +260,9 @@ def vibration_tail(
         0: the earliest pair, as in the thesis.
     sides : tuple of int
         The constrained sides (default ``(1,)``, the ON side of ``0 → 1``).
+    settle : {1, 0}
+        The side the tail lands on: 1 = ``Θ_k+1``, the thesis's parity rule (eq 64,
+        default); 0 = ``Θ_k``, the rule mirrored (a ``+1, −1`` pair).
 
     Examples
     --------
@@ -257,12 +275,19 @@ def vibration_tail(
     >>> full = qc.Timeline.from_steps([0.0, *tail.times], [1, *tail.deltas])
     >>> qc.residual(p, full).amplitude < 1e-9
     True
+    >>> back = vibration_tail(p, np.array([0.0]), np.array([1]), earliest=0.0, next_on=0.01,
+    ...                       settle=0)  # land on Θ_k: step down at 10 ms, then +1, -1
+    >>> back.deltas, back.on_added
+    ((-1, 1, -1), True)
     """
     times = np.asarray(times, dtype=float)
     deltas = np.asarray(deltas)
     total = int(np.sum(deltas))
     if total not in (0, 1):
         raise ValueError(f"the tracking steps sum to {total}; the tail needs 0 or 1 (eq 64)")
+    if settle not in (0, 1):
+        raise ValueError(f"{settle=} must be 1 (land on Θ_k+1, eq 64) or 0 (on Θ_k)")
+    mirror = 1 if settle == 1 else -1  # the pair: -1, +1 onto Θ_k+1; +1, -1 onto Θ_k
     k, pole = _oscillatory(plant)
     last = float(times[-1]) if times.size else earliest
     t0 = max(earliest, last)
@@ -270,27 +295,29 @@ def vibration_tail(
     w = w * cmath.exp(pole * (t0 - last))
     tail_times: list[float] = []
     tail_deltas: list[int] = []
-    on_added = total == 0
-    if on_added:  # parity: ΣA = 0, include the next ON of eq 45 to reach ΣA = 1
+    on_added = total != settle
+    if on_added:  # parity: include the next instant of eq 45 to reach ΣA = settle (eq 64)
         if next_on is None:
-            raise ValueError("the tracking ends on Θ_k: the tail needs next_on (eq 45 instant)")
+            raise ValueError(f"the tracking ends on side {total}, the tail lands on {settle}: "
+                             "it needs next_on (eq 45 instant)")
         if next_on < t0:
             raise ValueError(f"{next_on=} must not precede the window end / last switch {t0}")
-        w = w * cmath.exp(pole * (next_on - t0)) + 1.0
+        w = w * cmath.exp(pole * (next_on - t0)) + (settle - total)
         t0 = float(next_on)
         tail_times.append(t0)
-        tail_deltas.append(1)
+        tail_deltas.append(settle - total)
+    w = mirror * w  # the mirrored pair cancels w as the -1, +1 pair cancels -w
     amplitude, phase = abs(w), -cmath.phase(w)  # thesis phase: vectors A e^{+jωt} (Fig 83)
     undamped: tuple[float, ...] = ()
     if amplitude > _QUIET:
         if amplitude <= 2.0:
             u1, u2 = undamped_tail_phases(amplitude, phase, plant.natural_frequency)
             undamped = (t0 + u1, t0 + u2)
-        # the stay before the pair is on side 1, the one inside the pair on side 0
+        # the stay before the pair is on side `settle`, the one inside the pair on the other
         stay_start = t0 if on_added else last
         horizon = horizon_periods * plant.period
-        dip = min_on_time if 0 in sides else 0.0
-        hold = min_on_time if 1 in sides else 0.0
+        dip = min_on_time if 1 - settle in sides else 0.0
+        hold = min_on_time if settle in sides else 0.0
         earliest_pair = stay_start + hold if hold else -math.inf
         try:
             pair: tuple[float, ...] = _pair(plant, w, t0, pole, horizon, min_gap=dip,
@@ -301,5 +328,5 @@ def vibration_tail(
             pair = _double_pair(plant, w, t0, pole, horizon, dip, hold=hold,
                                 earliest=earliest_pair)  # 4 switches
         tail_times += list(pair)
-        tail_deltas += [-1, 1] * (len(pair) // 2)  # eq 70
+        tail_deltas += [-mirror, mirror] * (len(pair) // 2)  # eq 70 (mirrored for settle=0)
     return Tail(tuple(tail_times), tuple(tail_deltas), on_added, amplitude, phase, t0, undamped)

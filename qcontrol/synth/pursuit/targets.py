@@ -4,7 +4,9 @@ Shared by Algorithm 1 (:mod:`qcontrol.synth.pursuit.tracking`) and the PWM basel
 (:mod:`qcontrol.synth.pwm`):
 
 * :func:`make_task` turns the public keyword form (profile callable or shape name,
-  duration, levels, pulses, exposure) into a validated :class:`PursuitTask`;
+  duration, levels, pulses, exposure) into a validated :class:`PursuitTask`, and
+  :func:`profile_from_spec` builds a scenario's profile by the same sizing rule (a
+  level is :func:`level_step_deg`, an omitted size one level toward the target);
 * :func:`desired_motion` gives the desired motion in the *normalised level coordinate*
   of one increment (0 at ``Θ_k``, 1 at ``Θ_k+1``), with the lag compensation
   ``θ_des = θ_d + τ θ̇_d`` of eq 42 when asked;
@@ -26,13 +28,17 @@ from qcontrol.timeline import Exposure
 
 __all__ = [
     "RANGE_SLACK",
+    "SETTLE_LEVELS",
     "DesiredMotion",
     "check_control_frequency",
     "check_within_increment",
     "desired_motion",
     "increment",
+    "level_step_deg",
     "make_task",
     "on_grid",
+    "profile_from_spec",
+    "settle_side",
     "task_pulses",
 ]
 
@@ -125,30 +131,68 @@ def make_task(
     if isinstance(profile, str):
         if profile not in SHAPES:
             raise ValueError(f"{profile=} is not one of {', '.join(SHAPES)}")
-        direction = 1.0 if target_level >= start_level else -1.0
-        units = "levels" if units is None else units
-        # a level of this increment in degrees: Ψ, or the step of a measured level table
-        per_level = abs(float(plant.angle_of_level(target_level) - plant.angle_of_level(start_level)))
-        if profile == "constant_velocity":
-            if amplitude is not None:
-                raise ValueError(f"{amplitude=} does not apply to constant_velocity: give "
-                                 "velocity= (signed speed in units per second)")
-            speed = direction / duration if velocity is None else velocity
-            profile = Profile.named(profile, duration=duration, velocity=speed, units=units,
-                                    degrees_per_level=per_level)
-        else:
-            if velocity is not None:
-                raise ValueError(f"{velocity=} only applies to constant_velocity, not "
-                                 f"{profile!r} (give amplitude=)")
-            peak = direction if amplitude is None else amplitude
-            profile = Profile.named(profile, duration=duration, amplitude=peak, units=units,
-                                    degrees_per_level=per_level)
+        profile = Profile.named(profile, duration=duration, amplitude=amplitude,
+                                velocity=velocity, units="levels" if units is None else units,
+                                degrees_per_level=level_step_deg(plant, start_level, target_level),
+                                direction=1 if target_level >= start_level else -1)
     elif not isinstance(profile, Profile):
         profile = Profile.from_callable(profile, duration=duration)
     if exposure is not None and not isinstance(exposure, Exposure):
         exposure = Exposure(*exposure)
     return PursuitTask(profile, float(duration), int(start_level), int(target_level),
                        exposure, pulses)
+
+
+def level_step_deg(plant: Plant, start_level: int, target_level: int) -> float:
+    """Degrees of one level of the increment ``start_level -> target_level``.
+
+    The unit a named shape's ``amplitude`` / ``velocity`` in levels refers to, for the
+    Python API (:func:`make_task`) and scenarios (:func:`profile_from_spec`) alike: Ψ for
+    the linear map of eq 36, the step of a measured level table (``level_angles_deg``,
+    Fig 71) otherwise.  An increment of several levels (refused later by the methods)
+    gives the mean step; ``start_level == target_level`` gives the step above it.
+
+    Examples
+    --------
+    >>> import qcontrol as qc
+    >>> from qcontrol.synth.pursuit.targets import level_step_deg
+    >>> level_step_deg(qc.Plant.thesis(), 1, 0)
+    0.6407
+    >>> angles = [0.0, 0.833] + [0.833 + 0.6 * k for k in range(1, 16)]
+    >>> table = qc.Plant.thesis().replace(level_angles_deg=angles)
+    >>> round(level_step_deg(table, 0, 1), 4), round(level_step_deg(table, 2, 1), 4)
+    (0.833, 0.6)
+    """
+    if target_level == start_level:
+        target_level = start_level + (1 if start_level < plant.max_level else -1)
+    span = float(plant.angle_of_level(target_level) - plant.angle_of_level(start_level))
+    return abs(span) / abs(target_level - start_level)
+
+
+def profile_from_spec(plant: Plant, spec: object, *, duration: float, start_level: int,
+                      target_level: int, where: str = "profile") -> Profile:
+    """A scenario's ``profile`` mapping, sized like :func:`qcontrol.pursuit` sizes a shape.
+
+    :meth:`Profile.from_spec` with one level = :func:`level_step_deg` of this increment
+    and an omitted ``amplitude`` / ``velocity`` meaning one level toward
+    ``target_level`` — the same rule as :func:`make_task`, so a scenario and the Python
+    call with the same numbers give the same profile.
+
+    Examples
+    --------
+    >>> import qcontrol as qc
+    >>> from qcontrol.synth.pursuit.targets import make_task, profile_from_spec
+    >>> p = qc.Plant.thesis()
+    >>> levels = dict(start_level=1, target_level=0)
+    >>> down = profile_from_spec(p, {"shape": "half_sine"}, duration=0.4, **levels)
+    >>> down.describe() == make_task(p, "half_sine", duration=0.4, **levels).profile.describe()
+    True
+    >>> down.describe()
+    'half_sine, -0.6407 deg over 400 ms'
+    """
+    return Profile.from_spec(spec, duration=duration,  # type: ignore[arg-type]
+                             degrees_per_level=level_step_deg(plant, start_level, target_level),
+                             direction=1 if target_level >= start_level else -1, where=where)
 
 
 def increment(task: PursuitTask) -> int:
@@ -235,8 +279,25 @@ class DesiredMotion:
 
     def __call__(self, t: np.ndarray | float) -> np.ndarray:
         """Normalised level coordinate of ``θ_des(t)``."""
+        return self._normalised(self.angle(t))
+
+    def lag_free(self, t: np.ndarray | float) -> np.ndarray:
+        """Normalised level coordinate of the profile itself, ``θ_d(t)`` (no eq 42 term).
+
+        Examples
+        --------
+        >>> import qcontrol as qc
+        >>> from qcontrol.synth.pursuit.targets import desired_motion, make_task
+        >>> p3 = qc.Plant.thesis(order=3)
+        >>> x = desired_motion(p3, make_task(p3, "ramp", duration=0.5), lag_compensation=True)
+        >>> round(float(x(0.5)), 4), round(float(x.lag_free(0.5)), 4)  # eq 42 adds τ/T = 0.01
+        (1.01, 1.0)
+        """
+        return self._normalised(self.profile(t))
+
+    def _normalised(self, angle: np.ndarray) -> np.ndarray:
         start_angle = float(self.plant.angle_of_level(self.start_level))
-        level = _level_of_angle(self.plant, start_angle + self.angle(t))
+        level = _level_of_angle(self.plant, start_angle + angle)
         return (level - self.start_level) * self.direction
 
 
@@ -354,6 +415,36 @@ def _level_of_angle(plant: Plant, angle: np.ndarray) -> np.ndarray:
     below = grid[0] + (angle - table[0]) / (table[1] - table[0])
     above = grid[-1] + (angle - table[-1]) / (table[-1] - table[-2])
     return np.where(angle < table[0], below, np.where(angle > table[-1], above, inner))
+
+
+#: where a pursuit command settles: the thesis's target level (eq 64), or the end of the
+#: increment nearer the profile's final value
+SETTLE_LEVELS = ("target", "nearest")
+
+
+def settle_side(desired: DesiredMotion, settle_level: str) -> int:
+    """Normalised level (1 = ``Θ_k+1``, 0 = ``Θ_k``) a command settles on after the motion.
+
+    ``"target"``: ``Θ_k+1`` always — the thesis's parity rule (§6.3.4, eq 64: the first
+    ON switch after the window is included "to make ΣA = 1"), the default of
+    :func:`qcontrol.pursuit`.  ``"nearest"``: the end of the increment nearer the
+    profile's final value ``θ_d(T)`` (without eq 42's term; a tie goes to the target),
+    the default of the PWM baselines, which hold that level after the motion.
+
+    Examples
+    --------
+    >>> import qcontrol as qc
+    >>> from qcontrol.synth.pursuit.targets import desired_motion, make_task, settle_side
+    >>> p = qc.Plant.thesis()
+    >>> sine = desired_motion(p, make_task(p, "half_sine", duration=0.4), lag_compensation=False)
+    >>> settle_side(sine, "target"), settle_side(sine, "nearest")  # the half sine ends on Θ_k
+    (1, 0)
+    """
+    if settle_level not in SETTLE_LEVELS:
+        raise ValueError(f"{settle_level=} must be one of {', '.join(map(repr, SETTLE_LEVELS))}")
+    if settle_level == "target":
+        return 1
+    return 1 if float(desired.lag_free(desired.profile.duration)) >= 0.5 else 0
 
 
 def on_grid(duration: float, pulses: int, end: float | None = None) -> tuple[np.ndarray, np.ndarray]:

@@ -37,9 +37,12 @@ import numpy as np
 from scipy.optimize import brentq
 
 from qcontrol.plant import Plant
+from qcontrol.synth.pursuit.targets import DesiredMotion
 
 __all__ = [
+    "INTERVAL_TOLERANCE",
     "InfeasiblePrimitiveError",
+    "IntervalLimitError",
     "Primitive",
     "Tracking",
     "equivalent_impulse",
@@ -54,6 +57,9 @@ __all__ = [
 
 _XTOL = 1e-14  # s, root tolerance of the OFF instants
 _SNAP = 1e-12  # s, an OFF this close to a bracket end is put on it (cancels exactly)
+#: level: largest target miss accepted when the drivers' limit moves an OFF instant (the
+#: 0.9 ms limit costs at most 0.02 level on Table 13 and on random increments)
+INTERVAL_TOLERANCE = 0.05
 
 
 @dataclass(frozen=True)
@@ -182,30 +188,50 @@ class InfeasiblePrimitiveError(ValueError):
         Ψ, to read the numbers in degrees.
     target : float or None
         The normalised target ``x_tar,j`` (0 at ``Θ_k``, 1 at ``Θ_k+1``), if known.
+    profile_target : float or None
+        The same target without eq 42's lag term (the profile itself, normalised), if
+        known; equal to ``target`` when no lag compensation is applied.
 
     The message ends with advice that depends on the case: a target beyond the
-    increment (only the eq 42 lag term ``τ θ̇_d`` can put it there, the profile itself
-    is checked to stay inside), a target further than one pulse reaches (eq 61: a
-    longer primitive reaches further, so *fewer* pulses or a slower profile), or a
-    response that the carried vibration already takes past the target.
+    increment — put there by the eq 42 lag term ``τ θ̇_d`` (the profile itself is
+    inside: a profile slower at that end, or ``lag_compensation=False``), or by the
+    profile itself (it may overshoot a level by :data:`~.targets.RANGE_SLACK`: a
+    smaller amplitude) — a target further than one pulse reaches (eq 61: a longer
+    primitive reaches further, so *fewer* pulses or a slower profile), or a response
+    that the carried vibration already takes past the target.  Every case also gives
+    the ``tolerance`` that would accept the miss.
     """
 
     def __init__(self, primitive: int, time: float, required: float,
                  achievable: tuple[float, float], degrees_per_level: float,
-                 target: float | None = None) -> None:
+                 target: float | None = None, profile_target: float | None = None) -> None:
         self.primitive = primitive
         self.time = time
         self.required = required
         self.achievable = achievable
         self.degrees_per_level = degrees_per_level
         self.target = target
+        self.profile_target = profile_target
         low, high = achievable
         psi = degrees_per_level
+        accept = f"tolerance >= {_shortfall(required, achievable):.4g} (levels) to accept the miss"
         if target is not None and not 0.0 <= target <= 1.0:
-            advice = (f"its target x = {target:.4f} of the level lies outside the increment: "
-                      "the eq 42 lag term tau*d(theta_d)/dt pushes a fast end of the profile "
-                      "past the level; use a profile that is slower there, "
-                      "lag_compensation=False, or a tolerance that accepts the miss")
+            where = f"its target x = {target:.4f} of the level lies outside the increment [0, 1]"
+            if profile_target is None:
+                advice = (f"{where}: bring the desired motion within the level there, or "
+                          f"{accept}")
+            elif 0.0 <= profile_target <= 1.0:
+                advice = (f"{where}, the profile itself does not (x = {profile_target:.4f}): "
+                          "the eq 42 lag term tau*d(theta_d)/dt pushes this fast end of the "
+                          "profile past the level; use a profile that is slower there, "
+                          f"lag_compensation=False, or {accept}")
+            else:
+                lag = ("" if profile_target == target else
+                       f" (x = {profile_target:.4f} without the eq 42 lag term)")
+                advice = (f"{where} because the profile itself does{lag}: it overshoots the "
+                          "level (allowed up to RANGE_SLACK = 0.1 level) and pulses within "
+                          "the increment cannot reach it; use an amplitude of at most one "
+                          f"level, or {accept}")
         elif (high > 0 and required > high) or (low < 0 and required < low):
             advice = ("the target is further than one pulse reaches (eq 61: a longer "
                       "primitive reaches further): use fewer pulses (down to the Nyquist "
@@ -214,6 +240,8 @@ class InfeasiblePrimitiveError(ValueError):
             advice = ("the vibration carried from earlier primitives already takes the "
                       "response past the target, and a pulse only pushes further: use a "
                       "smoother or slower profile, or another number of pulses")
+        if "tolerance" not in advice:
+            advice += f"; {accept}"
         super().__init__(
             f"primitive j={primitive} (target at t={time * 1e3:.3f} ms) is infeasible (eq 61): "
             f"it must add {required:+.4f} level ({required * psi:+.4f} deg) but can only add "
@@ -225,6 +253,53 @@ class InfeasiblePrimitiveError(ValueError):
     def shortfall(self) -> float:
         """Distance (levels) from the required displacement to the achievable range."""
         return _shortfall(self.required, self.achievable)
+
+
+class IntervalLimitError(ValueError):
+    """The drivers' switching limit moves primitive ``j``'s OFF instant too far from eq 59.
+
+    With ``min_interval`` (``min_on_time_s``) the root of eq 59 may make a stay shorter
+    than the limit; the OFF instant then moves to the admissible instant nearest the
+    target.  When that misses the target by more than ``interval_tolerance`` the command
+    would be useless, so this is raised instead.
+
+    Attributes
+    ----------
+    primitive : int
+        ``j`` (1-based).
+    time : float
+        The target instant ``t_on,j+1`` (s).
+    miss : float
+        Achieved minus target position at ``time`` (levels, signed).
+    t_off : float
+        The admissible OFF instant nearest the target (s).
+    min_interval, tolerance : float
+        The limit (s) and the accepted miss (levels).
+
+    Examples
+    --------
+    >>> from qcontrol.synth.pursuit.tracking import IntervalLimitError
+    >>> error = IntervalLimitError(3, 0.0556, -0.2, 0.0389, 0.01, 0.05, 0.6407)
+    >>> error.primitive, round(error.miss * error.degrees_per_level, 5)
+    (3, -0.12814)
+    """
+
+    def __init__(self, primitive: int, time: float, miss: float, t_off: float,
+                 min_interval: float, tolerance: float, degrees_per_level: float) -> None:
+        self.primitive = primitive
+        self.time = time
+        self.miss = miss
+        self.t_off = t_off
+        self.min_interval = min_interval
+        self.tolerance = tolerance
+        self.degrees_per_level = degrees_per_level
+        super().__init__(
+            f"primitive j={primitive} (target at t={time * 1e3:.3f} ms): with min_on_time_s="
+            f"{min_interval:g} s the admissible OFF instant nearest the target "
+            f"({t_off * 1e3:.3f} ms) misses it by {miss:+.4f} level "
+            f"({miss * degrees_per_level:+.4f} deg), more than interval_tolerance="
+            f"{tolerance:g} level; use fewer pulses (longer primitives, wider pulses), a "
+            f"smaller min_on_time_s, or interval_tolerance >= {abs(miss):.4g} to accept it")
 
 
 def _shortfall(required: float, achievable: tuple[float, float]) -> float:
@@ -339,6 +414,8 @@ def track(
     tolerance: float = 0.0,
     min_interval: float = 0.0,
     closing_on: bool = False,
+    interval_tolerance: float = INTERVAL_TOLERANCE,
+    settle: int = 1,
 ) -> Tracking:
     """Run Algorithm 1 over the primitives ``t_on[j] -> t_target[j]``.
 
@@ -365,17 +442,29 @@ def track(
         different, rested unit each time under a wear-levelling allocation.  When the
         root of eq 59 would violate it, the OFF instant moves to the admissible instant
         with the smallest target error (a zero-width or a long-enough pulse or gap); the
-        miss is recorded (``interval_limited``), not raised.  0 (default) is Algorithm 1
-        exactly as in the thesis.
+        miss is recorded (``interval_limited``) if it is at most ``interval_tolerance``,
+        else :class:`IntervalLimitError` is raised.  It must be shorter than every
+        primitive.  0 (default) is Algorithm 1 exactly as in the thesis.
     closing_on : bool
-        A step onto ``Θ_k+1`` follows at the last target instant when tracking ends on
-        ``Θ_k`` (the tail's ON of the eq 64 parity case): with ``min_interval`` the last
-        stay on ``Θ_k`` is then a closed stay and is constrained too.
+        A step onto the side ``settle`` follows at the last target instant when tracking
+        ends on the other side (the tail's first switch in the eq 64 parity case): with
+        ``min_interval`` the last stay is then a closed stay and is constrained too.
+    interval_tolerance : float
+        Largest target miss (levels) accepted from moving an OFF instant for
+        ``min_interval`` (default :data:`INTERVAL_TOLERANCE`, 0.05 level).
+    settle : {1, 0}
+        The side the tail lands on (normalised; 1 = ``Θ_k+1``, the thesis's eq 64), for
+        ``closing_on``.
 
     Raises
     ------
     InfeasiblePrimitiveError
         Eq 61: a target is out of a primitive's reach (no sign change over eq 60).
+    IntervalLimitError
+        ``min_interval`` moves an OFF instant so far that its target is missed by more
+        than ``interval_tolerance``.
+    ValueError
+        ``min_interval`` not shorter than a primitive.
 
     Examples
     --------
@@ -391,7 +480,8 @@ def track(
     """
     primitives = tuple(iter_track(plant, desired, t_on, t_target, start_level=start_level,
                                   direction=direction, tolerance=tolerance,
-                                  min_interval=min_interval, closing_on=closing_on))
+                                  min_interval=min_interval, closing_on=closing_on,
+                                  interval_tolerance=interval_tolerance, settle=settle))
     return Tracking(primitives, start_level, direction)
 
 
@@ -406,6 +496,8 @@ def iter_track(
     tolerance: float = 0.0,
     min_interval: float = 0.0,
     closing_on: bool = False,
+    interval_tolerance: float = INTERVAL_TOLERANCE,
+    settle: int = 1,
 ) -> Iterator[Primitive]:
     """Algorithm 1 one primitive at a time (the real-time form of :func:`track`).
 
@@ -428,16 +520,29 @@ def iter_track(
         raise ValueError(f"plant.order={plant.order} must be 2: Algorithm 1 designs on eq 43")
     if not (math.isfinite(min_interval) and min_interval >= 0):
         raise ValueError(f"{min_interval=} must be a non-negative number of seconds")
-    return _iter_track(plant, desired, np.asarray(t_on, dtype=float),
-                       np.asarray(t_target, dtype=float), start_level, direction, tolerance,
-                       min_interval, closing_on)
+    if not interval_tolerance >= 0:
+        raise ValueError(f"{interval_tolerance=} must be a non-negative number of levels")
+    if settle not in (0, 1):
+        raise ValueError(f"{settle=} must be 0 (Θ_k) or 1 (Θ_k+1)")
+    t_on, t_target = np.asarray(t_on, dtype=float), np.asarray(t_target, dtype=float)
+    if min_interval > 0 and t_on.size and min_interval >= float(np.min(t_target - t_on)):
+        raise ValueError(
+            f"min_on_time_s = {min_interval:g} s must be shorter than a primitive "
+            f"({float(np.min(t_target - t_on)):g} s = duration / pulses): a pulse could only "
+            "be empty or last the whole primitive; use fewer pulses or a smaller limit")
+    return _iter_track(plant, desired, t_on, t_target, start_level, direction, tolerance,
+                       min_interval, closing_on, interval_tolerance, settle)
 
 
 def _iter_track(plant: Plant, desired: Callable[[np.ndarray], np.ndarray], t_on: np.ndarray,
                 t_target: np.ndarray, start_level: int, direction: int, tolerance: float,
-                min_interval: float, closing_on: bool) -> Iterator[Primitive]:
+                min_interval: float, closing_on: bool, interval_tolerance: float,
+                settle: int) -> Iterator[Primitive]:
     """The loop of Algorithm 1 (lines 1-10); see :func:`track`."""
     targets = np.asarray(desired(np.asarray(t_target, dtype=float)), dtype=float)  # eq 48
+    # the same targets without eq 42's term, to word an eq 61 failure (DesiredMotion only)
+    lag_free = (np.asarray(desired.lag_free(t_target), dtype=float)
+                if isinstance(desired, DesiredMotion) else None)
     plan = _sign_plan(targets)
     sides = constrained_sides(start_level, direction, plant.units_per_actuator)
     residual = (0.0, 0.0, float(t_on[0]))  # at rest at Θ_k: A_r,1 = 0
@@ -447,8 +552,8 @@ def _iter_track(plant: Plant, desired: Callable[[np.ndarray], np.ndarray], t_on:
         a_on, a_off, reference, crossing = plan[j - 1]
         if j < len(plan):
             next_on = plan[j][0]  # the next primitive's ON step at `end`
-        else:  # the tail's ON of eq 64 closes a last stay on Θ_k
-            next_on = 1 if closing_on and reference == 0 else 0
+        else:  # the tail's first step (parity case of eq 64) closes the last stay
+            next_on = settle - reference if closing_on else 0
 
         def miss(t_off: float, a_on: int = a_on, a_off: int = a_off, start: float = start,
                  end: float = end, target: float = target, ref: int = reference,
@@ -465,8 +570,9 @@ def _iter_track(plant: Plant, desired: Callable[[np.ndarray], np.ndarray], t_on:
         elif (low < 0) == (high < 0):  # eq 61: no root in the bracket
             free = _free_position(plant, residual, reference - a_on - a_off, end)
             reach = sorted((low + target - free, high + target - free))
-            error = InfeasiblePrimitiveError(j, end, target - free, (reach[0], reach[1]),
-                                             plant.degrees_per_level, target)
+            error = InfeasiblePrimitiveError(
+                j, end, target - free, (reach[0], reach[1]), plant.degrees_per_level, target,
+                None if lag_free is None else float(lag_free[j - 1]))
             if error.shortfall > tolerance:
                 raise error
             t_off, missed = (start, low) if abs(low) < abs(high) else (end, high)
@@ -491,6 +597,9 @@ def _iter_track(plant: Plant, desired: Callable[[np.ndarray], np.ndarray], t_on:
                         f"{sides} for {min_interval=} s; use fewer pulses")
                 t_off = min(candidates, key=lambda t: (abs(miss(t)), t))
                 missed, limited = miss(t_off), True
+                if abs(missed) > interval_tolerance:
+                    raise IntervalLimitError(j, end, missed, t_off, min_interval,
+                                             interval_tolerance, plant.degrees_per_level)
         if a_on:
             switches[start] = switches.get(start, 0) + a_on
         switches[t_off] = switches.get(t_off, 0) + a_off
