@@ -35,7 +35,7 @@ import tty
 import qcontrol as qc
 from qcontrol.export import build_table
 from qcontrol.hardware import Adapter, FaultyPort
-from qcontrol.hardware.protocol import DeviceState, MsgType, Status, encode_frame
+from qcontrol.hardware.protocol import DeviceState, FrameDecoder, MsgType, Status, encode_frame
 
 # the peer: answers each frame with as many bytes as the protocol's reply to its type
 PEER = r"""
@@ -133,7 +133,15 @@ def main(argv: list[str] | None = None) -> int:
         with Adapter.open(emu_path, timeout=2.0) as host:
             host.identify()
             frames: list[bytes] = []
-            recorder = FaultyPort(host.port, lambda i, f: (frames.append(f), "pass")[1])
+
+            def record(_: int, frame: bytes) -> str:
+                # the timed upload is BEGIN .. VERIFY: the STATUS before it (which units the
+                # device holds) is not part of UploadResult.seconds, so the peer skips it too
+                if FrameDecoder().feed(frame)[0].type != MsgType.STATUS:
+                    frames.append(frame)
+                return "pass"
+
+            recorder = FaultyPort(host.port, record)
             host.port = recorder
             first = host.upload(table)
             host.port = recorder.port

@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import itertools
+import json
 import math
+import re
 
 import numpy as np
 import pytest
@@ -12,6 +14,7 @@ from hypothesis import strategies as st
 from test_export_timelines import pursuit_timeline, saccade_timeline, timelines
 
 import qcontrol as qc
+from qcontrol.cli import main
 from qcontrol.export import (
     POLICIES,
     SwitchingTable,
@@ -479,3 +482,49 @@ def test_the_quantization_figure_in_the_module_docstring():
     r = quantization_report(step, "10us")
     assert r.max_shift_s == pytest.approx(5e-6)
     assert r.residual_difference == pytest.approx(figure, rel=2e-3)
+
+
+# ---------------------------------------------------------------- review 4b
+def test_the_bounds_error_says_where_the_plant_came_from(tmp_path, capsys):
+    small = qc.Plant.thesis().replace(units_per_actuator=4, max_level=4)
+    step = qc.Timeline.step(0, 5, plant=small)
+    timelines_plant = r"outside the bounds \[0, 4\] of the timeline's plant \(order 2"
+    with pytest.raises(ValueError, match=timelines_plant):
+        build_table(step, plant=step.plant)  # the timeline's plant passed on (as the CLIs do)
+    with pytest.raises(ValueError, match=r"of the plant passed as plant= \(order 2"):
+        build_table(qc.Timeline.step(0, 5), plant=small)
+    with pytest.raises(ValueError, match=r"of the eye model \(order 2"):
+        build_table(qc.Timeline.step(0, 5), plant=small, plant_origin="the eye model")
+    source = tmp_path / "tl.json"
+    source.write_text(step.to_json())
+    assert main(["export", str(source)]) == 2
+    assert re.search(timelines_plant, capsys.readouterr().err)
+    plant_file = tmp_path / "small.json"
+    plant_file.write_text(json.dumps(small.to_dict()))
+    source.write_text(qc.Timeline.step(0, 5).to_json())
+    assert main(["export", str(source), "--plant", str(plant_file)]) == 2
+    assert f"of the plant of --plant {plant_file} (order 2" in capsys.readouterr().err
+
+
+def test_min_interval_strings_are_accepted_like_tick_strings():
+    tl = qc.Timeline(times=[0.0, 1e-3, 1.5e-3], deltas=[1, 1, -1])
+    assert build_table(tl, policy="fifo", min_interval_s="0.9ms") == build_table(tl, policy="fifo",
+                                                                                 min_interval_s=0.9e-3)
+    assert build_table(tl, min_interval_s="off").min_interval_s == 0.0 == build_table(tl, min_interval_s="0ms")\
+        .min_interval_s
+    with pytest.raises(ValueError, match=r"min_interval_s='0.9 parsecs' must be a duration like '10us'"):
+        build_table(tl, min_interval_s="0.9 parsecs")
+    with pytest.raises(ValueError, match=r"below the minimum switching interval 0.9 ms"):
+        build_table(tl, min_interval_s="0.9ms")
+
+
+def test_export_report_wording_for_one_switch_and_no_net_move(tmp_path, capsys):
+    source = tmp_path / "tl.json"
+    source.write_text(qc.Timeline(times=[0.0, 0.05], deltas=[1, -1], plant=qc.Plant.thesis()).to_json())
+    assert main(["export", str(source), "-o", str(tmp_path / "t.csv")]) == 0
+    out = capsys.readouterr().out
+    assert "settling (2%) n/a (no net move)" in out and "nan" not in out
+    assert "unit wear: max 2 switches on one unit" in out
+    source.write_text(qc.Timeline(times=[0.0], deltas=[2], plant=qc.Plant.thesis()).to_json())
+    assert main(["export", str(source), "-o", str(tmp_path / "t.csv")]) == 0
+    assert "unit wear: max 1 switch on one unit, 2 in all" in capsys.readouterr().out

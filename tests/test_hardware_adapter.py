@@ -20,7 +20,7 @@ import pytest
 from test_export_timelines import pursuit_timeline, saccade_timeline
 
 import qcontrol as qc
-from qcontrol.export import build_table, quantization_report
+from qcontrol.export import build_table, from_rest, quantization_report
 from qcontrol.hardware import (
     Adapter,
     DeviceConfig,
@@ -36,6 +36,7 @@ from qcontrol.hardware import (
     WrongDevice,
     default_run_timeout,
 )
+from qcontrol.hardware.device import MIN_PAYLOAD
 from qcontrol.hardware.protocol import ROWS_PER_CHUNK, Frame, FrameDecoder, Identity, MsgType
 
 FAST_LINK = dict(timeout=0.05, retries=3)
@@ -540,3 +541,129 @@ def test_adapter_option_validation():
             Adapter(LoopbackPort(Silent()), timeout=bad)
     with pytest.raises(ValueError, match="retries=-1 must be an integer >= 0"):
         Adapter(LoopbackPort(Silent()), retries=-1)
+
+
+# ---------------------------------------------------------------- review 4b
+def test_the_smallest_max_payload_a_device_may_announce_carries_a_whole_run():
+    """24 bytes = BEGIN's table header: 2 rows per CHUNK, one log row per READ, and it all works."""
+    table = build_table(pursuit_timeline(), policy="fifo")
+    assert len(table.header_bytes()) == MIN_PAYLOAD == 24
+    emulator = Emulator(DeviceConfig(max_payload=MIN_PAYLOAD))
+    with Adapter(LoopbackPort(emulator), **FAST_LINK) as host:
+        report = host.run(table)
+    assert report.matches_table and report.upload.frames == 2 + -(-table.n_rows // 2)
+    assert report.simulation is not None
+
+
+@dataclasses.dataclass(frozen=True)
+class Announces(DeviceConfig):
+    """A device whose IDENTIFY announces a max_payload it was not configured (validated) with."""
+
+    announced: int = 23
+
+    def identity(self) -> Identity:
+        return dataclasses.replace(super().identity(), max_payload=self.announced)
+
+
+@pytest.mark.parametrize("announced", [0, 12, 23])
+def test_a_device_announcing_too_small_a_max_payload_is_refused_before_any_upload(announced):
+    emulator = Emulator(Announces(announced=announced))
+    with Adapter(LoopbackPort(emulator), **FAST_LINK) as host:
+        with pytest.raises(WrongDevice, match=rf"announces max_payload={announced} bytes; an upload needs "
+                                              r">= 24 \(BEGIN carries the 24-byte table header\)"):
+            host.run(build_table(saccade_timeline()))
+        assert host.frames_sent == 2  # OPEN, IDENTIFY
+    assert emulator.device.state == DeviceState.IDLE and emulator.device.frames_executed == 2
+
+
+def test_a_table_from_another_level_is_refused_before_a_byte_of_it_is_sent():
+    step = build_table(qc.Timeline.step(4, 8, plant=qc.Plant.thesis()))
+    emulator = Emulator()
+    with Adapter(LoopbackPort(emulator), **FAST_LINK) as host:
+        with pytest.raises(ValueError, match=re.escape(
+                "the table starts from level 4 (units ON 0xf/0x0) but the device holds every unit OFF (level "
+                "0, as every session starts): not sent. Send a timeline that starts at level 0, or prepend the "
+                "move from rest 0 -> 4 (--from-rest of qcontrol send / export, on the timeline; "
+                "qcontrol.export.from_rest)")) as caught:
+            host.run(step)
+        assert not getattr(caught.value, "__notes__", None)  # nothing to STOP: nothing was sent
+        with pytest.raises(ValueError, match="the table starts from level 4"):
+            host.upload(step)  # the upload alone refuses it too
+        assert host.frames_sent == 4  # OPEN, IDENTIFY, STATUS (run), STATUS (upload)
+    assert emulator.device.state == DeviceState.IDLE and nothing_ran(emulator)
+    # the same command from rest runs, ends at level 8, and the simulation is of the whole of it
+    with Adapter(LoopbackPort(emulator), **FAST_LINK) as host:
+        report = host.run(build_table(from_rest(qc.Timeline.step(4, 8, plant=qc.Plant.thesis()))))
+    assert report.matches_table and report.status.level == 8 and emulator.reports[-1]["final_level"] == 8
+
+
+def test_a_run_continues_from_the_units_the_device_holds():
+    up = build_table(saccade_timeline(), policy="fifo")
+    down = build_table(qc.Timeline(times=[0.0, 0.02], deltas=[-2, -2], initial_level=4), policy="fifo",
+                       initial_units=up.final_units())
+    emulator = Emulator()
+    with Adapter(LoopbackPort(emulator), **FAST_LINK) as host:
+        assert host.run(up).matches_table
+        held = (sum(1 << (u - 1) for _, u in up.final_units()), 0)
+        assert host.start_units() == held == (0b111100, 0)  # fifo: units 3..6
+        report = host.run(down)
+    assert report.matches_table and report.status.level == 0 and emulator.device.runs == 2
+
+
+@pytest.mark.parametrize(("option", "value"), [("timeout_s", math.nan), ("timeout_s", -1.0), ("timeout_s", 0),
+                                               ("timeout_s", math.inf), ("trigger_timeout_s", -1.0),
+                                               ("trigger_timeout_s", math.nan)])
+def test_run_refuses_a_wait_that_would_never_or_at_once_time_out(option, value):
+    emulator = Emulator()
+    with Adapter(LoopbackPort(emulator), **FAST_LINK) as host, \
+            pytest.raises(ValueError, match=rf"{option}={value!r} must be a positive, finite number of second"):
+        host.run(build_table(saccade_timeline()), **{option: value})
+    assert emulator.device.frames_executed == 0  # checked before the session even opened
+
+
+def test_baud_rate_is_checked():
+    for bad in (0, -9600, 9600.5, True):
+        with pytest.raises(ValueError, match=rf"baudrate={bad!r} must be a positive integer"):
+            Adapter.open("loop://", baudrate=bad)
+
+
+class LosesReplies:
+    """A device whose replies to the first ``n`` frames of a type never reach the host."""
+
+    def __init__(self, emulator: Emulator, kind: MsgType, n: int = 1) -> None:
+        self.emulator, self.kind, self.n = emulator, kind, n
+
+    def feed(self, data: bytes) -> bytes:
+        reply = self.emulator.feed(data)
+        frames = [f for f in FrameDecoder().feed(data) if isinstance(f, Frame)]
+        if self.n and any(f.type == self.kind for f in frames):
+            self.n -= 1
+            return b""
+        return reply
+
+
+def test_a_retried_open_keeps_its_session_number_and_what_the_device_had_found():
+    emulator = Emulator()
+    with Adapter(LoopbackPort(emulator), **FAST_LINK) as host:
+        host.run(build_table(saccade_timeline()))  # session 1 ends holding level 4
+    with Adapter(LoopbackPort(LosesReplies(emulator, MsgType.OPEN)), **FAST_LINK) as host:
+        host.status()
+        assert host.retransmissions == 1
+        assert host.session.session == 2 and host.session.found_state == DeviceState.DONE
+        assert host.session.found_masks == (0b1111, 0)  # not 'IDLE with all units OFF' from a second OPEN
+    assert emulator.device.session == 2 and emulator.device.level == 0
+
+
+def test_counts_and_log_are_those_of_this_session_and_this_run():
+    """A new session waiting for a trigger reports 0 rows executed, not the previous session's."""
+    table = build_table(saccade_timeline())
+    emulator = Emulator()
+    with Adapter(LoopbackPort(emulator), **FAST_LINK) as host:
+        host.run(table)
+    with Adapter(LoopbackPort(emulator), **FAST_LINK) as host:
+        assert [(r.unit, r.state, r.safety) for r in host.executed_rows()] == \
+            [(k, 0, True) for k in (1, 2, 3, 4)]  # only what this session's OPEN switched OFF
+        with pytest.raises(RunTimeout, match=r"did not end within 0.1 s: the device is still WAIT_TRIGGER "
+                                             r"\(0 transitions executed\)"):
+            host.run(table, trigger="hardware", trigger_timeout_s=0.1)
+        assert host.status().executed == 0 and host.executed_rows() == []  # the STOP after it: nothing ON

@@ -53,6 +53,13 @@ class Raw:
     def chunk(self, table: SwitchingTable, start: int, stop: int) -> Frame:
         return self(MsgType.CHUNK, struct.pack("<I", start) + table.row_bytes(start, stop))
 
+    def run(self, table: SwitchingTable) -> None:
+        """Upload, arm, start now and run the table to its end."""
+        self.upload(table)
+        self.ok(MsgType.ARM)
+        self.ok(MsgType.START, b"\x00")
+        self.device.run_to_end()
+
     def upload(self, table: SwitchingTable, *, verify: bool = True) -> None:
         self.ok(MsgType.BEGIN, table.header_bytes())
         for start in range(0, table.n_rows, ROWS_PER_CHUNK):
@@ -551,3 +558,77 @@ def test_write_resources_arrive_in_order_and_bad_content_is_refused():
     nak = host.nak(MsgType.WRITE, head.pack(2, 0, 3) + b"bad")
     assert nak.code == NakCode.BAD_DATA and "not a plant" in nak.message
     assert host.nak(MsgType.WRITE, b"\x02").code == NakCode.BAD_LENGTH
+
+
+# ---------------------------------------------------------------- review 4b
+def test_every_request_of_an_upload_fits_the_smallest_max_payload():
+    table = build_table(pursuit_timeline(), policy="fifo")
+    device = Device(DeviceConfig(max_payload=24))
+    host = Raw(device)
+    host.ok(MsgType.BEGIN, table.header_bytes())  # the largest fixed request: exactly 24 bytes
+    for start in range(0, table.n_rows, 2):
+        assert host.chunk(table, start, min(start + 2, table.n_rows)).type == MsgType.CHUNK | 0x80
+    host.ok(MsgType.VERIFY, struct.pack("<I", table.checksum()))
+    host.ok(MsgType.ARM)
+    host.ok(MsgType.START, b"\x00")
+    device.run_to_end()
+    reply = host.ok(MsgType.READ, struct.pack("<BIH", 0, 0, 248))  # the device cuts it to one whole row
+    assert len(reply) == 9 + ROW_STRUCT.size
+    assert Identity.unpack(host.ok(MsgType.IDENTIFY)).max_payload == 24
+
+
+def test_begin_and_open_start_a_fresh_log_and_count():
+    table = build_table(saccade_timeline())
+    device = Device()
+    host = Raw(device)
+    host.run(table)
+    assert device.status().executed == table.n_rows
+    host.upload(table)  # BEGIN: the last run's record goes with the table it ran
+    assert device.status().executed == 0 and device.log == []
+    assert host.ok(MsgType.READ, struct.pack("<BIH", 0, 0, 240))[5:9] == bytes(4)  # total 0
+    # a run that holds units, then a new session: only its own OFF rows are in the log
+    device = Device()
+    host = Raw(device)
+    host.run(table)
+    Raw(device).ok(MsgType.OPEN)
+    assert [(r.unit, r.state, r.level, r.safety) for r in device.log] == \
+        [(1, 0, 3, True), (2, 0, 2, True), (3, 0, 1, True), (4, 0, 0, True)]
+    assert device.status().executed == 4
+    device.receive(encode_frame(MsgType.OPEN, 500))  # nothing ON any more: an empty log
+    assert device.log == [] and device.status().executed == 0
+
+
+def test_a_repeated_open_is_answered_alike_only_while_nothing_happened_since():
+    table = build_table(saccade_timeline())
+    device = Device()
+    host = Raw(device)
+    host.run(table)
+    open_frame = encode_frame(MsgType.OPEN, 9)
+    first = device.receive(open_frame)
+    executed = device.frames_executed
+    assert device.receive(open_frame) == first  # the retry after a lost reply: same session, same findings
+    assert device.frames_executed == executed and device.session == 1
+    assert SessionInfo.unpack(FrameDecoder().feed(first)[0].payload).found_state == DeviceState.DONE
+    host.ok(MsgType.STATUS)  # something happened since: the same frame is a new OPEN now
+    again = SessionInfo.unpack(FrameDecoder().feed(device.receive(open_frame))[0].payload)
+    assert again.session == 2 and again.found_state == DeviceState.IDLE
+    device.link_lost()  # and a link loss forgets it
+    third = SessionInfo.unpack(FrameDecoder().feed(device.receive(open_frame))[0].payload)
+    assert third.session == 3
+    other = SessionInfo.unpack(FrameDecoder().feed(device.receive(encode_frame(MsgType.OPEN, 10)))[0].payload)
+    assert other.session == 4  # another seq is another OPEN
+
+
+def test_units_switched_off_are_logged_in_any_state():
+    table = build_table(saccade_timeline())
+    device = Device()
+    host = Raw(device)
+    host.run(table)
+    follow = build_table(qc.Timeline(times=[0.0], deltas=[-1], initial_level=4),
+                         initial_units=table.final_units())
+    host.ok(MsgType.BEGIN, follow.header_bytes())  # the next table's upload begins: the log is empty ...
+    assert device.state == DeviceState.RECEIVING and device.log == []
+    host.ok(MsgType.STOP)  # ... and a STOP now still records the four units it switched OFF
+    assert [(r.unit, r.level, r.safety) for r in device.log] == [(1, 3, True), (2, 2, True), (3, 1, True),
+                                                                 (4, 0, True)]
+    assert device.status().executed == 4 and device.level == 0

@@ -230,3 +230,17 @@ def test_log_fifo_words_round_trip():
         fields = (row.tick, row.actuator, row.unit, row.state, row.level, row.safety)
         assert fields == (tick, a, u, s, lv, False)
     assert unpack_row_u64(1 << 32 | 1 << 16 | 0x80 << 8).safety
+
+
+def test_a_table_that_does_not_start_all_off_is_not_written():
+    """The FPGA upload begins with STOP (all OFF), so only a table from all units OFF can start."""
+    from qcontrol import Plant, Timeline
+
+    session = FakeSession()
+    target = NiFpgaTarget(session)
+    assert target.start_units() == (0, 0)
+    step = build_table(Timeline.step(4, 8, plant=Plant.thesis()))
+    with pytest.raises(ValueError, match=r"the table starts from level 4 \(units ON 0xf/0x0\) but the device "
+                                         r"holds every unit OFF"):
+        target.run(step)
+    assert session.words == [] and "NRows" not in session.values  # nothing written

@@ -20,6 +20,7 @@ import tty
 import pytest
 from test_export_timelines import designed_timeline, pursuit_timeline, saccade_timeline
 
+import qcontrol as qc
 from qcontrol.cli import main
 from qcontrol.export import build_table, read_table
 from qcontrol.hardware import (
@@ -237,13 +238,13 @@ def test_watchdog_switches_everything_off_when_the_host_goes_silent(tmp_path):
     try:
         with Adapter.open(emu.path, **LINK) as host:
             host.request(MsgType.BEGIN, table.header_bytes())  # an upload, then silence
-            assert "watchdog: no valid frame for 0.3 s" in emu.wait_for("watchdog")
+            assert "watchdog: no valid frame for 0.3 s" in emu.wait_for("watchdog:")
             with pytest.raises(DeviceRefused, match="BAD_STATE"):  # the watchdog discarded it
                 host.request(MsgType.VERIFY, table.checksum().to_bytes(4, "little"))
             # a finished run holds its level only while frames keep coming
             report = host.run(table)
             assert report.matches_table and host.status().level == 4
-            emu.wait_for("watchdog")
+            emu.wait_for("watchdog:")
             status = host.status()
             assert status.level == 0 and status.masks == (0, 0) and status.last_error == NakCode.LINK_LOST
     finally:
@@ -288,3 +289,23 @@ def test_emulator_on_a_test_owned_openpty_through_qcontrol_emulate(tmp_path):
         assert emu.proc.wait(timeout=DEADLINE_S) == 0  # our close was a hang-up: the emulator left
     finally:
         emu.close()
+
+
+def test_send_a_timeline_from_another_level_over_the_pty(emulator, tmp_path, capsys):
+    """Refused before the port is opened (the session would start all OFF); with --from-rest the
+    designed move from rest is prepended and the whole command runs as exported."""
+    step = tmp_path / "step.json"
+    step.write_text(qc.Timeline.step(4, 8, plant=qc.Plant.thesis()).to_json())
+    assert main(["send", str(step), "--port", emulator.path]) == 2
+    assert "but the device holds every unit OFF" in capsys.readouterr().err
+    assert main(["send", str(step), "--port", emulator.path, "--from-rest"]) == 0
+    out = capsys.readouterr().out
+    assert "from rest: prepended qc.saccade (msdsvs, min_switches) 0 -> 4" in out
+    assert "session 1;" in out  # the refused send never opened a session
+    assert "levels 0 -> 8" in out and "executed transitions equal the table" in out
+    exported = tmp_path / "step.csv"
+    assert main(["export", str(step), "--from-rest", "-o", str(exported)]) == 0
+    (report,) = emulator.reports()
+    table = read_table(exported)
+    assert report["transitions"] == [[t, a, u, s, lv] for t, _, a, u, s, lv in table.rows()]
+    assert report["initial_level"] == 0 and report["final_level"] == 8

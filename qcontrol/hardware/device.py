@@ -8,8 +8,13 @@ the emulator's serial loop, the tests and a fuzzer drive the very same logic.
 Safety rules (docs/protocol.md, which also has the per-state acceptance table):
 
 * **Sessions.** ``OPEN`` starts a host session: every unit OFF, any staged or running
-  table discarded, the reply cache cleared, the last error reset; the reply says what the
-  device found (a quick unplug/replug that the I/O loop never noticed shows up there).
+  table discarded, the reply cache cleared, the last error reset, the executed log
+  restarted (it then holds only this OPEN's OFF rows); the reply says what the device
+  found (a quick unplug/replug that the I/O loop never noticed shows up there).  An OPEN
+  repeated with the same seq while nothing else was executed since (its reply was lost)
+  gets the same reply, so the retry keeps the session number and the findings.
+* **The log** (READ resource 0, STATUS "rows executed") restarts at OPEN, BEGIN and
+  START/trigger: it never reports rows of an earlier session or run.
 * **Atomic commit.** Rows go to a staging buffer and are checked one by one as they
   arrive (tick order, tick × scale < 2³², unit range, ON/OFF alternation, level column,
   bounds, no co-activation, one direction per tick, the per-unit minimum interval).
@@ -21,7 +26,8 @@ Safety rules (docs/protocol.md, which also has the per-state acceptance table):
   switches every unit OFF, discards the staged table, and resets the frame decoder and
   the reply cache (a half-received frame or a stale cached reply never leaks into the
   next session).
-* A table starts only if the live unit state equals the table's initial units.
+* A table starts only if the live unit state equals the table's initial units (so, in a
+  new session, only from level 0; the host refuses anything else before uploading).
 * The run clock (device ticks, u32) restarts at 0 on START and on the trigger; a row
   executes as soon as ``clock >= tick × scale``; the clock saturates at 2³² − 1.
 """
@@ -714,14 +720,14 @@ class Device:
             self._emit("run_complete")
 
     def _all_off(self) -> None:
-        running = self.state in (DeviceState.RUNNING, DeviceState.WAIT_TRIGGER, DeviceState.DONE)
+        """Every unit OFF; each unit switched is logged as a safety row (whatever the state:
+        a finished run's units may still be ON while the next table is being uploaded)."""
         for side in (0, 1):
             for k in range(1, len(self.on[side])):
                 if self.on[side][k]:
                     self.on[side][k] = False
                     self.level += -1 if side == 0 else 1
-                    if running:
-                        self.log.append(ExecutedRow(self.clock, side, k, 0, self.level, safety=True))
+                    self.log.append(ExecutedRow(self.clock, side, k, 0, self.level, safety=True))
         self.level = 0
 
     # ------------------------------------------------------------------ resources

@@ -357,7 +357,7 @@ class Emulator:
         return "time limit"
 
 
-def _serve_pty(emulator: Emulator, watchdog_s: float | None, max_seconds: float | None) -> str:
+def _serve_pty(emulator: Emulator, watchdog_s: float | None, max_seconds: float | None, described: str) -> str:
     import tty  # POSIX only
 
     master, slave = os.openpty()
@@ -365,6 +365,7 @@ def _serve_pty(emulator: Emulator, watchdog_s: float | None, max_seconds: float 
     path = os.ttyname(slave)
     os.close(slave)  # the host's open() makes the pty live; its close() is a hang-up
     print(f"qcontrol emulator (device id {emulator.config.device_id}) listening on {path}", flush=True)
+    print(described, flush=True)
     port = FdPort(master, timeout=0.01)
     try:
         return emulator.serve(port, watchdog_s=watchdog_s, reconnect=True, max_seconds=max_seconds)
@@ -503,12 +504,13 @@ def run_emulator(args: argparse.Namespace) -> int:
     plant = load_plant(args.plant) if args.plant else None
     emulator = Emulator(config, plant=plant, speed=args.speed, report_path=args.report,
                         trigger_after_s=args.trigger_after, on_message=lambda text: print(text, flush=True))
-    print(described + (f", watchdog {watchdog:g} s" if watchdog is not None else ", watchdog off"), flush=True)
-    if args.port == "pty":
-        why = _serve_pty(emulator, watchdog, args.max_seconds)
+    described += f", watchdog {watchdog:g} s" if watchdog is not None else ", watchdog off"
+    if args.port == "pty":  # the first line names the port (its last word is the path)
+        why = _serve_pty(emulator, watchdog, args.max_seconds, described)
     else:
         port = open_port(args.port, baudrate=args.baud, timeout=0.01)
         print(f"qcontrol emulator (device id {args.device_id}) serving {args.port}", flush=True)
+        print(described, flush=True)
         try:
             why = emulator.serve(port, watchdog_s=watchdog, max_seconds=args.max_seconds)
         finally:
@@ -524,9 +526,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     --------
     >>> from qcontrol.hardware.emulator import main
     >>> main(["--port", "loop://", "--max-seconds", "0.05"])
+    qcontrol emulator (device id 1) serving loop://
     device: tick 10us, minimum interval 0.9 ms (90 ticks), capacity 4096 rows, max payload 248 bytes,
     watchdog 2 s
-    qcontrol emulator (device id 1) serving loop://
     0
     >>> main(["--port", "loop://", "--watchdog", "nan"])
     2

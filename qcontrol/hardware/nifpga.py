@@ -230,7 +230,14 @@ class NiFpgaTarget(TableTarget):
             raise DeviceRefused(what, Nak(code, error, 0, f"FPGA error {nak_code_name(error)}"))
 
     def start_units(self) -> tuple[int, int]:
-        """``(0, 0)``: :meth:`upload` sends STOP first, so every table starts from all units OFF."""
+        """``(0, 0)``: :meth:`upload` sends STOP first, so every table starts from all units OFF.
+
+        Examples
+        --------
+        >>> from qcontrol.hardware.nifpga import NiFpgaTarget
+        >>> NiFpgaTarget(session=None).start_units()
+        (0, 0)
+        """
         return (0, 0)
 
     def upload(self, table: SwitchingTable, *, plant: Plant | None = None,
