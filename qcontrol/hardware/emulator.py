@@ -424,14 +424,9 @@ def check_int_option(name: str, value: int, low: int, high: int) -> None:
         raise ValueError(f"{name}={value!r} must be an integer in [{low}, {high}]")
 
 
-def _seconds_option(name: str, value: float | None, *, zero: bool = False, infinite: bool = False) -> None:
-    if value is None:
-        return
-    ok = (value >= 0 if zero else value > 0) and (math.isfinite(value) or (infinite and value > 0))
-    if not ok:
-        bound = ">= 0" if zero else "> 0"
-        raise ValueError(f"{name}={value!r} must be a number of seconds {bound}"
-                         + (" (inf: at once)" if infinite else ", finite"))
+def _seconds_option(name: str, value: float | None, *, zero: bool = False) -> None:
+    if value is not None and not (math.isfinite(value) and (value >= 0 if zero else value > 0)):
+        raise ValueError(f"{name}={value!r} must be a number of seconds {'>= 0' if zero else '> 0'}, finite")
 
 
 def device_config_from_args(args: argparse.Namespace) -> tuple[DeviceConfig, str]:
@@ -498,7 +493,8 @@ def run_emulator(args: argparse.Namespace) -> int:
 
     config, described = device_config_from_args(args)
     watchdog = _watchdog_option(args.watchdog)
-    _seconds_option("--speed", args.speed, infinite=True)
+    if not args.speed > 0:  # nan too; inf is allowed (at once)
+        raise ValueError(f"--speed={args.speed!r} must be > 0 simulated seconds per wall second (inf: at once)")
     _seconds_option("--trigger-after", args.trigger_after, zero=True)
     _seconds_option("--max-seconds", args.max_seconds)
     plant = load_plant(args.plant) if args.plant else None
