@@ -234,6 +234,54 @@ def test_10us_ticks_meet_the_default_tolerance(target, objective, levels):
     assert tl.n_switches <= continuous.n_switches + 2
 
 
+@pytest.mark.parametrize(("target", "objective", "levels", "cap"), [
+    (1, "min_switches", "bounded", None), (16, "min_switches", "bounded", None),
+    (1, "min_time", "actuator", None), (5, "min_time", "actuator", None),
+    (2, "min_switches", "bounded", 1),
+])
+def test_10us_ticks_with_the_driver_interval_meet_the_default_tolerance(target, objective,
+                                                                       levels, cap):
+    """Review 2, finding 2: with the thesis drivers' 0.9 ms interval the trims were split
+    off next to their parents (closer than 0.9 ms), so min_switches failed at N = 1, 16,
+    min_time at 12 of 16 moves, and cap 1 for 0 -> 2."""
+    tick, interval = 1e-5, 0.9e-3
+    design = qc.design_saccade(PLANT, 0, target, objective=objective, levels=levels,
+                               tick_s=tick, min_interval_s=interval, max_units_per_instant=cap)
+    assert design.success, design.message
+    tl = design.timeline
+    assert qc.residual(tl.plant, tl).amplitude <= 1e-6  # the default tolerance
+    ticks = tl.times / tick
+    np.testing.assert_allclose(ticks, np.rint(ticks), atol=1e-6)
+    assert np.all(np.diff(np.rint(ticks)) >= 90)  # every interval >= 0.9 ms
+    running = np.concatenate(([0], tl.levels))
+    assert running.min() >= tl.min_level and running.max() <= tl.max_level
+    if cap is not None:
+        assert np.max(np.abs(tl.deltas)) <= cap
+    continuous = qc.saccade(PLANT, 0, target, objective=objective, levels=levels,
+                            min_interval_s=interval, max_units_per_instant=cap)
+    assert tl.end_time <= continuous.end_time + 0.010
+    assert tl.n_switches <= continuous.n_switches + 10
+
+
+def test_fine_tick_failure_names_the_closest_member_and_what_helps():
+    """Review 2, finding 2: the failure said 'use a finer tick' although the limit was the
+    trim heuristic; it now names the searched seeds, the closest residual and real levers."""
+    design = qc.design_saccade(PLANT, 0, 1, tick_s=1e-4, min_interval_s=0.9e-3)
+    assert not design.success
+    message = design.message
+    assert "was found in the searched space (the continuous optimum [1, -1, 1]" in message
+    assert "then from the continuous optimum for a 2.7-ms minimum interval" in message
+    assert "the trim search is a heuristic, what can help: tolerance >= " in message
+    assert "a smaller min_interval_s" in message
+    closest = float(message.split("tolerance >= ")[1].split(" levels")[0])
+    assert 1e-6 < closest < 1e-3
+    assert design.search["seeds_tried"] >= 2
+    # the closest member's residual is a tolerance that is then met
+    relaxed = qc.design_saccade(PLANT, 0, 1, tick_s=1e-4, min_interval_s=0.9e-3,
+                                tolerance=closest * 1.0001)
+    assert relaxed.success and relaxed.timeline.meta["residual_levels"] <= closest * 1.0001
+
+
 def test_tick_failure_says_what_was_searched():
     """Defect 3: the failure names the searched space instead of claiming non-existence."""
     design = qc.design_saccade(PLANT, 0, 4, tick_s=1e-4)  # 0.1 ms: rounding costs ~5e-3

@@ -591,7 +591,7 @@ def design_saccade(
         if request.robust != "none":
             raise ValueError(f"robust={request.robust!r} cannot be combined with tick_s: the "
                              "tick grid design bounds the residual on the nominal model only")
-        return _finish(request, design_on_ticks(request, _nominal(request)))
+        return _finish(request, design_on_ticks(request, _nominal(request), _nominal))
     if request.robust == "zvd":
         from qcontrol.synth.saccade.robust import design_zvd
 

@@ -34,7 +34,8 @@ from __future__ import annotations
 
 import math
 import warnings
-from dataclasses import dataclass
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass, replace
 
 import numpy as np
 from scipy.optimize import Bounds, LinearConstraint, milp
@@ -42,15 +43,20 @@ from scipy.optimize import Bounds, LinearConstraint, milp
 from qcontrol.simulate import residual
 from qcontrol.synth.saccade.design import Draft, SaccadeDesign, SaccadeRequest
 from qcontrol.synth.saccade.ticks import TickGrid
+from qcontrol.synth.saccade.time_optimal import bang_bang
 from qcontrol.synth.saccade.trims import POINT_BUDGET, trim_search
 from qcontrol.timeline import Timeline
 
-__all__ = ["FULL_GRID_TICKS", "MILP_NODE_LIMIT", "MILP_WORK_BUDGET", "design_on_ticks"]
+__all__ = ["FULL_GRID_TICKS", "MILP_NODE_LIMIT", "MILP_WORK_BUDGET", "RESEED_BUDGET",
+           "RESEED_FACTORS", "design_on_ticks"]
 
 FULL_GRID_TICKS = 160
 MILP_NODE_LIMIT = 1000  # branch-and-bound nodes per program (deterministic)
 MILP_WORK_BUDGET = 4_000  # nodes per scan (a program stopped at its limit counts the limit)
 _SIDES = 16
+RESEED_FACTORS = (3.0, 2.0, 5.0)  # room (x the minimum interval) of fallback seeds, fine grids
+RESEED_BUDGET = 2 * POINT_BUDGET  # box points over the first seed and every fallback seed
+Reseed = Callable[[SaccadeRequest], "Draft | SaccadeDesign"]
 
 
 @dataclass(frozen=True)
@@ -213,7 +219,8 @@ def _scan(request: SaccadeRequest, grid: TickGrid, count: int, top: int,
     return None, None, proven, work, False
 
 
-def _trim(request: SaccadeRequest, grid: TickGrid, count: int, seed: Draft | SaccadeDesign):
+def _trim(request: SaccadeRequest, grid: TickGrid, count: int, seed: Draft | SaccadeDesign,
+          budget: int = POINT_BUDGET):
     """Trim search around the continuous seed (``None`` if there is no seed)."""
     if isinstance(seed, SaccadeDesign):
         return None
@@ -223,7 +230,7 @@ def _trim(request: SaccadeRequest, grid: TickGrid, count: int, seed: Draft | Sac
         tolerance=request.tolerance, lower=limits.lower, upper=limits.upper,
         cap=request.max_units_per_instant,
         min_gap=max(int(math.ceil(request.min_interval_s / grid.tick - 1e-9)), 1),
-        horizon=count)
+        horizon=count, budget=budget)
 
 
 def _trim_scope(seed: Draft, result) -> str:
@@ -231,7 +238,7 @@ def _trim_scope(seed: Draft, result) -> str:
             f"moved by up to +-{result.radius} ticks and two unit trim switches (split off "
             "or added) solved exactly and rounded to the grid: "
             f"{result.configs} configurations, {result.points} points"
-            + (f", stopped at the budget of {POINT_BUDGET} points" if result.exhausted else ""))
+            + (", stopped at the point budget" if result.exhausted else ""))
 
 
 def _on_full_grid(request: SaccadeRequest, grid: TickGrid, count: int,
@@ -298,25 +305,94 @@ def _on_full_grid(request: SaccadeRequest, grid: TickGrid, count: int,
                  {"last_tick": int(last)})
 
 
+def _roomier_seeds(request: SaccadeRequest, reseed: Reseed) -> Iterator[tuple[str, Draft]]:
+    """Continuous seeds whose intervals are all ``f`` times the minimum, ``f`` in
+    :data:`RESEED_FACTORS` (lazily; duplicates skipped).
+
+    ``min_time``: the time-optimal bang-bang command of the widest level range, narrowed
+    one level at a time towards the move, whose every interval is that long (narrower
+    ranges give longer arcs).  ``min_switches``: the continuous design for a minimum
+    interval that long.
+    """
+    limits = request.limits(horizon_periods=1.0)
+    osc = request.oscillator
+    seen: set[tuple[int, ...]] = set()
+    for factor in RESEED_FACTORS:
+        room = factor * request.min_interval_s
+        label = ""
+        draft: Draft | SaccadeDesign | None = None
+        if request.objective == "min_time":
+            inner = (min(0, request.move), max(0, request.move))
+            for k in range(1, limits.upper - limits.lower + 1):
+                lo, hi = min(limits.lower + k, inner[0]), max(limits.upper - k, inner[1])
+                extremal = bang_bang(osc, request.move, lo, hi, horizon=limits.horizon)
+                if extremal is None:
+                    break
+                angles = extremal.candidate.angles
+                if min(np.diff(angles)) >= float(osc.angle(room)):
+                    draft = Draft.of(request, extremal.candidate, optimality="best_found",
+                                     certificate="", search={})
+                    label = (f"the time-optimal command for levels [{request.start_level + lo}, "
+                             f"{request.start_level + hi}] (intervals >= {1e3 * room:g} ms)")
+                    break
+                if (lo, hi) == inner:
+                    break
+        else:
+            draft = reseed(replace(request, min_interval_s=room, tick_s=None))
+            label = f"the continuous optimum for a {1e3 * room:g}-ms minimum interval"
+        if not isinstance(draft, Draft):
+            continue
+        key = tuple(np.rint(np.asarray(draft.times) / request.tick_s).astype(int).tolist()
+                    ) + draft.pattern
+        if key not in seen:
+            seen.add(key)
+            yield label, draft
+
+
 def _on_fine_grid(request: SaccadeRequest, grid: TickGrid, count: int,
-                  seed: Draft | SaccadeDesign, search: dict) -> Draft | SaccadeDesign:
+                  seed: Draft | SaccadeDesign, search: dict, reseed: Reseed | None = None
+                  ) -> Draft | SaccadeDesign:
     if isinstance(seed, SaccadeDesign):
         return SaccadeDesign.failed(
             f"tick_s={grid.tick:g}: the horizon spans {count} ticks, so the design starts from "
             f"the continuous optimum, and there is none ({seed.message})", search)
     result = _trim(request, grid, count, seed)
+    scopes = [_trim_scope(seed, result)]
+    closest = result.closest
+    if result.ticks is None and request.min_interval_s > 0 and reseed is not None:
+        # the seed's switches may sit so close (e.g. exactly the minimum interval apart)
+        # that no trim fits next to them: seeds with longer intervals leave room
+        spent = result.points
+        for label, alternative in _roomier_seeds(request, reseed):
+            if spent >= RESEED_BUDGET:
+                scopes.append(f"fallback seeds stopped at their budget of {RESEED_BUDGET} "
+                              "points in all")
+                break
+            trial = _trim(request, grid, count, alternative, RESEED_BUDGET - spent)
+            spent += trial.points
+            scopes.append(f"then from {label}: {_trim_scope(alternative, trial)}")
+            closest = min(closest, trial.closest)
+            if trial.ticks is not None:
+                seed, result = alternative, trial
+                break
     search.update(method="fine-tick trim search around the continuous optimum",
                   seed_pattern=list(seed.pattern), trim_configurations=result.configs,
                   box_points=result.points, box_radius_ticks=result.radius,
-                  point_budget=POINT_BUDGET)
-    scope = _trim_scope(seed, result)
+                  point_budget=POINT_BUDGET, reseed_budget=RESEED_BUDGET,
+                  seeds_tried=len(scopes))
+    scope = "; ".join(scopes)
     if result.ticks is None:
         error = grid.coefficient * abs(grid.pole) * grid.tick / 2  # |c| ωn tick/2
+        near = (f"tolerance >= {closest:.2e} levels (met by the closest member found), "
+                if math.isfinite(closest) else "")
+        room = (f"a smaller min_interval_s (every trim needs {1e3 * request.min_interval_s:g} "
+                "ms of room from its neighbours), " if request.min_interval_s > 0 else "")
         return SaccadeDesign.failed(
             f"no command on the {grid.tick:g}-s tick grid meeting tolerance="
-            f"{request.tolerance:g} levels was found in the searched space ({scope}); a "
-            f"half-tick error on one unit switch alone costs up to {error:.1e} levels here: "
-            "raise tolerance or use a finer tick", search)
+            f"{request.tolerance:g} levels was found in the searched space ({scope}); the "
+            f"trim search is a heuristic, what can help: {near}{room}a longer horizon_s, or a "
+            f"finer tick (a half-tick error on one unit switch costs up to {error:.1e} levels "
+            "here)", search)
     rule = ("the fewest toggles, then the earliest last switch" if request.objective ==
             "min_switches" else "the earliest last switch, then the fewest toggles")
     certificate = (f"best found on the {grid.tick:g}-s tick grid: {scope}; {rule} among the "
@@ -326,11 +402,14 @@ def _on_fine_grid(request: SaccadeRequest, grid: TickGrid, count: int,
                  "best_found", certificate, search, {"last_tick": int(result.ticks[-1])})
 
 
-def design_on_ticks(request: SaccadeRequest, seed: Draft | SaccadeDesign
-                    ) -> Draft | SaccadeDesign:
+def design_on_ticks(request: SaccadeRequest, seed: Draft | SaccadeDesign,
+                    reseed: Reseed | None = None) -> Draft | SaccadeDesign:
     """Tick-grid design for a validated request with ``tick_s`` set (see module doc).
 
-    ``seed`` is the continuous design of the same request (used on fine grids).
+    ``seed`` is the continuous design of the same request (used on fine grids);
+    ``reseed`` designs continuous seeds for other requests: on a fine grid with a minimum
+    interval, if no trim around ``seed`` meets the tolerance, seeds whose intervals are
+    :data:`RESEED_FACTORS` times the minimum are tried in turn.
 
     Examples
     --------
@@ -353,4 +432,4 @@ def design_on_ticks(request: SaccadeRequest, seed: Draft | SaccadeDesign
                                     f"{1e3 * horizon_s:.1f}-ms horizon; use a finer tick", search)
     if count <= FULL_GRID_TICKS:
         return _on_full_grid(request, grid, count, seed, search)
-    return _on_fine_grid(request, grid, count, seed, search)
+    return _on_fine_grid(request, grid, count, seed, search, reseed)

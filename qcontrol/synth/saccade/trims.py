@@ -39,6 +39,8 @@ ROUNDS = {2: (8, 16, 32, 64, 128), 3: (3, 6, 10, 16, 24), 4: (1, 2, 3, 4, 6)}
 POINT_BUDGET = 3_000_000  # box points solved per search (deterministic bound on the work)
 _NEWTON = 6
 _STEP_LIMIT_S = 4e-3  # largest Newton step on a trim instant (s)
+_MARGIN = 8  # ticks beyond the minimum interval between a satellite and its parent
+_GAUSS_NEWTON = 40
 
 
 @dataclass(frozen=True)
@@ -144,6 +146,7 @@ class TrimResult:
     points: int
     radius: int
     exhausted: bool
+    closest: float = math.inf  # smallest residual of any admissible member (levels)
 
 
 def _box(dims: int, radius: int, inner: int) -> np.ndarray:
@@ -175,11 +178,12 @@ def _newton(grid: TickGrid, alpha: np.ndarray, signs: tuple[int, int], x: np.nda
 
 def trim_search(grid: TickGrid, times: tuple[float, ...], pattern: tuple[int, ...], *,
                 objective: str, tolerance: float, lower: int, upper: int, cap: int | None,
-                min_gap: int, horizon: int) -> TrimResult:
+                min_gap: int, horizon: int, budget: int = POINT_BUDGET) -> TrimResult:
     """Best tick command near the continuous design ``(times, pattern)`` (see module doc).
 
     Levels ``lower``/``upper`` are relative to the start; ``min_gap`` is the smallest
-    number of ticks between switches (≥ 1); ``horizon`` the latest last tick.
+    number of ticks between switches (≥ 1); ``horizon`` the latest last tick; ``budget``
+    the most box points solved.
 
     Examples
     --------
@@ -194,57 +198,136 @@ def trim_search(grid: TickGrid, times: tuple[float, ...], pattern: tuple[int, ..
     >>> sum(map(abs, out.amplitudes)), out.residual <= 1e-6
     (8, True)
     """
-    seed_ticks = np.rint(np.asarray(times) / grid.tick).astype(np.int64)
     seed_times = np.asarray(times, dtype=float)
     groups = ((0,), (2,)) if objective == "min_switches" else ((0, 2),)
     points = 0
     configs_seen = 0
     radius = 0
+    closest = math.inf
     for extras in groups:
         configs = trim_configs(tuple(pattern), cap, extras)
         configs_seen += len(configs)
+        starts = [(config, layout) for config in configs
+                  for layout in _layouts(grid, config, seed_times, min_gap, horizon)]
         for r in range(len(ROUNDS[2])):
             best_key, best = None, None
-            for index, config in enumerate(configs):
+            for index, (config, layout) in enumerate(starts):
                 width = ROUNDS[config.dims][r]
                 radius = max(radius, width)
                 inner = ROUNDS[config.dims][r - 1] if r else -1
                 if inner >= horizon:
                     continue  # the whole shell lies beyond the horizon
                 offsets = _box(config.dims, width, inner)
-                if points + len(offsets) > POINT_BUDGET:
+                if points + len(offsets) > budget:
                     return TrimResult(*(best or (None, None, math.inf)), configs_seen, points,
-                                      radius, True)
+                                      radius, True, closest)
                 points += len(offsets)
-                found = _members(grid, config, seed_ticks, seed_times, offsets, objective,
-                                 tolerance, lower, upper, min_gap, horizon)
+                found, near = _members(grid, config, layout, offsets, objective, tolerance,
+                                       lower, upper, min_gap, horizon)
+                closest = min(closest, near)
                 if found is not None and (best_key is None or (found[0], index) < best_key):
                     best_key, best = (found[0], index), found[1]
             if best is not None:
-                return TrimResult(*best, configs_seen, points, radius, False)
-    return TrimResult(None, None, math.inf, configs_seen, points, radius, False)
+                return TrimResult(*best, configs_seen, points, radius, False, closest)
+    return TrimResult(None, None, math.inf, configs_seen, points, radius, False, closest)
 
 
-def _members(grid: TickGrid, config: TrimConfig, seed_ticks: np.ndarray,
-             seed_times: np.ndarray, offsets: np.ndarray, objective: str, tolerance: float,
-             lower: int, upper: int, min_gap: int, horizon: int):
+@dataclass(frozen=True)
+class _Layout:
+    """Where one configuration starts: its fixed instants and the trims' Newton starts (s)."""
+
+    fixed: np.ndarray
+    x0: float
+    y0: float
+
+
+def _layouts(grid: TickGrid, config: TrimConfig, seed_times: np.ndarray, min_gap: int,
+             horizon: int) -> list[_Layout]:
+    """Starting layouts of ``config`` around the seed.
+
+    Without a minimum interval (``min_gap <= 1``) every part starts at its parent's
+    instant (the trims a tick or two away).  With one, parts at their parents' instants
+    would break it, so every *satellite* (the two trims and a third-dimension part) is
+    placed ``g = min_gap + _MARGIN`` ticks before or after its parent (every sign
+    combination) and the whole command is re-solved to zero residual by a minimum-norm
+    Gauss–Newton iteration (the first switch held at 0): a continuous zero-vibration
+    command whose intervals are all at least the minimum, around which the box is searched.
+    """
+    tick = grid.tick
+    (su, pu), (sv, pv) = config.trims
+    parents = list(config.parents)
+    if min_gap <= 1:
+        return [_Layout(seed_times[parents], float(seed_times[pu]),
+                        float(seed_times[pv] + (2 * tick if pu == pv else 0.0)))]
+    n0 = len(seed_times)
+    amplitudes = np.asarray(config.fixed + (su, sv), dtype=float)
+    owners = parents + [pu, pv]
+    satellites = list(range(n0, len(config.fixed))) + [len(config.fixed), len(config.fixed) + 1]
+    gap = (min_gap + _MARGIN) * tick
+    found: list[_Layout] = []
+    seen: set[tuple[int, ...]] = set()
+    for signs in itertools.product((1, -1), repeat=len(satellites)):
+        times = seed_times[owners].astype(float)
+        used: dict[tuple[int, int], int] = {}
+        for k, sign in zip(satellites, signs, strict=True):
+            step = used.get((owners[k], sign), 0) + 1
+            used[(owners[k], sign)] = step
+            times[k] += sign * step * gap
+        times = _closed(grid, amplitudes, times)
+        if times is None:
+            continue
+        order = np.sort(times)
+        if (np.min(np.diff(order)) < (min_gap - 0.5) * tick or order[-1] - order[0] > horizon * tick
+                or abs(times[0]) > 0.0):
+            continue
+        key = tuple(np.rint(times / tick).astype(int).tolist())
+        if key in seen:
+            continue
+        seen.add(key)
+        fixed = times[:len(config.fixed)]
+        found.append(_Layout(fixed, float(times[-2]), float(times[-1])))
+    return found
+
+
+def _closed(grid: TickGrid, amplitudes: np.ndarray, times: np.ndarray) -> np.ndarray | None:
+    """Nearest zero-residual instants (eqs 62–63) by minimum-norm Gauss–Newton, ``t₀`` held."""
+    s = grid.pole
+    t = times.copy()
+    for _ in range(_GAUSS_NEWTON):
+        e = amplitudes * np.exp(s * t)
+        f = e.sum()  # eqs 62-63
+        scale = np.abs(e).sum()
+        if abs(f) <= 1e-12 * scale:
+            return t
+        d = s * e[1:]  # ∂R/∂tᵢ for i >= 1
+        jac = np.stack((d.real, d.imag))
+        step = -np.linalg.pinv(jac) @ np.array([f.real, f.imag])
+        t[1:] += np.clip(step, -_STEP_LIMIT_S, _STEP_LIMIT_S)
+    e = amplitudes * np.exp(s * t)
+    return t if abs(e.sum()) <= 1e-12 * np.abs(e).sum() else None
+
+
+def _members(grid: TickGrid, config: TrimConfig, layout: _Layout, offsets: np.ndarray,
+             objective: str, tolerance: float, lower: int, upper: int, min_gap: int,
+             horizon: int):
     """The best rounded member of one configuration over one shell of the box."""
+    start_ticks = np.rint(layout.fixed / grid.tick).astype(np.int64)
     fixed_ticks = np.concatenate(
-        (np.zeros((len(offsets), 1), np.int64),
-         seed_ticks[list(config.parents[1:])][None, :] + offsets), axis=1)
+        (np.zeros((len(offsets), 1), np.int64), start_ticks[1:][None, :] + offsets), axis=1)
     # element-wise sum, not BLAS: the same result whatever the thread count
     alpha = np.sum(grid.phasors(fixed_ticks) * np.asarray(config.fixed, dtype=float), axis=1)
-    (su, pu), (sv, pv) = config.trims
-    x0 = np.full(len(offsets), seed_times[pu])
-    y0 = np.full(len(offsets), seed_times[pv] + (2 * grid.tick if pu == pv else 0.0))
+    (su, _), (sv, _) = config.trims
+    x0 = np.full(len(offsets), layout.x0)
+    y0 = np.full(len(offsets), layout.y0)
     x, y, ok = _newton(grid, alpha, (su, sv), x0, y0)
     rows = np.flatnonzero(ok & (np.abs(x) < horizon * grid.tick) & (np.abs(y) < horizon * grid.tick))
     if rows.size == 0:
-        return None
+        return None, math.inf
     amplitudes = np.asarray(config.fixed + (su, sv), dtype=float)
     kx = np.floor(x[rows] / grid.tick).astype(np.int64)
     ky = np.floor(y[rows] / grid.tick).astype(np.int64)
     best = None
+    closest = math.inf
     for dx, dy in itertools.product((0, 1), repeat=2):
         ticks = np.concatenate((fixed_ticks[rows], (kx + dx)[:, None], (ky + dy)[:, None]), axis=1)
         order = np.argsort(ticks, axis=1, kind="stable")
@@ -258,6 +341,7 @@ def _members(grid: TickGrid, config: TrimConfig, seed_ticks: np.ndarray,
         if rows_ok.size == 0:
             continue
         value = grid.residual(ticks[rows_ok], amps[rows_ok])
+        closest = min(closest, float(value.min()))
         for h in np.flatnonzero(value <= tolerance):
             row = rows_ok[h]
             last = int(ticks[row, -1])
@@ -267,4 +351,4 @@ def _members(grid: TickGrid, config: TrimConfig, seed_ticks: np.ndarray,
             if best is None or key < best[0]:
                 best = (key, (tuple(int(k) for k in ticks[row]),
                               tuple(int(a) for a in amps[row]), float(value[h])))
-    return best
+    return best, closest
