@@ -112,6 +112,34 @@ def test_min_switches_matches_an_independent_exhaustive_search(move, levels, low
     assert design.optimality == "proven"
 
 
+@pytest.mark.parametrize("zeta", [1e-4, 1e-3, 0.01])
+def test_lightly_damped_plants_match_the_independent_search(zeta):
+    """Review 2, finding 3: for small zeta T(theta) = ln|w|/kappa is so steep that the
+    2 pi/1024 sign-change scan stepped over roots: zeta = 1e-4 gave [1, 2, 1] at 69.44 ms
+    'proven' although (2, 1, 1) closes at 35.00 ms."""
+    plant = qc.Plant.second_order(14.4, zeta, degrees_per_level=0.64)
+    design = qc.design_saccade(plant, 0, 4)
+    tl = design.timeline
+    horizon = 2 * math.pi / plant.damped_frequency
+    switches, earliest = brute_force(plant, 4, 0, 4, horizon)
+    assert tl.n_switches == switches
+    assert tl.end_time == pytest.approx(earliest, abs=1e-7)
+    assert qc.residual(plant, tl).amplitude < 1e-9
+    assert design.optimality == "proven"
+
+
+def test_lightly_damped_min_time_is_not_beaten_by_a_linear_program():
+    """Review 2, finding 3: at zeta = 1e-3 min_time (actuator) returned [8, -6, 2] at
+    33.96 ms 'every structure searched' while an LP finds 18.8 ms."""
+    plant = qc.Plant.second_order(14.4, 1e-3, degrees_per_level=0.64)
+    tl = qc.saccade(plant, 0, 4, objective="min_time", levels="actuator")
+    step = 5e-5
+    t_lp = lp_min_time(plant, 4, 0, 16, step=step)
+    assert t_lp >= tl.end_time - 1e-12
+    assert t_lp <= tl.end_time + 3 * step
+    assert tl.deltas.tolist() == [16, -16, 4] and tl.meta["optimality"] == "proven"
+
+
 def test_capped_design_against_an_independent_search_with_switches_apart():
     """Cap 1, 0 -> 2: every unit pattern of 4 events solved by SLSQP with all switches at
     least the near-merge spacing (0.1 ms) apart: ours is no later (it may also use closer

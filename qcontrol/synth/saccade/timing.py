@@ -27,6 +27,7 @@ wants the earliest admissible root refines only the few cells that can still win
 from __future__ import annotations
 
 import cmath
+import functools
 import math
 from dataclasses import dataclass
 
@@ -40,6 +41,10 @@ __all__ = ["Cell", "ClosureBatch", "Oscillator", "Root", "closure_cells", "refin
 _XTOL = 1e-15  # rad: brentq tolerance on θ (≈ 1e-17 s)
 _ACCEPT = 1e-9  # relative closure error above which a refined root is rejected
 _CHUNK = 400_000  # grid points evaluated at once (memory bound)
+_STEEP = math.pi / 4  # largest bound on the phase-miss change across one scanned cell (rad)
+_SPLIT = 32  # parts a steep cell is split into
+_PARTS = np.linspace(0.0, 1.0, _SPLIT + 1)
+_DEPTH = 8  # most successive splits (32**8: far below any root spacing that matters)
 
 
 @dataclass(frozen=True)
@@ -241,13 +246,16 @@ def _phase(kappa: float, alpha, beta, gamma, theta):
     return _phase_of(kappa, alpha, beta, gamma, np.exp((kappa + 1j) * theta))
 
 
-def _phase_of(kappa: float, alpha, beta, gamma, z):
-    """Same as :func:`_phase` with ``z = e^{(κ+j)θ}`` given."""
+def _phase_of(kappa: float, alpha, beta, gamma, z, *, modulus: bool = False):
+    """Same as :func:`_phase` with ``z = e^{(κ+j)θ}`` given (and ``|w|`` if ``modulus``)."""
     w = -(alpha + beta * z)
+    square = w.real**2 + w.imag**2
     with np.errstate(divide="ignore", invalid="ignore"):
         # modulus condition |γ| e^{κT} = |w|:  T = ln(|w|/|γ|)/κ
-        t = (0.5 * np.log(w.real**2 + w.imag**2) - np.log(np.abs(gamma))) / kappa
+        t = (0.5 * np.log(square) - np.log(np.abs(gamma))) / kappa
         miss = np.angle(w) - np.angle(gamma) - t  # phase condition arg w − arg γ − T ≡ 0
+    if modulus:
+        return np.sin(miss), np.cos(miss), t, np.sqrt(square)
     return np.sin(miss), np.cos(miss), t
 
 
@@ -256,37 +264,86 @@ def _scan(kappa: float, batch: ClosureBatch, spacing: float, rows: np.ndarray) -
     lo, hi = float(batch.theta_min[rows[0]]), float(batch.theta_max[rows[0]])
     n = max(int(math.ceil((hi - lo) / spacing)) + 1, 8)
     grid = np.linspace(lo, hi, n)
-    theta = np.broadcast_to(grid, (rows.size, n))
-    im, re, t = _phase_of(kappa, batch.alpha[rows, None], batch.beta[rows, None],
-                          batch.gamma[rows, None], np.exp((kappa + 1j) * grid)[None, :])
+    return _scan_points(kappa, batch, rows, np.broadcast_to(grid, (rows.size, n)), 0)
+
+
+def _scan_points(kappa: float, batch: ClosureBatch, rows: np.ndarray, theta: np.ndarray,
+                 depth: int) -> list[Cell]:
+    """Candidate cells between the points ``theta[r]`` (increasing) of each row ``rows[r]``.
+
+    Each cell gets rigorous bounds on ``T``: ``|dw/dθ| ≤ L = |β| √(1+κ²) e^{κθ_right}`` on
+    the cell, so ``|w|`` lies within ``(|w_a| + |w_b| ∓ L h)/2`` and ``T`` within the logs of
+    those (``T = ln(|w|/|γ|)/κ``).  A cell whose ``T`` range misses ``[θ + gap, t_max]``
+    cannot hold an admissible root and is dropped.  A cell whose phase miss
+    ``arg w − arg γ − T`` may change by more than :data:`_STEEP` rad (``T`` is steep where
+    ``κ`` is small: ``dT/dθ ∝ 1/κ``) is split into :data:`_SPLIT` parts and scanned again,
+    so the sign-change scan cannot step over a root however lightly damped the mode is.
+    """
+    alpha, beta = batch.alpha[rows, None], batch.beta[rows, None]
+    gamma = batch.gamma[rows, None]
+    shared = theta.strides[0] == 0  # one grid for every row (the first level)
+    line = theta[:1] if shared else theta
+    growth = np.exp(kappa * line)
+    im, re, t, size = _phase_of(kappa, alpha, beta, gamma, growth * np.exp(1j * line),
+                                modulus=True)
     ok = np.isfinite(im) & (re > 0.3)  # a root has Re q = 1; Re q < 0 is the spurious branch
     tmax = batch.t_max[rows, None]
     need = batch.gap[rows, None]
+    # |w| bounds in the cell from the Lipschitz constant of w(θ) = −(α + β e^{(κ+j)θ})
+    lip = (np.abs(beta) * math.sqrt(1 + kappa**2)) * (growth[:, 1:] * np.diff(line, axis=1))
+    total = size[:, :-1] + size[:, 1:]
+    low, high = 0.5 * (total - lip), 0.5 * (total + lip)
+    scale = np.abs(gamma)
+    # T range meets [θ + gap, t_max]  <=>  low <= |γ| e^{κ t_max}, high >= |γ| e^{κ(θ+gap)}
+    possible = (low <= scale * np.exp(kappa * tmax)) & (
+        high >= (scale * np.exp(kappa * need)) * growth[:, :-1])
+    # phase-miss change bound  ln(high/low)/κ + L h/low = log1p(u)/κ + u,  u = L h/low:
+    # monotone in u, so the cell is steep iff u exceeds the root u* of log1p(u)/κ + u = STEEP
+    steep = possible & ~(lip <= _steep_ratio(kappa) * low)
+    if depth >= _DEPTH:
+        steep[:] = False  # resolution limit reached: scan these cells as they are
+
+    def t_low(r: int, i: int) -> float:
+        bound = low[r, i]
+        return (math.log(bound) - math.log(scale[r, 0])) / kappa if bound > 0 else -math.inf
+
     cells: list[Cell] = []
-    # --- sign changes between neighbouring grid points
+    # --- sign changes between neighbouring points
     pair_ok = ok[:, :-1] & ok[:, 1:]
     change = pair_ok & ((im[:, :-1] == 0) | (np.signbit(im[:, :-1]) != np.signbit(im[:, 1:])))
-    lo_t = np.minimum(t[:, :-1], t[:, 1:])
-    hi_t = np.maximum(t[:, :-1], t[:, 1:])
-    slack = 0.5 * (hi_t - lo_t) + 1e-9
-    possible = (lo_t - slack <= tmax) & (hi_t + slack >= theta[:, :-1] + need)
-    for r, i in zip(*np.nonzero(change & possible), strict=True):
-        cells.append(Cell(float(lo_t[r, i] - slack[r, i]), int(rows[r]), float(grid[i]),
-                          float(grid[i + 1]), False))
+    for r, i in zip(*np.nonzero(change & possible & ~steep), strict=True):
+        cells.append(Cell(t_low(r, i), int(rows[r]), float(theta[r, i]),
+                          float(theta[r, i + 1]), False))
     # --- local minima of |Im q| that do not change sign: a root pair may hide in the cell
     a, b, c = im[:, :-2], im[:, 1:-1], im[:, 2:]
     same = (np.signbit(a) == np.signbit(b)) & (np.signbit(b) == np.signbit(c)) & (b != 0)
     valley = same & ok[:, :-2] & ok[:, 1:-1] & ok[:, 2:] & (np.abs(b) <= np.abs(a)) & \
-        (np.abs(b) <= np.abs(c))
+        (np.abs(b) <= np.abs(c)) & ~steep[:, :-1] & ~steep[:, 1:]
     curvature = np.abs(a + c - 2 * b)
     with np.errstate(divide="ignore", invalid="ignore"):
         dip = np.abs(b) - (c - a) ** 2 / (8 * curvature)  # parabola minimum of |Im q|
     suspect = valley & (dip < 0.25 * np.abs(b) + 1e-12)
     for r, i in zip(*np.nonzero(suspect), strict=True):
-        lower = float(np.min(t[r, i:i + 3]) - 0.5 * np.ptp(t[r, i:i + 3]) - 1e-9)
+        lower = min(t_low(r, i), t_low(r, i + 1))
         if lower <= tmax[r, 0]:
-            cells.append(Cell(lower, int(rows[r]), float(grid[i]), float(grid[i + 2]), True))
+            cells.append(Cell(lower, int(rows[r]), float(theta[r, i]), float(theta[r, i + 2]),
+                              True))
+    # --- steep cells: split and scan again
+    r_steep, i_steep = np.nonzero(steep)
+    for start in range(0, r_steep.size, _CHUNK // (_SPLIT + 1)):
+        rs, cs = r_steep[start:start + _CHUNK // (_SPLIT + 1)], i_steep[start:start +
+                                                                       _CHUNK // (_SPLIT + 1)]
+        left, right = theta[rs, cs], theta[rs, cs + 1]
+        parts = left[:, None] + (right - left)[:, None] * _PARTS[None, :]
+        parts[:, -1] = right
+        cells.extend(_scan_points(kappa, batch, rows[rs], parts, depth + 1))
     return cells
+
+
+@functools.lru_cache(maxsize=64)
+def _steep_ratio(kappa: float) -> float:
+    """``u*`` with ``log1p(u*)/κ + u* = _STEEP`` (the largest safe ``L h/|w|`` of a cell)."""
+    return float(brentq(lambda u: math.log1p(u) / kappa + u - _STEEP, 0.0, _STEEP))
 
 
 def _cells(kappa: float, batch: ClosureBatch, spacing: float) -> list[Cell]:
