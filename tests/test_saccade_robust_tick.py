@@ -423,6 +423,32 @@ def test_sensitivity_curve_of_msdsvs():
         max_residual(PLANT, tl, band=1.0)
 
 
+def test_sensitivity_interval_is_sorted_and_centred_on_zero():
+    """Review 2, finding 6: unsorted errors gave (0.0, 0.05) instead of (0.0, 0.1), and a
+    curve without 0 answered an interval 'around 0' anyway."""
+    tl = qc.saccade(PLANT, 0, 4)
+    curve = sensitivity(PLANT, tl, errors=[0.1, -0.1, 0.0, 0.05])
+    assert curve.errors.tolist() == [-0.1, 0.0, 0.05, 0.1]
+    assert curve.of_move[1] < 1e-12  # the nominal point moved with its error
+    assert curve.within(0.09) == (0.0, 0.1)  # 9.8 % at -10 %, 8.4 % at +10 %
+    with pytest.raises(ValueError, match=r"must include 0 \(the nominal model\)"):
+        sensitivity(PLANT, tl, errors=[0.1, 0.2]).within(0.5)
+
+
+def test_sensitivity_arguments_are_value_errors():
+    """Review 2, finding 7: scalars, 2-D errors and float sample counts were TypeErrors."""
+    tl = qc.saccade(PLANT, 0, 4)
+    with pytest.raises(ValueError, match="errors=0.1 must be a 1-D sequence"):
+        sensitivity(PLANT, tl, errors=0.1)
+    with pytest.raises(ValueError, match=r"must be a 1-D sequence of relative errors \(got 2"):
+        sensitivity(PLANT, tl, errors=[[0.1, 0.2]])
+    with pytest.raises(ValueError, match="errors=.* must be a 1-D sequence"):
+        sensitivity(PLANT, tl, errors=["fast"])
+    with pytest.raises(ValueError, match="samples=3.5 must be an integer >= 3"):
+        max_residual(PLANT, tl, samples=3.5)
+    assert max_residual(PLANT, tl, samples=np.int64(201)) == max_residual(PLANT, tl)
+
+
 def test_sensitivity_reduces_the_base_plant_to_the_move():
     """Defect 6: with the base plant a 0 -> 16 command was judged at 14.4 Hz, not 16.1 Hz."""
     tl = qc.saccade(PLANT, 0, 16)

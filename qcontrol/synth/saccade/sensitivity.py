@@ -73,6 +73,9 @@ class SensitivityCurve:
     def within(self, limit: float, reference: str = "move") -> tuple[float, float] | None:
         """The widest error interval around 0 on which the residual is ``≤ limit`` (sampled).
 
+        The errors are taken in increasing order and must include 0 (the nominal model);
+        ``None`` if the residual at 0 already exceeds ``limit``.
+
         Examples
         --------
         >>> import numpy as np, qcontrol as qc
@@ -85,8 +88,14 @@ class SensitivityCurve:
         >>> sensitivity(p, qc.Timeline.step(0, 4), errors=errors).within(0.05) is None   # a step always rings
         True
         """
-        ok = self.values(reference) <= limit
-        centre = int(np.argmin(np.abs(self.errors)))
+        order = np.argsort(self.errors, kind="stable")
+        errors = np.asarray(self.errors, dtype=float)[order]
+        ok = self.values(reference)[order] <= limit
+        zero = np.flatnonzero(np.abs(errors) <= 1e-12)  # 0 up to round-off (linspace)
+        if zero.size == 0:
+            raise ValueError(f"errors={errors.tolist()} must include 0 (the nominal model) for "
+                             "an interval around it")
+        centre = int(zero[0])
         if not ok[centre]:
             return None
         lo = hi = centre
@@ -94,7 +103,7 @@ class SensitivityCurve:
             lo -= 1
         while hi < ok.size - 1 and ok[hi + 1]:
             hi += 1
-        return float(self.errors[lo]), float(self.errors[hi])
+        return float(errors[lo]), float(errors[hi])
 
 
 def _perturbed(plant: Plant, parameter: str, error: float) -> Plant:
@@ -128,6 +137,18 @@ def _move_size(command: Command) -> float:
     return move
 
 
+def _errors(errors) -> np.ndarray:
+    """Relative errors as a sorted 1-D float array (``ValueError`` naming the parameter)."""
+    try:
+        values = np.asarray(errors, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"errors={errors!r} must be a 1-D sequence of relative errors") from None
+    if values.ndim != 1:
+        raise ValueError(f"errors={errors!r} must be a 1-D sequence of relative errors "
+                         f"(got {values.ndim} dimensions)")
+    return np.sort(values, kind="stable")
+
+
 def _check(parameter: str, errors: np.ndarray) -> None:
     if parameter not in PARAMETERS:
         raise ValueError(f"{parameter=} must be one of {', '.join(PARAMETERS)}")
@@ -154,7 +175,8 @@ def sensitivity(
     parameter : {"frequency", "damping"}
         Which parameter is in error.
     errors : array_like, optional
-        Relative errors (default ``−0.3 … 0.3`` in 121 steps).
+        Relative errors, a 1-D sequence (default ``−0.3 … 0.3`` in 121 steps); the curve
+        holds them in increasing order.
 
     Examples
     --------
@@ -167,7 +189,7 @@ def sensitivity(
     >>> [round(float(x), 3) for x in curve.relative]      # fraction of a step's residual
     [0.096, 0.0, 0.083]
     """
-    values = np.linspace(-0.3, 0.3, 121) if errors is None else np.asarray(errors, dtype=float)
+    values = np.linspace(-0.3, 0.3, 121) if errors is None else _errors(errors)
     _check(parameter, values)
     move = _move_size(command)
     nominal = move_plant(plant, command)
@@ -204,8 +226,9 @@ def max_residual(plant: Plant, command: Command, *, band: float = 0.1,
     """
     if not (np.isfinite(band) and 0 < band < 1):
         raise ValueError(f"{band=} must be a relative error in (0, 1)")
-    if samples < 3:
-        raise ValueError(f"{samples=} must be >= 3")
+    if isinstance(samples, bool) or not isinstance(samples, (int, np.integer)) or samples < 3:
+        raise ValueError(f"{samples=} must be an integer >= 3")
+    samples = int(samples)
     curve = sensitivity(plant, command, parameter=parameter,
                         errors=np.linspace(-band, band, samples))
     values = curve.values(reference)
