@@ -16,7 +16,8 @@ answer agrees with ours:
 
 The issue's target: ≤ 50 ms median per move for ``min_switches``.
 
-``--tick SECONDS [--tolerance LEVELS]`` prints the tick-aware table instead (docs/saccades.md):
+``--tick SECONDS [--tolerance LEVELS] [--min-interval SECONDS]`` prints the tick-aware table
+instead (docs/saccades.md):
 for every move 0 -> N and both objectives (``min_switches`` bounded, ``min_time`` actuator),
 the continuous design, its naive rounding to the tick (residual) and the tick-aware design
 (switches, last switch, residual, optimality) with its median design time.
@@ -78,17 +79,18 @@ def peer_msdsvs(plant: qc.Plant, move: int) -> tuple[tuple[int, ...], float] | N
 TICK_MODES = (("min_switches", "bounded"), ("min_time", "actuator"))
 
 
-def tick_table(plant: qc.Plant, tick: float, tolerance: float, repeats: int) -> None:
+def tick_table(plant: qc.Plant, tick: float, tolerance: float, repeats: int,
+               min_interval: float = 0.0) -> None:
     """Naive rounding against the tick-aware design, N = 1..16, with design times."""
-    print(f"tick {tick:g} s, tolerance {tolerance:g} levels, thesis plant; design time: median "
-          f"of {repeats} run(s)")
+    print(f"tick {tick:g} s, tolerance {tolerance:g} levels, minimum interval "
+          f"{1e3 * min_interval:g} ms, thesis plant; design time: median of {repeats} run(s)")
     columns = ("objective", "N", "cont sw", "cont last ms", "naive residual", "aware sw",
-               "aware last ms", "aware residual", "optimality", "design ms")
+               "aware last ms", "aware residual", "min gap ms", "optimality", "design ms")
     print("  ".join(f"{c:>14}" for c in columns))
     for objective, levels in TICK_MODES:
         times, failures = [], []
         for n in range(1, 17):
-            options = {"objective": objective, "levels": levels}
+            options = {"objective": objective, "levels": levels, "min_interval_s": min_interval}
             continuous = qc.saccade(plant, 0, n, **options)
             naive = qc.residual(continuous.plant, round_to_ticks(continuous, tick)).amplitude
             seconds = median_seconds(lambda n=n, o=options: qc.design_saccade(
@@ -100,10 +102,11 @@ def tick_table(plant: qc.Plant, tick: float, tolerance: float, repeats: int) -> 
             if design.success:
                 tl = design.timeline
                 row += [str(tl.n_switches), f"{1e3 * tl.end_time:.2f}",
-                        f"{qc.residual(tl.plant, tl).amplitude:.2e}", design.optimality]
+                        f"{qc.residual(tl.plant, tl).amplitude:.2e}",
+                        f"{1e3 * float(np.min(np.diff(tl.times))):.3f}", design.optimality]
             else:
                 failures.append(n)
-                row += ["-", "-", "-", "failed"]
+                row += ["-", "-", "-", "-", "failed"]
             print("  ".join(f"{c:>14}" for c in row + [f"{1e3 * seconds:.1f}"]))
         print(f"{objective} {levels}: median design time {1e3 * statistics.median(times):.1f} ms,"
               f" worst {1e3 * max(times):.1f} ms; failed moves: {failures or 'none'}")
@@ -117,10 +120,12 @@ def main() -> None:
                         help="print the tick-aware table for this tick (s) instead")
     parser.add_argument("--tolerance", type=float, default=1e-6,
                         help="residual bound of the tick-aware table (levels)")
+    parser.add_argument("--min-interval", type=float, default=0.0,
+                        help="minimum interval between switches of the tick-aware table (s)")
     args = parser.parse_args()
     plant = qc.Plant.thesis()
     if args.tick is not None:
-        tick_table(plant, args.tick, args.tolerance, args.repeats)
+        tick_table(plant, args.tick, args.tolerance, args.repeats, args.min_interval)
         return
     qc.saccade(plant, 0, 4)  # warm imports
     print(f"median design time per move [ms] over {args.repeats} repeats, thesis plant")

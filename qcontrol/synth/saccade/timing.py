@@ -292,20 +292,21 @@ def _scan_points(kappa: float, batch: ClosureBatch, rows: np.ndarray, theta: np.
     # |w| bounds in the cell from the Lipschitz constant of w(θ) = −(α + β e^{(κ+j)θ})
     lip = (np.abs(beta) * math.sqrt(1 + kappa**2)) * (growth[:, 1:] * np.diff(line, axis=1))
     total = size[:, :-1] + size[:, 1:]
-    low, high = 0.5 * (total - lip), 0.5 * (total + lip)
-    scale = np.abs(gamma)
+    low2, high2 = total - lip, total + lip  # twice the bounds on |w| in the cell
+    scale2 = 2 * np.abs(gamma)
     # T range meets [θ + gap, t_max]  <=>  low <= |γ| e^{κ t_max}, high >= |γ| e^{κ(θ+gap)}
-    possible = (low <= scale * np.exp(kappa * tmax)) & (
-        high >= (scale * np.exp(kappa * need)) * growth[:, :-1])
+    possible = (low2 <= scale2 * np.exp(kappa * tmax)) & (
+        high2 >= (scale2 * np.exp(kappa * need)) * growth[:, :-1])
     # phase-miss change bound  ln(high/low)/κ + L h/low = log1p(u)/κ + u,  u = L h/low:
     # monotone in u, so the cell is steep iff u exceeds the root u* of log1p(u)/κ + u = STEEP
-    steep = possible & ~(lip <= _steep_ratio(kappa) * low)
-    if depth >= _DEPTH:
-        steep[:] = False  # resolution limit reached: scan these cells as they are
+    if depth < _DEPTH:
+        steep = possible & ((2 / _steep_ratio(kappa)) * lip > low2)
+    else:
+        steep = np.zeros_like(possible)  # resolution limit reached: scan the cells as they are
 
     def t_low(r: int, i: int) -> float:
-        bound = low[r, i]
-        return (math.log(bound) - math.log(scale[r, 0])) / kappa if bound > 0 else -math.inf
+        bound = 0.5 * low2[r, i]
+        return (math.log(bound) - math.log(0.5 * scale2[r, 0])) / kappa if bound > 0 else -math.inf
 
     cells: list[Cell] = []
     # --- sign changes between neighbouring points
