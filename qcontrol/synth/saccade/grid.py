@@ -233,8 +233,8 @@ def _trim(request: SaccadeRequest, grid: TickGrid, count: int, seed: Draft | Sac
         horizon=count, budget=budget)
 
 
-def _trim_scope(seed: Draft, result) -> str:
-    return (f"the continuous optimum {list(seed.pattern)} with its switches on integer ticks "
+def _trim_scope(seed: Draft, result, name: str = "the continuous optimum") -> str:
+    return (f"{name} {list(seed.pattern)} with its switches on integer ticks "
             f"moved by up to +-{result.radius} ticks and two unit trim switches (split off "
             "or added) solved exactly and rounded to the grid: "
             f"{result.configs} configurations, {result.points} points"
@@ -370,7 +370,7 @@ def _on_fine_grid(request: SaccadeRequest, grid: TickGrid, count: int,
                 break
             trial = _trim(request, grid, count, alternative, RESEED_BUDGET - spent)
             spent += trial.points
-            scopes.append(f"then from {label}: {_trim_scope(alternative, trial)}")
+            scopes.append(f"then from {label}: {_trim_scope(alternative, trial, 'the seed')}")
             closest = min(closest, trial.closest)
             if trial.ticks is not None:
                 seed, result = alternative, trial
