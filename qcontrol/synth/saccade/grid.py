@@ -328,8 +328,8 @@ def _roomier_seeds(request: SaccadeRequest, reseed: Reseed) -> Iterator[tuple[st
                 extremal = bang_bang(osc, request.move, lo, hi, horizon=limits.horizon)
                 if extremal is None:
                     break
-                angles = extremal.candidate.angles
-                if min(np.diff(angles)) >= float(osc.angle(room)):
+                roomy = replace(limits, min_interval=float(osc.angle(room)))
+                if not extremal.candidate.violations(roomy):  # interval, cap, max_switches
                     draft = Draft.of(request, extremal.candidate, optimality="best_found",
                                      certificate="", search={})
                     label = (f"the time-optimal command for levels [{request.start_level + lo}, "

@@ -33,9 +33,10 @@ import numpy as np
 
 from qcontrol.synth.saccade.ticks import TickGrid
 
-__all__ = ["POINT_BUDGET", "ROUNDS", "TrimConfig", "TrimResult", "trim_configs", "trim_search"]
+__all__ = ["MAX_MOVING", "POINT_BUDGET", "ROUNDS", "TrimConfig", "TrimResult", "trim_configs", "trim_search"]
 
 ROUNDS = {2: (8, 16, 32, 64, 128), 3: (3, 6, 10, 16, 24), 4: (1, 2, 3, 4, 6)}
+MAX_MOVING = 3  # box dimensions used for seeds with more than four fixed switches
 POINT_BUDGET = 3_000_000  # box points solved per search (deterministic bound on the work)
 _NEWTON = 6
 _STEP_LIMIT_S = 4e-3  # largest Newton step on a trim instant (s)
@@ -51,8 +52,10 @@ class TrimConfig:
     --------
     >>> from qcontrol.synth.saccade.trims import TrimConfig
     >>> c = TrimConfig(0, (1, 1, 1), (0, 1, 2), ((1, 0), (1, 2)))
-    >>> c.dims, c.toggles
-    (2, 5)
+    >>> c.dims, c.moving, c.toggles
+    (2, (1, 2), 5)
+    >>> TrimConfig(0, (3, 1, -1, 2, 1, 1), tuple(range(6)), ((1, 0), (1, 3))).moving
+    (2, 4, 5)
     """
 
     extra: int
@@ -61,27 +64,48 @@ class TrimConfig:
     trims: tuple[tuple[int, int], tuple[int, int]]
 
     @property
+    def moving(self) -> tuple[int, ...]:
+        """Fixed switches that move on the grid: all but the first, or — for seeds with more
+        than :data:`MAX_MOVING` + 1 of them — the :data:`MAX_MOVING` with the fewest units
+        (latest first among equals); the others stay on their rounded ticks."""
+        others = range(1, len(self.fixed))
+        if len(others) <= MAX_MOVING + 1:
+            return tuple(others)
+        chosen = sorted(others, key=lambda k: (abs(self.fixed[k]), -k))[:MAX_MOVING]
+        return tuple(sorted(chosen))
+
+    @property
     def dims(self) -> int:
-        """Box dimensions: every fixed switch but the first moves on the grid."""
-        return len(self.fixed) - 1
+        """Box dimensions: one per moving fixed switch."""
+        return len(self.moving)
 
     @property
     def toggles(self) -> int:
         return sum(abs(a) for a in self.fixed) + 2
 
 
-def _options(amplitude: int) -> list[tuple[int, int, int]]:
-    """(reduced amplitude, trim sign, extra toggles) for one trim taken from a switch."""
+def _options(amplitude: int, whole: bool = False) -> list[tuple[int, int, int]]:
+    """(reduced amplitude, trim sign, extra toggles) for one trim taken from a switch.
+
+    With ``whole``, a unit switch may itself become the trim (reduced amplitude 0).
+    """
+    if amplitude == 0:
+        return []
     sign = 1 if amplitude > 0 else -1
     out = [(amplitude + sign, -sign, 2)]
     if abs(amplitude) >= 2:
         out.insert(0, (amplitude - sign, sign, 0))
+    elif whole:
+        out.insert(0, (0, sign, 0))
     return out
 
 
-def trim_configs(pattern: tuple[int, ...], cap: int | None, extras: tuple[int, ...]
-                 ) -> list[TrimConfig]:
+def trim_configs(pattern: tuple[int, ...], cap: int | None, extras: tuple[int, ...],
+                 whole: bool = False) -> list[TrimConfig]:
     """Every trim configuration of a seed pattern with ``extra`` toggles in ``extras``.
+
+    ``whole``: unit switches of the seed may be the trims themselves (used with a minimum
+    interval, where they already stand apart from their neighbours).
 
     Examples
     --------
@@ -90,12 +114,15 @@ def trim_configs(pattern: tuple[int, ...], cap: int | None, extras: tuple[int, .
     [((1, 1, 2), (0, 1, 2), ((1, 0), (1, 0))), ((2, 1, 1), (0, 1, 2), ((1, 0), (1, 2)))]
     >>> len(trim_configs((2, 1, 1), None, (0,)))    # two same-sign trims need 2 spare units
     0
+    >>> whole = trim_configs((2, 1, -1, 1, 1), None, (0,), whole=True)
+    >>> [(c.fixed, c.parents, c.trims) for c in whole if len(c.parents) < 5][0]  # units 1, 4
+    ((2, -1, 1), (0, 2, 3), ((1, 1), (1, 4)))
     """
     n0 = len(pattern)
     base: list[tuple[int, tuple[int, ...], tuple[tuple[int, int], tuple[int, int]]]] = []
     for i, j in itertools.combinations_with_replacement(range(n0), 2):
-        for ri, si, ei in _options(pattern[i]):
-            follow = _options(ri) if i == j else _options(pattern[j])
+        for ri, si, ei in _options(pattern[i], whole):
+            follow = _options(ri) if i == j else _options(pattern[j], whole)
             for rj, sj, ej in follow:
                 fixed = list(pattern)
                 fixed[i] = ri
@@ -105,17 +132,20 @@ def trim_configs(pattern: tuple[int, ...], cap: int | None, extras: tuple[int, .
     for i, j in itertools.permutations(range(n0), 2):
         base.append((2, tuple(pattern), ((1, i), (-1, j))))
     configs = []
-    for extra, fixed, trims in base:
-        if extra not in extras or 0 in fixed or (cap is not None and max(map(abs, fixed)) > cap):
+    for extra, full, trims in base:
+        parents = tuple(k for k, a in enumerate(full) if a)  # whole-unit trims leave a 0
+        fixed = tuple(full[k] for k in parents)
+        if (extra not in extras or not fixed or len(parents) < n0 - (2 if whole else 0)
+                or (cap is not None and max(map(abs, fixed)) > cap)):
             continue
-        parents = tuple(range(n0))
         configs.append(TrimConfig(extra, fixed, parents, trims))
         for k, a in enumerate(fixed):  # one more unit part on its own tick: a third dimension
             if abs(a) >= 2:
                 sign = 1 if a > 0 else -1
                 split = list(fixed)
                 split[k] = a - sign
-                configs.append(TrimConfig(extra, tuple(split) + (sign,), parents + (k,), trims))
+                configs.append(TrimConfig(extra, tuple(split) + (sign,),
+                                          parents + (parents[k],), trims))
     unique = sorted(set(configs), key=lambda c: (c.extra, c.dims, c.fixed, c.parents, c.trims))
     return [c for c in unique if c.dims in ROUNDS]
 
@@ -205,7 +235,7 @@ def trim_search(grid: TickGrid, times: tuple[float, ...], pattern: tuple[int, ..
     radius = 0
     closest = math.inf
     for extras in groups:
-        configs = trim_configs(tuple(pattern), cap, extras)
+        configs = trim_configs(tuple(pattern), cap, extras, whole=min_gap > 1)
         configs_seen += len(configs)
         starts = [(config, layout) for config in configs
                   for layout in _layouts(grid, config, seed_times, min_gap, horizon)]
@@ -259,10 +289,11 @@ def _layouts(grid: TickGrid, config: TrimConfig, seed_times: np.ndarray, min_gap
     if min_gap <= 1:
         return [_Layout(seed_times[parents], float(seed_times[pu]),
                         float(seed_times[pv] + (2 * tick if pu == pv else 0.0)))]
-    n0 = len(seed_times)
     amplitudes = np.asarray(config.fixed + (su, sv), dtype=float)
     owners = parents + [pu, pv]
-    satellites = list(range(n0, len(config.fixed))) + [len(config.fixed), len(config.fixed) + 1]
+    # satellites: parts split off a switch that stays (a repeated parent); a trim that is a
+    # whole unit switch of the seed keeps its own instant
+    satellites = [k for k, owner in enumerate(owners) if owner in owners[:k]]
     gap = (min_gap + _MARGIN) * tick
     found: list[_Layout] = []
     seen: set[tuple[int, ...]] = set()
@@ -277,8 +308,7 @@ def _layouts(grid: TickGrid, config: TrimConfig, seed_times: np.ndarray, min_gap
         if times is None:
             continue
         order = np.sort(times)
-        if (np.min(np.diff(order)) < (min_gap - 0.5) * tick or order[-1] - order[0] > horizon * tick
-                or abs(times[0]) > 0.0):
+        if np.min(np.diff(order)) < (min_gap - 0.5) * tick or order[-1] - order[0] > horizon * tick:
             continue
         key = tuple(np.rint(times / tick).astype(int).tolist())
         if key in seen:
@@ -312,8 +342,8 @@ def _members(grid: TickGrid, config: TrimConfig, layout: _Layout, offsets: np.nd
              horizon: int):
     """The best rounded member of one configuration over one shell of the box."""
     start_ticks = np.rint(layout.fixed / grid.tick).astype(np.int64)
-    fixed_ticks = np.concatenate(
-        (np.zeros((len(offsets), 1), np.int64), start_ticks[1:][None, :] + offsets), axis=1)
+    fixed_ticks = np.repeat(start_ticks[None, :], len(offsets), axis=0)
+    fixed_ticks[:, list(config.moving)] += offsets
     # element-wise sum, not BLAS: the same result whatever the thread count
     alpha = np.sum(grid.phasors(fixed_ticks) * np.asarray(config.fixed, dtype=float), axis=1)
     (su, _), (sv, _) = config.trims
