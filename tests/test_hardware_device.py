@@ -53,11 +53,15 @@ class Raw:
     def chunk(self, table: SwitchingTable, start: int, stop: int) -> Frame:
         return self(MsgType.CHUNK, struct.pack("<I", start) + table.row_bytes(start, stop))
 
-    def run(self, table: SwitchingTable) -> None:
-        """Upload, arm, start now and run the table to its end."""
+    def start(self, table: SwitchingTable) -> None:
+        """Upload, arm and start the table now."""
         self.upload(table)
         self.ok(MsgType.ARM)
         self.ok(MsgType.START, b"\x00")
+
+    def run(self, table: SwitchingTable) -> None:
+        """Upload, arm, start now and run the table to its end."""
+        self.start(table)
         self.device.run_to_end()
 
     def upload(self, table: SwitchingTable, *, verify: bool = True) -> None:
@@ -203,9 +207,7 @@ def test_link_loss_mid_run_switches_all_units_off():
     table = build_table(saccade_timeline())
     device = Device()
     host = Raw(device)
-    host.upload(table)
-    host.ok(MsgType.ARM)
-    host.ok(MsgType.START, b"\x00")
+    host.start(table)
     device.advance(2300)  # after the second switch instant: level 1
     assert device.level == 1
     device.link_lost()
@@ -246,10 +248,7 @@ def test_a_table_starts_only_from_its_initial_unit_state():
     up = build_table(saccade_timeline())
     device = Device()
     host = Raw(device)
-    host.upload(up)
-    host.ok(MsgType.ARM)
-    host.ok(MsgType.START, b"\x00")
-    device.run_to_end()
+    host.run(up)
     assert device.level == 4
     host.upload(up)
     host.ok(MsgType.ARM)
@@ -259,10 +258,7 @@ def test_a_table_starts_only_from_its_initial_unit_state():
         "table must start from the units the device holds (all OFF after OPEN, STOP or link loss; else the "
         "final units of the previous run)")
     down = build_table(qc.Timeline(times=[0.0], deltas=[-4], initial_level=4), initial_units=up.final_units())
-    host.upload(down)
-    host.ok(MsgType.ARM)
-    host.ok(MsgType.START, b"\x00")
-    device.run_to_end()
+    host.run(down)
     assert device.level == 0 and device.runs == 2
 
 
@@ -270,10 +266,7 @@ def test_a_coarser_table_tick_runs_on_the_device_clock():
     table = build_table(saccade_timeline(), tick_s="20us")
     device = Device()
     host = Raw(device)
-    host.upload(table)
-    host.ok(MsgType.ARM)
-    host.ok(MsgType.START, b"\x00")
-    device.run_to_end()
+    host.run(table)
     assert executed(device) == rows_of(table, scale=2)
 
 
@@ -281,10 +274,7 @@ def test_read_returns_the_log_in_pieces_and_refuses_unknown_resources():
     table = build_table(pursuit_timeline())
     device = Device()
     host = Raw(device)
-    host.upload(table)
-    host.ok(MsgType.ARM)
-    host.ok(MsgType.START, b"\x00")
-    device.run_to_end()
+    host.run(table)
     first = host.ok(MsgType.READ, struct.pack("<BIH", 0, 0, 40))
     assert struct.unpack("<BII", first[:9]) == (0, 0, 8 * table.n_rows) and len(first) == 9 + 40
     assert host.nak(MsgType.READ, struct.pack("<BIH", 9, 0, 40)).code == NakCode.BAD_RESOURCE
@@ -307,9 +297,7 @@ def test_a_row_beyond_the_32_bit_run_clock_is_refused_and_the_clock_saturates():
     assert device.state == DeviceState.IDLE  # discarded
     # the longest table that fits runs, and the clock never passes 2**32 - 1
     edge = build_table(qc.Timeline(times=[0.0, 42949.0], deltas=[1, -1]), tick_s="10us")
-    host.upload(edge)
-    host.ok(MsgType.ARM)
-    host.ok(MsgType.START, b"\x00")
+    host.start(edge)
     device.advance(10**12)
     assert device.state == DeviceState.DONE and device.clock <= CLOCK_MAX
     assert Status.unpack(host.ok(MsgType.STATUS)).clock_ticks == device.clock
@@ -471,9 +459,7 @@ def test_open_ends_whatever_the_previous_host_left_running():
     table = build_table(pursuit_timeline(), policy="fifo")
     device = Device()
     host = Raw(device)
-    host.upload(table)
-    host.ok(MsgType.ARM)
-    host.ok(MsgType.START, b"\x00")
+    host.start(table)
     device.advance(20_000)  # 0.2 s: inside the 12th pulse
     assert device.state == DeviceState.RUNNING and device.level == 1
     info = SessionInfo.unpack(Raw(device).ok(MsgType.OPEN))  # a new host, same seq numbers even
