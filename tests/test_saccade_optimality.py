@@ -74,17 +74,22 @@ def _earliest_four(plant, pattern, horizon, gap=1e-6):
     return best
 
 
+def _patterns(move, switches, events, lower, upper):
+    """Every ``events``-step integer pattern of the move with ``switches`` toggles in range."""
+    values = [a for a in range(-switches, switches + 1) if a]
+    for pattern in itertools.product(values, repeat=events):
+        levels = np.cumsum(pattern)
+        if (sum(pattern) == move and sum(map(abs, pattern)) == switches
+                and levels.min() >= lower and levels.max() <= upper):
+            yield pattern
+
+
 def brute_force(plant, move, lower, upper, horizon, max_events=4):
     """(fewest switches, earliest last switch among them) by brute force; levels relative."""
     for switches in range(abs(move), abs(move) + 7, 2):
         best = math.inf
         for events in range(1, min(switches, max_events) + 1):
-            values = [a for a in range(-switches, switches + 1) if a]
-            for pattern in itertools.product(values, repeat=events):
-                levels = np.cumsum(pattern)
-                if (sum(pattern) != move or sum(map(abs, pattern)) != switches
-                        or levels.min() < lower or levels.max() > upper):
-                    continue
+            for pattern in _patterns(move, switches, events, lower, upper):
                 if events == 3:
                     best = min(best, _earliest_three(plant, pattern, horizon))
                 elif events == 4:
@@ -160,12 +165,7 @@ def brute_force_earliest(plant, move, lower, upper, horizon, max_switches, max_e
     best = math.inf
     for switches in range(abs(move), max_switches + 1, 2):
         for events in range(3, min(switches, max_events) + 1):
-            values = [a for a in range(-switches, switches + 1) if a]
-            for pattern in itertools.product(values, repeat=events):
-                levels = np.cumsum(pattern)
-                if (sum(pattern) != move or sum(map(abs, pattern)) != switches
-                        or levels.min() < lower or levels.max() > upper):
-                    continue
+            for pattern in _patterns(move, switches, events, lower, upper):
                 solve = _earliest_three if events == 3 else _earliest_four
                 best = min(best, solve(plant, pattern, horizon))
     return best
