@@ -53,11 +53,6 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         raise ValueError(f"--until {args.until!r} must be a time in seconds after the first "
                          f"switch ({timeline.start_time!r} s)")
     plant, origin = plant_for_timeline(timeline, args.plant)
-    moved = plant.for_move(timeline.initial_level, timeline.final_level)
-    if moved.natural_frequency_hz != plant.natural_frequency_hz:
-        origin += (f"; {moved.natural_frequency_hz:g} Hz for this "
-                   f"{abs(timeline.final_level - timeline.initial_level)}-level move (§3.2.2)")
-    plant = moved
     print(f"plant: {plant.describe()} [{origin}]")
     print(f"timeline: {timeline.n_events} events, {timeline.n_switches} unit switches, "
           f"levels {timeline.initial_level} -> {timeline.final_level}, "

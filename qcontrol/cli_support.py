@@ -18,10 +18,12 @@ DEFAULT_PLANT_NOTE = "thesis 2nd-order default (the timeline carries none)"
 
 
 def plant_for_timeline(timeline: Timeline, plant_file: str | None = None) -> tuple[Plant, str]:
-    """The plant to use for a timeline file, and where it came from (for the user).
+    """The linear plant for a timeline file's move, and where it came from (for the user).
 
     Order: an explicit plant file, else the plant the timeline carries, else the thesis's
-    second-order plant (said so in the returned note).
+    second-order plant (said so in the returned note).  The amplitude-dependent frequency
+    (§3.2.2) is applied for the timeline's net move (:meth:`Plant.for_move`), and the
+    note says so when it changes the frequency.
 
     Examples
     --------
@@ -31,12 +33,21 @@ def plant_for_timeline(timeline: Timeline, plant_file: str | None = None) -> tup
     'thesis 2nd-order default (the timeline carries none)'
     >>> plant_for_timeline(qc.Timeline.step(0, 2, plant=qc.Plant.thesis(order=3)))[1]
     'carried by the timeline'
+    >>> plant, note = plant_for_timeline(qc.Timeline.step(0, 16))
+    >>> plant.natural_frequency_hz, note.split("; ")[1]
+    (16.1, '16.1 Hz for this 16-level move (§3.2.2)')
     """
     if plant_file:
-        return load_plant(plant_file), f"--plant {plant_file}"
-    if timeline.plant is not None:
-        return timeline.plant, "carried by the timeline"
-    return Plant.thesis(), DEFAULT_PLANT_NOTE
+        plant, origin = load_plant(plant_file), f"--plant {plant_file}"
+    elif timeline.plant is not None:
+        plant, origin = timeline.plant, "carried by the timeline"
+    else:
+        plant, origin = Plant.thesis(), DEFAULT_PLANT_NOTE
+    moved = plant.for_move(timeline.initial_level, timeline.final_level)
+    if moved.natural_frequency_hz != plant.natural_frequency_hz:
+        origin += (f"; {moved.natural_frequency_hz:g} Hz for this "
+                   f"{abs(timeline.final_level - timeline.initial_level)}-level move (§3.2.2)")
+    return moved, origin
 
 
 def run_command(prog: str, parser: argparse.ArgumentParser, argv: Sequence[str] | None) -> int:

@@ -217,3 +217,15 @@ def test_compare_shows_progress_on_a_terminal_only(capsys, monkeypatch):
     monkeypatch.setattr(sys.stderr, "isatty", lambda: True)
     assert main(["compare", str(STEP)]) == 0
     assert "0->4" in capsys.readouterr().err
+
+
+def test_eye_vision_motion_applies_the_amplitude_dependent_frequency(tmp_path):
+    """Every timeline-file command picks the per-move plant in one place (plant_for_timeline)."""
+    from eye_vision.cli import main as vision_main
+
+    path = tmp_path / "t16.json"
+    path.write_text(qc.Timeline.step(0, 16, exposures=[(0.0, 0.01)]).to_json(), encoding="utf-8")
+    proc = run("eye-vision", "motion", str(path))
+    assert proc.returncode == 0, proc.stderr
+    assert "fn 16.1 Hz" in proc.stdout and "16.1 Hz for this 16-level move" in proc.stdout
+    assert vision_main(["motion", str(path)]) == 0

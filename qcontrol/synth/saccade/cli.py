@@ -23,7 +23,6 @@ __all__ = ["add_saccade_commands"]
 def _cmd_sensitivity(args: argparse.Namespace) -> int:
     timeline = Timeline.from_json(Path(args.timeline).read_text(encoding="utf-8"))
     plant, origin = plant_for_timeline(timeline, args.plant)
-    plant = plant.for_move(timeline.initial_level, timeline.final_level)
     if timeline.final_level == timeline.initial_level:
         raise ValueError("the timeline's net move is zero: the residual relative to a step is "
                          "undefined")
