@@ -221,3 +221,14 @@ def test_search_limits_event_counts():
 def test_zero_move_is_refused_by_the_search():
     with pytest.raises(ValueError, match="move=0"):
         fewest_switches(OSC, 0, SearchLimits(0, 4, None, 0.0, 6.0, 4))
+
+
+def test_a_root_exactly_on_a_grid_point_is_kept():
+    """Found by hypothesis: θ = 1.0 is a scan grid point, where the vectorised scan and the
+    scalar refinement round the phase miss (~1e-16) to opposite signs."""
+    theta, t, beta, gamma = 1.0, 2.0, 1.0625 - 1j, 0.5j
+    alpha = -(beta * OSC.phasor(theta) + gamma * OSC.phasor(t))
+    batch = ClosureBatch(one(complex(alpha)), one(beta), one(gamma), one(0.0), one(8.0),
+                         one(0.0), one(8.2))
+    roots = all_roots(batch)
+    assert any(abs(r.theta - theta) < 1e-7 and abs(r.t - t) < 1e-7 for r in roots)

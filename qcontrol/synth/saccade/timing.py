@@ -38,6 +38,7 @@ from qcontrol.plant import Plant
 
 __all__ = ["Cell", "ClosureBatch", "Oscillator", "Root", "closure_cells", "refine"]
 
+_ENDPOINT_ZERO = 1e-12  # |sin(phase miss)| treated as a root at a cell endpoint
 _XTOL = 1e-15  # rad: brentq tolerance on θ (≈ 1e-17 s)
 _ACCEPT = 1e-9  # relative closure error above which a refined root is rejected
 _CHUNK = 400_000  # grid points evaluated at once (memory bound)
@@ -383,8 +384,13 @@ def _refine(kappa: float, batch: ClosureBatch, cell: Cell) -> list[Root]:
     for left, right in brackets:
         fl, fr = f(left), f(right)
         if fl * fr > 0:
-            continue
-        theta = left if fl == 0 else right if fr == 0 else brentq(f, left, right, xtol=_XTOL)
+            # a root on a grid point: the vectorised scan saw a sign change that the scalar
+            # evaluation rounds away (|f| ~ 1e-16 at the endpoint); keep that endpoint
+            if min(abs(fl), abs(fr)) > _ENDPOINT_ZERO:
+                continue
+            theta = left if abs(fl) < abs(fr) else right
+        else:
+            theta = left if fl == 0 else right if fr == 0 else brentq(f, left, right, xtol=_XTOL)
         im, re, t = _phase(kappa, alpha, beta, gamma, theta)
         t = float(t)
         if not (math.isfinite(t) and re > 0):
