@@ -101,6 +101,7 @@ def quiet_time(plant: Plant, command: Command, threshold_levels: float) -> float
     >>> 0.2 < t < 0.25
     True
     """
+    plant = plant.for_command(command)  # the one plant-per-move rule (§3.2.2)
     times = np.asarray(command.times, dtype=float)
     if times.size == 0:
         return 0.0

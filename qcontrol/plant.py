@@ -508,6 +508,48 @@ class Plant:
         return self.replace(natural_frequency_hz=frequency, large_stroke_frequency_hz=None,
                             name=name)
 
+    @property
+    def is_linear(self) -> bool:
+        """True when no amplitude rule is left (``for_move`` has nothing to choose).
+
+        Examples
+        --------
+        >>> import qcontrol as qc
+        >>> qc.Plant.thesis().is_linear, qc.Plant.thesis().for_move(0, 4).is_linear
+        (False, True)
+        """
+        return self.large_stroke_frequency_hz is None
+
+    def for_command(self, command: Any) -> Plant:
+        """The linear plant a command is evaluated on: **the one plant-per-move rule**.
+
+        The amplitude rule of §3.2.2 (:meth:`for_move`) applied to the command's net move,
+        from its ``initial_level`` to ``initial_level + Σ deltas``.  Every consumer of a
+        (plant, command) pair — :class:`qcontrol.Response` and so :func:`qcontrol.simulate`,
+        :func:`qcontrol.residual` and :mod:`qcontrol.metrics`, the sensitivity curves, the
+        export and hardware checks, and ``eye_vision`` — goes through this method, so the
+        same command sees the same plant everywhere.  It is idempotent: a linear plant
+        (:attr:`is_linear`) is returned unchanged.  A scan of several moves is designed on
+        the plant of its largest move and carries that linear plant.
+
+        Examples
+        --------
+        >>> import qcontrol as qc
+        >>> p = qc.Plant.thesis()
+        >>> p.for_command(qc.Timeline.step(0, 16)).natural_frequency_hz
+        16.1
+        >>> p.for_command(qc.Timeline.step(16, 4)).natural_frequency_hz
+        14.4
+        >>> moved = p.for_command(qc.Timeline.step(0, 16))
+        >>> moved.for_command(qc.Timeline.step(0, 1)) is moved   # idempotent on a linear plant
+        True
+        """
+        if self.is_linear:
+            return self
+        initial = float(command.initial_level)
+        final = initial + float(np.sum(np.asarray(command.deltas, dtype=float)))
+        return self.for_move(round(initial), round(final))
+
     def second_order_part(self) -> Plant:
         """The plant without its lag (what eq 42 designs on for a third-order plant).
 

@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import cmath
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Protocol, runtime_checkable
 
 import numpy as np
@@ -90,7 +90,9 @@ class Response:
     """Reusable evaluator of one command on one plant (modal states computed once).
 
     ``Response(plant, command).angle(t)`` equals ``simulate(plant, command, t)``; use the
-    object when the same response is sampled many times (root finding, metrics).
+    object when the same response is sampled many times (root finding, metrics).  The
+    plant is first reduced to the command's move (:meth:`Plant.for_command`, §3.2.2);
+    :attr:`plant` is the linear model actually evaluated.
 
     Examples
     --------
@@ -101,6 +103,7 @@ class Response:
     """
 
     def __init__(self, plant: Plant, command: Command) -> None:
+        plant = plant.for_command(command)  # the one plant-per-move rule (§3.2.2)
         self.plant = plant
         self.command = command
         self._times = np.asarray(command.times, dtype=float)
@@ -190,7 +193,7 @@ def level_response(
     Parameters
     ----------
     plant : Plant
-        Linear model (use ``plant.for_move(...)`` first for amplitude dependence).
+        The model; the command's move picks its linear plant (:meth:`Plant.for_command`).
     command : Command
         Timeline or other step command.
     t : array_like
@@ -215,7 +218,9 @@ def simulate(plant: Plant, command: Command, t: np.ndarray | float) -> np.ndarra
     Parameters
     ----------
     plant : Plant
-        Linear model; its angle map (Ψ or level table) converts levels to degrees.
+        The model; the command's move picks its linear plant (:meth:`Plant.for_command`,
+        the amplitude rule of §3.2.2), and its angle map (Ψ or level table) converts
+        levels to degrees.
     command : Command
         A :class:`Timeline` (or any step command).
     t : array_like
@@ -272,6 +277,9 @@ class Residual:
     relative : float
         ``amplitude`` divided by that of an unshaped step of the same net move (the
         classical "percent residual vibration", 1.0 for a step); NaN for a zero move.
+    plant : Plant or None
+        The linear plant the residual was computed on (the command's move applied,
+        :meth:`Plant.for_command`).
     """
 
     time: float
@@ -279,9 +287,13 @@ class Residual:
     phase: float
     lag_amplitude: float
     relative: float
+    plant: Plant | None = field(default=None, compare=False, repr=False)
 
     def deviation(self, plant: Plant, t: np.ndarray | float) -> np.ndarray:
         """Deviation from the final level (levels) at ``t ≥ time``.
+
+        ``plant`` is the plant given to :func:`residual`; when it still has an amplitude
+        rule, the linear plant the residual was computed on (:attr:`plant`) is used.
 
         Examples
         --------
@@ -294,6 +306,8 @@ class Residual:
         >>> round(float(r.deviation(p, t)), 9) == round(simulated, 9)
         True
         """
+        if not plant.is_linear and self.plant is not None:
+            plant = self.plant
         dt = np.asarray(t, dtype=float) - self.time
         out = (
             self.amplitude
@@ -319,10 +333,11 @@ def residual(plant: Plant, command: Command) -> Residual:
     >>> qc.residual(p, zv).amplitude > 0.5
     True
     """
+    plant = plant.for_command(command)  # the one plant-per-move rule (§3.2.2)
     times = np.asarray(command.times, dtype=float)
     deltas = np.asarray(command.deltas, dtype=float)
     if times.size == 0:
-        return Residual(0.0, 0.0, 0.0, 0.0, math.nan)
+        return Residual(0.0, 0.0, 0.0, 0.0, math.nan, plant)
     states = modal_states(plant, times, deltas)[-1]
     amplitude = 0.0
     phase = 0.0
@@ -338,4 +353,5 @@ def residual(plant: Plant, command: Command) -> Residual:
             lag += z.real
     move = abs(float(deltas.sum()))
     relative = amplitude / (step_amplitude * move) if move > 0 else math.nan
-    return Residual(float(times[-1]), float(amplitude), float(phase), float(lag), float(relative))
+    return Residual(float(times[-1]), float(amplitude), float(phase), float(lag), float(relative),
+                    plant)

@@ -9,7 +9,7 @@
   measure, the default) or, with ``reference="step"``, of an unshaped step's residual.
 * :func:`saccade_figure` — command levels, angle response and the vector diagram.
 
-Every function reduces the plant to each command's move with ``plant.for_move`` first
+Every function reduces the plant to each command's move with ``plant.for_command`` first
 (the amplitude-dependent frequency of §3.2.2), so the base plant can be passed.
 """
 
@@ -23,7 +23,7 @@ from matplotlib.figure import Figure
 
 from qcontrol.plant import Plant
 from qcontrol.simulate import Command, Response
-from qcontrol.synth.saccade.sensitivity import move_plant, sensitivity
+from qcontrol.synth.saccade.sensitivity import sensitivity
 from qcontrol.synth.saccade.timing import Oscillator
 
 __all__ = ["draw_vectors", "saccade_figure", "sensitivity_figure", "vector_diagram"]
@@ -36,7 +36,7 @@ _RESIDUAL_LABELS = {  # the two normalisations of .sensitivity (they differ by 1
 
 
 def _chain(plant: Plant, command: Command, *, damped: bool) -> np.ndarray:
-    osc = Oscillator.of(move_plant(plant, command))
+    osc = Oscillator.of(plant.for_command(command))
     t = np.asarray(command.times, dtype=float)
     a = np.asarray(command.deltas, dtype=float)
     decay = np.exp(-osc.decay_rate * (t[-1] - t)) if damped else np.ones_like(t)
@@ -196,7 +196,7 @@ def saccade_figure(plant: Plant, command: Command, *,
         levels = float(cmd.initial_level) + np.concatenate(([0.0], np.cumsum(deltas),
                                                              [deltas.sum()]))
         ax_level.step(1e3 * times, levels, where="post", label=label)
-        ax_angle.plot(1e3 * t, Response(move_plant(plant, cmd), cmd).angle(t), label=label)
+        ax_angle.plot(1e3 * t, Response(plant, cmd).angle(t), label=label)
     ax_level.set_ylabel("level")
     ax_angle.set_ylabel("angle [deg]")
     ax_angle.set_xlabel("time [ms]")

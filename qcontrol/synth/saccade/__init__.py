@@ -17,21 +17,18 @@ Modules
 ``trims``         fine-tick design: the continuous optimum on ticks closed by two unit trims
 ``shapers``       ZV / ZVD (continuous references) and UM-ZV
 ``sensitivity``   residual vibration vs frequency / damping error (Fig 12)
-``design``        :func:`saccade` / :func:`design_saccade` and the result object
+``request``       the validated request, the drafts strategies return, the result object
+``nominal``       continuous strategies: fewest switches, minimum time
+``grid``          tick-grid strategy (MILP / unit trims); ``robust`` the ZVD-like strategy
+``design``        :func:`saccade` / :func:`design_saccade`: validation and dispatch
 ``methods``       registry entries ``msdsvs``, ``um_zv``, ``zv``, ``zvd``
 ``cli``           the ``qcontrol sensitivity`` subcommand
 """
 
-from qcontrol.synth.saccade.design import (
-    OBJECTIVES,
-    ROBUSTNESS,
-    SaccadeDesign,
-    SaccadeRequest,
-    design_saccade,
-    saccade,
-)
+from qcontrol.synth.saccade.design import design_saccade, saccade
 from qcontrol.synth.saccade.methods import METHODS
 from qcontrol.synth.saccade.patterns import LEVEL_MODES
+from qcontrol.synth.saccade.request import OBJECTIVES, ROBUSTNESS, SaccadeDesign, SaccadeRequest
 from qcontrol.synth.saccade.sensitivity import SensitivityCurve, max_residual, sensitivity
 from qcontrol.synth.saccade.shapers import ReferenceCommand, um_zv, zv, zvd
 from qcontrol.synth.saccade.ticks import round_to_ticks

@@ -41,7 +41,7 @@ import numpy as np
 from scipy.optimize import Bounds, LinearConstraint, milp
 
 from qcontrol.simulate import residual
-from qcontrol.synth.saccade.design import Draft, SaccadeDesign, SaccadeRequest
+from qcontrol.synth.saccade.request import Draft, SaccadeDesign, SaccadeRequest
 from qcontrol.synth.saccade.ticks import TickGrid
 from qcontrol.synth.saccade.time_optimal import bang_bang
 from qcontrol.synth.saccade.trims import POINT_BUDGET, trim_search

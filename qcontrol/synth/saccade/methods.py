@@ -17,8 +17,9 @@ from typing import Any
 from qcontrol.plant import Plant
 from qcontrol.simulate import Command
 from qcontrol.synth.base import Method, Option, SaccadeTask
-from qcontrol.synth.saccade.design import OBJECTIVES, ROBUSTNESS, design_saccade
+from qcontrol.synth.saccade.design import design_saccade
 from qcontrol.synth.saccade.patterns import LEVEL_MODES
+from qcontrol.synth.saccade.request import OBJECTIVES, ROBUSTNESS
 from qcontrol.synth.saccade.shapers import um_zv, zv, zvd
 from qcontrol.synth.saccade.ticks import round_to_ticks
 

@@ -22,17 +22,22 @@ solved with :func:`scipy.optimize.root` (MINPACK ``hybr``, analytic Jacobian) fr
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
+from dataclasses import replace
 
 import numpy as np
 from scipy.optimize import root
 from scipy.stats import qmc
 
-from qcontrol.synth.saccade.design import Draft, SaccadeDesign, SaccadeRequest
 from qcontrol.synth.saccade.patterns import amplitude_patterns
+from qcontrol.synth.saccade.request import Draft, SaccadeDesign, SaccadeRequest, finish
 from qcontrol.synth.saccade.search import Candidate, SearchLimits
 from qcontrol.synth.saccade.sensitivity import max_residual
 from qcontrol.synth.saccade.timing import Oscillator
 from qcontrol.timeline import Timeline
+
+#: designs the non-robust command of a request (:func:`qcontrol.synth.saccade.nominal.nominal`)
+Strategy = Callable[[SaccadeRequest], "Draft | SaccadeDesign"]
 
 __all__ = ["bang_bang_patterns", "design_zvd", "zvd_equations"]
 
@@ -214,17 +219,14 @@ def _failure(request: SaccadeRequest, limits: SearchLimits, examined: int, windo
             f"{window:.1f} ms; raise horizon_s or max_switches")
 
 
-def _price(request: SaccadeRequest, draft: Draft) -> dict:
-    """Switches, duration and ±10 % robustness of ``draft`` against the nominal design."""
-    from qcontrol.synth.saccade.design import design_saccade
-
+def _price(request: SaccadeRequest, draft: Draft, strategy: Strategy) -> dict:
+    """Switches, duration and ±10 % robustness of ``draft`` against the nominal design of
+    the same request (every option kept, ``robust="none"``)."""
     timeline = Timeline(times=np.asarray(draft.times), deltas=list(draft.pattern),
                         initial_level=request.start_level, min_level=request.bounds[0],
                         max_level=request.bounds[1])
-    nominal = design_saccade(request.plant, request.start_level, request.target_level,
-                             objective=request.objective, levels=request.levels,
-                             min_interval_s=request.min_interval_s,
-                             max_units_per_instant=request.max_units_per_instant)
+    same = replace(request, robust="none")
+    nominal = finish(same, strategy(same))
     price = {"max_residual_pm10_pct_of_move": 100 * max_residual(request.plant, timeline,
                                                                  band=0.1),
              "nominal_switches": None, "nominal_last_switch_ms": None,
@@ -237,9 +239,10 @@ def _price(request: SaccadeRequest, draft: Draft) -> dict:
     return price
 
 
-def design_zvd(request: SaccadeRequest) -> Draft | SaccadeDesign:
+def design_zvd(request: SaccadeRequest, strategy: Strategy) -> Draft | SaccadeDesign:
     """Robust (ZVD-like) saccade for a validated request; reports the price paid.
 
+    ``strategy`` designs the non-robust command of a request (:func:`.nominal.nominal`).
     The price is measured against the non-robust design of the same request: extra
     switches and extra duration, and the largest residual over ±10 % frequency error
     (percent of the move) for both (``extra["robustness"]``).
@@ -247,9 +250,10 @@ def design_zvd(request: SaccadeRequest) -> Draft | SaccadeDesign:
     Examples
     --------
     >>> import qcontrol as qc
-    >>> from qcontrol.synth.saccade.design import SaccadeRequest
+    >>> from qcontrol.synth.saccade.nominal import nominal
+    >>> from qcontrol.synth.saccade.request import SaccadeRequest
     >>> from qcontrol.synth.saccade.robust import design_zvd
-    >>> d = design_zvd(SaccadeRequest.build(qc.Plant.thesis(), 0, 4, robust="zvd"))
+    >>> d = design_zvd(SaccadeRequest.build(qc.Plant.thesis(), 0, 4, robust="zvd"), nominal)
     >>> sum(map(abs, d.pattern)), d.extra["robustness"]["max_residual_pm10_pct_of_move"] < 5
     (6, True)
     """
@@ -322,4 +326,4 @@ def design_zvd(request: SaccadeRequest) -> Draft | SaccadeDesign:
     draft = Draft.of(request, best, optimality="best_found", certificate=certificate,
                      search=search)
     return Draft(draft.times, draft.pattern, draft.optimality, draft.certificate, draft.search,
-                 {**dict(draft.extra), "robustness": _price(request, draft)})
+                 {**dict(draft.extra), "robustness": _price(request, draft, strategy)})

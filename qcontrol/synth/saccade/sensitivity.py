@@ -23,7 +23,7 @@ from scipy.optimize import minimize_scalar
 from qcontrol.plant import Plant
 from qcontrol.simulate import Command, residual
 
-__all__ = ["PARAMETERS", "REFERENCES", "SensitivityCurve", "max_residual", "move_plant",
+__all__ = ["PARAMETERS", "REFERENCES", "SensitivityCurve", "max_residual",
            "sensitivity"]
 
 PARAMETERS = ("frequency", "damping")
@@ -114,21 +114,6 @@ def _perturbed(plant: Plant, parameter: str, error: float) -> Plant:
                          large_stroke_frequency_hz=None)
 
 
-def move_plant(plant: Plant, command: Command) -> Plant:
-    """``plant.for_move`` for the command's net move (idempotent on a design plant).
-
-    Examples
-    --------
-    >>> import qcontrol as qc
-    >>> from qcontrol.synth.saccade.sensitivity import move_plant
-    >>> move_plant(qc.Plant.thesis(), qc.Timeline.step(0, 16)).natural_frequency_hz
-    16.1
-    """
-    start = int(command.initial_level)
-    final = start + int(round(float(np.sum(np.asarray(command.deltas, dtype=float)))))
-    return plant.for_move(start, final)
-
-
 def _move_size(command: Command) -> float:
     move = abs(float(np.sum(np.asarray(command.deltas, dtype=float))))
     if not move > 0:
@@ -168,7 +153,7 @@ def sensitivity(
     Parameters
     ----------
     plant : Plant
-        Nominal model; reduced to the command's move with ``plant.for_move`` (so the
+        Nominal model; reduced to the command's move (:meth:`Plant.for_command`, so the
         base plant and the design plant give the same curve).
     command : Command
         Timeline or reference shaper.
@@ -192,7 +177,7 @@ def sensitivity(
     values = np.linspace(-0.3, 0.3, 121) if errors is None else _errors(errors)
     _check(parameter, values)
     move = _move_size(command)
-    nominal = move_plant(plant, command)
+    nominal = plant.for_command(command)
     results = [residual(_perturbed(nominal, parameter, float(e)), command) for e in values]
     amplitude = np.array([r.amplitude for r in results])
     return SensitivityCurve(
@@ -212,7 +197,7 @@ def max_residual(plant: Plant, command: Command, *, band: float = 0.1,
     As a fraction of the move (``reference="move"``, the issue's measure) or of an
     unshaped step's residual (``"step"``).  Sampled on ``samples`` points, then the
     largest sample is refined by a bounded scalar maximisation between its neighbours.
-    ``plant`` is reduced to the command's move first (:func:`move_plant`).
+    ``plant`` is reduced to the command's move first (:meth:`Plant.for_command`).
 
     Examples
     --------
@@ -232,7 +217,7 @@ def max_residual(plant: Plant, command: Command, *, band: float = 0.1,
     curve = sensitivity(plant, command, parameter=parameter,
                         errors=np.linspace(-band, band, samples))
     values = curve.values(reference)
-    nominal = move_plant(plant, command)
+    nominal = plant.for_command(command)
     scale = _move_size(command) if reference == "move" else None
 
     def value(error: float) -> float:
