@@ -15,7 +15,7 @@ from pathlib import Path
 
 from eye_vision.camera import Camera
 from eye_vision.motion import exposure_path
-from qcontrol.cli_support import plant_for_timeline, run_command
+from qcontrol.cli.support import plant_for_timeline, run_command
 from qcontrol.timeline import Exposure, Timeline
 
 __all__ = ["main"]

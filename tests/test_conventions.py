@@ -7,6 +7,7 @@ import importlib
 import inspect
 import pkgutil
 import re
+from pathlib import Path
 
 import pytest
 
@@ -148,3 +149,106 @@ def test_public_classes_have_an_example(name, cls):
             docs.append(inspect.getdoc(function) or "")
     assert any(_has_examples(doc) for doc in docs), \
         f"{name} needs an Examples section in its docstring or in one of its methods'"
+
+
+# ---------------------------------------------------------------------- layer order
+#: bottom to top; an import may go down or sideways (same layer), never up
+LAYERS = (
+    ("qcontrol.plant", "qcontrol.profiles", "qcontrol.timeline", "qcontrol.durations"),
+    ("qcontrol.simulate", "qcontrol.metrics"),
+    ("qcontrol.synth",),
+    ("qcontrol.export", "qcontrol.hardware", "qcontrol.plots", "eye_vision"),
+    ("qcontrol.scenario",),
+    ("qcontrol.cli", "eye_vision.cli"),
+)
+#: package faces: they re-export from every layer and are imported by nobody inside
+FACES = ("qcontrol", "eye_vision")
+
+
+def _layer(module: str) -> int | None:
+    best, depth = None, -1
+    for index, prefixes in enumerate(LAYERS):
+        for prefix in prefixes:
+            if (module == prefix or module.startswith(prefix + ".")) and prefix.count(".") > depth:
+                best, depth = index, prefix.count(".")
+    return best
+
+
+def _module_imports() -> dict[str, set[str]]:
+    """Every ``qcontrol``/``eye_vision`` module and the package modules it imports, lazy
+    (function-level) imports included."""
+    import ast
+
+    root = Path(__file__).resolve().parents[1]
+    modules: dict[str, set[str]] = {}
+    for package in FACES:
+        for path in sorted((root / package).rglob("*.py")):
+            name = ".".join(path.relative_to(root).with_suffix("").parts)
+            name = name.removesuffix(".__init__")
+            found = set()
+            for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+                if isinstance(node, ast.Import):
+                    found |= {a.name for a in node.names}
+                elif isinstance(node, ast.ImportFrom) and node.module and not node.level:
+                    # ``from qcontrol import metrics`` imports the module qcontrol.metrics
+                    found |= ({f"{node.module}.{a.name}" for a in node.names}
+                              if node.module in FACES else {node.module})
+            modules[name] = {m for m in found if m.split(".")[0] in FACES}
+    return modules
+
+
+def test_every_module_has_a_layer():
+    unplaced = [m for m in _module_imports() if m not in FACES and _layer(m) is None]
+    assert not unplaced, f"modules outside LAYERS: {unplaced}"
+
+
+def test_no_import_runs_up_the_layers():
+    """plant/profiles/timeline -> simulate/metrics -> synth -> export/hardware/plots/
+    eye_vision -> scenario -> cli (issue 8, finding 3): lazy imports count too."""
+    upward = []
+    for module, imports in _module_imports().items():
+        if module in FACES:
+            continue
+        for target in imports:
+            if target.rsplit(".", 1)[0] in FACES and _layer(target) is None:
+                upward.append(f"{module} imports {target} from the package face")
+            elif _layer(target) > _layer(module):
+                upward.append(f"{module} (layer {_layer(module)}) imports {target} "
+                              f"(layer {_layer(target)})")
+    assert not upward, "\n".join(sorted(upward))
+
+
+def test_no_import_circle():
+    imports = _module_imports()
+    edges = {m: {t for t in targets if t in imports and t != m and not m.startswith(t + ".")}
+             for m, targets in imports.items()}
+    state: dict[str, int] = {}
+    cycles = []
+
+    def visit(node: str, stack: list[str]) -> None:
+        state[node] = 1
+        for nxt in sorted(edges[node]):
+            if state.get(nxt) == 1:
+                cycles.append(" -> ".join(stack[stack.index(nxt):] + [nxt]))
+            elif nxt not in state:
+                visit(nxt, [*stack, nxt])
+        state[node] = 2
+
+    for node in sorted(edges):
+        if node not in state:
+            visit(node, [node])
+    assert not cycles, "\n".join(cycles)
+
+
+def test_argparse_lives_only_in_the_cli_layers():
+    """Library packages never parse arguments (issue 8, finding 3)."""
+    root = Path(__file__).resolve().parents[1]
+    offenders = []
+    for package in FACES:
+        for path in sorted((root / package).rglob("*.py")):
+            name = ".".join(path.relative_to(root).with_suffix("").parts)
+            if _layer(name.removesuffix(".__init__")) == len(LAYERS) - 1:
+                continue
+            if "import argparse" in path.read_text(encoding="utf-8"):
+                offenders.append(name)
+    assert not offenders, f"argparse outside the CLI layer: {offenders}"

@@ -12,7 +12,7 @@ from test_export_timelines import pursuit_timeline
 import qcontrol as qc
 from qcontrol.cli import main
 from qcontrol.export import build_table, from_rest, read_table
-from qcontrol.export.rest import describe_from_rest
+from qcontrol.synth.rest import describe_from_rest
 
 TICK = 1e-5
 

@@ -65,7 +65,6 @@ from qcontrol.export.quantize import (
     snap_ticks,
     tick_times,
 )
-from qcontrol.export.rest import from_rest
 from qcontrol.export.table import (
     COLUMNS,
     DEFAULT_MIN_INTERVAL_S,
@@ -74,6 +73,7 @@ from qcontrol.export.table import (
     build_table,
     timeline_hash,
 )
+from qcontrol.synth.rest import from_rest
 
 __all__ = [
     "COLUMNS",

@@ -18,7 +18,6 @@ in the worst case (the errors of several switches partly cancel on average).
 from __future__ import annotations
 
 import math
-import re
 from collections.abc import Sequence
 from dataclasses import dataclass
 from decimal import Decimal
@@ -26,6 +25,7 @@ from decimal import Decimal
 import numpy as np
 
 from qcontrol import metrics
+from qcontrol.durations import DEFAULT_TICK_S, format_tick, parse_interval, parse_tick, shown_seconds
 from qcontrol.plant import Plant
 from qcontrol.simulate import modal_states
 from qcontrol.timeline import Timeline
@@ -42,102 +42,6 @@ __all__ = [
     "snap_ticks",
     "tick_times",
 ]
-
-DEFAULT_TICK_S = 10e-6
-_UNITS = {"s": 1.0, "ms": 1e-3, "us": 1e-6, "µs": 1e-6, "μs": 1e-6, "ns": 1e-9}
-_HERTZ = {"hz": 1.0, "khz": 1e3, "mhz": 1e6}
-_TICK_RE = re.compile(r"^\s*([0-9]*\.?[0-9]+(?:[eE][-+]?[0-9]+)?)\s*([a-zA-Zµμ]*)\s*$")
-
-
-def parse_tick(text: str | float, *, name: str = "tick") -> float:
-    """Tick period in seconds from ``"10us"``, ``"2.5us"``, ``"1ms"``, ``"400kHz"``, ``1e-5``.
-
-    A bare number is seconds; ``Hz``/``kHz``/``MHz`` give a rate, whose period is used.
-    ``name`` is the option named in errors (the CLI passes ``"--tick"``).
-
-    Examples
-    --------
-    >>> from qcontrol.export import parse_tick
-    >>> parse_tick("10us"), parse_tick("2.5us"), parse_tick("1ms"), parse_tick("400kHz")
-    (1e-05, 2.5e-06, 0.001, 2.5e-06)
-    >>> parse_tick("0ms", name="--tick")
-    Traceback (most recent call last):
-    ...
-    ValueError: --tick='0ms' must be a positive, finite period
-    """
-    if isinstance(text, (int, float)) and not isinstance(text, bool):
-        value = float(text)
-    else:
-        match = _TICK_RE.match(str(text))
-        unit = match.group(2) if match else ""
-        if not match or (unit not in _UNITS and unit.lower() not in _HERTZ and unit != ""):
-            raise ValueError(
-                f"{name}={text!r} must be a duration like '10us', '2.5us', '1ms', '1e-5' (seconds) "
-                "or a rate like '100kHz'"
-            )
-        number = float(match.group(1))
-        if unit.lower() in _HERTZ:
-            if number <= 0:
-                raise ValueError(f"{name}={text!r}: a rate must be > 0")
-            value = 1.0 / (number * _HERTZ[unit.lower()])
-        else:
-            value = number * _UNITS.get(unit, 1.0)
-        value = float(f"{value:.12g}")  # 2.5 * 1e-6 -> 2.5e-06 exactly as typed
-    if not (math.isfinite(value) and value > 0):
-        raise ValueError(f"{name}={text!r} must be a positive, finite period")
-    return value
-
-
-def parse_interval(text: str | float | None, *, name: str = "min_interval") -> float:
-    """A minimum switching interval in seconds; ``0``, ``"0ms"``, ``"none"``, ``"off"`` and
-    ``None`` mean 0 (no check).  Otherwise as :func:`parse_tick`, naming ``name`` in errors.
-
-    Examples
-    --------
-    >>> from qcontrol.export import parse_interval
-    >>> parse_interval("0.9ms"), parse_interval("0ms"), parse_interval("off"), parse_interval(None)
-    (0.0009, 0.0, 0.0, 0.0)
-    >>> parse_interval("-1ms", name="--min-interval")
-    Traceback (most recent call last):
-    ...
-    ValueError: --min-interval='-1ms' must be a duration like '10us', '2.5us', '1ms', '1e-5' (seconds)
-    or a rate like '100kHz'
-    """
-    if text is None or (isinstance(text, str) and text.strip().lower() in ("none", "off")):
-        return 0.0
-    match = _TICK_RE.match(text) if isinstance(text, str) else None
-    zero_duration = match is not None and float(match.group(1)) == 0.0 and match.group(2) in (*_UNITS, "")
-    if zero_duration or (not isinstance(text, str) and text == 0):
-        return 0.0
-    return parse_tick(text, name=name)
-
-
-def format_tick(tick_s: float) -> str:
-    """Short human form of a tick period (``1e-05`` -> ``'10us'``).
-
-    Examples
-    --------
-    >>> from qcontrol.export import format_tick
-    >>> format_tick(1e-05), format_tick(2.5e-06), format_tick(0.001)
-    ('10us', '2.5us', '1ms')
-    """
-    for unit, scale in (("s", 1.0), ("ms", 1e-3), ("us", 1e-6), ("ns", 1e-9)):
-        if tick_s >= scale or unit == "ns":
-            return f"{tick_s / scale:.6g}{unit}"
-    raise AssertionError("unreachable")  # pragma: no cover
-
-
-def shown_seconds(t: float) -> str:
-    """An instant for a message: 12 significant digits, so binary artefacts never show.
-
-    Examples
-    --------
-    >>> from qcontrol.export.quantize import shown_seconds
-    >>> shown_seconds(0.34199999999999997), shown_seconds(0.0), shown_seconds(-1e-3)
-    ('0.342', '0.0', '-0.001')
-    """
-    return repr(float(f"{float(t):.12g}"))
-
 
 def tick_times(ticks: Sequence[int] | np.ndarray, tick_s: float) -> np.ndarray:
     """Instants ``tick × tick_s`` without binary rounding artefacts (seconds, float64).

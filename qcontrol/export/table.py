@@ -28,6 +28,7 @@ from typing import Any
 
 import numpy as np
 
+from qcontrol.durations import DEFAULT_MIN_INTERVAL_S
 from qcontrol.export.allocation import (
     AllocationPolicy,
     UnitUsage,
@@ -62,8 +63,6 @@ __all__ = [
 
 TABLE_FORMAT = "qcontrol.switching_table/1"
 COLUMNS = ("tick", "time_s", "actuator", "unit", "state", "level")
-#: §4.1.2: "activations of the distributed actuators were switched every 0.9 ms at the fastest"
-DEFAULT_MIN_INTERVAL_S = 0.9e-3
 #: binary row (protocol uploads, FPGA FIFO, checksum): tick u32, actuator u8, unit u8, state u8, level i8
 ROW_STRUCT = struct.Struct("<IBBBb")
 #: binary table header: tick_ns u32, n_rows u32, initial/min/max level i8, units u8,

@@ -15,7 +15,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from qcontrol.export.commands import (
+from qcontrol.cli.export import (
     add_table_options,
     given_table_options,
     load_timeline,
@@ -25,7 +25,6 @@ from qcontrol.export.commands import (
 )
 from qcontrol.export.formats import loads
 from qcontrol.export.quantize import format_tick
-from qcontrol.export.rest import describe_from_rest
 from qcontrol.export.table import TABLE_FORMAT, SwitchingTable
 from qcontrol.hardware.adapter import Adapter
 from qcontrol.hardware.emulator import add_emulator_arguments, check_int_option, run_emulator
@@ -33,6 +32,7 @@ from qcontrol.hardware.safety import check_start_units
 from qcontrol.hardware.target import check_wait_seconds
 from qcontrol.plant import Plant
 from qcontrol.scenario import load_plant
+from qcontrol.synth.rest import describe_from_rest
 
 __all__ = ["add_hardware_commands"]
 

@@ -22,7 +22,6 @@ Modules
 ``grid``          tick-grid strategy (MILP / unit trims); ``robust`` the ZVD-like strategy
 ``design``        :func:`saccade` / :func:`design_saccade`: validation and dispatch
 ``methods``       registry entries ``msdsvs``, ``um_zv``, ``zv``, ``zvd``
-``cli``           the ``qcontrol sensitivity`` subcommand
 """
 
 from qcontrol.synth.saccade.design import design_saccade, saccade

@@ -12,7 +12,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from qcontrol.cli_support import plant_for_timeline
+from qcontrol.cli.support import plant_for_timeline
 from qcontrol.simulate import residual
 from qcontrol.synth.saccade.sensitivity import max_residual, sensitivity
 from qcontrol.timeline import Timeline
@@ -68,7 +68,7 @@ def add_saccade_commands(sub: argparse._SubParsersAction) -> None:
     Examples
     --------
     >>> import argparse
-    >>> from qcontrol.synth.saccade.cli import add_saccade_commands
+    >>> from qcontrol.cli.sensitivity import add_saccade_commands
     >>> parser = argparse.ArgumentParser()
     >>> add_saccade_commands(parser.add_subparsers(dest="command"))
     >>> parser.parse_args(["sensitivity", "tl.json", "--band", "0.2"]).band

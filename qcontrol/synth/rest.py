@@ -8,6 +8,9 @@ puts it there first: it prepends a zero-residual-vibration saccade ``0 -> initia
 designed on the plant (:func:`qcontrol.saccade`, MSDSVS: after its last switch the design
 model is at rest at the target, eq 62–63 residual zero) and starts the timeline after it,
 once the per-unit minimum switching interval has passed, on a tick.
+
+It composes commands, so it lives in ``synth`` (like scans); :mod:`qcontrol.export`
+re-exports it for the table builders that use it.
 """
 
 from __future__ import annotations
@@ -16,8 +19,7 @@ import math
 from collections.abc import Mapping
 from typing import Any
 
-from qcontrol.export.quantize import DEFAULT_TICK_S, parse_interval, parse_tick
-from qcontrol.export.table import DEFAULT_MIN_INTERVAL_S
+from qcontrol.durations import DEFAULT_MIN_INTERVAL_S, DEFAULT_TICK_S, parse_interval, parse_tick
 from qcontrol.plant import Plant
 from qcontrol.synth.saccade import saccade
 from qcontrol.timeline import Timeline
@@ -67,7 +69,7 @@ def from_rest(
     Examples
     --------
     >>> import qcontrol as qc
-    >>> from qcontrol.export import from_rest
+    >>> from qcontrol.synth.rest import from_rest
     >>> tl = from_rest(qc.Timeline.step(4, 8, plant=qc.Plant.thesis()))
     >>> tl.initial_level, tl.deltas.tolist(), [round(float(t) * 1e3, 3) for t in tl.times]
     (0, [2, 1, 1, 4], [0.0, 20.89, 43.364, 44.27])
@@ -109,8 +111,8 @@ def describe_from_rest(meta: Mapping[str, Any]) -> str:
     Examples
     --------
     >>> import qcontrol as qc
-    >>> from qcontrol.export import from_rest
-    >>> from qcontrol.export.rest import describe_from_rest
+    >>> from qcontrol.synth.rest import from_rest
+    >>> from qcontrol.synth.rest import describe_from_rest
     >>> print(describe_from_rest(from_rest(qc.Timeline.step(4, 8, plant=qc.Plant.thesis())).meta))
     from rest: prepended qc.saccade (msdsvs, min_switches) 0 -> 4 (4 switches, last at 43.364 ms); the
     timeline runs from t=44.27 ms

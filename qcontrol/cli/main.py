@@ -25,14 +25,14 @@ from pathlib import Path
 import numpy as np
 
 from qcontrol import metrics
-from qcontrol.cli_support import plant_for_timeline, run_command
-from qcontrol.export.commands import add_export_commands
+from qcontrol.cli.export import add_export_commands
+from qcontrol.cli.sensitivity import add_saccade_commands
+from qcontrol.cli.support import plant_for_timeline, run_command
 from qcontrol.hardware.commands import add_hardware_commands
 from qcontrol.scenario import load_scenario, run_scenario, shipped_scenarios_dir
 from qcontrol.scenario.outputs import write_outputs
 from qcontrol.simulate import Response, residual
 from qcontrol.synth import METHODS
-from qcontrol.synth.saccade.cli import add_saccade_commands
 from qcontrol.timeline import Timeline
 
 __all__ = ["main"]

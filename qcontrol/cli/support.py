@@ -9,26 +9,47 @@ import sys
 from collections.abc import Sequence
 
 from qcontrol.plant import Plant
-from qcontrol.scenario import load_plant
 from qcontrol.timeline import Timeline
 
-__all__ = ["plant_for_timeline", "run_command"]
+__all__ = ["plant_for_timeline", "plant_source", "run_command"]
 
 DEFAULT_PLANT_NOTE = "thesis 2nd-order default (the timeline carries none)"
 
 
-def plant_for_timeline(timeline: Timeline, plant_file: str | None = None) -> tuple[Plant, str]:
-    """The linear plant for a timeline file's move, and where it came from (for the user).
-
-    Order: an explicit plant file, else the plant the timeline carries, else the thesis's
-    second-order plant (said so in the returned note).  The amplitude-dependent frequency
-    (§3.2.2) is applied for the timeline's net move (:meth:`Plant.for_move`), and the
-    note says so when it changes the frequency.
+def plant_source(timeline: Timeline, plant_file: str | None = None) -> tuple[Plant | None, str]:
+    """The plant a user chose for a timeline file: ``--plant FILE``, else the one the
+    timeline carries, else ``None``; and where it came from (for messages).
 
     Examples
     --------
     >>> import qcontrol as qc
-    >>> from qcontrol.cli_support import plant_for_timeline
+    >>> from qcontrol.cli.support import plant_source
+    >>> plant_source(qc.Timeline.step(0, 2))
+    (None, 'the timeline carries no plant')
+    """
+    if plant_file:
+        from qcontrol.scenario import load_plant  # the scenario layer reads plant files
+
+        return load_plant(plant_file), f"--plant {plant_file}"
+    if timeline.plant is not None:
+        return timeline.plant, "carried by the timeline"
+    return None, "the timeline carries no plant"
+
+
+def plant_for_timeline(timeline: Timeline, plant_file: str | None = None, *,
+                       source: tuple[Plant | None, str] | None = None) -> tuple[Plant, str]:
+    """The linear plant for a timeline file's move, and where it came from (for the user).
+
+    Order: an explicit plant file, else the plant the timeline carries (:func:`plant_source`,
+    or ``source`` when the caller already has it), else the thesis's second-order plant
+    (said so in the returned note).  The library's plant-per-move rule
+    (:meth:`Plant.for_command`, §3.2.2) is applied, and the note says so when it changes
+    the frequency.
+
+    Examples
+    --------
+    >>> import qcontrol as qc
+    >>> from qcontrol.cli.support import plant_for_timeline
     >>> plant_for_timeline(qc.Timeline.step(0, 2))[1]
     'thesis 2nd-order default (the timeline carries none)'
     >>> plant_for_timeline(qc.Timeline.step(0, 2, plant=qc.Plant.thesis(order=3)))[1]
@@ -37,13 +58,10 @@ def plant_for_timeline(timeline: Timeline, plant_file: str | None = None) -> tup
     >>> plant.natural_frequency_hz, note.split("; ")[1]
     (16.1, '16.1 Hz for this 16-level move (§3.2.2)')
     """
-    if plant_file:
-        plant, origin = load_plant(plant_file), f"--plant {plant_file}"
-    elif timeline.plant is not None:
-        plant, origin = timeline.plant, "carried by the timeline"
-    else:
+    plant, origin = source if source is not None else plant_source(timeline, plant_file)
+    if plant is None:
         plant, origin = Plant.thesis(), DEFAULT_PLANT_NOTE
-    moved = plant.for_move(timeline.initial_level, timeline.final_level)
+    moved = plant.for_command(timeline)
     if moved.natural_frequency_hz != plant.natural_frequency_hz:
         origin += (f"; {moved.natural_frequency_hz:g} Hz for this "
                    f"{abs(timeline.final_level - timeline.initial_level)}-level move (§3.2.2)")
@@ -57,7 +75,7 @@ def run_command(prog: str, parser: argparse.ArgumentParser, argv: Sequence[str] 
     Examples
     --------
     >>> import argparse
-    >>> from qcontrol.cli_support import run_command
+    >>> from qcontrol.cli.support import run_command
     >>> parser = argparse.ArgumentParser(prog="demo")
     >>> def fail(args):
     ...     raise ValueError("speed=-1 must be >= 0\\nmore detail")

@@ -14,7 +14,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from qcontrol.cli_support import plant_for_timeline
+from qcontrol.cli.support import plant_for_timeline, plant_source
 from qcontrol.export.allocation import POLICIES
 from qcontrol.export.formats import FORMATS, c_identifier, dumps, write_table
 from qcontrol.export.quantize import (
@@ -24,10 +24,9 @@ from qcontrol.export.quantize import (
     parse_tick,
     quantization_report,
 )
-from qcontrol.export.rest import describe_from_rest, from_rest
 from qcontrol.export.table import DEFAULT_MIN_INTERVAL_S, SwitchingTable, build_table
 from qcontrol.plant import Plant
-from qcontrol.scenario import load_plant
+from qcontrol.synth.rest import describe_from_rest, from_rest
 from qcontrol.timeline import Timeline
 
 __all__ = ["TABLE_OPTION_DEFAULTS", "add_export_commands", "add_table_options", "given_table_options",
@@ -44,7 +43,7 @@ def load_timeline(path: str) -> Timeline:
     Examples
     --------
     >>> import tempfile, pathlib, qcontrol as qc
-    >>> from qcontrol.export.commands import load_timeline
+    >>> from qcontrol.cli.export import load_timeline
     >>> path = pathlib.Path(tempfile.mkdtemp()) / "tl.json"
     >>> _ = path.write_text("{}")
     >>> try:
@@ -59,20 +58,22 @@ def load_timeline(path: str) -> Timeline:
         raise ValueError(f"{path}: {error}") from None
 
 
-def table_plant(args: argparse.Namespace, timeline: Timeline) -> tuple[Plant | None, str]:
+def table_plant(args: argparse.Namespace, timeline: Timeline,
+                source: tuple[Plant | None, str] | None = None) -> tuple[Plant | None, str]:
     """The plant the user gave (``--plant``) or the timeline carries (``None`` if neither),
     and where it came from (named in bounds errors).
 
     Examples
     --------
     >>> import argparse, qcontrol as qc
-    >>> from qcontrol.export.commands import table_plant
+    >>> from qcontrol.cli.export import table_plant
     >>> table_plant(argparse.Namespace(plant=None), qc.Timeline.step(0, 2, plant=qc.Plant.thesis()))[1]
     "the timeline's plant"
     """
+    plant, _ = source if source is not None else plant_source(timeline, getattr(args, "plant", None))
     if getattr(args, "plant", None):
-        return load_plant(args.plant), f"the plant of --plant {args.plant}"
-    return timeline.plant, "the timeline's plant"
+        return plant, f"the plant of --plant {args.plant}"
+    return plant, "the timeline's plant"
 
 
 def given_table_options(args: argparse.Namespace) -> list[str]:
@@ -81,7 +82,7 @@ def given_table_options(args: argparse.Namespace) -> list[str]:
     Examples
     --------
     >>> import argparse
-    >>> from qcontrol.export.commands import add_table_options, given_table_options
+    >>> from qcontrol.cli.export import add_table_options, given_table_options
     >>> p = argparse.ArgumentParser(); add_table_options(p)
     >>> given_table_options(p.parse_args(["--policy", "fifo"]))
     ['--policy']
@@ -96,12 +97,12 @@ def table_from_args(args: argparse.Namespace, timeline: Timeline, plant: Plant |
 
     With ``--from-rest`` a timeline that does not start at level 0 is preceded by the
     designed move from rest (:func:`~qcontrol.export.from_rest`, on ``plant``); the table's
-    ``timeline_meta["from_rest"]`` says so (:func:`~qcontrol.export.rest.describe_from_rest`).
+    ``timeline_meta["from_rest"]`` says so (:func:`~qcontrol.synth.rest.describe_from_rest`).
 
     Examples
     --------
     >>> import argparse, qcontrol as qc
-    >>> from qcontrol.export.commands import add_table_options, table_from_args
+    >>> from qcontrol.cli.export import add_table_options, table_from_args
     >>> p = argparse.ArgumentParser(); add_table_options(p)
     >>> args = p.parse_args(["--tick", "1ms", "--min-interval", "0ms"])
     >>> table_from_args(args, qc.Timeline(times=[0.0, 5e-4], deltas=[1, -1]), None)
@@ -132,7 +133,7 @@ def timeline_from_args(args: argparse.Namespace, timeline: Timeline, plant: Plan
     Examples
     --------
     >>> import argparse, qcontrol as qc
-    >>> from qcontrol.export.commands import add_table_options, timeline_from_args
+    >>> from qcontrol.cli.export import add_table_options, timeline_from_args
     >>> p = argparse.ArgumentParser(); add_table_options(p)
     >>> step = qc.Timeline.step(4, 8, plant=qc.Plant.thesis())
     >>> timeline_from_args(p.parse_args([]), step, step.plant).initial_level
@@ -148,9 +149,12 @@ def timeline_from_args(args: argparse.Namespace, timeline: Timeline, plant: Plan
 
 def _cmd_export(args: argparse.Namespace) -> int:
     timeline = load_timeline(args.timeline)
-    plant, origin = table_plant(args, timeline)
+    source = plant_source(timeline, args.plant)  # the plant file is read once, here
+    plant, origin = table_plant(args, timeline, source)
     timeline = timeline_from_args(args, timeline, plant)  # the exact command the report judges
-    table = table_from_args(args, timeline, plant, origin)
+    options = _table_options(args)
+    table = build_table(timeline, tick_s=options["tick"], policy=options["policy"],
+                        min_interval_s=options["min_interval"], plant=plant, plant_origin=origin)
     fmt = args.format
     if fmt is None:
         suffix = Path(args.output).suffix.lower() if args.output else ""
@@ -169,7 +173,7 @@ def _cmd_export(args: argparse.Namespace) -> int:
           f"levels {table.initial_level} -> {table.final_level}, min unit interval checked "
           f"{table.min_interval_s * 1e3:g} ms", file=log)
     if timeline.n_events:
-        judged, origin = plant_for_timeline(timeline, args.plant)
+        judged, origin = plant_for_timeline(timeline, source=source)
         report = quantization_report(timeline, table.tick_s, plant=judged, band=args.band)
         print(f"quantization: {report.to_text()} [{origin}]", file=log)
     usage = table.usage()
@@ -196,7 +200,7 @@ def add_table_options(p: argparse.ArgumentParser) -> None:
     Examples
     --------
     >>> import argparse
-    >>> from qcontrol.export.commands import add_table_options
+    >>> from qcontrol.cli.export import add_table_options
     >>> p = argparse.ArgumentParser(); add_table_options(p)
     >>> args = p.parse_args(["--tick", "2.5us", "--policy", "fifo"])
     >>> args.tick, args.policy, args.min_interval
@@ -219,7 +223,7 @@ def add_export_commands(sub: argparse._SubParsersAction) -> None:
     Examples
     --------
     >>> import argparse
-    >>> from qcontrol.export.commands import add_export_commands
+    >>> from qcontrol.cli.export import add_export_commands
     >>> parser = argparse.ArgumentParser(); add_export_commands(parser.add_subparsers())
     >>> parser.parse_args(["export", "tl.json", "--format", "c", "-o", "tl.h"]).format
     'c'
