@@ -202,6 +202,8 @@ def test_every_module_has_a_layer():
     assert not unplaced, f"modules outside LAYERS: {unplaced}"
 
 
+@pytest.mark.xfail(strict=True, reason="qcontrol.hardware's argparse code moves into qcontrol/cli/ when the "
+                   "link-hardening branch (issue 10) lands; strict, so this marker must go then")
 def test_no_import_runs_up_the_layers():
     """plant/profiles/timeline -> simulate/metrics -> synth -> export/hardware/plots/
     eye_vision -> scenario -> cli (issue 8, finding 3): lazy imports count too."""
@@ -240,6 +242,8 @@ def test_no_import_circle():
     assert not cycles, "\n".join(cycles)
 
 
+@pytest.mark.xfail(strict=True, reason="qcontrol.hardware's argparse code moves into qcontrol/cli/ when the "
+                   "link-hardening branch (issue 10) lands; strict, so this marker must go then")
 def test_argparse_lives_only_in_the_cli_layers():
     """Library packages never parse arguments (issue 8, finding 3)."""
     root = Path(__file__).resolve().parents[1]

@@ -4,7 +4,7 @@ Every argparse parser of the toolbox lives in this package, one module per group
 subcommands; nothing below it parses arguments or prints.
 
 =================  ==============================================================
-``main``           the parser, ``simulate``, ``design``, ``compare``, ``demo``, ``methods``
+``app``            the parser, ``simulate``, ``design``, ``compare``, ``demo``, ``methods``
 ``sensitivity``    ``qcontrol sensitivity`` (Fig 12 curves, Fig 83 vectors)
 ``export``         ``qcontrol export`` and the table options ``send`` shares
 ``support``        how a timeline file's plant is chosen; errors as one line
@@ -16,9 +16,8 @@ The entry point imports the subcommand modules only when called, so importing
 Examples
 --------
 >>> from qcontrol.cli import main
->>> main(["methods"]) == 0  # doctest: +ELLIPSIS
-step ...
-True
+>>> main(["simulate", "no-such-file.json"])
+2
 """
 
 from __future__ import annotations
@@ -29,7 +28,15 @@ __all__ = ["main"]
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of the ``qcontrol`` console script; returns the exit status."""
-    from qcontrol.cli.main import main as run
+    """Entry point of the ``qcontrol`` console script; returns the exit status.
+
+    Examples
+    --------
+    >>> from qcontrol.cli import main
+    >>> main(["methods"]) == 0  # doctest: +ELLIPSIS
+    step: unshaped step...
+    True
+    """
+    from qcontrol.cli.app import main as run
 
     return run(argv)
