@@ -11,12 +11,16 @@ Conventions
 * Times returned by :func:`settling_time` and :func:`rise_time` are measured from the
   *reference time*, by default the first switch of the command.
 * Angles are degrees, times seconds, residual vibration levels.
+* Every metric of a (plant, command) pair is evaluated on the command's linear plant
+  (:meth:`qcontrol.Plant.for_command`: the amplitude rule of §3.2.2 for its net move).
 """
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 from scipy.optimize import brentq
@@ -42,6 +46,18 @@ __all__ = [
 ]
 
 _XTOL = 1e-13
+
+
+def _per_move(metric: Callable[..., float]) -> Callable[..., float]:
+    """Evaluate ``metric(plant, command, ...)`` on the command's linear plant: the one
+    plant-per-move rule (:meth:`Plant.for_command`, §3.2.2), applied here for every metric
+    so root grids, envelopes and responses all see the same model."""
+
+    @functools.wraps(metric)
+    def on_the_move(plant: Plant, command: Command, *args: Any, **kwargs: Any) -> float:
+        return metric(plant.for_command(command), command, *args, **kwargs)
+
+    return on_the_move
 
 
 # ---------------------------------------------------------------------- root machinery
@@ -86,6 +102,7 @@ def _critical_times(response: Response, t0: float, t1: float, derivative: int) -
     return np.unique(np.concatenate(([t0, t1], inside, roots)))
 
 
+@_per_move
 def quiet_time(plant: Plant, command: Command, threshold_levels: float) -> float:
     """Earliest time from which ``|y(t) − p_f| ≤ threshold_levels`` is guaranteed.
 
@@ -101,7 +118,6 @@ def quiet_time(plant: Plant, command: Command, threshold_levels: float) -> float
     >>> 0.2 < t < 0.25
     True
     """
-    plant = plant.for_command(command)  # the one plant-per-move rule (§3.2.2)
     times = np.asarray(command.times, dtype=float)
     if times.size == 0:
         return 0.0
@@ -135,6 +151,7 @@ def _start_time(command: Command) -> float:
 
 
 # ---------------------------------------------------------------------- step metrics
+@_per_move
 def settling_time(
     plant: Plant,
     command: Command,
@@ -221,6 +238,7 @@ def _extreme(plant: Plant, command: Command) -> tuple[float, float]:
     return float(candidates[i]), float(excursion[i])
 
 
+@_per_move
 def overshoot(plant: Plant, command: Command) -> float:
     """Largest excursion beyond the final angle, as a fraction of the move (≥ 0).
 
@@ -237,6 +255,7 @@ def overshoot(plant: Plant, command: Command) -> float:
     return max(excursion, 0.0) / abs(thetaf - theta0)
 
 
+@_per_move
 def peak_time(plant: Plant, command: Command, *, reference_time: float | None = None) -> float:
     """Time of the largest excursion beyond the final angle, from ``reference_time``.
 
@@ -252,6 +271,7 @@ def peak_time(plant: Plant, command: Command, *, reference_time: float | None = 
     return time - t_ref
 
 
+@_per_move
 def rise_time(
     plant: Plant,
     command: Command,
@@ -289,6 +309,7 @@ def rise_time(
     return float(crossings[1] - crossings[0])
 
 
+@_per_move
 def peak_velocity(plant: Plant, command: Command) -> float:
     """Largest ``|dθ/dt|`` in degrees per second over the whole response.
 
@@ -329,6 +350,7 @@ def _tracking_error(plant, command, reference, window, sample_period) -> np.ndar
     return Response(plant, command).angle(t) - desired
 
 
+@_per_move
 def rms_error(
     plant: Plant,
     command: Command,
@@ -361,6 +383,7 @@ def rms_error(
     return float(np.sqrt(np.mean(error**2)))
 
 
+@_per_move
 def max_error(plant, command, reference, window, *, sample_period: float = 1e-4) -> float:
     """Largest ``|θ(t) − reference(t)|`` over ``window`` at ``sample_period``, in degrees.
 
@@ -376,6 +399,7 @@ def max_error(plant, command, reference, window, *, sample_period: float = 1e-4)
     return float(np.max(np.abs(error)))
 
 
+@_per_move
 def exposure_motion(plant: Plant, command: Command, exposure: Exposure | tuple) -> float:
     """Peak-to-peak angle (degrees) swept during an exposure window (exact extrema).
 
@@ -394,6 +418,7 @@ def exposure_motion(plant: Plant, command: Command, exposure: Exposure | tuple) 
 
 
 # ---------------------------------------------------------------------- switching
+@_per_move
 def residual_vibration(plant: Plant, command: Command) -> float:
     """Envelope of the free vibration after the last switch, in levels.
 

@@ -121,7 +121,7 @@ class QuantizationReport:
     tick_s : float
         Tick period.
     plant : Plant
-        The linear model evaluated (``for_move`` of the given plant, see §3.2.2).
+        The linear model evaluated (``plant.for_command(timeline)``, §3.2.2).
     quantized : Timeline
         The snapped command.
     max_shift_s, rms_shift_s : float
@@ -233,7 +233,7 @@ def quantization_report(
         Tick period (seconds, or a string for :func:`parse_tick`).
     plant : Plant, optional
         Model to judge on (default: the timeline's design plant).  Its amplitude rule
-        is applied explicitly (``plant.for_move(initial, final)``); second or third
+        is applied explicitly (``plant.for_command(timeline)``); second or third
         order as given.
     band : float
         Settling band, fraction of the move.
@@ -254,7 +254,7 @@ def quantization_report(
         if timeline.plant is None:
             raise ValueError("plant=None and the timeline carries no plant: pass the plant to judge on")
         plant = timeline.plant
-    model = plant.for_move(timeline.initial_level, timeline.final_level)
+    model = plant.for_command(timeline)  # the one plant-per-move rule (§3.2.2)
     quantized = quantize_timeline(timeline, tick)
     shift = quantized.times - timeline.times
     exact_amp = quant_amp = difference = 0.0
