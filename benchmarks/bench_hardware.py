@@ -89,7 +89,7 @@ def quantization_costs() -> None:
                                         degrees_per_level=p3.degrees_per_level)
     cases = [("qc.saccade 0->4 (2nd order)", qc.saccade(p2, start_level=0, target_level=4), p2),
              ("qc.pursuit ramp 0->1, 20 pulses (3rd order)",
-              qc.pursuit(p3, profile, duration=0.36, start_level=0, target_level=1, pulses=20), p3)]
+              qc.pursuit(p3, profile, duration_s=0.36, start_level=0, target_level=1, pulses=20), p3)]
     for name, timeline, plant in cases:
         for tick in ("10us", "2.5us", "1ms"):
             try:

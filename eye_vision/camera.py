@@ -18,6 +18,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from qcontrol.validate import integer, real
+
 __all__ = ["Camera"]
 
 
@@ -51,14 +53,11 @@ class Camera:
     principal_point: tuple[float, float] | None = None
 
     def __post_init__(self) -> None:
-        for name in ("width", "height"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-                raise ValueError(f"{name}={value!r} must be a positive integer (pixels)")
-        f = self.focal_length_px
-        if not (isinstance(f, (int, float)) and math.isfinite(f) and f > 0):
-            raise ValueError(f"focal_length_px={f!r} must be a positive number of pixels")
-        object.__setattr__(self, "focal_length_px", float(f))
+        for name in ("width", "height"):  # pixels
+            object.__setattr__(self, name, integer(name, getattr(self, name), minimum=1))
+        object.__setattr__(self, "focal_length_px", real("focal_length_px", self.focal_length_px,
+                                                          minimum=0.0, open_minimum=True,
+                                                          unit="pixels"))
         if self.principal_point is None:
             object.__setattr__(self, "principal_point",
                                ((self.width - 1) / 2.0, (self.height - 1) / 2.0))

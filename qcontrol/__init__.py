@@ -16,6 +16,7 @@ Metrics
 Synthesis
     :mod:`qcontrol.synth`     method registry used by scenarios and the CLI
     :func:`pursuit`           smooth pursuit in one level increment (Algorithm 1 + tail, §6.3)
+    :func:`design_pursuit`    the same with the design's facts (:class:`PursuitDesign`)
     :func:`pwm_open_loop`     open-loop PWM baseline on the same pulse grid (Table 13)
     :func:`pwm_lqr`           LQR + PWM quantization baseline at 1 kHz (Fig 73)
     :func:`saccade`           MSDSVS saccade: zero residual vibration, min switches / min time (§3.1)
@@ -48,7 +49,7 @@ from qcontrol.simulate import (
     simulate,
     velocity,
 )
-from qcontrol.synth.pursuit import pursuit
+from qcontrol.synth.pursuit import PursuitDesign, design_pursuit, pursuit
 from qcontrol.synth.pwm import pwm_lqr, pwm_open_loop
 from qcontrol.synth.saccade import SaccadeDesign, design_saccade, saccade
 from qcontrol.synth.saccade.sensitivity import SensitivityCurve, sensitivity
@@ -62,6 +63,7 @@ __all__ = [
     "Exposure",
     "Mode",
     "Plant",
+    "PursuitDesign",
     "Residual",
     "Response",
     "SaccadeDesign",
@@ -69,6 +71,7 @@ __all__ = [
     "ScenarioResult",
     "SensitivityCurve",
     "Timeline",
+    "design_pursuit",
     "design_saccade",
     "level_response",
     "load_scenario",

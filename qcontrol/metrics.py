@@ -458,9 +458,10 @@ def min_switch_interval(command: Command) -> float:
     return float(np.diff(times).min()) if times.size > 1 else math.inf
 
 
-def max_unit_switching_rate(timeline: Timeline) -> float:
+def max_unit_switching_rate(timeline: Timeline, policy: str = "fixed") -> float:
     """Highest switching rate of any single unit, ``1 / (shortest gap between two of its
-    toggles)``, in Hz, under the fixed allocation order (0.0 if no unit toggles twice).
+    toggles)``, in Hz, under an allocation ``policy`` (default the thesis's fixed order;
+    the export's ``fifo`` / ``least_used`` spread the toggles); 0.0 if no unit toggles twice.
 
     Examples
     --------
@@ -469,5 +470,5 @@ def max_unit_switching_rate(timeline: Timeline) -> float:
     >>> round(qc.metrics.max_unit_switching_rate(tl))
     500
     """
-    gaps = [np.diff(v).min() for v in timeline.unit_switch_times().values() if v.size > 1]
+    gaps = [np.diff(v).min() for v in timeline.unit_switch_times(policy).values() if v.size > 1]
     return float(1.0 / min(gaps)) if gaps else 0.0

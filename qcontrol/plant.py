@@ -29,6 +29,8 @@ from typing import Any
 
 import numpy as np
 
+from qcontrol.validate import integer
+
 __all__ = ["Mode", "Plant"]
 
 
@@ -76,11 +78,7 @@ def _finite(name: str, value: Any) -> float:
 
 
 def _integer(name: str, value: Any) -> int:
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
-        if isinstance(value, float) and value.is_integer():
-            return int(value)
-        raise ValueError(f"{name}={value!r} must be an integer")
-    return int(value)
+    return integer(name, value)  # the shared rule (qcontrol.validate): no bools, no floats
 
 
 @dataclass(frozen=True)
@@ -394,6 +392,22 @@ class Plant:
             else:
                 modes.append(Mode(pk, complex(residue.real, 0.0), False))
         return tuple(modes)
+
+    def oscillatory_mode(self) -> tuple[int, Mode]:
+        """The complex pole pair ``−ζωn + jωd`` every design nulls: its index in
+        :meth:`modes` and the :class:`Mode` (the one place the mode is picked out).
+
+        Examples
+        --------
+        >>> import qcontrol as qc
+        >>> k, mode = qc.Plant.thesis(order=3).oscillatory_mode()
+        >>> k, round(-mode.pole.real, 3), round(mode.pole.imag, 3)   # ζωn, ωd at 11.4 Hz
+        (0, 13.609, 70.324)
+        """
+        for k, mode in enumerate(self.modes()):
+            if mode.oscillatory:
+                return k, mode
+        raise ValueError("the plant has no oscillatory mode")  # pragma: no cover - 0 < ζ < 1
 
     def step_response(self, t: np.ndarray | Sequence[float] | float) -> np.ndarray:
         """Unit-step response in levels (one level at ``t = 0`` from rest).

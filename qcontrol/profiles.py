@@ -28,6 +28,8 @@ from typing import Any
 
 import numpy as np
 
+from qcontrol.validate import seconds
+
 __all__ = ["Profile", "SHAPES"]
 
 SHAPES = ("ramp", "half_triangle", "half_sine", "abs_sine", "constant_velocity", "samples")
@@ -390,10 +392,7 @@ def _angles(out: Any, shape: tuple[int, ...], name: str) -> np.ndarray:
 
 def _duration(value: Any) -> float:
     """``value`` as a positive, finite number of seconds, or a ``ValueError``."""
-    if not (isinstance(value, (int, float)) and not isinstance(value, bool)
-            and math.isfinite(value) and value > 0):
-        raise ValueError(f"duration={value!r} must be a positive number of seconds")
-    return float(value)
+    return seconds("duration", value)
 
 
 def _unit_scale(units: str, degrees_per_level: float) -> float:

@@ -27,7 +27,9 @@ from typing import Any
 
 import numpy as np
 
+from qcontrol.allocation import unit_switch_times
 from qcontrol.plant import Plant
+from qcontrol.validate import integer
 
 __all__ = ["Exposure", "Timeline", "TIMELINE_FORMAT"]
 
@@ -151,11 +153,7 @@ def _as_delta(i: int, value: Any) -> int:
 
 
 def _as_int(name: str, value: Any) -> int:
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
-        if isinstance(value, float) and value.is_integer():
-            return int(value)
-        raise ValueError(f"{name}={value!r} must be an integer")
-    return int(value)
+    return integer(name, value)  # the shared rule (qcontrol.validate): no bools, no floats
 
 
 def _check_json_value(value: Any, where: str) -> Any:
@@ -309,8 +307,14 @@ class Timeline:
         >>> import qcontrol as qc
         >>> qc.Timeline.step(0, 4).deltas.tolist()
         [4]
+        >>> qc.Timeline.step(0, 4.5)
+        Traceback (most recent call last):
+        ...
+        ValueError: target_level=4.5 must be an integer
         """
-        delta = int(target_level) - int(start_level)
+        start_level = integer("start_level", start_level)
+        target_level = integer("target_level", target_level)
+        delta = target_level - start_level
         times, deltas = ([at], [delta]) if delta else ([], [])
         fields.setdefault("min_level", min(0, start_level, target_level))
         fields.setdefault("max_level", max(16, start_level, target_level))
@@ -408,41 +412,32 @@ class Timeline:
         steps = np.concatenate(([self.initial_level], self.levels))
         return steps[index]
 
-    def unit_switch_times(self) -> dict[int, np.ndarray]:
-        """Toggle instants of every unit under the fixed (thesis) allocation order.
+    def unit_switch_times(self, policy: str = "fixed") -> dict[tuple[int, int], np.ndarray]:
+        """Toggle instants of every unit that toggles, under an allocation ``policy``
+        (default the thesis's fixed order; :func:`qcontrol.allocation.unit_switch_times`,
+        the same bookkeeping the switching-table export uses).
 
-        Keys are signed unit indices: ``+k`` is the k-th unit of the actuator producing
-        positive levels, ``-k`` the k-th unit of the antagonist.  Only units that
-        toggle at least once appear.
+        Keys are ``(actuator, unit)``: actuator 0 makes positive levels, 1 the antagonist.
 
         Examples
         --------
         >>> import qcontrol as qc
         >>> tl = qc.Timeline(times=[0.0, 0.01, 0.02], deltas=[2, -1, 1])
         >>> {k: v.tolist() for k, v in tl.unit_switch_times().items()}
-        {1: [0.0], 2: [0.0, 0.01, 0.02]}
+        {(0, 1): [0.0], (0, 2): [0.0, 0.01, 0.02]}
         """
-        toggles: dict[int, list[float]] = {}
-        before = self.initial_level
-        for t, after in zip(self.times.tolist(), self.levels.tolist(), strict=True):
-            lo, hi = sorted((before, after))
-            # crossing level boundary between j-1 and j toggles unit j (j > 0) or j-1 (< 0)
-            for boundary in range(lo + 1, hi + 1):
-                unit = boundary if boundary > 0 else boundary - 1
-                toggles.setdefault(unit, []).append(t)
-            before = after
-        return {k: np.asarray(v) for k, v in sorted(toggles.items())}
+        return unit_switch_times(self, policy)
 
-    def unit_switch_counts(self) -> dict[int, int]:
-        """Number of toggles of each unit under the fixed allocation order.
+    def unit_switch_counts(self, policy: str = "fixed") -> dict[tuple[int, int], int]:
+        """Number of toggles of each unit under an allocation ``policy`` (default fixed).
 
         Examples
         --------
         >>> import qcontrol as qc
         >>> qc.Timeline(times=[0.0, 0.01, 0.02], deltas=[2, -1, 1]).unit_switch_counts()
-        {1: 1, 2: 3}
+        {(0, 1): 1, (0, 2): 3}
         """
-        return {k: int(v.size) for k, v in self.unit_switch_times().items()}
+        return {k: int(v.size) for k, v in self.unit_switch_times(policy).items()}
 
     # ------------------------------------------------------------------ transforms
     def shifted(self, dt: float) -> Timeline:

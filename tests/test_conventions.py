@@ -154,7 +154,9 @@ def test_public_classes_have_an_example(name, cls):
 # ---------------------------------------------------------------------- layer order
 #: bottom to top; an import may go down or sideways (same layer), never up
 LAYERS = (
-    ("qcontrol.plant", "qcontrol.profiles", "qcontrol.timeline", "qcontrol.durations"),
+    ("qcontrol.plant", "qcontrol.profiles", "qcontrol.timeline", "qcontrol.durations", "qcontrol.validate",
+     "qcontrol.allocation",
+     "qcontrol.ticks"),
     ("qcontrol.simulate", "qcontrol.metrics"),
     ("qcontrol.synth",),
     ("qcontrol.export", "qcontrol.hardware", "qcontrol.plots", "eye_vision"),

@@ -14,6 +14,7 @@ from hypothesis import strategies as st
 from test_export_timelines import pursuit_timeline, saccade_timeline, timelines
 
 import qcontrol as qc
+from qcontrol.allocation import fixed_initial_units as fixed_units
 from qcontrol.cli import main
 from qcontrol.export import (
     POLICIES,
@@ -29,7 +30,6 @@ from qcontrol.export import (
     snap_ticks,
     tick_times,
 )
-from qcontrol.export.allocation import fixed_initial_units as fixed_units
 
 POLICY_NAMES = ("fixed", "fifo", "least_used")
 FAST = settings(max_examples=40, deadline=None)
@@ -51,13 +51,19 @@ def replay(table_like, initial_units):
 # ---------------------------------------------------------------------- allocation
 @FAST
 @given(timelines())
-def test_fixed_order_matches_the_timelines_own_unit_bookkeeping(tl):
-    alloc = allocate(tl, "fixed")
-    got: dict[int, list[float]] = {}
-    for t, a, u in zip(alloc.time.tolist(), alloc.actuator.tolist(), alloc.unit.tolist(), strict=True):
-        got.setdefault(u if a == 0 else -u, []).append(t)
-    expected = {k: v.tolist() for k, v in tl.unit_switch_times().items()}
-    assert got == expected
+def test_fixed_order_matches_an_independent_level_boundary_count(tl):
+    """The thesis order toggles unit j when the level crosses the boundary j-1 | j (j > 0) or
+    j | j+1 (j < 0): counted here from the levels alone, independently of the policies."""
+    expected: dict[tuple[int, int], list[float]] = {}
+    before = tl.initial_level
+    for t, after in zip(tl.times.tolist(), tl.levels.tolist(), strict=True):
+        lo, hi = sorted((before, after))
+        for boundary in range(lo + 1, hi + 1):
+            key = (0, boundary) if boundary > 0 else (1, 1 - boundary)
+            expected.setdefault(key, []).append(t)
+        before = after
+    got = {k: v.tolist() for k, v in tl.unit_switch_times("fixed").items()}
+    assert got == {k: expected[k] for k in sorted(expected)}
 
 
 @FAST
@@ -419,7 +425,7 @@ def test_the_shipped_pursuit_that_cannot_be_exported_gets_the_right_advice_and_t
     plant = qc.Plant.thesis(order=3)
     profile = qc.profiles.Profile.named("half_triangle", duration=0.36, amplitude=1, units="levels",
                                         degrees_per_level=plant.degrees_per_level)
-    design = dict(duration=0.36, start_level=0, target_level=1, pulses=20)
+    design = dict(duration_s=0.36, start_level=0, target_level=1, pulses=20)
     timeline = qc.pursuit(plant, profile, **design)
     for policy in ("fixed", "fifo", "least_used"):
         with pytest.raises(ValueError, match=r"ON pulse 0.65 ms wide.*no allocation policy can fix this.*"

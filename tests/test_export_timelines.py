@@ -103,4 +103,4 @@ def designed_timeline(kind: str) -> qc.Timeline:
     plant = qc.Plant.thesis(order=3)
     profile = qc.profiles.Profile.named("ramp", duration=0.36, amplitude=1, units="levels",
                                         degrees_per_level=plant.degrees_per_level)
-    return qc.pursuit(plant, profile, duration=0.36, start_level=0, target_level=1, pulses=20)
+    return qc.pursuit(plant, profile, duration_s=0.36, start_level=0, target_level=1, pulses=20)

@@ -16,7 +16,7 @@ from qcontrol.profiles import Profile
 from qcontrol.scenario import ScenarioError, parse_scenario
 from qcontrol.synth import get_method
 from qcontrol.synth.pursuit import InfeasiblePrimitiveError, make_task, optimise_timings, track
-from qcontrol.synth.pwm import _reference_trajectory
+from qcontrol.synth.pwm.lqr import _reference_trajectory
 
 P3 = qc.Plant.thesis(order=3)
 P2 = P3.second_order_part()
@@ -37,9 +37,9 @@ def _rms(result, method):
 
 
 def test_profile_forms_agree():
-    shape = qc.pursuit(P3, "half_sine", duration=0.407, pulses=20)
+    shape = qc.pursuit(P3, "half_sine", duration_s=0.407, pulses=20)
     named = qc.pursuit(P3, Profile.named("half_sine", duration=0.407), pulses=20)
-    called = qc.pursuit(P3, lambda t: 0.6407 * np.sin(np.pi * t / 0.407), duration=0.407,
+    called = qc.pursuit(P3, lambda t: 0.6407 * np.sin(np.pi * t / 0.407), duration_s=0.407,
                         pulses=20)
     np.testing.assert_allclose(shape.times, named.times, atol=0)
     np.testing.assert_allclose(called.times, named.times, atol=1e-9)  # numeric rate for eq 42
@@ -47,7 +47,7 @@ def test_profile_forms_agree():
 
 
 def test_meta_records_the_design():
-    tl = qc.pursuit(P3, "half_triangle", duration=0.36, pulses=20)
+    tl = qc.pursuit(P3, "half_triangle", duration_s=0.36, pulses=20)
     meta = tl.meta
     assert meta["method"] == "pursuit" and meta["objective"] == "targets"
     assert meta["pulses"] == 20 and meta["control_frequency_hz"] == pytest.approx(55.56, abs=0.01)
@@ -57,7 +57,7 @@ def test_meta_records_the_design():
     assert meta["tail"] is True and meta["tail_switches"] == 3
     assert tl.plant == P3 and tl.exposures == (qc.Exposure(0.0, 0.36),)
     assert qc.Timeline.from_json(tl.to_json()) == tl
-    second = qc.pursuit(P2, "half_triangle", duration=0.36, pulses=20)
+    second = qc.pursuit(P2, "half_triangle", duration_s=0.36, pulses=20)
     assert second.meta["lag_compensation"] is False
 
 
@@ -74,27 +74,27 @@ def test_third_order_is_designed_on_its_second_order_part_with_eq_42():
 
 
 def test_downward_increment_mirrors_the_upward_one():
-    up = qc.pursuit(P3, "half_sine", duration=0.407, pulses=20, start_level=3, target_level=4)
-    down = qc.pursuit(P3, "half_sine", duration=0.407, pulses=20, start_level=4, target_level=3)
+    up = qc.pursuit(P3, "half_sine", duration_s=0.407, pulses=20, start_level=3, target_level=4)
+    down = qc.pursuit(P3, "half_sine", duration_s=0.407, pulses=20, start_level=4, target_level=3)
     np.testing.assert_allclose(up.times, down.times, atol=1e-12)
     assert (up.deltas == -down.deltas).all() and down.final_level == 3
 
 
 def test_errors_name_the_problem():
     with pytest.raises(ValueError, match="pulses=None and the task sets no pulses"):
-        qc.pursuit(P3, "ramp", duration=0.5)
+        qc.pursuit(P3, "ramp", duration_s=0.5)
     with pytest.raises(ValueError, match=r"target_level - start_level = 2 must be \+1 or -1"):
-        qc.pursuit(P3, "ramp", duration=0.5, pulses=18, target_level=2)
+        qc.pursuit(P3, "ramp", duration_s=0.5, pulses=18, target_level=2)
     with pytest.raises(ValueError, match="objective: 'fast' is not allowed"):
-        qc.pursuit(P3, "ramp", duration=0.5, pulses=18, objective="fast")
-    with pytest.raises(ValueError, match="duration=None"):
+        qc.pursuit(P3, "ramp", duration_s=0.5, pulses=18, objective="fast")
+    with pytest.raises(ValueError, match="duration_s=None"):
         qc.pursuit(P3, lambda t: t, pulses=18)
     with pytest.raises(ValueError, match="lag_compensation=True needs a third-order plant"):
-        qc.pursuit(P2, "ramp", duration=0.5, pulses=18, lag_compensation=True)
+        qc.pursuit(P2, "ramp", duration_s=0.5, pulses=18, lag_compensation=True)
 
 
 def test_task_pulses_are_the_default_and_the_option_overrides():
-    task = make_task(P3, "ramp", duration=0.5, pulses=18)
+    task = make_task(P3, "ramp", duration_s=0.5, pulses=18)
     method = get_method("pursuit")
     assert method(P3, task).meta["pulses"] == 18
     assert method(P3, task, pulses=24).meta["pulses"] == 24
@@ -134,18 +134,18 @@ def test_rms_objective_optimises_on_the_evaluation_plant():
                          [(1.5, 0, 1), (-0.5, 0, 1), (0.5, 1, 0), (-1.5, 4, 3)])
 def test_profiles_leaving_the_increment_are_refused_up_front(design, amplitude, start, target):
     # before: InfeasiblePrimitiveError advising "more pulses", or an empty PWM command
-    task = make_task(P3, "ramp", duration=0.3, start_level=start, target_level=target,
+    task = make_task(P3, "ramp", duration_s=0.3, start_level=start, target_level=target,
                      pulses=18, amplitude=amplitude)
     with pytest.raises(ValueError, match=r"leaves the increment .*amplitude .* is signed") as info:
         get_method(design)(P3, task)
     assert not isinstance(info.value, InfeasiblePrimitiveError)
     # a profile that overshoots by less than the slack (0.1 level) is still accepted
-    qc.pursuit(P3, "ramp", duration=0.3, pulses=18, amplitude=1.05, tolerance=1.0)
+    qc.pursuit(P3, "ramp", duration_s=0.3, pulses=18, amplitude=1.05, tolerance=1.0)
 
 
 def test_levels_outside_the_plant_are_refused():
     with pytest.raises(ValueError, match=r"target_level=-1 is outside the plant's levels \[0, 16\]"):
-        qc.pursuit(P3, "ramp", duration=0.3, pulses=18, target_level=-1)
+        qc.pursuit(P3, "ramp", duration_s=0.3, pulses=18, target_level=-1)
 
 
 def test_infeasible_primitives_get_advice_that_fits_the_case():
@@ -158,34 +158,34 @@ def test_infeasible_primitives_get_advice_that_fits_the_case():
         qc.pursuit(P3, cv, pulses=9, exposure=(0.0, 0.035), tolerance=0.0)
     # |sin| in 250 ms: at its end eq 42's τθ̇_d puts the last target 0.126 level below Θ_k
     with pytest.raises(InfeasiblePrimitiveError, match="lies outside the increment") as out:
-        qc.pursuit(P3, "abs_sine", duration=0.25, pulses=9)
+        qc.pursuit(P3, "abs_sine", duration_s=0.25, pulses=9)
     assert out.value.target == pytest.approx(-0.005 * 2 * math.pi / 0.25, rel=1e-6)
 
 
 def test_scalar_callables_work_like_vectorised_ones():
-    vectorised = qc.pursuit(P3, lambda t: 0.6407 * np.sin(np.pi * t / 0.407), duration=0.407,
+    vectorised = qc.pursuit(P3, lambda t: 0.6407 * np.sin(np.pi * t / 0.407), duration_s=0.407,
                             pulses=20)
-    scalar = qc.pursuit(P3, lambda t: 0.6407 * math.sin(math.pi * t / 0.407), duration=0.407,
+    scalar = qc.pursuit(P3, lambda t: 0.6407 * math.sin(math.pi * t / 0.407), duration_s=0.407,
                         pulses=20)  # before: a raw numpy TypeError
     np.testing.assert_allclose(scalar.times, vectorised.times, atol=1e-12)
-    clipped = qc.pwm_lqr(P3, lambda t: 0.6407 * min(t / 0.3, 1.0), duration=0.36)
+    clipped = qc.pwm_lqr(P3, lambda t: 0.6407 * min(t / 0.3, 1.0), duration_s=0.36)
     assert clipped.final_level == 1
 
 
 def test_shape_size_options_are_explicit():
     with pytest.raises(ValueError, match=r"amplitude=0.5 only apply to a named shape"):
-        qc.pursuit(P3, lambda t: t, duration=0.3, pulses=18, amplitude=0.5)  # was ignored
+        qc.pursuit(P3, lambda t: t, duration_s=0.3, pulses=18, amplitude=0.5)  # was ignored
     with pytest.raises(ValueError, match=r"units='degrees' only apply to a named shape"):
         qc.pwm_open_loop(P3, Profile.named("ramp", duration=0.3), pulses=18, units="degrees")
     with pytest.raises(ValueError, match=r"amplitude=8.0 does not apply to constant_velocity"):
-        qc.pursuit(P3, "constant_velocity", duration=0.08, pulses=7, amplitude=8.0)
+        qc.pursuit(P3, "constant_velocity", duration_s=0.08, pulses=7, amplitude=8.0)
     with pytest.raises(ValueError, match=r"velocity=2.0 only applies to constant_velocity"):
-        qc.pursuit(P3, "ramp", duration=0.3, pulses=18, velocity=2.0)
-    by_velocity = qc.pursuit(P3, "constant_velocity", duration=0.08, pulses=7, velocity=8.0,
+        qc.pursuit(P3, "ramp", duration_s=0.3, pulses=18, velocity=2.0)
+    by_velocity = qc.pursuit(P3, "constant_velocity", duration_s=0.08, pulses=7, velocity=8.0,
                              units="degrees", exposure=(0.0, 0.035))
     profile = Profile.named("constant_velocity", duration=0.08, velocity=8.0, units="degrees")
     assert by_velocity == qc.pursuit(P3, profile, pulses=7, exposure=(0.0, 0.035))
-    down = qc.pursuit(P3, "half_sine", duration=0.407, pulses=20, start_level=1,
+    down = qc.pursuit(P3, "half_sine", duration_s=0.407, pulses=20, start_level=1,
                       target_level=0, amplitude=-0.5)
     assert 0 <= down.levels.min() and down.levels.max() <= 1
 
@@ -315,7 +315,7 @@ def test_scenarios_size_named_shapes_like_the_python_api(profile, start, target)
         scenario = _scenario(plant_yaml, start, target,
                              yaml.safe_dump({**spec, **options}, default_flow_style=True).strip())
         task = scenario.cases[0][1]
-        api = make_task(plant, spec["shape"], duration=0.407, start_level=start,
+        api = make_task(plant, spec["shape"], duration_s=0.407, start_level=start,
                         target_level=target, **options)
         t = np.linspace(0.0, 0.407, 41)
         np.testing.assert_array_equal(task.profile(t), api.profile(t))
@@ -332,7 +332,7 @@ def test_a_downward_scenario_runs_every_method_as_the_api_does():
     result = qc.run_scenario(scenario)
     assert result.success, [r.error for r in result.results]
     ours = result.results[0].command
-    assert ours == qc.pursuit(P3, "half_sine", duration=0.407, pulses=20, start_level=1,
+    assert ours == qc.pursuit(P3, "half_sine", duration_s=0.407, pulses=20, start_level=1,
                               target_level=0)
     assert ours.final_level == 0 and 0 <= ours.levels.min() and ours.levels.max() <= 1
 
@@ -341,31 +341,31 @@ def test_scenario_pulses_error_names_the_field():
     with pytest.raises(ScenarioError, match=r"task\.pulses: -1 must be a positive integer"):
         _scenario("{preset: thesis}", 0, 1, "{shape: ramp}", pulses=-1)
     with pytest.raises(ValueError, match=r"^amplitude=nan must be a finite number"):
-        qc.pursuit(P3, "ramp", duration=0.5, pulses=18, amplitude=float("nan"))
+        qc.pursuit(P3, "ramp", duration_s=0.5, pulses=18, amplitude=float("nan"))
 
 
 def test_eq_61_advice_tells_the_profile_from_the_lag_term():
     # review 5b: a 2nd-order plant (no lag term) was told that eq 42 pushed the target out
     with pytest.raises(InfeasiblePrimitiveError, match=r"because the profile itself does: it "
                                                        r"overshoots the level") as own:
-        qc.pursuit(P2, "ramp", duration=0.5, pulses=18, amplitude=1.05)
+        qc.pursuit(P2, "ramp", duration_s=0.5, pulses=18, amplitude=1.05)
     message = str(own.value)
     assert "lag_compensation=False" not in message and "amplitude of at most one level" in message
     assert own.value.target == own.value.profile_target == pytest.approx(1.05)
     # the tolerance the message names accepts the miss
     needed = float(re.search(r"tolerance >= ([0-9.e-]+)", message).group(1))
     assert needed == pytest.approx(own.value.shortfall, rel=1e-3)
-    accepted = qc.pursuit(P2, "ramp", duration=0.5, pulses=18, amplitude=1.05,
+    accepted = qc.pursuit(P2, "ramp", duration_s=0.5, pulses=18, amplitude=1.05,
                           tolerance=needed * 1.001)
     assert accepted.meta["target_misses"][-1][0] == 18
     # third order: the profile overshoots, and eq 42 adds τθ̇_d on top
     with pytest.raises(InfeasiblePrimitiveError, match=r"because the profile itself does "
                                                        r"\(x = 1.0500 without the eq 42 lag"):
-        qc.pursuit(P3, "ramp", duration=0.5, pulses=18, amplitude=1.05)
+        qc.pursuit(P3, "ramp", duration_s=0.5, pulses=18, amplitude=1.05)
     # the lag term alone: |sin| in 250 ms ends on Θ_k, eq 42 puts the target below it
     with pytest.raises(InfeasiblePrimitiveError, match=r"the profile itself does not \(x = "
                                                        r"0.0000\).*lag_compensation=False") as lag:
-        qc.pursuit(P3, "abs_sine", duration=0.25, pulses=9)
+        qc.pursuit(P3, "abs_sine", duration_s=0.25, pulses=9)
     assert lag.value.profile_target == pytest.approx(0.0, abs=1e-12)
     # a plain callable handed to `track` has no lag-free form: neutral wording
     t_on = np.arange(18) * 0.5 / 18

@@ -76,7 +76,7 @@ def thesis_algorithm1(plant, profile, duration, pulses):
 def test_package_algorithm1_equals_the_thesis_equations(shape, duration, pulses):
     profile = _profile(shape, duration)
     times, deltas, targets, instants = thesis_algorithm1(PLANT3, profile, duration, pulses)
-    ours = qc.pursuit(PLANT3, profile, duration=duration, pulses=pulses, tail=False)
+    ours = qc.pursuit(PLANT3, profile, duration_s=duration, pulses=pulses, tail=False)
     assert ours.deltas.tolist() == deltas.tolist()
     np.testing.assert_allclose(ours.times, times, rtol=0, atol=1e-9)
     # and the independent command meets its targets on the design model (eq 59)
@@ -90,8 +90,8 @@ def test_table13_ramp_shortfall_is_the_algorithm_not_the_code():
     profile = _profile("ramp", 0.5)
     times, deltas, _, _ = thesis_algorithm1(PLANT3, profile, 0.5, 18)
     independent = qc.Timeline(times, deltas)
-    ours = qc.pursuit(PLANT3, profile, duration=0.5, pulses=18, tail=False)
-    pwm = qc.pwm_open_loop(PLANT3, profile, duration=0.5, pulses=18)
+    ours = qc.pursuit(PLANT3, profile, duration_s=0.5, pulses=18, tail=False)
+    pwm = qc.pwm_open_loop(PLANT3, profile, duration_s=0.5, pulses=18)
     rms = {name: qc.metrics.rms_error(PLANT3, tl, profile, (0.0, 0.5))
            for name, tl in (("independent", independent), ("ours", ours), ("pwm", pwm))}
     assert rms["independent"] == pytest.approx(rms["ours"], rel=1e-6)
@@ -100,7 +100,7 @@ def test_table13_ramp_shortfall_is_the_algorithm_not_the_code():
     for shape, duration, pulses in TABLE13[1:]:
         profile = _profile(shape, duration)
         times, deltas, _, _ = thesis_algorithm1(PLANT3, profile, duration, pulses)
-        pwm = qc.pwm_open_loop(PLANT3, profile, duration=duration, pulses=pulses)
+        pwm = qc.pwm_open_loop(PLANT3, profile, duration_s=duration, pulses=pulses)
         window = (0.0, duration)
         assert qc.metrics.rms_error(PLANT3, qc.Timeline(times, deltas), profile, window) \
             < qc.metrics.rms_error(PLANT3, pwm, profile, window)

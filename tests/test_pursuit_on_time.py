@@ -10,7 +10,7 @@ from hypothesis import strategies as st
 import qcontrol as qc
 from qcontrol.export import build_table
 from qcontrol.synth.pursuit import IntervalLimitError, iter_track
-from qcontrol.synth.pursuit.tracking import on_durations
+from qcontrol.synth.pursuit.on_time import on_durations
 
 P3 = qc.Plant.thesis(order=3)
 W = 0.9e-3  # §4.1.2: a unit switched every 0.9 ms at the fastest
@@ -19,8 +19,9 @@ W = 0.9e-3  # §4.1.2: a unit switched every 0.9 ms at the fastest
 def unit_on_times(tl: qc.Timeline) -> np.ndarray:
     """ON durations of every unit, read independently from the fixed-order bookkeeping."""
     out = []
-    for unit, times in tl.unit_switch_times().items():
-        on_at_start = (unit > 0 and tl.initial_level >= unit) or (unit < 0 and tl.initial_level <= unit)
+    for (side, unit), times in tl.unit_switch_times().items():
+        signed = unit if side == 0 else -unit
+        on_at_start = (signed > 0 and tl.initial_level >= signed) or (signed < 0 and tl.initial_level <= signed)
         edges = times[1:] if on_at_start else times  # rising edges first
         out += list(edges[1::2] - edges[0::2][: edges[1::2].size])
     return np.asarray(out)
@@ -30,8 +31,8 @@ def unit_on_times(tl: qc.Timeline) -> np.ndarray:
 def test_table13_commands_respect_the_limit_and_still_cancel_vibration(profile):
     duration, pulses = {"ramp": (0.5, 18), "half_triangle": (0.36, 20),
                         "half_sine": (0.407, 20), "abs_sine": (0.35, 20)}[profile]
-    free = qc.pursuit(P3, profile, duration=duration, pulses=pulses)
-    tl = qc.pursuit(P3, profile, duration=duration, pulses=pulses, min_on_time_s=W)
+    free = qc.pursuit(P3, profile, duration_s=duration, pulses=pulses)
+    tl = qc.pursuit(P3, profile, duration_s=duration, pulses=pulses, min_on_time_s=W)
     assert unit_on_times(tl).min() >= W - 1e-12
     assert qc.residual(P3, tl).amplitude < 0.01
     prof = qc.profiles.Profile.named(profile, duration=duration)
@@ -46,7 +47,7 @@ def test_table13_commands_respect_the_limit_and_still_cancel_vibration(profile):
 
 
 def test_unconstrained_table13_test2_needs_the_option_to_export():
-    free = qc.pursuit(P3, "half_triangle", duration=0.36, pulses=20)
+    free = qc.pursuit(P3, "half_triangle", duration_s=0.36, pulses=20)
     assert unit_on_times(free).min() < W  # a 0.65 ms pulse: no allocation can widen it
     with pytest.raises(ValueError):
         build_table(free, tick_s="10us", policy="fifo", min_interval_s=W)
@@ -80,7 +81,7 @@ def exportable(tl: qc.Timeline) -> None:
 def test_extreme_increments_export_under_the_per_unit_rule(move, objective):
     # the review's case: 15 -> 16 dips 16 -> 15 -> 16 toggle the one OFF unit of level 15
     start, target = move
-    tl = qc.pursuit(PAIR, "ramp", duration=0.5, pulses=18, start_level=start,
+    tl = qc.pursuit(PAIR, "ramp", duration_s=0.5, pulses=18, start_level=start,
                     target_level=target, min_on_time_s=W, objective=objective)
     exportable(tl)
     build_table(tl, policy="least_used", min_interval_s=W)
@@ -92,10 +93,10 @@ def test_extreme_increments_export_under_the_per_unit_rule(move, objective):
 def test_the_top_increment_needed_the_inner_level_constrained():
     # without the limit, 15 -> 16 has stays on level 15 shorter than 0.9 ms: one unit serves
     # them, so no allocation can export it; with the limit every such stay is long enough
-    free = qc.pursuit(PAIR, "ramp", duration=0.5, pulses=18, start_level=15, target_level=16)
+    free = qc.pursuit(PAIR, "ramp", duration_s=0.5, pulses=18, start_level=15, target_level=16)
     with pytest.raises(ValueError, match="OFF gap"):
         exportable(free)
-    tl = qc.pursuit(PAIR, "ramp", duration=0.5, pulses=18, start_level=15, target_level=16,
+    tl = qc.pursuit(PAIR, "ramp", duration_s=0.5, pulses=18, start_level=15, target_level=16,
                     min_on_time_s=W)
     levels = np.concatenate(([15], tl.levels))
     stays = np.diff(tl.times)[levels[1:-1] == 15]
@@ -112,7 +113,7 @@ def test_property_every_increment_exports_and_stays_in_bounds(shape, duration, e
     start, target = (low, low + 1) if upward else (low + 1, low)
     direction = target - start
     try:
-        tl = qc.pursuit(PAIR, shape, duration=duration, pulses=pulses, start_level=start,
+        tl = qc.pursuit(PAIR, shape, duration_s=duration, pulses=pulses, start_level=start,
                         target_level=target, min_on_time_s=W, objective=objective,
                         amplitude=float(direction))
     except (qc.synth.pursuit.InfeasiblePrimitiveError, IntervalLimitError):
@@ -137,7 +138,7 @@ def test_few_unit_actuators_constrain_the_right_levels(units):
     plant = PAIR.replace(units_per_actuator=units, min_level=-units, max_level=units)
     for low in range(-units, units):
         for start, target in ((low, low + 1), (low + 1, low)):
-            tl = qc.pursuit(plant, "half_sine", duration=0.407, pulses=20, start_level=start,
+            tl = qc.pursuit(plant, "half_sine", duration_s=0.407, pulses=20, start_level=start,
                             target_level=target, min_on_time_s=W,
                             amplitude=float(target - start))
             held = single_unit_levels(start, target, units) or {max(start, target, key=abs)}
@@ -147,17 +148,17 @@ def test_few_unit_actuators_constrain_the_right_levels(units):
 
 
 def test_option_validation_and_meta():
-    tl = qc.pursuit(P3, "half_triangle", duration=0.36, pulses=20, min_on_time_s=W)
+    tl = qc.pursuit(P3, "half_triangle", duration_s=0.36, pulses=20, min_on_time_s=W)
     assert tl.meta["min_on_time_s"] == W
     with pytest.raises(ValueError, match="min_on_time_s"):
-        qc.pursuit(P3, "ramp", duration=0.5, pulses=18, min_on_time_s=-1.0)
+        qc.pursuit(P3, "ramp", duration_s=0.5, pulses=18, min_on_time_s=-1.0)
 
 
 def test_small_residual_on_a_downward_increment_gets_two_long_enough_dips():
     # 1 -> 0: the unit is ON at level 1, so the tail's dip (+1, -1 in real levels) is an
     # ON stay; damping caps a single pair at ln(1 + |R|)/(ζωn), too short here
-    free = qc.pursuit(P3, "ramp", duration=0.5, pulses=18, start_level=1, target_level=0)
-    tl = qc.pursuit(P3, "ramp", duration=0.5, pulses=18, start_level=1, target_level=0,
+    free = qc.pursuit(P3, "ramp", duration_s=0.5, pulses=18, start_level=1, target_level=0)
+    tl = qc.pursuit(P3, "ramp", duration_s=0.5, pulses=18, start_level=1, target_level=0,
                     min_on_time_s=W)
     assert free.meta["tail_switches"] == 2 and unit_on_times(free).min() < W
     assert tl.meta["tail_switches"] == 4
@@ -171,7 +172,7 @@ def test_a_limit_as_long_as_a_primitive_is_refused():
     # -0.954 level, visible only in meta["target_misses"]
     with pytest.raises(ValueError, match=r"min_on_time_s=0.05 must be shorter than a primitive "
                                          r"\(duration / pulses = 0.0277778 s\)"):
-        qc.pursuit(P3, "ramp", duration=0.5, pulses=18, min_on_time_s=0.05)
+        qc.pursuit(P3, "ramp", duration_s=0.5, pulses=18, min_on_time_s=0.05)
     t_on = np.arange(18) * 0.5 / 18
     with pytest.raises(ValueError, match=r"min_on_time_s = 0.03 s must be shorter than a primitive"):
         next(iter_track(P3.second_order_part(), lambda t: t / 0.5, t_on, t_on + 0.5 / 18,
@@ -182,10 +183,10 @@ def test_misses_forced_by_the_limit_obey_interval_tolerance():
     with pytest.raises(IntervalLimitError, match=r"primitive j=1 \(target at t=27.778 ms\): with "
                                                  r"min_on_time_s=0.005 s .* misses it by -0.0656 "
                                                  r"level .* more than interval_tolerance=0.05") as e:
-        qc.pursuit(P3, "ramp", duration=0.5, pulses=18, min_on_time_s=0.005)
+        qc.pursuit(P3, "ramp", duration_s=0.5, pulses=18, min_on_time_s=0.005)
     assert e.value.primitive == 1 and e.value.t_off == 0.0  # the first pulse would be empty
     # accepted with a larger tolerance; the miss is the real one, on the design model
-    tl = qc.pursuit(P3, "ramp", duration=0.5, pulses=18, min_on_time_s=0.005,
+    tl = qc.pursuit(P3, "ramp", duration_s=0.5, pulses=18, min_on_time_s=0.005,
                     interval_tolerance=1.0)
     first = dict(tl.meta["target_misses"])[1]
     assert first == pytest.approx(e.value.miss, abs=1e-12)
@@ -194,7 +195,7 @@ def test_misses_forced_by_the_limit_obey_interval_tolerance():
     target = (period + P3.time_constant_s) / 0.5  # eq 42 target of a one-level ramp
     assert reached - target == pytest.approx(first, abs=1e-9)
     # the thesis's 0.9 ms costs far less than the default tolerance (0.0133 level here)
-    assert max(abs(m) for _, m in qc.pursuit(P3, "half_triangle", duration=0.36, pulses=20,
+    assert max(abs(m) for _, m in qc.pursuit(P3, "half_triangle", duration_s=0.36, pulses=20,
                                                min_on_time_s=W).meta["target_misses"]) < 0.02
 
 
@@ -202,7 +203,7 @@ def test_misses_forced_by_the_limit_obey_interval_tolerance():
 @pytest.mark.parametrize("exposure", [None, (0.0, 0.2)])
 def test_settling_on_the_nearest_end_respects_the_limit(move, exposure):
     start, target = move
-    tl = qc.pursuit(PAIR, "half_sine", duration=0.4, pulses=20, start_level=start,
+    tl = qc.pursuit(PAIR, "half_sine", duration_s=0.4, pulses=20, start_level=start,
                     target_level=target, min_on_time_s=W, settle_level="nearest",
                     exposure=exposure, amplitude=float(target - start))
     exportable(tl)

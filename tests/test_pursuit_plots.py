@@ -40,7 +40,6 @@ def test_empty_entries_are_refused():
 def test_a_horizon_that_is_not_positive_is_refused(horizon):
     # review 5b: 0 or -1 only warned and drew a degenerate figure
     tl = qc.Timeline.from_steps([0.0, 0.01], [1, -1])
-    with pytest.raises(ValueError, match=r"horizon=.* must be a positive, finite end of the "
-                                         r"time axis in seconds"):
+    with pytest.raises(ValueError, match=r"horizon=.* must be a finite number of seconds > 0"):
         pursuit_figure([("x", P2, tl)], horizon=horizon)
     assert pursuit_figure([("x", P2, tl)], horizon=0.1).axes[2].get_xlim()[1] == pytest.approx(100.0)

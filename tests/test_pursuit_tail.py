@@ -76,7 +76,7 @@ HALF = {"half_triangle": 0.36, "half_sine": 0.407, "abs_sine": 0.35}  # end on �
 def test_the_default_tail_lands_on_the_target_even_when_the_profile_returns(shape, start, target):
     # the thesis's parity rule (eq 64): "the first ON switch after the exposure window ... is
     # included to make ΣA = 1"; settle_level="nearest" mirrors it onto the profile's end
-    options = dict(duration=HALF[shape], pulses=20, start_level=start, target_level=target)
+    options = dict(duration_s=HALF[shape], pulses=20, start_level=start, target_level=target)
     default = qc.pursuit(P3, shape, **options)
     near = qc.pursuit(P3, shape, **options, settle_level="nearest")
     assert default.meta["settle_level"] == "target" and near.meta["settle_level"] == "nearest"
@@ -98,23 +98,23 @@ def test_the_default_tail_lands_on_the_target_even_when_the_profile_returns(shap
 def test_nearest_with_tracking_past_the_midpoint_steps_back_first():
     # the exposure ends at 200 ms of a 407 ms half sine: tracking ends on Θ_k+1, the profile
     # on Θ_k -> the next eq 45 instant steps down (-1), then the mirrored pair +1, -1
-    tl = qc.pursuit(P3, "half_sine", duration=0.407, pulses=20, exposure=(0.0, 0.2),
+    tl = qc.pursuit(P3, "half_sine", duration_s=0.407, pulses=20, exposure=(0.0, 0.2),
                     settle_level="nearest")
     assert tl.meta["tail_on_added"] and tl.meta["tail_switches"] == 3
     down, first, second = tl.meta["tail_times_s"]
     assert down == pytest.approx(0.407 / 20 * 10)  # the first grid instant after 200 ms
     assert down <= first < second and tl.deltas[-3:].tolist() == [-1, 1, -1]
     assert tl.final_level == 0 and qc.residual(P3, tl).amplitude <= 1e-9
-    ramp = qc.pursuit(P3, "ramp", duration=0.5, pulses=18, settle_level="nearest")
-    assert ramp == qc.pursuit(P3, "ramp", duration=0.5, pulses=18).with_meta(
+    ramp = qc.pursuit(P3, "ramp", duration_s=0.5, pulses=18, settle_level="nearest")
+    assert ramp == qc.pursuit(P3, "ramp", duration_s=0.5, pulses=18).with_meta(
         settle_level="nearest")  # a ramp ends on the target: both rules agree
 
 
 def test_settle_level_is_validated():
     with pytest.raises(ValueError, match="settle_level: 'start' is not allowed"):
-        qc.pursuit(P3, "ramp", duration=0.5, pulses=18, settle_level="start")
+        qc.pursuit(P3, "ramp", duration_s=0.5, pulses=18, settle_level="start")
     with pytest.raises(ValueError, match=r"settle_level='nearest' needs tail=True"):
-        qc.pursuit(P3, "ramp", duration=0.5, pulses=18, settle_level="nearest", tail=False)
+        qc.pursuit(P3, "ramp", duration_s=0.5, pulses=18, settle_level="nearest", tail=False)
     with pytest.raises(ValueError, match=r"settle=2 must be 1"):
         vibration_tail(P2, np.array([0.0]), np.array([1]), earliest=0.1, settle=2)
 

@@ -39,7 +39,7 @@ def _steps_response(plant, steps, t):
 
 
 def _algorithm1(shape, duration, pulses, lag=True):
-    task = make_task(P3, shape, duration=duration, pulses=pulses)
+    task = make_task(P3, shape, duration_s=duration, pulses=pulses)
     desired = desired_motion(P3, task, lag_compensation=lag)
     t_on, t_target = on_grid(duration, pulses)
     return track(P2, desired, t_on, t_target), desired
@@ -162,7 +162,7 @@ def test_nyquist_rule_is_enforced():
     with pytest.raises(ValueError, match=r"pulses=5 .* below 2 x the natural frequency"):
         check_control_frequency(P2, 0.5, 5)
     with pytest.raises(ValueError, match="below 2 x the natural frequency"):
-        qc.pursuit(P3, "ramp", duration=0.5, pulses=10)
+        qc.pursuit(P3, "ramp", duration_s=0.5, pulses=10)
 
 
 def test_bracket_is_monotone_under_the_nyquist_rule():

@@ -12,6 +12,7 @@ from scipy.signal import cont2discrete
 
 import qcontrol as qc
 import qcontrol.synth.pwm as pwm
+import qcontrol.synth.pwm.lqr as pwm_lqr_module
 from qcontrol.profiles import Profile
 from qcontrol.synth import get_method
 from qcontrol.synth.pwm import DEFAULT_WEIGHT_POSITION
@@ -24,7 +25,7 @@ P3 = qc.Plant.thesis(order=3)
 
 def test_open_loop_widths_are_linear_in_the_targets():
     # ramp of one level over 0.5 s with 10 pulses: duty_j = x(t_on,j+1) = j/10
-    tl = qc.pwm_open_loop(P2, "ramp", duration=0.5, pulses=10)
+    tl = qc.pwm_open_loop(P2, "ramp", duration_s=0.5, pulses=10)
     period = 0.05
     times, deltas = tl.times, tl.deltas
     ons, offs = times[deltas > 0], times[deltas < 0]
@@ -74,7 +75,7 @@ def _level_model(plant):
 @pytest.mark.parametrize("plant", [P2, P3], ids=["2nd", "3rd"])
 def test_lqr_gain_is_the_dlqr_of_the_documented_q_and_r(plant):
     # independently: ZOH (scipy) and the discrete Riccati equation, Q = w CᵀC, R = 1
-    tl = qc.pwm_lqr(plant, "half_sine", duration=0.407)
+    tl = qc.pwm_lqr(plant, "half_sine", duration_s=0.407)
     gain = np.asarray(tl.meta["lqr_gain"]).reshape(1, -1)
     a, b, c = _level_model(plant)
     ad, bd, *_ = cont2discrete((a, b, c, np.zeros((1, 1))), 1e-3, method="zoh")
@@ -93,7 +94,7 @@ def test_lqr_feedback_is_applied(monkeypatch):
     profile = Profile.named("half_sine", duration=0.407)
     window = (0.0, 0.407)
     closed = qc.metrics.rms_error(P3, qc.pwm_lqr(P3, profile), profile, window)
-    monkeypatch.setattr(pwm, "lqr_gain", lambda plant, **kw: np.zeros((1, 3)))
+    monkeypatch.setattr(pwm_lqr_module, "lqr_gain", lambda plant, **kw: np.zeros((1, 3)))
     opened = qc.pwm_lqr(P3, profile)
     assert opened.meta["lqr_gain"] == (0.0, 0.0, 0.0)
     assert qc.metrics.rms_error(P3, opened, profile, window) > 3 * closed
@@ -134,18 +135,18 @@ def test_level_table_plants_are_tracked_in_the_level_coordinate():
     lqr = qc.pwm_lqr(tabled, profile)
     assert qc.metrics.rms_error(tabled, lqr, profile, (0.0, 0.407)) < 0.01
     # a named shape in levels is a level of *this* increment (0.833 deg here)
-    named = qc.pwm_lqr(tabled, "half_sine", duration=0.407)
+    named = qc.pwm_lqr(tabled, "half_sine", duration_s=0.407)
     np.testing.assert_allclose(named.times, lqr.times, atol=1e-12)
 
 
 def test_baselines_take_the_shape_size_and_refuse_profiles_outside_the_increment():
-    half = qc.pwm_open_loop(P3, "half_sine", duration=0.407, pulses=20, amplitude=0.4)
-    full = qc.pwm_open_loop(P3, "half_sine", duration=0.407, pulses=20, amplitude=0.8)
+    half = qc.pwm_open_loop(P3, "half_sine", duration_s=0.407, pulses=20, amplitude=0.4)
+    full = qc.pwm_open_loop(P3, "half_sine", duration_s=0.407, pulses=20, amplitude=0.8)
     np.testing.assert_allclose(np.diff(half.times)[::2], np.diff(full.times)[::2] / 2, atol=1e-12)
-    degrees = qc.pwm_lqr(P3, "ramp", duration=0.3, amplitude=0.6407, units="degrees")
-    assert degrees.times.tolist() == qc.pwm_lqr(P3, "ramp", duration=0.3).times.tolist()
-    for design in (lambda **kw: qc.pwm_open_loop(P3, "ramp", duration=0.3, pulses=18, **kw),
-                   lambda **kw: qc.pwm_lqr(P3, "ramp", duration=0.3, **kw)):
+    degrees = qc.pwm_lqr(P3, "ramp", duration_s=0.3, amplitude=0.6407, units="degrees")
+    assert degrees.times.tolist() == qc.pwm_lqr(P3, "ramp", duration_s=0.3).times.tolist()
+    for design in (lambda **kw: qc.pwm_open_loop(P3, "ramp", duration_s=0.3, pulses=18, **kw),
+                   lambda **kw: qc.pwm_lqr(P3, "ramp", duration_s=0.3, **kw)):
         for kwargs in ({"amplitude": 1.5}, {"amplitude": -0.5},
                        {"amplitude": 0.5, "start_level": 1, "target_level": 0}):
             with pytest.raises(ValueError, match="leaves the increment"):
@@ -164,17 +165,17 @@ def test_lqr_feedback_beats_open_loop_pwm_on_table13_profiles():
 
 def test_lqr_options_are_validated():
     with pytest.raises(ValueError, match=r"tick_s=0.002 must be in \(0, 1/sample_rate_hz"):
-        qc.pwm_lqr(P2, "ramp", duration=0.2, tick_s=0.002)
+        qc.pwm_lqr(P2, "ramp", duration_s=0.2, tick_s=0.002)
     with pytest.raises(ValueError, match="sample_rate_hz: 10.0 must be >= 50.0"):
-        qc.pwm_lqr(P2, "ramp", duration=0.2, sample_rate_hz=10.0)
+        qc.pwm_lqr(P2, "ramp", duration_s=0.2, sample_rate_hz=10.0)
     with pytest.raises(ValueError, match="pulses=None and the task sets no pulses"):
-        qc.pwm_open_loop(P2, "ramp", duration=0.2)
+        qc.pwm_open_loop(P2, "ramp", duration_s=0.2)
 
 
 @pytest.mark.parametrize("duration", [0.2295, 0.2305, 0.22951])
 def test_lqr_covers_durations_that_are_not_whole_samples(duration):
     # review 5b: 0.2295 raised "times must increase strictly", 0.2305 stopped at 0.230
-    tl = qc.pwm_lqr(P2, "ramp", duration=duration)
+    tl = qc.pwm_lqr(P2, "ramp", duration_s=duration)
     samples = math.ceil(duration * 1000 - 1e-9)
     assert tl.meta["samples"] == samples  # the last, partial sample ends at `duration`
     assert tl.meta["last_sample_s"] == pytest.approx(duration - (samples - 1) * 1e-3, abs=1e-12)
@@ -186,7 +187,7 @@ def test_lqr_covers_durations_that_are_not_whole_samples(duration):
 def test_lqr_partial_last_sample_leaves_the_earlier_samples_alone():
     # feedback is causal: the same motion cut at 230.5 ms or 231.5 ms gives the same
     # command until the reference's end effects (a few 0.1 ms finite differences)
-    short, long = (qc.pwm_lqr(P2, "constant_velocity", duration=d, velocity=2.5, units="degrees")
+    short, long = (qc.pwm_lqr(P2, "constant_velocity", duration_s=d, velocity=2.5, units="degrees")
                    for d in (0.2305, 0.2315))
     early = short.times < 0.228
     np.testing.assert_array_equal(short.times[early], long.times[long.times < 0.228])
@@ -197,14 +198,14 @@ def test_lqr_partial_last_sample_leaves_the_earlier_samples_alone():
 def test_lqr_refuses_a_duration_shorter_than_one_sample():
     with pytest.raises(ValueError, match=r"duration=0.0005 s is shorter than one controller "
                                          r"sample \(1/sample_rate_hz = 0.001 s\)"):
-        qc.pwm_lqr(P2, "ramp", duration=0.0005)  # was an IndexError
-    assert qc.pwm_lqr(P2, "ramp", duration=0.0015).meta["samples"] == 2
+        qc.pwm_lqr(P2, "ramp", duration_s=0.0005)  # was an IndexError
+    assert qc.pwm_lqr(P2, "ramp", duration_s=0.0015).meta["samples"] == 2
 
 
 @pytest.mark.parametrize("design", ["pwm_open_loop", "pwm_lqr"])
 def test_baselines_hold_the_nearer_end_unless_told_the_target(design):
     def run(shape, **options):
-        return getattr(qc, design)(P3, shape, duration=0.407, **options,
+        return getattr(qc, design)(P3, shape, duration_s=0.407, **options,
                                    **({"pulses": 20} if design == "pwm_open_loop" else {}))
 
     near, aimed = run("half_sine"), run("half_sine", settle_level="target")

@@ -267,21 +267,21 @@ def test_impossible_requests_are_clear_errors():
         qc.saccade(PLANT, 0, 4, min_interval_s=0.03)  # 3 instants 30 ms apart cannot cancel
     with pytest.raises(ValueError, match="max_switches=3 is below the 4 toggles"):
         qc.saccade(PLANT, 0, 4, max_switches=3)
-    with pytest.raises(ValueError, match="objective='fast' must be one of"):
+    with pytest.raises(ValueError, match="objective: 'fast' is not allowed; choose one of"):
         qc.saccade(PLANT, 0, 4, objective="fast")
-    with pytest.raises(ValueError, match="robust='zv' must be one of"):
+    with pytest.raises(ValueError, match="robust: 'zv' is not allowed; choose one of"):
         qc.saccade(PLANT, 0, 4, robust="zv")
-    with pytest.raises(ValueError, match="min_interval_s=-0.001 must be a finite number"):
+    with pytest.raises(ValueError, match=r"min_interval_s: -0.001 must be >= 0.0"):
         qc.saccade(PLANT, 0, 4, min_interval_s=-0.001)
-    with pytest.raises(ValueError, match="max_units_per_instant=0 must be a positive integer"):
+    with pytest.raises(ValueError, match="max_units_per_instant: 0 must be >= 1"):
         qc.saccade(PLANT, 0, 4, max_units_per_instant=0)
-    with pytest.raises(ValueError, match="tolerance=0 must be a positive number"):
+    with pytest.raises(ValueError, match="tolerance: 0.0 must be >= 1e-15"):
         qc.saccade(PLANT, 0, 4, tolerance=0)
-    with pytest.raises(ValueError, match="tick_s=-1 must be a positive number"):
+    with pytest.raises(ValueError, match=r"tick_s: -1.0 must be >= 1e-09"):
         qc.saccade(PLANT, 0, 4, tick_s=-1)
-    with pytest.raises(ValueError, match="horizon_s=0 must be a positive number"):
+    with pytest.raises(ValueError, match=r"horizon_s: 0.0 must be >= 1e-06"):
         qc.saccade(PLANT, 0, 4, horizon_s=0)
-    with pytest.raises(ValueError, match="plant='thesis' must be a qcontrol.Plant"):
+    with pytest.raises(TypeError, match="plant='thesis' must be a qcontrol.Plant"):
         qc.saccade("thesis", 0, 4)
 
 
@@ -293,15 +293,15 @@ def test_numpy_integers_are_accepted_and_booleans_refused():
     assert numpy_ints.deltas.tolist() == plain.deltas.tolist()
     assert np.array_equal(numpy_ints.times, plain.times)
     assert type(numpy_ints.meta["search"]["max_units_per_instant"]) is int  # JSON-safe
-    with pytest.raises(ValueError, match="tolerance=True must be a positive number"):
+    with pytest.raises(ValueError, match="tolerance: True must be float"):
         qc.saccade(PLANT, 0, 4, tolerance=True)
-    with pytest.raises(ValueError, match="max_switches=True must be a positive integer"):
+    with pytest.raises(ValueError, match="max_switches: True must be int or None"):
         qc.saccade(PLANT, 0, 4, max_switches=True)
-    with pytest.raises(ValueError, match="min_interval_s=False must be a finite number"):
+    with pytest.raises(ValueError, match="min_interval_s: False must be float"):
         qc.saccade(PLANT, 0, 4, min_interval_s=False)
-    with pytest.raises(ValueError, match="tick_s=True must be a positive number"):
+    with pytest.raises(ValueError, match="tick_s: True must be float or None"):
         qc.saccade(PLANT, 0, 4, tick_s=True)
-    with pytest.raises(ValueError, match="max_units_per_instant=2.0 must be a positive integer"):
+    with pytest.raises(ValueError, match="max_units_per_instant: 2.0 must be int or None"):
         qc.saccade(PLANT, 0, 4, max_units_per_instant=2.0)
 
 

@@ -346,7 +346,7 @@ def test_round_to_ticks_validates_and_merges():
     tl = qc.Timeline(times=[0.0, 0.0004, 0.0011], deltas=[1, 1, 1])
     rounded = round_to_ticks(tl, 1e-3)
     assert rounded.times.tolist() == [0.0, 0.001] and rounded.deltas.tolist() == [2, 1]
-    with pytest.raises(ValueError, match="tick=0.0 must be a positive number"):
+    with pytest.raises(ValueError, match="tick=0.0 must be a finite number of seconds > 0"):
         round_to_ticks(tl, 0.0)
 
 

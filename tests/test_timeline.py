@@ -41,12 +41,13 @@ def test_invariants(tl):
     assert sum(tl.unit_switch_counts().values()) == tl.n_switches
     assert tl.final_level == tl.initial_level + int(tl.deltas.sum())
     # every unit's state sequence alternates and ends consistent with the final level
-    for unit, times in tl.unit_switch_times().items():
+    for (side, unit), times in tl.unit_switch_times().items():
+        signed = unit if side == 0 else -unit
         assert np.all(np.diff(times) > 0) if times.size > 1 else True
         on_at_end = (times.size % 2 == 1) != (
-            (unit > 0 and tl.initial_level >= unit) or (unit < 0 and tl.initial_level <= unit))
-        assert on_at_end == ((unit > 0 and tl.final_level >= unit)
-                             or (unit < 0 and tl.final_level <= unit))
+            (signed > 0 and tl.initial_level >= signed) or (signed < 0 and tl.initial_level <= signed))
+        assert on_at_end == ((signed > 0 and tl.final_level >= signed)
+                             or (signed < 0 and tl.final_level <= signed))
 
 
 @given(timelines())
@@ -144,4 +145,4 @@ def test_json_format_and_versions():
 def test_per_instant_and_unit_counts_for_pair():
     tl = qc.Timeline(times=[0.0, 0.01, 0.02], deltas=[-2, 3, -1], min_level=-16)
     assert tl.switches_per_instant.tolist() == [2, 3, 1]
-    assert tl.unit_switch_counts() == {-2: 2, -1: 2, 1: 2}
+    assert tl.unit_switch_counts() == {(0, 1): 2, (1, 1): 2, (1, 2): 2}

@@ -14,8 +14,8 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from qcontrol.allocation import POLICIES
 from qcontrol.cli.support import plant_for_timeline, plant_source
-from qcontrol.export.allocation import POLICIES
 from qcontrol.export.formats import FORMATS, c_identifier, dumps, write_table
 from qcontrol.export.quantize import (
     DEFAULT_TICK_S,

@@ -25,19 +25,16 @@ Examples
 [0.0, 0.01235]
 """
 
-from qcontrol.export.allocation import (
+from qcontrol.allocation import (
     POLICIES,
     Allocation,
     AllocationPolicy,
     FirstOnFirstOff,
     FixedOrder,
-    IntervalConflict,
     LeastUsed,
     UnitUsage,
     allocate,
     get_policy,
-    interval_conflict,
-    policies_meeting_interval,
     unit_usage,
 )
 from qcontrol.export.formats import (
@@ -54,6 +51,7 @@ from qcontrol.export.formats import (
     to_json,
     write_table,
 )
+from qcontrol.export.intervals import IntervalConflict, interval_conflict, policies_meeting_interval
 from qcontrol.export.quantize import (
     DEFAULT_TICK_S,
     QuantizationReport,

@@ -18,9 +18,7 @@ in the worst case (the errors of several switches partly cancel on average).
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
 from dataclasses import dataclass
-from decimal import Decimal
 
 import numpy as np
 
@@ -28,6 +26,7 @@ from qcontrol import metrics
 from qcontrol.durations import DEFAULT_TICK_S, format_tick, parse_interval, parse_tick, shown_seconds
 from qcontrol.plant import Plant
 from qcontrol.simulate import modal_states
+from qcontrol.ticks import quantize_timeline, snap_ticks, tick_times
 from qcontrol.timeline import Timeline
 
 __all__ = [
@@ -42,75 +41,6 @@ __all__ = [
     "snap_ticks",
     "tick_times",
 ]
-
-def tick_times(ticks: Sequence[int] | np.ndarray, tick_s: float) -> np.ndarray:
-    """Instants ``tick × tick_s`` without binary rounding artefacts (seconds, float64).
-
-    Each is the double nearest to the *exact decimal* product of the integer tick and
-    the tick period as written (its shortest repr, e.g. ``1e-05``), so it prints
-    cleanly (``0.02089``, not ``0.020890000000000002``) and differs from the float
-    product ``tick * tick_s`` by at most one unit in the last place.
-
-    Examples
-    --------
-    >>> from qcontrol.export import tick_times
-    >>> 2089 * 1e-5, tick_times([2089], 1e-5).tolist()
-    (0.020890000000000002, [0.02089])
-    """
-    period = Decimal(repr(float(tick_s)))
-    return np.array([float(period * int(k)) for k in np.asarray(ticks).tolist()], dtype=float)
-
-
-def snap_ticks(times: np.ndarray, tick_s: float) -> np.ndarray:
-    """Nearest tick index of every instant (``round(t / T)``, ties to even), as int64.
-
-    Refuses negative instants and collisions (two switch instants on one tick), naming
-    the events; a unit cannot switch in zero time, so merging them would change the
-    command.
-
-    Examples
-    --------
-    >>> import numpy as np
-    >>> from qcontrol.export import snap_ticks
-    >>> snap_ticks(np.array([0.0, 0.0123456, 0.02]), 1e-5).tolist()
-    [0, 1235, 2000]
-    """
-    times = np.asarray(times, dtype=float)
-    if times.size and times.min() < 0:
-        i = int(np.flatnonzero(times < 0)[0])
-        raise ValueError(
-            f"event {i} at t={shown_seconds(times[i])} s is before 0: a switching table starts at tick 0 "
-            "(shift the timeline with Timeline.shifted)"
-        )
-    ticks = np.rint(times / tick_s)
-    if ticks.size and ticks.max() >= 2**32:
-        raise ValueError(f"the last switch at t={shown_seconds(times[-1])} s is beyond tick 2**32 - 1 "
-                         f"at tick={tick_s!r} s")
-    ticks = ticks.astype(np.int64)
-    same = np.flatnonzero(np.diff(ticks) == 0)
-    if same.size:
-        i = int(same[0])
-        raise ValueError(
-            f"tick collision: events {i} (t={shown_seconds(times[i])} s) and {i + 1} "
-            f"(t={shown_seconds(times[i + 1])} s) both snap to tick {int(ticks[i])} at tick={tick_s!r} s; "
-            "use a finer tick or separate the switches"
-        )
-    return ticks
-
-
-def quantize_timeline(timeline: Timeline, tick_s: float) -> Timeline:
-    """The timeline with every switch at ``tick · tick_s`` (the command the device runs).
-
-    Examples
-    --------
-    >>> import qcontrol as qc
-    >>> from qcontrol.export import quantize_timeline
-    >>> quantize_timeline(qc.Timeline(times=[0.0, 0.0123456], deltas=[1, 1]), 1e-3).times.tolist()
-    [0.0, 0.012]
-    """
-    ticks = snap_ticks(timeline.times, tick_s)
-    return timeline.replace(times=ticks * tick_s)
-
 
 @dataclass(frozen=True)
 class QuantizationReport:

@@ -28,17 +28,16 @@ from typing import Any
 
 import numpy as np
 
-from qcontrol.durations import DEFAULT_MIN_INTERVAL_S
-from qcontrol.export.allocation import (
+from qcontrol.allocation import (
     AllocationPolicy,
     UnitUsage,
     allocate,
     fixed_initial_units,
     get_policy,
-    interval_conflict,
-    policies_meeting_interval,
     unit_usage,
 )
+from qcontrol.durations import DEFAULT_MIN_INTERVAL_S
+from qcontrol.export.intervals import interval_conflict, policies_meeting_interval
 from qcontrol.export.quantize import (
     DEFAULT_TICK_S,
     parse_interval,
@@ -269,7 +268,7 @@ class SwitchingTable:
         """Refuse (``ValueError``) a unit toggling less than ``min_ticks`` ticks after its
         previous toggle, saying whether another allocation policy can help.
 
-        If no allocation can meet the interval (:func:`~qcontrol.export.allocation.interval_conflict`,
+        If no allocation can meet the interval (:func:`~qcontrol.export.intervals.interval_conflict`,
         e.g. a 0→1→0 pulse shorter than it), the message says so and points to designing
         with a minimum pulse width; otherwise it names the policies that meet it.
 

@@ -10,7 +10,6 @@ Algorithm 1 (Fig 77).
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable, Sequence
 
 import numpy as np
@@ -20,6 +19,7 @@ from qcontrol.plant import Plant
 from qcontrol.plots.response import auto_horizon
 from qcontrol.simulate import Response
 from qcontrol.timeline import Exposure, Timeline
+from qcontrol.validate import seconds
 
 __all__ = ["pursuit_figure"]
 
@@ -68,10 +68,7 @@ def pursuit_figure(
         raise ValueError("entries must hold at least one (label, plant, timeline)")
     if exposure is None:
         exposure = next((tl.exposures[0] for _, _, tl in entries if tl.exposures), None)
-    if horizon is not None and not (isinstance(horizon, (int, float)) and not isinstance(horizon, bool)
-                                    and math.isfinite(horizon) and horizon > 0):
-        raise ValueError(f"{horizon=} must be a positive, finite end of the time axis in seconds")
-    horizon = auto_horizon(entries) if horizon is None else float(horizon)
+    horizon = auto_horizon(entries) if horizon is None else seconds("horizon", horizon)
     start = -0.02 * horizon
     t = np.linspace(start, horizon, samples)
     fig = Figure(figsize=(8, 7.5), layout="constrained")
@@ -86,9 +83,9 @@ def pursuit_figure(
         colour = f"C{k}"
         ax_angle.plot(t * 1e3, Response(plant, timeline).angle(t), color=colour, label=label)
         ax_level.step(t * 1e3, timeline.levels_at(t), where="post", color=colour, label=label)
-        for unit, toggles in timeline.unit_switch_times().items():
+        for (side, unit), toggles in timeline.unit_switch_times().items():
             row = len(rows)
-            rows.append(f"{label}: {unit:+d} ({toggles.size})")
+            rows.append(f"{label}: {'+-'[side]}{unit} ({toggles.size})")
             ax_units.vlines(toggles * 1e3, row - 0.4, row + 0.4, color=colour, lw=0.8)
     ax_angle.set_ylabel("angle [deg]")
     ax_level.set_ylabel("level [units ON]")

@@ -13,7 +13,6 @@ Tasks are small frozen records: :class:`SaccadeTask`, :class:`PursuitTask`,
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from types import MappingProxyType
@@ -22,9 +21,11 @@ from typing import Any
 from qcontrol.plant import Plant
 from qcontrol.profiles import Profile
 from qcontrol.simulate import Command
+from qcontrol.synth.options import Option, Options
 from qcontrol.timeline import Exposure
+from qcontrol.validate import integer, seconds
 
-__all__ = ["Method", "Option", "PursuitTask", "SaccadeTask", "ScanTask", "Task"]
+__all__ = ["Method", "Option", "PursuitTask", "SaccadeTask", "ScanTask", "Task"]  # Option: re-exported
 
 
 @dataclass(frozen=True)
@@ -49,9 +50,7 @@ class SaccadeTask:
 
     def __post_init__(self) -> None:
         for name in ("start_level", "target_level"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int):
-                raise ValueError(f"{name}={value!r} must be an integer level")
+            object.__setattr__(self, name, integer(name, getattr(self, name)))
         object.__setattr__(self, "exposures", tuple(self.exposures))
 
     @property
@@ -86,22 +85,16 @@ class PursuitTask:
     kind: str = field(default="pursuit", init=False)
 
     def __post_init__(self) -> None:
-        if not (isinstance(self.duration, (int, float)) and math.isfinite(self.duration)
-                and self.duration > 0):
-            raise ValueError(f"duration={self.duration!r} must be a positive number of seconds")
+        object.__setattr__(self, "duration", seconds("duration", self.duration))
         if abs(self.profile.duration - self.duration) > 1e-12:
             raise ValueError(
                 f"the profile lasts {self.profile.duration} s but the task's duration is "
                 f"{self.duration} s"
             )
         for name in ("start_level", "target_level"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int):
-                raise ValueError(f"{name}={value!r} must be an integer level")
-        if self.pulses is not None and (
-            isinstance(self.pulses, bool) or not isinstance(self.pulses, int) or self.pulses < 1
-        ):
-            raise ValueError(f"pulses={self.pulses!r} must be a positive integer")
+            object.__setattr__(self, name, integer(name, getattr(self, name)))
+        if self.pulses is not None:
+            object.__setattr__(self, "pulses", integer("pulses", self.pulses, minimum=1))
         if self.exposure is not None and (
             self.exposure.start < 0 or self.exposure.end > self.duration + 1e-12
         ):
@@ -141,15 +134,14 @@ class ScanTask:
 
     def __post_init__(self) -> None:
         levels = tuple(self.levels)
-        if len(levels) < 2 or any(isinstance(v, bool) or not isinstance(v, int) for v in levels):
+        if len(levels) < 2:
             raise ValueError(f"levels={self.levels!r} must list at least two integer levels")
+        levels = tuple(integer(f"levels[{i}]", v) for i, v in enumerate(levels))
         if any(a == b for a, b in zip(levels, levels[1:], strict=False)):
             raise ValueError(f"levels={levels!r}: consecutive levels must differ")
         object.__setattr__(self, "levels", levels)
         for name in ("exposure_s", "move_time_s"):
-            value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
-                raise ValueError(f"{name}={value!r} must be a positive number of seconds")
+            object.__setattr__(self, name, seconds(name, getattr(self, name)))
 
     @property
     def label(self) -> str:
@@ -174,66 +166,6 @@ Task = SaccadeTask | PursuitTask | ScanTask
 
 
 @dataclass(frozen=True)
-class Option:
-    """One option of a method: name, accepted type(s), default, allowed values.
-
-    Examples
-    --------
-    >>> from qcontrol.synth.base import Option
-    >>> Option("objective", str, "min_switches", choices=("min_switches", "min_time")).check(
-    ...     "min_time", where="methods[0]")
-    'min_time'
-    """
-
-    name: str
-    kind: type | tuple[type, ...]
-    default: Any
-    description: str = ""
-    choices: tuple[Any, ...] = ()
-    minimum: float | None = None
-    maximum: float | None = None
-    optional: bool = False  # None allowed
-
-    def check(self, value: Any, *, where: str) -> Any:
-        """Return ``value`` validated (ints accepted for floats), or raise naming it.
-
-        Examples
-        --------
-        >>> from qcontrol.synth.base import Option
-        >>> tick = Option("tick_s", float, None, minimum=0.0, optional=True)
-        >>> tick.check(1, where="methods[0]"), tick.check(None, where="methods[0]")   # int -> float
-        (1.0, None)
-        >>> tick.check(-1e-5, where="methods[0]")
-        Traceback (most recent call last):
-        ...
-        ValueError: methods[0].tick_s: -1e-05 must be >= 0.0
-        """
-        if value is None and self.optional:
-            return None
-        kinds = self.kind if isinstance(self.kind, tuple) else (self.kind,)
-        if float in kinds and isinstance(value, int) and not isinstance(value, bool):
-            value = float(value)
-        if isinstance(value, bool) and bool not in kinds:
-            ok = False
-        else:
-            ok = isinstance(value, kinds)
-        if not ok:
-            names = " or ".join(k.__name__ for k in kinds)
-            raise ValueError(f"{where}.{self.name}: {value!r} must be {names}")
-        if self.choices and value not in self.choices:
-            allowed = ", ".join(repr(c) for c in self.choices)
-            raise ValueError(f"{where}.{self.name}: {value!r} is not allowed; choose one of {allowed}")
-        if isinstance(value, (int, float)) and not isinstance(value, bool):
-            if isinstance(value, float) and not math.isfinite(value):
-                raise ValueError(f"{where}.{self.name}: {value!r} must be finite")
-            if self.minimum is not None and value < self.minimum:
-                raise ValueError(f"{where}.{self.name}: {value!r} must be >= {self.minimum}")
-            if self.maximum is not None and value > self.maximum:
-                raise ValueError(f"{where}.{self.name}: {value!r} must be <= {self.maximum}")
-        return value
-
-
-@dataclass(frozen=True)
 class Method:
     """A synthesis strategy registered for scenarios and the CLI.
 
@@ -247,9 +179,11 @@ class Method:
         Task kinds it designs directly (``saccade`` methods also serve ``scan`` tasks,
         composed move by move).
     design : callable
-        ``design(plant, task, options) -> Command``; pure.
-    options : tuple of Option
-        Accepted options with defaults.
+        ``design(plant, task, options) -> Command``; pure; ``options`` is an instance of
+        ``options_type``.
+    options_type : type of Options or None
+        The method's options, declared once (:mod:`qcontrol.synth.options`); ``None`` for
+        a method without options.
     implementable : bool
         False for reference commands binary units cannot produce (continuous shapers).
     model : str
@@ -259,13 +193,19 @@ class Method:
     name: str
     summary: str
     tasks: frozenset[str]
-    design: Callable[[Plant, Task, Mapping[str, Any]], Command]
-    options: tuple[Option, ...] = ()
+    design: Callable[[Plant, Task, Any], Command]
+    options_type: type[Options] | None = None
     implementable: bool = True
     model: str = "the scenario plant"
 
+    @property
+    def options(self) -> tuple[Option, ...]:
+        """The accepted options with their defaults (from :attr:`options_type`)."""
+        return self.options_type.declared() if self.options_type is not None else ()
+
     def resolve_options(self, given: Mapping[str, Any], *, where: str) -> Mapping[str, Any]:
-        """Defaults filled in, unknown names refused, values validated.
+        """The method's options object: defaults filled in, unknown names refused, values
+        validated (an empty mapping for a method without options).
 
         Examples
         --------
@@ -278,19 +218,19 @@ class Method:
         ...
         ValueError: methods[0]: unknown option(s) objective for method 'step'; allowed: none
         """
-        known = {option.name: option for option in self.options}
-        unknown = sorted(set(given) - set(known))
-        if unknown:
-            allowed = ", ".join(sorted(known)) or "none"
-            raise ValueError(
-                f"{where}: unknown option(s) {', '.join(unknown)} for method {self.name!r}; "
-                f"allowed: {allowed}"
-            )
-        resolved = {
-            name: option.check(given[name], where=where) if name in given else option.default
-            for name, option in known.items()
-        }
-        return MappingProxyType(resolved)
+        if self.options_type is None:
+            if given:
+                raise ValueError(f"{where}: unknown option(s) {', '.join(sorted(map(str, given)))} "
+                                 f"for method {self.name!r}; allowed: none")
+            return MappingProxyType({})
+        try:
+            return self.options_type.resolve(given, where=where)
+        except ValueError as error:
+            message = str(error)
+            if "unknown option(s)" in message:
+                head, allowed = message.split("; allowed: ", 1)
+                raise ValueError(f"{head} for method {self.name!r}; allowed: {allowed}") from None
+            raise
 
     def __call__(self, plant: Plant, task: Task, **options: Any) -> Command:
         """Design with keyword options (validated like a scenario's).

@@ -108,13 +108,6 @@ class Tail:
         return len(self.deltas)
 
 
-def _oscillatory(plant: Plant) -> tuple[int, complex]:
-    for k, mode in enumerate(plant.modes()):
-        if mode.oscillatory:
-            return k, mode.pole
-    raise ValueError("the plant has no oscillatory mode")  # pragma: no cover - 0 < ζ < 1
-
-
 def undamped_tail_phases(amplitude: float, phase: float, natural_frequency: float
                          ) -> tuple[float, float]:
     """Eqs 65–68: instants (after ``t0``) of the ``−1, +1`` pair for an undamped plant.
@@ -288,7 +281,8 @@ def vibration_tail(
     if settle not in (0, 1):
         raise ValueError(f"{settle=} must be 1 (land on Θ_k+1, eq 64) or 0 (on Θ_k)")
     mirror = 1 if settle == 1 else -1  # the pair: -1, +1 onto Θ_k+1; +1, -1 onto Θ_k
-    k, pole = _oscillatory(plant)
+    k, mode = plant.oscillatory_mode()
+    pole = mode.pole
     last = float(times[-1]) if times.size else earliest
     t0 = max(earliest, last)
     w = complex(modal_states(plant, times, deltas)[-1, k]) if times.size else 0j

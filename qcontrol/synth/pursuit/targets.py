@@ -16,6 +16,7 @@ Shared by Algorithm 1 (:mod:`qcontrol.synth.pursuit.tracking`) and the PWM basel
 from __future__ import annotations
 
 import math
+import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -27,6 +28,7 @@ from qcontrol.synth.base import PursuitTask
 from qcontrol.timeline import Exposure
 
 __all__ = [
+    "renamed_duration",
     "RANGE_SLACK",
     "SETTLE_LEVELS",
     "DesiredMotion",
@@ -45,10 +47,39 @@ __all__ = [
 ProfileLike = Profile | Callable[[np.ndarray], np.ndarray] | str
 
 
+def renamed_duration(duration_s: float | None, duration: float | None, *, where: str,
+                     stacklevel: int = 3) -> float | None:
+    """``duration_s``, or the deprecated ``duration`` keyword (with a ``DeprecationWarning``).
+
+    Durations carry their unit in the name everywhere (``duration_s`` in YAML and the API);
+    ``duration=`` keeps working for one release.
+
+    Examples
+    --------
+    >>> import warnings
+    >>> from qcontrol.synth.pursuit.targets import renamed_duration
+    >>> renamed_duration(0.36, None, where="pursuit")
+    0.36
+    >>> with warnings.catch_warnings(record=True) as caught:
+    ...     warnings.simplefilter("always")
+    ...     value = renamed_duration(None, 0.36, where="pursuit")
+    >>> value, caught[0].category.__name__
+    (0.36, 'DeprecationWarning')
+    """
+    if duration is None:
+        return duration_s
+    if duration_s is not None:
+        raise TypeError(f"{where}() got both duration_s and its deprecated alias duration")
+    warnings.warn(f"{where}(duration=...) is deprecated; use duration_s=... (seconds)",
+                  DeprecationWarning, stacklevel=stacklevel)
+    return duration
+
+
 def make_task(
     plant: Plant,
     profile: ProfileLike,
     *,
+    duration_s: float | None = None,
     duration: float | None = None,
     start_level: int = 0,
     target_level: int = 1,
@@ -69,9 +100,9 @@ def make_task(
         start level`` on ``[0, duration]`` (vectorised, or scalar: it is then applied
         element by element); or a shape name of :data:`qcontrol.profiles.SHAPES`
         (``ramp``, ``half_triangle``, ...).
-    duration : float, optional
+    duration_s : float, optional
         Length of the desired motion in seconds (required unless ``profile`` is a
-        Profile, whose duration is used).
+        Profile, whose duration is used).  ``duration`` is its deprecated alias.
     start_level, target_level : int
         The increment ``Θ_k -> Θ_k+1`` (they must differ by one level).
     pulses : int, optional
@@ -104,21 +135,22 @@ def make_task(
     --------
     >>> import qcontrol as qc
     >>> from qcontrol.synth.pursuit.targets import make_task
-    >>> task = make_task(qc.Plant.thesis(), "half_sine", duration=0.407, pulses=20)
+    >>> task = make_task(qc.Plant.thesis(), "half_sine", duration_s=0.407, pulses=20)
     >>> task.profile.shape, round(float(task.profile(0.2035)), 4), task.pulses
     ('half_sine', 0.6407, 20)
-    >>> down = make_task(qc.Plant.thesis(), "ramp", duration=0.3, start_level=1,
+    >>> down = make_task(qc.Plant.thesis(), "ramp", duration_s=0.3, start_level=1,
     ...                  target_level=0, amplitude=-0.5)
     >>> round(float(down.profile(0.3)), 5)  # half a level toward level 0
     -0.32035
     """
+    duration = renamed_duration(duration_s, duration, where="make_task")
     if isinstance(profile, Profile):
         if duration is not None and abs(duration - profile.duration) > 1e-12:
-            raise ValueError(f"{duration=} differs from the profile's duration "
+            raise ValueError(f"duration_s={duration!r} differs from the profile's duration "
                              f"{profile.duration!r} s")
         duration = profile.duration
     if duration is None:
-        raise ValueError("duration=None: give the desired motion's duration in seconds")
+        raise ValueError("duration_s=None: give the desired motion's duration in seconds")
     if not isinstance(profile, str):
         given = {name: value for name, value in
                  (("amplitude", amplitude), ("velocity", velocity), ("units", units))
@@ -185,7 +217,7 @@ def profile_from_spec(plant: Plant, spec: object, *, duration: float, start_leve
     >>> p = qc.Plant.thesis()
     >>> levels = dict(start_level=1, target_level=0)
     >>> down = profile_from_spec(p, {"shape": "half_sine"}, duration=0.4, **levels)
-    >>> down.describe() == make_task(p, "half_sine", duration=0.4, **levels).profile.describe()
+    >>> down.describe() == make_task(p, "half_sine", duration_s=0.4, **levels).profile.describe()
     True
     >>> down.describe()
     'half_sine, -0.6407 deg over 400 ms'
@@ -202,7 +234,7 @@ def increment(task: PursuitTask) -> int:
     --------
     >>> import qcontrol as qc
     >>> from qcontrol.synth.pursuit.targets import increment, make_task
-    >>> increment(make_task(qc.Plant.thesis(), "ramp", duration=0.3, start_level=3,
+    >>> increment(make_task(qc.Plant.thesis(), "ramp", duration_s=0.3, start_level=3,
     ...                     target_level=2))
     -1
     """
@@ -222,7 +254,7 @@ def task_pulses(task: PursuitTask, pulses: int | None) -> int:
     --------
     >>> import qcontrol as qc
     >>> from qcontrol.synth.pursuit.targets import make_task, task_pulses
-    >>> task = make_task(qc.Plant.thesis(), "ramp", duration=0.5, pulses=18)
+    >>> task = make_task(qc.Plant.thesis(), "ramp", duration_s=0.5, pulses=18)
     >>> task_pulses(task, None), task_pulses(task, 12)
     (18, 12)
     """
@@ -266,7 +298,7 @@ class DesiredMotion:
         >>> import qcontrol as qc
         >>> from qcontrol.synth.pursuit.targets import desired_motion, make_task
         >>> p3 = qc.Plant.thesis(order=3)
-        >>> task = make_task(p3, "ramp", duration=0.5)      # one level (0.6407 deg) in 0.5 s
+        >>> task = make_task(p3, "ramp", duration_s=0.5)      # one level (0.6407 deg) in 0.5 s
         >>> plain = desired_motion(p3, task, lag_compensation=False)
         >>> led = desired_motion(p3, task, lag_compensation=True)   # eq 42: + τ θ̇_d = 5 ms × 1.2814 deg/s
         >>> plain.angle([0.0, 0.25]).round(6).tolist(), led.angle([0.0, 0.25]).round(6).tolist()
@@ -289,7 +321,7 @@ class DesiredMotion:
         >>> import qcontrol as qc
         >>> from qcontrol.synth.pursuit.targets import desired_motion, make_task
         >>> p3 = qc.Plant.thesis(order=3)
-        >>> x = desired_motion(p3, make_task(p3, "ramp", duration=0.5), lag_compensation=True)
+        >>> x = desired_motion(p3, make_task(p3, "ramp", duration_s=0.5), lag_compensation=True)
         >>> round(float(x(0.5)), 4), round(float(x.lag_free(0.5)), 4)  # eq 42 adds τ/T = 0.01
         (1.01, 1.0)
         """
@@ -338,9 +370,9 @@ def check_within_increment(plant: Plant, task: PursuitTask) -> tuple[float, floa
     >>> import qcontrol as qc
     >>> from qcontrol.synth.pursuit.targets import check_within_increment, make_task
     >>> p = qc.Plant.thesis()
-    >>> check_within_increment(p, make_task(p, "half_sine", duration=0.4))
+    >>> check_within_increment(p, make_task(p, "half_sine", duration_s=0.4))
     (0.0, 1.0)
-    >>> check_within_increment(p, make_task(p, "ramp", duration=0.4, amplitude=1.5))  # doctest: +ELLIPSIS
+    >>> check_within_increment(p, make_task(p, "ramp", duration_s=0.4, amplitude=1.5))  # doctest: +ELLIPSIS
     Traceback (most recent call last):
     ...
     ValueError: profile='ramp, 0.9611 deg over 400 ms' leaves the increment 0 -> 1: ...
@@ -390,7 +422,7 @@ def desired_motion(plant: Plant, task: PursuitTask, *, lag_compensation: bool) -
     >>> import qcontrol as qc
     >>> from qcontrol.synth.pursuit.targets import desired_motion, make_task
     >>> p3 = qc.Plant.thesis(order=3)
-    >>> task = make_task(p3, "ramp", duration=0.5)
+    >>> task = make_task(p3, "ramp", duration_s=0.5)
     >>> x = desired_motion(p3, task, lag_compensation=True)
     >>> round(float(x(0.25)), 4)  # 0.5 + τ·(1 level / 0.5 s) = 0.5 + 0.01
     0.51
@@ -436,7 +468,7 @@ def settle_side(desired: DesiredMotion, settle_level: str) -> int:
     >>> import qcontrol as qc
     >>> from qcontrol.synth.pursuit.targets import desired_motion, make_task, settle_side
     >>> p = qc.Plant.thesis()
-    >>> sine = desired_motion(p, make_task(p, "half_sine", duration=0.4), lag_compensation=False)
+    >>> sine = desired_motion(p, make_task(p, "half_sine", duration_s=0.4), lag_compensation=False)
     >>> settle_side(sine, "target"), settle_side(sine, "nearest")  # the half sine ends on Θ_k
     (1, 0)
     """

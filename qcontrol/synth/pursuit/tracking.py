@@ -37,31 +37,24 @@ import numpy as np
 from scipy.optimize import brentq
 
 from qcontrol.plant import Plant
+from qcontrol.synth.options import Options, option, takes_options
+from qcontrol.synth.pursuit.on_time import INTERVAL_TOLERANCE, constrained_sides, limit_off_instant
 from qcontrol.synth.pursuit.targets import DesiredMotion
 
 __all__ = [
-    "INTERVAL_TOLERANCE",
     "InfeasiblePrimitiveError",
-    "IntervalLimitError",
     "Primitive",
     "Tracking",
+    "TrackingOptions",
     "equivalent_impulse",
     "iter_track",
     "max_displacement",
-    "constrained_sides",
-    "on_durations",
-    "on_side",
     "primitive_response",
     "track",
 ]
 
 _XTOL = 1e-14  # s, root tolerance of the OFF instants
 _SNAP = 1e-12  # s, an OFF this close to a bracket end is put on it (cancels exactly)
-#: level: largest target miss accepted when the drivers' limit moves an OFF instant (the
-#: 0.9 ms limit costs at most 0.02 level on Table 13 and on random increments)
-INTERVAL_TOLERANCE = 0.05
-
-
 @dataclass(frozen=True)
 class _Oscillator:
     """``σ = ζωn``, ``ωd``, ``√(1−ζ²)`` and ``ψ`` of eq 44 of a second-order plant."""
@@ -73,9 +66,10 @@ class _Oscillator:
 
     @classmethod
     def of(cls, plant: Plant) -> _Oscillator:
+        _, mode = plant.oscillatory_mode()
         zeta = plant.damping_ratio
         root = math.sqrt(1.0 - zeta**2)
-        return cls(plant.decay_rate, plant.damped_frequency, root, math.atan2(root, zeta))  # eq 44
+        return cls(-mode.pole.real, mode.pole.imag, root, math.atan2(root, zeta))  # eq 44
 
 
 def equivalent_impulse(
@@ -255,53 +249,6 @@ class InfeasiblePrimitiveError(ValueError):
         return _shortfall(self.required, self.achievable)
 
 
-class IntervalLimitError(ValueError):
-    """The drivers' switching limit moves primitive ``j``'s OFF instant too far from eq 59.
-
-    With ``min_interval`` (``min_on_time_s``) the root of eq 59 may make a stay shorter
-    than the limit; the OFF instant then moves to the admissible instant nearest the
-    target.  When that misses the target by more than ``interval_tolerance`` the command
-    would be useless, so this is raised instead.
-
-    Attributes
-    ----------
-    primitive : int
-        ``j`` (1-based).
-    time : float
-        The target instant ``t_on,j+1`` (s).
-    miss : float
-        Achieved minus target position at ``time`` (levels, signed).
-    t_off : float
-        The admissible OFF instant nearest the target (s).
-    min_interval, tolerance : float
-        The limit (s) and the accepted miss (levels).
-
-    Examples
-    --------
-    >>> from qcontrol.synth.pursuit.tracking import IntervalLimitError
-    >>> error = IntervalLimitError(3, 0.0556, -0.2, 0.0389, 0.01, 0.05, 0.6407)
-    >>> error.primitive, round(error.miss * error.degrees_per_level, 5)
-    (3, -0.12814)
-    """
-
-    def __init__(self, primitive: int, time: float, miss: float, t_off: float,
-                 min_interval: float, tolerance: float, degrees_per_level: float) -> None:
-        self.primitive = primitive
-        self.time = time
-        self.miss = miss
-        self.t_off = t_off
-        self.min_interval = min_interval
-        self.tolerance = tolerance
-        self.degrees_per_level = degrees_per_level
-        super().__init__(
-            f"primitive j={primitive} (target at t={time * 1e3:.3f} ms): with min_on_time_s="
-            f"{min_interval:g} s the admissible OFF instant nearest the target "
-            f"({t_off * 1e3:.3f} ms) misses it by {miss:+.4f} level "
-            f"({miss * degrees_per_level:+.4f} deg), more than interval_tolerance="
-            f"{tolerance:g} level; use fewer pulses (longer primitives, wider pulses), a "
-            f"smaller min_on_time_s, or interval_tolerance >= {abs(miss):.4g} to accept it")
-
-
 def _shortfall(required: float, achievable: tuple[float, float]) -> float:
     low, high = achievable
     return max(low - required, required - high, 0.0)
@@ -403,19 +350,44 @@ class Tracking:
         return np.asarray(times, dtype=float), np.asarray(deltas, dtype=np.int64)
 
 
+@dataclass(frozen=True)
+class TrackingOptions(Options):
+    """The settings of one Algorithm 1 run, declared once for :func:`track` and
+    :func:`iter_track` (see :func:`track` for each).
+
+    Examples
+    --------
+    >>> from qcontrol.synth.pursuit.tracking import TrackingOptions
+    >>> TrackingOptions(direction=-1, min_interval=0.0009).settle
+    1
+    >>> TrackingOptions(direction=2)
+    Traceback (most recent call last):
+    ...
+    ValueError: TrackingOptions.direction: 2 is not allowed; choose one of 1, -1
+    """
+
+    start_level: int = option(0, "p_k, to express the switches in levels", kind=int)
+    direction: int = option(1, "sign of the increment", kind=int, choices=(1, -1))
+    tolerance: float = option(0.0, "largest accepted target shortfall (levels)", kind=float,
+                              minimum=0.0)
+    min_interval: float = option(0.0, "shortest time between two switches of one unit (s)",
+                                 kind=float, minimum=0.0)
+    closing_on: bool = option(False, "a step onto the side settle follows the last target",
+                              kind=bool)
+    interval_tolerance: float = option(INTERVAL_TOLERANCE, "largest target miss accepted from "
+                                       "min_interval (levels)", kind=float, minimum=0.0)
+    settle: int = option(1, "side the tail lands on (1 = Θ_k+1, 0 = Θ_k)", kind=int,
+                         choices=(1, 0))
+
+
+@takes_options(TrackingOptions)
 def track(
     plant: Plant,
     desired: Callable[[np.ndarray], np.ndarray],
     t_on: np.ndarray,
     t_target: np.ndarray,
     *,
-    start_level: int = 0,
-    direction: int = 1,
-    tolerance: float = 0.0,
-    min_interval: float = 0.0,
-    closing_on: bool = False,
-    interval_tolerance: float = INTERVAL_TOLERANCE,
-    settle: int = 1,
+    options: TrackingOptions,
 ) -> Tracking:
     """Run Algorithm 1 over the primitives ``t_on[j] -> t_target[j]``.
 
@@ -478,26 +450,18 @@ def track(
     >>> bool(np.allclose(y, np.sin(np.pi * (t_on + 0.018) / 0.36), atol=1e-12))  # eq 48 hit
     True
     """
-    primitives = tuple(iter_track(plant, desired, t_on, t_target, start_level=start_level,
-                                  direction=direction, tolerance=tolerance,
-                                  min_interval=min_interval, closing_on=closing_on,
-                                  interval_tolerance=interval_tolerance, settle=settle))
-    return Tracking(primitives, start_level, direction)
+    primitives = tuple(iter_track(plant, desired, t_on, t_target, options=options))
+    return Tracking(primitives, options.start_level, options.direction)
 
 
+@takes_options(TrackingOptions)
 def iter_track(
     plant: Plant,
     desired: Callable[[np.ndarray], np.ndarray],
     t_on: np.ndarray,
     t_target: np.ndarray,
     *,
-    start_level: int = 0,
-    direction: int = 1,
-    tolerance: float = 0.0,
-    min_interval: float = 0.0,
-    closing_on: bool = False,
-    interval_tolerance: float = INTERVAL_TOLERANCE,
-    settle: int = 1,
+    options: TrackingOptions,
 ) -> Iterator[Primitive]:
     """Algorithm 1 one primitive at a time (the real-time form of :func:`track`).
 
@@ -518,27 +482,22 @@ def iter_track(
     """
     if plant.order != 2:
         raise ValueError(f"plant.order={plant.order} must be 2: Algorithm 1 designs on eq 43")
-    if not (math.isfinite(min_interval) and min_interval >= 0):
-        raise ValueError(f"{min_interval=} must be a non-negative number of seconds")
-    if not interval_tolerance >= 0:
-        raise ValueError(f"{interval_tolerance=} must be a non-negative number of levels")
-    if settle not in (0, 1):
-        raise ValueError(f"{settle=} must be 0 (Θ_k) or 1 (Θ_k+1)")
+    min_interval = options.min_interval
     t_on, t_target = np.asarray(t_on, dtype=float), np.asarray(t_target, dtype=float)
     if min_interval > 0 and t_on.size and min_interval >= float(np.min(t_target - t_on)):
         raise ValueError(
             f"min_on_time_s = {min_interval:g} s must be shorter than a primitive "
             f"({float(np.min(t_target - t_on)):g} s = duration / pulses): a pulse could only "
             "be empty or last the whole primitive; use fewer pulses or a smaller limit")
-    return _iter_track(plant, desired, t_on, t_target, start_level, direction, tolerance,
-                       min_interval, closing_on, interval_tolerance, settle)
+    return _iter_track(plant, desired, t_on, t_target, options)
 
 
 def _iter_track(plant: Plant, desired: Callable[[np.ndarray], np.ndarray], t_on: np.ndarray,
-                t_target: np.ndarray, start_level: int, direction: int, tolerance: float,
-                min_interval: float, closing_on: bool, interval_tolerance: float,
-                settle: int) -> Iterator[Primitive]:
+                t_target: np.ndarray, options: TrackingOptions) -> Iterator[Primitive]:
     """The loop of Algorithm 1 (lines 1-10); see :func:`track`."""
+    start_level, direction, tolerance = options.start_level, options.direction, options.tolerance
+    min_interval, closing_on, settle = options.min_interval, options.closing_on, options.settle
+    interval_tolerance = options.interval_tolerance
     targets = np.asarray(desired(np.asarray(t_target, dtype=float)), dtype=float)  # eq 48
     # the same targets without eq 42's term, to word an eq 61 failure (DesiredMotion only)
     lag_free = (np.asarray(desired.lag_free(t_target), dtype=float)
@@ -584,22 +543,12 @@ def _iter_track(plant: Plant, desired: Callable[[np.ndarray], np.ndarray], t_on:
                 t_off = end
         limited = False
         if min_interval > 0:
-            admissible = _admissible(switches, start, a_on, a_off, end, next_on, min_interval,
-                                     sides)
-            if not admissible(t_off):
-                candidates = [t for t in (start, end, start + min_interval, end - min_interval,
-                                          _last_switch(switches, start) + min_interval)
-                              if start <= t <= end and admissible(t)]
-                if not candidates:
-                    raise ValueError(
-                        f"primitive j={j}: no OFF instant in [{start * 1e3:.3f}, "
-                        f"{end * 1e3:.3f}] ms keeps every stay on the single-unit side(s) "
-                        f"{sides} for {min_interval=} s; use fewer pulses")
-                t_off = min(candidates, key=lambda t: (abs(miss(t)), t))
-                missed, limited = miss(t_off), True
-                if abs(missed) > interval_tolerance:
-                    raise IntervalLimitError(j, end, missed, t_off, min_interval,
-                                             interval_tolerance, plant.degrees_per_level)
+            moved = limit_off_instant(t_off, miss, switches, primitive=j, start=start, end=end,
+                                      steps=(a_on, a_off, next_on), min_interval=min_interval,
+                                      sides=sides, interval_tolerance=interval_tolerance,
+                                      degrees_per_level=plant.degrees_per_level)
+            if moved is not None:
+                t_off, missed, limited = moved, miss(moved), True
         if a_on:
             switches[start] = switches.get(start, 0) + a_on
         switches[t_off] = switches.get(t_off, 0) + a_off
@@ -625,116 +574,6 @@ def _sign_plan(targets: np.ndarray) -> list[tuple[int, int, int, bool]]:
         else:
             plan.append((polarity, -polarity, reference, False))  # eq 46
     return plan
-
-
-def _last_switch(switches: dict[float, int], before: float) -> float:
-    """Latest instant ``< before`` at which the merged command really switches."""
-    real = [t for t, d in switches.items() if d != 0 and t < before]
-    return max(real) if real else -math.inf
-
-
-def on_side(start_level: int, direction: int) -> int:
-    """Normalised level (0 = ``Θ_k``, 1 = ``Θ_k+1``) at which the increment's unit is ON.
-
-    The unit is ON on the side of larger ``|level|`` (0 → 1: at 1; 1 → 0: at 0 in the
-    normalised coordinate; the antagonist's −1 → 0: at 0).
-
-    Examples
-    --------
-    >>> from qcontrol.synth.pursuit.tracking import on_side
-    >>> on_side(0, 1), on_side(1, -1), on_side(-1, 1), on_side(0, -1)
-    (1, 0, 0, 1)
-    """
-    return 1 if abs(start_level + direction) > abs(start_level) else 0
-
-
-def constrained_sides(start_level: int, direction: int, units_per_actuator: int
-                      ) -> tuple[int, ...]:
-    """Normalised levels (0 = ``Θ_k``, 1 = ``Θ_k+1``) whose stays one unit serves alone.
-
-    The increment toggles one unit of the actuator on the side of its outer level
-    (``|level|`` larger: the positive actuator for ``k ↔ k+1 ≥ 1``, the antagonist for
-    ``−k ↔ −k−1``).  At the outer level ``|outer|`` of its units are ON, at the inner one
-    ``units − |inner|`` are OFF.  Leaving a level toggles one of those candidates; if
-    there is only one, it is the unit that has just switched to get there, so every
-    stay on that level is a gap between two switches of one unit and must last the
-    drivers' minimum interval:
-
-    * the outer level of ``0 ↔ ±1`` (one unit ON);
-    * the inner level of ``±(n−1) ↔ ±n`` (one unit OFF), ``n = units_per_actuator``;
-    * both for a one-unit actuator.
-
-    If neither side is single-unit, the outer (ON) side is constrained; the other side
-    is then always served by a unit that rested through a constrained stay (a
-    first-on-first-off allocation picks it), so one constrained side suffices.
-
-    Examples
-    --------
-    >>> from qcontrol.synth.pursuit.tracking import constrained_sides
-    >>> constrained_sides(0, 1, 16), constrained_sides(1, -1, 16), constrained_sides(4, 1, 16)
-    ((1,), (0,), (1,))
-    >>> constrained_sides(15, 1, 16), constrained_sides(16, -1, 16), constrained_sides(-15, -1, 16)
-    ((0,), (1,), (0,))
-    >>> constrained_sides(0, 1, 1)
-    (0, 1)
-    """
-    outer_side = on_side(start_level, direction)
-    inner = min(abs(start_level), abs(start_level + direction))
-    sides = set()
-    if inner + 1 == 1:  # one unit ON at the outer level: it must switch OFF again
-        sides.add(outer_side)
-    if units_per_actuator - inner == 1:  # one unit OFF at the inner level: it must switch ON
-        sides.add(1 - outer_side)
-    return tuple(sorted(sides or {outer_side}))
-
-
-def on_durations(times: np.ndarray | list[float], deltas: np.ndarray | list[int], *,
-                 on_level: int = 1) -> np.ndarray:
-    """How long the level sits on the side ``on_level`` each time it gets there (s).
-
-    Within one increment the normalised level alternates between 0 (``Θ_k``) and 1
-    (``Θ_k+1``), starting at 0.  On a side of :func:`constrained_sides` every stay is
-    the time between two switches of one unit, whatever the allocation (on the ON side
-    :func:`on_side` of ``0 ↔ ±1`` the unit's ON time); stays on the other side can be
-    served by a *different* unit each time under a wear-levelling allocation.  A stay
-    still open at the last switch (or before the first) is not included.
-
-    Examples
-    --------
-    >>> from qcontrol.synth.pursuit.tracking import on_durations
-    >>> on_durations([0.0, 0.002, 0.01, 0.0105, 0.03], [1, -1, 1, -1, 1]).tolist()
-    [0.002, 0.0005]
-    """
-    times = np.asarray(times, dtype=float)
-    levels = np.cumsum(np.asarray(deltas))
-    stays = np.flatnonzero(levels[:-1] == on_level)
-    return times[stays + 1] - times[stays]
-
-
-def _admissible(switches: dict[float, int], start: float, a_on: int, a_off: int, end: float,
-                next_on: int, interval: float, sides: tuple[int, ...]
-                ) -> Callable[[float], bool]:
-    """Whether an OFF instant keeps every stay on the ``sides`` ``interval`` long."""
-
-    def check(t_off: float) -> bool:
-        trial = dict(switches)
-        if a_on:
-            trial[start] = trial.get(start, 0) + a_on
-        trial[t_off] = trial.get(t_off, 0) + a_off
-        real = sorted((t, d) for t, d in trial.items() if d != 0)
-        if not real:
-            return True
-        times = [t for t, _ in real]
-        deltas = [d for _, d in real]
-        if next_on:  # the next primitive steps at `end`: it closes the current stay
-            if times[-1] == end:
-                times, deltas = times[:-1], deltas[:-1]  # ... or cancels this step
-            else:
-                times, deltas = times + [end], deltas + [next_on]
-        return all(bool(np.all(on_durations(times, deltas, on_level=side) >= interval - 1e-12))
-                   for side in sides)
-
-    return check
 
 
 def _free_position(plant: Plant, residual: tuple[float, float, float], reference: int,

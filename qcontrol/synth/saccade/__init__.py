@@ -26,12 +26,14 @@ Modules
 
 from qcontrol.synth.saccade.design import design_saccade, saccade
 from qcontrol.synth.saccade.methods import METHODS
+from qcontrol.synth.saccade.options import OBJECTIVES, ROBUSTNESS, MsdsvsOptions, SaccadeOptions
 from qcontrol.synth.saccade.patterns import LEVEL_MODES
-from qcontrol.synth.saccade.request import OBJECTIVES, ROBUSTNESS, SaccadeDesign, SaccadeRequest
+from qcontrol.synth.saccade.request import SaccadeDesign, SaccadeRequest
 from qcontrol.synth.saccade.sensitivity import SensitivityCurve, max_residual, sensitivity
 from qcontrol.synth.saccade.shapers import ReferenceCommand, um_zv, zv, zvd
 from qcontrol.synth.saccade.ticks import round_to_ticks
 
-__all__ = ["LEVEL_MODES", "METHODS", "OBJECTIVES", "ROBUSTNESS", "ReferenceCommand",
+__all__ = ["LEVEL_MODES", "METHODS", "OBJECTIVES", "ROBUSTNESS", "MsdsvsOptions", "ReferenceCommand",
+           "SaccadeOptions",
            "SaccadeDesign", "SaccadeRequest", "SensitivityCurve", "design_saccade",
            "max_residual", "round_to_ticks", "saccade", "sensitivity", "um_zv", "zv", "zvd"]

@@ -9,11 +9,12 @@ nominal strategy it builds on, so no strategy imports this module.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Any
 
 from qcontrol.plant import Plant
+from qcontrol.synth.options import takes_options
 from qcontrol.synth.saccade.grid import design_on_ticks
 from qcontrol.synth.saccade.nominal import nominal
+from qcontrol.synth.saccade.options import SaccadeOptions
 from qcontrol.synth.saccade.request import (
     Draft,
     SaccadeDesign,
@@ -27,21 +28,14 @@ from qcontrol.timeline import Exposure, Timeline
 __all__ = ["design_saccade", "saccade"]
 
 
+@takes_options(SaccadeOptions)
 def design_saccade(
     plant: Plant,
-    start_level: int = 0,
-    target_level: int = 4,
+    start_level: int,
+    target_level: int,
     *,
-    objective: str = "min_switches",
-    levels: str = "bounded",
-    robust: str = "none",
-    min_interval_s: float = 0.0,
-    max_units_per_instant: int | None = None,
-    tick_s: float | None = None,
-    tolerance: float = 1e-6,
-    horizon_s: float | None = None,
-    max_switches: int | None = None,
     exposures: Sequence[Exposure] = (),
+    options: SaccadeOptions,
 ) -> SaccadeDesign:
     """Design a zero-residual-vibration saccade and say how good it is.
 
@@ -84,6 +78,10 @@ def design_saccade(
     exposures : sequence of Exposure
         Camera frames carried by the Timeline.
 
+    The options (every keyword but ``exposures``) are declared once, with their checks,
+    by :class:`~qcontrol.synth.saccade.options.SaccadeOptions`; the registry entry
+    ``msdsvs`` and scenarios use the same declaration.
+
     Returns
     -------
     SaccadeDesign
@@ -98,11 +96,7 @@ def design_saccade(
     >>> capped.timeline.deltas.tolist(), capped.optimality
     ([1, 1, -1, 1], 'best_found')
     """
-    request = SaccadeRequest.build(
-        plant, start_level, target_level, objective=objective, levels=levels, robust=robust,
-        min_interval_s=min_interval_s, max_units_per_instant=max_units_per_instant,
-        tick_s=tick_s, tolerance=tolerance, horizon_s=horizon_s, max_switches=max_switches,
-        exposures=exposures)
+    request = SaccadeRequest.build(plant, start_level, target_level, options, exposures=exposures)
     if request.move == 0:
         return verified(request, Draft(
             (), (), "proven", "the start and target coincide: no switch is needed",
@@ -117,11 +111,14 @@ def design_saccade(
     return finish(request, nominal(request))
 
 
+@takes_options(SaccadeOptions)
 def saccade(
     plant: Plant,
-    start_level: int = 0,
-    target_level: int = 4,
-    **options: Any,
+    start_level: int,
+    target_level: int,
+    *,
+    exposures: Sequence[Exposure] = (),
+    options: SaccadeOptions,
 ) -> Timeline:
     """MSDSVS saccade as a :class:`~qcontrol.Timeline` (``ValueError`` if none exists).
 
@@ -143,7 +140,7 @@ def saccade(
     >>> fast.deltas.tolist(), round(fast.end_time * 1e3, 2)
     ([16, -16, 4], 17.36)
     """
-    design = design_saccade(plant, start_level, target_level, **options)
+    design = design_saccade(plant, start_level, target_level, exposures=exposures, options=options)
     if not design.success:
         raise ValueError(f"saccade {start_level}->{target_level}: {design.message}")
     return design.timeline

@@ -338,7 +338,7 @@ def _roomier_seeds(request: SaccadeRequest, reseed: Reseed) -> Iterator[tuple[st
                 if (lo, hi) == inner:
                     break
         else:
-            draft = reseed(replace(request, min_interval_s=room, tick_s=None))
+            draft = reseed(request.with_options(min_interval_s=room, tick_s=None))
             label = f"the continuous optimum for a {1e3 * room:g}-ms minimum interval"
         if not isinstance(draft, Draft):
             continue

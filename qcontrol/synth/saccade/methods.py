@@ -16,38 +16,15 @@ from typing import Any
 
 from qcontrol.plant import Plant
 from qcontrol.simulate import Command
-from qcontrol.synth.base import Method, Option, SaccadeTask
+from qcontrol.synth.base import Method, SaccadeTask
 from qcontrol.synth.saccade.design import design_saccade
-from qcontrol.synth.saccade.patterns import LEVEL_MODES
-from qcontrol.synth.saccade.request import OBJECTIVES, ROBUSTNESS
+from qcontrol.synth.saccade.options import MsdsvsOptions
 from qcontrol.synth.saccade.shapers import um_zv, zv, zvd
 from qcontrol.synth.saccade.ticks import round_to_ticks
 
 __all__ = ["METHODS", "design_msdsvs"]
 
-_OPTIONS = (
-    Option("objective", str, "min_switches", "fewest toggles then earliest last switch, or "
-           "the reverse", choices=OBJECTIVES),
-    Option("levels", str, "bounded", "running level within [p0, p1] (eq 47), the plant's "
-           "range, or +-units (antagonistic pair)", choices=LEVEL_MODES),
-    Option("robust", str, "none", "zvd: also zero d(residual)/d(omega_n)", choices=ROBUSTNESS),
-    Option("min_interval_s", float, 0.0, "smallest time between switches (s)", minimum=0.0),
-    Option("max_units_per_instant", int, None, "cap on units switched at one instant",
-           minimum=1, optional=True),
-    Option("tick_s", float, None, "controller tick (s): design on the grid k*tick",
-           minimum=1e-9, optional=True),
-    Option("tick_rounding", str, "aware", "aware: design on the tick grid; naive: round the "
-           "continuous design (for comparison)", choices=("aware", "naive")),
-    Option("tolerance", float, 1e-6, "largest residual vibration accepted (levels)",
-           minimum=1e-15),
-    Option("horizon_s", float, None, "latest last switch searched (s)", minimum=1e-6,
-           optional=True),
-    Option("max_switches", int, None, "largest number of unit toggles searched", minimum=1,
-           optional=True),
-)
-
-
-def design_msdsvs(plant: Plant, task: SaccadeTask, options: Mapping[str, Any]) -> Command:
+def design_msdsvs(plant: Plant, task: SaccadeTask, options: MsdsvsOptions) -> Command:
     """``Method.design`` of ``msdsvs``: :func:`qcontrol.design_saccade` with the options.
 
     Raises ``ValueError`` with the design's message when no command exists.
@@ -61,21 +38,11 @@ def design_msdsvs(plant: Plant, task: SaccadeTask, options: Mapping[str, Any]) -
     >>> tl.deltas.tolist()
     [4, -4, 4]
     """
-    tick = options.get("tick_s")
-    naive = tick is not None and options.get("tick_rounding", "aware") == "naive"
-    design = design_saccade(
-        plant, task.start_level, task.target_level,
-        objective=options.get("objective", "min_switches"),
-        levels=options.get("levels", "bounded"),
-        robust=options.get("robust", "none"),
-        min_interval_s=options.get("min_interval_s", 0.0),
-        max_units_per_instant=options.get("max_units_per_instant"),
-        tick_s=None if naive else tick,
-        tolerance=options.get("tolerance", 1e-6),
-        horizon_s=options.get("horizon_s"),
-        max_switches=options.get("max_switches"),
-        exposures=task.exposures,
-    )
+    tick = options.tick_s
+    naive = tick is not None and options.tick_rounding == "naive"
+    design_options = options.design_options()
+    design = design_saccade(plant, task.start_level, task.target_level, exposures=task.exposures,
+                            options=design_options.replace(tick_s=None) if naive else design_options)
     if not design.success:
         raise ValueError(design.message)
     return round_to_ticks(design.timeline, tick) if naive else design.timeline
@@ -94,11 +61,11 @@ def _zvd(plant: Plant, task: SaccadeTask, options: Mapping[str, Any]) -> Command
 
 
 _SACCADE = frozenset({"saccade"})
-_MODEL = "the move's plant (for_move), oscillatory mode only"
+_MODEL = "the move's plant (Plant.for_move), oscillatory mode only"
 METHODS = (
     Method("msdsvs", "MSDSVS saccade: zero residual vibration, fewest switches or minimum "
            "time, optionally robust or on a tick grid (§3.1)", _SACCADE, design_msdsvs,
-           _OPTIONS, model=_MODEL),
+           MsdsvsOptions, model=_MODEL),
     Method("um_zv", "unity-magnitude ZV shaper +D -D +D (integer, exact damped instants)",
            _SACCADE, _um_zv, model=_MODEL),
     Method("zv", "continuous ZV shaper (non-integer amplitudes)", _SACCADE, _zv,

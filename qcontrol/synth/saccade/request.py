@@ -14,9 +14,8 @@ Strategies (:mod:`.nominal`, :mod:`.grid`, :mod:`.robust`) sit above this module
 from __future__ import annotations
 
 import math
-import numbers
-from collections.abc import Mapping
-from dataclasses import dataclass, field
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field, replace
 from types import MappingProxyType
 from typing import Any
 
@@ -24,40 +23,21 @@ import numpy as np
 
 from qcontrol.plant import Plant
 from qcontrol.simulate import residual
+from qcontrol.synth.saccade.options import SaccadeOptions
 from qcontrol.synth.saccade.patterns import level_bounds
 from qcontrol.synth.saccade.search import Candidate, SearchLimits, SearchOutcome
 from qcontrol.synth.saccade.timing import Oscillator
 from qcontrol.timeline import Exposure, Timeline
+from qcontrol.validate import integer
 
-__all__ = ["MERGE_SPACING_S", "OBJECTIVES", "ROBUSTNESS", "Draft", "SaccadeDesign",
+__all__ = ["MERGE_SPACING_S", "Draft", "SaccadeDesign",
            "SaccadeRequest", "finish", "verified"]
 
-OBJECTIVES = ("min_switches", "min_time")
-ROBUSTNESS = ("none", "zvd")
 MERGE_SPACING_S = 1e-4  # s: near-merge spacing under a cap when no minimum interval is set
 
 
 def _empty() -> Mapping[str, Any]:
     return MappingProxyType({})
-
-
-def _is_integer(value: Any) -> bool:
-    """An integer (Python or numpy), not a bool."""
-    return isinstance(value, numbers.Integral) and not isinstance(value, (bool, np.bool_))
-
-
-def _is_number(value: Any) -> bool:
-    """A real number (Python or numpy), not a bool."""
-    return isinstance(value, numbers.Real) and not isinstance(value, (bool, np.bool_))
-
-
-def _plain(value: Any) -> Any:
-    """numpy integers and floats as Python ``int``/``float`` (other values unchanged)."""
-    if _is_integer(value):
-        return int(value)
-    if _is_number(value):
-        return float(value)
-    return value
 
 
 @dataclass(frozen=True)
@@ -81,22 +61,16 @@ class SaccadeRequest:
     plant: Plant
     start_level: int
     target_level: int
-    objective: str = "min_switches"
-    levels: str = "bounded"
-    robust: str = "none"
-    min_interval_s: float = 0.0
-    max_units_per_instant: int | None = None
-    tick_s: float | None = None
-    tolerance: float = 1e-6
-    horizon_s: float | None = None
-    max_switches: int | None = None
-    exposures: tuple[Exposure, ...] = ()
-    bounds: tuple[int, int] = (0, 0)
+    options: SaccadeOptions
+    exposures: tuple[Exposure, ...]
+    bounds: tuple[int, int]
 
     @classmethod
-    def build(cls, plant: Plant, start_level: int, target_level: int, **options: Any
-              ) -> SaccadeRequest:
-        """Validate the options and pick the design plant for the move.
+    def build(cls, plant: Plant, start_level: int, target_level: int,
+              options: SaccadeOptions | None = None, *, exposures: Sequence[Exposure] = (),
+              **changes: Any) -> SaccadeRequest:
+        """Pick the design plant for the move; ``changes`` update ``options`` (validated by
+        :class:`SaccadeOptions`, the one place saccade options are checked).
 
         Examples
         --------
@@ -108,52 +82,48 @@ class SaccadeRequest:
         >>> SaccadeRequest.build(qc.Plant.thesis(), 0, 4, objective="fast")
         Traceback (most recent call last):
         ...
-        ValueError: objective='fast' must be one of min_switches, min_time
+        ValueError: SaccadeOptions.objective: 'fast' is not allowed; choose one of 'min_switches', 'min_time'
         """
         if not isinstance(plant, Plant):
-            raise ValueError(f"plant={plant!r} must be a qcontrol.Plant")
-        objective = options.get("objective", "min_switches")
-        if objective not in OBJECTIVES:
-            raise ValueError(f"{objective=} must be one of {', '.join(OBJECTIVES)}")
-        robust = options.get("robust", "none")
-        if robust not in ROBUSTNESS:
-            raise ValueError(f"{robust=} must be one of {', '.join(ROBUSTNESS)}")
-        levels = options.get("levels", "bounded")
-        bounds = level_bounds(plant, start_level, target_level, levels)
-        design = plant.for_move(int(start_level), int(target_level))
-        if levels == "pair":
+            raise TypeError(f"plant={plant!r} must be a qcontrol.Plant")
+        start_level = integer("start_level", start_level)
+        target_level = integer("target_level", target_level)
+        options = options if options is not None else SaccadeOptions()
+        if not isinstance(options, SaccadeOptions):
+            raise TypeError(f"options={options!r} must be SaccadeOptions")
+        options = options.replace(**changes) if changes else options
+        bounds = level_bounds(plant, start_level, target_level, options.levels)
+        design = plant.for_move(start_level, target_level)
+        if options.levels == "pair":
             units = plant.units_per_actuator
             design = design.replace(min_level=-units, max_level=units)
-        fields = {name: _plain(value) for name, value in options.items()}
-        fields.update(plant=design, start_level=int(start_level), target_level=int(target_level),
-                      bounds=bounds, objective=objective, robust=robust, levels=levels,
-                      exposures=tuple(options.get("exposures", ())))
-        request = cls(**fields)
-        request._check()
+        request = cls(design, start_level, target_level, options, tuple(exposures), bounds)
+        top = options.max_switches
+        if top is not None and top < abs(request.move):
+            raise ValueError(f"max_switches={top} is below the {abs(request.move)} toggles the move "
+                             f"{start_level} -> {target_level} needs at least")
         return request
 
-    def _check(self) -> None:
-        min_interval_s = self.min_interval_s
-        if not (_is_number(min_interval_s) and math.isfinite(min_interval_s)
-                and min_interval_s >= 0):
-            raise ValueError(f"{min_interval_s=} must be a finite number of seconds >= 0")
-        cap = self.max_units_per_instant
-        if cap is not None and not (_is_integer(cap) and cap >= 1):
-            raise ValueError(f"max_units_per_instant={cap!r} must be a positive integer or None")
-        for name in ("tick_s", "horizon_s"):
-            value = getattr(self, name)
-            if value is not None and not (_is_number(value) and math.isfinite(value)
-                                          and value > 0):
-                raise ValueError(f"{name}={value!r} must be a positive number of seconds or None")
-        tolerance = self.tolerance
-        if not (_is_number(tolerance) and math.isfinite(tolerance) and tolerance > 0):
-            raise ValueError(f"{tolerance=} must be a positive number of levels")
-        top = self.max_switches
-        if top is not None and not (_is_integer(top) and top >= 1):
-            raise ValueError(f"max_switches={top!r} must be a positive integer or None")
-        if top is not None and top < abs(self.move):
-            raise ValueError(f"max_switches={top} is below the {abs(self.move)} toggles the move "
-                             f"{self.start_level} -> {self.target_level} needs at least")
+    def __getattr__(self, name: str) -> Any:
+        """The options read through the request (``request.objective``, ``request.tick_s``)."""
+        options = self.__dict__.get("options")
+        if options is not None and name in options:
+            return options[name]
+        raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
+
+    def with_options(self, **changes: Any) -> SaccadeRequest:
+        """The same request with some options changed (e.g. ``robust="none"``).
+
+        Examples
+        --------
+        >>> import qcontrol as qc
+        >>> from qcontrol.synth.saccade.request import SaccadeRequest
+        >>> r = SaccadeRequest.build(qc.Plant.thesis(), 0, 4, robust="zvd", horizon_s=0.2)
+        >>> same = r.with_options(robust="none")
+        >>> same.robust, same.horizon_s
+        ('none', 0.2)
+        """
+        return replace(self, options=self.options.replace(**changes))
 
     @property
     def move(self) -> int:

@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import replace
 
 import numpy as np
 from scipy.optimize import root
@@ -225,7 +224,7 @@ def _price(request: SaccadeRequest, draft: Draft, strategy: Strategy) -> dict:
     timeline = Timeline(times=np.asarray(draft.times), deltas=list(draft.pattern),
                         initial_level=request.start_level, min_level=request.bounds[0],
                         max_level=request.bounds[1])
-    same = replace(request, robust="none")
+    same = request.with_options(robust="none")
     nominal = finish(same, strategy(same))
     price = {"max_residual_pm10_pct_of_move": 100 * max_residual(request.plant, timeline,
                                                                  band=0.1),

@@ -19,7 +19,9 @@ import numpy as np
 from qcontrol.plant import Plant
 from qcontrol.simulate import residual
 from qcontrol.synth.saccade.timing import Oscillator
+from qcontrol.ticks import quantize_timeline
 from qcontrol.timeline import Timeline
+from qcontrol.validate import seconds
 
 __all__ = ["TickGrid", "round_to_ticks"]
 
@@ -139,13 +141,8 @@ def round_to_ticks(timeline: Timeline, tick: float) -> Timeline:
     >>> rounded.meta["optimality"], rounded.meta["residual_levels"] > 0.02   # meta says so too
     ('none', True)
     """
-    if not (math.isfinite(tick) and tick > 0):
-        raise ValueError(f"{tick=} must be a positive number of seconds")
-    ticks = np.rint(np.asarray(timeline.times) / tick)
-    rounded = Timeline.from_steps(ticks * tick, timeline.deltas.tolist(),
-                                  initial_level=timeline.initial_level,
-                                  min_level=timeline.min_level, max_level=timeline.max_level,
-                                  exposures=timeline.exposures, plant=timeline.plant)
+    tick = seconds("tick", tick)
+    rounded = quantize_timeline(timeline.replace(meta={}), tick, coinciding="merge")
     meta = {**dict(timeline.meta), "rounded_to_tick_s": tick}
     if "optimality" in meta:  # a design's claims hold for the continuous command only
         meta.update(continuous_optimality=meta["optimality"], optimality="none",

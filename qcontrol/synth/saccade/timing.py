@@ -82,10 +82,8 @@ class Oscillator:
         >>> round(osc.decay_rate, 3), round(osc.damped_frequency, 3)   # ζωn, ωn√(1−ζ²) at 11.4 Hz
         (13.609, 70.324)
         """
-        for mode in plant.modes():
-            if mode.oscillatory:
-                return cls(float(-mode.pole.real), float(mode.pole.imag))
-        raise ValueError("the plant has no oscillatory mode")  # pragma: no cover - 0 < ζ < 1
+        _, mode = plant.oscillatory_mode()
+        return cls(float(-mode.pole.real), float(mode.pole.imag))
 
     @property
     def kappa(self) -> float:

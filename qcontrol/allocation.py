@@ -25,14 +25,10 @@ spread the toggles and the ON time over all units:
 Policies are small stateless strategies (:class:`AllocationPolicy`); :func:`allocate`
 applies one to a command and returns the transitions and the per-unit usage.
 
-The minimum switching interval (§4.1.2) is a per-unit rule, so the allocation decides
-whether a command meets it.  :func:`interval_conflict` answers exactly whether *any*
-allocation can.  A unit that has rested long enough stays eligible until it switches, so
-which eligible units serve a switch never changes what is possible later: a command is
-feasible iff at every switch enough units in the right state have rested, whatever was
-chosen before.  It follows that ``fifo`` (always the best-rested unit) meets the interval
-whenever any allocation does; a 0→1→0 pulse shorter than the interval, whose one unit must
-switch ON and OFF again, is refused under every allocation.
+Allocation is a pure function of the command, so it sits at the bottom of the package:
+metrics and plots count unit toggles with the same policies the export uses
+(:func:`unit_switch_times`), and :mod:`qcontrol.export.intervals` checks the minimum
+switching interval against them.
 """
 
 from __future__ import annotations
@@ -41,11 +37,9 @@ import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from types import MappingProxyType
-from typing import Protocol
+from typing import Any, Protocol
 
 import numpy as np
-
-from qcontrol.timeline import Timeline
 
 __all__ = [
     "POLICIES",
@@ -53,15 +47,13 @@ __all__ = [
     "AllocationPolicy",
     "FirstOnFirstOff",
     "FixedOrder",
-    "IntervalConflict",
     "LeastUsed",
     "UnitState",
     "UnitUsage",
     "allocate",
     "fixed_initial_units",
     "get_policy",
-    "interval_conflict",
-    "policies_meeting_interval",
+    "unit_switch_times",
     "unit_usage",
 ]
 
@@ -86,7 +78,7 @@ class UnitState:
 
         Examples
         --------
-        >>> from qcontrol.export.allocation import UnitState
+        >>> from qcontrol.allocation import UnitState
         >>> s = UnitState.start(4, [1, 2], 0.0)
         >>> s.on.tolist(), s.switches.tolist(), s.last_switch.tolist()
         ([True, True, False, False], [0, 0, 0, 0], [-inf, -inf, -inf, -inf])
@@ -106,7 +98,7 @@ class UnitState:
 
         Examples
         --------
-        >>> from qcontrol.export.allocation import UnitState
+        >>> from qcontrol.allocation import UnitState
         >>> s = UnitState.start(3, [1], 0.0)
         >>> s.toggle(1, 0.1)                   # unit 2 ON at 0.1 s
         >>> s.total_on_time(0.5).round(9).tolist()
@@ -119,7 +111,7 @@ class UnitState:
 
         Examples
         --------
-        >>> from qcontrol.export.allocation import UnitState
+        >>> from qcontrol.allocation import UnitState
         >>> s = UnitState.start(2, [1], 0.0)
         >>> s.toggle(0, 0.25)                  # unit 1 OFF after 0.25 s ON
         >>> s.on.tolist(), s.on_time.tolist(), s.switches.tolist(), s.last_switch.tolist()
@@ -144,7 +136,7 @@ class AllocationPolicy(Protocol):
 
         Examples
         --------
-        >>> from qcontrol.export.allocation import POLICIES, UnitState
+        >>> from qcontrol.allocation import POLICIES, UnitState
         >>> state = UnitState.start(4, [1], 0.0)      # unit 1 ON, units 2-4 OFF
         >>> state.toggle(1, 0.1); state.toggle(1, 0.2)   # unit 2 made a pulse
         >>> {name: policy.choose_on(state, 0.5) for name, policy in POLICIES.items()}   # 0-based
@@ -157,7 +149,7 @@ class AllocationPolicy(Protocol):
 
         Examples
         --------
-        >>> from qcontrol.export.allocation import POLICIES, UnitState
+        >>> from qcontrol.allocation import POLICIES, UnitState
         >>> state = UnitState.start(4, [1, 2], 0.0)
         >>> state.toggle(1, 0.1); state.toggle(1, 0.2)   # unit 2 OFF, then ON again at 0.2 s
         >>> {name: policy.choose_off(state, 0.5) for name, policy in POLICIES.items()}   # 0-based
@@ -179,7 +171,7 @@ class FixedOrder:
     Examples
     --------
     >>> import numpy as np
-    >>> from qcontrol.export.allocation import FixedOrder, UnitState
+    >>> from qcontrol.allocation import FixedOrder, UnitState
     >>> s = UnitState.start(4, [1, 2], 0.0)
     >>> FixedOrder().choose_on(s, 0.0), FixedOrder().choose_off(s, 0.0)
     (2, 1)
@@ -192,7 +184,7 @@ class FixedOrder:
 
         Examples
         --------
-        >>> from qcontrol.export.allocation import FixedOrder, UnitState
+        >>> from qcontrol.allocation import FixedOrder, UnitState
         >>> state = UnitState.start(4, [1, 3], 0.0)
         >>> FixedOrder().choose_on(state, 0.0)   # unit 2 (index 1): the lowest OFF unit
         1
@@ -204,7 +196,7 @@ class FixedOrder:
 
         Examples
         --------
-        >>> from qcontrol.export.allocation import FixedOrder, UnitState
+        >>> from qcontrol.allocation import FixedOrder, UnitState
         >>> state = UnitState.start(4, [1, 3], 0.0)
         >>> FixedOrder().choose_off(state, 0.0)  # unit 3 (index 2): the highest ON unit
         2
@@ -218,7 +210,7 @@ class FirstOnFirstOff:
 
     Examples
     --------
-    >>> from qcontrol.export.allocation import FirstOnFirstOff, UnitState
+    >>> from qcontrol.allocation import FirstOnFirstOff, UnitState
     >>> s = UnitState.start(3, [], 0.0)
     >>> s.toggle(0, 0.0); s.toggle(0, 0.01)   # unit 1 was used: unit 2 is next
     >>> FirstOnFirstOff().choose_on(s, 0.02)
@@ -232,7 +224,7 @@ class FirstOnFirstOff:
 
         Examples
         --------
-        >>> from qcontrol.export.allocation import FirstOnFirstOff, UnitState
+        >>> from qcontrol.allocation import FirstOnFirstOff, UnitState
         >>> state = UnitState.start(3, [], 0.0)
         >>> state.toggle(1, 0.0); state.toggle(1, 0.01)   # unit 2 pulsed; units 1 and 3 never switched
         >>> FirstOnFirstOff().choose_on(state, 0.02)
@@ -246,7 +238,7 @@ class FirstOnFirstOff:
 
         Examples
         --------
-        >>> from qcontrol.export.allocation import FirstOnFirstOff, UnitState
+        >>> from qcontrol.allocation import FirstOnFirstOff, UnitState
         >>> state = UnitState.start(3, [2], 0.0)
         >>> state.toggle(0, 0.01)                 # unit 1 ON at 10 ms; unit 2 ON since 0
         >>> FirstOnFirstOff().choose_off(state, 0.02)
@@ -262,7 +254,7 @@ class LeastUsed:
 
     Examples
     --------
-    >>> from qcontrol.export.allocation import LeastUsed, UnitState
+    >>> from qcontrol.allocation import LeastUsed, UnitState
     >>> s = UnitState.start(3, [1, 2], 0.0)
     >>> s.toggle(0, 0.5)                  # unit 1 OFF after 0.5 s ON
     >>> LeastUsed().choose_on(s, 1.0)     # unit 3 has never switched
@@ -278,7 +270,7 @@ class LeastUsed:
 
         Examples
         --------
-        >>> from qcontrol.export.allocation import LeastUsed, UnitState
+        >>> from qcontrol.allocation import LeastUsed, UnitState
         >>> state = UnitState.start(3, [], 0.0)
         >>> state.toggle(0, 0.0); state.toggle(0, 0.01); state.toggle(1, 0.02); state.toggle(1, 0.03)
         >>> LeastUsed().choose_on(state, 0.04)    # unit 3 has never switched
@@ -292,7 +284,7 @@ class LeastUsed:
 
         Examples
         --------
-        >>> from qcontrol.export.allocation import LeastUsed, UnitState
+        >>> from qcontrol.allocation import LeastUsed, UnitState
         >>> state = UnitState.start(3, [1, 2], 0.0)
         >>> state.toggle(0, 0.1); state.toggle(0, 0.3)   # unit 1 was OFF for 0.2 s
         >>> LeastUsed().choose_off(state, 0.5)            # unit 2: ON for 0.5 s against 0.3 s
@@ -314,7 +306,7 @@ def get_policy(policy: str | AllocationPolicy) -> AllocationPolicy:
 
     Examples
     --------
-    >>> from qcontrol.export.allocation import get_policy
+    >>> from qcontrol.allocation import get_policy
     >>> get_policy("fifo").name
     'fifo'
     """
@@ -332,7 +324,7 @@ def fixed_initial_units(initial_level: int) -> tuple[tuple[int, int], ...]:
 
     Examples
     --------
-    >>> from qcontrol.export.allocation import fixed_initial_units
+    >>> from qcontrol.allocation import fixed_initial_units
     >>> fixed_initial_units(2), fixed_initial_units(-1), fixed_initial_units(0)
     (((0, 1), (0, 2)), ((1, 1),), ())
     """
@@ -592,7 +584,7 @@ def unit_usage(
     Examples
     --------
     >>> import numpy as np
-    >>> from qcontrol.export.allocation import unit_usage
+    >>> from qcontrol.allocation import unit_usage
     >>> u = unit_usage(np.array([0.0, 0.004]), np.array([0, 0]), np.array([1, 1]), units=2)
     >>> u.switch_counts.tolist(), u.on_time_s.tolist(), float(u.min_interval_s[0, 0])
     ([[2, 0], [0, 0]], [[0.004, 0.0], [0.0, 0.0]], 0.004)
@@ -616,133 +608,27 @@ def unit_usage(
     return UnitUsage(counts, on_time, min_gap, horizon_s)
 
 
-@dataclass(frozen=True)
-class IntervalConflict:
-    """A switch instant at which *no* allocation meets the minimum switching interval.
+def unit_switch_times(command: Any, policy: str | AllocationPolicy = "fixed"
+                      ) -> dict[tuple[int, int], np.ndarray]:
+    """Toggle instants of every unit that toggles, under ``policy``: the one per-unit
+    bookkeeping of the package (metrics, plots and export all count with it).
 
-    At ``tick``, actuator ``actuator`` must switch ``needed`` units ON (``turn_on``) or
-    OFF, but only ``ready`` units in that state have rested ``min_ticks``; the best
-    candidate left last switched at ``blocking_tick`` (``width_ticks = tick −
-    blocking_tick < min_ticks``: the too-short ON pulse, or OFF gap, it would make).
-    Ticks are in the table's tick.
+    Keys are ``(actuator, unit)``: actuator 0 makes positive levels, 1 the antagonist;
+    units are 1-based.
 
     Examples
     --------
-    >>> from qcontrol.export.allocation import interval_conflict
-    >>> c = interval_conflict([0, 65], [0, 0], [1, 0], units=16, min_ticks=90)   # 0 -> 1 -> 0 in 65 ticks
-    >>> c.tick, c.blocking_tick, c.width_ticks, c.turn_on, c.needed, c.ready
-    (65, 0, 65, False, 1, 0)
+    >>> import qcontrol as qc
+    >>> from qcontrol.allocation import unit_switch_times
+    >>> tl = qc.Timeline(times=[0.0, 0.01, 0.02], deltas=[2, -1, 1])
+    >>> {k: v.tolist() for k, v in unit_switch_times(tl).items()}
+    {(0, 1): [0.0], (0, 2): [0.0, 0.01, 0.02]}
+    >>> {k: v.tolist() for k, v in unit_switch_times(tl, "fifo").items()}
+    {(0, 1): [0.0, 0.01], (0, 2): [0.0], (0, 3): [0.02]}
     """
-
-    tick: int
-    actuator: int
-    turn_on: bool
-    needed: int
-    ready: int
-    blocking_tick: int
-    min_ticks: int
-
-    @property
-    def width_ticks(self) -> int:
-        """Length of the too-short pulse (ON) or gap (OFF) in ticks."""
-        return self.tick - self.blocking_tick
-
-
-_NEVER = -(2**62)  # "has not switched yet": always rested long enough
-
-
-def interval_conflict(
-    tick: Sequence[int],
-    actuator: Sequence[int],
-    state: Sequence[int],
-    *,
-    units: int,
-    initial_units: Sequence[tuple[int, int]] = (),
-    min_ticks: int,
-) -> IntervalConflict | None:
-    """The first switch that no allocation can serve within ``min_ticks``, or ``None``.
-
-    Only the rows' ticks, actuators and directions matter (which unit a row names is
-    the allocation's choice, re-made here).  Every switch takes eligible units (last
-    switch ≥ ``min_ticks`` ago); since an eligible unit stays eligible until it switches,
-    the choice among them does not matter and the answer is exact (see the module
-    docstring; tests/test_export.py checks it against an exhaustive search).
-
-    Parameters
-    ----------
-    tick, actuator, state : sequence of int
-        The rows (non-decreasing ticks; state 1 ON, 0 OFF).
-    units : int
-        Units per actuator.
-    initial_units : sequence of (actuator, unit)
-        Units ON before the first row (never switched: always eligible).
-    min_ticks : int
-        Minimum interval between two switches of one unit, in ticks (a unit never
-        switches twice in one tick, even for 0).
-
-    Examples
-    --------
-    >>> from qcontrol.export.allocation import interval_conflict
-    >>> # 0 -> 1 at 0, 1 -> 2 at 100, 2 -> 1 at 150: the unit ON since 0 can be released
-    >>> interval_conflict([0, 100, 150], [0, 0, 0], [1, 1, 0], units=16, min_ticks=90) is None
-    True
-    """
-    gap = max(int(min_ticks), 1)
-    pools = {(side, on): [] for side in (0, 1) for on in (True, False)}
-    initially = {(int(a), int(u)) for a, u in initial_units}
-    for side in (0, 1):
-        for k in range(1, units + 1):
-            pools[(side, (side, k) in initially)].append(_NEVER)
-    rows = list(zip(tick, actuator, state, strict=True))
-    i = 0
-    while i < len(rows):
-        t = int(rows[i][0])
-        groups: dict[tuple[int, bool], int] = {}
-        while i < len(rows) and int(rows[i][0]) == t:
-            _, a, s = rows[i]
-            groups[(int(a), bool(s))] = groups.get((int(a), bool(s)), 0) + 1
-            i += 1
-        for (side, turn_on), needed in sorted(groups.items(), key=lambda g: g[0][1]):  # OFFs first
-            source = pools[(side, not turn_on)]  # units now in the other state
-            source.sort()
-            ready = [x for x in source if t - x >= gap]
-            if len(ready) < needed:
-                waiting = [x for x in source if t - x < gap]
-                return IntervalConflict(t, side, turn_on, needed, len(ready),
-                                        min(waiting) if waiting else t, int(min_ticks))
-            for x in ready[:needed]:  # any eligible units: they all stay eligible until switched
-                source.remove(x)
-            pools[(side, turn_on)].extend([t] * needed)
-    return None
-
-
-def policies_meeting_interval(
-    tick: Sequence[int],
-    deltas: Sequence[int],
-    *,
-    initial_level: int,
-    units: int,
-    initial_units: Sequence[tuple[int, int]] | None = None,
-    min_ticks: int,
-) -> tuple[str, ...]:
-    """Names of the registered :data:`POLICIES` whose allocation meets ``min_ticks``.
-
-    ``tick`` are the (strictly increasing) event ticks and ``deltas`` their level changes.
-
-    Examples
-    --------
-    >>> from qcontrol.export.allocation import policies_meeting_interval
-    >>> policies_meeting_interval([0, 100, 150], [1, 1, -1], initial_level=0, units=16, min_ticks=90)
-    ('fifo', 'least_used')
-    """
-    command = Timeline(times=np.asarray(tick, dtype=float), deltas=deltas, initial_level=initial_level,
-                       min_level=-units, max_level=units)
-    out = []
-    for name, policy in POLICIES.items():
-        try:
-            usage = allocate(command, policy, units_per_actuator=units, initial_units=initial_units).usage
-        except ValueError:
-            continue
-        if not usage.min_interval_s.size or float(usage.min_interval_s.min()) >= max(min_ticks, 1):
-            out.append(name)
-    return tuple(out)
+    rows = allocate(command, policy)
+    out: dict[tuple[int, int], list[float]] = {}
+    for t, side, unit in zip(rows.time.tolist(), rows.actuator.tolist(), rows.unit.tolist(),
+                             strict=True):
+        out.setdefault((side, unit), []).append(t)
+    return {key: np.asarray(out[key]) for key in sorted(out)}
