@@ -37,18 +37,9 @@ Examples
 """
 
 from qcontrol import metrics, profiles, scenario, synth
-from qcontrol.plant import Mode, Plant
+from qcontrol.plant import Plant
 from qcontrol.scenario import Scenario, ScenarioResult, load_scenario, run_scenario
-from qcontrol.simulate import (
-    Command,
-    Residual,
-    Response,
-    level_response,
-    modal_states,
-    residual,
-    simulate,
-    velocity,
-)
+from qcontrol.simulate import Residual, Response, residual, simulate, velocity
 from qcontrol.synth.pursuit import PursuitDesign, design_pursuit, pursuit
 from qcontrol.synth.pwm import pwm_lqr, pwm_open_loop
 from qcontrol.synth.saccade import SaccadeDesign, design_saccade, saccade
@@ -57,11 +48,25 @@ from qcontrol.timeline import TIMELINE_FORMAT, Exposure, Timeline
 
 __version__ = "0.1.0"
 
+#: internals that were exported at the top before 0.2 (issue 8): where they live now
+_MOVED = {"Command": "qcontrol.simulate", "Mode": "qcontrol.plant",
+          "level_response": "qcontrol.simulate", "modal_states": "qcontrol.simulate"}
+
+
+def __getattr__(name: str):
+    """Deprecated top-level names: still found for one release, with a warning."""
+    if name in _MOVED:
+        import importlib
+        import warnings
+
+        warnings.warn(f"qcontrol.{name} is deprecated; import it from {_MOVED[name]}",
+                      DeprecationWarning, stacklevel=2)
+        return getattr(importlib.import_module(_MOVED[name]), name)
+    raise AttributeError(f"module 'qcontrol' has no attribute {name!r}")
+
 __all__ = [
     "TIMELINE_FORMAT",
-    "Command",
     "Exposure",
-    "Mode",
     "Plant",
     "PursuitDesign",
     "Residual",
@@ -73,10 +78,8 @@ __all__ = [
     "Timeline",
     "design_pursuit",
     "design_saccade",
-    "level_response",
     "load_scenario",
     "metrics",
-    "modal_states",
     "profiles",
     "pursuit",
     "pwm_lqr",

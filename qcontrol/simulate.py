@@ -63,7 +63,8 @@ def modal_states(plant: Plant, times: np.ndarray, deltas: np.ndarray) -> np.ndar
     >>> import numpy as np, qcontrol as qc
     >>> p = qc.Plant.thesis()
     >>> half = np.pi / p.damped_frequency
-    >>> w = qc.modal_states(p, np.array([0.0, half]), np.array([1.0, 1.0]))
+    >>> from qcontrol.simulate import modal_states
+    >>> w = modal_states(p, np.array([0.0, half]), np.array([1.0, 1.0]))
     >>> round(float(abs(w[-1, 0])), 3)  # 1 + e^{-σ·half}·e^{-jπ}: half cancelled
     0.456
     """
@@ -206,7 +207,8 @@ def level_response(
     >>> import qcontrol as qc
     >>> p = qc.Plant.thesis()
     >>> tl = qc.Timeline(times=[0.0], deltas=[1])
-    >>> float(qc.level_response(p, tl, 10.0).round(9))
+    >>> from qcontrol.simulate import level_response
+    >>> float(level_response(p, tl, 10.0).round(9))
     1.0
     """
     return Response(plant, command).levels(t, derivative=derivative)

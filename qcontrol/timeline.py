@@ -31,7 +31,7 @@ from qcontrol.allocation import unit_switch_times
 from qcontrol.plant import Plant
 from qcontrol.validate import integer
 
-__all__ = ["Exposure", "Timeline", "TIMELINE_FORMAT"]
+__all__ = ["Exposure", "Timeline", "TIMELINE_FORMAT", "exposure_windows", "json_data"]
 
 TIMELINE_FORMAT = "qcontrol.timeline/1"
 _MAX_DELTA = 2**31  # far beyond any level range; keeps int64 sums exact
@@ -156,8 +156,21 @@ def _as_int(name: str, value: Any) -> int:
     return integer(name, value)  # the shared rule (qcontrol.validate): no bools, no floats
 
 
-def _check_json_value(value: Any, where: str) -> Any:
-    """Deep copy of plain JSON data; raise if something is not JSON-serialisable."""
+def json_data(value: Any, where: str) -> Any:
+    """Deep, read-only copy of plain JSON data (``meta``); raise, naming ``where``, if
+    something is not JSON-serialisable.  Shared by every value object that carries
+    metadata (Timeline, SwitchingTable).
+
+    Examples
+    --------
+    >>> from qcontrol.timeline import json_data
+    >>> dict(json_data({"pattern": [2, 1, 1]}, "meta"))
+    {'pattern': (2, 1, 1)}
+    >>> json_data({"bad": float("nan")}, "meta")
+    Traceback (most recent call last):
+    ...
+    ValueError: meta.bad=nan is not finite (JSON cannot hold it)
+    """
     if value is None or isinstance(value, (bool, str)):
         return value
     if isinstance(value, (int, np.integer)):
@@ -171,10 +184,10 @@ def _check_json_value(value: Any, where: str) -> Any:
         for key, item in value.items():
             if not isinstance(key, str):
                 raise ValueError(f"{where}: key {key!r} must be a string")
-            out[key] = _check_json_value(item, f"{where}.{key}")
+            out[key] = json_data(item, f"{where}.{key}")
         return MappingProxyType(out)
     if isinstance(value, (list, tuple)):
-        return tuple(_check_json_value(item, f"{where}[{i}]") for i, item in enumerate(value))
+        return tuple(json_data(item, f"{where}[{i}]") for i, item in enumerate(value))
     raise ValueError(f"{where}={value!r} is not plain JSON data")
 
 
@@ -256,12 +269,12 @@ class Timeline:
                 f"event {i} at t={float(times[i])!r} s (delta {int(deltas[i]):+d}) takes the level to "
                 f"{int(levels[i])}, outside the bounds [{lo}, {hi}]"
             )
-        set_(self, "exposures", _as_exposures(self.exposures))
+        set_(self, "exposures", exposure_windows(self.exposures))
         if self.plant is not None and not isinstance(self.plant, Plant):
             raise ValueError(f"plant must be a qcontrol.Plant or None, got {self.plant!r}")
         if not isinstance(self.meta, Mapping):
             raise ValueError(f"meta={self.meta!r} must be a mapping (a JSON object)")
-        set_(self, "meta", _check_json_value(dict(self.meta), "meta"))
+        set_(self, "meta", json_data(dict(self.meta), "meta"))
 
     # ------------------------------------------------------------------ constructors
     @classmethod
@@ -646,7 +659,16 @@ class Timeline:
         )
 
 
-def _as_exposures(values: Iterable[Any]) -> tuple[Exposure, ...]:
+def exposure_windows(values: Iterable[Any]) -> tuple[Exposure, ...]:
+    """Validated exposure windows (Exposure, ``(start, end)`` or ``{start, end, label}``),
+    sorted and disjoint; shared by every value object that carries exposures.
+
+    Examples
+    --------
+    >>> from qcontrol.timeline import exposure_windows
+    >>> [(e.start, e.end) for e in exposure_windows([(0.0, 0.01), (0.03, 0.04)])]
+    [(0.0, 0.01), (0.03, 0.04)]
+    """
     if isinstance(values, (str, bytes, Mapping, Exposure)) or not isinstance(values, Iterable):
         raise ValueError(f"exposures={values!r} must be a sequence of Exposure or (start, end)")
     out = []

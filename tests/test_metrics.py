@@ -10,6 +10,7 @@ from scipy.optimize import brentq
 
 import qcontrol as qc
 from qcontrol import metrics
+from qcontrol.simulate import level_response
 
 SECOND = qc.Plant.thesis()
 THIRD = qc.Plant.thesis(order=3)
@@ -181,4 +182,4 @@ def test_quiet_time_bounds_the_deviation():
     tl = qc.Timeline(times=[0.0, 0.02], deltas=[3, 1])
     quiet = metrics.quiet_time(THIRD, tl, 0.05)
     t = np.linspace(quiet, quiet + 1.0, 10_000)
-    assert np.max(np.abs(qc.level_response(THIRD, tl, t) - tl.final_level)) <= 0.05 + 1e-12
+    assert np.max(np.abs(level_response(THIRD, tl, t) - tl.final_level)) <= 0.05 + 1e-12

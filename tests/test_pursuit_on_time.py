@@ -9,6 +9,7 @@ from hypothesis import strategies as st
 
 import qcontrol as qc
 from qcontrol.export import build_table
+from qcontrol.simulate import level_response
 from qcontrol.synth.pursuit import IntervalLimitError, iter_track
 from qcontrol.synth.pursuit.on_time import on_durations
 
@@ -191,7 +192,7 @@ def test_misses_forced_by_the_limit_obey_interval_tolerance():
     first = dict(tl.meta["target_misses"])[1]
     assert first == pytest.approx(e.value.miss, abs=1e-12)
     period = 0.5 / 18
-    reached = qc.level_response(P3.second_order_part(), tl, np.array([period]))[0]
+    reached = level_response(P3.second_order_part(), tl, np.array([period]))[0]
     target = (period + P3.time_constant_s) / 0.5  # eq 42 target of a one-level ramp
     assert reached - target == pytest.approx(first, abs=1e-9)
     # the thesis's 0.9 ms costs far less than the default tolerance (0.0133 level here)

@@ -17,6 +17,7 @@ from scipy.optimize import brentq
 
 import qcontrol as qc
 from qcontrol.profiles import Profile
+from qcontrol.simulate import level_response
 from qcontrol.synth.pursuit import (
     InfeasiblePrimitiveError,
     equivalent_impulse,
@@ -77,7 +78,7 @@ def test_every_target_is_hit_on_the_exact_response(shape, duration, pulses):
     times, deltas = tracking.steps()
     timeline = qc.Timeline.from_steps(times, deltas)
     t_target = np.array([p.t_target for p in tracking.primitives])
-    reached = qc.level_response(P2, timeline, t_target)
+    reached = level_response(P2, timeline, t_target)
     np.testing.assert_allclose(reached, desired(t_target), atol=1e-11)  # eq 48 on eq 43
     for p in tracking.primitives:  # eq 60: the OFF lies in its bracket
         assert p.t_on <= p.t_off <= p.t_target

@@ -15,6 +15,7 @@ from qcontrol.plots.saccade import (
     sensitivity_figure,
     vector_diagram,
 )
+from qcontrol.simulate import Command
 from qcontrol.synth.saccade import ReferenceCommand, round_to_ticks, um_zv, zv, zvd
 from qcontrol.synth.saccade.robust import zvd_equations
 from qcontrol.synth.saccade.sensitivity import max_residual, sensitivity
@@ -373,7 +374,7 @@ def test_continuous_shapers_cancel_and_zvd_is_flat():
     robust = zvd(PLANT, 0, 4)
     assert qc.residual(PLANT, robust).amplitude < 1e-12
     assert relative_residual(PLANT, robust, 1.001) < 1e-4 < relative_residual(PLANT, shaper, 1.001)
-    assert isinstance(shaper, qc.Command) and not isinstance(shaper, qc.Timeline)
+    assert isinstance(shaper, Command) and not isinstance(shaper, qc.Timeline)
 
 
 def test_um_zv_is_unity_magnitude_and_zero_vibration():

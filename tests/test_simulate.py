@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 import qcontrol as qc
+from qcontrol.simulate import level_response
 
 PLANTS = {
     "second": qc.Plant.thesis(),
@@ -56,14 +57,14 @@ def random_timeline(n: int, seed: int, dt: float, horizon_ticks: int) -> qc.Time
 def test_second_order_step_matches_eq6():
     plant = PLANTS["second"]
     t = np.linspace(-0.01, 0.5, 5001)
-    y = qc.level_response(plant, qc.Timeline.step(0, 1), t)
+    y = level_response(plant, qc.Timeline.step(0, 1), t)
     np.testing.assert_allclose(y, eq6_step(plant, t), atol=1e-13)
 
 
 def test_third_order_step_matches_eq41():
     plant = PLANTS["third"]
     t = np.linspace(0, 0.5, 5001)
-    y = qc.level_response(plant, qc.Timeline.step(0, 1), t)
+    y = level_response(plant, qc.Timeline.step(0, 1), t)
     np.testing.assert_allclose(y, eq41_step(plant, t), atol=1e-13)
 
 
@@ -100,7 +101,7 @@ def test_superposition_and_shape():
     plant = PLANTS["second"]
     a = qc.Timeline(times=[0.0, 0.02], deltas=[2, -1])
     t = np.linspace(0, 0.3, 600).reshape(3, -1)
-    y = qc.level_response(plant, a, t)
+    y = level_response(plant, a, t)
     assert y.shape == t.shape
     expected = 2 * eq6_step(plant, t) - eq6_step(plant, t - 0.02)
     np.testing.assert_allclose(y, expected, atol=1e-12)
@@ -109,7 +110,7 @@ def test_superposition_and_shape():
 def test_rest_before_first_switch_and_initial_level():
     plant = PLANTS["third"]
     tl = qc.Timeline(times=[0.1], deltas=[1], initial_level=5)
-    assert float(qc.level_response(plant, tl, 0.05)) == 5.0
+    assert float(level_response(plant, tl, 0.05)) == 5.0
     assert float(qc.simulate(plant, tl, 0.0)) == pytest.approx(5 * plant.degrees_per_level)
 
 
@@ -126,7 +127,7 @@ def test_long_timeline_is_numerically_stable():
     # modal states carry only decaying factors: a 60 s command must not overflow
     plant = PLANTS["second"]
     tl = qc.Timeline(times=np.arange(0, 60, 0.5), deltas=[1, -1] * 60, initial_level=0)
-    y = qc.level_response(plant, tl, np.array([59.9, 80.0]))
+    y = level_response(plant, tl, np.array([59.9, 80.0]))
     assert np.all(np.isfinite(y))
     assert y[1] == pytest.approx(0.0, abs=1e-12)
 
@@ -152,7 +153,7 @@ def test_residual_zero_for_zv_shaper_and_matches_free_response():
     assert step.amplitude == pytest.approx(1 / math.sqrt(1 - plant.damping_ratio**2), rel=1e-13)
     assert step.relative == pytest.approx(1.0)
     t = np.linspace(0, 0.3, 300)
-    free = qc.level_response(plant, qc.Timeline.step(0, 1), t) - 1
+    free = level_response(plant, qc.Timeline.step(0, 1), t) - 1
     np.testing.assert_allclose(step.deviation(plant, t), free, atol=1e-13)
 
 
@@ -161,7 +162,7 @@ def test_residual_third_order_lag_term():
     tl = qc.Timeline(times=[0.0, 0.02], deltas=[2, -1])
     res = qc.residual(plant, tl)
     t = np.linspace(0.02, 0.4, 200)
-    free = qc.level_response(plant, tl, t) - tl.final_level
+    free = level_response(plant, tl, t) - tl.final_level
     np.testing.assert_allclose(res.deviation(plant, t), free, atol=1e-12)
     assert res.lag_amplitude != 0
 
@@ -172,7 +173,7 @@ def test_level_table_is_a_static_output_map():
     tl = qc.Timeline.step(0, 12)
     settled = float(qc.simulate(plant, tl, 5.0))
     assert settled == pytest.approx(table[12], abs=1e-9)
-    levels = qc.level_response(plant, tl, np.array([0.01, 0.02]))
+    levels = level_response(plant, tl, np.array([0.01, 0.02]))
     np.testing.assert_allclose(qc.simulate(plant, tl, [0.01, 0.02]),
                                np.interp(levels, np.arange(17), table))
 

@@ -47,7 +47,7 @@ from qcontrol.export.quantize import (
     tick_times,
 )
 from qcontrol.plant import Plant
-from qcontrol.timeline import Exposure, Timeline
+from qcontrol.timeline import Exposure, Timeline, exposure_windows, json_data
 
 __all__ = [
     "COLUMNS",
@@ -197,9 +197,8 @@ class SwitchingTable:
         set_(self, "initial_units", start)
         if self.plant is not None and not isinstance(self.plant, Plant):
             raise ValueError(f"plant must be a qcontrol.Plant or None, got {self.plant!r}")
-        set_(self, "exposures", Timeline(times=[], deltas=[], exposures=self.exposures).exposures)
-        meta = Timeline(times=[], deltas=[], meta=self.timeline_meta).meta
-        set_(self, "timeline_meta", meta)
+        set_(self, "exposures", exposure_windows(self.exposures))
+        set_(self, "timeline_meta", json_data(dict(self.timeline_meta), "timeline_meta"))
         if not isinstance(self.policy, str) or not self.policy:
             raise ValueError(f"policy={self.policy!r} must be a non-empty name")
         if not isinstance(self.source_sha256, str):

@@ -9,6 +9,11 @@ units cannot realise, another :class:`~qcontrol.simulate.Command`, flagged
 
 Tasks are small frozen records: :class:`SaccadeTask`, :class:`PursuitTask`,
 :class:`ScanTask`.
+
+Naming rule: a registry entry is a :class:`Method` object (``METHOD`` / ``METHODS`` of its
+module) whose ``design`` function is private (``_design``); the user functions are
+``qc.saccade`` / ``qc.pursuit`` / ``qc.pwm_*`` (a Timeline) and ``qc.design_saccade`` /
+``qc.design_pursuit`` (a result object with the design's facts), with keyword-only options.
 """
 
 from __future__ import annotations

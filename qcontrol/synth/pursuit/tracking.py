@@ -446,7 +446,8 @@ def track(
     >>> t_on = np.arange(20) * 0.018
     >>> res = track(p, lambda t: np.sin(np.pi * t / 0.36), t_on, t_on + 0.018)
     >>> times, deltas = res.steps()
-    >>> y = qc.level_response(p, qc.Timeline.from_steps(times, deltas), t_on + 0.018)
+    >>> from qcontrol.simulate import level_response
+    >>> y = level_response(p, qc.Timeline.from_steps(times, deltas), t_on + 0.018)
     >>> bool(np.allclose(y, np.sin(np.pi * (t_on + 0.018) / 0.36), atol=1e-12))  # eq 48 hit
     True
     """

@@ -22,9 +22,9 @@ from qcontrol.synth.saccade.options import MsdsvsOptions
 from qcontrol.synth.saccade.shapers import um_zv, zv, zvd
 from qcontrol.synth.saccade.ticks import round_to_ticks
 
-__all__ = ["METHODS", "design_msdsvs"]
+__all__ = ["METHODS"]
 
-def design_msdsvs(plant: Plant, task: SaccadeTask, options: MsdsvsOptions) -> Command:
+def _design_msdsvs(plant: Plant, task: SaccadeTask, options: MsdsvsOptions) -> Command:
     """``Method.design`` of ``msdsvs``: :func:`qcontrol.design_saccade` with the options.
 
     Raises ``ValueError`` with the design's message when no command exists.
@@ -64,7 +64,7 @@ _SACCADE = frozenset({"saccade"})
 _MODEL = "the move's plant (Plant.for_move), oscillatory mode only"
 METHODS = (
     Method("msdsvs", "MSDSVS saccade: zero residual vibration, fewest switches or minimum "
-           "time, optionally robust or on a tick grid (§3.1)", _SACCADE, design_msdsvs,
+           "time, optionally robust or on a tick grid (§3.1)", _SACCADE, _design_msdsvs,
            MsdsvsOptions, model=_MODEL),
     Method("um_zv", "unity-magnitude ZV shaper +D -D +D (integer, exact damped instants)",
            _SACCADE, _um_zv, model=_MODEL),

@@ -52,7 +52,8 @@ class ReferenceCommand:
     >>> import qcontrol as qc
     >>> from qcontrol.synth.saccade.shapers import zv
     >>> cmd = zv(qc.Plant.thesis(), 0, 4)
-    >>> isinstance(cmd, qc.Command), [round(float(d), 3) for d in cmd.deltas]
+    >>> from qcontrol.simulate import Command
+    >>> isinstance(cmd, Command), [round(float(d), 3) for d in cmd.deltas]
     (True, [2.59, 1.41])
     """
 
