@@ -194,7 +194,8 @@ def test_persistent_corruption_gives_a_clear_error_and_runs_nothing(table):
     port = FaultyPort(LoopbackPort(emulator),
                       lambda i, f: "corrupt" if frame_type(f) == MsgType.CHUNK else "pass")
     with Adapter(port, **FAST_LINK) as host, \
-            pytest.raises(LinkTimeout, match=r"no reply to CHUNK of rows 0\.\.") as caught:
+            pytest.raises(LinkTimeout, match=r"no valid reply to CHUNK of rows 0\.\..*4 request\(s\) reported "
+                          r"damaged by the device \(NAK BAD_FRAME\)") as caught:
         host.run(table)
     assert nothing_ran(emulator) and emulator.device.frame_errors == 4
     assert "STOP sent after the error" in " ".join(caught.value.__notes__)
@@ -270,7 +271,9 @@ def test_a_quick_replug_never_inherits_a_running_table():
         assert status.state == DeviceState.IDLE and status.masks == (0, 0) and status.level == 0
         clock.now = 10.0  # long after the old table would have ended
         assert new.status().state == DeviceState.IDLE and emulator.device.runs == 0
-    assert emulator.device.log[-1].safety and emulator.reports == []
+    assert emulator.device.log[-1].safety and emulator.wait_for_reports()
+    (cut,) = emulator.reports  # the old run appears, cut short by the new host's OPEN
+    assert not cut["completed"] and cut["ended_by"] == "OPEN" and cut["rows_run"] < table.n_rows
 
 
 class Silent:
@@ -318,14 +321,14 @@ class OtherConfig(DeviceConfig):
     """A device announcing another protocol version or actuator count in IDENTIFY."""
 
     actuators: int = 2
-    protocol: int = 1
+    protocol: int = 2
 
     def identity(self) -> Identity:
         return dataclasses.replace(super().identity(), actuators=self.actuators, protocol=self.protocol)
 
 
 @pytest.mark.parametrize(("config", "message"), [
-    (OtherConfig(protocol=2), "speaks protocol 2, this host speaks 1"),
+    (OtherConfig(protocol=3), "speaks protocol 3, this host speaks 2"),
     (OtherConfig(actuators=1), "drives 1 actuator"),
 ])
 def test_identity_protocol_and_actuators_are_checked(config, message):

@@ -24,8 +24,8 @@ WHOLE_NS = "whole number of nanoseconds in [1, 4294967295]"
     (["--speed", "nan"], "--speed=nan must be > 0 simulated seconds per wall second (inf: at once)"),
     (["--capacity", "-1"], "--capacity=-1 must be an integer in [0, 4294967295]"),
     (["--device-id", "-1"], "--device-id=-1 must be an integer in [0, 4294967295]"),
-    (["--max-payload", "12"], "--max-payload=12 must be an integer in [24, 248]"),
-    (["--max-payload", "249"], "--max-payload=249 must be an integer in [24, 248]"),
+    (["--max-payload", "12"], "--max-payload=12 must be an integer in [24, 244]"),
+    (["--max-payload", "245"], "--max-payload=245 must be an integer in [24, 244]"),
     (["--trigger-after", "-1"], "--trigger-after=-1.0 must be a number of seconds >= 0, finite"),
     (["--trigger-after", "inf"], "--trigger-after=inf must be a number of seconds >= 0, finite"),
     (["--max-seconds", "0"], "--max-seconds=0.0 must be a number of seconds > 0, finite"),
@@ -44,10 +44,10 @@ def test_emulate_says_how_it_is_configured_and_rounds_only_the_interval_up(capsy
     first, second = capsys.readouterr().out.splitlines()[:2]
     assert first == "qcontrol emulator (device id 1) serving loop://"  # the port first, as it always was
     assert second == ("device: tick 7us, minimum interval 0.903 ms (129 ticks; --min-interval 0.9ms rounded up "
-                     "to whole ticks), capacity 4096 rows, max payload 248 bytes, watchdog off")
+                     "to whole ticks), capacity 4096 rows, max payload 244 bytes, watchdog off")
     assert main(["emulate", "--port", "loop://", "--tick", "2.5us", "--max-seconds", "0.05"]) == 0
     assert capsys.readouterr().out.splitlines()[1] == (
-        "device: tick 2.5us, minimum interval 0.9 ms (360 ticks), capacity 4096 rows, max payload 248 bytes, "
+        "device: tick 2.5us, minimum interval 0.9 ms (360 ticks), capacity 4096 rows, max payload 244 bytes, "
         "watchdog 2 s")
 
 

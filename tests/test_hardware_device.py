@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import secrets
 import struct
 
 import pytest
@@ -25,20 +26,34 @@ from qcontrol.hardware.protocol import (
     NakCode,
     SessionInfo,
     Status,
+    crc32,
     encode_frame,
+    open_payload,
 )
 
 
 class Raw:
-    """Minimal host: one request -> the decoded reply frame."""
+    """Minimal host: one request -> the decoded reply frame (an OPEN gets a fresh nonce and
+    its token goes into every later frame; before any OPEN the token is 0)."""
 
     def __init__(self, device: Device) -> None:
-        self.device, self.seq = device, 0
+        self.device, self.seq, self.token = device, 0, 0
+
+    def frame(self, kind: MsgType, payload: bytes = b"") -> bytes:
+        """The next request's wire bytes (a fresh seq), without sending it."""
+        self.seq += 1
+        if kind == MsgType.OPEN and not payload:
+            payload = open_payload(secrets.randbits(32) or 1, "raw test host")
+        return encode_frame(kind, self.seq, payload, token=self.token)
+
+    def send(self, wire: bytes) -> Frame:
+        (reply,) = FrameDecoder().feed(self.device.receive(wire))
+        if reply.type == MsgType.OPEN | 0x80:
+            self.token = SessionInfo.unpack(reply.payload).token
+        return reply
 
     def __call__(self, kind: MsgType, payload: bytes = b"") -> Frame:
-        self.seq += 1
-        (reply,) = FrameDecoder().feed(self.device.receive(encode_frame(kind, self.seq, payload)))
-        return reply
+        return self.send(self.frame(kind, payload))
 
     def ok(self, kind: MsgType, payload: bytes = b"") -> bytes:
         reply = self(kind, payload)
@@ -276,7 +291,8 @@ def test_read_returns_the_log_in_pieces_and_refuses_unknown_resources():
     host = Raw(device)
     host.run(table)
     first = host.ok(MsgType.READ, struct.pack("<BIH", 0, 0, 40))
-    assert struct.unpack("<BII", first[:9]) == (0, 0, 8 * table.n_rows) and len(first) == 9 + 40
+    log = b"".join(r.pack() for r in device.log)
+    assert struct.unpack("<BIII", first[:13]) == (0, 0, 8 * table.n_rows, crc32(log)) and len(first) == 13 + 40
     assert host.nak(MsgType.READ, struct.pack("<BIH", 9, 0, 40)).code == NakCode.BAD_RESOURCE
     assert host.nak(MsgType.READ, b"\x00").code == NakCode.BAD_LENGTH
 
@@ -367,7 +383,7 @@ def test_stateful_fuzz_of_valid_and_invalid_uploads_never_breaks_the_invariants(
                 steps += [(MsgType.ARM, b""), (MsgType.START, b"\x00")]
             for request in steps:
                 seq = (seq + 1) % 0xFFFF
-                device.receive(encode_frame(request[0], seq, request[1]))
+                device.receive(encode_frame(request[0], seq, request[1], token=device.token))
         else:
             if kind == "begin":
                 request = (MsgType.BEGIN, FUZZ_TABLES[action[1]].header_bytes())
@@ -385,16 +401,20 @@ def test_stateful_fuzz_of_valid_and_invalid_uploads_never_breaks_the_invariants(
                 request = (MsgType.START, bytes([action[1]]))
             elif kind == "read":
                 request = (MsgType.READ, struct.pack("<BIH", *action[1:]))
+            elif kind == "open":
+                request = (MsgType.OPEN, open_payload(seq + 1, "fuzz"))
             else:
                 request = (MsgType[kind.upper()], b"")
             replies = [f for f in FrameDecoder().feed(b"\x00" + device.receive(
-                b"\x00" + encode_frame(request[0], seq, request[1]))) if isinstance(f, Frame)]
+                b"\x00" + encode_frame(request[0], seq, request[1], token=device.token)))
+                if isinstance(f, Frame)]
             assert [r.seq for r in replies if r.seq != 0xFFFF] == [seq]
         _check_invariants(device)
     # whatever happened, OPEN and STOP are answered and leave every unit OFF
-    for kind in (MsgType.OPEN, MsgType.STOP):
+    for kind, payload in ((MsgType.OPEN, open_payload(0xFFFFFF, "last")), (MsgType.STOP, b"")):
         seq += 1
-        (reply,) = [f for f in FrameDecoder().feed(device.receive(b"\x00" + encode_frame(kind, seq)))
+        wire = encode_frame(kind, seq, payload, token=device.token)
+        (reply,) = [f for f in FrameDecoder().feed(device.receive(b"\x00" + wire))
                     if isinstance(f, Frame) and f.seq == seq]
         assert reply.type == kind | 0x80
         assert device.status().masks == (0, 0) and device.state == DeviceState.IDLE
@@ -470,33 +490,32 @@ def test_open_ends_whatever_the_previous_host_left_running():
     assert device.state == DeviceState.IDLE and device.level == 0  # the old run never resumes
 
 
-def test_a_stale_cache_entry_can_never_swallow_stop_or_open():
+def test_a_late_stop_never_stops_the_next_run():
+    """Protocol 2: the window refuses a late copy of an executed STOP (protocol 1 ran it again and
+    cut the next run short)."""
     table = build_table(saccade_timeline())
     device = Device()
-    first = Raw(device)
-    first.upload(table)
-    first.ok(MsgType.ARM)
-    stop = encode_frame(MsgType.STOP, 77)
-    device.receive(stop)  # cached? STOP is idempotent: never cached, always executed
-    first.upload(table)
-    first.ok(MsgType.ARM)
-    first.ok(MsgType.START, b"\x00")
-    device.run_to_end()
+    host = Raw(device)
+    host.ok(MsgType.OPEN)
+    host.upload(table)
+    host.ok(MsgType.ARM)
+    stop = host.frame(MsgType.STOP)
+    host.send(stop)
+    host.run(table)
     assert device.level == 4
-    device.receive(stop)  # the very same frame again: executed again
-    assert device.level == 0 and device.state == DeviceState.IDLE
-    assert device.frames_executed == device.frames_handled
+    late = FrameDecoder().feed(device.receive(stop))[0]  # the very same frame again, later
+    assert Nak.unpack(late.payload).code == NakCode.STALE
+    assert device.level == 4 and device.state == DeviceState.DONE
 
 
-def test_non_idempotent_requests_and_their_naks_are_replayed_from_the_cache():
+def test_the_last_request_and_its_nak_are_replayed_from_the_cache_even_after_link_loss():
     device = Device()
     arm = encode_frame(MsgType.ARM, 5)
     first, second = device.receive(arm), device.receive(arm)
     assert first == second and Nak.unpack(FrameDecoder().feed(first)[0].payload).code == NakCode.BAD_STATE
     assert device.frames_executed == 1
-    device.link_lost()  # the cache does not survive link loss
-    device.receive(arm)
-    assert device.frames_executed == 2
+    device.link_lost()  # the session's window and cache survive a link loss: still not executed again
+    assert device.receive(arm) == first and device.frames_executed == 1
 
 
 def test_link_loss_resets_the_decoder_so_a_half_frame_does_not_spoil_the_next_session():
@@ -521,7 +540,7 @@ def test_requests_longer_than_the_device_max_payload_are_refused():
     assert host.chunk(table, 0, 8).type == MsgType.CHUNK | 0x80
     assert Identity.unpack(host.ok(MsgType.IDENTIFY)).max_payload == 68
     for bad in (11, 12, 23):  # BEGIN's 24-byte header must fit
-        with pytest.raises(ValueError, match=rf"max_payload={bad} must be an integer in \[24, 248\]"):
+        with pytest.raises(ValueError, match=rf"max_payload={bad} must be an integer in \[24, 244\]"):
             DeviceConfig(max_payload=bad)
 
 
@@ -558,8 +577,8 @@ def test_every_request_of_an_upload_fits_the_smallest_max_payload():
     host.ok(MsgType.ARM)
     host.ok(MsgType.START, b"\x00")
     device.run_to_end()
-    reply = host.ok(MsgType.READ, struct.pack("<BIH", 0, 0, 248))  # the device cuts it to one whole row
-    assert len(reply) == 9 + ROW_STRUCT.size
+    reply = host.ok(MsgType.READ, struct.pack("<BIH", 0, 0, 244))  # the device cuts it to one whole row
+    assert len(reply) == 13 + ROW_STRUCT.size
     assert Identity.unpack(host.ok(MsgType.IDENTIFY)).max_payload == 24
 
 
@@ -580,29 +599,33 @@ def test_begin_and_open_start_a_fresh_log_and_count():
     assert [(r.unit, r.state, r.level, r.safety) for r in device.log] == \
         [(1, 0, 3, True), (2, 0, 2, True), (3, 0, 1, True), (4, 0, 0, True)]
     assert device.status().executed == 4
-    device.receive(encode_frame(MsgType.OPEN, 500))  # nothing ON any more: an empty log
+    Raw(device).ok(MsgType.OPEN)  # nothing ON any more: an empty log
     assert device.log == [] and device.status().executed == 0
 
 
-def test_a_repeated_open_is_answered_alike_only_while_nothing_happened_since():
+def test_an_open_is_executed_once_whatever_happened_since():
+    """Protocol 2: OPEN carries a nonce; the current session's OPEN is answered from the cache
+    however late it comes, an ended session's is refused STALE (protocol 1 executed a late OPEN
+    again once anything had happened since, resetting the device mid-upload or mid-run)."""
     table = build_table(saccade_timeline())
     device = Device()
-    host = Raw(device)
-    host.run(table)
-    open_frame = encode_frame(MsgType.OPEN, 9)
+    Raw(device).run(table)
+    opener = Raw(device)
+    open_frame = opener.frame(MsgType.OPEN)
     first = device.receive(open_frame)
+    info = SessionInfo.unpack(FrameDecoder().feed(first)[0].payload)
+    opener.token = info.token
+    assert info.found_state == DeviceState.DONE and info.session == 1
+    opener.upload(table)
+    device.link_lost()
+    opener.upload(table)
     executed = device.frames_executed
-    assert device.receive(open_frame) == first  # the retry after a lost reply: same session, same findings
-    assert device.frames_executed == executed and device.session == 1
-    assert SessionInfo.unpack(FrameDecoder().feed(first)[0].payload).found_state == DeviceState.DONE
-    host.ok(MsgType.STATUS)  # something happened since: the same frame is a new OPEN now
-    again = SessionInfo.unpack(FrameDecoder().feed(device.receive(open_frame))[0].payload)
-    assert again.session == 2 and again.found_state == DeviceState.IDLE
-    device.link_lost()  # and a link loss forgets it
-    third = SessionInfo.unpack(FrameDecoder().feed(device.receive(open_frame))[0].payload)
-    assert third.session == 3
-    other = SessionInfo.unpack(FrameDecoder().feed(device.receive(encode_frame(MsgType.OPEN, 10)))[0].payload)
-    assert other.session == 4  # another seq is another OPEN
+    assert device.receive(open_frame) == first  # a late copy: the same answer, nothing executed
+    assert device.frames_executed == executed and device.session == 1 and device.state == DeviceState.VERIFIED
+    other = SessionInfo.unpack(Raw(device).ok(MsgType.OPEN))
+    assert other.session == 2  # another nonce is another OPEN
+    stale = Nak.unpack(FrameDecoder().feed(device.receive(open_frame))[0].payload)
+    assert stale.code == NakCode.STALE and "ended session 1" in stale.message and device.session == 2
 
 
 def test_units_switched_off_are_logged_in_any_state():

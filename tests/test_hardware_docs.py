@@ -28,6 +28,7 @@ from qcontrol.hardware.protocol import (
     crc16,
     crc32,
     encode_frame,
+    open_payload,
 )
 
 DOC = (Path(__file__).resolve().parents[1] / "docs" / "protocol.md").read_text(encoding="utf-8")
@@ -73,7 +74,7 @@ def test_crc_parameters_and_check_values_in_the_document():
 
 def test_the_frame_size_bound():
     assert MAX_FRAME == 257 and "at most 257 bytes on the wire" in DOC
-    largest = encode_frame(0x03, 0x0101, b"\x01" * MAX_PAYLOAD)  # no zero byte anywhere: worst case
+    largest = encode_frame(0x03, 0x0101, b"\x01" * MAX_PAYLOAD, token=0x01010101)  # no zero byte: worst case
     assert len(largest) == MAX_FRAME and len(cobs_encode(b"\x01" * MAX_PACKET)) == MAX_FRAME - 1
     assert FrameDecoder().feed(largest)[0].payload == b"\x01" * MAX_PAYLOAD
     errors = FrameDecoder().feed(b"\x01" * MAX_FRAME + b"\x00")
@@ -144,7 +145,7 @@ def _request(name: str, device: Device) -> tuple[int, bytes]:
     nxt = (received, min(received + 5, TABLE.n_rows)) if received < TABLE.n_rows else (0, 1)
     offset = received if received else None
     return {
-        "OPEN": (MsgType.OPEN, b""),
+        "OPEN": (MsgType.OPEN, open_payload(0xC0FFEE, "docs")),
         "IDENTIFY": (MsgType.IDENTIFY, b""),
         "STATUS": (MsgType.STATUS, b""),
         "READ log": (MsgType.READ, struct.pack("<BIH", 0, 0, 64)),

@@ -17,6 +17,7 @@ from qcontrol.hardware.protocol import (
     FrameError,
     Identity,
     MsgType,
+    NakCode,
     SessionInfo,
     cobs_decode,
     cobs_encode,
@@ -99,7 +100,8 @@ def test_crc32_matches_a_bitwise_implementation_and_continues(head, tail):
 
 
 def test_session_and_identity_payloads_round_trip():
-    info = SessionInfo(2**32 - 1, DeviceState.WAIT_TRIGGER, (0xFFFF, 0), 15)
+    info = SessionInfo(2**32 - 1, DeviceState.WAIT_TRIGGER, (0xFFFF, 0), 15, token=2**32 - 1,
+                       found_host="h" * 48)
     assert SessionInfo.unpack(info.pack()) == info
     ident = Identity(9, 2, 32, 2500, 2**32 - 1, 360, "x" * 300, max_payload=12)
     back = Identity.unpack(ident.pack())
@@ -116,7 +118,7 @@ def test_frames_survive_arbitrary_splitting(frames, data):
     decoder, got = FrameDecoder(), []
     for a, b in zip([0, *cuts], [*cuts, len(wire)], strict=True):
         got += decoder.feed(wire[a:b])
-    assert got == [Frame(1, t, s, p) for t, s, p in frames]
+    assert got == [Frame(2, t, s, p) for t, s, p in frames]
 
 
 @FAST
@@ -126,7 +128,7 @@ def test_decoder_resynchronises_after_garbage(garbage, seq):
     out = decoder.feed(garbage)
     assert all(isinstance(x, (Frame, FrameError)) for x in out)
     good = decoder.feed(b"\x00" + encode_frame(MsgType.STATUS, seq))
-    assert good[-1] == Frame(1, MsgType.STATUS, seq, b"")
+    assert good[-1] == Frame(2, MsgType.STATUS, seq, b"")
 
 
 def test_single_bit_errors_are_detected():
@@ -178,7 +180,9 @@ def test_fuzz_well_framed_random_requests_each_get_one_reply(requests):
 
 def test_version_and_unknown_type_are_refused():
     device = Device()
-    (nak,) = _replies(device.receive(encode_frame(MsgType.STATUS, 1, version=2)))
-    assert nak.type == MsgType.NAK and struct.unpack("<BBI", nak.payload[:6])[1] == 2
+    (nak,) = _replies(device.receive(encode_frame(MsgType.STATUS, 1, version=1)))  # a protocol-1 host
+    assert nak.type == MsgType.NAK and struct.unpack("<BBI", nak.payload[:6])[1:] == (NakCode.BAD_VERSION, 1)
+    (nak,) = _replies(device.receive(encode_frame(MsgType.STATUS, 1, version=3)))
+    assert nak.type == MsgType.NAK and struct.unpack("<BBI", nak.payload[:6])[1:] == (NakCode.BAD_VERSION, 3)
     (nak,) = _replies(device.receive(encode_frame(0x55, 2)))
     assert b"unknown message type 0x55" in nak.payload

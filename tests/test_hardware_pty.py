@@ -154,7 +154,7 @@ def test_pyserial_adapter_faults_and_recovery_over_the_pty(emulator):
         host.identify()
         host.port = FaultyPort(host.port, lambda i, f: "corrupt" if FrameDecoder().feed(f)[0].type == 3
                                else "pass")
-        with pytest.raises(LinkTimeout, match="no reply to CHUNK"):
+        with pytest.raises(LinkTimeout, match="no valid reply to CHUNK .* 4 request.s. reported damaged"):
             host.run(table)
         host.port = host.port.port
         status = host.status()
@@ -229,7 +229,8 @@ def test_host_hang_up_switches_everything_off(tmp_path):
             assert info.found_state == DeviceState.IDLE and info.found_error == NakCode.LINK_LOST
     finally:
         emu.close()
-    assert emu.reports() == []
+    (cut,) = emu.reports()  # the run the hang-up ended is reported, cut short
+    assert not cut["completed"] and cut["ended_by"] == "link loss" and cut["rows_run"] < table.n_rows
 
 
 def test_watchdog_switches_everything_off_when_the_host_goes_silent(tmp_path):
@@ -271,7 +272,9 @@ def test_a_quick_replug_does_not_inherit_the_running_table(tmp_path):
             assert host.run(build_table(saccade_timeline()), timeout_s=20.0).matches_table
     finally:
         emu.close()
-    assert [r["n_transitions"] for r in emu.reports()] == [8]  # only the new session's run completed
+    # only the new session's run completed; the old one is reported cut short (by the hang-up or the OPEN)
+    assert [(r["completed"], r["rows_run"] if r["completed"] else r["ended_by"] in ("link loss", "OPEN"))
+            for r in emu.reports()] == [(False, True), (True, 8)]
 
 
 def test_emulator_on_a_test_owned_openpty_through_qcontrol_emulate(tmp_path):

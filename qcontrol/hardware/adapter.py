@@ -4,14 +4,18 @@
 (:func:`~qcontrol.hardware.ports.open_port` for serial devices and pyserial URLs).  It is
 stop-and-wait: one request in flight, a fresh sequence number per request, the reply
 awaited for ``timeout`` seconds and the *same* frame resent up to ``retries`` times
-(the device replays its cached reply to a repeated non-idempotent request, so a retry
-never executes twice).  A ``NAK BAD_FRAME`` (the device saw a damaged frame) triggers an
-immediate resend.
+(the device replays its cached reply to the exact frame it executed last, so a retry
+never executes twice, and refuses any older seq as a late duplicate).  A ``NAK
+BAD_FRAME`` (the device saw damaged bytes) or a damaged reply triggers a resend after a
+back-off (10 ms, doubling), and a final failure says how many frames were damaged.
 
 **Sessions.** Before its first request an adapter opens a session: it sends a lone
 ``0x00`` (the device drops any half frame it holds), clears its own input, and sends
-``OPEN``, which switches every unit OFF, discards whatever the device had staged or was
-running, and clears its reply cache.  So a new host never inherits a running table, not
+``OPEN`` with a fresh nonce and its name (``host_name``), which switches every unit OFF,
+discards whatever the device had staged or was running, and hands out the session token
+every later frame carries.  If another host opens a session, the next request fails
+with :class:`~qcontrol.hardware.errors.SessionTakenOver` naming it.  So a new host never
+inherits a running table, not
 even after an unplug/replug so quick that the device did not notice the link loss;
 :attr:`Adapter.session` tells what the device had been doing.
 
@@ -30,6 +34,7 @@ from __future__ import annotations
 
 import json
 import os
+import socket
 import struct
 import time
 from typing import Any
@@ -41,8 +46,10 @@ from qcontrol.hardware.errors import (
     HardwareError,
     LinkLost,
     LinkTimeout,
+    ResourceChanged,
     RunAborted,
     RunTimeout,
+    SessionTakenOver,
     WrongDevice,
 )
 from qcontrol.hardware.ports import Port, open_port
@@ -55,13 +62,16 @@ from qcontrol.hardware.protocol import (
     SEQ_UNKNOWN,
     Frame,
     FrameDecoder,
+    FrameError,
     Identity,
     MsgType,
     Nak,
     NakCode,
     SessionInfo,
     Status,
+    crc32,
     encode_frame,
+    open_payload,
 )
 from qcontrol.hardware.safety import check_start_units, check_table_for_device
 from qcontrol.hardware.target import RunReport, TableTarget, UploadResult, check_wait_seconds
@@ -73,9 +83,11 @@ __all__ = [
     "HardwareError",
     "LinkLost",
     "LinkTimeout",
+    "ResourceChanged",
     "RunAborted",
     "RunReport",
     "RunTimeout",
+    "SessionTakenOver",
     "UploadResult",
     "WrongDevice",
     "check_table_for_device",
@@ -98,7 +110,14 @@ class Adapter(TableTarget):
         Refuse (:class:`WrongDevice`) any other device.
     session : bool
         Open a session (``OPEN``: all units OFF, device reset) before the first request
-        (default).  ``False`` only to look at a device as it is (diagnostics, tests).
+        (default).  ``False`` only to look at a device as it is (diagnostics, tests):
+        such an adapter sends no token, and the device answers only IDENTIFY, STATUS,
+        READ and STOP from it.
+    host_name : str, optional
+        How this host names itself in OPEN (default ``"qcontrol pid N on HOST"``); a host
+        whose session is taken over is told this name.
+    backoff_s : float
+        First back-off before resending after a damaged frame (doubles each time).
 
     Examples
     --------
@@ -109,8 +128,10 @@ class Adapter(TableTarget):
     """
 
     def __init__(self, port: Port, *, timeout: float = 0.5, retries: int = 3,
-                 expected_device_id: int | None = None, poll_s: float = 0.005, session: bool = True) -> None:
+                 expected_device_id: int | None = None, poll_s: float = 0.005, session: bool = True,
+                 host_name: str | None = None, backoff_s: float = 0.01) -> None:
         check_wait_seconds("timeout", timeout)
+        check_wait_seconds("backoff_s", backoff_s)
         if isinstance(retries, bool) or not isinstance(retries, int) or retries < 0:
             raise ValueError(f"{retries=} must be an integer >= 0")
         self.port = port
@@ -125,6 +146,13 @@ class Adapter(TableTarget):
         self.frames_sent = 0
         self.bytes_sent = 0
         self.retransmissions = 0
+        self.damaged_replies = 0  # frames from the device that failed COBS / CRC
+        self.bad_frame_naks = 0  # NAK BAD_FRAME: the device saw damaged bytes from us
+        self.round_trips: list[float] = []  # seconds from the last send to the reply, per request
+        self.backoff_s = float(backoff_s)
+        self.host_name = host_name or f"qcontrol pid {os.getpid()} on {socket.gethostname()}"[:48]
+        self.token = 0
+        self.last_status: Status | None = None
         self._identity: Identity | None = None
 
     @classmethod
@@ -205,8 +233,9 @@ class Adapter(TableTarget):
         if reset is not None:
             reset()
         self._decoder = FrameDecoder()
+        nonce = int.from_bytes(os.urandom(4), "little") or 1
         try:
-            reply = self.request(MsgType.OPEN)
+            reply = self.request(MsgType.OPEN, open_payload(nonce, self.host_name))
         except DeviceRefused as error:
             if error.nak.code in (NakCode.BAD_VERSION, NakCode.UNKNOWN_TYPE):
                 raise WrongDevice(f"the device does not speak protocol {PROTOCOL_VERSION}: {error}") from None
@@ -216,6 +245,7 @@ class Adapter(TableTarget):
         except ValueError as error:
             raise WrongDevice(f"the device's reply to OPEN is not a session ({error}): not a qcontrol PZT "
                               f"driver (protocol {PROTOCOL_VERSION})") from None
+        self.token = self.session.token
         return self.session
 
     def request(self, msg_type: MsgType, payload: bytes = b"", *, what: str | None = None) -> Frame:
@@ -241,41 +271,82 @@ class Adapter(TableTarget):
             self.open_session()
         name = what or MsgType(msg_type).name
         seq = self._next_seq()
-        wire = encode_frame(msg_type, seq, payload)
+        token = self.token
+        wire = encode_frame(msg_type, seq, payload, token=token)
+        damaged = naks = timeouts = 0
+        backoff = self.backoff_s
         for attempt in range(self.retries + 1):
             if attempt:
                 self.retransmissions += 1
             self._send(wire)
-            reply = self._await(seq)
+            sent = time.monotonic()
+            reply, why = self._await(seq, token)
             if reply is None:
+                damaged += why == "damaged reply"
+                naks += why == "BAD_FRAME"
+                timeouts += why == "timeout"
+                if why != "timeout" and attempt < self.retries:
+                    self._drain(min(backoff, self.timeout))  # a noise burst ends before the resend
+                    backoff *= 2
                 continue
+            self.round_trips.append(time.monotonic() - sent)
+            if reply.version != PROTOCOL_VERSION:
+                raise WrongDevice(f"the device answered {name} in protocol {reply.version}, this host speaks "
+                                  f"{PROTOCOL_VERSION}")
             if reply.type == MsgType.NAK:
-                raise DeviceRefused(name, Nak.unpack(reply.payload))
+                nak = Nak.unpack(reply.payload)
+                if nak.code == NakCode.BAD_SESSION:
+                    mine = f"session {self.session.session}" if self.session else "this host's session"
+                    raise SessionTakenOver(f"{name} refused: {mine} ({self.host_name!r}) is over: "
+                                           f"{nak.message}")
+                raise DeviceRefused(name, nak)
             if reply.type != (int(msg_type) | 0x80):
                 raise HardwareError(f"device answered {name} with message type 0x{reply.type:02x}")
             return reply
-        raise LinkTimeout(f"no reply to {name} (seq {seq}) after {self.retries + 1} attempt(s) of "
-                          f"{self.timeout:g} s: is the device connected and powered?")
+        attempts = f"{self.retries + 1} attempt(s) of {self.timeout:g} s"
+        if damaged or naks:
+            raise LinkTimeout(f"no valid reply to {name} (seq {seq}) after {attempts}: the link damaged frames "
+                              f"({naks} request(s) reported damaged by the device (NAK BAD_FRAME), {damaged} "
+                              f"damaged reply(ies), {timeouts} timeout(s)): check the cable, baud rate and "
+                              "noise")
+        raise LinkTimeout(f"no reply to {name} (seq {seq}) after {attempts}: is the device connected and "
+                          "powered?")
 
-    def _await(self, seq: int) -> Frame | None:
-        """Reply to ``seq``, or ``None`` to resend (timeout or the device saw a bad frame)."""
+    def _drain(self, seconds: float) -> None:
+        """Read and drop input for ``seconds`` (the back-off before a resend)."""
+        deadline = time.monotonic() + seconds
+        while time.monotonic() < deadline:
+            try:
+                data = self.port.read(self.port.in_waiting or 1)
+            except OSError as error:
+                raise LinkLost(f"link lost: {error}") from None
+            self._decoder.feed(data)
+
+    def _await(self, seq: int, token: int) -> tuple[Frame | None, str]:
+        """Reply to ``seq`` / ``token``, or ``None`` and why (timeout, BAD_FRAME, damaged reply)."""
         deadline = time.monotonic() + self.timeout
         while time.monotonic() < deadline:
             try:
                 data = self.port.read(self.port.in_waiting or 1)
             except OSError as error:
                 raise LinkLost(f"link lost: {error}") from None
-            resend = False
+            why = ""
             for item in self._decoder.feed(data):
-                if not isinstance(item, Frame) or not item.type & 0x80:
-                    continue  # damaged reply (wait, resend) or an echo of a request
-                if item.seq == seq:
-                    return item  # even if a BAD_FRAME came first in this batch
-                if item.seq == SEQ_UNKNOWN and item.type == MsgType.NAK:
-                    resend = resend or Nak.unpack(item.payload).code == NakCode.BAD_FRAME
-            if resend:
-                return None
-        return None
+                if isinstance(item, FrameError):
+                    self.damaged_replies += 1
+                    why = why or "damaged reply"
+                    continue
+                if not item.type & 0x80:
+                    continue  # an echo of a request
+                if item.seq == seq and item.token == token:
+                    return item, ""  # even if a BAD_FRAME came first in this batch
+                if item.seq == SEQ_UNKNOWN and item.type == MsgType.NAK and \
+                        Nak.unpack(item.payload).code == NakCode.BAD_FRAME:
+                    self.bad_frame_naks += 1
+                    why = "BAD_FRAME"
+            if why:
+                return None, why
+        return None, "timeout"
 
     # ------------------------------------------------------------------ commands
     def identify(self) -> Identity:
@@ -321,7 +392,8 @@ class Adapter(TableTarget):
         >>> s.state.name, s.level, s.masks, s.runs
         ('IDLE', 0, (0, 0), 0)
         """
-        return Status.unpack(self.request(MsgType.STATUS).payload)
+        self.last_status = Status.unpack(self.request(MsgType.STATUS).payload)
+        return self.last_status
 
     def stop(self) -> None:
         """Stop whatever runs and switch every unit OFF (always answered).
@@ -455,18 +527,29 @@ class Adapter(TableTarget):
         >>> len(log) // ROW_STRUCT.size, ROW_STRUCT.unpack_from(log, 0)   # tick, actuator, unit, state, level
         (3, (0, 0, 1, 1, 1))
         """
-        out = bytearray()
-        total = None
         limit = min((self._identity or self.identify()).max_payload, MAX_PAYLOAD)
-        while total is None or len(out) < total:
-            reply = self.request(MsgType.READ, struct.pack("<BIH", resource, len(out), limit))
-            _, offset, total = struct.unpack("<BII", reply.payload[:9])
-            piece = reply.payload[9:]
-            if offset != len(out) or (not piece and len(out) < total):
-                raise HardwareError(f"READ of resource {resource} returned offset {offset}, "
-                                    f"expected {len(out)}")
-            out += piece
-        return bytes(out)
+        changes = []
+        for _ in range(3):
+            out = bytearray()
+            total = checksum = None
+            while total is None or len(out) < total:
+                reply = self.request(MsgType.READ, struct.pack("<BIH", resource, len(out), limit))
+                _, offset, size, crc = struct.unpack("<BIII", reply.payload[:13])
+                piece = reply.payload[13:]
+                if total is not None and (size, crc) != (total, checksum):
+                    changes.append(f"{total} -> {size} bytes at offset {len(out)}")
+                    break  # the resource changed between pieces: read it again from the start
+                total, checksum = size, crc
+                if offset != len(out) or (not piece and len(out) < total):
+                    raise HardwareError(f"READ of resource {resource} returned offset {offset}, "
+                                        f"expected {len(out)}")
+                out += piece
+            else:
+                if crc32(bytes(out)) == checksum:
+                    return bytes(out)
+                changes.append("the assembled bytes do not match the device's CRC-32")
+        raise ResourceChanged(f"resource {resource} changed during read (3 attempts: {'; '.join(changes)}); "
+                              "nothing is concluded from it")
 
     def write_resource(self, resource: int, data: bytes) -> None:
         """Write a whole resource with WRITE messages (the emulator's plant is resource 2).
@@ -537,8 +620,11 @@ class Adapter(TableTarget):
             rows.append(ExecutedRow(tick, actuator, unit, state & 1, level, bool(state & 0x80)))
         return rows
 
-    def simulation_report(self) -> dict[str, Any] | None:
+    def simulation_report(self, wait_s: float = 30.0) -> dict[str, Any] | None:
         """The emulator's simulated response to the last run (``None`` if the device has none).
+
+        The emulator simulates beside the protocol (never while a request waits); while
+        a run's simulation is pending this polls, at most ``wait_s`` seconds (then ``None``).
 
         Examples
         --------
@@ -552,10 +638,17 @@ class Adapter(TableTarget):
         >>> before, after["final_level"], round(after["final_angle_deg"], 4), after["plant_source"]
         (None, 2, 1.2814, 'host')
         """
-        try:
-            blob = self.read_resource(RESOURCE_SIMULATION)
-        except DeviceRefused as error:
-            if error.nak.code == NakCode.BAD_RESOURCE:
+        deadline = time.monotonic() + wait_s
+        while True:
+            try:
+                blob = self.read_resource(RESOURCE_SIMULATION)
+            except DeviceRefused as error:
+                if error.nak.code == NakCode.BAD_RESOURCE:
+                    return None
+                raise
+            report = json.loads(blob.decode("utf-8")) if blob else None
+            if not (report and report.get("pending")):
+                return report
+            if time.monotonic() > deadline:  # the emulator is still simulating: no report, no wait
                 return None
-            raise
-        return json.loads(blob.decode("utf-8")) if blob else None
+            time.sleep(self.poll_period_s)

@@ -7,12 +7,16 @@ the emulator's serial loop, the tests and a fuzzer drive the very same logic.
 
 Safety rules (docs/protocol.md, which also has the per-state acceptance table):
 
-* **Sessions.** ``OPEN`` starts a host session: every unit OFF, any staged or running
-  table discarded, the reply cache cleared, the last error reset, the executed log
-  restarted (it then holds only this OPEN's OFF rows); the reply says what the device
-  found (a quick unplug/replug that the I/O loop never noticed shows up there).  An OPEN
-  repeated with the same seq while nothing else was executed since (its reply was lost)
-  gets the same reply, so the retry keeps the session number and the findings.
+* **Sessions.** ``OPEN`` (payload: the host's nonce and name) starts a host session:
+  every unit OFF, any staged or running table discarded, the last error reset, the
+  executed log restarted (it then holds only this OPEN's OFF rows), a fresh random
+  session token handed out; the reply says what the device found (a quick unplug/replug
+  that the I/O loop never noticed shows up there).  An OPEN with the current session's
+  nonce is answered from the cache, one with an ended session's nonce ``NAK STALE``.
+* **Executed at most once.** Every later frame carries the token; the device executes
+  a request only if its seq is newer than the last one executed in the session, answers
+  the exact last frame from its reply cache, refuses an older seq ``NAK STALE`` and
+  another token ``NAK BAD_SESSION`` (naming the host that took over).
 * **The log** (READ resource 0, STATUS "rows executed") restarts at OPEN, BEGIN and
   START/trigger: it never reports rows of an earlier session or run.
 * **Atomic commit.** Rows go to a staging buffer and are checked one by one as they
@@ -23,9 +27,9 @@ Safety rules (docs/protocol.md, which also has the per-state acceptance table):
   discards the staging buffer: a broken upload never runs half a command.
 * **Stop is always answered**, in every state, and switches every unit OFF.
 * **Link loss** (:meth:`link_lost`, called by the I/O loop on hang-up or watchdog)
-  switches every unit OFF, discards the staged table, and resets the frame decoder and
-  the reply cache (a half-received frame or a stale cached reply never leaks into the
-  next session).
+  switches every unit OFF, discards the staged table, and resets the frame decoder (a
+  half-received frame never leaks into the next session); the session's token and
+  sequence window stay, so a late duplicate is refused after a link loss too.
 * A table starts only if the live unit state equals the table's initial units (so, in a
   new session, only from level 0; the host refuses anything else before uploading).
 * The run clock (device ticks, u32) restarts at 0 on START and on the trigger; a row
@@ -34,13 +38,16 @@ Safety rules (docs/protocol.md, which also has the per-state acceptance table):
 
 from __future__ import annotations
 
+import secrets
 import struct
+from collections import deque
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 
 from qcontrol.export.table import HEADER_STRUCT, ROW_STRUCT
 from qcontrol.hardware.protocol import (
-    IDEMPOTENT,
+    ANONYMOUS,
+    MAX_HOST_NAME,
     MAX_PAYLOAD,
     PROTOCOL_VERSION,
     RESOURCE_LOG,
@@ -57,15 +64,17 @@ from qcontrol.hardware.protocol import (
     Status,
     crc32,
     encode_frame,
+    seq_newer,
 )
 
 __all__ = ["CLOCK_MAX", "MIN_PAYLOAD", "RESOURCE_LOG", "Device", "DeviceConfig", "ExecutedRow"]
 
 CLOCK_MAX = 2**32 - 1
 _READ = struct.Struct("<BIH")
-_DATA = struct.Struct("<BII")
+_DATA = struct.Struct("<BIII")  # resource, offset, total, CRC-32 of the whole resource
 _WRITE = struct.Struct("<BII")
 _WRITTEN = struct.Struct("<BI")
+_NONCE = struct.Struct("<I")
 #: the smallest max_payload a device may announce: every request of an upload must fit.
 #: BEGIN's table header (24 bytes) is the largest fixed one; a CHUNK of one row needs
 #: 4 + 8 = 12, a READ that returns one log row 9 + 8 = 17, a WRITE 9 + 1 = 10.
@@ -86,11 +95,11 @@ class DeviceConfig:
     --------
     >>> from qcontrol.hardware.device import DeviceConfig
     >>> DeviceConfig().tick_ns, DeviceConfig().min_interval_ticks, DeviceConfig().max_payload
-    (10000, 90, 248)
+    (10000, 90, 244)
     >>> DeviceConfig(max_payload=23)
     Traceback (most recent call last):
     ...
-    ValueError: max_payload=23 must be an integer in [24, 248]
+    ValueError: max_payload=23 must be an integer in [24, 244]
     """
 
     device_id: int = 1
@@ -192,7 +201,10 @@ class Device:
         raises is answered ``NAK BAD_DATA``).  Real firmware has none.
     on_event : callable, optional
         Called as ``on_event(kind, device)`` with ``kind`` one of ``"open"``,
-        ``"link_lost"`` and ``"run_complete"``.
+        ``"link_lost"``, ``"stop"``, ``"run_complete"`` and ``"run_cut_short"`` (a run
+        ended by STOP, OPEN or link loss; :attr:`cut_short_by` says which).
+    new_token : callable, optional
+        Returns a fresh 32-bit session token (default: random, never 0).
 
     Examples
     --------
@@ -211,15 +223,26 @@ class Device:
         resources: Mapping[int, Callable[[], bytes]] | None = None,
         writers: Mapping[int, Callable[[bytes], None]] | None = None,
         on_event: Callable[[str, Device], None] | None = None,
+        new_token: Callable[[], int] | None = None,
     ) -> None:
         self.config = config or DeviceConfig()
         self._resources = dict(resources or {})
         self._writers = dict(writers or {})
         self._on_event = on_event
+        self._new_token = new_token or (lambda: secrets.randbits(32) or 1)
         self._decoder = FrameDecoder()
-        self._cache: tuple[int, int, bytes, bytes] | None = None
-        self._last_open: tuple[tuple[int, int, bytes], int, bytes] | None = None
+        self._cache: tuple[int, int, bytes, bytes] | None = None  # seq, type, payload, reply
         self._writes: dict[int, tuple[int, bytearray]] = {}
+        self.token = 0  # the current session's token (0: no session opened since power-up)
+        self.host = ""  # the name the current session's host gave in OPEN
+        self.last_seq: int | None = None  # the last seq executed in the current session
+        self._nonce = 0
+        self._open_reply = b""
+        self._old_nonces: deque[tuple[int, int, int, str]] = deque(maxlen=16)  # nonce, token, session, host
+        self.session_frames = 0  # frames of the current session answered (the watchdog's heartbeat)
+        self.cut_short_by = ""
+        self.run_rows = 0  # rows of the running / last table
+        self.stop_state: tuple[DeviceState, int] = (DeviceState.IDLE, 0)  # state and level the last STOP found
         self.state = DeviceState.IDLE
         self.on = [[False] * (self.config.units_per_actuator + 1) for _ in range(2)]
         self.level = 0
@@ -251,56 +274,119 @@ class Device:
         (b'', 5)
         """
         out = bytearray()
-        for item in self._decoder.feed(data):
+        damaged: list[str] = []
+        for item in [*self._decoder.feed(data), None]:
             if isinstance(item, FrameError):
                 self.frame_errors += 1
-                nak = Nak(0, NakCode.BAD_FRAME, 0, item.reason)
+                damaged.append(item.reason)
+                continue
+            if damaged:  # one NAK per burst of damaged frames (detail: how many), not one each
+                nak = Nak(0, NakCode.BAD_FRAME, len(damaged), f"{len(damaged)} damaged frame(s): {damaged[-1]}")
                 out += encode_frame(MsgType.NAK, SEQ_UNKNOWN, nak.pack())
-            else:
+                damaged = []
+            if item is not None:
                 out += self.handle(item)
         return bytes(out)
 
     def handle(self, frame: Frame) -> bytes:
-        """Reply to one decoded frame (a repeated non-idempotent request: the cached reply).
+        """Reply to one decoded frame; every request is executed at most once.
+
+        OPEN goes by its nonce; a frame with the session's token goes through the
+        sequence window (the exact last frame: the cached reply; an older seq: ``NAK
+        STALE``); a frame without a token once a session exists is executed only if it
+        is :data:`~qcontrol.hardware.protocol.ANONYMOUS`; another token: ``NAK BAD_SESSION``.
 
         Examples
         --------
         >>> from qcontrol.hardware.device import Device
-        >>> from qcontrol.hardware.protocol import Frame, MsgType
+        >>> from qcontrol.hardware.protocol import Frame, FrameDecoder, MsgType, Nak
         >>> dev = Device()
-        >>> arm = Frame(1, MsgType.ARM, 9, b"")
+        >>> arm = Frame(2, MsgType.ARM, 9, b"")
         >>> dev.handle(arm) == dev.handle(arm), dev.frames_handled, dev.frames_executed
         (True, 2, 1)
+        >>> late = FrameDecoder().feed(dev.handle(Frame(2, MsgType.ARM, 8, b"")))[0]
+        >>> Nak.unpack(late.payload).code_name, dev.frames_executed
+        ('STALE', 1)
         """
         self.frames_handled += 1
+        if frame.version != PROTOCOL_VERSION:
+            return self._refuse(frame, NakCode.BAD_VERSION, frame.version,
+                                f"protocol version {frame.version} is not {PROTOCOL_VERSION}")
+        if frame.type == MsgType.OPEN:
+            return self._handle_open(frame)
+        if frame.token == 0 and self.token != 0:
+            if frame.type not in ANONYMOUS:
+                return self._refuse(frame, NakCode.BAD_SESSION, self.session,
+                                    f"no session token: OPEN first (session {self.session} of "
+                                    f"{self.host!r} is open)")
+            return self._execute(frame)  # a probe / panic button outside the session
+        if frame.token != self.token:
+            return self._refuse(frame, NakCode.BAD_SESSION, self.session, self._not_current(frame.token))
+        self.session_frames += 1
         key = (frame.seq, frame.type, frame.payload)
-        cacheable = frame.type not in IDEMPOTENT
-        if cacheable and self._cache is not None and self._cache[:3] == key:
-            return self._cache[3]
-        if self._last_open is not None and self._last_open[:2] == (key, self.frames_executed):
-            # the same OPEN again with nothing executed since (its reply was lost): executing it
-            # again would change only the session number and what it reports having found
-            return self._last_open[2]
+        if self._cache is not None and self._cache[:3] == key:
+            return self._cache[3]  # a retransmission of the last request: its reply, not executed again
+        if not seq_newer(frame.seq, self.last_seq):
+            return self._refuse(frame, NakCode.STALE, self.last_seq or 0,
+                                f"seq {frame.seq} is not newer than the last executed seq {self.last_seq}: "
+                                "a late duplicate, not executed")
+        reply = self._execute(frame)
+        self.last_seq = frame.seq
+        self._cache = (*key, reply)
+        return reply
+
+    def _not_current(self, token: int) -> str:
+        ended = next((f"session {session} (of {host!r})" for _, old, session, host in self._old_nonces
+                      if old == token), "")
+        return (f"session token 0x{token:08x} is not the current session's: session {self.session} opened by "
+                f"{self.host!r} took over" + (f" from {ended}" if ended else "") if self.token else
+                f"session token 0x{token:08x} is unknown: the device has no session (restarted?); OPEN again")
+
+    def _refuse(self, frame: Frame, code: NakCode, detail: int, message: str) -> bytes:
+        """A NAK that executes nothing (version, session or window refusal)."""
+        nak = Nak(frame.type, code, detail, message)
+        return encode_frame(MsgType.NAK, frame.seq, nak.pack(), token=frame.token)
+
+    def _execute(self, frame: Frame) -> bytes:
         self.frames_executed += 1
         try:
-            if frame.version != PROTOCOL_VERSION:
-                raise _Refusal(NakCode.BAD_VERSION, frame.version,
-                               f"protocol version {frame.version} is not {PROTOCOL_VERSION}")
             if len(frame.payload) > self.config.max_payload:
                 raise _Refusal(NakCode.BAD_LENGTH, len(frame.payload),
                                f"payload of {len(frame.payload)} bytes exceeds the device's max_payload "
                                f"{self.config.max_payload}")
             reply_type, payload = self._dispatch(frame)
-            reply = encode_frame(reply_type, frame.seq, payload)
+            return encode_frame(reply_type, frame.seq, payload, token=frame.token)
         except _Refusal as refusal:
             self.last_error = int(refusal.code)
             nak = Nak(frame.type, refusal.code, refusal.detail, refusal.message)
-            reply = encode_frame(MsgType.NAK, frame.seq, nak.pack())
-        if cacheable:
-            self._cache = (*key, reply)
-        if frame.type == MsgType.OPEN:
-            self._last_open = (key, self.frames_executed, reply)
-        return reply
+            return encode_frame(MsgType.NAK, frame.seq, nak.pack(), token=frame.token)
+
+    def _handle_open(self, frame: Frame) -> bytes:
+        p = frame.payload
+        if not _NONCE.size <= len(p) <= _NONCE.size + MAX_HOST_NAME or p[:4] == bytes(4):
+            return self._refuse(frame, NakCode.BAD_LENGTH, len(p),
+                                f"OPEN payload must be a nonzero nonce u32 and a host name of at most "
+                                f"{MAX_HOST_NAME} bytes")
+        (nonce,) = _NONCE.unpack_from(p)
+        if self.token and nonce == self._nonce:
+            # the OPEN of the current session again (a retry after a lost reply, or a late copy):
+            # its reply, never a second session
+            self.session_frames += 1
+            return encode_frame(MsgType.OPEN | 0x80, frame.seq, self._open_reply, token=frame.token)
+        for old, _, session, host in self._old_nonces:
+            if old == nonce:
+                return self._refuse(frame, NakCode.STALE, session,
+                                    f"a late OPEN of ended session {session} (of {host!r}); not executed")
+        self.frames_executed += 1
+        self.session_frames += 1
+        if self.token:
+            self._old_nonces.append((self._nonce, self.token, self.session, self.host))
+        info = self._open(p[_NONCE.size :].decode("ascii", "replace"))
+        self._nonce = nonce
+        self._open_reply = info.pack()
+        self.last_seq = frame.seq
+        self._cache = None
+        return encode_frame(MsgType.OPEN | 0x80, frame.seq, self._open_reply, token=frame.token)
 
     def advance(self, ticks: int) -> None:
         """Let ``ticks`` device ticks of simulated time pass (executes the rows due).
@@ -390,6 +476,7 @@ class Device:
         """
         if self._busy():
             self.last_error = int(NakCode.LINK_LOST)
+        self._cut_short("link loss")
         self._reset_session_state()
         self._emit("link_lost")
 
@@ -431,7 +518,7 @@ class Device:
         expected = staging.header[1] if staging else 0
         received = len(staging.rows) if staging else 0
         return Status(self.state, expected, received, self.clock, self.level, self._masks(),
-                      len(self.log), self.runs, self.frame_errors, self.last_error)
+                      len(self.log), self.runs, self.frame_errors, self.last_error, self.session)
 
     def executed_rows(self) -> list[ExecutedRow]:
         """Transitions made in the current / last run (including safety OFFs).
@@ -455,16 +542,19 @@ class Device:
         kind = frame.type
         reply = kind | 0x80
         p = frame.payload
-        if kind == MsgType.OPEN:
-            self._expect(p, 0, "OPEN")
-            return reply, self._open().pack()
         if kind == MsgType.IDENTIFY:
+            self._expect(p, 0, "IDENTIFY")
             return reply, self.config.identity().pack()
         if kind == MsgType.STOP:
+            self._expect(p, 0, "STOP")
+            self.stop_state = self.state, self.level
+            self._cut_short("STOP")
             self._all_off()
             self._discard()
+            self._emit("stop")
             return reply, b""
         if kind == MsgType.STATUS:
+            self._expect(p, 0, "STATUS")
             return reply, self.status().pack()
         if kind == MsgType.BEGIN:
             return reply, self._begin(p)
@@ -514,12 +604,18 @@ class Device:
             self._on_event(kind, self)
 
     # ------------------------------------------------------------------ sessions
-    def _open(self) -> SessionInfo:
-        info = SessionInfo(self.session + 1, self.state, self._masks(), self.last_error)
+    def _open(self, host: str) -> SessionInfo:
+        token = self._new_token() & 0xFFFFFFFF or 1
+        while token == self.token or any(token == old[1] for old in self._old_nonces):
+            token = self._new_token() & 0xFFFFFFFF or 1
+        info = SessionInfo(self.session + 1, self.state, self._masks(), self.last_error, token, self.host)
         self.opened = info
-        self.log = []  # the new session's log: only the OFF rows of this OPEN (the reply says what it found)
+        before = len(self.log)
+        self._cut_short("OPEN")  # a run it ends is reported with its OFF rows ...
+        self.log = self.log[before:]  # ... and the new session's log holds only the OFF rows of this OPEN
         self._reset_session_state()
         self.session += 1
+        self.token, self.host = token, host
         self.last_error = 0
         self._emit("open")
         return info
@@ -528,9 +624,14 @@ class Device:
         self._all_off()
         self._discard()
         self._decoder = FrameDecoder()
-        self._cache = None
-        self._last_open = None
         self._writes.clear()
+
+    def _cut_short(self, why: str) -> None:
+        """Tell the observer that a started run ends before its last row (STOP, OPEN, link loss)."""
+        if self.state == DeviceState.RUNNING:
+            self.cut_short_by = why
+            self._all_off()
+            self._emit("run_cut_short")
 
     def _busy(self) -> bool:
         return self.state not in (DeviceState.IDLE, DeviceState.DONE) or self._staging is not None \
@@ -695,6 +796,7 @@ class Device:
                            "final units of the previous run)")
 
     def _begin_run(self) -> None:
+        self.run_rows = len(self._table.rows) if self._table is not None else 0
         self.state = DeviceState.RUNNING
         self.run_initial_level = self._table.header[2] if self._table is not None else self.level
         self.clock = 0
@@ -743,7 +845,7 @@ class Device:
         size = min(size, self.config.max_payload - _DATA.size)
         if resource == RESOURCE_LOG:
             size -= size % ROW_STRUCT.size
-        return _DATA.pack(resource, offset, len(blob)) + blob[offset : offset + size]
+        return _DATA.pack(resource, offset, len(blob), crc32(blob)) + blob[offset : offset + size]
 
     def _write(self, p: bytes) -> bytes:
         if len(p) < _WRITE.size:

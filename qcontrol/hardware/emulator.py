@@ -38,9 +38,13 @@ import argparse
 import json
 import math
 import os
+import select
 import sys
+import threading
 import time
+from collections import deque
 from collections.abc import Callable, Sequence
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from typing import Any
 
@@ -57,7 +61,86 @@ from qcontrol.timeline import Timeline
 
 __all__ = ["RESOURCE_PLANT", "RESOURCE_SIMULATION", "Emulator", "main", "simulate_executed"]
 
-REPORT_FORMAT = "qcontrol.emulator_report/1"
+REPORT_FORMAT = "qcontrol.emulator_report/2"
+#: a report samples the simulated angle at most this many times (whatever the run's length)
+MAX_SAMPLES = 2001
+#: overshoot and settling time (dense evaluations) only for responses up to this long
+METRICS_SPAN_S = 60.0
+#: replies the host has not read yet, at most (older ones are dropped: the device never blocks)
+OUTBOX_BYTES = 4096
+#: a WRITE resource's JSON may nest at most this deep (a plant needs 2)
+MAX_JSON_DEPTH = 8
+
+
+def json_depth(data: bytes) -> int:
+    """Deepest nesting of ``[`` / ``{`` in JSON text (strings skipped), without parsing it.
+
+    Examples
+    --------
+    >>> from qcontrol.hardware.emulator import json_depth
+    >>> json_depth(b'{"a": [1, {"b": "[[["}]}'), json_depth(b"[" * 10000)
+    (3, 10000)
+    """
+    depth = deepest = 0
+    in_string = escaped = False
+    for byte in data:
+        if in_string:
+            if escaped:
+                escaped = False
+            elif byte == 0x5C:  # backslash
+                escaped = True
+            elif byte == 0x22:
+                in_string = False
+        elif byte == 0x22:
+            in_string = True
+        elif byte in (0x5B, 0x7B):
+            depth += 1
+            deepest = max(deepest, depth)
+        elif byte in (0x5D, 0x7D):
+            depth -= 1
+    return deepest
+
+
+def plant_from_json(data: bytes, *, where: str = "plant sent by the host") -> Plant:
+    """Parse a WRITE of the plant resource: bounded depth, strict JSON, ``Plant``'s rules, simulable.
+
+    Anything else raises ``ValueError`` (the device answers ``NAK BAD_DATA``): nesting
+    deeper than :data:`MAX_JSON_DEPTH`, NaN/Infinity, unknown keys, values ``Plant``
+    refuses, and values whose arithmetic overflows (:func:`~qcontrol.hardware.safety.check_plant_computable`).
+
+    Examples
+    --------
+    >>> import json, qcontrol as qc
+    >>> from qcontrol.hardware.emulator import plant_from_json
+    >>> plant_from_json(json.dumps(qc.Plant.thesis().to_dict()).encode()) == qc.Plant.thesis()
+    True
+    >>> plant_from_json(b"[" * 100000)
+    Traceback (most recent call last):
+    ...
+    ValueError: plant sent by the host: JSON nested 100000 deep (at most 8)
+    >>> plant_from_json(b'{"natural_frequency_hz": 1e-300, "damping_ratio": 0.19, "residue": 6650}')
+    Traceback (most recent call last):
+    ...
+    ValueError: plant sent by the host: its numbers overflow (ZeroDivisionError: float division by zero)
+    """
+    from qcontrol.hardware.safety import check_plant_computable
+
+    depth = json_depth(data)
+    if depth > MAX_JSON_DEPTH:
+        raise ValueError(f"{where}: JSON nested {depth} deep (at most {MAX_JSON_DEPTH})")
+
+    def refuse(constant: str) -> None:
+        raise ValueError(f"{where}: {constant} is not a number")
+
+    try:
+        raw = json.loads(data.decode("utf-8"), parse_constant=refuse)
+        plant = Plant.from_dict(raw, where=where)
+    except (TypeError, KeyError, UnicodeDecodeError, RecursionError) as error:
+        raise ValueError(f"{where}: not a plant ({type(error).__name__}: {error})") from None
+    except ArithmeticError as error:
+        raise ValueError(f"{where}: its numbers overflow ({type(error).__name__}: {error})") from None
+    check_plant_computable(plant, where=where)
+    return plant
 
 
 def simulate_executed(plant: Plant, rows: Sequence[Any], *, tick_s: float, initial_level: int,
@@ -100,8 +183,12 @@ def simulate_executed(plant: Plant, rows: Sequence[Any], *, tick_s: float, initi
     res = residual(model, command)
     moved = command.final_level != initial_level
     quiet = metrics.quiet_time(model, command, 0.01) if command.n_events else 0.0
-    t = np.arange(0.0, max(quiet, command.end_time) + 0.05, sample_period_s)
+    span = max(quiet, command.end_time) + 0.05
+    # bounded, whatever the run's length or the plant's damping: at most MAX_SAMPLES samples
+    period = max(sample_period_s, span / (MAX_SAMPLES - 1))
+    t = np.arange(MAX_SAMPLES if period > sample_period_s else int(span / period) + 1) * period
     angle = Response(model, command).angle(t)
+    dense = span <= METRICS_SPAN_S  # overshoot / settling evaluate densely: only for a bounded span
     return {
         "plant": model.describe(),
         "initial_level": initial_level,
@@ -110,10 +197,12 @@ def simulate_executed(plant: Plant, rows: Sequence[Any], *, tick_s: float, initi
         "end_time_s": command.end_time,
         "final_angle_deg": float(model.angle_of_level(command.final_level)),
         "peak_angle_deg": float(angle.max()) if angle.size else 0.0,
-        "overshoot": metrics.overshoot(model, command) if moved else None,
+        "overshoot": metrics.overshoot(model, command) if moved and dense else None,
         "residual_levels": res.amplitude,
-        "settling_time_s": metrics.settling_time(model, command, band) if moved else None,
-        "samples": {"period_s": sample_period_s, "angle_deg": [round(float(a), 9) for a in angle]},
+        "settling_time_s": metrics.settling_time(model, command, band) if moved and dense else None,
+        "metrics_note": "" if dense else (f"overshoot and settling not computed: the response lasts "
+                                          f"{span:.6g} s (> {METRICS_SPAN_S:g} s)"),
+        "samples": {"period_s": period, "angle_deg": [round(float(a), 9) for a in angle]},
     }
 
 
@@ -175,6 +264,10 @@ class Emulator:
                              writers={RESOURCE_PLANT: self._set_plant}, on_event=self._event)
         self._running_since: float | None = None
         self._waiting_since: float | None = None
+        self._lock = threading.Lock()
+        self._pending = 0  # runs whose simulation has not finished
+        self._worker: ThreadPoolExecutor | None = None
+        self.replies_dropped = 0
 
     # ------------------------------------------------------------------ device hooks
     def _say(self, text: str) -> None:
@@ -182,25 +275,30 @@ class Emulator:
             self._on_message(text)
 
     def _event(self, kind: str, device: Device) -> None:
-        if kind == "run_complete":
-            self._completed(device)
+        if kind in ("run_complete", "run_cut_short"):
+            self._completed(device, cut_short_by="" if kind == "run_complete" else device.cut_short_by)
+            return
+        if kind == "stop":
+            state, level = device.stop_state
+            self._say(f"STOP: all units OFF (the device was {state.name} at level {level})")
             return
         self.session_plant = None  # a new session (or none) simulates on the emulator's plant again
         if kind == "open" and device.opened is not None:
-            self._say(f"{device.opened.describe()}: all units OFF")
+            host = f" (host {device.host!r})" if device.host else ""
+            self._say(f"{device.opened.describe()}: all units OFF{host}")
 
     def _set_plant(self, data: bytes) -> None:
-        try:
-            plant = Plant.from_dict(json.loads(data.decode("utf-8")), where="plant sent by the host")
-        except (TypeError, KeyError, UnicodeDecodeError) as error:
-            raise ValueError(f"not a plant: {error}") from None
+        plant = plant_from_json(data)
         if self.own_plant_given and plant != self.plant:
             self._say(f"note: the host's plant ({plant.describe()}) replaces the emulator's --plant "
                       f"({self.plant.describe()}) for this session")
         self.session_plant = plant
 
-    def _completed(self, device: Device) -> None:
-        rows = [(r.tick, r.actuator, r.unit, r.state, r.level) for r in device.executed_rows()]
+    def _completed(self, device: Device, *, cut_short_by: str = "") -> None:
+        """Queue the run's simulation on the worker thread: the device answers on meanwhile."""
+        log = device.executed_rows()
+        rows = [(r.tick, r.actuator, r.unit, r.state, r.level) for r in log]
+        ran = [row for row, r in zip(rows, log, strict=True) if not r.safety]
         plant = self.session_plant or self.plant
         if self.session_plant is not None:
             source = "host"
@@ -208,21 +306,67 @@ class Emulator:
             source = "emulator --plant"
         else:
             source = "emulator default (thesis 2nd order, levels -16..16)"
-        report = simulate_executed(plant, rows, tick_s=self.config.tick_ns * 1e-9,
-                                   initial_level=device.run_initial_level)
-        report = {"format": REPORT_FORMAT, "device_id": self.config.device_id, "run": device.runs,
-                  "tick_s": self.config.tick_ns * 1e-9, "plant_source": source,
-                  "transitions": [list(r) for r in rows], **report}
-        self.reports.append(report)
-        if self.report_path is not None:
-            self.report_path.write_text(json.dumps(self.reports, indent=1, allow_nan=False), encoding="utf-8")
-        self._say(f"run {device.runs} complete: {len(rows)} transitions, final level {device.level} "
-                  f"(simulated on {source} plant)")
+        run = device.runs + (1 if cut_short_by else 0)
+        head = {"format": REPORT_FORMAT, "device_id": self.config.device_id, "run": run,
+                "session": device.session, "completed": not cut_short_by,
+                "ended_by": cut_short_by or "last row", "rows_run": len(ran), "table_rows": device.run_rows,
+                "tick_s": self.config.tick_ns * 1e-9, "plant_source": source,
+                "transitions": [list(r) for r in ran],
+                "safety_off_rows": [list(row) for row, r in zip(rows, log, strict=True) if r.safety]}
+        if cut_short_by:
+            self._say(f"run {run} cut short by {cut_short_by} after {len(ran)} of {device.run_rows} rows: all "
+                      "units OFF")
+        with self._lock:
+            self._pending += 1
+            if self._worker is None:
+                self._worker = ThreadPoolExecutor(max_workers=1, thread_name_prefix="qcontrol-sim")
+        self._worker.submit(self._simulate, head, plant, rows, device.run_initial_level, device.level)
+
+    def _simulate(self, head: dict[str, Any], plant: Plant, rows: list, initial_level: int, level: int) -> None:
+        try:
+            try:
+                report = {**head, **simulate_executed(plant, rows, tick_s=head["tick_s"],
+                                                      initial_level=initial_level)}
+                text = ""
+            except (ValueError, ArithmeticError) as error:  # a plant the checks let through: say so
+                report = {**head, "simulation_error": f"{type(error).__name__}: {error}"}
+                text = f" (simulation failed: {error})"
+            with self._lock:
+                self.reports.append(report)
+                if self.report_path is not None:
+                    self.report_path.write_text(json.dumps(self.reports, indent=1, allow_nan=False),
+                                                encoding="utf-8")
+            how = "complete" if head["completed"] else f"(cut short by {head['ended_by']}) reported"
+            self._say(f"run {head['run']} {how}: {len(rows)} transitions, final level {level} "
+                      f"(simulated on {head['plant_source']} plant){text}")
+        finally:
+            with self._lock:
+                self._pending -= 1
+
+    def wait_for_reports(self, timeout_s: float = 30.0) -> bool:
+        """Wait (at most ``timeout_s``) until every queued simulation is reported; whether it was.
+
+        Examples
+        --------
+        >>> from qcontrol.hardware import Emulator
+        >>> Emulator().wait_for_reports(0.1)
+        True
+        """
+        deadline = time.monotonic() + timeout_s
+        while self._pending:
+            if time.monotonic() > deadline:
+                return False
+            time.sleep(0.002)
+        return True
 
     def _report_bytes(self) -> bytes:
-        if not self.reports:
-            return b""
-        summary = {k: v for k, v in self.reports[-1].items() if k not in ("samples", "transitions")}
+        with self._lock:
+            if self._pending:  # never wait for a simulation: say it is coming
+                return json.dumps({"pending": True, "runs_pending": self._pending}).encode("utf-8")
+            if not self.reports:
+                return b""
+            summary = {k: v for k, v in self.reports[-1].items()
+                       if k not in ("samples", "transitions", "safety_off_rows")}
         return json.dumps(summary, allow_nan=False).encode("utf-8")
 
     # ------------------------------------------------------------------ feeding
@@ -292,9 +436,9 @@ class Emulator:
         >>> from qcontrol.hardware import Adapter, Emulator, LoopbackPort
         >>> from qcontrol.hardware.protocol import nak_code_name
         >>> emulator = Emulator(on_message=print)
-        >>> host = Adapter(LoopbackPort(emulator))
+        >>> host = Adapter(LoopbackPort(emulator), host_name="lab pc")
         >>> _ = host.run(build_table(qc.Timeline(times=[0.0], deltas=[3])))
-        session 1; the device was IDLE with all units OFF: all units OFF
+        session 1; the device was IDLE with all units OFF: all units OFF (host 'lab pc')
         run 1 complete: 3 transitions, final level 3 (simulated on emulator default (thesis 2nd order,
         levels -16..16) plant)
         >>> emulator.lose_link("cable pulled")
@@ -326,17 +470,20 @@ class Emulator:
         """
         if watchdog_s is not None and not (math.isfinite(watchdog_s) and watchdog_s > 0):
             raise ValueError(f"{watchdog_s=} must be a positive, finite number of seconds (None: no watchdog)")
+        outbox = Outbox(port)
         last_frame = self._clock()
         started = last_frame
-        handled = self.device.frames_handled
+        heard = self.device.session_frames
         connected = False
         while max_seconds is None or self._clock() - started < max_seconds:
             try:
-                data = port.read(port.in_waiting or 1)
+                # bounded reads: the watchdog below runs between them, whatever the host sends
+                data = port.read(min(port.in_waiting or 1, 4096))
             except OSError as error:
                 if connected or self.device.busy():
                     self.lose_link(f"link lost ({error})")
                 connected = False
+                outbox.clear()
                 if not reconnect:
                     return f"link lost: {error}"
                 time.sleep(0.01)
@@ -344,17 +491,105 @@ class Emulator:
             now = self._clock()
             if data:
                 connected = True
-                reply = self.feed(data)
-                if reply:
-                    port.write(reply)
-                if self.device.frames_handled != handled:
-                    handled = self.device.frames_handled
+                outbox.push(self.feed(data))
+                if self.device.session_frames != heard:  # a frame of the session (or an OPEN)
+                    heard = self.device.session_frames
                     last_frame = now
             else:
                 self.tick()
+            dropped = outbox.dropped
+            outbox.flush()  # never blocks: what the host does not read is dropped, oldest first
+            if outbox.dropped and not dropped:
+                self._say(f"the host does not read its replies: dropping the oldest (output bounded to "
+                          f"{OUTBOX_BYTES} bytes)")
+            self.replies_dropped = outbox.dropped
             if watchdog_s is not None and self.device.busy() and now - last_frame > watchdog_s:
-                self.lose_link(f"watchdog: no valid frame for {watchdog_s:g} s")
+                self.lose_link(f"watchdog: no valid frame for {watchdog_s:g} s (last one "
+                               f"{now - last_frame:.3f} s ago)")
         return "time limit"
+
+
+class Outbox:
+    """Replies waiting for the host, bounded: written without blocking, the oldest dropped.
+
+    A device must never block on its output (a host that writes but never reads would
+    stop the watchdog): :meth:`flush` writes what the port takes at once
+    (``write_timeout = 0``), and :meth:`push` drops the oldest whole replies beyond
+    ``limit`` bytes (a reply already half on the wire is finished first).
+
+    Examples
+    --------
+    >>> from qcontrol.hardware.emulator import Outbox
+    >>> class Full:                       # a port whose reader never reads
+    ...     write_timeout = 2.0
+    ...     def write(self, data): return 0
+    >>> box = Outbox(Full(), limit=10)
+    >>> for reply in (b"aaaa\\x00", b"bbbb\\x00", b"cccc\\x00"):
+    ...     box.push(reply)
+    >>> box.flush(); box.pending, box.dropped
+    (10, 1)
+    """
+
+    def __init__(self, port: Port, limit: int = OUTBOX_BYTES) -> None:
+        self.port = port
+        self.limit = limit
+        self._replies: deque[bytes] = deque()
+        self._head_sent = 0
+        self.pending = 0
+        self.dropped = 0
+        try:
+            port.write_timeout = 0  # non-blocking writes (pyserial, FdPort)
+        except AttributeError:
+            pass
+
+    def push(self, reply: bytes) -> None:
+        """Queue ``reply`` (all its frames); drop the oldest unsent replies beyond the limit."""
+        if not reply:
+            return
+        self._replies.append(reply)
+        self.pending += len(reply)
+        while self.pending > self.limit and len(self._replies) > 1:
+            keep_head = self._head_sent > 0
+            victim = self._replies[1] if keep_head else self._replies[0]
+            if keep_head:
+                del self._replies[1]
+            else:
+                self._replies.popleft()
+            self.pending -= len(victim)
+            self.dropped += 1
+
+    def flush(self) -> None:
+        """Write what the port accepts now (``OSError`` of a hung-up port: everything dropped)."""
+        if self._replies and not self._writable():
+            return
+        while self._replies:
+            head = self._replies[0]
+            try:
+                written = self.port.write(head[self._head_sent :]) or 0
+            except OSError:
+                self.clear()
+                return
+            self._head_sent += written
+            self.pending -= written
+            if self._head_sent < len(head):
+                return
+            self._replies.popleft()
+            self._head_sent = 0
+
+    def _writable(self) -> bool:
+        # pyserial's non-blocking write spins while the line is full: ask select first
+        fileno = getattr(self.port, "fileno", None)
+        if fileno is None:
+            return True
+        try:
+            return bool(select.select([], [fileno()], [], 0)[1])
+        except (OSError, ValueError, TypeError):
+            return True
+
+    def clear(self) -> None:
+        """Drop everything (the host hung up)."""
+        self._replies.clear()
+        self._head_sent = self.pending = 0
 
 
 def _serve_pty(emulator: Emulator, watchdog_s: float | None, max_seconds: float | None, described: str) -> str:
@@ -443,7 +678,7 @@ def device_config_from_args(args: argparse.Namespace) -> tuple[DeviceConfig, str
     >>> p = argparse.ArgumentParser(); add_emulator_arguments(p)
     >>> print(device_config_from_args(p.parse_args(["--port", "pty", "--tick", "7us"]))[1])
     device: tick 7us, minimum interval 0.903 ms (129 ticks; --min-interval 0.9ms rounded up to whole
-    ticks), capacity 4096 rows, max payload 248 bytes
+    ticks), capacity 4096 rows, max payload 244 bytes
     >>> device_config_from_args(p.parse_args(["--port", "pty", "--tick", "1.5ns"]))
     Traceback (most recent call last):
     ...
@@ -523,7 +758,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     >>> from qcontrol.hardware.emulator import main
     >>> main(["--port", "loop://", "--max-seconds", "0.05"])
     qcontrol emulator (device id 1) serving loop://
-    device: tick 10us, minimum interval 0.9 ms (90 ticks), capacity 4096 rows, max payload 248 bytes,
+    device: tick 10us, minimum interval 0.9 ms (90 ticks), capacity 4096 rows, max payload 244 bytes,
     watchdog 2 s
     0
     >>> main(["--port", "loop://", "--watchdog", "nan"])

@@ -7,6 +7,11 @@
 :class:`DeviceRefused`  the device answered NAK (``.nak`` has the code and its message)
 :class:`RunAborted`     a started run ended without finishing (STOP, link loss, watchdog, OPEN)
 :class:`RunTimeout`     a run (or the wait for its trigger) took longer than allowed
+:class:`SessionTakenOver` another host opened a session on the device (named in the message)
+:class:`ResourceChanged` a multi-part READ saw the resource change between its pieces
+
+Every error raised after an upload began carries ``safety_outcome``: one line saying
+whether the safety STOP that followed worked (``qcontrol`` prints it on its own line).
 
 A table that must not be sent raises ``ValueError`` instead (nothing went on the wire).
 """
@@ -15,12 +20,26 @@ from __future__ import annotations
 
 from qcontrol.hardware.protocol import Nak, Status
 
-__all__ = ["DeviceRefused", "HardwareError", "LinkLost", "LinkTimeout", "RunAborted", "RunTimeout",
-           "WrongDevice"]
+__all__ = ["DeviceRefused", "HardwareError", "LinkLost", "LinkTimeout", "ResourceChanged", "RunAborted",
+           "RunTimeout", "SessionTakenOver", "WrongDevice"]
 
 
 class HardwareError(OSError):
-    """Base of every link / device error (an ``OSError``: the CLI prints one line)."""
+    """Base of every link / device error (an ``OSError``: the CLI prints one line).
+
+    ``safety_outcome`` (``""`` unless set) says what the safety STOP after the error did;
+    ``qcontrol`` prints it on a line of its own, so it survives the one-line error.
+
+    Examples
+    --------
+    >>> from qcontrol.hardware.errors import HardwareError
+    >>> error = HardwareError("no reply to START")
+    >>> error.safety_outcome = "STOP after the error failed too: the device may still be RUNNING at level 3"
+    >>> str(error), error.safety_outcome.split(":")[0]
+    ('no reply to START', 'STOP after the error failed too')
+    """
+
+    safety_outcome: str = ""
 
 
 class LinkTimeout(HardwareError):
@@ -33,6 +52,14 @@ class LinkLost(HardwareError):
 
 class WrongDevice(HardwareError):
     """The device is not the one expected (id, magic, protocol version, actuators, payload size)."""
+
+
+class SessionTakenOver(HardwareError):
+    """Another host opened a session on the device: ours ended (the message names that host)."""
+
+
+class ResourceChanged(HardwareError):
+    """A multi-part READ saw the resource change between pieces (every retry): never a false result."""
 
 
 class DeviceRefused(HardwareError):

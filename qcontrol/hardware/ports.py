@@ -47,8 +47,12 @@ class Port(Protocol):
     def close(self) -> None: ...
 
 
-def open_port(url: str, *, baudrate: int = 115200, timeout: float = 0.01) -> Port:
-    """Open a serial device path or pyserial URL (``serial.serial_for_url``).
+def open_port(url: str, *, baudrate: int = 115200, timeout: float = 0.01, exclusive: bool = True) -> Port:
+    """Open a serial device path or pyserial URL (``serial.serial_for_url``), exclusively.
+
+    ``exclusive`` takes an advisory lock (``flock``, pyserial's ``exclusive=True``), so a
+    second program opening the same port this way is refused instead of sharing the
+    line: two hosts on one port would take each other's replies.
 
     Examples
     --------
@@ -61,8 +65,12 @@ def open_port(url: str, *, baudrate: int = 115200, timeout: float = 0.01) -> Por
     import serial
 
     try:
-        return serial.serial_for_url(url, baudrate=baudrate, timeout=timeout, write_timeout=2.0)
+        return serial.serial_for_url(url, baudrate=baudrate, timeout=timeout, write_timeout=2.0,
+                                     exclusive=exclusive)
     except (serial.SerialException, ValueError) as error:
+        if "exclusively lock" in str(error):
+            raise OSError(f"cannot open port {url!r}: another program has it open (exclusive lock): two hosts "
+                          "on one port would take each other's replies") from None
         raise OSError(f"cannot open port {url!r}: {error}") from None
 
 
@@ -71,7 +79,10 @@ class FdPort:
 
     ``read(size)`` waits up to ``timeout`` for the first byte, then returns what is
     there (at most ``size``).  A hang-up of the other side raises :class:`OSError`
-    (``EIO`` on a pty master whose slave is closed).
+    (``EIO`` on a pty master whose slave is closed).  ``write`` waits up to
+    ``write_timeout`` seconds for the other side to take everything (``OSError`` after);
+    with ``write_timeout = 0`` it never waits and returns how many bytes were taken
+    (the descriptors are non-blocking).
 
     Examples
     --------
@@ -95,10 +106,14 @@ class FdPort:
     >>> loop.close()
     """
 
-    def __init__(self, fd: int, *, timeout: float | None = 0.01, write_fd: int | None = None) -> None:
+    def __init__(self, fd: int, *, timeout: float | None = 0.01, write_fd: int | None = None,
+                 write_timeout: float = 2.0) -> None:
         self.fd = fd
         self.write_fd = fd if write_fd is None else write_fd
         self.timeout = timeout
+        self.write_timeout = write_timeout
+        for each in {self.fd, self.write_fd}:
+            os.set_blocking(each, False)
 
     @property
     def in_waiting(self) -> int:
@@ -116,7 +131,10 @@ class FdPort:
         ready, _, _ = select.select([self.fd], [], [], self.timeout)
         if not ready:
             return b""
-        data = os.read(self.fd, max(1, size))
+        try:
+            data = os.read(self.fd, max(1, size))
+        except BlockingIOError:
+            return b""
         if not data:
             raise OSError(errno.EIO, "the other side hung up (end of file)")
         return data
@@ -127,17 +145,27 @@ class FdPort:
             try:
                 if not os.read(self.fd, 4096):
                     return
-            except OSError:
+            except OSError:  # BlockingIOError: nothing left after all
                 return
 
     def write(self, data: bytes) -> int:
-        """Write everything (waits up to 2 s for the other side to read; ``OSError`` after)."""
+        """Write everything, waiting up to ``write_timeout`` (``OSError`` after); with
+        ``write_timeout = 0`` write what fits now and return its length."""
         view = memoryview(bytes(data))
+        if not self.write_timeout:
+            try:
+                return os.write(self.write_fd, view) if view else 0
+            except BlockingIOError:
+                return 0
+        deadline = time.monotonic() + self.write_timeout
         while view:
-            _, ready, _ = select.select([], [self.write_fd], [], 2.0)
+            _, ready, _ = select.select([], [self.write_fd], [], max(0.0, deadline - time.monotonic()))
             if not ready:
                 raise OSError(errno.ETIMEDOUT, "write timed out (the other side does not read)")
-            written = os.write(self.write_fd, view)
+            try:
+                written = os.write(self.write_fd, view)
+            except BlockingIOError:
+                continue
             view = view[written:]
         return len(data)
 

@@ -2,22 +2,24 @@
 
 Framing
 -------
-``packet = version u8 | type u8 | seq u16 | payload | crc u16`` (all little-endian),
-``crc`` = CRC-16/CCITT-FALSE (poly 0x1021, init 0xFFFF, as :func:`binascii.crc_hqx`)
-over everything before it.  The packet is COBS-encoded (so it holds no zero byte) and
+``packet = version u8 | type u8 | seq u16 | token u32 | payload | crc u16`` (all
+little-endian), ``crc`` = CRC-16/CCITT-FALSE (poly 0x1021, init 0xFFFF, as
+:func:`binascii.crc_hqx`) over everything before it; ``token`` is the session token the
+device handed out at ``OPEN`` (0 before any session).  The packet is COBS-encoded (so it holds no zero byte) and
 terminated by a single ``0x00``; a receiver resynchronises at the next zero after any
 damage.  Packets are at most :data:`MAX_PACKET` bytes, so a frame on the wire is at most
 :data:`MAX_FRAME` bytes (COBS adds one code byte per started 254-byte block: 254 + 2,
 plus the delimiter).
 
-Every request carries a fresh sequence number; the reply echoes it.  A device answers a
-repeated non-idempotent request (same seq, type and payload — a retransmission, or a
-duplicated frame) with its cached reply *without executing it again*, so the host can
-retry any request after a timeout; the idempotent requests (:data:`IDEMPOTENT`: OPEN,
-IDENTIFY, STATUS, STOP, READ) are executed every time.  A frame that fails its CRC is
-answered with ``NAK BAD_FRAME`` on seq :data:`SEQ_UNKNOWN`, which makes the host
-retransmit at once.  A session starts with ``OPEN`` (all units OFF, reply cache and
-decoder reset), see docs/protocol.md.
+Every request carries its session's token and a sequence number newer than the last one
+the device executed in that session (serial-number arithmetic modulo 2^16); the reply
+echoes both.  The device executes a request at most once: the exact frame it executed
+last is answered from its reply cache (a retransmission after a lost reply), anything at
+or below the last executed seq is refused ``NAK STALE`` (a late duplicate), a frame with
+another session's token ``NAK BAD_SESSION`` (naming the host that took over).  ``OPEN``
+carries a host nonce, so a late copy of it is never executed twice either.  A frame that
+fails its CRC is answered with ``NAK BAD_FRAME`` on seq :data:`SEQ_UNKNOWN` (one NAK per
+burst), after which the host resends with a back-off.  See docs/protocol.md.
 
 Everything here is pure: encoders return bytes, :class:`FrameDecoder` is fed bytes and
 returns frames; it never raises on input, whatever the bytes.
@@ -42,6 +44,10 @@ __all__ = [
     "RESOURCE_SIMULATION",
     "ROWS_PER_CHUNK",
     "SEQ_UNKNOWN",
+    "ANONYMOUS",
+    "HEADER_SIZE",
+    "MAX_HOST_NAME",
+    "seq_newer",
     "DeviceState",
     "Frame",
     "FrameDecoder",
@@ -58,12 +64,18 @@ __all__ = [
     "crc32",
     "encode_frame",
     "nak_code_name",
+    "open_payload",
 ]
 
-PROTOCOL_VERSION = 1
-MAX_PACKET = 254  # version + type + seq + payload + crc
+#: version 2 (this): session token in every frame, per-session sequence window, OPEN nonce,
+#: STATUS session number, READ checksum.  Version 1 had no token (late duplicates could run twice).
+PROTOCOL_VERSION = 2
+MAX_PACKET = 254  # version + type + seq + token + payload + crc
 MAX_FRAME = MAX_PACKET + 2 + 1  # COBS: 254 bytes -> 256 (two code bytes), + the 0x00 delimiter
-MAX_PAYLOAD = MAX_PACKET - 6
+HEADER_SIZE = 8  # version u8, type u8, seq u16, token u32
+MAX_PAYLOAD = MAX_PACKET - HEADER_SIZE - 2
+#: longest host name an OPEN may carry (ASCII bytes after the nonce)
+MAX_HOST_NAME = 48
 ROWS_PER_CHUNK = (MAX_PAYLOAD - 4) // 8  # CHUNK = offset u32 + 8-byte rows -> 30 rows
 SEQ_UNKNOWN = 0xFFFF
 MAGIC = b"QCPZ"
@@ -93,9 +105,12 @@ class MsgType(IntEnum):
     NAK = 0xFF
 
 
-#: requests a device executes every time (never answered from its reply cache): executing
-#: one twice is harmless, and a stale cache entry can never swallow a STOP or an OPEN
+#: requests that change nothing but the units (STOP: all OFF) or nothing at all; kept for
+#: callers of protocol 1 (in protocol 2 every request of a session goes through the window)
 IDEMPOTENT = frozenset({MsgType.OPEN, MsgType.IDENTIFY, MsgType.STATUS, MsgType.STOP, MsgType.READ})
+#: requests a device also accepts without a session token once a session exists (token 0):
+#: a probe or a panic button outside the session; they are executed every time
+ANONYMOUS = frozenset({MsgType.IDENTIFY, MsgType.STATUS, MsgType.STOP, MsgType.READ})
 
 
 class NakCode(IntEnum):
@@ -117,6 +132,8 @@ class NakCode(IntEnum):
     BAD_BOUNDS = 14
     LINK_LOST = 15
     BAD_DATA = 16
+    BAD_SESSION = 17
+    STALE = 18
 
 
 class DeviceState(IntEnum):
@@ -159,6 +176,24 @@ def crc32(data: bytes, value: int = 0) -> int:
     True
     """
     return zlib.crc32(data, value) & 0xFFFFFFFF
+
+
+def seq_newer(seq: int, last: int | None) -> bool:
+    """Whether ``seq`` is newer than ``last`` in serial-number arithmetic modulo 2^16.
+
+    ``1 <= (seq - last) mod 65536 <= 32767`` (RFC 1982); ``last=None`` (nothing executed
+    yet in the session) accepts any seq.  A device refuses ``NAK STALE`` whatever is not
+    newer than the last request it executed.
+
+    Examples
+    --------
+    >>> from qcontrol.hardware.protocol import seq_newer
+    >>> seq_newer(6, 5), seq_newer(5, 5), seq_newer(4, 5), seq_newer(1, 0xFFFE), seq_newer(9, None)
+    (True, False, False, True, True)
+    """
+    if last is None:
+        return True
+    return 1 <= (seq - last) % 0x10000 <= 0x7FFF
 
 
 def cobs_encode(data: bytes) -> bytes:
@@ -220,14 +255,15 @@ class Frame:
     Examples
     --------
     >>> from qcontrol.hardware.protocol import FrameDecoder, MsgType, encode_frame
-    >>> FrameDecoder().feed(encode_frame(MsgType.STATUS, 7, b"hi"))
-    [Frame(version=1, type=8, seq=7, payload=b'hi')]
+    >>> FrameDecoder().feed(encode_frame(MsgType.STATUS, 7, b"hi", token=0x1234))
+    [Frame(version=2, type=8, seq=7, payload=b'hi', token=4660)]
     """
 
     version: int
     type: int
     seq: int
     payload: bytes
+    token: int = 0
 
 
 @dataclass(frozen=True)
@@ -244,8 +280,12 @@ class FrameError:
     reason: str
 
 
-def encode_frame(msg_type: int, seq: int, payload: bytes = b"", *, version: int = PROTOCOL_VERSION) -> bytes:
-    """COBS-encoded, CRC-protected, zero-terminated frame.
+def encode_frame(msg_type: int, seq: int, payload: bytes = b"", *, version: int = PROTOCOL_VERSION,
+                 token: int = 0) -> bytes:
+    """COBS-encoded, CRC-protected, zero-terminated frame (``token``: the session token).
+
+    ``version=1`` encodes the old header without a token (only to test that a device
+    refuses it).
 
     Examples
     --------
@@ -258,9 +298,13 @@ def encode_frame(msg_type: int, seq: int, payload: bytes = b"", *, version: int 
     """
     if not 0 <= seq <= 0xFFFF:
         raise ValueError(f"{seq=} must fit 16 bits")
+    if not 0 <= token <= 0xFFFFFFFF:
+        raise ValueError(f"{token=} must fit 32 bits")
     if len(payload) > MAX_PAYLOAD:
         raise ValueError(f"payload of {len(payload)} bytes exceeds MAX_PAYLOAD={MAX_PAYLOAD}")
-    body = struct.pack("<BBH", version, int(msg_type), seq) + bytes(payload)
+    head = struct.pack("<BBH", version, int(msg_type), seq) if version == 1 else \
+        struct.pack("<BBHI", version, int(msg_type), seq, token)
+    body = head + bytes(payload)
     return cobs_encode(body + struct.pack("<H", crc16(body))) + b"\x00"
 
 
@@ -332,14 +376,20 @@ class FrameDecoder:
         if crc != crc16(packet[:-2]):
             return FrameError("CRC mismatch")
         version, msg_type, seq = struct.unpack("<BBH", packet[:4])
-        return Frame(version, msg_type, seq, packet[4:-2])
+        if version == 1:  # the old header (no token): decoded so a device can refuse BAD_VERSION
+            return Frame(version, msg_type, seq, packet[4:-2])
+        if len(packet) < HEADER_SIZE + 2:
+            return FrameError(f"packet of {len(packet)} bytes is too short")
+        (token,) = struct.unpack_from("<I", packet, 4)
+        return Frame(version, msg_type, seq, packet[HEADER_SIZE:-2], token)
 
 
 # ---------------------------------------------------------------------- payloads
 _IDENTITY = struct.Struct("<4sBIBBIIHI")
-_STATUS = struct.Struct("<BIIIbIIIIIB")
+_STATUS = struct.Struct("<BIIIbIIIIIBI")
 _NAK = struct.Struct("<BBI")
-_SESSION = struct.Struct("<IBIIB")
+_SESSION = struct.Struct("<IIBIIB")
+_OPEN = struct.Struct("<I")
 
 
 @dataclass(frozen=True)
@@ -413,26 +463,48 @@ class Identity:
         return cls(device_id, actuators, units, tick_ns, max_rows, min_ticks, name, protocol, max_payload)
 
 
+def open_payload(nonce: int, host: str = "") -> bytes:
+    """The OPEN request payload: the host's nonce u32 (nonzero, fresh per session) and its name.
+
+    The device answers a repeated OPEN with the same nonce from its cache (never opening a
+    second session), and refuses ``NAK STALE`` the nonce of an ended session.
+
+    Examples
+    --------
+    >>> from qcontrol.hardware.protocol import open_payload
+    >>> open_payload(0x01020304, "lab pc").hex()
+    '040302016c6162207063'
+    """
+    if not 1 <= nonce <= 0xFFFFFFFF:
+        raise ValueError(f"{nonce=} must be a nonzero 32-bit number")
+    return _OPEN.pack(nonce) + host.encode("ascii", "replace")[:MAX_HOST_NAME]
+
+
 @dataclass(frozen=True)
 class SessionInfo:
-    """Reply to OPEN: the session number and what the device found when the session began.
+    """Reply to OPEN: the session number and token, and what the device found when it began.
 
     ``found_state`` / ``found_masks`` / ``found_error`` describe the device *before* OPEN
     switched everything OFF (e.g. ``RUNNING`` and ON units after a host crash or a quick
-    unplug/replug the device did not notice; ``LINK_LOST`` if it did).
+    unplug/replug the device did not notice; ``LINK_LOST`` if it did); ``found_host`` names
+    the host whose session this one ended.  ``token`` goes into every later frame.
 
     Examples
     --------
     >>> from qcontrol.hardware.protocol import DeviceState, NakCode, SessionInfo
-    >>> s = SessionInfo(3, DeviceState.RUNNING, (0b11, 0), NakCode.LINK_LOST)
-    >>> SessionInfo.unpack(s.pack()) == s, s.describe()
-    (True, 'session 3; the device was RUNNING with units ON (0x3/0x0), last error LINK_LOST')
+    >>> s = SessionInfo(3, DeviceState.RUNNING, (0b11, 0), NakCode.LINK_LOST, token=77, found_host="pc-1")
+    >>> SessionInfo.unpack(s.pack()) == s
+    True
+    >>> s.describe()
+    "session 3; the device was RUNNING with units ON (0x3/0x0), last error LINK_LOST (session of 'pc-1')"
     """
 
     session: int
     found_state: DeviceState
     found_masks: tuple[int, int]
     found_error: int
+    token: int = 0
+    found_host: str = ""
 
     def pack(self) -> bytes:
         """The OPEN reply payload.
@@ -440,11 +512,12 @@ class SessionInfo:
         Examples
         --------
         >>> from qcontrol.hardware.protocol import DeviceState, SessionInfo
-        >>> SessionInfo(1, DeviceState.IDLE, (0, 0), 0).pack().hex()
-        '0100000000000000000000000000'
+        >>> SessionInfo(1, DeviceState.IDLE, (0, 0), 0, token=2).pack().hex()
+        '010000000200000000000000000000000000'
         """
-        return _SESSION.pack(self.session, int(self.found_state), self.found_masks[0], self.found_masks[1],
-                             self.found_error)
+        return _SESSION.pack(self.session, self.token, int(self.found_state), self.found_masks[0],
+                             self.found_masks[1], self.found_error) + \
+            self.found_host.encode("ascii", "replace")[:MAX_HOST_NAME]
 
     @classmethod
     def unpack(cls, payload: bytes) -> SessionInfo:
@@ -458,12 +531,13 @@ class SessionInfo:
         >>> SessionInfo.unpack(b"short")
         Traceback (most recent call last):
         ...
-        ValueError: OPEN reply payload of 5 bytes, expected 14
+        ValueError: OPEN reply payload of 5 bytes, expected at least 18
         """
-        if len(payload) != _SESSION.size:
-            raise ValueError(f"OPEN reply payload of {len(payload)} bytes, expected {_SESSION.size}")
-        session, state, m0, m1, error = _SESSION.unpack(payload)
-        return cls(session, DeviceState(state), (m0, m1), error)
+        if len(payload) < _SESSION.size:
+            raise ValueError(f"OPEN reply payload of {len(payload)} bytes, expected at least {_SESSION.size}")
+        session, token, state, m0, m1, error = _SESSION.unpack_from(payload)
+        return cls(session, DeviceState(state), (m0, m1), error, token,
+                   payload[_SESSION.size :].decode("ascii", "replace"))
 
     def describe(self) -> str:
         """One line: what the new session found.
@@ -477,7 +551,8 @@ class SessionInfo:
         units = (f"units ON (0x{self.found_masks[0]:x}/0x{self.found_masks[1]:x})" if any(self.found_masks)
                  else "all units OFF")
         error = f", last error {nak_code_name(self.found_error)}" if self.found_error else ""
-        return f"session {self.session}; the device was {self.found_state.name} with {units}{error}"
+        host = f" (session of {self.found_host!r})" if self.found_host else ""
+        return f"session {self.session}; the device was {self.found_state.name} with {units}{error}{host}"
 
 
 def nak_code_name(code: int) -> str:
@@ -519,6 +594,7 @@ class Status:
     runs: int
     frame_errors: int
     last_error: int
+    session: int = 0
 
     def pack(self) -> bytes:
         """The STATUS reply payload.
@@ -527,11 +603,11 @@ class Status:
         --------
         >>> from qcontrol.hardware.protocol import DeviceState, Status
         >>> len(Status(DeviceState.IDLE, 0, 0, 0, 0, (0, 0), 0, 0, 0, 0).pack())   # bytes
-        35
+        39
         """
         return _STATUS.pack(int(self.state), self.rows_expected, self.rows_received, self.clock_ticks,
                             self.level, self.masks[0], self.masks[1], self.executed, self.runs,
-                            self.frame_errors, self.last_error)
+                            self.frame_errors, self.last_error, self.session)
 
     @classmethod
     def unpack(cls, payload: bytes) -> Status:
@@ -546,12 +622,14 @@ class Status:
         >>> Status.unpack(bytes(34))
         Traceback (most recent call last):
         ...
-        ValueError: STATUS payload of 34 bytes, expected 35
+        ValueError: STATUS payload of 34 bytes, expected 39
         """
         if len(payload) != _STATUS.size:
             raise ValueError(f"STATUS payload of {len(payload)} bytes, expected {_STATUS.size}")
-        state, expected, received, clock, level, m0, m1, executed, runs, errors, last = _STATUS.unpack(payload)
-        return cls(DeviceState(state), expected, received, clock, level, (m0, m1), executed, runs, errors, last)
+        state, expected, received, clock, level, m0, m1, executed, runs, errors, last, session = \
+            _STATUS.unpack(payload)
+        return cls(DeviceState(state), expected, received, clock, level, (m0, m1), executed, runs, errors, last,
+                   session)
 
 
 @dataclass(frozen=True)
