@@ -52,7 +52,10 @@ def plant_for_timeline(timeline: Timeline, plant_file: str | None = None) -> tup
 
 def run_command(prog: str, parser: argparse.ArgumentParser, argv: Sequence[str] | None) -> int:
     """Parse ``argv`` and run the chosen subcommand (``args.run``); bad input (``ValueError``,
-    ``OSError``) becomes one line ``<prog>: error: ...`` on stderr and exit status 2.
+    ``OSError``, and ``ArithmeticError`` from values too extreme to compute with) becomes one
+    line ``<prog>: error: ...`` on stderr and exit status 2.  An error that carries a
+    ``safety_outcome`` (what the hardware's safety STOP did) gets it on a second line,
+    ``<prog>: safety: ...``: it is never lost with the rest of the message.
 
     Examples
     --------
@@ -64,6 +67,18 @@ def run_command(prog: str, parser: argparse.ArgumentParser, argv: Sequence[str] 
     >>> parser.set_defaults(run=fail)
     >>> run_command("demo", parser, [])
     2
+    >>> def unsafe(args):
+    ...     error = OSError("no reply to START")
+    ...     error.safety_outcome = "STOP after the error failed too: the device may still be RUNNING"
+    ...     raise error
+    >>> import contextlib, io
+    >>> err = io.StringIO()
+    >>> parser.set_defaults(run=unsafe)
+    >>> with contextlib.redirect_stderr(err):
+    ...     run_command("demo", parser, [])
+    2
+    >>> print(err.getvalue().splitlines()[-1])
+    demo: safety: STOP after the error failed too: the device may still be RUNNING
     """
     args = parser.parse_args(argv)
     try:
@@ -72,9 +87,13 @@ def run_command(prog: str, parser: argparse.ArgumentParser, argv: Sequence[str] 
         devnull = os.open(os.devnull, os.O_WRONLY)
         os.dup2(devnull, sys.stdout.fileno())
         return 141
-    except (ValueError, OSError) as error:
+    except (ValueError, OSError, ArithmeticError) as error:
         message = str(error).splitlines()[0] if str(error) else type(error).__name__
         if isinstance(error, OSError) and error.filename and error.strerror:
             message = f"{error.filename}: {error.strerror}"
+        if isinstance(error, ArithmeticError):
+            message = f"a value is too extreme to compute with ({type(error).__name__}: {message})"
         print(f"{prog}: error: {message}", file=sys.stderr)
+        if getattr(error, "safety_outcome", ""):
+            print(f"{prog}: safety: {error.safety_outcome}", file=sys.stderr)
         return 2

@@ -674,6 +674,9 @@ class Plant:
             return cls(natural_frequency_hz=fn, damping_ratio=zeta, **fields)
         except ValueError as error:
             raise ValueError(f"{where}: {error}") from None
+        except ArithmeticError as error:  # e.g. residue / (2 pi fn)^2 for fn = 1e-300 or 1e300
+            raise ValueError(f"{where}: residue={residue!r} with natural_frequency_hz={fn!r} cannot be "
+                             f"converted to degrees per level ({type(error).__name__})") from None
 
     def describe(self) -> str:
         """One-line human description of the model (used in reports).

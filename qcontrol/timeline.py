@@ -583,6 +583,10 @@ class Timeline:
         for i, event in enumerate(events):
             if not isinstance(event, Mapping) or set(event) != {"t", "delta"}:
                 raise ValueError(f"events[{i}]={event!r} must have exactly the keys 't' and 'delta'")
+            for key in ("t", "delta"):
+                if isinstance(event[key], (str, bytes, bool)):
+                    raise ValueError(f"events[{i}].{key}={event[key]!r} must be a number, not "
+                                     f"{type(event[key]).__name__}")
             times.append(event["t"])
             deltas.append(event["delta"])
         exposures = []

@@ -29,7 +29,7 @@ from qcontrol.export.rest import describe_from_rest
 from qcontrol.export.table import TABLE_FORMAT, SwitchingTable
 from qcontrol.hardware.adapter import Adapter
 from qcontrol.hardware.emulator import add_emulator_arguments, check_int_option, run_emulator
-from qcontrol.hardware.safety import check_start_units
+from qcontrol.hardware.safety import check_plant_computable, check_start_units
 from qcontrol.hardware.target import check_wait_seconds
 from qcontrol.plant import Plant
 from qcontrol.scenario import load_plant
@@ -69,6 +69,9 @@ def _cmd_send(args: argparse.Namespace) -> int:
     _check_send_options(args)
     table, plant = _table(args)
     check_start_units(table, (0, 0))  # the session about to open switches every unit OFF
+    model = plant if plant is not None else table.plant
+    if model is not None:  # before the port is opened: no traceback halfway through a run
+        check_plant_computable(model, where="the table's plant" if plant is None else "the plant")
     with Adapter.open(args.port, baudrate=args.baud, timeout=args.timeout, retries=args.retries,
                       expected_device_id=args.device_id) as host:
         report = host.run(table, plant=plant, trigger=args.trigger, timeout_s=args.run_timeout,

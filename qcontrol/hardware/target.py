@@ -32,7 +32,7 @@ from typing import Any
 
 from qcontrol.export.table import SwitchingTable
 from qcontrol.hardware.device import ExecutedRow
-from qcontrol.hardware.errors import HardwareError, LinkLost, RunAborted, RunTimeout
+from qcontrol.hardware.errors import HardwareError, LinkLost, RunAborted, RunTimeout, SessionTakenOver
 from qcontrol.hardware.protocol import DeviceState, Identity, Status, nak_code_name
 from qcontrol.hardware.safety import check_start_units, check_table_for_device
 from qcontrol.plant import Plant
@@ -344,15 +344,28 @@ class TableTarget:
                          _plant_note(table, model, simulation, sent_plant))
 
     def _stop_after(self, error: BaseException) -> None:
+        """Send the safety STOP and record its outcome on ``error`` (``safety_outcome``, and a note)."""
         if isinstance(error, LinkLost):
-            error.add_note("STOP not sent: the link is gone (the device switches every unit OFF on link loss)")
-            return
-        try:
-            self.stop()
-        except HardwareError as stop_error:
-            error.add_note(f"STOP after the error failed too: {stop_error}")
+            outcome = "STOP not sent: the link is gone (the device switches every unit OFF on link loss)"
+        elif isinstance(error, SessionTakenOver):
+            outcome = ("STOP not sent: another host's session owns the device now (its OPEN switched every unit "
+                       "OFF)")
         else:
-            error.add_note("STOP sent after the error: every unit is OFF")
+            try:
+                self.stop()
+            except HardwareError as stop_error:
+                last = getattr(self, "last_status", None)
+                held = (f"the device may still be {last.state.name} at level {last.level} (last STATUS)"
+                        if last is not None else "the device's state is unknown")
+                outcome = (f"STOP after the error failed too ({str(stop_error).splitlines()[0]}): {held}; switch "
+                           "the driver off by hand")
+            else:
+                outcome = "STOP sent after the error: every unit is OFF"
+        error.add_note(outcome)
+        try:
+            error.safety_outcome = outcome  # type: ignore[attr-defined]
+        except AttributeError:  # an exception type with __slots__: the note still carries it
+            pass
 
 
 def _plant_note(table: SwitchingTable, model: Plant | None, simulation: dict[str, Any] | None,
