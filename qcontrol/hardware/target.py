@@ -355,8 +355,8 @@ class TableTarget:
                 self.stop()
             except HardwareError as stop_error:
                 last = getattr(self, "last_status", None)
-                held = (f"the device may still be {last.state.name} at level {last.level} (last STATUS)"
-                        if last is not None else "the device's state is unknown")
+                held = "units may still be ON" + (f" (last STATUS before the error: {last.state.name} at level "
+                                                   f"{last.level})" if last is not None else "")
                 outcome = (f"STOP after the error failed too ({str(stop_error).splitlines()[0]}): {held}; switch "
                            "the driver off by hand")
             else:
