@@ -157,7 +157,7 @@ def test_defect4_a_late_chunk_does_not_abort_the_upload():
         kind = frame_type(frame)
         if kind == MsgType.CHUNK and "chunk0" not in plan:
             plan["chunk0"] = i
-            return False, (3,), False  # held: arrives after the frame i + 3
+            return False, (2,), False  # held: arrives right after CHUNK 1 (frame i + 2)
         if kind == MsgType.CHUNK and i == plan["chunk0"] + 2:
             return True, (), True  # CHUNK 1 executed, its reply lost
         return True, (), False
