@@ -641,3 +641,33 @@ def test_units_switched_off_are_logged_in_any_state():
     assert [(r.unit, r.level, r.safety) for r in device.log] == [(1, 3, True), (2, 2, True), (3, 1, True),
                                                                  (4, 0, True)]
     assert device.status().executed == 4 and device.level == 0
+
+
+# ---------------------------------------------------------------- issue 10: protocol 2
+def test_a_burst_of_damage_gets_one_bad_frame_nak():
+    device = Device()
+    replies = FrameDecoder().feed(device.receive(b"\x01\x00" * 500 + encode_frame(MsgType.STATUS, 1)))
+    naks = [r for r in replies if r.type == MsgType.NAK]
+    assert len(naks) == 1 and Nak.unpack(naks[0].payload).detail == 500 and device.frame_errors == 500
+    assert replies[-1].type == MsgType.STATUS | 0x80  # the valid frame after the burst is answered
+
+
+def test_the_window_applies_before_the_first_open_and_anonymous_requests_only_read_or_stop():
+    device = Device()
+    first = Raw(device).ok(MsgType.STATUS)  # power-up: token 0 is the session (seq 1)
+    assert Raw(device).ok(MsgType.STATUS) == first  # the same frame again: its cached reply
+    late = Nak.unpack(Raw(device)(MsgType.IDENTIFY).payload)  # another request at seq 1: not newer
+    assert late.code == NakCode.STALE and device.frames_executed == 1
+    host = Raw(device)
+    host.seq = 10
+    host.ok(MsgType.OPEN)
+    anonymous = Raw(device)  # token 0 once a session exists
+    assert anonymous.ok(MsgType.STATUS) and anonymous.ok(MsgType.STATUS)  # executed every time
+    assert anonymous.ok(MsgType.IDENTIFY) and anonymous.ok(MsgType.STOP)
+    refused = Nak.unpack(anonymous(MsgType.ARM).payload)
+    assert refused.code == NakCode.BAD_SESSION and "OPEN first" in refused.message
+    other = Raw(device)
+    other.token = device.token ^ 1
+    wrong = Nak.unpack(other(MsgType.STATUS).payload)
+    assert wrong.code == NakCode.BAD_SESSION and "not the current session" in wrong.message
+    assert device.last_error == 0  # refusals that execute nothing leave the last error alone

@@ -3,6 +3,7 @@ of the per-state acceptance table, the CRC parameters and the frame size bound."
 
 from __future__ import annotations
 
+import itertools
 import re
 import struct
 from pathlib import Path
@@ -48,20 +49,32 @@ def _hex_line(block: str, label: str) -> bytes:
 
 def test_the_worked_frame_is_what_the_code_sends():
     block = _section("<!-- worked-frame")
+    token = 0x0A0B0C0D
     payload = struct.pack("<I", 0) + ROW_STRUCT.pack(1200, 0, 2, 1, 2)
-    wire = encode_frame(MsgType.CHUNK, 0x0102, payload)
-    body = struct.pack("<BBH", 1, MsgType.CHUNK, 0x0102) + payload
+    wire = encode_frame(MsgType.CHUNK, 0x0102, payload, token=token)
+    body = struct.pack("<BBHI", 2, MsgType.CHUNK, 0x0102, token) + payload
     packet = body + struct.pack("<H", crc16(body))
     assert _hex_line(block, "packet") == packet
     assert _hex_line(block, "wire") == wire
     assert f"crc16 = 0x{crc16(body):04x}" in block
-    # the reply shown is the reference device's answer to that frame, for a table whose first
-    # row it is (level 1 -> 2 at 12 ms: unit 2 ON in the fixed order)
+    # the reply shown is the reference device's answer to that frame in that session, for a table
+    # whose first row it is (level 1 -> 2 at 12 ms: unit 2 ON in the fixed order)
     table = build_table(Timeline(times=[0.012], deltas=[1], initial_level=1))
     assert table.row_bytes(0, 1) == ROW_STRUCT.pack(1200, 0, 2, 1, 2)
-    device = Device()
-    device.receive(encode_frame(MsgType.BEGIN, 0x0101, table.header_bytes()))
+    device = Device(new_token=lambda: token)
+    device.receive(encode_frame(MsgType.OPEN, 0x0100, open_payload(1, "docs")))
+    device.receive(encode_frame(MsgType.BEGIN, 0x0101, table.header_bytes(), token=token))
     assert device.receive(wire) == _hex_line(block, "reply")
+
+
+def test_every_test_named_here_exists():
+    """Every promise names its test as [file::test]: each must be a test function of that file."""
+    tests = Path(__file__).resolve().parent
+    named = re.findall(r"\b([a-z_]+)::(test_[a-z0-9_]+)", DOC)
+    assert len(named) > 60
+    for module, test in named:
+        source = (tests / f"test_hardware_{module}.py").read_text(encoding="utf-8")
+        assert re.search(rf"^def {test}\(", source, re.M), f"{module}::{test} is named in docs/protocol.md"
 
 
 def test_crc_parameters_and_check_values_in_the_document():
@@ -83,7 +96,9 @@ def test_the_frame_size_bound():
 
 # ---------------------------------------------------------------------- acceptance table
 def _acceptance_table() -> tuple[list[str], dict[str, list[str]]]:
-    lines = [x for x in _section("<!-- acceptance-table").splitlines() if x.startswith("|")]
+    after = _section("<!-- acceptance-table").splitlines()
+    first = next(i for i, x in enumerate(after) if x.startswith("|"))
+    lines = list(itertools.takewhile(lambda x: x.startswith("|"), after[first:]))
     header = [c.strip() for c in lines[0].strip("|").split("|")]
     rows = {}
     for line in lines[2:]:
@@ -101,7 +116,8 @@ class _Host:
 
     def __call__(self, kind: int, payload: bytes = b""):
         self.seq += 1
-        (reply,) = FrameDecoder().feed(self.device.receive(encode_frame(kind, self.seq, payload)))
+        (reply,) = FrameDecoder().feed(self.device.receive(encode_frame(kind, self.seq, payload,
+                                                                        token=self.device.token)))
         return reply
 
     def ok(self, kind: int, payload: bytes = b"") -> None:
@@ -119,6 +135,7 @@ def _chunk(start: int, stop: int, *, offset: int | None = None, bad: bool = Fals
 def _device_in(state: str) -> tuple[Device, _Host]:
     device = Device()
     host = _Host(device)
+    host.ok(MsgType.OPEN, open_payload(0xD0C5, "docs"))  # requests of a session
     steps = ["IDLE", "RECEIVING", "RECEIVED", "VERIFIED", "ARMED"]
     if state in steps[1:] or state in ("WAIT_TRIGGER", "RUNNING", "DONE"):
         host.ok(MsgType.BEGIN, TABLE.header_bytes())

@@ -154,7 +154,7 @@ def test_pyserial_adapter_faults_and_recovery_over_the_pty(emulator):
         host.identify()
         host.port = FaultyPort(host.port, lambda i, f: "corrupt" if FrameDecoder().feed(f)[0].type == 3
                                else "pass")
-        with pytest.raises(LinkTimeout, match="no valid reply to CHUNK .* 4 request.s. reported damaged"):
+        with pytest.raises(LinkTimeout, match="no valid reply to CHUNK .*4 request.s. reported damaged"):
             host.run(table)
         host.port = host.port.port
         status = host.status()

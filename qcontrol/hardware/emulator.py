@@ -121,7 +121,8 @@ def plant_from_json(data: bytes, *, where: str = "plant sent by the host") -> Pl
     >>> plant_from_json(b'{"natural_frequency_hz": 1e-300, "damping_ratio": 0.19, "residue": 6650}')
     Traceback (most recent call last):
     ...
-    ValueError: plant sent by the host: its numbers overflow (ZeroDivisionError: float division by zero)
+    ValueError: plant sent by the host: residue=6650 with natural_frequency_hz=1e-300 cannot be converted to
+    degrees per level (ZeroDivisionError)
     """
     from qcontrol.hardware.safety import check_plant_computable
 
