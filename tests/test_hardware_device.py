@@ -663,7 +663,7 @@ def test_the_window_applies_before_the_first_open_and_anonymous_requests_only_re
     host.ok(MsgType.OPEN)
     anonymous = Raw(device)  # token 0 once a session exists
     assert anonymous.ok(MsgType.STATUS) and anonymous.ok(MsgType.STATUS)  # executed every time
-    assert anonymous.ok(MsgType.IDENTIFY) and anonymous.ok(MsgType.STOP)
+    assert anonymous.ok(MsgType.IDENTIFY) and anonymous(MsgType.STOP).type == MsgType.STOP | 0x80
     refused = Nak.unpack(anonymous(MsgType.ARM).payload)
     assert refused.code == NakCode.BAD_SESSION and "OPEN first" in refused.message
     other = Raw(device)

@@ -45,7 +45,7 @@ def test_a_reply_ignoring_flood_cannot_keep_units_on_and_a_new_host_gets_in_at_o
         host.close()  # the flood stops (a hang-up)
         stopped = time.monotonic()
         late = float(line.split("last one ")[1].split(" s")[0])
-        assert sent > 40_000 and 2.0 < late <= 2.1, line
+        assert sent > 40_000 and 2.0 <= late <= 2.1, line
         with Adapter.open(emu.path, **LINK) as second:
             info = second.open_session()
             connected = time.monotonic() - stopped

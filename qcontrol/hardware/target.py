@@ -348,8 +348,7 @@ class TableTarget:
         if isinstance(error, LinkLost):
             outcome = "STOP not sent: the link is gone (the device switches every unit OFF on link loss)"
         elif isinstance(error, SessionTakenOver):
-            outcome = ("STOP not sent: another host's session owns the device now (its OPEN switched every unit "
-                       "OFF)")
+            outcome = "STOP not sent: another host's session owns the device now (its OPEN switched all OFF)"
         else:
             try:
                 self.stop()
@@ -357,8 +356,9 @@ class TableTarget:
                 last = getattr(self, "last_status", None)
                 held = "units may still be ON" + (f" (last STATUS before the error: {last.state.name} at level "
                                                    f"{last.level})" if last is not None else "")
-                outcome = (f"STOP after the error failed too ({str(stop_error).splitlines()[0]}): {held}; switch "
-                           "the driver off by hand")
+                first_line = str(stop_error).splitlines()[0]
+                outcome = (f"STOP after the error failed too ({first_line}): {held}; switch the driver off "
+                           "by hand")
             else:
                 outcome = "STOP sent after the error: every unit is OFF"
         error.add_note(outcome)
