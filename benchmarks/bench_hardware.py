@@ -11,6 +11,7 @@ byte counts.  The peer blocks in ``select`` (it keeps its pty slave open, so it 
 spins on a hang-up) and uses no CPU while idle.
 
     python benchmarks/bench_hardware.py [--rows 3000] [--repeat 21] [--pings 400] [--quantization]
+                                        [--baud 115200 --baud-rows 4096] [--attack 3]
 
 ``--quantization`` first prints the residual vibration added by tick quantization (10 µs,
 2.5 µs, 1 ms) for the designed ``qc.saccade`` (0 -> 4, 2nd order) and ``qc.pursuit``
@@ -18,6 +19,17 @@ spins on a hang-up) and uses no CPU while idle.
 
 A pty has no baud rate, so these figures measure the software path; the last line
 converts the wire bytes of one upload into the time a real 115200 baud UART would need.
+
+``--baud B`` also uploads a ``--baud-rows`` table through a *UART relay*: a process between
+the adapter's pty and the emulator's that forwards each direction at B baud (10 bits per
+byte; a frame is handed on when its last byte has arrived, as a UART receiver does), and
+prints the measured upload time next to the payload-only bound (8 bytes per row) and the
+stop-and-wait bound (every request and reply byte of the upload, one after the other).
+
+``--attack N`` measures, N times against the emulator process (2 s watchdog): a host ends
+a run holding level 4 and floods ``01 00`` for 3 s without reading; how long after the last
+valid frame the watchdog switched everything OFF (the emulator's clock, and as the host
+saw the line), and how long after the flood a new host's session was open.
 """
 
 from __future__ import annotations
@@ -103,9 +115,125 @@ def quantization_costs() -> None:
                   f"{r.settling_exact_s * 1e3:.3f} -> {r.settling_quantized_s * 1e3:.3f} ms")
 
 
+# a UART relay: forwards between its own pty (printed) and the emulator's pty at BAUD
+RELAY = r"""
+import os, select, sys, time, tty
+baud, target = float(sys.argv[1]), sys.argv[2]
+byte_s = 10.0 / baud
+master, slave = os.openpty(); tty.setraw(slave)
+far = os.open(target, os.O_RDWR | os.O_NOCTTY); tty.setraw(far)
+print(os.ttyname(slave), flush=True)
+lines = {master: [far, 0.0, []], far: [master, 0.0, []]}   # source -> [sink, line free at, queue]
+while True:
+    due = [q[0][0] for _, _, q in lines.values() if q]
+    timeout = max(0.0, min(due) - time.monotonic()) if due else None
+    ready, _, _ = select.select(list(lines), [], [], timeout)
+    now = time.monotonic()
+    for fd in ready:
+        try:
+            data = os.read(fd, 4096)
+        except OSError:
+            data = b""
+        if not data:
+            continue
+        line = lines[fd]
+        line[1] = max(line[1], now) + len(data) * byte_s   # the bytes leave at B baud
+        line[2].append((line[1], data))
+    for line in lines.values():
+        while line[2] and line[2][0][0] <= time.monotonic():
+            os.write(line[0], line[2].pop(0)[1])
+"""
+
+
 def _spread(values: list[float]) -> str:
     q = statistics.quantiles(values, n=4)
     return f"IQR {q[0] * 1e3:.2f}..{q[2] * 1e3:.2f} ms"
+
+
+def baud_upload(rows: int, baud: int, repeat: int) -> None:
+    """Upload a ``rows``-row table through the UART relay; measured vs the two bounds."""
+    table = _table(rows)
+    emulator, emu_path = _spawn([sys.executable, "-m", "qcontrol.hardware.emulator", "--port", "pty",
+                                 "--capacity", str(max(rows, 4096))])
+    relay, relay_path = _spawn([sys.executable, "-c", RELAY, str(baud), emu_path])
+    try:
+        with Adapter.open(relay_path, timeout=2.0) as host:
+            host.identify()
+            sizes: list[int] = []
+
+            def record(_: int, frame: bytes) -> str:
+                if FrameDecoder().feed(frame)[0].type != MsgType.STATUS:
+                    sizes.append(len(frame))
+                return "pass"
+
+            recorder = FaultyPort(host.port, record)
+            host.port = recorder
+            first = host.upload(table)
+            host.port = recorder.port
+            times = []
+            for _ in range(repeat):
+                host.stop()
+                times.append(host.upload(table).seconds)
+    finally:
+        for proc in (relay, emulator):
+            proc.terminate()
+            proc.wait(timeout=10)
+    byte_s = 10 / baud
+    replies = len(encode_frame(0x82, 1)) * 1 + len(encode_frame(0x83, 1, bytes(4))) * (first.frames - 2) + \
+        len(encode_frame(0x84, 1, bytes(4)))
+    saw = (sum(sizes) + replies) * byte_s
+    payload = 8 * rows * byte_s
+    median = statistics.median(times)
+    print(f"{rows} rows at {baud} baud through a UART relay: upload median {median:.3f} s (n={repeat}, "
+          f"{_spread(times)}); stop-and-wait bound {saw:.3f} s (every request and reply byte, one after the "
+          f"other); payload-only bound {payload:.3f} s; measured/stop-and-wait {median / saw:.3f}, "
+          f"payload/measured {payload / median:.3f}; resends {first.retransmissions}")
+
+
+def attack(n: int) -> None:
+    """The reply-ignoring flood: watchdog latency after the last valid frame, reconnect time."""
+    late_device, late_host, reconnect = [], [], []
+    for _ in range(n):
+        proc = subprocess.Popen([sys.executable, "-m", "qcontrol.hardware.emulator", "--port", "pty"],
+                                stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True, bufsize=1)
+        try:
+            path = proc.stdout.readline().split()[-1]
+            host = Adapter.open(path, timeout=2.0)
+            host.run(build_table(qc.Timeline(times=[0.0], deltas=[4])))  # ends holding level 4
+            host.status()
+            last_valid = time.monotonic()
+            fd = host.port.fd
+            os.set_blocking(fd, False)
+            flood, started = b"\x01\x00" * 2048, time.monotonic()
+            seen = None
+            while time.monotonic() - started < 3.0:
+                try:
+                    os.write(fd, flood)
+                except BlockingIOError:
+                    pass
+                if seen is None and select.select([proc.stdout], [], [], 0.001)[0]:
+                    line = proc.stdout.readline()
+                    if line.startswith("watchdog:"):
+                        seen = (time.monotonic(), line)
+            while seen is None:
+                line = proc.stdout.readline()
+                if line.startswith("watchdog:"):
+                    seen = (time.monotonic(), line)
+            host.close()
+            stopped = time.monotonic()
+            with Adapter.open(path, timeout=2.0) as second:
+                second.open_session()
+                reconnect.append(time.monotonic() - stopped)
+            late_device.append(float(seen[1].split("last one ")[1].split(" s")[0]))
+            late_host.append(seen[0] - last_valid)
+        finally:
+            proc.terminate()
+            proc.wait(timeout=10)
+    print(f"reply-ignoring flood (01 00 for 3 s, 2 s watchdog, n={n}): units OFF "
+          f"{statistics.median(late_device):.3f} s after the last valid frame by the emulator's clock (max "
+          f"{max(late_device):.3f} s), {statistics.median(late_host):.3f} s as the host saw the line (max "
+          f"{max(late_host):.3f} s); a new host's session open {statistics.median(reconnect) * 1e3:.1f} ms after "
+          f"the flood stopped (max {max(reconnect) * 1e3:.1f} ms)")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -114,9 +242,19 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--repeat", type=int, default=21)
     parser.add_argument("--pings", type=int, default=400)
     parser.add_argument("--quantization", action="store_true", help="print the tick quantization costs first")
+    parser.add_argument("--baud", type=int, help="also upload through a UART relay at this baud rate")
+    parser.add_argument("--baud-rows", type=int, default=4096, help="rows of the table sent through the relay")
+    parser.add_argument("--attack", type=int, default=0, help="measure the reply-ignoring flood N times")
+    parser.add_argument("--only", action="store_true", help="only the --baud / --attack measurements")
     args = parser.parse_args(argv)
     if args.quantization:
         quantization_costs()
+    if args.baud:
+        baud_upload(args.baud_rows, args.baud, max(3, args.repeat // 4))
+    if args.attack:
+        attack(args.attack)
+    if args.only:
+        return 0
     table = _table(args.rows)
     idle = Status(DeviceState.IDLE, 0, 0, 0, 0, (0, 0), 0, 0, 0, 0)
     status_reply = len(encode_frame(MsgType.STATUS | 0x80, 1, idle.pack()))
