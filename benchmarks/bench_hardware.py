@@ -150,14 +150,15 @@ def _spread(values: list[float]) -> str:
     return f"IQR {q[0] * 1e3:.2f}..{q[2] * 1e3:.2f} ms"
 
 
-def baud_upload(rows: int, baud: int, repeat: int) -> None:
-    """Upload a ``rows``-row table through the UART relay; measured vs the two bounds."""
+def baud_upload(rows: int, baud: int, repeat: int, window: int = 1) -> None:
+    """Upload a ``rows``-row table through the UART relay (``window`` CHUNKs in flight);
+    measured vs the two bounds."""
     table = _table(rows)
     emulator, emu_path = _spawn([sys.executable, "-m", "qcontrol.hardware.emulator", "--port", "pty",
                                  "--capacity", str(max(rows, 4096))])
     relay, relay_path = _spawn([sys.executable, "-c", RELAY, str(baud), emu_path])
     try:
-        with Adapter.open(relay_path, timeout=2.0) as host:
+        with Adapter.open(relay_path, timeout=2.0, window=window) as host:
             host.identify()
             sizes: list[int] = []
 
@@ -184,8 +185,10 @@ def baud_upload(rows: int, baud: int, repeat: int) -> None:
     saw = (sum(sizes) + replies) * byte_s
     payload = 8 * rows * byte_s
     median = statistics.median(times)
-    print(f"{rows} rows at {baud} baud through a UART relay: upload median {median:.3f} s (n={repeat}, "
-          f"{_spread(times)}); stop-and-wait bound {saw:.3f} s (every request and reply byte, one after the "
+    requests = sum(sizes) * byte_s
+    print(f"{rows} rows at {baud} baud through a UART relay, window {window}: upload median {median:.3f} s "
+          f"(n={repeat}, {_spread(times)}); requests alone {requests:.3f} s; "
+          f"stop-and-wait bound {saw:.3f} s (every request and reply byte, one after the "
           f"other); payload-only bound {payload:.3f} s; measured/stop-and-wait {median / saw:.3f}, "
           f"payload/measured {payload / median:.3f}; resends {first.retransmissions}")
 
@@ -232,8 +235,8 @@ def attack(n: int) -> None:
     print(f"reply-ignoring flood (01 00 for 3 s, 2 s watchdog, n={n}): units OFF "
           f"{statistics.median(late_device):.3f} s after the last valid frame by the emulator's clock (max "
           f"{max(late_device):.3f} s), {statistics.median(late_host):.3f} s as the host saw the line (max "
-          f"{max(late_host):.3f} s); a new host's session open {statistics.median(reconnect) * 1e3:.1f} ms after "
-          f"the flood stopped (max {max(reconnect) * 1e3:.1f} ms)")
+          f"{max(late_host):.3f} s); a new host's session open {statistics.median(reconnect) * 1e3:.1f} ms "
+          f"after the flood stopped (max {max(reconnect) * 1e3:.1f} ms)")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -250,7 +253,8 @@ def main(argv: list[str] | None = None) -> int:
     if args.quantization:
         quantization_costs()
     if args.baud:
-        baud_upload(args.baud_rows, args.baud, max(3, args.repeat // 4))
+        for window in (1, 4):
+            baud_upload(args.baud_rows, args.baud, max(3, args.repeat // 4), window)
     if args.attack:
         attack(args.attack)
     if args.only:

@@ -196,13 +196,14 @@ _fates = st.tuples(st.booleans(), st.lists(st.sampled_from([1, 2, 3, 5, 8, 10_00
 
 @pytest.mark.slow
 @settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(st.lists(st.tuples(st.integers(0, 30), _fates), max_size=6))
-def test_defect4_no_schedule_of_delays_and_duplicates_executes_a_request_twice(faults):
+@given(st.lists(st.tuples(st.integers(0, 30), _fates), max_size=6), st.sampled_from([1, 4]))
+def test_defect4_no_schedule_of_delays_and_duplicates_executes_a_request_twice(faults, window):
     """Stateful property: any frames of a run delayed, duplicated (late copies) or lost (with
     their replies): no request executes twice, the device never sits in RECEIVING with units
-    ON, and the run either matches the table exactly or fails with a clear link error."""
+    ON, and the run either matches the table exactly or fails with a clear link error —
+    stop-and-wait and with 4 CHUNKs in flight."""
     plan = dict(faults)
-    table = build_table(saccade_timeline())
+    table = build_table(pursuit_timeline(), policy="fifo")
     emulator = Emulator()
     recorder = Recorder(emulator)
 
@@ -213,7 +214,7 @@ def test_defect4_no_schedule_of_delays_and_duplicates_executes_a_request_twice(f
         return now, tuple(delays), lose
 
     port = MitmPort(emulator, schedule, after_each=recorder)
-    host = Adapter(port, timeout=0.02, retries=4)
+    host = Adapter(port, timeout=0.02, retries=4, **({"window": window} if window > 1 else {}))
     try:
         report = host.run(table)
     except HardwareError as error:
@@ -517,3 +518,38 @@ def test_defect1_a_host_that_never_reads_cannot_starve_the_watchdog():
     # in-process the flood shares the interpreter with the emulator: a generous bound (the pty test
     # holds the emulator process to 2.1 s for a 2 s watchdog); protocol 1 never fired at all
     assert float(line.split("last one ")[1].split(" s")[0]) < 0.5 + 1.0
+
+
+# ---------------------------------------------------------------------- beyond: the sliding window
+def test_a_windowed_upload_recovers_from_losses_and_keeps_the_atomic_commit():
+    """4 CHUNKs in flight: losses and damage recover (go-back to the row the device names), and
+    a bad row anywhere in the window still discards the whole upload (nothing runs)."""
+    times = [i * 1e-3 for i in range(300)]
+    table = build_table(qc.Timeline(times=times, deltas=[1 if i % 2 == 0 else -1 for i in range(300)]),
+                        policy="fifo")
+    plan = {3: (False, (), False), 6: (True, (), True), 9: (True, (2, 5), False)}  # lost; reply lost; copies
+    emulator = Emulator()
+    with Adapter(MitmPort(emulator, lambda i, f: plan.pop(i, (True, (), False))), window=4, **LINK) as host:
+        report = host.run(table)
+    assert report.matches_table and report.upload.retransmissions >= 1 and emulator.device.runs == 1
+    bad = bytearray(table.row_bytes())
+    bad[8 * 100 + 7] ^= 0x10  # row 100's level column: inside the 4th CHUNK
+    broken = Emulator()
+    with Adapter(LoopbackPort(broken), window=4, **LINK) as host:
+        per_chunk = host.identify().rows_per_chunk
+        host.request(MsgType.BEGIN, table.header_bytes())
+        with pytest.raises(DeviceRefused, match="BAD_ROW"):
+            host._send_chunks_windowed(_WithRows(table, bytes(bad)), per_chunk)
+        status = host.status()
+    assert status.state == DeviceState.IDLE and status.rows_expected == 0 and status.runs == 0
+
+
+class _WithRows:
+    """A table whose row bytes are replaced (to send a bad row the host would refuse to build)."""
+
+    def __init__(self, table, rows: bytes) -> None:
+        self.n_rows, self._rows = table.n_rows, rows
+
+    def row_bytes(self, start: int = 0, stop: int | None = None) -> bytes:
+        stop = self.n_rows if stop is None else stop
+        return self._rows[8 * start : 8 * stop]

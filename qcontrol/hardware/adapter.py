@@ -94,6 +94,11 @@ __all__ = [
 ]
 
 
+def _seq_before(a: int, b: int) -> bool:
+    """``a`` was sent before ``b`` (serial-number order modulo 2^16)."""
+    return 1 <= (b - a) % 0x10000 <= 0x7FFF
+
+
 class Adapter(TableTarget):
     """Host end of the link to one PZT driver.
 
@@ -118,6 +123,13 @@ class Adapter(TableTarget):
         whose session is taken over is told this name.
     backoff_s : float
         First back-off before resending after a damaged frame (doubles each time).
+    window : int
+        CHUNKs in flight during an upload (1: stop-and-wait, the default).  With more,
+        the host sends up to ``window`` CHUNKs before it waits, takes the device's
+        cumulative "rows received" as the acknowledgement, and goes back to the first row
+        the device lacks after a loss (``NAK OUT_OF_ORDER`` names it); the device checks
+        and stages rows exactly as before, so the atomic commit is unchanged.  The device
+        must buffer ``window`` frames (257 bytes each) or keep up with the line.
 
     Examples
     --------
@@ -129,8 +141,11 @@ class Adapter(TableTarget):
 
     def __init__(self, port: Port, *, timeout: float = 0.5, retries: int = 3,
                  expected_device_id: int | None = None, poll_s: float = 0.005, session: bool = True,
-                 host_name: str | None = None, backoff_s: float = 0.01) -> None:
+                 host_name: str | None = None, backoff_s: float = 0.01, window: int = 1) -> None:
         check_wait_seconds("timeout", timeout)
+        if isinstance(window, bool) or not isinstance(window, int) or not 1 <= window <= 16:
+            raise ValueError(f"{window=} must be an integer in [1, 16] (CHUNKs in flight)")
+        self.window = window
         check_wait_seconds("backoff_s", backoff_s)
         if isinstance(retries, bool) or not isinstance(retries, int) or retries < 0:
             raise ValueError(f"{retries=} must be an integer >= 0")
@@ -152,6 +167,7 @@ class Adapter(TableTarget):
         self.backoff_s = float(backoff_s)
         self.host_name = host_name or f"qcontrol pid {os.getpid()} on {socket.gethostname()}"[:48]
         self.token = 0
+        self._backlog: list[Frame | FrameError] = []  # decoded replies not looked at yet (windowed upload)
         self.last_status: Status | None = None
         self._identity: Identity | None = None
 
@@ -233,6 +249,7 @@ class Adapter(TableTarget):
         if reset is not None:
             reset()
         self._decoder = FrameDecoder()
+        self._backlog = []
         nonce = int.from_bytes(os.urandom(4), "little") or 1
         try:
             reply = self.request(MsgType.OPEN, open_payload(nonce, self.host_name))
@@ -497,7 +514,9 @@ class Adapter(TableTarget):
         started = time.perf_counter()
         self.request(MsgType.BEGIN, table.header_bytes())
         per_chunk = identity.rows_per_chunk
-        for offset in range(0, table.n_rows, per_chunk):
+        if self.window > 1:
+            self._send_chunks_windowed(table, per_chunk)
+        for offset in range(0, table.n_rows if self.window == 1 else 0, per_chunk):
             stop = min(offset + per_chunk, table.n_rows)
             payload = struct.pack("<I", offset) + table.row_bytes(offset, stop)
             reply = self.request(MsgType.CHUNK, payload, what=f"CHUNK of rows {offset}..{stop - 1}")
@@ -510,6 +529,79 @@ class Adapter(TableTarget):
             raise HardwareError(f"device verified CRC-32 0x{echo:08x}, the table's is 0x{crc:08x}")
         return UploadResult(table.n_rows, self.frames_sent - frames, self.bytes_sent - sent,
                             self.retransmissions - resends, time.perf_counter() - started, crc)
+
+    def _send_chunks_windowed(self, table: SwitchingTable, per_chunk: int) -> None:
+        """Up to ``window`` CHUNKs in flight, cumulative acknowledgements, go-back on a loss."""
+        starts = list(range(0, table.n_rows, per_chunk))
+        acked = 0  # rows the device holds (its highest "rows received")
+        following = 0  # index into starts of the next CHUNK to send
+        flight: dict[int, int] = {}  # seq -> row offset of the CHUNK sent with it
+        stalls = damaged = 0
+        while acked < table.n_rows:
+            while len(flight) < self.window and following < len(starts):
+                offset = starts[following]
+                stop = min(offset + per_chunk, table.n_rows)
+                seq = self._next_seq()
+                payload = struct.pack("<I", offset) + table.row_bytes(offset, stop)
+                self._send(encode_frame(MsgType.CHUNK, seq, payload, token=self.token))
+                flight[seq] = offset
+                following += 1
+            reply, why = self._await_any(flight)
+            go_back = None
+            if reply is None:
+                damaged += why != "timeout"
+                go_back = acked
+            elif reply.type == MsgType.NAK:
+                nak = Nak.unpack(reply.payload)
+                if nak.code != NakCode.OUT_OF_ORDER:
+                    raise DeviceRefused(f"CHUNK of rows {flight[reply.seq]}..", nak)
+                go_back = max(acked, nak.detail)  # the device names the row it expects
+            else:
+                (received,) = struct.unpack("<I", reply.payload)
+                for seq in [s for s in flight if s == reply.seq or _seq_before(s, reply.seq)]:
+                    del flight[seq]  # acknowledged cumulatively
+                if received > acked:
+                    acked, stalls = received, 0
+            if go_back is not None:
+                progress = go_back > acked
+                acked = go_back
+                stalls = 0 if progress else stalls + 1
+                if stalls > self.retries:
+                    raise LinkTimeout(f"no progress uploading CHUNKs after row {acked} ({stalls} go-backs, "
+                                      f"{damaged} damaged frame report(s) or reply(ies)): check the cable, "
+                                      "baud rate and noise")
+                if why and why != "timeout":
+                    self._drain(self.backoff_s)
+                resent = [s for s, o in flight.items() if o >= acked]
+                self.retransmissions += max(1, len(resent))
+                flight.clear()  # replies to what was in flight are ignored from now on
+                following = acked // per_chunk
+        self._backlog = []  # replies to CHUNKs of a go-back: nothing left to learn from them
+
+    def _await_any(self, flight: dict[int, int]) -> tuple[Frame | None, str]:
+        """The next reply to any seq in ``flight`` (``None`` and why after a timeout or damage)."""
+        deadline = time.monotonic() + self.timeout
+        while True:
+            why = ""
+            while self._backlog:  # replies decoded together are taken one by one, none lost
+                item = self._backlog.pop(0)
+                if isinstance(item, FrameError):
+                    self.damaged_replies += 1
+                    why = "damaged reply"
+                elif item.type & 0x80 and item.seq in flight and item.token == self.token:
+                    return item, ""
+                elif item.type == MsgType.NAK and item.seq == SEQ_UNKNOWN:
+                    self.bad_frame_naks += 1
+                    why = "BAD_FRAME"
+            if why:
+                return None, why
+            if time.monotonic() >= deadline:
+                return None, "timeout"
+            try:
+                data = self.port.read(self.port.in_waiting or 1)
+            except OSError as error:
+                raise LinkLost(f"link lost: {error}") from None
+            self._backlog += self._decoder.feed(data)
 
     def read_resource(self, resource: int) -> bytes:
         """Whole READ resource (0: executed log, 1: emulator simulation report).
