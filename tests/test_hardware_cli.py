@@ -92,3 +92,19 @@ def test_send_refuses_a_table_that_cannot_start_before_opening_the_port(tmp_path
     assert main(["send", str(table), "--port", NO_PORT, "--from-rest"]) == 2
     assert capsys.readouterr().err.startswith(f"qcontrol: error: --from-rest cannot be applied to {table}: it "
                                               "is already a switching table")
+
+
+@pytest.mark.parametrize(("command", "options", "message"), [
+    ("send", ["--window", "0"], "--window=0 must be an integer in [1, 16]"),
+    ("send", ["--window", "17"], "--window=17 must be an integer in [1, 16]"),
+    ("link-test", ["--window", "0"], "--window=0 must be an integer in [1, 16]"),
+    ("link-test", ["--rows", "0"], "--rows=0 must be an integer in [1, 100000]"),
+    ("link-test", ["--timeout", "nan"], "--timeout=nan must be a positive, finite number of seconds"),
+])
+def test_window_and_link_test_options_are_checked_before_the_port_is_opened(tmp_path, capsys, command, options,
+                                                                            message):
+    timeline = tmp_path / "tl.json"
+    timeline.write_text(saccade_timeline().to_json())
+    argv = [command, str(timeline)] if command == "send" else [command]
+    assert main([*argv, "--port", NO_PORT, *options]) == 2
+    assert capsys.readouterr().err == f"qcontrol: error: {message}\n"

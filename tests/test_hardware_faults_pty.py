@@ -15,6 +15,7 @@ import pytest
 from test_export_timelines import saccade_timeline
 from test_hardware_pty import LINK, EmulatorOnPty
 
+from qcontrol.cli import main
 from qcontrol.export import build_table
 from qcontrol.hardware import Adapter, DeviceState
 from qcontrol.hardware.protocol import NakCode
@@ -67,5 +68,25 @@ def test_a_second_host_cannot_open_the_port_while_the_first_has_it(tmp_path):
             assert first.status().session == 1  # untouched
         with Adapter.open(emu.path, **LINK) as second:  # once the first let go
             assert second.status().session == 2
+    finally:
+        emu.close()
+
+
+def test_link_test_against_the_emulator_process(tmp_path, capsys):
+    """What a user runs first on new hardware: RTT, a fault-free and a fault-injected upload,
+    both verified, nothing run, every unit OFF afterwards."""
+    emu = EmulatorOnPty(tmp_path)
+    try:
+        assert main(["link-test", "--port", emu.path, "--pings", "20", "--window", "4"]) == 0
+        out = capsys.readouterr().out.splitlines()
+        assert out[0].startswith("device 1 (qcontrol PZT driver emulator), protocol 2")
+        assert out[1].startswith("round trip (STATUS, n=20): median ")
+        assert out[2].startswith("fault-free upload: 256 rows in ") and " 0 resends" in out[2]
+        assert out[3].startswith("fault-injected (drop, corrupt, duplicate) upload: 256 rows")
+        assert " 0 resends" not in out[3] and "verified by the device" in out[3]
+        assert out[4].startswith("link OK")
+        with Adapter.open(emu.path, session=False, **LINK) as probe:
+            status = probe.status()
+        assert status.runs == 0 and status.masks == (0, 0) and status.state == DeviceState.IDLE
     finally:
         emu.close()

@@ -1,4 +1,5 @@
-"""``qcontrol send`` and ``qcontrol emulate``: thin CLI handlers over the hardware package.
+"""``qcontrol send``, ``qcontrol emulate`` and ``qcontrol link-test``: thin CLI handlers over the
+hardware package.
 
 ``send FILE --port DEV`` takes a timeline (``qcontrol.timeline/1``; built into a table
 with the same ``--tick/--policy/--min-interval/--from-rest`` options as ``export``) or an
@@ -7,14 +8,23 @@ already built), opens a session (all units OFF), uploads, verifies, runs it and 
 device's report.  A session starts with every unit OFF, so the table must start at level
 0: one that does not is refused before the port is even opened (``--from-rest`` prepends
 the designed move from rest).  It exits 0 when the executed transitions equal the table,
-1 otherwise, and 2 with one ``qcontrol: error: ...`` line on any link, device or input error.
+1 otherwise, and 2 with one ``qcontrol: error: ...`` line on any link, device or input error
+(plus a ``qcontrol: safety: ...`` line saying what the safety STOP did, when one was sent).
+
+``link-test --port DEV`` is what to run first on new hardware: round-trip time of STATUS,
+then a short fault-free upload and the same upload with faults injected on the host side
+(a dropped, a damaged and a duplicated frame), each verified by the device's CRC and then
+discarded with STOP — nothing runs, no unit moves.
 """
 
 from __future__ import annotations
 
 import argparse
+import statistics
+import time
 from pathlib import Path
 
+import qcontrol as qc
 from qcontrol.export.commands import (
     add_table_options,
     given_table_options,
@@ -26,9 +36,10 @@ from qcontrol.export.commands import (
 from qcontrol.export.formats import loads
 from qcontrol.export.quantize import format_tick
 from qcontrol.export.rest import describe_from_rest
-from qcontrol.export.table import TABLE_FORMAT, SwitchingTable
+from qcontrol.export.table import TABLE_FORMAT, SwitchingTable, build_table
 from qcontrol.hardware.adapter import Adapter
 from qcontrol.hardware.emulator import add_emulator_arguments, check_int_option, run_emulator
+from qcontrol.hardware.ports import FaultyPort
 from qcontrol.hardware.safety import check_plant_computable, check_start_units
 from qcontrol.hardware.target import check_wait_seconds
 from qcontrol.plant import Plant
@@ -63,6 +74,7 @@ def _check_send_options(args: argparse.Namespace) -> None:
         check_int_option("--device-id", args.device_id, 0, 2**32 - 1)
     check_wait_seconds("--run-timeout", args.run_timeout, optional=True)
     check_wait_seconds("--trigger-timeout", args.trigger_timeout)
+    check_int_option("--window", args.window, 1, 16)
 
 
 def _cmd_send(args: argparse.Namespace) -> int:
@@ -73,7 +85,7 @@ def _cmd_send(args: argparse.Namespace) -> int:
     if model is not None:  # before the port is opened: no traceback halfway through a run
         check_plant_computable(model, where="the table's plant" if plant is None else "the plant")
     with Adapter.open(args.port, baudrate=args.baud, timeout=args.timeout, retries=args.retries,
-                      expected_device_id=args.device_id) as host:
+                      expected_device_id=args.device_id, window=args.window) as host:
         report = host.run(table, plant=plant, trigger=args.trigger, timeout_s=args.run_timeout,
                           trigger_timeout_s=args.trigger_timeout)
         session = host.session
@@ -87,12 +99,70 @@ def _cmd_send(args: argparse.Namespace) -> int:
     return 0 if report.matches_table else 1
 
 
+#: the fault plan of link-test's second upload: frame index -> what happens to it on the host side
+LINK_TEST_FAULTS = {2: "drop", 4: "corrupt", 6: "duplicate"}
+
+
+def link_test_table(rows: int):
+    """The table ``link-test`` uploads: a 1 ms pulse train (each row toggles one unit; never run).
+
+    Examples
+    --------
+    >>> from qcontrol.hardware.commands import link_test_table
+    >>> link_test_table(64).n_rows
+    64
+    """
+    times = [i * 1e-3 for i in range(rows)]
+    return build_table(qc.Timeline(times=times, deltas=[1 if i % 2 == 0 else -1 for i in range(rows)]),
+                       policy="fifo")
+
+
+def _cmd_link_test(args: argparse.Namespace) -> int:
+    check_int_option("--baud", args.baud, 1, 2**31 - 1)
+    check_wait_seconds("--timeout", args.timeout)
+    check_int_option("--rows", args.rows, 1, 100_000)
+    check_int_option("--pings", args.pings, 1, 100_000)
+    check_int_option("--window", args.window, 1, 16)
+    table = link_test_table(args.rows)
+    with Adapter.open(args.port, baudrate=args.baud, timeout=args.timeout, retries=3,
+                      window=args.window) as host:
+        identity = host.identify()
+        print(f"device {identity.device_id} ({identity.name}), protocol {identity.protocol}, tick "
+              f"{identity.tick_ns} ns, capacity {identity.max_rows} rows, max payload {identity.max_payload} "
+              f"bytes; {host.session.describe() if host.session else 'no session'}")
+        rtts = []
+        for _ in range(args.pings):
+            started = time.perf_counter()
+            host.status()
+            rtts.append(time.perf_counter() - started)
+        print(f"round trip (STATUS, n={args.pings}): median {statistics.median(rtts) * 1e3:.2f} ms, max "
+              f"{max(rtts) * 1e3:.2f} ms")
+        results = []
+        for name, plan in (("fault-free", {}), ("fault-injected (drop, corrupt, duplicate)", LINK_TEST_FAULTS)):
+            port = host.port
+            if plan:
+                host.port = FaultyPort(port, lambda i, frame, plan=plan: plan.get(i, "pass"))
+            try:
+                upload = host.upload(table)
+            finally:
+                host.port = port
+            host.stop()  # discard the verified table: nothing runs
+            results.append(upload)
+            print(f"{name} upload: {upload.rows} rows in {upload.frames} frames, {upload.bytes_sent} bytes, "
+                  f"{upload.seconds * 1e3:.1f} ms ({upload.rows_per_second:,.0f} rows/s, "
+                  f"{upload.bytes_per_second:,.0f} bytes/s), {upload.retransmissions} resends, CRC-32 "
+                  f"0x{upload.crc32:08x} verified by the device")
+        print(f"link OK: both uploads verified; damaged replies {host.damaged_replies}, device reports of "
+              f"damaged frames {host.bad_frame_naks}; the device was left with every unit OFF (STOP)")
+    return 0
+
+
 def _cmd_emulate(args: argparse.Namespace) -> int:
     return run_emulator(args)
 
 
 def add_hardware_commands(sub: argparse._SubParsersAction) -> None:
-    """Register ``qcontrol send`` and ``qcontrol emulate`` on the CLI's subparsers.
+    """Register ``qcontrol send``, ``qcontrol emulate`` and ``qcontrol link-test`` on the CLI's subparsers.
 
     Examples
     --------
@@ -118,8 +188,20 @@ def add_hardware_commands(sub: argparse._SubParsersAction) -> None:
                    help="seconds to wait for the hardware trigger (default 60)")
     p.add_argument("--run-timeout", type=float,
                    help="seconds to wait for the run to end (default: 2 s + 1.5 x the table's duration)")
+    p.add_argument("--window", type=int, default=1,
+                   help="CHUNKs in flight during the upload (default 1: stop-and-wait; up to 16)")
     add_table_options(p)
     p.set_defaults(run=_cmd_send)
+
+    p = sub.add_parser("link-test", help="round trip and a fault-free and a fault-injected upload to a device "
+                                         "(nothing runs)")
+    p.add_argument("--port", required=True, help="serial device path or pyserial URL (115200 8N1 raw)")
+    p.add_argument("--baud", type=int, default=115200, help="baud rate (default 115200)")
+    p.add_argument("--timeout", type=float, default=0.5, help="seconds to wait for each reply (default 0.5)")
+    p.add_argument("--rows", type=int, default=256, help="rows of the test table (default 256)")
+    p.add_argument("--pings", type=int, default=50, help="STATUS round trips to time (default 50)")
+    p.add_argument("--window", type=int, default=1, help="CHUNKs in flight (default 1: stop-and-wait)")
+    p.set_defaults(run=_cmd_link_test)
 
     p = sub.add_parser("emulate", help="emulated PZT driver on a serial port or a new pty")
     add_emulator_arguments(p)
