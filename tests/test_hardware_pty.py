@@ -98,6 +98,19 @@ class EmulatorOnPty(EmulatorProcess):
     def reports(self) -> list[dict]:
         return json.loads(self.report.read_text()) if self.report.exists() else []
 
+    def wait_for_reports(self, n: int, timeout: float = DEADLINE_S) -> None:
+        """Until the report file holds ``n`` runs (bounded; the emulator simulates on a worker)."""
+        deadline = time.monotonic() + timeout
+        while True:
+            try:
+                if len(self.reports()) >= n:
+                    return
+            except ValueError:  # caught mid-write
+                pass
+            if time.monotonic() > deadline:
+                raise AssertionError(f"the emulator reported {len(self.reports())} of {n} runs in {timeout} s")
+            time.sleep(0.01)
+
 
 @pytest.fixture
 def emulator(tmp_path):
@@ -227,6 +240,7 @@ def test_host_hang_up_switches_everything_off(tmp_path):
             assert status.last_error == NakCode.LINK_LOST
             info = probe.open_session()
             assert info.found_state == DeviceState.IDLE and info.found_error == NakCode.LINK_LOST
+        emu.wait_for_reports(1)  # the cut-short run's report (simulated off the request path)
     finally:
         emu.close()
     (cut,) = emu.reports()  # the run the hang-up ended is reported, cut short
@@ -270,6 +284,7 @@ def test_a_quick_replug_does_not_inherit_the_running_table(tmp_path):
             with pytest.raises(RunAborted):  # nothing is running any more
                 host.wait(timeout_s=1.0)
             assert host.run(build_table(saccade_timeline()), timeout_s=20.0).matches_table
+        emu.wait_for_reports(2)  # the old run, cut short, is reported too
     finally:
         emu.close()
     # only the new session's run completed; the old one is reported cut short (by the hang-up or the OPEN)

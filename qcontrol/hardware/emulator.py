@@ -334,9 +334,10 @@ class Emulator:
                 text = f" (simulation failed: {error})"
             with self._lock:
                 self.reports.append(report)
-                if self.report_path is not None:
-                    self.report_path.write_text(json.dumps(self.reports, indent=1, allow_nan=False),
-                                                encoding="utf-8")
+                if self.report_path is not None:  # atomically: a reader never sees half a file
+                    partial = self.report_path.with_name(self.report_path.name + ".partial")
+                    partial.write_text(json.dumps(self.reports, indent=1, allow_nan=False), encoding="utf-8")
+                    os.replace(partial, self.report_path)
             how = "complete" if head["completed"] else f"(cut short by {head['ended_by']}) reported"
             self._say(f"run {head['run']} {how}: {len(rows)} transitions, final level {level} "
                       f"(simulated on {head['plant_source']} plant){text}")
