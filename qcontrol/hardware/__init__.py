@@ -2,9 +2,9 @@
 
 Index
 -----
-:class:`Adapter`        host side over a serial port / pyserial URL: session (OPEN), identify,
-                        upload in chunks, verify (CRC-32), arm, start (now / on a software or
-                        hardware trigger), stop, status, ``run``
+:class:`Adapter`        host side over a serial port / pyserial URL: session (OPEN, token),
+                        identify, upload in chunks (stop-and-wait or a window), verify (CRC-32),
+                        arm, start (now / on a software or hardware trigger), stop, status, ``run``
 :mod:`.target`          :class:`TableTarget` (``run``/``wait`` shared by every backend),
                         :class:`RunReport`, :class:`UploadResult`
 :mod:`.safety`          :func:`check_table_for_device` (what is checked before anything is sent)
@@ -38,8 +38,10 @@ from qcontrol.hardware.errors import (
     HardwareError,
     LinkLost,
     LinkTimeout,
+    ResourceChanged,
     RunAborted,
     RunTimeout,
+    SessionTakenOver,
     WrongDevice,
 )
 from qcontrol.hardware.ports import FaultyPort, FdPort, LoopbackPort, open_port
@@ -65,10 +67,12 @@ __all__ = [
     "MsgType",
     "Nak",
     "NakCode",
+    "ResourceChanged",
     "RunAborted",
     "RunReport",
     "RunTimeout",
     "SessionInfo",
+    "SessionTakenOver",
     "Status",
     "TableTarget",
     "UploadResult",
