@@ -77,7 +77,7 @@ _WRITTEN = struct.Struct("<BI")
 _NONCE = struct.Struct("<I")
 #: the smallest max_payload a device may announce: every request of an upload must fit.
 #: BEGIN's table header (24 bytes) is the largest fixed one; a CHUNK of one row needs
-#: 4 + 8 = 12, a READ that returns one log row 9 + 8 = 17, a WRITE 9 + 1 = 10.
+#: 4 + 8 = 12, a READ that returns one log row 13 + 8 = 21, a WRITE 9 + 1 = 10.
 MIN_PAYLOAD = max(HEADER_STRUCT.size, 4 + ROW_STRUCT.size, _DATA.size + ROW_STRUCT.size, _WRITE.size + 1)
 
 
@@ -88,7 +88,7 @@ class DeviceConfig:
     ``min_interval_ticks`` is the device's own per-unit protection (§4.1.2: 0.9 ms at
     the fastest = 90 ticks of 10 µs); a table whose header asks for more is held to
     that.  ``max_payload`` is the largest request payload accepted (a small UART buffer
-    on a microcontroller may want less than the protocol's 248 bytes), at least
+    on a microcontroller may want less than the protocol's 244 bytes), at least
     :data:`MIN_PAYLOAD` = 24 bytes (BEGIN carries the 24-byte table header).
 
     Examples
