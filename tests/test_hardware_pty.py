@@ -37,7 +37,7 @@ from qcontrol.hardware.protocol import FrameDecoder, MsgType, NakCode
 
 pytestmark = pytest.mark.skipif(not hasattr(os, "openpty"), reason="needs POSIX pseudo-terminals")
 
-EMULATOR = [sys.executable, "-m", "qcontrol.hardware.emulator"]
+EMULATOR = [sys.executable, "-m", "qcontrol.cli.emulate"]
 LINK = dict(timeout=0.5, retries=3)
 DEADLINE_S = 30.0  # generous, bounded: only a broken emulator takes that long
 
@@ -87,7 +87,7 @@ class EmulatorProcess:
 
 
 class EmulatorOnPty(EmulatorProcess):
-    """``python -m qcontrol.hardware.emulator --port pty``: it owns the pty, prints the path."""
+    """``python -m qcontrol.cli.emulate --port pty``: it owns the pty, prints the path."""
 
     def __init__(self, tmp_path, *extra: str) -> None:
         self.report = tmp_path / f"report-{time.monotonic_ns()}.json"
@@ -97,6 +97,19 @@ class EmulatorOnPty(EmulatorProcess):
 
     def reports(self) -> list[dict]:
         return json.loads(self.report.read_text()) if self.report.exists() else []
+
+    def wait_for_reports(self, n: int, timeout: float = DEADLINE_S) -> None:
+        """Until the report file holds ``n`` runs (bounded; the emulator simulates on a worker)."""
+        deadline = time.monotonic() + timeout
+        while True:
+            try:
+                if len(self.reports()) >= n:
+                    return
+            except ValueError:  # caught mid-write
+                pass
+            if time.monotonic() > deadline:
+                raise AssertionError(f"the emulator reported {len(self.reports())} of {n} runs in {timeout} s")
+            time.sleep(0.01)
 
 
 @pytest.fixture
@@ -154,7 +167,7 @@ def test_pyserial_adapter_faults_and_recovery_over_the_pty(emulator):
         host.identify()
         host.port = FaultyPort(host.port, lambda i, f: "corrupt" if FrameDecoder().feed(f)[0].type == 3
                                else "pass")
-        with pytest.raises(LinkTimeout, match="no reply to CHUNK"):
+        with pytest.raises(LinkTimeout, match="no valid reply to CHUNK .*4 request.s. reported damaged"):
             host.run(table)
         host.port = host.port.port
         status = host.status()
@@ -227,9 +240,11 @@ def test_host_hang_up_switches_everything_off(tmp_path):
             assert status.last_error == NakCode.LINK_LOST
             info = probe.open_session()
             assert info.found_state == DeviceState.IDLE and info.found_error == NakCode.LINK_LOST
+        emu.wait_for_reports(1)  # the cut-short run's report (simulated off the request path)
     finally:
         emu.close()
-    assert emu.reports() == []
+    (cut,) = emu.reports()  # the run the hang-up ended is reported, cut short
+    assert not cut["completed"] and cut["ended_by"] == "link loss" and cut["rows_run"] < table.n_rows
 
 
 def test_watchdog_switches_everything_off_when_the_host_goes_silent(tmp_path):
@@ -269,9 +284,12 @@ def test_a_quick_replug_does_not_inherit_the_running_table(tmp_path):
             with pytest.raises(RunAborted):  # nothing is running any more
                 host.wait(timeout_s=1.0)
             assert host.run(build_table(saccade_timeline()), timeout_s=20.0).matches_table
+        emu.wait_for_reports(2)  # the old run, cut short, is reported too
     finally:
         emu.close()
-    assert [r["n_transitions"] for r in emu.reports()] == [8]  # only the new session's run completed
+    # only the new session's run completed; the old one is reported cut short (by the hang-up or the OPEN)
+    assert [(r["completed"], r["rows_run"] if r["completed"] else r["ended_by"] in ("link loss", "OPEN"))
+            for r in emu.reports()] == [(False, True), (True, 8)]
 
 
 def test_emulator_on_a_test_owned_openpty_through_qcontrol_emulate(tmp_path):

@@ -26,9 +26,9 @@ import numpy as np
 
 from qcontrol import metrics
 from qcontrol.cli.export import add_export_commands
+from qcontrol.cli.hardware import add_hardware_commands
 from qcontrol.cli.sensitivity import add_saccade_commands
 from qcontrol.cli.support import plant_for_timeline, run_command
-from qcontrol.hardware.commands import add_hardware_commands
 from qcontrol.scenario import load_scenario, run_scenario, shipped_scenarios_dir
 from qcontrol.scenario.outputs import write_outputs
 from qcontrol.simulate import Response, residual

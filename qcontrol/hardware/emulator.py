@@ -21,7 +21,7 @@ The report is served over the protocol as READ resource :data:`RESOURCE_SIMULATI
 
 Run it on a port::
 
-    python -m qcontrol.hardware.emulator --port pty          # makes a pty, prints its path
+    python -m qcontrol.cli.emulate --port pty                # makes a pty, prints its path
     qcontrol emulate --port /dev/ttyUSB0                     # or a device path / pyserial URL
 
 Link loss: a hang-up of the port (read error, end of file) switches every unit OFF; so
@@ -34,30 +34,111 @@ emulate``.
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
 import os
-import sys
+import select
+import threading
 import time
+from collections import deque
 from collections.abc import Callable, Sequence
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from qcontrol import metrics
-from qcontrol.export.quantize import format_tick, parse_interval, parse_tick
-from qcontrol.hardware.device import MIN_PAYLOAD, Device, DeviceConfig
-from qcontrol.hardware.ports import FdPort, Port, open_port
-from qcontrol.hardware.protocol import MAX_PAYLOAD, RESOURCE_PLANT, RESOURCE_SIMULATION, DeviceState
+from qcontrol.hardware.device import Device, DeviceConfig
+from qcontrol.hardware.ports import FdPort, Port
+from qcontrol.hardware.protocol import RESOURCE_PLANT, RESOURCE_SIMULATION, DeviceState
 from qcontrol.plant import Plant
 from qcontrol.simulate import Response, residual
 from qcontrol.timeline import Timeline
 
-__all__ = ["RESOURCE_PLANT", "RESOURCE_SIMULATION", "Emulator", "main", "simulate_executed"]
+__all__ = ["RESOURCE_PLANT", "RESOURCE_SIMULATION", "Emulator", "serve_pty", "simulate_executed"]
 
-REPORT_FORMAT = "qcontrol.emulator_report/1"
+REPORT_FORMAT = "qcontrol.emulator_report/2"
+#: a report samples the simulated angle at most this many times (whatever the run's length)
+MAX_SAMPLES = 2001
+#: overshoot and settling time (dense evaluations) only for responses up to this long
+METRICS_SPAN_S = 60.0
+#: replies the host has not read yet, at most (older ones are dropped: the device never blocks)
+OUTBOX_BYTES = 4096
+#: a WRITE resource's JSON may nest at most this deep (a plant needs 2)
+MAX_JSON_DEPTH = 8
+
+
+def json_depth(data: bytes) -> int:
+    """Deepest nesting of ``[`` / ``{`` in JSON text (strings skipped), without parsing it.
+
+    Examples
+    --------
+    >>> from qcontrol.hardware.emulator import json_depth
+    >>> json_depth(b'{"a": [1, {"b": "[[["}]}'), json_depth(b"[" * 10000)
+    (3, 10000)
+    """
+    depth = deepest = 0
+    in_string = escaped = False
+    for byte in data:
+        if in_string:
+            if escaped:
+                escaped = False
+            elif byte == 0x5C:  # backslash
+                escaped = True
+            elif byte == 0x22:
+                in_string = False
+        elif byte == 0x22:
+            in_string = True
+        elif byte in (0x5B, 0x7B):
+            depth += 1
+            deepest = max(deepest, depth)
+        elif byte in (0x5D, 0x7D):
+            depth -= 1
+    return deepest
+
+
+def plant_from_json(data: bytes, *, where: str = "plant sent by the host") -> Plant:
+    """Parse a WRITE of the plant resource: bounded depth, strict JSON, ``Plant``'s rules, simulable.
+
+    Anything else raises ``ValueError`` (the device answers ``NAK BAD_DATA``): nesting
+    deeper than :data:`MAX_JSON_DEPTH`, NaN/Infinity, unknown keys, values ``Plant``
+    refuses, and values whose arithmetic overflows (:func:`~qcontrol.hardware.safety.check_plant_computable`).
+
+    Examples
+    --------
+    >>> import json, qcontrol as qc
+    >>> from qcontrol.hardware.emulator import plant_from_json
+    >>> plant_from_json(json.dumps(qc.Plant.thesis().to_dict()).encode()) == qc.Plant.thesis()
+    True
+    >>> plant_from_json(b"[" * 100000)
+    Traceback (most recent call last):
+    ...
+    ValueError: plant sent by the host: JSON nested 100000 deep (at most 8)
+    >>> plant_from_json(b'{"natural_frequency_hz": 1e-300, "damping_ratio": 0.19, "residue": 6650}')
+    Traceback (most recent call last):
+    ...
+    ValueError: plant sent by the host: residue=6650 with natural_frequency_hz=1e-300 cannot be converted to
+    degrees per level (ZeroDivisionError)
+    """
+    from qcontrol.hardware.safety import check_plant_computable
+
+    depth = json_depth(data)
+    if depth > MAX_JSON_DEPTH:
+        raise ValueError(f"{where}: JSON nested {depth} deep (at most {MAX_JSON_DEPTH})")
+
+    def refuse(constant: str) -> None:
+        raise ValueError(f"{where}: {constant} is not a number")
+
+    try:
+        raw = json.loads(data.decode("utf-8"), parse_constant=refuse)
+        plant = Plant.from_dict(raw, where=where)
+    except (TypeError, KeyError, UnicodeDecodeError, RecursionError) as error:
+        raise ValueError(f"{where}: not a plant ({type(error).__name__}: {error})") from None
+    except ArithmeticError as error:
+        raise ValueError(f"{where}: its numbers overflow ({type(error).__name__}: {error})") from None
+    check_plant_computable(plant, where=where)
+    return plant
 
 
 def simulate_executed(plant: Plant, rows: Sequence[Any], *, tick_s: float, initial_level: int,
@@ -100,8 +181,12 @@ def simulate_executed(plant: Plant, rows: Sequence[Any], *, tick_s: float, initi
     res = residual(model, command)
     moved = command.final_level != initial_level
     quiet = metrics.quiet_time(model, command, 0.01) if command.n_events else 0.0
-    t = np.arange(0.0, max(quiet, command.end_time) + 0.05, sample_period_s)
+    span = max(quiet, command.end_time) + 0.05
+    # bounded, whatever the run's length or the plant's damping: at most MAX_SAMPLES samples
+    period = max(sample_period_s, span / (MAX_SAMPLES - 1))
+    t = np.arange(MAX_SAMPLES if period > sample_period_s else int(span / period) + 1) * period
     angle = Response(model, command).angle(t)
+    dense = span <= METRICS_SPAN_S  # overshoot / settling evaluate densely: only for a bounded span
     return {
         "plant": model.describe(),
         "initial_level": initial_level,
@@ -110,10 +195,12 @@ def simulate_executed(plant: Plant, rows: Sequence[Any], *, tick_s: float, initi
         "end_time_s": command.end_time,
         "final_angle_deg": float(model.angle_of_level(command.final_level)),
         "peak_angle_deg": float(angle.max()) if angle.size else 0.0,
-        "overshoot": metrics.overshoot(model, command) if moved else None,
+        "overshoot": metrics.overshoot(model, command) if moved and dense else None,
         "residual_levels": res.amplitude,
-        "settling_time_s": metrics.settling_time(model, command, band) if moved else None,
-        "samples": {"period_s": sample_period_s, "angle_deg": [round(float(a), 9) for a in angle]},
+        "settling_time_s": metrics.settling_time(model, command, band) if moved and dense else None,
+        "metrics_note": "" if dense else (f"overshoot and settling not computed: the response lasts "
+                                          f"{span:.6g} s (> {METRICS_SPAN_S:g} s)"),
+        "samples": {"period_s": period, "angle_deg": [round(float(a), 9) for a in angle]},
     }
 
 
@@ -175,6 +262,10 @@ class Emulator:
                              writers={RESOURCE_PLANT: self._set_plant}, on_event=self._event)
         self._running_since: float | None = None
         self._waiting_since: float | None = None
+        self._lock = threading.Lock()
+        self._pending = 0  # runs whose simulation has not finished
+        self._worker: ThreadPoolExecutor | None = None
+        self.replies_dropped = 0
 
     # ------------------------------------------------------------------ device hooks
     def _say(self, text: str) -> None:
@@ -182,25 +273,30 @@ class Emulator:
             self._on_message(text)
 
     def _event(self, kind: str, device: Device) -> None:
-        if kind == "run_complete":
-            self._completed(device)
+        if kind in ("run_complete", "run_cut_short"):
+            self._completed(device, cut_short_by="" if kind == "run_complete" else device.cut_short_by)
+            return
+        if kind == "stop":
+            state, level = device.stop_state
+            self._say(f"STOP: all units OFF (the device was {state.name} at level {level})")
             return
         self.session_plant = None  # a new session (or none) simulates on the emulator's plant again
         if kind == "open" and device.opened is not None:
-            self._say(f"{device.opened.describe()}: all units OFF")
+            host = f" (host {device.host!r})" if device.host else ""
+            self._say(f"{device.opened.describe()}: all units OFF{host}")
 
     def _set_plant(self, data: bytes) -> None:
-        try:
-            plant = Plant.from_dict(json.loads(data.decode("utf-8")), where="plant sent by the host")
-        except (TypeError, KeyError, UnicodeDecodeError) as error:
-            raise ValueError(f"not a plant: {error}") from None
+        plant = plant_from_json(data)
         if self.own_plant_given and plant != self.plant:
             self._say(f"note: the host's plant ({plant.describe()}) replaces the emulator's --plant "
                       f"({self.plant.describe()}) for this session")
         self.session_plant = plant
 
-    def _completed(self, device: Device) -> None:
-        rows = [(r.tick, r.actuator, r.unit, r.state, r.level) for r in device.executed_rows()]
+    def _completed(self, device: Device, *, cut_short_by: str = "") -> None:
+        """Queue the run's simulation on the worker thread: the device answers on meanwhile."""
+        log = device.executed_rows()
+        rows = [(r.tick, r.actuator, r.unit, r.state, r.level) for r in log]
+        ran = [row for row, r in zip(rows, log, strict=True) if not r.safety]
         plant = self.session_plant or self.plant
         if self.session_plant is not None:
             source = "host"
@@ -208,21 +304,68 @@ class Emulator:
             source = "emulator --plant"
         else:
             source = "emulator default (thesis 2nd order, levels -16..16)"
-        report = simulate_executed(plant, rows, tick_s=self.config.tick_ns * 1e-9,
-                                   initial_level=device.run_initial_level)
-        report = {"format": REPORT_FORMAT, "device_id": self.config.device_id, "run": device.runs,
-                  "tick_s": self.config.tick_ns * 1e-9, "plant_source": source,
-                  "transitions": [list(r) for r in rows], **report}
-        self.reports.append(report)
-        if self.report_path is not None:
-            self.report_path.write_text(json.dumps(self.reports, indent=1, allow_nan=False), encoding="utf-8")
-        self._say(f"run {device.runs} complete: {len(rows)} transitions, final level {device.level} "
-                  f"(simulated on {source} plant)")
+        run = device.runs + (1 if cut_short_by else 0)
+        head = {"format": REPORT_FORMAT, "device_id": self.config.device_id, "run": run,
+                "session": device.session, "completed": not cut_short_by,
+                "ended_by": cut_short_by or "last row", "rows_run": len(ran), "table_rows": device.run_rows,
+                "tick_s": self.config.tick_ns * 1e-9, "plant_source": source,
+                "transitions": [list(r) for r in ran],
+                "safety_off_rows": [list(row) for row, r in zip(rows, log, strict=True) if r.safety]}
+        if cut_short_by:
+            self._say(f"run {run} cut short by {cut_short_by} after {len(ran)} of {device.run_rows} rows: all "
+                      "units OFF")
+        with self._lock:
+            self._pending += 1
+            if self._worker is None:
+                self._worker = ThreadPoolExecutor(max_workers=1, thread_name_prefix="qcontrol-sim")
+        self._worker.submit(self._simulate, head, plant, rows, device.run_initial_level, device.level)
+
+    def _simulate(self, head: dict[str, Any], plant: Plant, rows: list, initial_level: int, level: int) -> None:
+        try:
+            try:
+                report = {**head, **simulate_executed(plant, rows, tick_s=head["tick_s"],
+                                                      initial_level=initial_level)}
+                text = ""
+            except (ValueError, ArithmeticError) as error:  # a plant the checks let through: say so
+                report = {**head, "simulation_error": f"{type(error).__name__}: {error}"}
+                text = f" (simulation failed: {error})"
+            with self._lock:
+                self.reports.append(report)
+                if self.report_path is not None:  # atomically: a reader never sees half a file
+                    partial = self.report_path.with_name(self.report_path.name + ".partial")
+                    partial.write_text(json.dumps(self.reports, indent=1, allow_nan=False), encoding="utf-8")
+                    os.replace(partial, self.report_path)
+            how = "complete" if head["completed"] else f"(cut short by {head['ended_by']}) reported"
+            self._say(f"run {head['run']} {how}: {len(rows)} transitions, final level {level} "
+                      f"(simulated on {head['plant_source']} plant){text}")
+        finally:
+            with self._lock:
+                self._pending -= 1
+
+    def wait_for_reports(self, timeout_s: float = 30.0) -> bool:
+        """Wait (at most ``timeout_s``) until every queued simulation is reported; whether it was.
+
+        Examples
+        --------
+        >>> from qcontrol.hardware import Emulator
+        >>> Emulator().wait_for_reports(0.1)
+        True
+        """
+        deadline = time.monotonic() + timeout_s
+        while self._pending:
+            if time.monotonic() > deadline:
+                return False
+            time.sleep(0.002)
+        return True
 
     def _report_bytes(self) -> bytes:
-        if not self.reports:
-            return b""
-        summary = {k: v for k, v in self.reports[-1].items() if k not in ("samples", "transitions")}
+        with self._lock:
+            if self._pending:  # never wait for a simulation: say it is coming
+                return json.dumps({"pending": True, "runs_pending": self._pending}).encode("utf-8")
+            if not self.reports:
+                return b""
+            summary = {k: v for k, v in self.reports[-1].items()
+                       if k not in ("samples", "transitions", "safety_off_rows")}
         return json.dumps(summary, allow_nan=False).encode("utf-8")
 
     # ------------------------------------------------------------------ feeding
@@ -292,9 +435,9 @@ class Emulator:
         >>> from qcontrol.hardware import Adapter, Emulator, LoopbackPort
         >>> from qcontrol.hardware.protocol import nak_code_name
         >>> emulator = Emulator(on_message=print)
-        >>> host = Adapter(LoopbackPort(emulator))
+        >>> host = Adapter(LoopbackPort(emulator), host_name="lab pc")
         >>> _ = host.run(build_table(qc.Timeline(times=[0.0], deltas=[3])))
-        session 1; the device was IDLE with all units OFF: all units OFF
+        session 1; the device was IDLE with all units OFF: all units OFF (host 'lab pc')
         run 1 complete: 3 transitions, final level 3 (simulated on emulator default (thesis 2nd order,
         levels -16..16) plant)
         >>> emulator.lose_link("cable pulled")
@@ -326,17 +469,20 @@ class Emulator:
         """
         if watchdog_s is not None and not (math.isfinite(watchdog_s) and watchdog_s > 0):
             raise ValueError(f"{watchdog_s=} must be a positive, finite number of seconds (None: no watchdog)")
+        outbox = Outbox(port)
         last_frame = self._clock()
         started = last_frame
-        handled = self.device.frames_handled
+        heard = self.device.session_frames
         connected = False
         while max_seconds is None or self._clock() - started < max_seconds:
             try:
-                data = port.read(port.in_waiting or 1)
+                # bounded reads: the watchdog below runs between them, whatever the host sends
+                data = port.read(min(port.in_waiting or 1, 4096))
             except OSError as error:
                 if connected or self.device.busy():
                     self.lose_link(f"link lost ({error})")
                 connected = False
+                outbox.clear()
                 if not reconnect:
                     return f"link lost: {error}"
                 time.sleep(0.01)
@@ -344,20 +490,117 @@ class Emulator:
             now = self._clock()
             if data:
                 connected = True
-                reply = self.feed(data)
-                if reply:
-                    port.write(reply)
-                if self.device.frames_handled != handled:
-                    handled = self.device.frames_handled
+                outbox.push(self.feed(data))
+                if self.device.session_frames != heard:  # a frame of the session (or an OPEN)
+                    heard = self.device.session_frames
                     last_frame = now
             else:
                 self.tick()
+            dropped = outbox.dropped
+            outbox.flush()  # never blocks: what the host does not read is dropped, oldest first
+            if outbox.dropped and not dropped:
+                self._say(f"the host does not read its replies: dropping the oldest (output bounded to "
+                          f"{OUTBOX_BYTES} bytes)")
+            self.replies_dropped = outbox.dropped
             if watchdog_s is not None and self.device.busy() and now - last_frame > watchdog_s:
-                self.lose_link(f"watchdog: no valid frame for {watchdog_s:g} s")
+                self.lose_link(f"watchdog: no valid frame for {watchdog_s:g} s (last one "
+                               f"{now - last_frame:.3f} s ago)")
         return "time limit"
 
 
-def _serve_pty(emulator: Emulator, watchdog_s: float | None, max_seconds: float | None, described: str) -> str:
+class Outbox:
+    """Replies waiting for the host, bounded: written without blocking, the oldest dropped.
+
+    A device must never block on its output (a host that writes but never reads would
+    stop the watchdog): :meth:`flush` writes what the port takes at once
+    (``write_timeout = 0``), and :meth:`push` drops the oldest whole replies beyond
+    ``limit`` bytes (a reply already half on the wire is finished first).
+
+    Examples
+    --------
+    >>> from qcontrol.hardware.emulator import Outbox
+    >>> class Full:                       # a port whose reader never reads
+    ...     write_timeout = 2.0
+    ...     def write(self, data): return 0
+    >>> box = Outbox(Full(), limit=10)
+    >>> for reply in (b"aaaa\\x00", b"bbbb\\x00", b"cccc\\x00"):
+    ...     box.push(reply)
+    >>> box.flush(); box.pending, box.dropped
+    (10, 1)
+    """
+
+    def __init__(self, port: Port, limit: int = OUTBOX_BYTES) -> None:
+        self.port = port
+        self.limit = limit
+        self._replies: deque[bytes] = deque()
+        self._head_sent = 0
+        self.pending = 0
+        self.dropped = 0
+        try:
+            port.write_timeout = 0  # non-blocking writes (pyserial, FdPort)
+        except AttributeError:
+            pass
+
+    def push(self, reply: bytes) -> None:
+        """Queue ``reply`` (all its frames); drop the oldest unsent replies beyond the limit."""
+        if not reply:
+            return
+        self._replies.append(reply)
+        self.pending += len(reply)
+        while self.pending > self.limit and len(self._replies) > 1:
+            keep_head = self._head_sent > 0
+            victim = self._replies[1] if keep_head else self._replies[0]
+            if keep_head:
+                del self._replies[1]
+            else:
+                self._replies.popleft()
+            self.pending -= len(victim)
+            self.dropped += 1
+
+    def flush(self) -> None:
+        """Write what the port accepts now (``OSError`` of a hung-up port: everything dropped)."""
+        if self._replies and not self._writable():
+            return
+        while self._replies:
+            head = self._replies[0]
+            try:
+                written = self.port.write(head[self._head_sent :]) or 0
+            except OSError:
+                self.clear()
+                return
+            self._head_sent += written
+            self.pending -= written
+            if self._head_sent < len(head):
+                return
+            self._replies.popleft()
+            self._head_sent = 0
+
+    def _writable(self) -> bool:
+        # pyserial's non-blocking write spins while the line is full: ask select first
+        fileno = getattr(self.port, "fileno", None)
+        if fileno is None:
+            return True
+        try:
+            return bool(select.select([], [fileno()], [], 0)[1])
+        except (OSError, ValueError, TypeError):
+            return True
+
+    def clear(self) -> None:
+        """Drop everything (the host hung up)."""
+        self._replies.clear()
+        self._head_sent = self.pending = 0
+
+
+def serve_pty(emulator: Emulator, watchdog_s: float | None, max_seconds: float | None, described: str) -> str:
+    """Serve ``emulator`` on a new pseudo-terminal (POSIX) until the link ends; the first line
+    printed names the pty, the second describes the device.  Returns why it stopped.
+
+    Examples
+    --------
+    >>> from qcontrol.hardware.emulator import serve_pty
+    >>> callable(serve_pty)   # exercised over a real pty by tests/test_hardware_pty.py
+    True
+    """
     import tty  # POSIX only
 
     master, slave = os.openpty()
@@ -372,173 +615,3 @@ def _serve_pty(emulator: Emulator, watchdog_s: float | None, max_seconds: float 
     finally:
         port.close()
 
-
-def add_emulator_arguments(p: argparse.ArgumentParser) -> None:
-    """Options of ``qcontrol emulate`` / ``python -m qcontrol.hardware.emulator``.
-
-    Examples
-    --------
-    >>> import argparse
-    >>> from qcontrol.hardware.emulator import add_emulator_arguments
-    >>> p = argparse.ArgumentParser(); add_emulator_arguments(p)
-    >>> p.parse_args(["--port", "pty", "--device-id", "7"]).device_id
-    7
-    """
-    p.add_argument("--port", required=True,
-                   help="serial device path, pyserial URL, or 'pty' to create a pseudo-terminal")
-    p.add_argument("--baud", type=int, default=115200, help="baud rate of a real serial port")
-    p.add_argument("--device-id", type=int, default=1, help="device id reported by IDENTIFY (0..2^32-1)")
-    p.add_argument("--capacity", type=int, default=4096, help="maximum table rows (0..2^32-1)")
-    p.add_argument("--max-payload", type=int, default=DeviceConfig().max_payload,
-                   help=f"largest request payload the device accepts (bytes, {MIN_PAYLOAD}..{MAX_PAYLOAD})")
-    p.add_argument("--tick", default="10us",
-                   help="device tick, a whole number of nanoseconds (default 10us = 100 kHz)")
-    p.add_argument("--min-interval", default="0.9ms",
-                   help="per-unit minimum switching interval, rounded up to whole ticks (0 disables)")
-    p.add_argument("--plant", help="plant YAML/JSON to simulate on when the host sends none "
-                                   "(default: thesis 2nd order, levels -16..16)")
-    p.add_argument("--speed", type=float, default=math.inf,
-                   help="simulated seconds per wall second while running (default: inf, at once)")
-    p.add_argument("--watchdog", default="2",
-                   help="seconds without a valid frame while busy (upload, run, or any unit ON) before all "
-                        "units go OFF (default 2; 'off' disables it)")
-    p.add_argument("--trigger-after", type=float,
-                   help="the emulated hardware trigger input fires this many seconds after a table starts "
-                        "waiting for it (default: never; a software TRIGGER still works)")
-    p.add_argument("--report", help="write the run reports (executed transitions, response) to this JSON")
-    p.add_argument("--max-seconds", type=float, help="exit after this many seconds")
-
-
-def check_int_option(name: str, value: int, low: int, high: int) -> None:
-    """Refuse (``ValueError`` naming the option) an integer option outside ``[low, high]``.
-
-    Examples
-    --------
-    >>> from qcontrol.hardware.emulator import check_int_option
-    >>> check_int_option("--capacity", -1, 0, 2**32 - 1)
-    Traceback (most recent call last):
-    ...
-    ValueError: --capacity=-1 must be an integer in [0, 4294967295]
-    """
-    if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
-        raise ValueError(f"{name}={value!r} must be an integer in [{low}, {high}]")
-
-
-def _seconds_option(name: str, value: float | None, *, zero: bool = False) -> None:
-    if value is not None and not (math.isfinite(value) and (value >= 0 if zero else value > 0)):
-        raise ValueError(f"{name}={value!r} must be a number of seconds {'>= 0' if zero else '> 0'}, finite")
-
-
-def device_config_from_args(args: argparse.Namespace) -> tuple[DeviceConfig, str]:
-    """The :class:`DeviceConfig` of ``qcontrol emulate``'s options, and a line describing it.
-
-    Every option is checked and named in errors; the tick must be a whole number of
-    nanoseconds (the protocol carries ``tick_ns``), never rounded; the minimum interval is
-    rounded *up* to whole ticks (the safe side), and the line says so when it was.
-
-    Examples
-    --------
-    >>> import argparse
-    >>> from qcontrol.hardware.emulator import add_emulator_arguments, device_config_from_args
-    >>> p = argparse.ArgumentParser(); add_emulator_arguments(p)
-    >>> print(device_config_from_args(p.parse_args(["--port", "pty", "--tick", "7us"]))[1])
-    device: tick 7us, minimum interval 0.903 ms (129 ticks; --min-interval 0.9ms rounded up to whole
-    ticks), capacity 4096 rows, max payload 248 bytes
-    >>> device_config_from_args(p.parse_args(["--port", "pty", "--tick", "1.5ns"]))
-    Traceback (most recent call last):
-    ...
-    ValueError: --tick='1.5ns' must be a whole number of nanoseconds in [1, 4294967295] (it is 1.5 ns)
-    """
-    check_int_option("--baud", args.baud, 1, 2**31 - 1)
-    check_int_option("--device-id", args.device_id, 0, 2**32 - 1)
-    check_int_option("--capacity", args.capacity, 0, 2**32 - 1)
-    check_int_option("--max-payload", args.max_payload, MIN_PAYLOAD, MAX_PAYLOAD)
-    exact_ns = parse_tick(args.tick, name="--tick") * 1e9
-    tick_ns = round(exact_ns)
-    if abs(exact_ns - tick_ns) > 1e-6 * max(1.0, exact_ns) or not 1 <= tick_ns <= 2**32 - 1:
-        raise ValueError(f"--tick={args.tick!r} must be a whole number of nanoseconds in [1, {2**32 - 1}] "
-                         f"(it is {exact_ns:.6g} ns)")
-    interval = parse_interval(args.min_interval, name="--min-interval")
-    exact_ticks = interval / (tick_ns * 1e-9)
-    min_ticks = math.ceil(exact_ticks - 1e-9) if interval else 0
-    check_int_option("--min-interval (in device ticks)", min_ticks, 0, 2**32 - 1)
-    config = DeviceConfig(device_id=args.device_id, max_rows=args.capacity, tick_ns=tick_ns,
-                          min_interval_ticks=min_ticks, max_payload=args.max_payload)
-    rounded = (f"; --min-interval {args.min_interval} rounded up to whole ticks"
-               if abs(exact_ticks - min_ticks) > 1e-9 * max(1.0, exact_ticks) else "")
-    line = (f"device: tick {format_tick(tick_ns * 1e-9)}, minimum interval "
-            f"{min_ticks * tick_ns * 1e-6:.6g} ms ({min_ticks} ticks{rounded}), capacity {args.capacity} rows, "
-            f"max payload {args.max_payload} bytes")
-    return config, line
-
-
-def _watchdog_option(text: str) -> float | None:
-    if str(text).strip().lower() in ("off", "none"):
-        return None
-    try:
-        value = float(text)
-    except ValueError:
-        raise ValueError(f"--watchdog={text!r} must be a number of seconds > 0, or 'off'") from None
-    if not (math.isfinite(value) and value > 0):
-        raise ValueError(f"--watchdog={text!r} must be a positive, finite number of seconds, or 'off'")
-    return value
-
-
-def run_emulator(args: argparse.Namespace) -> int:
-    """Build the emulator the options describe and serve until the link ends.
-
-    Every option is checked first (``ValueError`` naming it; see :func:`device_config_from_args`).
-    """
-    from qcontrol.scenario import load_plant
-
-    config, described = device_config_from_args(args)
-    watchdog = _watchdog_option(args.watchdog)
-    if not args.speed > 0:  # nan too; inf is allowed (at once)
-        raise ValueError(f"--speed={args.speed!r} must be > 0 simulated seconds per wall second (inf: at once)")
-    _seconds_option("--trigger-after", args.trigger_after, zero=True)
-    _seconds_option("--max-seconds", args.max_seconds)
-    plant = load_plant(args.plant) if args.plant else None
-    emulator = Emulator(config, plant=plant, speed=args.speed, report_path=args.report,
-                        trigger_after_s=args.trigger_after, on_message=lambda text: print(text, flush=True))
-    described += f", watchdog {watchdog:g} s" if watchdog is not None else ", watchdog off"
-    if args.port == "pty":  # the first line names the port (its last word is the path)
-        why = _serve_pty(emulator, watchdog, args.max_seconds, described)
-    else:
-        port = open_port(args.port, baudrate=args.baud, timeout=0.01)
-        print(f"qcontrol emulator (device id {args.device_id}) serving {args.port}", flush=True)
-        print(described, flush=True)
-        try:
-            why = emulator.serve(port, watchdog_s=watchdog, max_seconds=args.max_seconds)
-        finally:
-            port.close()
-    print(f"emulator stopped: {why}; {emulator.device.runs} run(s)", file=sys.stderr, flush=True)
-    return 0
-
-
-def main(argv: Sequence[str] | None = None) -> int:
-    """``python -m qcontrol.hardware.emulator --port PATH|pty ...``; returns the exit status.
-
-    Examples
-    --------
-    >>> from qcontrol.hardware.emulator import main
-    >>> main(["--port", "loop://", "--max-seconds", "0.05"])
-    qcontrol emulator (device id 1) serving loop://
-    device: tick 10us, minimum interval 0.9 ms (90 ticks), capacity 4096 rows, max payload 248 bytes,
-    watchdog 2 s
-    0
-    >>> main(["--port", "loop://", "--watchdog", "nan"])
-    2
-    """
-    parser = argparse.ArgumentParser(prog="python -m qcontrol.hardware.emulator",
-                                     description="Emulated PZT driver speaking the qcontrol protocol.")
-    add_emulator_arguments(parser)
-    args = parser.parse_args(argv)
-    try:
-        return run_emulator(args)
-    except (ValueError, OSError) as error:
-        print(f"qcontrol emulate: error: {error}", file=sys.stderr)
-        return 2
-
-
-if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())
