@@ -158,7 +158,7 @@ def baud_upload(rows: int, baud: int, repeat: int, window: int = 1) -> None:
                                  "--capacity", str(max(rows, 4096))])
     relay, relay_path = _spawn([sys.executable, "-c", RELAY, str(baud), emu_path])
     try:
-        with Adapter.open(relay_path, timeout=2.0, window=window) as host:
+        with Adapter.open(relay_path, timeout_s=2.0, window=window) as host:
             host.identify()
             sizes: list[int] = []
 
@@ -201,7 +201,7 @@ def attack(n: int) -> None:
                                 stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True, bufsize=1)
         try:
             path = proc.stdout.readline().split()[-1]
-            host = Adapter.open(path, timeout=2.0)
+            host = Adapter.open(path, timeout_s=2.0)
             host.run(build_table(qc.Timeline(times=[0.0], deltas=[4])))  # ends holding level 4
             host.status()
             last_valid = time.monotonic()
@@ -224,7 +224,7 @@ def attack(n: int) -> None:
                     seen = (time.monotonic(), line)
             host.close()
             stopped = time.monotonic()
-            with Adapter.open(path, timeout=2.0) as second:
+            with Adapter.open(path, timeout_s=2.0) as second:
                 second.open_session()
                 reconnect.append(time.monotonic() - stopped)
             late_device.append(float(seen[1].split("last one ")[1].split(" s")[0]))
@@ -272,7 +272,7 @@ def main(argv: list[str] | None = None) -> int:
     fd = os.open(peer_path, os.O_RDWR | os.O_NOCTTY)
     tty.setraw(fd)
     try:
-        with Adapter.open(emu_path, timeout=2.0) as host:
+        with Adapter.open(emu_path, timeout_s=2.0) as host:
             host.identify()
             frames: list[bytes] = []
 

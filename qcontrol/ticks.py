@@ -9,13 +9,14 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from decimal import Decimal
+from typing import Any
 
 import numpy as np
 
 from qcontrol.durations import shown_seconds
 from qcontrol.timeline import Timeline
 
-__all__ = ["COINCIDING", "quantize_timeline", "snap_ticks", "tick_times"]
+__all__ = ["COINCIDING", "quantize_timeline", "snap_ticks", "tick_times", "timeline_from_ticks"]
 
 #: what to do with switches that land on one tick
 COINCIDING = ("refuse", "merge")
@@ -104,3 +105,38 @@ def quantize_timeline(timeline: Timeline, tick_s: float, *, coinciding: str = "r
                                initial_level=timeline.initial_level, min_level=timeline.min_level,
                                max_level=timeline.max_level, exposures=timeline.exposures,
                                plant=timeline.plant, meta=timeline.meta)
+
+
+def timeline_from_ticks(ticks: Sequence[int] | np.ndarray, levels: Sequence[int] | np.ndarray,
+                        tick_s: float, *, initial_level: int, **fields: Any) -> Timeline:
+    """The Timeline of per-unit transitions on a tick grid (the inverse of an allocation).
+
+    ``ticks[i]`` and ``levels[i]`` are the tick of transition ``i`` and the net level after
+    it, in execution order; the transitions of one tick become one event (their level
+    changes added; a tick whose transitions cancel is no event), as a device executes
+    them.  ``fields`` go to the :class:`~qcontrol.Timeline` (bounds, plant, exposures, meta;
+    by default the bounds just cover the levels).
+
+    Examples
+    --------
+    >>> from qcontrol.ticks import timeline_from_ticks
+    >>> tl = timeline_from_ticks([0, 0, 5, 9, 9], [1, 2, 3, 2, 3], 1e-3, initial_level=0)
+    >>> tl.times.tolist(), tl.deltas.tolist(), (tl.min_level, tl.max_level)
+    ([0.0, 0.005], [2, 1], (0, 3))
+    """
+    ticks = np.asarray(ticks, dtype=np.int64)
+    levels = np.asarray(levels, dtype=np.int64)
+    if ticks.shape != levels.shape:
+        raise ValueError(f"{ticks.size} ticks but {levels.size} levels")
+    unique, first = np.unique(ticks, return_index=True)
+    last = np.concatenate((first[1:], [ticks.size]))[: unique.size] - 1
+    after = levels[last]
+    before = np.concatenate(([initial_level], after[:-1]))
+    deltas = after - before
+    keep = deltas != 0
+    fields.setdefault("min_level", int(min(initial_level, *levels.tolist())) if levels.size
+                      else min(0, initial_level))
+    fields.setdefault("max_level", int(max(initial_level, *levels.tolist())) if levels.size
+                      else max(0, initial_level))
+    return Timeline(times=unique[keep] * tick_s, deltas=deltas[keep], initial_level=initial_level,
+                    **fields)

@@ -196,6 +196,10 @@ def _module_imports() -> dict[str, set[str]]:
                     found |= ({f"{node.module}.{a.name}" for a in node.names}
                               if node.module in FACES else {node.module})
             modules[name] = {m for m in found if m.split(".")[0] in FACES}
+    for name, targets in modules.items():  # importing a.b.c runs the package a.b's __init__ too
+        parents = {t.rsplit(".", k)[0] for t in targets for k in range(1, t.count(".") + 1)}
+        targets |= {p for p in parents if p in modules and p not in FACES and not name.startswith(p + ".")
+                    and p != name}
     return modules
 
 

@@ -39,7 +39,7 @@ from qcontrol.hardware import (
 from qcontrol.hardware.device import MIN_PAYLOAD
 from qcontrol.hardware.protocol import ROWS_PER_CHUNK, Frame, FrameDecoder, Identity, MsgType
 
-FAST_LINK = dict(timeout=0.05, retries=3)
+FAST_LINK = dict(timeout_s=0.05, retries=3)
 
 
 class FakeClock:
@@ -283,7 +283,7 @@ class Silent:
 
 def test_timeout_when_nothing_answers():
     started = time.monotonic()
-    with Adapter(LoopbackPort(Silent()), timeout=0.05, retries=2) as host, \
+    with Adapter(LoopbackPort(Silent()), timeout_s=0.05, retries=2) as host, \
             pytest.raises(LinkTimeout, match=r"no reply to OPEN .* after 3 attempt\(s\) of 0.05 s"):
         host.identify()
     assert time.monotonic() - started < 5.0  # bounded: 3 x 0.05 s plus scheduling
@@ -540,8 +540,11 @@ def test_a_second_run_in_one_session_needs_the_initial_state():
 
 def test_adapter_option_validation():
     for bad in (0, -1.0, math.nan, math.inf):
-        with pytest.raises(ValueError, match=rf"timeout={bad!r} must be a positive, finite number of seconds"):
-            Adapter(LoopbackPort(Silent()), timeout=bad)
+        with pytest.raises(ValueError,
+                           match=rf"timeout_s={bad!r} must be a positive, finite number of seconds"):
+            Adapter(LoopbackPort(Silent()), timeout_s=bad)
+    with pytest.warns(DeprecationWarning, match="timeout_s"):
+        assert Adapter(LoopbackPort(Silent()), timeout=0.25).timeout_s == 0.25  # the old name, one release
     with pytest.raises(ValueError, match="retries=-1 must be an integer >= 0"):
         Adapter(LoopbackPort(Silent()), retries=-1)
 

@@ -12,7 +12,7 @@ from test_export_timelines import pursuit_timeline, saccade_timeline, timelines
 
 import qcontrol as qc
 from qcontrol.export import SwitchingTable, build_table
-from qcontrol.export.table import HEADER_STRUCT, ROW_STRUCT
+from qcontrol.export.wire import HEADER_STRUCT, ROW_STRUCT
 from qcontrol.hardware import Device, DeviceConfig, check_table_for_device
 from qcontrol.hardware.device import CLOCK_MAX
 from qcontrol.hardware.protocol import (

@@ -13,7 +13,7 @@ from test_export_timelines import pursuit_timeline
 
 from qcontrol import Timeline
 from qcontrol.export import build_table
-from qcontrol.export.table import ROW_STRUCT
+from qcontrol.export.wire import ROW_STRUCT
 from qcontrol.hardware import Device
 from qcontrol.hardware.protocol import (
     MAX_FRAME,

@@ -38,7 +38,7 @@ from qcontrol.hardware import (
 )
 from qcontrol.hardware.protocol import RESOURCE_PLANT, FrameDecoder, MsgType, Nak, NakCode, encode_frame
 
-LINK = dict(timeout=0.05, retries=3)
+LINK = dict(timeout_s=0.05, retries=3)
 NO_PORT = "/dev/qcontrol-no-such-port"
 
 
@@ -214,7 +214,7 @@ def test_defect4_no_schedule_of_delays_and_duplicates_executes_a_request_twice(f
         return now, tuple(delays), lose
 
     port = MitmPort(emulator, schedule, after_each=recorder)
-    host = Adapter(port, timeout=0.02, retries=4, **({"window": window} if window > 1 else {}))
+    host = Adapter(port, timeout_s=0.02, retries=4, **({"window": window} if window > 1 else {}))
     try:
         report = host.run(table)
     except HardwareError as error:
@@ -283,7 +283,7 @@ def test_defect6_a_7_ms_noise_burst_does_not_abort_the_upload():
     table = build_table(pursuit_timeline(), policy="fifo")
     emulator = Emulator()
     port = NoiseBurst(emulator, 0.007)
-    with Adapter(port, timeout=0.5, retries=3) as host:
+    with Adapter(port, timeout_s=0.5, retries=3) as host:
         report = host.run(table)
     assert report.matches_table and port.damaged >= 1 and host.retransmissions == port.damaged
 

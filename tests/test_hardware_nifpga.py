@@ -15,7 +15,7 @@ import pytest
 from test_export_timelines import pursuit_timeline, saccade_timeline
 
 from qcontrol.export import build_table
-from qcontrol.export.table import HEADER_STRUCT
+from qcontrol.export.wire import HEADER_STRUCT
 from qcontrol.hardware import Device, DeviceConfig, DeviceRefused, DeviceState, RunAborted
 from qcontrol.hardware.nifpga import FpgaNames, NiFpgaTarget, pack_rows_u64, unpack_row_u64
 from qcontrol.hardware.protocol import ROWS_PER_CHUNK, FrameDecoder, MsgType, Nak, encode_frame

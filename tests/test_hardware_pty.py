@@ -38,7 +38,7 @@ from qcontrol.hardware.protocol import FrameDecoder, MsgType, NakCode
 pytestmark = pytest.mark.skipif(not hasattr(os, "openpty"), reason="needs POSIX pseudo-terminals")
 
 EMULATOR = [sys.executable, "-m", "qcontrol.cli.emulate"]
-LINK = dict(timeout=0.5, retries=3)
+LINK = dict(timeout_s=0.5, retries=3)
 DEADLINE_S = 30.0  # generous, bounded: only a broken emulator takes that long
 
 
@@ -208,7 +208,7 @@ def test_the_same_device_recovers_after_an_unplug_mid_upload(emulator):
 
 def test_timeout_when_the_device_hangs_and_recovery(emulator):
     table = build_table(saccade_timeline())
-    with Adapter.open(emulator.path, timeout=0.2, retries=1) as host:
+    with Adapter.open(emulator.path, timeout_s=0.2, retries=1) as host:
         host.identify()
         emulator.proc.send_signal(signal.SIGSTOP)
         try:
@@ -217,7 +217,7 @@ def test_timeout_when_the_device_hangs_and_recovery(emulator):
                 host.upload(table)
         finally:
             emulator.proc.send_signal(signal.SIGCONT)
-        host.timeout = 5.0
+        host.timeout_s = 5.0
         host.stop()  # answered; the stale BEGIN replies are ignored by sequence number
         assert host.run(table).matches_table
 

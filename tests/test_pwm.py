@@ -225,4 +225,4 @@ def test_baselines_refuse_a_callable_of_the_wrong_shape(design):
     with pytest.raises(ValueError, match=r"profile: the callable returned shape \(3, 1\) for "
                                          r"times of shape \(3,\)"):
         design(P3, lambda t: 0.6 * np.sin(np.pi * np.asarray(t) / 0.407)[..., None],
-               duration=0.407, **({"pulses": 20} if design is qc.pwm_open_loop else {}))
+               duration_s=0.407, **({"pulses": 20} if design is qc.pwm_open_loop else {}))

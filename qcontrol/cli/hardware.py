@@ -84,7 +84,7 @@ def _cmd_send(args: argparse.Namespace) -> int:
     model = plant if plant is not None else table.plant
     if model is not None:  # before the port is opened: no traceback halfway through a run
         check_plant_computable(model, where="the table's plant" if plant is None else "the plant")
-    with Adapter.open(args.port, baudrate=args.baud, timeout=args.timeout, retries=args.retries,
+    with Adapter.open(args.port, baudrate=args.baud, timeout_s=args.timeout, retries=args.retries,
                       expected_device_id=args.device_id, window=args.window) as host:
         report = host.run(table, plant=plant, trigger=args.trigger, timeout_s=args.run_timeout,
                           trigger_timeout_s=args.trigger_timeout)
@@ -124,7 +124,7 @@ def _cmd_link_test(args: argparse.Namespace) -> int:
     check_int_option("--pings", args.pings, 1, 100_000)
     check_int_option("--window", args.window, 1, 16)
     table = link_test_table(args.rows)
-    with Adapter.open(args.port, baudrate=args.baud, timeout=args.timeout, retries=3,
+    with Adapter.open(args.port, baudrate=args.baud, timeout_s=args.timeout, retries=3,
                       window=args.window) as host:
         identity = host.identify()
         print(f"device {identity.device_id} ({identity.name}), protocol {identity.protocol}, tick "

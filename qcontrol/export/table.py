@@ -19,8 +19,6 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-import struct
-import zlib
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from types import MappingProxyType
@@ -46,15 +44,15 @@ from qcontrol.export.quantize import (
     snap_ticks,
     tick_times,
 )
+from qcontrol.export.wire import pack_header, pack_rows, table_crc
 from qcontrol.plant import Plant
+from qcontrol.ticks import timeline_from_ticks
 from qcontrol.timeline import Exposure, Timeline, exposure_windows, json_data
 
 __all__ = [
     "COLUMNS",
     "DEFAULT_MIN_INTERVAL_S",
-    "ROW_STRUCT",
     "TABLE_FORMAT",
-    "HEADER_STRUCT",
     "SwitchingTable",
     "build_table",
     "timeline_hash",
@@ -62,11 +60,6 @@ __all__ = [
 
 TABLE_FORMAT = "qcontrol.switching_table/1"
 COLUMNS = ("tick", "time_s", "actuator", "unit", "state", "level")
-#: binary row (protocol uploads, FPGA FIFO, checksum): tick u32, actuator u8, unit u8, state u8, level i8
-ROW_STRUCT = struct.Struct("<IBBBb")
-#: binary table header: tick_ns u32, n_rows u32, initial/min/max level i8, units u8,
-#: initial ON masks u32 (actuator 0, actuator 1; bit k-1 = unit k), min interval ticks u32
-HEADER_STRUCT = struct.Struct("<IIbbbBIII")
 
 
 def timeline_hash(timeline: Timeline) -> str:
@@ -450,20 +443,10 @@ class SwitchingTable:
         >>> back.times.tolist(), back.deltas.tolist()
         ([0.0, 0.012], [3, 1])
         """
-        ticks, first = np.unique(self.tick, return_index=True)
-        last = np.concatenate((first[1:], [self.n_rows])) - 1
-        after = self.level[last] if self.n_rows else np.zeros(0, dtype=np.int64)
-        before = np.concatenate(([self.initial_level], after[:-1]))
-        return Timeline(
-            times=ticks * self.tick_s,
-            deltas=after - before,
-            initial_level=self.initial_level,
-            min_level=self.min_level,
-            max_level=self.max_level,
-            exposures=self.exposures,
-            plant=self.plant,
-            meta=self.timeline_meta,
-        )
+        return timeline_from_ticks(self.tick, self.level, self.tick_s,
+                                   initial_level=self.initial_level, min_level=self.min_level,
+                                   max_level=self.max_level, exposures=self.exposures,
+                                   plant=self.plant, meta=self.timeline_meta)
 
     def rows(self) -> list[tuple[int, float, int, int, int, int]]:
         """The rows as ``(tick, time_s, actuator, unit, state, level)`` tuples.
@@ -493,28 +476,19 @@ class SwitchingTable:
         return sum(1 << (u - 1) for a, u in self.initial_units if a == actuator)
 
     def header_bytes(self) -> bytes:
-        """Packed :data:`HEADER_STRUCT` (sent in the protocol's BEGIN message).
+        """The binary header the protocol's BEGIN sends (:func:`qcontrol.export.wire.pack_header`).
 
         Examples
         --------
         >>> import qcontrol as qc
         >>> from qcontrol.export import build_table
-        >>> from qcontrol.export.table import HEADER_STRUCT
-        >>> header = build_table(qc.Timeline(times=[0.0, 0.01], deltas=[2, 1])).header_bytes()
-        >>> HEADER_STRUCT.unpack(header)  # tick_ns, n_rows, initial/min/max level, units, masks, min ticks
-        (10000, 3, 0, 0, 16, 16, 0, 0, 90)
+        >>> len(build_table(qc.Timeline(times=[0.0, 0.01], deltas=[2, 1])).header_bytes())
+        24
         """
-        for name in ("initial_level", "min_level", "max_level"):
-            if not -128 <= getattr(self, name) <= 127:
-                raise ValueError(f"{name}={getattr(self, name)} does not fit the binary form (int8)")
-        if self.units_per_actuator > 32:
-            raise ValueError(f"units_per_actuator={self.units_per_actuator} exceeds the binary form's 32")
-        return HEADER_STRUCT.pack(self.tick_ns, self.n_rows, self.initial_level, self.min_level,
-                                  self.max_level, self.units_per_actuator, self.initial_mask(0),
-                                  self.initial_mask(1), self.min_interval_ticks)
+        return pack_header(self)
 
     def row_bytes(self, start: int = 0, stop: int | None = None) -> bytes:
-        """Rows ``start:stop`` packed as :data:`ROW_STRUCT` records (8 bytes each).
+        """Rows ``start:stop`` in the binary form (:func:`qcontrol.export.wire.pack_rows`).
 
         Examples
         --------
@@ -523,18 +497,11 @@ class SwitchingTable:
         >>> build_table(qc.Timeline(times=[0.01], deltas=[-1], min_level=-16)).row_bytes().hex()
         'e8030000010101ff'
         """
-        stop = self.n_rows if stop is None else stop
-        out = bytearray()
-        for t, a, u, s, lv in zip(self.tick[start:stop].tolist(), self.actuator[start:stop].tolist(),
-                                  self.unit[start:stop].tolist(), self.state[start:stop].tolist(),
-                                  self.level[start:stop].tolist(), strict=True):
-            out += ROW_STRUCT.pack(t, a, u, s, lv)
-        return bytes(out)
+        return pack_rows(self, start, stop)
 
     def checksum(self) -> int:
-        """CRC-32 (ISO-HDLC, as ``zlib.crc32``) of ``header_bytes() + row_bytes()``.
-
-        The protocol's VERIFY compares it with the device's own CRC of what it received.
+        """CRC-32 of the binary form (:func:`qcontrol.export.wire.table_crc`): the protocol's
+        VERIFY compares it with the device's; exported files carry it.
 
         Examples
         --------
@@ -544,7 +511,7 @@ class SwitchingTable:
         >>> t.checksum() == zlib.crc32(t.header_bytes() + t.row_bytes())
         True
         """
-        return zlib.crc32(self.row_bytes(), zlib.crc32(self.header_bytes())) & 0xFFFFFFFF
+        return table_crc(self)
 
     # ------------------------------------------------------------------ dunder
     def __eq__(self, other: object) -> bool:

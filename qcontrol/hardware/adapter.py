@@ -37,9 +37,11 @@ import os
 import socket
 import struct
 import time
+import warnings
 from typing import Any
 
-from qcontrol.export.table import HEADER_STRUCT, ROW_STRUCT, SwitchingTable
+from qcontrol.export.table import SwitchingTable
+from qcontrol.export.wire import HEADER_STRUCT, ROW_STRUCT
 from qcontrol.hardware.device import MIN_PAYLOAD, ExecutedRow
 from qcontrol.hardware.errors import (
     DeviceRefused,
@@ -106,9 +108,9 @@ class Adapter(TableTarget):
     ----------
     port : Port
         An open port (pyserial ``Serial``, :class:`~qcontrol.hardware.ports.FdPort`, ...).
-    timeout : float
+    timeout_s : float
         Seconds to wait for each reply before resending (the device must answer within
-        it; 0.5 s by default).
+        it; 0.5 s by default).  ``timeout`` is its deprecated alias.
     retries : int
         Resends of a request before :class:`LinkTimeout`.
     expected_device_id : int, optional
@@ -139,10 +141,15 @@ class Adapter(TableTarget):
     (16, 'IDLE', 1)
     """
 
-    def __init__(self, port: Port, *, timeout: float = 0.5, retries: int = 3,
+    def __init__(self, port: Port, *, timeout_s: float = 0.5, retries: int = 3,
                  expected_device_id: int | None = None, poll_s: float = 0.005, session: bool = True,
-                 host_name: str | None = None, backoff_s: float = 0.01, window: int = 1) -> None:
-        check_wait_seconds("timeout", timeout)
+                 host_name: str | None = None, backoff_s: float = 0.01, window: int = 1,
+                 timeout: float | None = None) -> None:
+        if timeout is not None:  # the old name, kept for one release
+            warnings.warn("Adapter(timeout=...) is deprecated; use timeout_s=... (seconds)",
+                          DeprecationWarning, stacklevel=2)
+            timeout_s = timeout
+        check_wait_seconds("timeout_s", timeout_s)
         if isinstance(window, bool) or not isinstance(window, int) or not 1 <= window <= 16:
             raise ValueError(f"{window=} must be an integer in [1, 16] (CHUNKs in flight)")
         self.window = window
@@ -150,7 +157,7 @@ class Adapter(TableTarget):
         if isinstance(retries, bool) or not isinstance(retries, int) or retries < 0:
             raise ValueError(f"{retries=} must be an integer >= 0")
         self.port = port
-        self.timeout = float(timeout)
+        self.timeout_s = float(timeout_s)
         self.retries = retries
         self.expected_device_id = expected_device_id
         self.port.timeout = poll_s
@@ -178,7 +185,7 @@ class Adapter(TableTarget):
         Examples
         --------
         >>> from qcontrol.hardware import Adapter, LinkTimeout
-        >>> host = Adapter.open("loop://", timeout=0.05, retries=0)  # a loopback hears itself
+        >>> host = Adapter.open("loop://", timeout_s=0.05, retries=0)  # a loopback hears itself
         >>> try:
         ...     host.identify()
         ... except LinkTimeout as error:
@@ -303,7 +310,7 @@ class Adapter(TableTarget):
                 naks += why == "BAD_FRAME"
                 timeouts += why == "timeout"
                 if why != "timeout" and attempt < self.retries:
-                    self._drain(min(backoff, self.timeout))  # a noise burst ends before the resend
+                    self._drain(min(backoff, self.timeout_s))  # a noise burst ends before the resend
                     backoff *= 2
                 continue
             self.round_trips.append(time.monotonic() - sent)
@@ -320,7 +327,7 @@ class Adapter(TableTarget):
             if reply.type != (int(msg_type) | 0x80):
                 raise HardwareError(f"device answered {name} with message type 0x{reply.type:02x}")
             return reply
-        attempts = f"{self.retries + 1} attempt(s) of {self.timeout:g} s"
+        attempts = f"{self.retries + 1} attempt(s) of {self.timeout_s:g} s"
         if damaged or naks:
             raise LinkTimeout(f"no valid reply to {name} (seq {seq}) after {attempts}: the link damaged frames "
                               f"({naks} request(s) reported damaged by the device (NAK BAD_FRAME), {damaged} "
@@ -341,7 +348,7 @@ class Adapter(TableTarget):
 
     def _await(self, seq: int, token: int) -> tuple[Frame | None, str]:
         """Reply to ``seq`` / ``token``, or ``None`` and why (timeout, BAD_FRAME, damaged reply)."""
-        deadline = time.monotonic() + self.timeout
+        deadline = time.monotonic() + self.timeout_s
         while time.monotonic() < deadline:
             try:
                 data = self.port.read(self.port.in_waiting or 1)
@@ -580,7 +587,7 @@ class Adapter(TableTarget):
 
     def _await_any(self, flight: dict[int, int]) -> tuple[Frame | None, str]:
         """The next reply to any seq in ``flight`` (``None`` and why after a timeout or damage)."""
-        deadline = time.monotonic() + self.timeout
+        deadline = time.monotonic() + self.timeout_s
         while True:
             why = ""
             while self._backlog:  # replies decoded together are taken one by one, none lost
@@ -610,7 +617,7 @@ class Adapter(TableTarget):
         --------
         >>> import qcontrol as qc
         >>> from qcontrol.export import build_table
-        >>> from qcontrol.export.table import ROW_STRUCT
+        >>> from qcontrol.export.wire import ROW_STRUCT
         >>> from qcontrol.hardware import Adapter, Emulator, LoopbackPort
         >>> from qcontrol.hardware.protocol import RESOURCE_LOG
         >>> with Adapter(LoopbackPort(Emulator())) as host:

@@ -44,7 +44,7 @@ from collections import deque
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 
-from qcontrol.export.table import HEADER_STRUCT, ROW_STRUCT
+from qcontrol.export.wire import HEADER_STRUCT, ROW_STRUCT
 from qcontrol.hardware.protocol import (
     ANONYMOUS,
     MAX_HOST_NAME,

@@ -54,7 +54,7 @@ from qcontrol.hardware.ports import FdPort, Port
 from qcontrol.hardware.protocol import RESOURCE_PLANT, RESOURCE_SIMULATION, DeviceState
 from qcontrol.plant import Plant
 from qcontrol.simulate import Response, residual
-from qcontrol.timeline import Timeline
+from qcontrol.ticks import timeline_from_ticks
 
 __all__ = ["RESOURCE_PLANT", "RESOURCE_SIMULATION", "Emulator", "serve_pty", "simulate_executed"]
 
@@ -145,7 +145,7 @@ def simulate_executed(plant: Plant, rows: Sequence[Any], *, tick_s: float, initi
                       band: float = 0.02, sample_period_s: float = 1e-3) -> dict[str, Any]:
     """Simulated response to executed transitions (``tick, actuator, unit, state, level``).
 
-    The plant is chosen for the move explicitly (``plant.for_move``); the response is
+    The plant is chosen for the move by the library's rule (``plant.for_command``); the response is
     the exact closed form from rest at ``initial_level``.  ``overshoot`` and
     ``settling_time_s`` are ``None`` for a zero net move (they are relative to the move).
 
@@ -161,23 +161,9 @@ def simulate_executed(plant: Plant, rows: Sequence[Any], *, tick_s: float, initi
     >>> simulate_executed(qc.Plant.thesis(), pulse, tick_s=1e-5, initial_level=0)["settling_time_s"] is None
     True
     """
-    times: list[float] = []
-    deltas: list[int] = []
-    level = initial_level
-    for tick, _, _, _, after in rows:
-        t = tick * tick_s
-        if times and times[-1] == t:
-            deltas[-1] += after - level
-        else:
-            times.append(t)
-            deltas.append(after - level)
-        level = after
-    keep = [i for i, d in enumerate(deltas) if d]
-    lo = min([initial_level, *[r[4] for r in rows]])
-    hi = max([initial_level, *[r[4] for r in rows]])
-    command = Timeline(times=[times[i] for i in keep], deltas=[deltas[i] for i in keep],
-                       initial_level=initial_level, min_level=lo, max_level=hi)
-    model = plant.for_move(initial_level, command.final_level)
+    command = timeline_from_ticks([r[0] for r in rows], [r[4] for r in rows], tick_s,
+                                  initial_level=initial_level)
+    model = plant.for_command(command)  # the one plant-per-move rule (§3.2.2)
     res = residual(model, command)
     moved = command.final_level != initial_level
     quiet = metrics.quiet_time(model, command, 0.01) if command.n_events else 0.0

@@ -38,10 +38,12 @@ aborted run).  The run clock, frame counters and session are not part of this co
 from __future__ import annotations
 
 import time
+import warnings
 from dataclasses import dataclass
 from typing import Any
 
-from qcontrol.export.table import HEADER_STRUCT, ROW_STRUCT, SwitchingTable
+from qcontrol.export.table import SwitchingTable
+from qcontrol.export.wire import HEADER_STRUCT, ROW_STRUCT
 from qcontrol.hardware.device import ExecutedRow
 from qcontrol.hardware.errors import DeviceRefused, LinkTimeout
 from qcontrol.hardware.protocol import DeviceState, Identity, Nak, Status, nak_code_name
@@ -186,10 +188,15 @@ class NiFpgaTarget(TableTarget):
     'closed'
     """
 
-    def __init__(self, session: Any, *, names: FpgaNames | None = None, timeout: float = 1.0) -> None:
+    def __init__(self, session: Any, *, names: FpgaNames | None = None, timeout_s: float = 1.0,
+                 timeout: float | None = None) -> None:
+        if timeout is not None:  # the old name, kept for one release
+            warnings.warn("NiFpgaTarget(timeout=...) is deprecated; use timeout_s=... (seconds)",
+                          DeprecationWarning, stacklevel=2)
+            timeout_s = timeout
         self.session = session
         self.names = names or FpgaNames()
-        self.timeout = timeout
+        self.timeout_s = timeout_s
 
     @classmethod
     def open(cls, bitfile: str, resource: str, **options: Any) -> NiFpgaTarget:
@@ -219,10 +226,10 @@ class NiFpgaTarget(TableTarget):
     def _command(self, code: int, what: str) -> None:
         n = self.names
         self._write(n.command, code)
-        deadline = time.monotonic() + self.timeout
+        deadline = time.monotonic() + self.timeout_s
         while self._read(n.command) != 0:
             if time.monotonic() > deadline:
-                raise LinkTimeout(f"the FPGA did not acknowledge {what} within {self.timeout:g} s")
+                raise LinkTimeout(f"the FPGA did not acknowledge {what} within {self.timeout_s:g} s")
             time.sleep(0.001)
         error = self._read(n.error)
         if error:
@@ -258,7 +265,7 @@ class NiFpgaTarget(TableTarget):
                   n.min_interval_ticks: table.min_interval_ticks, n.expected_crc: table.checksum()}
         for name, value in header.items():
             self._write(name, value)
-        self.session.fifos[n.fifo].write(pack_rows_u64(table), timeout_ms=int(self.timeout * 1000))
+        self.session.fifos[n.fifo].write(pack_rows_u64(table), timeout_ms=int(self.timeout_s * 1000))
         self._command(COMMAND_VERIFY, "VERIFY")
         return UploadResult(table.n_rows, 1, HEADER_STRUCT.size + 8 * table.n_rows, 0,
                             time.perf_counter() - started, table.checksum())
@@ -284,7 +291,7 @@ class NiFpgaTarget(TableTarget):
         count = self._read(self.names.rows_executed)
         if not count:
             return []
-        result = self.session.fifos[self.names.log_fifo].read(count, timeout_ms=int(self.timeout * 1000))
+        result = self.session.fifos[self.names.log_fifo].read(count, timeout_ms=int(self.timeout_s * 1000))
         words = getattr(result, "data", result)
         return [unpack_row_u64(int(w)) for w in words]
 

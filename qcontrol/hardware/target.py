@@ -375,7 +375,7 @@ def _plant_note(table: SwitchingTable, model: Plant | None, simulation: dict[str
     if model is None:
         return (f"note: the table carries no plant: the device simulated on its own ({simulation['plant']}, "
                 f"{simulation.get('plant_source', '?')})")
-    expected = model.for_move(table.initial_level, table.final_level).describe()
+    expected = model.for_command(table.to_timeline()).describe()  # the one plant-per-move rule
     if simulation["plant"] != expected:
         how = "" if sent else " (it did not take the plant sent)"
         return (f"note: the device simulated on {simulation['plant']}{how}, not on the table's plant "
