@@ -191,17 +191,15 @@ def quantization_report(
     if timeline.n_events:
         # both free vibrations carried to the common instant T = the later last switch
         end = max(timeline.end_time, quantized.end_time)
-        for k, mode in enumerate(model.modes()):
-            if not mode.oscillatory:
-                continue
-            # eqs 62-63 with damping: w(T) = Σ A_i e^{s (T - t_i)}
-            w_exact = modal_states(model, timeline.times, timeline.deltas)[-1, k] * np.exp(
-                mode.pole * (end - timeline.end_time))
-            w_quant = modal_states(model, quantized.times, quantized.deltas)[-1, k] * np.exp(
-                mode.pole * (end - quantized.end_time))
-            exact_amp = float(abs(mode.coefficient * w_exact))
-            quant_amp = float(abs(mode.coefficient * w_quant))
-            difference = float(abs(mode.coefficient * (w_quant - w_exact)))
+        k, mode = model.oscillatory_mode()
+        # eqs 62-63 with damping: w(T) = Σ A_i e^{s (T - t_i)}
+        w_exact = modal_states(model, timeline.times, timeline.deltas)[-1, k] * np.exp(
+            mode.pole * (end - timeline.end_time))
+        w_quant = modal_states(model, quantized.times, quantized.deltas)[-1, k] * np.exp(
+            mode.pole * (end - quantized.end_time))
+        exact_amp = float(abs(mode.coefficient * w_exact))
+        quant_amp = float(abs(mode.coefficient * w_quant))
+        difference = float(abs(mode.coefficient * (w_quant - w_exact)))
     return QuantizationReport(
         tick_s=tick,
         plant=model,

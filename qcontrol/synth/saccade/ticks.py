@@ -60,7 +60,7 @@ class TickGrid:
         """
         if not (math.isfinite(tick) and tick > 0):
             raise ValueError(f"{tick=} must be a positive number of seconds")
-        coefficient = next(abs(m.coefficient) for m in plant.modes() if m.oscillatory)
+        coefficient = abs(plant.oscillatory_mode()[1].coefficient)
         return cls(Oscillator.of(plant), float(coefficient), float(tick))
 
     @property
