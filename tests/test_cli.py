@@ -23,6 +23,7 @@ def run(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess:
                           timeout=300)
 
 
+@pytest.mark.slow
 def test_compare_console_script_prints_table():
     proc = run("qcontrol", "compare", str(STEP))
     assert proc.returncode == 0, proc.stderr
@@ -30,6 +31,7 @@ def test_compare_console_script_prints_table():
     assert "220.25" in proc.stdout  # matches the analytic value pinned in test_scenario
 
 
+@pytest.mark.slow
 def test_design_writes_outputs_and_simulate_reads_them(tmp_path):
     proc = run("qcontrol", "design", str(STEP), "-o", str(tmp_path / "out"))
     assert proc.returncode == 0, proc.stderr
@@ -51,6 +53,7 @@ def test_design_writes_outputs_and_simulate_reads_them(tmp_path):
     assert "blur extent" in proc.stdout
 
 
+@pytest.mark.slow
 def test_demo_writes_report(tmp_path):
     folder = tmp_path / "scenarios"
     folder.mkdir()
@@ -66,7 +69,8 @@ def test_demo_writes_report(tmp_path):
     [
         (["compare", "missing.yaml"],
          "missing.yaml: cannot read the scenario (No such file or directory)"),
-        (["simulate", "missing.json"], "missing.json: No such file or directory"),
+        pytest.param(["simulate", "missing.json"], "missing.json: No such file or directory",
+                     marks=pytest.mark.slow),
     ],
 )
 def test_bad_input_is_one_line_not_a_traceback(args, message):
@@ -157,7 +161,9 @@ def test_malformed_files_are_one_line_errors(tmp_path, capsys, name, content, ex
     assert message in err, err
 
 
-@pytest.mark.parametrize("name", ["expo.json", "huge.json", "kind.yaml", "broken.yaml"])
+@pytest.mark.parametrize("name", [  # one subprocess case stays in the default run
+    pytest.param("expo.json", marks=pytest.mark.slow), pytest.param("huge.json", marks=pytest.mark.slow),
+    "kind.yaml", pytest.param("broken.yaml", marks=pytest.mark.slow)])
 def test_malformed_files_in_a_subprocess(tmp_path, name):
     _, content, extra, message = next(c for c in _malformed_inputs() if c[0] == name)
     path = tmp_path / name

@@ -232,6 +232,7 @@ def test_host_hang_up_switches_everything_off(tmp_path):
     assert emu.reports() == []
 
 
+@pytest.mark.slow
 def test_watchdog_switches_everything_off_when_the_host_goes_silent(tmp_path):
     table = build_table(saccade_timeline())
     emu = EmulatorOnPty(tmp_path, "--watchdog", "0.3")
@@ -251,6 +252,7 @@ def test_watchdog_switches_everything_off_when_the_host_goes_silent(tmp_path):
         emu.close()
 
 
+@pytest.mark.slow
 def test_a_quick_replug_does_not_inherit_the_running_table(tmp_path):
     """The old host vanishes and a new one opens the port at once — the emulator may or may not
     have seen the hang-up; either way the new session starts with every unit OFF and no run."""
@@ -274,6 +276,7 @@ def test_a_quick_replug_does_not_inherit_the_running_table(tmp_path):
     assert [r["n_transitions"] for r in emu.reports()] == [8]  # only the new session's run completed
 
 
+@pytest.mark.slow
 def test_emulator_on_a_test_owned_openpty_through_qcontrol_emulate(tmp_path):
     master, slave = os.openpty()
     tty.setraw(slave)

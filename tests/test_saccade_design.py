@@ -152,7 +152,7 @@ def test_a_binding_cap_changes_the_command_and_the_claim():
 
 @pytest.mark.parametrize(("target", "options", "reviewer_end_ms"), [
     (2, {}, 28.17), (4, {}, 43.41), (2, {"levels": "actuator"}, 28.17),
-    (2, {"levels": "actuator", "objective": "min_time"}, 28.17),
+    pytest.param(2, {"levels": "actuator", "objective": "min_time"}, 28.17, marks=pytest.mark.slow),
 ])
 def test_a_cap_alone_serves_moves_that_exist(target, options, reviewer_end_ms):
     """Defect 1: with max_units_per_instant=1 and no interval these failed although valid
@@ -194,6 +194,7 @@ def test_cap_completeness_is_claimed_only_when_no_merge_can_break_it():
     assert qc.design_saccade(PLANT, 0, 4, max_units_per_instant=8).optimality == "proven"
 
 
+@pytest.mark.slow
 def test_incomplete_min_time_failure_says_in_the_searched_space():
     """Defect 5: the min_time fallback claimed non-existence after an incomplete search."""
     design = qc.design_saccade(PLANT, 0, 2, objective="min_time", levels="actuator",

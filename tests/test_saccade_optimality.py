@@ -171,6 +171,7 @@ def brute_force_earliest(plant, move, lower, upper, horizon, max_switches, max_e
     return best
 
 
+@pytest.mark.slow
 def test_min_time_respects_max_switches_and_matches_an_independent_search():
     """Review 2, finding 1: min_time returned the bang-bang command whatever max_switches
     said (36 toggles for max_switches=12) and called it proven."""
@@ -234,6 +235,7 @@ def test_min_time_bang_bang_structure():
     assert max(np.diff(tl.times)) <= math.pi / tl.plant.damped_frequency + 1e-12
 
 
+@pytest.mark.slow
 def test_designs_are_deterministic_in_process_and_across_processes():
     calls = [dict(target_level=7), dict(target_level=2, levels="actuator"),
              dict(target_level=9, objective="min_time", levels="pair"),

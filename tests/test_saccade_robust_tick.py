@@ -70,6 +70,7 @@ def test_robust_price_is_reported(robust4):
     assert running.min() >= 0 and running.max() <= 4
 
 
+@pytest.mark.slow
 def test_robust_min_time_uses_the_actuator_range():
     """Defect 4: robust min_time with the actuator range returned the bounded answer
     [3, -2, 3, -2, 2] at 56.58 ms; the bang-bang (16, -16, 16, -16, 4) is at 43.47 ms."""
@@ -182,7 +183,7 @@ def _brute_tick(plant, move, lower, upper, tick, horizon_ticks, tolerance, max_s
     return None, None
 
 
-@pytest.mark.parametrize("tol", [0.03, 0.01])
+@pytest.mark.parametrize("tol", [0.03, pytest.param(0.01, marks=pytest.mark.slow)])
 def test_tick_grid_milp_matches_an_exhaustive_grid_search(tol):
     tick = 2e-3
     tl = qc.saccade(PLANT, 0, 1, tick_s=tick, tolerance=tol)
@@ -235,8 +236,10 @@ def test_10us_ticks_meet_the_default_tolerance(target, objective, levels):
 
 
 @pytest.mark.parametrize(("target", "objective", "levels", "cap"), [
-    (1, "min_switches", "bounded", None), (16, "min_switches", "bounded", None),
-    (1, "min_time", "actuator", None), (5, "min_time", "actuator", None),
+    (1, "min_switches", "bounded", None),
+    pytest.param(16, "min_switches", "bounded", None, marks=pytest.mark.slow),
+    pytest.param(1, "min_time", "actuator", None, marks=pytest.mark.slow),
+    pytest.param(5, "min_time", "actuator", None, marks=pytest.mark.slow),
     (2, "min_switches", "bounded", 1),
 ])
 def test_10us_ticks_with_the_driver_interval_meet_the_default_tolerance(target, objective,
@@ -263,6 +266,7 @@ def test_10us_ticks_with_the_driver_interval_meet_the_default_tolerance(target, 
     assert tl.n_switches <= continuous.n_switches + 10
 
 
+@pytest.mark.slow
 def test_fine_tick_failure_names_the_closest_member_and_what_helps():
     """Review 2, finding 2: the failure said 'use a finer tick' although the limit was the
     trim heuristic; it now names the searched seeds, the closest residual and real levers."""
@@ -282,6 +286,7 @@ def test_fine_tick_failure_names_the_closest_member_and_what_helps():
     assert relaxed.success and relaxed.timeline.meta["residual_levels"] <= closest * 1.0001
 
 
+@pytest.mark.slow
 def test_tick_failure_says_what_was_searched():
     """Defect 3: the failure names the searched space instead of claiming non-existence."""
     design = qc.design_saccade(PLANT, 0, 4, tick_s=1e-4)  # 0.1 ms: rounding costs ~5e-3
@@ -310,6 +315,7 @@ def test_tick_designs_use_scipy_milp_with_deterministic_limits(monkeypatch):
     assert tl.meta["optimality"] == "proven"
 
 
+@pytest.mark.slow
 def test_tick_milp_budget_is_deterministic_and_stated(monkeypatch):
     """Defect 2: when the deterministic work budget runs out the answer says so."""
     from qcontrol.synth.saccade import grid
@@ -328,6 +334,7 @@ def test_tick_milp_budget_is_deterministic_and_stated(monkeypatch):
     assert "no command on the 0.001-s tick grid meets" not in hopeless.message
 
 
+@pytest.mark.slow
 def test_compare_output_has_no_solver_banner():
     """Defect 9: HiGHS printed its banner into ``qcontrol compare`` output."""
     import subprocess
