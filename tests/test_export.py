@@ -166,12 +166,11 @@ def test_report_is_exactly_zero_when_the_switches_sit_on_ticks():
 
 
 @settings(max_examples=25, deadline=None)
-@given(timelines(pair=False, max_events=6), st.sampled_from(["10us", "2.5us", "1ms"]))
+@given(timelines(pair=False, max_events=6, moving=True), st.sampled_from(["10us", "2.5us", "1ms"]))
 def test_report_difference_agrees_with_simulation_and_the_first_order_bound(tl, tick):
+    """Every draw is a move (the strategy builds one), so no draw is skipped."""
     plant = qc.Plant.thesis()
     r = quantization_report(tl, tick, plant=plant)
-    if not tl.n_events or tl.final_level == tl.initial_level:
-        return
     model = plant.for_move(tl.initial_level, tl.final_level)
     mode = model.modes()[0]
     shift = np.abs(r.quantized.times - tl.times)

@@ -60,17 +60,22 @@ def pursuit_timeline(pulses: int = 20, duration: float = 0.36) -> qc.Timeline:
 
 
 @st.composite
-def timelines(draw, *, pair: bool | None = None, max_events: int = 12, min_gap: float = 1e-3):
-    """Random valid timelines: gaps >= ``min_gap`` so no tick up to 1 ms collides."""
+def timelines(draw, *, pair: bool | None = None, max_events: int = 12, min_gap: float = 1e-3,
+              moving: bool = False):
+    """Random valid timelines: gaps >= ``min_gap`` so no tick up to 1 ms collides; with
+    ``moving``, at least one event and a final level other than the initial one (by
+    construction, not by discarding draws)."""
     pair = draw(st.booleans()) if pair is None else pair
     lo, hi = (-16, 16) if pair else (0, 16)
     level = draw(st.integers(lo, hi))
     initial = level
-    n = draw(st.integers(0, max_events))
+    n = draw(st.integers(1 if moving else 0, max_events))
     t = draw(st.floats(0.0, 0.01, allow_nan=False))
     times, deltas = [], []
-    for _ in range(n):
-        target = draw(st.integers(lo, hi).filter(lambda x, current=level: x != current))
+    for i in range(n):
+        last = moving and i == n - 1  # the last event must not return to the initial level
+        target = draw(st.integers(lo, hi).filter(
+            lambda x, current=level, last=last: x != current and not (last and x == initial)))
         times.append(t)
         deltas.append(target - level)
         level = target

@@ -405,14 +405,16 @@ _raw_rows = st.lists(st.tuples(st.sampled_from([0, 0, 1, 3, 6]), st.sampled_from
                                st.integers(0, 1), st.integers(-3, 3)), min_size=1, max_size=6)
 
 
+# level bounds and an initial level inside them, by construction (no draw is skipped)
+_bounds_and_initial = st.sampled_from([(0, 16), (-16, 16), (-2, 3), (0, 2)]).flatmap(
+    lambda b: st.tuples(st.just(b), st.sampled_from([v for v in (0, 1, 2, -1) if b[0] <= v <= b[1]])))
+
+
 @settings(max_examples=400, deadline=None)
-@given(_raw_rows, st.sampled_from([0, 1, 2, -1]), st.sampled_from([(0, 16), (-16, 16), (-2, 3), (0, 2)]),
-       st.sampled_from([0, 0, 2, 5]))
-def test_host_table_validation_and_device_row_checks_agree(raw, initial, bounds, min_ticks):
+@given(_raw_rows, _bounds_and_initial, st.sampled_from([0, 0, 2, 5]))
+def test_host_table_validation_and_device_row_checks_agree(raw, bounds_and_initial, min_ticks):
     """The reviewer's differential check: SwitchingTable accepts exactly what the device accepts."""
-    lo, hi = bounds
-    if not lo <= initial <= hi:
-        return
+    (lo, hi), initial = bounds_and_initial
     tick, rows = 0, []
     for dt, a, u, s, lv in raw:
         tick += dt

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import collections
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -102,33 +104,45 @@ def test_the_top_increment_needed_the_inner_level_constrained():
     assert stays.size and stays.min() >= W - 1e-12
 
 
-@given(st.sampled_from(["ramp", "half_sine", "half_triangle", "abs_sine"]),
-       st.floats(0.25, 0.6), st.integers(0, 6), st.integers(-16, 15), st.booleans(),
-       st.sampled_from(["targets", "rms"]))
-@settings(max_examples=20, deadline=None)
-def test_property_every_increment_exports_and_stays_in_bounds(shape, duration, extra, low,
-                                                              upward, objective):
-    pulses = int(np.ceil(2 * 11.4 * duration)) + extra  # the Nyquist rule of §6.3.2
-    start, target = (low, low + 1) if upward else (low + 1, low)
-    direction = target - start
-    try:
-        tl = qc.pursuit(PAIR, shape, duration=duration, pulses=pulses, start_level=start,
-                        target_level=target, min_on_time_s=W, objective=objective,
-                        amplitude=float(direction))
-    except (qc.synth.pursuit.InfeasiblePrimitiveError, IntervalLimitError):
-        return  # eq 61 or the limit: a target out of reach is reported, not returned
-    lo, hi = sorted((start, target))
-    assert lo <= tl.levels.min() and tl.levels.max() <= hi
-    exportable(tl)
-    held = single_unit_levels(start, target, 16) or {max(start, target, key=abs)}
-    levels = np.concatenate(([start], tl.levels))
-    for level in held:  # every closed stay on a single-unit level lasts the interval
-        stays = np.diff(tl.times)[levels[1:-1] == level]
-        assert stays.size == 0 or stays.min() >= W - 1e-9
-        side = (level - start) * direction
-        np.testing.assert_allclose(
-            np.sort(on_durations(tl.times, tl.deltas * direction, on_level=side)),
-            np.sort(stays), atol=1e-12)
+@pytest.mark.slow  # 2.8 s; test_extreme_increments_export_under_the_per_unit_rule stays fast
+def test_property_every_increment_exports_and_stays_in_bounds():
+    """Random increments either are designed, stay in bounds and export, or are refused
+    (eq 61 or the interval limit: a target out of reach is reported, not returned). The
+    refused draws prove nothing, so the designed ones are counted and must be most of them:
+    the property cannot pass vacuously."""
+    outcomes = collections.Counter()
+
+    @given(st.sampled_from(["ramp", "half_sine", "half_triangle", "abs_sine"]),
+           st.floats(0.25, 0.6), st.integers(0, 6), st.integers(-16, 15), st.booleans(),
+           st.sampled_from(["targets", "rms"]))
+    @settings(max_examples=20, deadline=None)
+    def check(shape, duration, extra, low, upward, objective):
+        pulses = int(np.ceil(2 * 11.4 * duration)) + extra  # the Nyquist rule of §6.3.2
+        start, target = (low, low + 1) if upward else (low + 1, low)
+        direction = target - start
+        try:
+            tl = qc.pursuit(PAIR, shape, duration=duration, pulses=pulses, start_level=start,
+                            target_level=target, min_on_time_s=W, objective=objective,
+                            amplitude=float(direction))
+        except (qc.synth.pursuit.InfeasiblePrimitiveError, IntervalLimitError):
+            outcomes["refused"] += 1
+            return
+        outcomes["designed"] += 1
+        lo, hi = sorted((start, target))
+        assert lo <= tl.levels.min() and tl.levels.max() <= hi
+        exportable(tl)
+        held = single_unit_levels(start, target, 16) or {max(start, target, key=abs)}
+        levels = np.concatenate(([start], tl.levels))
+        for level in held:  # every closed stay on a single-unit level lasts the interval
+            stays = np.diff(tl.times)[levels[1:-1] == level]
+            assert stays.size == 0 or stays.min() >= W - 1e-9
+            side = (level - start) * direction
+            np.testing.assert_allclose(
+                np.sort(on_durations(tl.times, tl.deltas * direction, on_level=side)),
+                np.sort(stays), atol=1e-12)
+
+    check()
+    assert outcomes["designed"] >= 10, outcomes  # of the 20 draws (19 in the "ci" profile)
 
 
 @pytest.mark.parametrize("units", [1, 2, 3])

@@ -7,6 +7,7 @@ re-simulates the whole command for every root-finder evaluation.
 
 from __future__ import annotations
 
+import collections
 import math
 
 import numpy as np
@@ -183,21 +184,33 @@ def profiles_in_one_level(draw):
     return Profile.from_samples(np.linspace(0.0, duration, n), values, units="levels")
 
 
-@settings(max_examples=30, deadline=None)
-@given(profile=profiles_in_one_level(), pulses=st.integers(20, 30),
-       downward=st.booleans(), tail=st.booleans())
-def test_levels_stay_within_eq_47_bounds(profile, pulses, downward, tail):
-    start, target = (5, 4) if downward else (4, 5)
-    signed = Profile.from_samples(profile.sample_times,
-                                  [(-v if downward else v) for v in profile.sample_values_deg])
-    try:
-        timeline = qc.pursuit(P3, signed, start_level=start, target_level=target,
-                              pulses=pulses, tail=tail)
-    except InfeasiblePrimitiveError as error:  # eq 61: reported, never a wrong command
-        assert error.shortfall > 0.001
-        return
-    levels = np.concatenate(([timeline.initial_level], timeline.levels))
-    assert levels.min() >= min(start, target) and levels.max() <= max(start, target)
-    if tail:
-        assert timeline.final_level == target
-        assert qc.residual(P2, timeline).amplitude <= 0.01
+def test_levels_stay_within_eq_47_bounds():
+    """Designed commands stay between the two levels (eq 47) and, with the tail, end on the
+    target without vibration; a draw out of reach (eq 61) is refused with its shortfall.
+    Refusals prove nothing about the bounds, so the designed draws are counted and must be
+    most of them: the property cannot pass vacuously."""
+    outcomes = collections.Counter()
+
+    @settings(max_examples=30, deadline=None)
+    @given(profile=profiles_in_one_level(), pulses=st.integers(20, 30),
+           downward=st.booleans(), tail=st.booleans())
+    def check(profile, pulses, downward, tail):
+        start, target = (5, 4) if downward else (4, 5)
+        signed = Profile.from_samples(profile.sample_times,
+                                      [(-v if downward else v) for v in profile.sample_values_deg])
+        try:
+            timeline = qc.pursuit(P3, signed, start_level=start, target_level=target,
+                                  pulses=pulses, tail=tail)
+        except InfeasiblePrimitiveError as error:  # eq 61: reported, never a wrong command
+            assert error.shortfall > 0.001
+            outcomes["refused"] += 1
+            return
+        outcomes["designed"] += 1
+        levels = np.concatenate(([timeline.initial_level], timeline.levels))
+        assert levels.min() >= min(start, target) and levels.max() <= max(start, target)
+        if tail:
+            assert timeline.final_level == target
+            assert qc.residual(P2, timeline).amplitude <= 0.01
+
+    check()
+    assert outcomes["designed"] >= 15, outcomes  # of the 30 draws (29 in the "ci" profile)
