@@ -141,14 +141,16 @@ class Profile:
             if amplitude is not None:
                 raise ValueError(f"{amplitude=} does not apply to constant_velocity: give "
                                  "velocity= (signed speed in units per second)")
-            speed = direction / duration if velocity is None else _real("velocity", velocity)
-            return cls(shape, duration, amplitude_deg=speed * scale * duration)
+            if velocity is None:  # one level, whatever the units
+                return cls(shape, duration, amplitude_deg=direction * float(degrees_per_level))
+            return cls(shape, duration, amplitude_deg=_real("velocity", velocity) * scale * duration)
         if velocity is not None:
             raise ValueError(f"{velocity=} only applies to constant_velocity, not {shape!r} "
                              "(give amplitude=)")
         _value_and_rate(shape, np.zeros(1), 1.0, 1.0)  # validates the name
-        peak = float(direction) if amplitude is None else _real("amplitude", amplitude)
-        return cls(shape, duration, amplitude_deg=peak * scale)
+        if amplitude is None:  # one level, whatever the units
+            return cls(shape, duration, amplitude_deg=direction * float(degrees_per_level))
+        return cls(shape, duration, amplitude_deg=_real("amplitude", amplitude) * scale)
 
     @classmethod
     def from_samples(

@@ -37,6 +37,19 @@ def test_specific_shapes():
     assert float(cv(0.035)) == pytest.approx(0.28) and float(cv.derivative(0.01)) == 8.0
 
 
+@pytest.mark.parametrize("shape", ["ramp", "half_sine", "constant_velocity"])
+@pytest.mark.parametrize("direction", [1, -1])
+def test_the_default_size_is_one_level_in_either_unit(shape, direction):
+    """Found by tests/test_input_fuzz.py: with units="degrees" an omitted amplitude or
+    velocity gave one *degree*, not the documented one level (a scenario
+    `{shape: constant_velocity, units: degrees}` left its increment)."""
+    peak = {"ramp": 0.2, "half_sine": 0.1, "constant_velocity": 0.2}[shape]  # t of the peak
+    for units in ("levels", "degrees"):
+        p = Profile.named(shape, duration=0.2, units=units, degrees_per_level=0.833,
+                          direction=direction)
+        assert float(p(peak)) == pytest.approx(direction * 0.833)
+
+
 def test_samples_and_callable():
     p = Profile.from_samples([0, 0.1, 0.3], [0, 1, 0.5], units="levels", degrees_per_level=PSI)
     assert float(p(0.05)) == pytest.approx(0.5 * PSI)
