@@ -661,7 +661,8 @@ class Plant:
             fn = fields.pop("natural_frequency_hz")
             zeta = fields.pop("damping_ratio")
         except KeyError as missing:
-            raise ValueError(f"{where}: missing required key {missing.args[0]}") from None
+            raise ValueError(f"{where}: missing required key {missing.args[0]}"
+                             f"{'' if preset is not None else ' (no preset given)'}") from None
         angles = fields.get("level_angles_deg")
         if angles is not None:
             if not isinstance(angles, (list, tuple)):

@@ -55,6 +55,8 @@ class Exposure:
         for name in ("start", "end"):
             value = getattr(self, name)
             try:
+                if isinstance(value, bool):  # JSON/YAML `true` is not a time
+                    raise TypeError
                 number = float(value)
             except (TypeError, ValueError):
                 raise ValueError(f"exposure {name}={value!r} must be a number") from None
@@ -96,6 +98,11 @@ def _as_times(values: Any) -> np.ndarray:
         times = np.array(values, dtype=float).reshape(-1)
     except (TypeError, ValueError):
         raise ValueError(f"times must be a sequence of numbers, got {values!r}") from None
+    flags = [isinstance(v, (bool, np.bool_)) for v in np.asarray(values, dtype=object).reshape(-1)]
+    if any(flags):  # JSON `true` is not a time
+        i = flags.index(True)
+        raise ValueError(f"times[{i}]={np.asarray(values, dtype=object).reshape(-1)[i]!r} must be a "
+                         "number, not a boolean")
     bad = np.flatnonzero(~np.isfinite(times))
     if bad.size:
         i = int(bad[0])
@@ -256,7 +263,7 @@ class Timeline:
             i = int(bad[0])
             raise ValueError(
                 f"event {i} at t={float(times[i])!r} s (delta {int(deltas[i]):+d}) takes the level to "
-                f"{int(levels[i])}, outside the bounds [{lo}, {hi}]"
+                f"{int(levels[i])}, outside the bounds [{lo}, {hi}] (min_level, max_level)"
             )
         set_(self, "exposures", _as_exposures(self.exposures))
         if self.plant is not None and not isinstance(self.plant, Plant):
@@ -329,6 +336,7 @@ class Timeline:
         Traceback (most recent call last):
         ...
         ValueError: event 0 at t=0.0 s (delta +2) takes the level to 2, outside the bounds [0, 1]
+        (min_level, max_level)
         """
         fields = {
             "times": self.times,
@@ -601,7 +609,7 @@ class Timeline:
             max_level=data.get("max_level", 16),
             exposures=tuple(exposures),
             plant=None if plant is None else Plant.from_dict(plant, where="plant"),
-            meta=data.get("meta", {}) or {},
+            meta={} if data.get("meta") is None else data["meta"],  # `0` or `[]` is no object
         )
 
     @classmethod

@@ -67,7 +67,7 @@ import yaml
 from qcontrol.plant import Plant
 from qcontrol.scenario.catalogue import METRICS, MetricSettings
 from qcontrol.synth import Method, PursuitTask, SaccadeTask, ScanTask, Task, get_method
-from qcontrol.synth.pursuit.targets import profile_from_spec
+from qcontrol.synth.pursuit.targets import check_within_increment, profile_from_spec
 from qcontrol.timeline import Exposure
 
 __all__ = [
@@ -88,6 +88,8 @@ _TASK_KEYS = {
     "pursuit": ("duration_s", "start_level", "target_level", "profile", "exposure", "pulses"),
     "scan": ("levels", "exposure_s", "move_time_s"),
 }
+_REQUIRED_TASK_KEYS = {"saccade": ("target_level",), "pursuit": ("duration_s", "profile"),
+                       "scan": _TASK_KEYS["scan"]}
 _METRIC_KEYS = ("band", "sample_period_s", "horizon_s", "still_threshold_deg", "include")
 
 
@@ -269,7 +271,7 @@ def parse_scenario(text: str, *, source: str = "<string>", default_name: str = "
         if key not in data:
             raise check.error(key, "is required")
     version = data["version"]
-    if version != SCHEMA_VERSION:
+    if isinstance(version, bool) or version != SCHEMA_VERSION:  # `version: true` is not 1
         raise check.error("version", f"{version!r} is not supported; this reader reads version 1")
     name = data.get("name", default_name)
     if not isinstance(name, str) or not name:
@@ -282,7 +284,7 @@ def parse_scenario(text: str, *, source: str = "<string>", default_name: str = "
     )
     kind, cases = _cases(check, data["task"], plant)
     methods = _methods(check, data["methods"], kind)
-    metrics = _metrics(check, data.get("metrics", {}) or {})
+    metrics = _metrics(check, {} if data.get("metrics") is None else data["metrics"])
     description = data.get("description", "")
     if not isinstance(description, str):
         raise check.error("description", "must be a string")
@@ -331,9 +333,12 @@ def _cases(check: _Path, value: Any, plant: Plant) -> tuple[str, tuple[tuple[str
                 raise check.error(f"{where}.label", "must be a string")
             variants.append((label, {**base, **{k: v for k, v in item.items() if k != "label"}},
                              where))
+    builder = {"saccade": _saccades, "pursuit": _pursuit, "scan": _scan}[kind]
+    if overrides is not None and all(key in base for key in _REQUIRED_TASK_KEYS[kind]):
+        builder(check, base, "task", plant)  # a complete task block is valid on its own: its
+        # fields are checked (and named) where they are written, even those every case overrides
     cases: list[tuple[str, Task]] = []
     for label, fields, where in variants:
-        builder = {"saccade": _saccades, "pursuit": _pursuit, "scan": _scan}[kind]
         for task in builder(check, fields, where, plant):
             cases.append((label or task.label, task))
     labels = [label for label, _ in cases]
@@ -364,6 +369,8 @@ def _saccades(check: _Path, fields: Mapping[str, Any], where: str, plant: Plant)
         hi = check.integer(raw.get("to"), f"{where}.target_level.to")
         step = 1 if hi >= lo else -1
         raw = list(range(lo, hi + step, step))
+    if isinstance(raw, list) and not raw:
+        raise check.error(f"{where}.target_level", "[] must list at least one target level")
     targets = raw if isinstance(raw, list) else [raw]
     exposures = _frames(check, fields.get("frames"), f"{where}.frames")
     tasks = []
@@ -390,8 +397,8 @@ def _frames(check: _Path, value: Any, where: str) -> tuple[Exposure, ...]:
         raise check.error(f"{where}.count", f"{count} must be >= 1")
     start = check.number(value.get("start_s", 0.0), f"{where}.start_s", positive=False)
     if exposure >= 1.0 / rate:
-        raise check.error(f"{where}.exposure_s",
-                          f"{exposure} s does not fit in a frame period of {1 / rate:.6g} s")
+        raise check.error(f"{where}.exposure_s", f"{exposure} s does not fit in a frame period "
+                                                 f"of {1 / rate:.6g} s ({where}.rate_hz={rate:g})")
     return tuple(Exposure(start + j / rate, start + j / rate + exposure, f"frame {j + 1}")
                  for j in range(count))
 
@@ -418,15 +425,24 @@ def _pursuit(check: _Path, fields: Mapping[str, Any], where: str, plant: Plant):
             exposure = Exposure(raw.get("start", 0.0), raw.get("end", duration))
         except ValueError as error:
             raise check.error(f"{where}.exposure", str(error)) from None
+        if exposure.start < 0:
+            raise check.error(f"{where}.exposure.start", f"{exposure.start} s must be >= 0 (the "
+                                                         "tracking starts at 0)")
+        if exposure.end > duration + 1e-12:
+            raise check.error(f"{where}.exposure.end", f"{exposure.end} s must not exceed "
+                                                       f"duration_s={duration}")
     pulses = fields.get("pulses")
     if pulses is not None:
         pulses = check.integer(pulses, f"{where}.pulses")
         if pulses < 1:
             raise check.error(f"{where}.pulses", f"{pulses!r} must be a positive integer")
     try:
-        return [PursuitTask(profile, duration, start, target, exposure, pulses)]
+        task = PursuitTask(profile, duration, start, target, exposure, pulses)
+        check_within_increment(plant, task)  # one increment, the profile inside it (eq 47),
+        # as every pursuit method requires: refused here, naming the file, not at design time
     except ValueError as error:
         raise check.error(where, str(error)) from None
+    return [task]
 
 
 def _scan(check: _Path, fields: Mapping[str, Any], where: str, plant: Plant):

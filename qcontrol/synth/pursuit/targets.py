@@ -310,7 +310,7 @@ def check_within_increment(plant: Plant, task: PursuitTask) -> tuple[float, floa
     Every pursuit command (Algorithm 1, open-loop PWM, PWM-LQR) moves within one level
     increment, so ``θ(p_k) + θ_d(t)`` must lie between the angles of ``start_level`` and
     ``target_level`` on the whole of ``[0, duration]`` (sampled every 0.1 ms, at least
-    2001 points, plus a sampled profile's own points), with a slack of
+    2001 points and at most 10⁶, plus a sampled profile's own points), with a slack of
     :data:`RANGE_SLACK` (0.1 level) for a motion that overshoots a level slightly
     (e.g. a profile the user lag-compensated already).  A profile of the wrong sign or
     larger than the level is refused here, instead of surfacing as an infeasible
@@ -354,7 +354,7 @@ def check_within_increment(plant: Plant, task: PursuitTask) -> tuple[float, floa
                 f"{plant.max_level}] (negative levels need the antagonistic pair, "
                 "Plant.thesis(pair=True))")
     profile = task.profile
-    n = max(2001, int(math.ceil(task.duration / 1e-4)) + 1)
+    n = max(2001, min(int(math.ceil(min(task.duration, 1e3) / 1e-4)) + 1, 10**6))
     times = np.union1d(np.linspace(0.0, task.duration, n), np.asarray(profile.sample_times))
     start_angle = float(plant.angle_of_level(task.start_level))
     span = float(plant.angle_of_level(task.target_level)) - start_angle  # Θ_k+1 − Θ_k, signed
