@@ -2,8 +2,11 @@
 
 from __future__ import annotations
 
+import os
 import re
 from pathlib import Path
+
+from hypothesis import settings
 
 README = Path(__file__).resolve().parent.parent / "README.md"
 
@@ -53,3 +56,12 @@ def test_ci_runs_the_readme_test_command_then_the_slow_tests():
     block = development.split("```bash\n", 1)[1].split("```", 1)[0]
     commands = [line.split("#")[0].strip() for line in block.splitlines()]
     assert {"pytest", "pytest -m slow", ".ci/run"} <= set(commands)
+
+
+def test_hypothesis_is_derandomised_unless_exploring():
+    """The README's claim: `pytest` (and CI) draw the same examples every run."""
+    if os.environ.get("HYPOTHESIS_PROFILE") == "explore" and not os.environ.get("CI"):
+        assert not settings.default.derandomize and settings.default.max_examples == 1000
+    else:
+        assert settings.default.derandomize and settings.default.database is None
+        assert settings.default.deadline is None and settings.default.print_blob
