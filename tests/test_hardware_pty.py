@@ -106,9 +106,10 @@ def emulator(tmp_path):
     emu.close()
 
 
-@pytest.mark.parametrize("make", [saccade_timeline, pursuit_timeline, lambda: designed_timeline("saccade"),
-                                  lambda: designed_timeline("pursuit")],
-                         ids=["saccade", "pursuit", "qc.saccade", "qc.pursuit"])
+@pytest.mark.parametrize("make", [  # one hand-made and one designed command in the default run
+    saccade_timeline, pytest.param(pursuit_timeline, marks=pytest.mark.slow),
+    pytest.param(lambda: designed_timeline("saccade"), marks=pytest.mark.slow),
+    lambda: designed_timeline("pursuit")], ids=["saccade", "pursuit", "qc.saccade", "qc.pursuit"])
 def test_qcontrol_send_runs_the_exported_table_end_to_end(emulator, tmp_path, capsys, make):
     timeline = tmp_path / "tl.json"
     timeline.write_text(make().to_json())
