@@ -98,11 +98,12 @@ def _as_times(values: Any) -> np.ndarray:
         times = np.array(values, dtype=float).reshape(-1)
     except (TypeError, ValueError):
         raise ValueError(f"times must be a sequence of numbers, got {values!r}") from None
-    flags = [isinstance(v, (bool, np.bool_)) for v in np.asarray(values, dtype=object).reshape(-1)]
-    if any(flags):  # JSON `true` is not a time
-        i = flags.index(True)
-        raise ValueError(f"times[{i}]={np.asarray(values, dtype=object).reshape(-1)[i]!r} must be a "
-                         "number, not a boolean")
+    if not isinstance(values, np.ndarray) or values.dtype.kind in "bO":  # JSON `true` is no time
+        items = np.asarray(values, dtype=object).reshape(-1)
+        flags = [isinstance(v, (bool, np.bool_)) for v in items]
+        if any(flags):
+            i = flags.index(True)
+            raise ValueError(f"times[{i}]={items[i]!r} must be a number, not a boolean")
     bad = np.flatnonzero(~np.isfinite(times))
     if bad.size:
         i = int(bad[0])

@@ -354,7 +354,7 @@ def check_within_increment(plant: Plant, task: PursuitTask) -> tuple[float, floa
                 f"{plant.max_level}] (negative levels need the antagonistic pair, "
                 "Plant.thesis(pair=True))")
     profile = task.profile
-    n = max(2001, min(int(math.ceil(min(task.duration, 1e3) / 1e-4)) + 1, 10**6))
+    n = min(max(2001, math.ceil(task.duration / 1e-4) + 1), 10**6)
     times = np.union1d(np.linspace(0.0, task.duration, n), np.asarray(profile.sample_times))
     start_angle = float(plant.angle_of_level(task.start_level))
     span = float(plant.angle_of_level(task.target_level)) - start_angle  # Θ_k+1 − Θ_k, signed
