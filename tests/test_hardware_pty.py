@@ -119,9 +119,10 @@ def emulator(tmp_path):
     emu.close()
 
 
-@pytest.mark.parametrize("make", [saccade_timeline, pursuit_timeline, lambda: designed_timeline("saccade"),
-                                  lambda: designed_timeline("pursuit")],
-                         ids=["saccade", "pursuit", "qc.saccade", "qc.pursuit"])
+@pytest.mark.parametrize("make", [  # one hand-made and one designed command in the default run
+    saccade_timeline, pytest.param(pursuit_timeline, marks=pytest.mark.slow),
+    pytest.param(lambda: designed_timeline("saccade"), marks=pytest.mark.slow),
+    lambda: designed_timeline("pursuit")], ids=["saccade", "pursuit", "qc.saccade", "qc.pursuit"])
 def test_qcontrol_send_runs_the_exported_table_end_to_end(emulator, tmp_path, capsys, make):
     timeline = tmp_path / "tl.json"
     timeline.write_text(make().to_json())
@@ -247,6 +248,7 @@ def test_host_hang_up_switches_everything_off(tmp_path):
     assert not cut["completed"] and cut["ended_by"] == "link loss" and cut["rows_run"] < table.n_rows
 
 
+@pytest.mark.slow
 def test_watchdog_switches_everything_off_when_the_host_goes_silent(tmp_path):
     table = build_table(saccade_timeline())
     emu = EmulatorOnPty(tmp_path, "--watchdog", "0.3")
@@ -266,6 +268,7 @@ def test_watchdog_switches_everything_off_when_the_host_goes_silent(tmp_path):
         emu.close()
 
 
+@pytest.mark.slow
 def test_a_quick_replug_does_not_inherit_the_running_table(tmp_path):
     """The old host vanishes and a new one opens the port at once — the emulator may or may not
     have seen the hang-up; either way the new session starts with every unit OFF and no run."""
@@ -292,6 +295,7 @@ def test_a_quick_replug_does_not_inherit_the_running_table(tmp_path):
             for r in emu.reports()] == [(False, True), (True, 8)]
 
 
+@pytest.mark.slow
 def test_emulator_on_a_test_owned_openpty_through_qcontrol_emulate(tmp_path):
     master, slave = os.openpty()
     tty.setraw(slave)
