@@ -23,7 +23,8 @@ HUGE = [10**30, -(10**30), float("nan")]  # also tried on the timeline document
 # The values of WRONG that are valid at a key, per document; every other one is refused.
 # Paths as in the messages: keys joined by ".", list items as "[i]", "[*]" for any item.
 NUMBER = (2.5, 1e300)  # a positive finite number where any is allowed
-INTEGRAL = (1e300, 10**30)  # integer-valued: 1e300 is an integer written as a float
+INTEGRAL = (1e300, 10**30)  # large numbers where any real is allowed (1e300 is a float)
+INTEGER = (10**30,)  # a level or count is an int: 1e300 is a float, refused (qcontrol.validate)
 COMMON = {
     "name": ("x",), "description": ("x",), "methods[*].label": ("x",),
     "metrics": (None,),  # `metrics:` left empty: the defaults
@@ -65,14 +66,14 @@ ALSO_NAMED = {("tracking_8deg_s", "task.duration_s"): "task.profile"}  # velocit
 
 TIMELINE_ACCEPTED = {
     "initial_level": (0,),
-    "min_level": (-1, 0, -(10**30)), "max_level": INTEGRAL,
+    "min_level": (-1, 0, -(10**30)), "max_level": INTEGER,
     "events": ([],), "exposures": ([],), "plant": (None,),
     "events[0].t": (-1, 0, -(10**30)), "events[1].t": (2.5, *INTEGRAL),  # still increasing
     "events[1].delta": (-1,),  # 2 then 1: level 1
     "exposures[0].start": (-1, 0, -(10**30)), "exposures[0].end": (2.5, *INTEGRAL),
     "plant.natural_frequency_hz": (2.5, *INTEGRAL), "plant.degrees_per_level": (None, 2.5, *INTEGRAL),
     "plant.time_constant_s": (2.5, *INTEGRAL), "plant.min_level": (-1, 0),
-    "plant.units_per_actuator": INTEGRAL, "plant.name": ("x",),
+    "plant.units_per_actuator": INTEGER, "plant.name": ("x",),
     "meta": ({"a": 1}, None),  # any JSON object, or none
     "meta.method": (*WRONG, *HUGE[:2]),  # any JSON value
 }
