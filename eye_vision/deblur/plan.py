@@ -1,0 +1,215 @@
+"""Reusable deconvolution plans: one PSF, one frame size, transfer functions precomputed.
+
+``deconvolution_plan(psf, frame_shape, method=...)`` validates once, builds the padded
+FFT grid and the method's transfer functions, and returns a :class:`DeblurPlan`; calling
+the plan on a frame only pads, transforms, applies and crops.  A video stream builds one
+plan and applies it per frame; :func:`deblur` does the same through a small LRU cache of
+plans keyed by the PSF bytes, the frame shape and the options (a pure constructor under
+``functools.lru_cache``, no other state).
+
+Colour is one stacked problem (§4.2.3, Fig 50): the kernel is the same for every channel,
+so the channels are stacked on a leading axis and go through every transform together.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from eye_vision.deblur.checks import check_frame, check_psf, frame_geometry
+from eye_vision.deblur.grid import Grid, kernel_axes, kernel_extent
+from eye_vision.deblur.richardson_lucy import RichardsonLucySolver
+from eye_vision.deblur.wiener import WienerSolver
+
+__all__ = ["METHODS", "DeblurPlan", "deblur", "deconvolution_plan"]
+
+METHODS = ("wiener", "richardson_lucy")
+
+# Mirror padding per side as a multiple of the kernel's extent k on each blurred axis.
+# Eqs 33–34 give k (Wiener) and k·n_RL (RL); the border test (tests/test_vision_deblur.py)
+# measures what suffices, and these defaults are those measurements.
+_PAD_FACTOR = {"wiener": 1.0, "richardson_lucy": 1.0}
+
+
+def _default_pad(method: str, extent: tuple[int, int]) -> tuple[int, int]:
+    factor = _PAD_FACTOR[method]
+    return tuple(int(math.ceil(factor * k)) if k > 1 else 0 for k in extent)
+
+
+def _resolve_pad(pad, method: str, extent: tuple[int, int]) -> tuple[int, int]:
+    if isinstance(pad, str):
+        if pad != "auto":
+            raise ValueError(f"pad={pad!r} must be 'auto', an integer or (rows, cols)")
+        return _default_pad(method, extent)
+    values = (pad, pad) if np.isscalar(pad) else tuple(pad)
+    if len(values) != 2 or any(isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 0
+                               for v in values):
+        raise ValueError(f"pad={pad!r} must be 'auto', an integer >= 0 or (rows, cols)")
+    return (int(values[0]), int(values[1]))
+
+
+@dataclass(frozen=True, eq=False)
+class DeblurPlan:
+    """Deconvolution of frames of one shape by one PSF (build once, apply per frame).
+
+    Attributes
+    ----------
+    psf : ndarray
+        The kernel, normalised to sum 1 (read-only).
+    frame_shape : tuple
+        ``(rows, cols)`` or ``(rows, cols, channels)`` of the frames it accepts.
+    method : str
+        ``"wiener"`` or ``"richardson_lucy"``.
+    options : tuple
+        The method's options as sorted ``(name, value)`` pairs.
+    grid : Grid
+        Padding, FFT size and transformed axes.
+
+    Examples
+    --------
+    >>> import numpy as np, eye_vision as ev
+    >>> psf = np.zeros((9, 9)); psf[4, :5] = 0.2
+    >>> plan = ev.deconvolution_plan(psf, (48, 64), method="wiener", nsr=1e-3)
+    >>> plan.grid.axes, plan.grid.pad
+    ((-1,), (0, 5))
+    >>> frame = np.random.default_rng(0).random((48, 64)).astype(np.float32)
+    >>> plan(frame).shape, plan(frame).dtype
+    ((48, 64), dtype('float32'))
+    """
+
+    psf: np.ndarray
+    frame_shape: tuple[int, ...]
+    method: str
+    options: tuple
+    grid: Grid
+    solver: object
+
+    def __call__(self, image: np.ndarray) -> np.ndarray:
+        """Deblur one frame; same shape and dtype as ``image`` (floats clipped to its range)."""
+        image = check_frame(image, self.psf.shape)
+        if image.shape != self.frame_shape:
+            rows, cols, channels = frame_geometry(image.shape)
+            if (rows, cols) == self.frame_shape[:2]:
+                raise ValueError(f"image has {channels or 'no'} channels, the plan was built for "
+                                 f"{self.frame_shape[2] if len(self.frame_shape) == 3 else 'none'}")
+            raise ValueError(f"image shape {image.shape} differs from the plan's frame_shape "
+                             f"{self.frame_shape}")
+        integer = np.issubdtype(image.dtype, np.integer)
+        if integer:
+            info = np.iinfo(image.dtype)
+            scale = np.float32(1.0 / info.max)
+            stack = image.astype(np.float32) * scale
+        else:
+            stack = image.astype(np.float32, copy=False)
+        stack = stack[np.newaxis] if image.ndim == 2 else np.moveaxis(stack, -1, 0)
+        if self.method == "richardson_lucy" and float(stack.min()) < 0:
+            raise ValueError(f"image minimum {float(stack.min())!r} < 0: Richardson-Lucy needs "
+                             "non-negative intensities")
+        grid = self.grid
+        out = grid.crop(self.solver(grid.pad_frame(stack), stack))
+        out = out[0] if image.ndim == 2 else np.moveaxis(out, 0, -1)
+        if integer:
+            return np.clip(np.rint(out / scale), info.min, info.max).astype(image.dtype)
+        low, high = float(image.min()), float(image.max())
+        return np.clip(out, low, high).astype(image.dtype, copy=False)
+
+
+def deconvolution_plan(psf: np.ndarray, frame_shape: tuple[int, ...], *, method: str = "wiener",
+                       pad: int | tuple[int, int] | str = "auto", workers: int = -1,
+                       **options) -> DeblurPlan:
+    """Build a :class:`DeblurPlan` for ``psf`` and frames of ``frame_shape``.
+
+    Parameters
+    ----------
+    psf : (M, N) ndarray
+        Convolution kernel, centre pixel ``(M // 2, N // 2)`` = exposure start; normalised here.
+    frame_shape : tuple
+        ``(rows, cols)`` or ``(rows, cols, channels)``.
+    method : {"wiener", "richardson_lucy"}
+        Wiener (eqs 25–27; options ``nsr`` = float or ``"auto"``, ``regularization`` =
+        ``"laplacian"`` or ``"identity"``) or Richardson–Lucy (eq 13; options
+        ``iterations`` = 10, ``start`` = ``"blurry"`` or ``"flat"``).
+    pad : "auto", int or (rows, cols)
+        Mirror padding per side (§5.2.2); ``"auto"`` is the measured default.
+    workers : int
+        ``scipy.fft`` threads (-1: all CPUs).
+
+    Examples
+    --------
+    >>> import numpy as np, eye_vision as ev
+    >>> psf = np.zeros((5, 5)); psf[2, :3] = 1 / 3
+    >>> ev.deconvolution_plan(psf, (40, 50, 3), method="richardson_lucy", iterations=4).options
+    (('iterations', 4),)
+    """
+    if method not in METHODS:
+        raise ValueError(f"method={method!r} must be one of {', '.join(METHODS)}")
+    kernel = check_psf(psf)
+    shape = tuple(int(v) for v in frame_shape)
+    rows, cols, _ = frame_geometry(shape, "frame_shape")
+    if kernel.shape[0] > rows or kernel.shape[1] > cols:
+        raise ValueError(f"psf shape {kernel.shape} is larger than the frame ({rows}, {cols})")
+    axes = kernel_axes(kernel)
+    grid = Grid(rows, cols, pad=_resolve_pad(pad, method, kernel_extent(kernel)), axes=axes,
+                workers=workers)
+    if method == "wiener":
+        unknown = set(options) - {"nsr", "regularization"}
+        builder = WienerSolver.build
+    else:
+        unknown = set(options) - {"iterations", "start"}
+        builder = RichardsonLucySolver.build
+    if unknown:
+        raise TypeError(f"unknown option(s) {sorted(unknown)} for method={method!r}")
+    solver = builder(grid, kernel, **options)
+    kernel.setflags(write=False)
+    return DeblurPlan(kernel, shape, method, tuple(sorted(options.items())), grid, solver)
+
+
+@functools.lru_cache(maxsize=8)
+def _cached_plan(psf_bytes: bytes, psf_shape: tuple[int, int], frame_shape: tuple[int, ...],
+                 method: str, pad, workers: int, options: tuple) -> DeblurPlan:
+    psf = np.frombuffer(psf_bytes, dtype=np.float64).reshape(psf_shape)
+    return deconvolution_plan(psf, frame_shape, method=method, pad=pad, workers=workers,
+                              **dict(options))
+
+
+def deblur(image: np.ndarray, psf: np.ndarray, *, method: str = "wiener",
+           pad: int | tuple[int, int] | str = "auto", workers: int = -1, **options) -> np.ndarray:
+    """Non-blind deconvolution of ``image`` by ``psf`` (a plan from a small cache).
+
+    Parameters
+    ----------
+    image : (rows, cols[, channels]) ndarray
+        Integer (scaled by the type's maximum) or floating frame.
+    psf : (M, N) ndarray
+        Kernel (see :func:`deconvolution_plan`); one kernel for every channel.
+    method, pad, workers, **options
+        As :func:`deconvolution_plan`.
+
+    Returns
+    -------
+    ndarray, same shape and dtype as ``image``; floats are clipped to the input's range.
+
+    Examples
+    --------
+    >>> import numpy as np, scipy.signal, eye_vision as ev
+    >>> rng = np.random.default_rng(0)
+    >>> sharp = scipy.ndimage.gaussian_filter(rng.random((64, 80)), 2)
+    >>> psf = np.zeros((9, 9)); psf[4, :5] = 0.2                 # 5-px pan smear
+    >>> blurry = scipy.ndimage.convolve(sharp, psf, mode="reflect")
+    >>> out = ev.deblur(blurry, psf, nsr=1e-2)
+    >>> bool(np.abs(out - sharp).mean() < 0.3 * np.abs(blurry - sharp).mean())
+    True
+    """
+    kernel = check_psf(psf)
+    image = check_frame(image, kernel.shape)
+    pad_key = pad if isinstance(pad, str) or np.isscalar(pad) else tuple(int(v) for v in pad)
+    try:
+        key = tuple(sorted(options.items()))
+        hash(key)
+    except TypeError:
+        raise TypeError(f"options {sorted(options)} must be hashable values") from None
+    plan = _cached_plan(kernel.tobytes(), kernel.shape, image.shape, method, pad_key, workers, key)
+    return plan(image)

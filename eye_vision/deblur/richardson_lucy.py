@@ -1,0 +1,67 @@
+"""Richardson–Lucy deconvolution (eq 13) with FFT convolutions on the padded grid.
+
+``Iⁿ⁺¹ = ((B ⊘ (Iⁿ ⊗ K)) ⊗ K̂) ⊙ Iⁿ``: the correlation with the flipped kernel ``K̂`` is
+the product with ``conj(H)`` in the frequency domain.  The estimate starts from the
+blurry frame itself (as MATLAB's ``deconvlucy``, which the thesis used) or from a flat
+image (as scikit-image).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from eye_vision.deblur.grid import Grid
+
+__all__ = ["RichardsonLucySolver"]
+
+_TINY = np.float32(1e-12)
+
+
+@dataclass(frozen=True, eq=False)
+class RichardsonLucySolver:
+    """``iterations`` RL updates of one PSF on one :class:`Grid`.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from eye_vision.deblur.grid import Grid
+    >>> from eye_vision.deblur.richardson_lucy import RichardsonLucySolver
+    >>> grid = Grid(16, 16, pad=(0, 4), axes=(-1,), workers=1)
+    >>> k = np.zeros((3, 3)); k[1, :2] = 0.5
+    >>> solver = RichardsonLucySolver.build(grid, k, iterations=5)
+    >>> flat = np.full((1, 16, 16), 0.25, np.float32)
+    >>> bool(np.allclose(grid.crop(solver(grid.pad_frame(flat), flat)), 0.25, atol=1e-6))  # fixed point
+    True
+    """
+
+    grid: Grid
+    otf: np.ndarray
+    conj_otf: np.ndarray
+    iterations: int
+    start: str
+
+    @classmethod
+    def build(cls, grid: Grid, kernel: np.ndarray, *, iterations: int = 10,
+              start: str = "blurry") -> RichardsonLucySolver:
+        if isinstance(iterations, bool) or not isinstance(iterations, (int, np.integer)) or iterations < 1:
+            raise ValueError(f"iterations={iterations!r} must be a positive integer")
+        if start not in ("blurry", "flat"):
+            raise ValueError(f"start={start!r} must be 'blurry' or 'flat'")
+        otf = grid.transfer(kernel)
+        conj = np.conj(otf)
+        otf.setflags(write=False)
+        conj.setflags(write=False)
+        return cls(grid, otf, conj, int(iterations), start)
+
+    def __call__(self, padded: np.ndarray, frame: np.ndarray) -> np.ndarray:
+        """Deconvolve a padded non-negative ``(C, rows, cols)`` float32 stack."""
+        grid = self.grid
+        estimate = padded.copy() if self.start == "blurry" else np.full_like(padded, 0.5)
+        for _ in range(self.iterations):
+            blurred = grid.inverse(grid.forward(estimate) * self.otf)      # Iⁿ ⊗ K
+            np.maximum(blurred, _TINY, out=blurred)
+            ratio = np.divide(padded, blurred, out=blurred)                 # B ⊘ (Iⁿ ⊗ K)
+            estimate *= grid.inverse(grid.forward(ratio) * self.conj_otf)   # (…) ⊗ K̂ ⊙ Iⁿ, eq 13
+        return estimate

@@ -1,0 +1,124 @@
+"""Deconvolution: known-blur round trips, dtype/shape, plans and cache, bad input, scikit-image."""
+
+import numpy as np
+import pytest
+import scipy.ndimage
+import scipy.signal
+
+import eye_vision as ev
+from eye_vision.deblur import plan as plan_module
+
+
+def _sharp(shape=(96, 128), seed=0):
+    rng = np.random.default_rng(seed)
+    return scipy.ndimage.gaussian_filter(rng.random(shape), 1.5)
+
+
+def _pan_psf(length=8, size=15):
+    psf = np.zeros((size, size))
+    q = size // 2
+    psf[q, q - length + 1:q + 1] = np.linspace(1.0, 2.0, length)   # start at the centre, mass left
+    return psf / psf.sum()
+
+
+def _diagonal_psf():
+    psf = np.zeros((11, 11))
+    for i in range(6):
+        psf[5 - i, 5 - i] = 1.0 + i
+    return psf / psf.sum()
+
+
+def _blur(sharp, psf):
+    return scipy.ndimage.convolve(sharp, psf, mode="reflect")
+
+
+def _psnr(a, b):
+    return 10 * np.log10(1.0 / np.mean((a - b) ** 2))
+
+
+@pytest.mark.parametrize("method, options", [("wiener", {"nsr": 1e-3}),
+                                             ("wiener", {}),
+                                             ("richardson_lucy", {"iterations": 30})])
+@pytest.mark.parametrize("psf", [_pan_psf(), _diagonal_psf()], ids=["pan", "diagonal"])
+def test_known_blur_round_trip(method, options, psf):
+    sharp = _sharp()
+    blurry = _blur(sharp, psf)
+    out = ev.deblur(blurry, psf, method=method, **options)
+    assert _psnr(out, sharp) > _psnr(blurry, sharp) + 5
+
+
+def test_dtype_shape_and_range_are_preserved():
+    sharp = _sharp((60, 80))
+    psf = _pan_psf(5, 9)
+    grey = _blur(sharp, psf)
+    for method in ("wiener", "richardson_lucy"):
+        for image in (grey, grey.astype(np.float32), (grey * 255).round().astype(np.uint8),
+                      np.dstack([grey, grey ** 2, 1 - grey]).astype(np.float32),
+                      (np.dstack([grey] * 3) * 255).astype(np.uint8)):
+            out = ev.deblur(image, psf, method=method)
+            assert out.shape == image.shape and out.dtype == image.dtype
+            if image.dtype.kind == "f":
+                assert out.min() >= image.min() and out.max() <= image.max()
+
+
+def test_colour_is_one_stacked_problem_equal_to_per_channel():
+    sharp = np.dstack([_sharp(seed=s) for s in range(3)]).astype(np.float32)
+    psf = _diagonal_psf()
+    blurry = np.dstack([_blur(sharp[..., c], psf) for c in range(3)])
+    blurry = ((blurry - blurry.min((0, 1))) / np.ptp(blurry, (0, 1))).astype(np.float32)  # equal ranges
+    for method, options in (("wiener", {"nsr": 1e-3}), ("richardson_lucy", {})):
+        colour = ev.deblur(blurry, psf, method=method, **options)
+        for c in range(3):
+            np.testing.assert_allclose(colour[..., c], ev.deblur(blurry[..., c], psf, method=method,
+                                                                 **options), atol=2e-6)
+
+
+def test_plan_is_reused_and_equals_deblur():
+    sharp = _sharp()
+    psf = _pan_psf()
+    blurry = _blur(sharp, psf).astype(np.float32)
+    plan = ev.deconvolution_plan(psf, blurry.shape, method="wiener", nsr=1e-3)
+    first = plan(blurry)
+    np.testing.assert_array_equal(plan(blurry), first)
+    before = plan_module._cached_plan.cache_info()
+    a = ev.deblur(blurry, psf * 3, nsr=1e-3)        # equal after normalisation: same plan
+    b = ev.deblur(blurry + 0.01, psf, nsr=1e-3)
+    after = plan_module._cached_plan.cache_info()
+    assert after.hits >= before.hits + 1 and after.maxsize <= 16
+    np.testing.assert_array_equal(a, first)
+    assert not np.array_equal(a, b)
+    assert plan.psf.flags.writeable is False
+
+
+@pytest.mark.parametrize("image, psf, kwargs, error, match", [
+    (np.zeros((8, 8)), np.ones((9, 3)), {}, ValueError, r"psf shape \(9, 3\) is larger than the image"),
+    (np.zeros((8, 8)), [[1.0, np.nan]], {}, ValueError, "psf contains NaN"),
+    (np.full((8, 8), np.nan), np.ones((3, 3)), {}, ValueError, "image contains NaN"),
+    (np.zeros((8, 8)), np.zeros((3, 3)), {}, ValueError, "psf sums to 0.0 and cannot be normalised"),
+    (np.zeros((8, 8)), np.zeros((0, 3)), {}, ValueError, "psf is empty"),
+    (np.zeros((8, 8)), np.ones((3, 3, 3)), {}, ValueError, "psf must be 2-D"),
+    (np.zeros((8, 8)), [[1.0, -0.5]], {}, ValueError, "psf must be non-negative"),
+    (np.zeros((8, 8, 3, 1)), np.ones((3, 3)), {}, ValueError, "image shape"),
+    (np.zeros((8, 8), bool), np.ones((3, 3)), {}, TypeError, "image dtype bool"),
+    (np.zeros((8, 8)), np.ones((3, 3)), {"method": "blind"}, ValueError, "method='blind'"),
+    (np.zeros((8, 8)), np.ones((3, 3)), {"nsr": -1.0}, ValueError, "nsr=-1.0"),
+    (np.zeros((8, 8)), np.ones((3, 3)), {"iterations": 3}, TypeError, "unknown option"),
+    (np.zeros((8, 8)), np.ones((3, 3)), {"method": "richardson_lucy", "iterations": 0}, ValueError,
+     "iterations=0"),
+    (np.zeros((8, 8)), np.ones((3, 3)), {"pad": -2}, ValueError, "pad=-2"),
+    (-np.ones((8, 8)), np.ones((3, 3)), {"method": "richardson_lucy"}, ValueError, "non-negative"),
+])
+def test_bad_input_is_one_line_naming_the_argument(image, psf, kwargs, error, match):
+    with pytest.raises(error, match=match) as info:
+        ev.deblur(image, psf, **kwargs)
+    assert "\n" not in str(info.value)
+
+
+def test_plan_rejects_mismatched_channels_and_shapes():
+    plan = ev.deconvolution_plan(np.ones((3, 3)), (16, 16, 3))
+    with pytest.raises(ValueError, match="image has 4 channels, the plan was built for 3"):
+        plan(np.zeros((16, 16, 4)))
+    with pytest.raises(ValueError, match="image has no channels, the plan was built for 3"):
+        plan(np.zeros((16, 16)))
+    with pytest.raises(ValueError, match="differs from the plan's frame_shape"):
+        plan(np.zeros((16, 17, 3)))
