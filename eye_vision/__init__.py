@@ -14,6 +14,8 @@ Public API (this release)
 :func:`render_blurred`       physically integrated blurry frame of the true motion (+ sensor noise)
 :func:`deblur`               Wiener / Richardson–Lucy deconvolution (cached plan)
 :func:`deconvolution_plan`   reusable :class:`DeblurPlan` for one PSF and frame size
+:func:`stitch`               dynamics-based panorama (eqs 28–32), result :class:`Panorama`
+:mod:`eye_vision.panorama`   its parts: placement, projection, blending, refinement, peer, planning
 
 Examples
 --------
@@ -25,9 +27,11 @@ Examples
 from eye_vision.camera import Camera
 from eye_vision.deblur import DeblurPlan, deblur, deconvolution_plan
 from eye_vision.motion import ExposurePath, exposure_path
+from eye_vision.panorama import Panorama, stitch
 from eye_vision.psf import psf_centroid, psf_from_path, psf_from_timeline
 from eye_vision.render import SensorNoise, render_blurred, render_view, sub_exposure_angles
 
 __all__ = ["Camera", "DeblurPlan", "ExposurePath", "SensorNoise", "deblur", "deconvolution_plan",
            "exposure_path", "psf_centroid", "psf_from_path", "psf_from_timeline", "render_blurred",
            "render_view", "sub_exposure_angles"]
+__all__ += ["Panorama", "stitch"]

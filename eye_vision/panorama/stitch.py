@@ -1,0 +1,240 @@
+"""``ev.stitch``: the dynamics-based panorama in one call (§5.2).
+
+Two ways to say where the frames were taken:
+
+* ``stitch(frames, plant=, timeline=, exposures=, camera=)`` — the model predicts every
+  orientation (eqs 29–32); with ``deblur`` each frame is first deconvolved with its own
+  predicted PSF (mirror padding, §5.2.2) and placed at its exposure start, otherwise it is
+  placed at its PSF's centre of gravity;
+* ``stitch(frames, angles=[(pan, tilt), ...], camera=)`` — known static angles (2-DOF).
+
+Then the frames are projected (:mod:`~eye_vision.panorama.projection`), optionally
+refined by registration where neighbours overlap
+(:mod:`~eye_vision.panorama.refinement`), and blended (:mod:`~eye_vision.panorama.blending`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from eye_vision.camera import Camera
+from eye_vision.panorama.compositor import Compositor
+from eye_vision.panorama.frames import check_frames
+from eye_vision.panorama.placement import Placement, placements_from_angles, placements_from_model
+from eye_vision.panorama.projection import Canvas
+from eye_vision.panorama.refinement import RefinementStep, refine_placements
+from qcontrol.plant import Plant
+from qcontrol.simulate import Command
+from qcontrol.timeline import Exposure
+
+__all__ = ["Panorama", "stitch"]
+
+
+@dataclass(frozen=True, eq=False)
+class Panorama:
+    """Result of :func:`stitch`.
+
+    Attributes
+    ----------
+    image : ndarray
+        The panorama, ``canvas.shape`` (+ channels), the frames' dtype (float64 stays,
+        other floats become float32); zero where no frame covers. Read-only.
+    covered : ndarray of bool
+        Where at least one frame covers. Read-only.
+    placements : tuple of Placement
+        The orientation each frame was projected from (after refinement, if any).
+    predicted : tuple of Placement
+        The orientations before refinement (the model's or the given angles).
+    canvas : Canvas
+        Projection, scale, reference orientation and extent (pass it to another
+        :func:`stitch` to get a pixel-comparable panorama).
+    refinement : tuple of RefinementStep
+        One per frame when ``refine`` was on (what was corrected, or why not); else empty.
+    message : str
+        What was done, in words.
+
+    Examples
+    --------
+    >>> import numpy as np, eye_vision as ev
+    >>> cam = ev.Camera(64, 48, 50.0)
+    >>> pano = ev.stitch([np.zeros((48, 64), np.float32)] * 2, angles=[0.0, 10.0], camera=cam)
+    >>> pano.image.shape == pano.canvas.shape, pano.covered.dtype, pano.message
+    (True, dtype('bool'), '2 frames, given angles, plane projection, feather blending')
+    """
+
+    image: np.ndarray
+    covered: np.ndarray
+    placements: tuple[Placement, ...]
+    predicted: tuple[Placement, ...]
+    canvas: Canvas
+    refinement: tuple[RefinementStep, ...]
+    message: str
+
+
+def _deblur_frames(frames, plant, timeline, windows, camera, axis, method, options):
+    from eye_vision.deblur import deconvolution_plan
+    from eye_vision.psf import psf_from_timeline
+
+    out = []
+    for frame, window in zip(frames, windows, strict=True):
+        psf = psf_from_timeline(plant, timeline, window, camera, axis=axis)
+        out.append(deconvolution_plan(psf, frame.shape, method=method, **options)(frame))
+    return out
+
+
+def stitch(
+    frames: Sequence[np.ndarray],
+    *,
+    camera: Camera,
+    angles: Sequence[Sequence[float]] | np.ndarray | None = None,
+    plant: Plant | None = None,
+    timeline: Command | None = None,
+    exposures: Sequence[Exposure | tuple[float, float]] | None = None,
+    axis: str = "pan",
+    anchor: str = "auto",
+    deblur: str | None = None,
+    deblur_options: dict | None = None,
+    projection: str = "auto",
+    canvas: Canvas | None = None,
+    blend: str = "feather",
+    sharpness: float = 0.02,
+    bands: int = 5,
+    interpolation: str = "linear",
+    refine: bool = False,
+    band_deg: float | Sequence[float] | None = None,
+    frequency_uncertainty: float = 0.05,
+    min_overlap: float = 0.1,
+    progress: Callable[[int, int], None] | None = None,
+) -> Panorama:
+    """Stitch ``frames`` into a panorama placed by the model or by known angles.
+
+    Parameters
+    ----------
+    frames : sequence of ndarray
+        In exposure order; one size and dtype; ``(rows, cols)`` or ``(rows, cols, 1|3)``;
+        the camera's size.
+    camera : Camera
+        Intrinsics (eq 28).
+    angles : sequence of (pan_deg, tilt_deg), or of pan_deg
+        Known orientations (then ``plant``/``timeline``/``exposures`` must be absent).
+    plant, timeline, exposures
+        The prediction model, its command and one exposure window per frame
+        (``exposures`` defaults to ``timeline.exposures``).
+    axis : {"pan", "tilt"}
+        The mechanism's rotation.
+    anchor : {"auto", "start", "centroid"}
+        Model placement: ``"start"`` (exposure start, right for deblurred frames),
+        ``"centroid"`` (PSF centre of gravity, right for blurry frames); ``"auto"`` picks
+        ``"start"`` with ``deblur`` and ``"centroid"`` without.
+    deblur : {None, "wiener", "richardson_lucy"}
+        Deconvolve each frame with its predicted PSF before stitching (model mode only).
+    deblur_options : dict
+        Passed to :func:`eye_vision.deconvolution_plan` (e.g. ``{"nsr": 1e-3}``).
+    projection : {"auto", "plane", "cylindrical", "spherical"}
+        Canvas surface (``"auto"``: by the field swept, :func:`choose_projection`).
+    canvas : Canvas or None
+        Reuse another panorama's canvas (overrides ``projection``).
+    blend : {"feather", "multiband", "none"}
+        ``cv2.detail`` blender; ``"none"`` pastes later frames over earlier ones.
+    sharpness, bands
+        Feather ramp (1/px) and multi-band bands.
+    interpolation : {"linear", "cubic"}
+        Warp resampling.
+    refine : bool
+        Correct each frame's orientation by phase correlation against the previous frame
+        where they overlap (:func:`~eye_vision.panorama.refinement.refine_placements`).
+    band_deg : float, sequence of float, or None
+        Largest correction allowed per frame, degrees; ``None``: from the model with
+        ``frequency_uncertainty`` (model mode) — required with ``angles``.
+    frequency_uncertainty : float
+        Relative natural-frequency error the band allows for (model mode).
+    min_overlap : float
+        Smallest overlap (fraction of a frame) registration is tried on.
+    progress : callable(done, total) or None
+        Called after each frame is composited.
+
+    Examples
+    --------
+    >>> import numpy as np, qcontrol as qc, eye_vision as ev
+    >>> plant, cam = qc.Plant.thesis(), ev.Camera(80, 60, 100.0)
+    >>> tl = qc.saccade(plant, 0, 8).replace(exposures=[(0.0, 0.01), (0.2, 0.21)])
+    >>> pano = ev.stitch([np.ones((60, 80), np.float32)] * 2, plant=plant, timeline=tl, camera=cam)
+    >>> [round(p.pan_deg, 3) for p in pano.placements], pano.placements[0].source
+    ([0.386, 5.126], 'centroid')
+    """
+    if not isinstance(camera, Camera):
+        raise TypeError(f"camera={type(camera).__name__} must be an eye_vision.Camera")
+    frame_set = check_frames(frames, camera)
+    frames = list(frame_set.frames)
+    model_args = {"plant": plant, "timeline": timeline, "exposures": exposures}
+    windows = None
+    if angles is not None:
+        given = [name for name, value in model_args.items() if value is not None]
+        if given:
+            raise ValueError(f"give either angles= or the model (plant=, timeline=, exposures=), "
+                             f"not both (also got {', '.join(given)})")
+        if deblur is not None:
+            raise ValueError("deblur needs the model (plant=, timeline=): known angles carry no PSF")
+        predicted = placements_from_angles(angles)
+        how = "given angles"
+    else:
+        if plant is None or timeline is None:
+            raise ValueError("give angles=[(pan, tilt), ...] or the model: plant= and timeline= "
+                             "(exposures= defaults to timeline.exposures)")
+        if exposures is None:
+            exposures = getattr(timeline, "exposures", ())
+            if not exposures:
+                raise ValueError("the timeline has no exposures: give exposures=[(start, end), ...]")
+        windows = [e if isinstance(e, Exposure) else Exposure(*e) for e in exposures]
+        if len(windows) != len(frames):
+            raise ValueError(f"{len(frames)} frames but {len(windows)} exposures: one window per "
+                             f"frame, in order")
+        if anchor == "auto":
+            anchor = "start" if deblur is not None else "centroid"
+        if anchor == "centroid" and deblur is not None:
+            raise ValueError("anchor='centroid' places blurry frames; deblurred frames are views at "
+                             "the exposure start (anchor='start')")
+        predicted = placements_from_model(plant, timeline, windows, camera, anchor=anchor, axis=axis)
+        how = f"model placements at the {'exposure start' if anchor == 'start' else 'PSF centroid'}"
+    if len(predicted) != len(frames):
+        raise ValueError(f"{len(frames)} frames but {len(predicted)} angles: one per frame")
+    if deblur is not None:
+        frames = _deblur_frames(frames, plant, timeline, windows, camera, axis, deblur,
+                                dict(deblur_options or {}))
+        how += f", {deblur} deblurring"
+    elif deblur_options:
+        raise ValueError("deblur_options given without deblur=")
+    if canvas is None:
+        canvas = Canvas.covering(predicted, camera, projection=projection)
+    elif not isinstance(canvas, Canvas):
+        raise TypeError(f"canvas={type(canvas).__name__} must be a Canvas")
+    # headroom for deconvolution overshoot is in the blending gain
+    value_range = None if np.issubdtype(frame_set.dtype, np.integer) else frame_set.value_range
+    placements, steps = predicted, ()
+    if refine:
+        if band_deg is None:
+            if angles is not None:
+                raise ValueError("refine with angles= needs band_deg= (the largest correction "
+                                 "the angles' uncertainty allows, degrees)")
+            from eye_vision.panorama.refinement import model_band_deg
+            band_deg = model_band_deg(plant, timeline, windows, camera, anchor=anchor, axis=axis,
+                                      frequency_uncertainty=frequency_uncertainty)
+        movable = ("pan", "tilt") if angles is not None else (axis,)
+        placements, steps = refine_placements(frames, predicted, camera, canvas, band_deg=band_deg,
+                                              axes=movable, min_overlap=min_overlap,
+                                              value_range=frame_set.value_range)
+        how += f", refined ({sum(s.accepted for s in steps)} of {len(steps) - 1} corrected)"
+    compositor = Compositor.for_plan(placements, camera, canvas=canvas, dtype=frame_set.dtype,
+                                     channels=frame_set.channels, value_range=value_range,
+                                     blend=blend, sharpness=sharpness, bands=bands,
+                                     interpolation=interpolation)
+    for i, (frame, placement) in enumerate(zip(frames, placements, strict=True)):
+        compositor.add(frame, placement)
+        if progress is not None:
+            progress(i + 1, len(frames))
+    image, covered = compositor.panorama()
+    message = f"{len(frames)} frames, {how}, {canvas.projection} projection, {blend} blending"
+    return Panorama(image, covered, tuple(placements), tuple(predicted), canvas, tuple(steps), message)
