@@ -12,7 +12,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from eye_vision import ocr
-from eye_vision.experiments.scenes import OCR_TEXTS, text_scene
+from eye_vision.experiments.scenes import OCR_TEXTS, PRINT_SIZES, printed_page
 
 REASON = ocr.unavailable_reason()
 needs_tesseract = pytest.mark.skipif(REASON is not None, reason=REASON or "")
@@ -47,27 +47,27 @@ def test_character_accuracy_ignores_whitespace_and_is_case_sensitive():
 
 
 def test_sentence_has_100_characters():
-    assert len(" ".join(OCR_TEXTS["sentence"])) == 100
-    assert len(OCR_TEXTS["letters"][0]) == len(OCR_TEXTS["digits"][0]) == 10
+    assert len(OCR_TEXTS["sentence"]) == 100
+    assert len(OCR_TEXTS["letters"]) == len(OCR_TEXTS["digits"]) == 10
 
 
 @needs_tesseract
-@pytest.mark.parametrize("name", sorted(OCR_TEXTS))
-def test_tesseract_reads_sharp_rendered_text(name):
-    lines = OCR_TEXTS[name]
-    page = text_scene(lines, size=(480, 640))
-    acc = ocr.ocr_accuracy(page, " ".join(lines))
+@pytest.mark.parametrize(("name", "print_size"), [("letters", "large"), ("digits", "large")] +
+                         [("sentence", p) for p in sorted(PRINT_SIZES)])
+def test_tesseract_reads_sharp_rendered_text(name, print_size):
+    page = printed_page(OCR_TEXTS[name], print_size, size=(480, 640))
+    acc = ocr.ocr_accuracy(page, OCR_TEXTS[name])
     assert acc.rate >= 0.95, acc.recognized
     assert acc.inaccurate <= 2, acc.recognized
 
 
 @needs_tesseract
 def test_tesseract_fails_on_strong_motion_blur_and_accepts_float_images():
-    lines = OCR_TEXTS["sentence"]
-    page = text_scene(lines, size=(480, 640)).astype(np.float32) / 255.0
+    text = OCR_TEXTS["sentence"]
+    page = printed_page(text, "large", size=(480, 640)).astype(np.float32) / 255.0
     blurred = cv2.blur(page, (15, 1))                       # 15-px horizontal box blur
-    assert ocr.ocr_accuracy(blurred, " ".join(lines)).rate < 0.5
-    assert ocr.ocr_accuracy(page, " ".join(lines)).rate >= 0.95
+    assert ocr.ocr_accuracy(blurred, text).rate < 0.5
+    assert ocr.ocr_accuracy(page, text).rate >= 0.95
 
 
 def test_missing_binary_is_reported_in_one_line(monkeypatch):

@@ -1,3 +1,70 @@
-"""Single-frame experiments of the thesis (chapters III-IV), each a pure function returning
-a result object (tables + images), plus :func:`run_all` which writes them.
+"""Single-frame experiments of the thesis (chapters III–IV): pure functions returning an
+:class:`ExperimentResult` (a table, images, notes), and :func:`run_all` which writes them.
+
+==================  ===========================================================================
+``ocr``             §3.9: Tesseract recognition rate, blurry / deblurred / sharp text at VGA
+``saccade_vs_step`` Figs 7–8, 15–18: the frame of interest after an MSDSVS saccade vs a step
+``oscillation``     Figs 14, 19–24: oscillations of 1, 2, 4 levels at 10.4 fps (multi-peak PSFs)
+``mismatch``        Fig 12 / §3.3: PSNR lost when the PSF's plant is off in frequency or damping
+==================  ===========================================================================
+
+Each experiment takes ``quick`` (fewer cases, for tests) and ``progress`` (a callable
+receiving one-line messages, or ``None``).
 """
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable
+from pathlib import Path
+
+from eye_vision.experiments.result import ExperimentResult, write_result
+
+__all__ = ["EXPERIMENTS", "ExperimentResult", "run_all", "write_result"]
+
+
+def _ocr(**kw) -> ExperimentResult:
+    from eye_vision.experiments.ocr_text import ocr_experiment
+    return ocr_experiment(**kw)
+
+
+def _saccade(**kw) -> ExperimentResult:
+    from eye_vision.experiments.saccade_vs_step import saccade_vs_step
+    return saccade_vs_step(**kw)
+
+
+def _oscillation(**kw) -> ExperimentResult:
+    from eye_vision.experiments.oscillation import oscillation
+    return oscillation(**kw)
+
+
+def _mismatch(**kw) -> ExperimentResult:
+    from eye_vision.experiments.mismatch import model_mismatch
+    return model_mismatch(**kw)
+
+
+#: name -> experiment function ``(*, quick=False, progress=None) -> ExperimentResult``.
+EXPERIMENTS: dict[str, Callable[..., ExperimentResult]] = {
+    "saccade_vs_step": _saccade,
+    "oscillation": _oscillation,
+    "mismatch": _mismatch,
+    "ocr": _ocr,
+}
+
+
+def run_all(out_dir: str | os.PathLike, *, progress: Callable[[str], None] | None = None,
+            quick: bool = False) -> list[ExperimentResult]:
+    """Run every experiment, writing ``<name>.md`` + PNGs into ``out_dir`` (created if missing).
+
+    Returns the results (each has ``.to_markdown()``).
+    """
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    results = []
+    for name, experiment in EXPERIMENTS.items():
+        if progress is not None:
+            progress(f"vision experiment {name} ...")
+        result = experiment(quick=quick, progress=progress)
+        write_result(result, out)
+        results.append(result)
+    return results

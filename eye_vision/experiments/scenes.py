@@ -7,20 +7,29 @@ frame so the rotating camera never sees past its edges (see :func:`eye_vision.re
 
 from __future__ import annotations
 
+import textwrap
 from collections.abc import Sequence
 
 import cv2
 import numpy as np
 from skimage import data
 
-__all__ = ["OCR_TEXTS", "natural_scene", "text_scene"]
+__all__ = ["OCR_TEXTS", "PRINT_SIZES", "natural_scene", "printed_page", "text_scene"]
 
 #: The three printed texts of §3.9 (Fig 37): ten letters, ten digits, a 100-character sentence.
-OCR_TEXTS: dict[str, tuple[str, ...]] = {
-    "letters": ("ABCDEFGHIJ",),
-    "digits": ("0123456789",),
-    "sentence": ("The quick brown fox jumps", "over the lazy dog. Pack my", "box with five dozen liquor",
-                 "jugs, said the eyes."),
+OCR_TEXTS: dict[str, str] = {
+    "letters": "ABCDEFGHIJ",
+    "digits": "0123456789",
+    "sentence": ("The quick brown fox jumps over the lazy dog. Pack my box with five dozen liquor jugs, "
+                 "said the eyes."),
+}
+
+#: Print sizes for :func:`text_scene`: (Hershey scale, stroke px, characters per line); capitals
+#: are 12, 16 and 22 px tall.
+PRINT_SIZES: dict[str, tuple[float, int, int]] = {
+    "small": (0.45, 1, 50),
+    "medium": (0.6, 1, 34),
+    "large": (0.8, 2, 26),
 }
 
 _SCENES = {"astronaut": data.astronaut, "camera": data.camera, "coffee": data.coffee,
@@ -84,3 +93,18 @@ def text_scene(lines: Sequence[str], *, size: tuple[int, int] = (600, 800), scal
     for i, line in enumerate(lines):
         cv2.putText(page, line, (left, top + i * pitch), font, scale, 0, thickness, cv2.LINE_AA)
     return page
+
+
+def printed_page(text: str, print_size: str = "medium", *, size: tuple[int, int] = (600, 800)) -> np.ndarray:
+    """``text`` word-wrapped and drawn at one of :data:`PRINT_SIZES` (see :func:`text_scene`).
+
+    Examples
+    --------
+    >>> from eye_vision.experiments.scenes import OCR_TEXTS, printed_page
+    >>> printed_page(OCR_TEXTS["sentence"], "small").shape
+    (600, 800)
+    """
+    if print_size not in PRINT_SIZES:
+        raise ValueError(f"print_size={print_size!r} must be one of {sorted(PRINT_SIZES)}")
+    scale, thickness, width = PRINT_SIZES[print_size]
+    return text_scene(textwrap.wrap(text, width), size=size, scale=scale, thickness=thickness)

@@ -1,0 +1,122 @@
+"""Set-up shared by the experiments: the thesis plant, a VGA camera, exposure windows,
+every deblurring method on one frame, and pictures for the written figures."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+
+import numpy as np
+from scipy.optimize import brentq
+
+from eye_vision.camera import Camera
+from eye_vision.deblur import METHODS, deblur
+from eye_vision.image_files import kernel_picture
+from qcontrol.simulate import Command, Response
+
+__all__ = ["Progress", "as_uint8", "deblur_all", "mean_rate", "psf_picture", "vga_camera",
+           "window_for_mean_rate"]
+
+Progress = Callable[[str], None] | None
+
+#: The methods of :func:`eye_vision.deblur` the experiments compare (whatever the package offers).
+DEBLUR_METHODS = tuple(METHODS)
+
+
+def vga_camera() -> Camera:
+    """The experiments' camera: VGA, 60° horizontal field of view (f = 554.3 px, 9.67 px/deg).
+
+    Examples
+    --------
+    >>> from eye_vision.experiments.common import vga_camera
+    >>> round(vga_camera().pixels_per_degree(), 2)
+    9.67
+    """
+    return Camera.from_field_of_view(640, 480, horizontal_fov_deg=60.0)
+
+
+def mean_rate(plant, command: Command, window: tuple[float, float], *, samples: int = 4001) -> float:
+    """Mean angular speed over ``window``: path length (total variation) / duration, deg/s.
+
+    Examples
+    --------
+    >>> import qcontrol as qc
+    >>> from eye_vision.experiments.common import mean_rate
+    >>> p = qc.Plant.thesis()
+    >>> round(mean_rate(p, qc.saccade(p, 0, 2), (0.1, 0.2)), 6)     # at rest after the saccade
+    0.0
+    """
+    t = np.linspace(window[0], window[1], samples)
+    return float(np.abs(np.diff(Response(plant, command).angle(t))).sum() / (window[1] - window[0]))
+
+
+def window_for_mean_rate(plant, command: Command, duration: float, rate_deg_s: float, *,
+                         latest_start: float) -> tuple[float, float]:
+    """The exposure ``(t0, t0 + duration)`` with the earliest ``t0`` in ``[0, latest_start]``
+    whose :func:`mean_rate` equals ``rate_deg_s`` (§3.9's 32.5 deg/s), found by Brent's method.
+
+    Examples
+    --------
+    >>> import qcontrol as qc
+    >>> from eye_vision.experiments.common import mean_rate, window_for_mean_rate
+    >>> p = qc.Plant.thesis(); tl = qc.Timeline.step(0, 2)
+    >>> w = window_for_mean_rate(p, tl, 1 / 30, 32.5, latest_start=0.03)
+    >>> round(mean_rate(p, tl, w), 6)
+    32.5
+    """
+    def excess(t0: float) -> float:
+        return mean_rate(plant, command, (t0, t0 + duration)) - rate_deg_s
+
+    grid = np.linspace(0.0, latest_start, 61)
+    values = [excess(t) for t in grid]
+    for a, b, fa, fb in zip(grid[:-1], grid[1:], values[:-1], values[1:], strict=True):
+        if fa == 0.0:
+            return (float(a), float(a) + duration)
+        if fa * fb < 0:
+            t0 = brentq(excess, a, b, xtol=1e-9)
+            return (float(t0), float(t0) + duration)
+    raise ValueError(f"no exposure of {duration} s starting in [0, {latest_start}] s has a mean rate of "
+                     f"{rate_deg_s} deg/s for this command")
+
+
+def as_uint8(image: np.ndarray) -> np.ndarray:
+    """uint8 copy of an 8-bit-scaled or [0, 1] float image (for writing and OCR)."""
+    image = np.asarray(image)
+    if image.dtype == np.uint8:
+        return image
+    scale = 255.0 if np.issubdtype(image.dtype, np.floating) and image.max(initial=0) <= 1.0 else 1.0
+    return np.clip(np.rint(image * scale), 0, 255).astype(np.uint8)
+
+
+def psf_picture(kernel: np.ndarray, *, size: int = 168) -> np.ndarray:
+    """A kernel enlarged (nearest neighbour) to about ``size`` pixels, peak white."""
+    return kernel_picture(kernel, zoom=max(1, size // max(kernel.shape)))
+
+
+def deblur_all(blurry: np.ndarray, kernel: np.ndarray, *, methods: tuple[str, ...] = DEBLUR_METHODS,
+               peer: bool = False, seed: int = 0) -> tuple[dict[str, np.ndarray], dict[str, float]]:
+    """Every method of ``methods`` on ``blurry`` (+ scikit-image's ``unsupervised_wiener`` when
+    ``peer``), returning ``({method: image}, {method: seconds})``; images keep ``blurry``'s dtype.
+
+    ``unsupervised_wiener`` (Orieux et al. 2010) estimates its own regularisation by Gibbs
+    sampling — the "no tuning" peer of §3.9; its circular boundary is left as scikit-image has it.
+    """
+    from skimage.restoration import unsupervised_wiener
+
+    images: dict[str, np.ndarray] = {}
+    seconds: dict[str, float] = {}
+    for method in methods:
+        start = time.perf_counter()
+        images[method] = deblur(blurry, kernel, method=method)
+        seconds[method] = time.perf_counter() - start
+    if peer:
+        scale = 255.0 if blurry.dtype == np.uint8 else 1.0
+        start = time.perf_counter()
+        planes = blurry[..., None] if blurry.ndim == 2 else blurry
+        out = np.stack([unsupervised_wiener(planes[..., c] / scale, kernel, rng=np.random.default_rng(seed))[0]
+                        for c in range(planes.shape[2])], axis=-1)
+        out = np.clip(out.reshape(blurry.shape), 0.0, 1.0) * scale
+        images["unsupervised_wiener"] = np.rint(out).astype(blurry.dtype) if scale == 255.0 else \
+            out.astype(blurry.dtype)
+        seconds["unsupervised_wiener"] = time.perf_counter() - start
+    return images, seconds

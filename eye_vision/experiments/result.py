@@ -1,0 +1,102 @@
+"""The result of one experiment (a table, images, notes) and its writer (PNGs + markdown)."""
+
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["ExperimentResult", "write_result"]
+
+
+def _cell(value) -> str:
+    if isinstance(value, float):
+        if math.isinf(value):
+            return "inf"
+        if math.isnan(value):
+            return "n/a"
+        return f"{value:.4g}" if abs(value) < 1e4 else f"{value:.0f}"
+    return str(value)
+
+
+@dataclass(frozen=True)
+class ExperimentResult:
+    """Tables and images of one experiment.
+
+    Attributes
+    ----------
+    name : str
+        Short identifier (file stem of the written table).
+    title : str
+        What the experiment reproduces (thesis figure / section).
+    setup : str
+        One paragraph: plant, camera, command, exposure, scene, noise.
+    columns : tuple of str
+        Table header.
+    rows : tuple of tuple
+        Table rows (numbers or strings), one per case.
+    images : dict of str -> ndarray
+        uint8 pictures to write as ``<name>_<key>.png``.
+    notes : tuple of str
+        Findings and caveats, one sentence each.
+
+    Examples
+    --------
+    >>> from eye_vision.experiments import ExperimentResult
+    >>> r = ExperimentResult("demo", "Demo", "none", ("case", "psnr dB"), (("blurry", 21.5),))
+    >>> print(r.to_markdown().splitlines()[-1])
+    | blurry | 21.5 |
+    """
+
+    name: str
+    title: str
+    setup: str
+    columns: tuple[str, ...]
+    rows: tuple[tuple, ...]
+    images: dict[str, np.ndarray] = field(default_factory=dict)
+    notes: tuple[str, ...] = ()
+
+    def column(self, name: str) -> list:
+        """The values of one column, in row order."""
+        index = self.columns.index(name)
+        return [row[index] for row in self.rows]
+
+    def to_markdown(self) -> str:
+        """The experiment as a markdown section (title, setup, table, notes, image list)."""
+        lines = [f"## {self.title}", "", self.setup, "",
+                 "| " + " | ".join(self.columns) + " |",
+                 "|" + "|".join("---" for _ in self.columns) + "|"]
+        lines += ["| " + " | ".join(_cell(v) for v in row) + " |" for row in self.rows]
+        if self.notes:
+            lines += [""] + [f"- {note}" for note in self.notes]
+        if self.images:
+            lines += ["", "Images: " + ", ".join(f"`{self.name}_{key}.png`" for key in self.images)]
+        return "\n".join(lines)
+
+
+def write_result(result: ExperimentResult, out_dir: str | os.PathLike) -> list[Path]:
+    """Write ``<name>.md`` and one PNG per image into ``out_dir`` (which must exist).
+
+    Examples
+    --------
+    >>> import numpy as np, tempfile, pathlib
+    >>> from eye_vision.experiments import ExperimentResult, write_result
+    >>> r = ExperimentResult("demo", "Demo", "none", ("a",), ((1,),), {"dot": np.zeros((2, 2), np.uint8)})
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     [p.name for p in write_result(r, d)]
+    ['demo_dot.png', 'demo.md']
+    """
+    from eye_vision.image_files import write_image
+
+    out = Path(out_dir)
+    if not out.is_dir():
+        raise ValueError(f"out_dir={str(out)!r} must be an existing directory")
+    paths = [write_image(out / f"{result.name}_{key}.png", image) for key, image in result.images.items()]
+    table = out / f"{result.name}.md"
+    tmp = table.with_name(f".{table.name}.tmp")
+    tmp.write_text(result.to_markdown() + "\n", encoding="utf-8")
+    os.replace(tmp, table)
+    return [*paths, table]
