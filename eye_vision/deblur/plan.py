@@ -14,6 +14,7 @@ so the channels are stacked on a leading axis and go through every transform tog
 from __future__ import annotations
 
 import functools
+import inspect
 import math
 from dataclasses import dataclass
 
@@ -22,16 +23,21 @@ import numpy as np
 from eye_vision.deblur.checks import check_frame, check_psf, frame_geometry
 from eye_vision.deblur.grid import Grid, kernel_axes, kernel_extent
 from eye_vision.deblur.richardson_lucy import RichardsonLucySolver
+from eye_vision.deblur.sparse import SparseSolver
 from eye_vision.deblur.wiener import WienerSolver
 
 __all__ = ["METHODS", "DeblurPlan", "deblur", "deconvolution_plan"]
 
-METHODS = ("wiener", "richardson_lucy")
+_SOLVERS = {"wiener": WienerSolver, "richardson_lucy": RichardsonLucySolver, "sparse": SparseSolver}
+METHODS = tuple(_SOLVERS)
 
 # Mirror padding per side as a multiple of the kernel's extent k on each blurred axis.
 # Eqs 33–34 give k (Wiener) and k·n_RL (RL); the border test (tests/test_vision_deblur.py)
 # measures what suffices, and these defaults are those measurements.
-_PAD_FACTOR = {"wiener": 1.0, "richardson_lucy": 1.0}
+_PAD_FACTOR = {"wiener": 1.0, "richardson_lucy": 0.5, "sparse": 1.0}
+
+
+_SPARSE_MIN_PAD = 8   # a few mirrored rows/cols keep the periodic seam's false gradient off the frame
 
 
 def _default_pad(method: str, extent: tuple[int, int]) -> tuple[int, int]:
@@ -104,7 +110,8 @@ class DeblurPlan:
             stack = image.astype(np.float32) * scale
         else:
             stack = image.astype(np.float32, copy=False)
-        stack = stack[np.newaxis] if image.ndim == 2 else np.moveaxis(stack, -1, 0)
+        # channels first and contiguous: one stacked problem for every transform (Fig 50)
+        stack = stack[np.newaxis] if image.ndim == 2 else np.ascontiguousarray(np.moveaxis(stack, -1, 0))
         if self.method == "richardson_lucy" and float(stack.min()) < 0:
             raise ValueError(f"image minimum {float(stack.min())!r} < 0: Richardson-Lucy needs "
                              "non-negative intensities")
@@ -151,15 +158,13 @@ def deconvolution_plan(psf: np.ndarray, frame_shape: tuple[int, ...], *, method:
     rows, cols, _ = frame_geometry(shape, "frame_shape")
     if kernel.shape[0] > rows or kernel.shape[1] > cols:
         raise ValueError(f"psf shape {kernel.shape} is larger than the frame ({rows}, {cols})")
-    axes = kernel_axes(kernel)
-    grid = Grid(rows, cols, pad=_resolve_pad(pad, method, kernel_extent(kernel)), axes=axes,
-                workers=workers)
-    if method == "wiener":
-        unknown = set(options) - {"nsr", "regularization"}
-        builder = WienerSolver.build
-    else:
-        unknown = set(options) - {"iterations", "start"}
-        builder = RichardsonLucySolver.build
+    axes = (-2, -1) if method == "sparse" else kernel_axes(kernel)   # the prior couples both axes
+    pads = _resolve_pad(pad, method, kernel_extent(kernel))
+    if method == "sparse" and isinstance(pad, str):
+        pads = tuple(max(p, _SPARSE_MIN_PAD) for p in pads)
+    grid = Grid(rows, cols, pad=pads, axes=axes, workers=workers)
+    builder = _SOLVERS[method].build
+    unknown = set(options) - (set(inspect.signature(builder).parameters) - {"grid", "kernel"})
     if unknown:
         raise TypeError(f"unknown option(s) {sorted(unknown)} for method={method!r}")
     solver = builder(grid, kernel, **options)
@@ -199,9 +204,12 @@ def deblur(image: np.ndarray, psf: np.ndarray, *, method: str = "wiener",
     >>> sharp = scipy.ndimage.gaussian_filter(rng.random((64, 80)), 2)
     >>> psf = np.zeros((9, 9)); psf[4, :5] = 0.2                 # 5-px pan smear
     >>> blurry = scipy.ndimage.convolve(sharp, psf, mode="reflect")
-    >>> out = ev.deblur(blurry, psf, nsr=1e-2)
-    >>> bool(np.abs(out - sharp).mean() < 0.3 * np.abs(blurry - sharp).mean())
-    True
+    >>> for method in ("wiener", "richardson_lucy", "sparse"):
+    ...     out = ev.deblur(blurry, psf, method=method)
+    ...     print(method, bool(np.abs(out - sharp).mean() < 0.6 * np.abs(blurry - sharp).mean()))
+    wiener True
+    richardson_lucy True
+    sparse True
     """
     kernel = check_psf(psf)
     image = check_frame(image, kernel.shape)

@@ -41,27 +41,48 @@ class RichardsonLucySolver:
     conj_otf: np.ndarray
     iterations: int
     start: str
+    normaliser: np.ndarray | None
 
     @classmethod
     def build(cls, grid: Grid, kernel: np.ndarray, *, iterations: int = 10,
-              start: str = "blurry") -> RichardsonLucySolver:
+              start: str = "blurry", boundary: str = "masked") -> RichardsonLucySolver:
         if isinstance(iterations, bool) or not isinstance(iterations, (int, np.integer)) or iterations < 1:
             raise ValueError(f"iterations={iterations!r} must be a positive integer")
         if start not in ("blurry", "flat"):
             raise ValueError(f"start={start!r} must be 'blurry' or 'flat'")
+        if boundary not in ("masked", "mirror"):
+            raise ValueError(f"boundary={boundary!r} must be 'masked' or 'mirror'")
         otf = grid.transfer(kernel)
         conj = np.conj(otf)
-        otf.setflags(write=False)
-        conj.setflags(write=False)
-        return cls(grid, otf, conj, int(iterations), start)
+        normaliser = None
+        if boundary == "masked":
+            observed = grid.pad_frame(np.ones((1, grid.rows, grid.cols), np.float32))
+            observed[:] = 0
+            r0, c0 = grid.offset
+            observed[:, r0:r0 + grid.rows, c0:c0 + grid.cols] = 1
+            normaliser = np.maximum(grid.inverse(grid.forward(observed) * conj), np.float32(1e-3))
+            normaliser = (1.0 / normaliser).astype(np.float32)
+            normaliser.setflags(write=False)
+        for array in (otf, conj):
+            array.setflags(write=False)
+        return cls(grid, otf, conj, int(iterations), start, normaliser)
 
     def __call__(self, padded: np.ndarray, frame: np.ndarray) -> np.ndarray:
         """Deconvolve a padded non-negative ``(C, rows, cols)`` float32 stack."""
         grid = self.grid
         estimate = padded.copy() if self.start == "blurry" else np.full_like(padded, 0.5)
+        if self.normaliser is not None:   # only observed pixels are data: zero the ratio outside
+            r0, c0 = grid.offset
+            inside = (slice(None), slice(r0, r0 + grid.rows), slice(c0, c0 + grid.cols))
         for _ in range(self.iterations):
             blurred = grid.inverse(grid.forward(estimate) * self.otf)      # Iⁿ ⊗ K
             np.maximum(blurred, _TINY, out=blurred)
             ratio = np.divide(padded, blurred, out=blurred)                 # B ⊘ (Iⁿ ⊗ K)
+            if self.normaliser is not None:
+                kept = ratio[inside].copy()
+                ratio[:] = 0
+                ratio[inside] = kept
             estimate *= grid.inverse(grid.forward(ratio) * self.conj_otf)   # (…) ⊗ K̂ ⊙ Iⁿ, eq 13
+            if self.normaliser is not None:
+                estimate *= self.normaliser                                 # ⊘ (M ⊗ K̂)
         return estimate

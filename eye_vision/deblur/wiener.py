@@ -13,12 +13,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from eye_vision.deblur.grid import Grid
+from eye_vision.deblur.grid import Grid, kernel_extent
 
-__all__ = ["WienerSolver", "estimate_nsr", "estimate_noise"]
+__all__ = ["WienerSolver", "estimate_noise", "estimate_nsr", "taper_weights"]
 
 _LAPLACIAN_2D = np.array([[0.0, -1.0, 0.0], [-1.0, 4.0, -1.0], [0.0, -1.0, 0.0]])
-_NSR_FLOOR = 1e-3   # model error (interpolation, homography vs shift, 8-bit levels) dominates below
+_NSR_FLOOR = 0.02  # model error floor (interpolation, homography vs shift, 8-bit), measured in docs/vision.md
 
 
 def estimate_noise(stack: np.ndarray) -> float:
@@ -34,12 +34,14 @@ def estimate_noise(stack: np.ndarray) -> float:
     0.05
     """
     x = np.asarray(stack, dtype=np.float32)
+    if x.shape[1] > 256:
+        x = x[:, ::2]   # every other row pair: half the work, the same statistic
     detail = (x[:, 1:, 1:] - x[:, :-1, 1:] - x[:, 1:, :-1] + x[:, :-1, :-1]) * 0.5
     return float(np.median(np.abs(detail))) / 0.6745
 
 
 def estimate_nsr(stack: np.ndarray) -> float:
-    """Automatic noise-to-signal ratio: ``σ_noise² / var(image)``, floored at 1e-3.
+    """Automatic noise-to-signal ratio: ``σ_noise² / var(image)``, floored at 0.02.
 
     Examples
     --------
@@ -47,13 +49,27 @@ def estimate_nsr(stack: np.ndarray) -> float:
     >>> from eye_vision.deblur.wiener import estimate_nsr
     >>> rng = np.random.default_rng(2)
     >>> smooth = np.cumsum(rng.normal(size=(1, 200, 200)), axis=2) / 20
-    >>> estimate_nsr(smooth) >= 1e-3, estimate_nsr(smooth + rng.normal(0, 1, smooth.shape)) > 0.1
+    >>> estimate_nsr(smooth) >= 0.02, estimate_nsr(smooth + rng.normal(0, 1, smooth.shape)) > 0.1
     (True, True)
     """
     variance = float(np.var(stack))
     if not variance > 0:
         return 1.0
     return max(estimate_noise(stack) ** 2 / variance, _NSR_FLOOR)
+
+
+def taper_weights(grid: Grid, kernel: np.ndarray) -> np.ndarray:
+    """Weight 1 on the frame falling linearly to 0 over one kernel extent into the pad
+    (distance measured both ways round the periodic grid); broadcasts over the stack."""
+    (rows, cols), (r0, c0) = grid.shape, grid.offset
+    extent = kernel_extent(kernel)
+    weights = []
+    for n, start, size, k in ((rows, r0, grid.rows, extent[0]), (cols, c0, grid.cols, extent[1])):
+        index = np.arange(n)
+        distance = np.minimum((index - (start + size - 1)) % n, (start - index) % n)
+        distance[(index >= start) & (index < start + size)] = 0
+        weights.append(np.clip(1.0 - distance / max(k, 1), 0.0, 1.0).astype(np.float32))
+    return (weights[0][:, None] * weights[1][None, :])[None]
 
 
 @dataclass(frozen=True, eq=False)
@@ -63,7 +79,7 @@ class WienerSolver:
     Examples
     --------
     >>> import numpy as np
-    >>> from eye_vision.deblur.grid import Grid
+    >>> from eye_vision.deblur.grid import Grid, kernel_extent
     >>> from eye_vision.deblur.wiener import WienerSolver
     >>> grid = Grid(32, 32, pad=(0, 4), axes=(-1,), workers=1)
     >>> solver = WienerSolver.build(grid, np.array([[0.0, 0.0, 0.0], [0.5, 0.5, 0.0], [0.0, 0.0, 0.0]]),
@@ -78,10 +94,13 @@ class WienerSolver:
     penalty: np.ndarray
     gain: np.ndarray | None
     nsr: float | None
+    taper: np.ndarray | None
 
     @classmethod
     def build(cls, grid: Grid, kernel: np.ndarray, *, nsr: float | str = "auto",
-              regularization: str = "laplacian") -> WienerSolver:
+              regularization: str = "identity", boundary: str = "taper") -> WienerSolver:
+        if boundary not in ("taper", "mirror"):
+            raise ValueError(f"boundary={boundary!r} must be 'taper' or 'mirror'")
         if regularization not in ("laplacian", "identity"):
             raise ValueError(f"regularization={regularization!r} must be 'laplacian' or 'identity'")
         fixed = None
@@ -103,9 +122,10 @@ class WienerSolver:
         power = (otf.real ** 2 + otf.imag ** 2).astype(np.float32)
         conj = np.conj(otf)
         gain = None if fixed is None else (conj / (power + np.float32(fixed) * penalty)).astype(np.complex64)
-        for array in (conj, power, penalty) + (() if gain is None else (gain,)):
+        taper = taper_weights(grid, kernel) if boundary == "taper" else None
+        for array in (conj, power, penalty, otf) + tuple(a for a in (gain, taper) if a is not None):
             array.setflags(write=False)
-        return cls(grid, conj, power, penalty, gain, fixed)
+        return cls(grid, conj, power, penalty, gain, fixed, taper)
 
     def gain_for(self, nsr: float) -> np.ndarray:
         """Eq 26 with a constant noise-to-signal ratio ``nsr``."""
@@ -115,5 +135,11 @@ class WienerSolver:
         """Deconvolve a padded ``(C, rows, cols)`` float32 stack (``frame``: the unpadded one)."""
         gain = self.gain if self.gain is not None else self.gain_for(estimate_nsr(frame))
         spectrum = self.grid.forward(padded)
+        if self.taper is not None:
+            # pad region -> blend of the mirror copy and its blurred version (K ⊗ pad): data
+            # that the blur model can explain, so the inverse filter does not ring at the border
+            blurred = self.grid.inverse(spectrum * np.conj(self.conj_otf))
+            padded = blurred + self.taper * (padded - blurred)
+            spectrum = self.grid.forward(padded)
         spectrum *= gain                              # eq 27: Î(f) = G(f) ⊙ B(f)
         return self.grid.inverse(spectrum)
