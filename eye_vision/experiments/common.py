@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
+from dataclasses import dataclass
 
 import numpy as np
 from scipy.optimize import brentq
@@ -14,8 +15,8 @@ from eye_vision.deblur import METHODS, deblur
 from eye_vision.image_files import kernel_picture
 from qcontrol.simulate import Command, Response
 
-__all__ = ["Progress", "as_uint8", "deblur_all", "mean_rate", "psf_picture", "vga_camera",
-           "window_for_mean_rate"]
+__all__ = ["FrameStudy", "Progress", "as_uint8", "deblur_all", "mean_rate", "psf_picture", "study_frame",
+           "vga_camera", "window_for_mean_rate"]
 
 Progress = Callable[[str], None] | None
 
@@ -120,3 +121,61 @@ def deblur_all(blurry: np.ndarray, kernel: np.ndarray, *, methods: tuple[str, ..
             out.astype(blurry.dtype)
         seconds["unsupervised_wiener"] = time.perf_counter() - start
     return images, seconds
+
+
+@dataclass(frozen=True, eq=False)
+class FrameStudy:
+    """One blurry frame, its ground truth, the timeline PSF and every method's result and scores.
+
+    Attributes
+    ----------
+    blurry, sharp : ndarray
+        Rendered frame (true plant, homography) and the sharp view at the exposure start.
+    kernel : ndarray
+        PSF predicted from the timeline with the *assumed* plant.
+    restored : dict of str -> ndarray
+        Deblurred frames by method.
+    seconds : dict of str -> float
+        Deblurring time per method.
+    psnr, ssim, difference, peak_gradient : dict of str -> float
+        Scores per variant (``"blurry"``, each method, ``"sharp"`` for the gradient).
+    """
+
+    blurry: np.ndarray
+    sharp: np.ndarray
+    kernel: np.ndarray
+    restored: dict
+    seconds: dict
+    psnr: dict
+    ssim: dict
+    difference: dict
+    peak_gradient: dict
+
+
+def study_frame(scene: np.ndarray, camera: Camera, plant, timeline: Command, window: tuple[float, float], *,
+                psf_plant=None, methods: tuple[str, ...] = DEBLUR_METHODS, seed: int = 1,
+                scores: bool = True) -> FrameStudy:
+    """Render, deblur with the timeline PSF and score one exposure.
+
+    ``plant`` is the true dynamics (the renderer); ``psf_plant`` (default ``plant``) the model
+    the PSF assumes. PSNR/SSIM are taken on the central 80 % (the thesis trims 10 % per border,
+    §3.5.2), the difference value (eqs 14–15) with its own alignment and trim.
+    """
+    from eye_vision import quality
+    from eye_vision.psf import psf_from_timeline
+    from eye_vision.render import SensorNoise, render_blurred, render_view
+
+    kernel = psf_from_timeline(psf_plant or plant, timeline, window, camera)
+    blurry = render_blurred(scene, camera, plant, timeline, window, noise=SensorNoise(), seed=seed)
+    sharp = render_view(scene, camera, float(Response(plant, timeline).angle(window[0])))
+    restored, seconds = deblur_all(blurry, kernel, methods=methods)
+    variants = {"blurry": blurry, **restored}
+    psnr, ssim, diff, grad = {}, {}, {}, {}
+    if scores:
+        for name, image in variants.items():
+            psnr[name] = quality.psnr(image, sharp, trim=0.1)
+            ssim[name] = quality.ssim(image, sharp, trim=0.1)
+            diff[name] = quality.difference_value(image, sharp).value
+            grad[name] = quality.mean_peak_gradient(image)
+        grad["sharp"] = quality.mean_peak_gradient(sharp)
+    return FrameStudy(blurry, sharp, kernel, restored, seconds, psnr, ssim, diff, grad)
