@@ -57,7 +57,7 @@ def _peaks(kernel: np.ndarray) -> int:
 def oscillation(*, quick: bool = False, progress: Progress = None, seed: int = 1) -> ExperimentResult:
     """Deblurring frames of 1-, 2- and 4-level oscillations with their multi-peak PSFs.
 
-    ``quick``: amplitudes 1 and 2 on a grey scene.
+    ``quick``: amplitudes 1 and 2 only.
 
     Examples
     --------
@@ -66,7 +66,7 @@ def oscillation(*, quick: bool = False, progress: Progress = None, seed: int = 1
     >>> r.column("psf peaks")                           # doctest: +SKIP
     """
     plant, camera = qc.Plant.thesis(), vga_camera()
-    scene = natural_scene("astronaut", grey=quick)
+    scene = natural_scene("astronaut", grey=True)   # grey: a 4-level ring needs ~750 views
     period = 1.0 / OSCILLATION_FPS
     frame = 4
     window = ((frame - 1) * period, frame * period)
@@ -90,7 +90,7 @@ def oscillation(*, quick: bool = False, progress: Progress = None, seed: int = 1
         images.update({f"{a}level_{m}": as_uint8(st.restored[m]) for m in DEBLUR_METHODS})
         images[f"{a}level_psf"] = psf_picture(st.kernel)
         images.setdefault("sharp", as_uint8(st.sharp))
-    setup = (f"Thesis plant; VGA camera, 60 deg field of view; {'grey' if quick else 'colour'} astronaut scene "
+    setup = (f"Thesis plant; VGA camera, 60 deg field of view; grey astronaut scene "
              f"with shot + read noise. Square-wave command 0 <-> A levels toggling every "
              f"{period * 1e3:.1f} ms (= the frame period at {OSCILLATION_FPS} fps); frame {frame} exposed "
              f"[{window[0] * 1e3:.1f}, {window[1] * 1e3:.1f}] ms. PSF from the timeline; PSNR / SSIM on "
