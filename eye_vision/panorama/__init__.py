@@ -9,7 +9,7 @@ the camera (eq 28), so frames need no overlap and may be blurry.  One idea per m
 :mod:`~eye_vision.panorama.compositor`   warping, incremental :class:`Compositor` and batch :func:`composite`
 :mod:`~eye_vision.panorama.registration` band-limited sub-pixel phase correlation
 :mod:`~eye_vision.panorama.refinement`   model error corrected where neighbours overlap
-:mod:`~eye_vision.panorama.stitch`       :func:`stitch` and its :class:`Panorama` result
+:mod:`~eye_vision.panorama.stitching`    :func:`stitch` and its :class:`Panorama` result
 :mod:`~eye_vision.panorama.alignment`    misalignment of placements and of images, in pixels
 :mod:`~eye_vision.panorama.peer`         OpenCV's feature-based ``cv2.Stitcher`` for comparison
 :mod:`~eye_vision.panorama.planning`     shortest scan meeting a blur bound; Fig 53's trade-off
@@ -27,7 +27,7 @@ Examples
 from eye_vision.panorama.compositor import Compositor, Tile, composite, warp_tile
 from eye_vision.panorama.placement import Placement, placements_from_angles, placements_from_model
 from eye_vision.panorama.projection import Canvas, choose_projection, swept_field_deg
-from eye_vision.panorama.stitch import Panorama, stitch
+from eye_vision.panorama.stitching import Panorama, stitch
 
 __all__ = [
     "Canvas",

@@ -36,9 +36,14 @@ class Tile:
 
 
 def warp_tile(image16: np.ndarray, placement: Placement, camera: Camera, canvas: Canvas,
-              warper: cv2.PyRotationWarper, *, interpolation: str = "linear") -> Tile | None:
+              warper: cv2.PyRotationWarper, *, interpolation: str = "linear",
+              margin: tuple[int, int] = (0, 0)) -> Tile | None:
     """Project a blender-ready frame (:func:`~eye_vision.panorama.blending.to_blend_input`)
     through the rotation of ``placement`` (eq 28); ``None`` if it misses the canvas.
+
+    ``margin = (rows, cols)`` leaves that many source pixels at each border out of the
+    coverage mask (a deblurred frame is unreliable within its PSF's reach of the border:
+    the content beyond it was never seen).
 
     Examples
     --------
@@ -63,7 +68,11 @@ def warp_tile(image16: np.ndarray, placement: Placement, camera: Camera, canvas:
     xmap, ymap = xmap[window], ymap[window]
     image = cv2.remap(image16, xmap, ymap, INTERPOLATIONS[interpolation], borderMode=cv2.BORDER_REFLECT)
     # covered where the source position lies inside the frame
-    mask = cv2.bitwise_and(cv2.inRange(xmap, 0.0, cols - 1.0), cv2.inRange(ymap, 0.0, rows - 1.0))
+    mr, mc = (int(v) for v in margin)
+    if 2 * mr >= rows or 2 * mc >= cols or mr < 0 or mc < 0:
+        raise ValueError(f"margin={margin!r} must be >= 0 and leave part of the {rows}x{cols} frame")
+    mask = cv2.bitwise_and(cv2.inRange(xmap, float(mc), cols - 1.0 - mc),
+                           cv2.inRange(ymap, float(mr), rows - 1.0 - mr))
     if not mask.any():
         return None
     return Tile((x0 - cx, y0 - cy), image, mask)
@@ -159,15 +168,16 @@ class Compositor:
             blender.feed(tile.image, tile.mask, tile.corner)
         return blender
 
-    def add(self, frame: np.ndarray, placement: Placement) -> None:
-        """Warp ``frame`` by ``placement`` (eq 28) and blend it into the panorama."""
+    def add(self, frame: np.ndarray, placement: Placement, *, margin: tuple[int, int] = (0, 0)) -> None:
+        """Warp ``frame`` by ``placement`` (eq 28) and blend it into the panorama, leaving
+        ``margin = (rows, cols)`` source pixels at each border out (:func:`warp_tile`)."""
         if frame.dtype != self.dtype:
             raise TypeError(f"frame dtype {frame.dtype} differs from the compositor's {self.dtype}")
         if frame.shape[:2] != (self.camera.height, self.camera.width):
             raise ValueError(f"frame shape {frame.shape} does not match the camera "
                              f"({self.camera.height} rows x {self.camera.width} cols)")
         tile = warp_tile(to_blend_input(frame, self.gain), placement, self.camera, self.canvas,
-                         self._warper, interpolation=self.interpolation)
+                         self._warper, interpolation=self.interpolation, margin=margin)
         if tile is None:     # the frame falls outside the canvas: nothing to blend
             return
         if self._live is None:

@@ -30,7 +30,7 @@ from qcontrol.plant import Plant
 from qcontrol.simulate import Command
 from qcontrol.timeline import Exposure
 
-__all__ = ["Panorama", "stitch"]
+__all__ = ["Panorama", "deblur_frames", "psf_reach", "stitch"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -74,15 +74,45 @@ class Panorama:
     message: str
 
 
-def _deblur_frames(frames, plant, timeline, windows, camera, axis, method, options):
+def psf_reach(psf: np.ndarray) -> tuple[int, int]:
+    """``(rows, cols)``: how far the kernel's mass reaches from its centre, pixels.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from eye_vision.panorama.stitching import psf_reach
+    >>> k = np.zeros((9, 9)); k[4, 1:5] = 0.25
+    >>> psf_reach(k)
+    (0, 3)
+    """
+    rows, cols = np.nonzero(np.asarray(psf) > 1e-9 * float(np.max(psf)))
+    q_rows, q_cols = psf.shape[0] // 2, psf.shape[1] // 2
+    return (int(np.max(np.abs(rows - q_rows))), int(np.max(np.abs(cols - q_cols))))
+
+
+def deblur_frames(frames, plant, timeline, windows, camera, *, axis="pan", method="wiener", options=None):
+    """Each frame deconvolved with its own predicted PSF (mirror padding, §5.2.2), and the
+    PSF's reach (:func:`psf_reach`) per frame.
+
+    Examples
+    --------
+    >>> import numpy as np, qcontrol as qc, eye_vision as ev
+    >>> from eye_vision.panorama.stitching import deblur_frames
+    >>> plant, cam = qc.Plant.thesis(), ev.Camera(80, 60, 100.0)
+    >>> out, reach = deblur_frames([np.ones((60, 80), np.float32)], plant, qc.Timeline.step(0, 4),
+    ...                            [(0.0, 0.01)], cam)
+    >>> out[0].shape, reach
+    ((60, 80), [(0, 2)])
+    """
     from eye_vision.deblur import deconvolution_plan
     from eye_vision.psf import psf_from_timeline
 
-    out = []
+    out, reach = [], []
     for frame, window in zip(frames, windows, strict=True):
         psf = psf_from_timeline(plant, timeline, window, camera, axis=axis)
-        out.append(deconvolution_plan(psf, frame.shape, method=method, **options)(frame))
-    return out
+        out.append(deconvolution_plan(psf, frame.shape, method=method, **dict(options or {}))(frame))
+        reach.append(psf_reach(psf))
+    return out, reach
 
 
 def stitch(
@@ -97,6 +127,7 @@ def stitch(
     anchor: str = "auto",
     deblur: str | None = None,
     deblur_options: dict | None = None,
+    deblur_border: str = "mask",
     projection: str = "auto",
     canvas: Canvas | None = None,
     blend: str = "feather",
@@ -133,6 +164,10 @@ def stitch(
         Deconvolve each frame with its predicted PSF before stitching (model mode only).
     deblur_options : dict
         Passed to :func:`eye_vision.deconvolution_plan` (e.g. ``{"nsr": 1e-3}``).
+    deblur_border : {"mask", "keep"}
+        ``"mask"``: leave out of the panorama the band of each deblurred frame within its
+        PSF's reach of the border, which depends on content the frame never saw (the
+        overlapping neighbours cover it); ``"keep"``: use the whole frame.
     projection : {"auto", "plane", "cylindrical", "spherical"}
         Canvas surface (``"auto"``: by the field swept, :func:`choose_projection`).
     canvas : Canvas or None
@@ -201,9 +236,14 @@ def stitch(
         how = f"model placements at the {'exposure start' if anchor == 'start' else 'PSF centroid'}"
     if len(predicted) != len(frames):
         raise ValueError(f"{len(frames)} frames but {len(predicted)} angles: one per frame")
+    if deblur_border not in ("mask", "keep"):
+        raise ValueError(f"deblur_border={deblur_border!r} must be 'mask' or 'keep'")
+    margins = [(0, 0)] * len(frames)
     if deblur is not None:
-        frames = _deblur_frames(frames, plant, timeline, windows, camera, axis, deblur,
-                                dict(deblur_options or {}))
+        frames, reach = deblur_frames(frames, plant, timeline, windows, camera, axis=axis,
+                                      method=deblur, options=deblur_options)
+        if deblur_border == "mask":
+            margins = reach
         how += f", {deblur} deblurring"
     elif deblur_options:
         raise ValueError("deblur_options given without deblur=")
@@ -232,7 +272,7 @@ def stitch(
                                      blend=blend, sharpness=sharpness, bands=bands,
                                      interpolation=interpolation)
     for i, (frame, placement) in enumerate(zip(frames, placements, strict=True)):
-        compositor.add(frame, placement)
+        compositor.add(frame, placement, margin=margins[i])
         if progress is not None:
             progress(i + 1, len(frames))
     image, covered = compositor.panorama()
