@@ -369,6 +369,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     """
     try:
         return run_command("eye-vision", _parser(), argv)
+    except SystemExit as stop:  # argparse's usage errors (already one line) and --help
+        return stop.code if isinstance(stop.code, int) else 2
     except KeyboardInterrupt:  # Ctrl-C: stop cleanly; atomic writes leave no partial files
         print("eye-vision: interrupted", file=sys.stderr)
         return 130
