@@ -241,6 +241,7 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     if reason is not None:
         print(f"ocr: skipped: {reason}")
         return 0
+    _progress("reading both images with Tesseract ...")
     for label, picture in (("image", image), ("reference", reference)):
         text = ocr.read_text(picture)
         acc = ocr.character_accuracy(text, args.text)

@@ -91,6 +91,17 @@ def test_evaluate_scores_ocr_against_the_given_text(files, capsys):
         assert "ocr (image): 7/7 characters (100%)" in text and "ocr (reference): 7/7" in text
 
 
+@pytest.mark.slow
+def test_experiment_writes_its_table_and_images(files, capsys):
+    _, out = files
+    assert main(["experiment", "mismatch", "--quick", "-o", str(out / "exp")]) == 0
+    table = (out / "exp" / "mismatch.md").read_text(encoding="utf-8")
+    assert "| frame | parameter | error % |" in table
+    assert (out / "exp" / "mismatch_step_exact_psf.png").is_file()
+    captured = capsys.readouterr()
+    assert "experiment mismatch done in" in captured.err and "mismatch.md" in captured.out
+
+
 def test_existing_subcommands_still_work(files, capsys):
     src, _ = files
     assert main(["camera", *CAMERA]) == 0
