@@ -50,7 +50,8 @@ class ExposurePath:
     pan_deg, tilt_deg : ndarray
         Camera angles at each sample.
     shift_rows, shift_cols : ndarray
-        Content shift in pixels relative to the exposure start (eq 20).
+        Content shift in pixels at the frame centre relative to the exposure start,
+        ``−f tan(θ − θ₀)`` (eq 20 with the rotation since the start).
     axis : {"pan", "tilt", "both"}
         Which angles move (``"both"`` after :meth:`combine`).
 
@@ -211,7 +212,7 @@ def exposure_path(
     angles = response.angle(t)
     zeros = np.zeros_like(angles)
     pan, tilt = (angles, zeros) if axis == "pan" else (zeros, angles)
-    rows, cols = camera.content_shift_px(pan, tilt)
-    rows = rows - rows[0]   # eq 20 relative to the exposure start (t[0] is the start itself)
-    cols = cols - cols[0]
+    # eq 20 with θ the rotation since the exposure start (t[0] is the start itself): the
+    # frame-centre content moves by f tan(θ − θ₀), not f (tan θ − tan θ₀)
+    rows, cols = camera.content_shift_px(pan - pan[0], tilt - tilt[0])
     return ExposurePath(t, _trapezoid_weights(t), pan, tilt, rows + 0.0, cols + 0.0, axis=axis)

@@ -139,7 +139,7 @@ def psf_from_timeline(
     >>> k.shape, round(float(k.sum()), 12)
     ((93, 93), 1.0)
     >>> [round(v, 2) for v in ev.psf_centroid(k)]   # (rows, cols): left of centre
-    [0.0, -27.91]
+    [0.0, -27.9]
     """
     return psf_from_path(exposure_path(plant, timeline, exposure, camera, axis=axis,
                                        max_step_px=max_step_px))

@@ -59,9 +59,9 @@ def test_exposure_path_follows_simulated_angle():
     tl = qc.Timeline.step(0, 4)
     camera = ev.Camera(640, 480, 554.0)
     path = ev.exposure_path(plant, tl, (0.02, 0.05), camera, samples=500)
-    expected = -camera.focal_length_px * np.tan(np.radians(qc.simulate(plant, tl, path.times)))
-    start = -camera.focal_length_px * math.tan(math.radians(float(qc.simulate(plant, tl, 0.02))))
-    np.testing.assert_allclose(path.shift_cols, expected - start, atol=1e-9)
+    rotation = np.radians(qc.simulate(plant, tl, path.times) - float(qc.simulate(plant, tl, 0.02)))
+    expected = -camera.focal_length_px * np.tan(rotation)    # eq 20, rotation since the start
+    np.testing.assert_allclose(path.shift_cols, expected, atol=1e-9)
     assert path.extent_px[0] == 0.0
     assert path.extent_px[1] == pytest.approx(np.ptp(expected), rel=1e-12)
     with pytest.raises(ValueError, match="axis"):

@@ -18,9 +18,8 @@ def _brute_force(plant, timeline, window, camera, axes=("pan",), n=400_000):
     t = window[0] + (np.arange(n) + 0.5) * (window[1] - window[0]) / n
     shift = {}
     for axis, (p, tl) in zip(axes, ((plant, timeline),) if len(axes) == 1 else timeline, strict=True):
-        theta = np.radians(qc.simulate(p, tl, t))
-        theta0 = math.radians(float(qc.simulate(p, tl, window[0])))
-        shift[axis] = -camera.focal_length_px * (np.tan(theta) - math.tan(theta0))
+        rotation = np.radians(qc.simulate(p, tl, t) - float(qc.simulate(p, tl, window[0])))
+        shift[axis] = -camera.focal_length_px * np.tan(rotation)      # eq 20
     rows, cols = shift.get("tilt", np.zeros(n)), shift.get("pan", np.zeros(n))
     q = max(math.ceil(np.abs(rows).max()), math.ceil(np.abs(cols).max()))
     kernel = np.zeros((2 * q + 3, 2 * q + 3))

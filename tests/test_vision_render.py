@@ -71,7 +71,7 @@ def test_blurred_frame_is_the_sharp_frame_convolved_with_the_exact_path():
     _, pan, _ = ev.sub_exposure_angles(PLANT, tl, window, samples=400)
     start = float(qc.simulate(PLANT, tl, window[0]))
     sharp = ev.render_view(scene, camera, start).astype(float)
-    shift = -camera.focal_length_px * (np.tan(np.radians(pan)) - math.tan(math.radians(start)))
+    shift = -camera.focal_length_px * np.tan(np.radians(pan - start))   # eq 20 at the centre
     q = math.ceil(np.abs(shift).max())
     kernel = np.zeros((1, 2 * q + 1))
     np.add.at(kernel[0], np.floor(shift).astype(int) + q, 1 - (shift - np.floor(shift)))
