@@ -13,6 +13,8 @@ true rotation homography. Engine: Tesseract 5 (the thesis used Microsoft OneNote
 
 from __future__ import annotations
 
+import cv2
+
 import qcontrol as qc
 from eye_vision import ocr
 from eye_vision.experiments.common import (
@@ -79,12 +81,16 @@ def ocr_experiment(*, quick: bool = False, progress: Progress = None, seed: int 
         restored, _ = deblur_all(blurry, kernel, peer=True)
         frames = {"blurry": blurry, **restored, "sharp": sharp}
         path_px = mean_rate(plant, timeline, window) * duration * camera.pixels_per_degree()
-        head = (command_name, text_name, f"{print_size} ({PRINT_SIZES[print_size][0]:g})",
+        scale, stroke, _ = PRINT_SIZES[print_size]
+        cap = cv2.getTextSize("H", cv2.FONT_HERSHEY_SIMPLEX, scale, stroke)[0][1]
+        head = (command_name, text_name, f"{print_size} ({cap} px caps)",
                 round(path_px, 1), f"{kernel.shape[0]}x{kernel.shape[1]}")
         if reason is not None:
             rows.append((*head, *("n/a" for _ in variants)))
         else:
-            scores = {v: ocr.ocr_accuracy(as_uint8(frames[v]), OCR_TEXTS[text_name]) for v in variants}
+            mode = 6 if text_name == "sentence" else 7   # Tesseract: a block of lines / a single line
+            scores = {v: ocr.ocr_accuracy(as_uint8(frames[v]), OCR_TEXTS[text_name], page_segmentation=mode)
+                      for v in variants}
             rows.append((*head, *(round(100.0 * scores[v].rate, 1) for v in variants)))
             if text_name == "sentence" and print_size == "medium":
                 readings += [f"{command_name}, {v}: {scores[v].correct}/{scores[v].total} correct, "
@@ -102,7 +108,8 @@ def ocr_experiment(*, quick: bool = False, progress: Progress = None, seed: int 
              f"simplex, capitals 12 / 16 / 22 px for small / medium / large) rendered through the "
              f"rotation homography with shot + read noise (seed {seed}); PSF from the timeline. "
              f"Rates: characters recovered in order (whitespace ignored) / characters in the text, "
-             f"read by Tesseract {'(absent)' if reason else ''}.")
+             f"read by Tesseract{' (absent)' if reason else ''} as a single line (--psm 7: letters, digits) "
+             f"or a block (--psm 6: the sentence).")
     notes = [reason] if reason is not None else readings
     return ExperimentResult("ocr", "§3.9: OCR recognition rate of blurry, deblurred and sharp text", setup,
                             columns, tuple(rows), images, tuple(notes))
