@@ -30,7 +30,7 @@ from eye_vision.deblur.grid import Grid
 __all__ = ["SparseSolver", "shrink"]
 
 
-def shrink(v: np.ndarray, beta: float, alpha: float, *, steps: int = 3) -> np.ndarray:
+def shrink(v: np.ndarray, beta: float, alpha: float, *, steps: int = 2) -> np.ndarray:
     """``argmin_w |w|^α + (β/2)(w − v)²`` elementwise (generalised soft thresholding, 0 < α < 1).
 
     Examples
@@ -48,18 +48,43 @@ def shrink(v: np.ndarray, beta: float, alpha: float, *, steps: int = 3) -> np.nd
     base = (2.0 * lam * (1.0 - alpha)) ** (1.0 / (2.0 - alpha))
     threshold = base + lam * alpha * base ** (alpha - 1.0)
     magnitude = np.abs(v)
+    dtype = magnitude.dtype.type
     # the fixed point s = |v| − λα s^(α−1) starts at |v| and stays above `base` for |v| > τ;
     # below τ the result is 0, so clamp there to keep the power finite and mask at the end
-    s = np.maximum(magnitude, np.asarray(threshold, dtype=magnitude.dtype))
-    c = np.asarray(lam * alpha, dtype=magnitude.dtype)
+    s = np.maximum(magnitude, dtype(threshold))
+    t = np.empty_like(s)
+    c = dtype(lam * alpha)
     for _ in range(steps):
         if alpha == 2 / 3:
-            s = magnitude - c / np.cbrt(s)          # s^(−1/3) without a general power
+            np.cbrt(s, out=t)                       # s^(−1/3) without a general power
+            np.divide(c, t, out=t)
         else:
-            s = magnitude - c * s ** (alpha - 1.0)
-        np.maximum(s, np.asarray(base, dtype=s.dtype), out=s)
-    s[magnitude <= threshold] = 0
-    return np.copysign(s, v)
+            np.power(s, dtype(alpha - 1.0), out=t)
+            np.multiply(t, c, out=t)
+        np.subtract(magnitude, t, out=s)
+        np.maximum(s, dtype(base), out=s)
+    np.greater(magnitude, dtype(threshold), out=t)   # reuse t as the keep mask (0/1)
+    np.multiply(s, t, out=s)
+    return np.copysign(s, v, out=s)
+
+
+def _gradients(x: np.ndarray, out: np.ndarray) -> None:
+    """Periodic forward differences of ``x`` along columns (``out[0]``) and rows (``out[1]``)."""
+    np.subtract(x[..., 1:], x[..., :-1], out=out[0, ..., :-1])
+    np.subtract(x[..., :1], x[..., -1:], out=out[0, ..., -1:])
+    np.subtract(x[..., 1:, :], x[..., :-1, :], out=out[1, ..., :-1, :])
+    np.subtract(x[..., :1, :], x[..., -1:, :], out=out[1, ..., -1:, :])
+
+
+def _divergence(w: np.ndarray, out: np.ndarray) -> None:
+    """``Dxᵀ w[0] + Dyᵀ w[1]`` for the periodic forward differences of :func:`_gradients`."""
+    wx, wy = w[0], w[1]
+    np.subtract(wx[..., :-1], wx[..., 1:], out=out[..., 1:])
+    np.subtract(wx[..., -1:], wx[..., :1], out=out[..., :1])
+    out[..., 1:, :] += wy[..., :-1, :]
+    out[..., 1:, :] -= wy[..., 1:, :]
+    out[..., :1, :] += wy[..., -1:, :]
+    out[..., :1, :] -= wy[..., :1, :]
 
 
 @dataclass(frozen=True, eq=False)
@@ -143,15 +168,18 @@ class SparseSolver:
         x = padded
         spectrum = grid.forward(x)
         dual = np.zeros_like(padded)
+        gradients = np.empty((2,) + x.shape, np.float32)
+        divergence = np.empty_like(x)
         for beta, inverse in zip(self.betas, self.inverse_denominators, strict=True):
             for _ in range(self.inner):
                 blurred = grid.inverse(spectrum * self.otf)                       # K ⊗ x
                 u = (data + mu * (blurred + dual)) * scale                       # u step
                 dual += blurred - u
-                wx = shrink(np.roll(x, -1, axis=-1) - x, beta, self.alpha)       # w step
-                wy = shrink(np.roll(x, -1, axis=-2) - x, beta, self.alpha)
-                divergence = (np.roll(wx, 1, axis=-1) - wx) + (np.roll(wy, 1, axis=-2) - wy)  # ∇ᵀw
-                spectrum = grid.forward(u - dual) * mu_conj
+                u -= dual
+                _gradients(x, gradients)
+                w = shrink(gradients, beta, self.alpha)                          # w step
+                _divergence(w, divergence)                                       # ∇ᵀw
+                spectrum = grid.forward(u) * mu_conj
                 spectrum += np.float32(beta) * grid.forward(divergence)
                 spectrum *= inverse                                              # x step
                 x = grid.inverse(spectrum)
