@@ -122,3 +122,72 @@ def test_plan_rejects_mismatched_channels_and_shapes():
         plan(np.zeros((16, 16)))
     with pytest.raises(ValueError, match="differs from the plan's frame_shape"):
         plan(np.zeros((16, 17, 3)))
+
+
+def test_wiener_equals_scikit_image_on_the_same_padded_problem():
+    restoration = pytest.importorskip("skimage.restoration")
+    sharp = _sharp((90, 120)).astype(np.float32)
+    psf = _diagonal_psf()
+    blurry = _blur(sharp, psf).astype(np.float32)
+    for regularization, reg in (("identity", np.ones((1, 1))), ("laplacian", None)):
+        plan = ev.deconvolution_plan(psf, blurry.shape, nsr=0.01, regularization=regularization,
+                                     boundary="mirror")
+        padded = plan.grid.pad_frame(blurry[np.newaxis])[0]
+        ours = plan(blurry)
+        theirs = plan.grid.crop(restoration.wiener(padded, psf, balance=0.01, reg=reg,
+                                                   clip=False)[np.newaxis])[0]
+        inside = (ours > blurry.min()) & (ours < blurry.max())     # ours is clipped to the input range
+        np.testing.assert_allclose(ours[inside], theirs[inside], atol=1e-5)   # float32 round-off
+
+
+def test_richardson_lucy_agrees_with_scikit_image_away_from_the_borders():
+    restoration = pytest.importorskip("skimage.restoration")
+    sharp = _sharp((120, 160)).astype(np.float32) + 0.1
+    psf = _pan_psf()
+    blurry = _blur(sharp, psf).astype(np.float32)
+    pad = 40
+    ours = ev.deblur(blurry, psf, method="richardson_lucy", iterations=10, start="flat",
+                     boundary="mirror", pad=pad)
+    theirs = restoration.richardson_lucy(np.pad(blurry, pad, mode="symmetric"), psf, num_iter=10,
+                                         clip=False)[pad:-pad, pad:-pad]
+    # scikit-image convolves with zero boundaries, ours periodically on the mirror-padded grid:
+    # the two agree once the boundary's influence (k per iteration, decaying) has died out
+    inner = (slice(10, -10), slice(24, -24))
+    ours, theirs = ours[inner], theirs[inner]
+    inside = (ours > blurry.min()) & (ours < blurry.max())     # ours is clipped to the input range
+    assert inside.mean() > 0.95
+    np.testing.assert_allclose(ours[inside], theirs[inside], atol=1e-4)
+
+
+def test_sparse_prior_beats_wiener_on_a_piecewise_constant_scene():
+    rng = np.random.default_rng(3)
+    sharp = np.kron(rng.random((12, 16)), np.ones((8, 8)))          # flat patches, sharp edges
+    psf = _pan_psf(9, 17)
+    blurry = _blur(sharp, psf)
+    sparse = ev.deblur(blurry, psf, method="sparse")
+    wiener = ev.deblur(blurry, psf, method="wiener")
+    rl = ev.deblur(blurry, psf, method="richardson_lucy")
+    assert _psnr(sparse, sharp) > max(_psnr(wiener, sharp), _psnr(rl, sharp)) + 1
+    assert _psnr(sparse, sharp) > _psnr(blurry, sharp) + 6
+
+
+@pytest.mark.parametrize("options, match", [({"alpha": 1.0}, "alpha=1.0"), ({"weight": 0.0}, "weight=0.0"),
+                                            ({"inner": 0}, "inner=0"), ({"nsr": 0.1}, "unknown option")])
+def test_sparse_rejects_bad_options(options, match):
+    with pytest.raises((ValueError, TypeError), match=match):
+        ev.deblur(np.zeros((16, 16)), np.ones((3, 3)), method="sparse", **options)
+
+
+def test_shrink_matches_a_brute_force_minimiser():
+    from eye_vision.deblur.sparse import shrink
+
+    v = np.linspace(-1.5, 1.5, 61)
+    grid = np.linspace(-2, 2, 200001)
+    for beta in (2.0, 20.0, 200.0):
+        for alpha in (0.5, 2 / 3, 0.8):
+            w = shrink(v, beta, alpha, steps=6)
+            cost = np.abs(grid)[None] ** alpha + beta / 2 * (grid[None] - v[:, None]) ** 2
+            best = grid[np.argmin(cost, axis=1)]
+            chosen = np.abs(w) ** alpha + beta / 2 * (w - v) ** 2
+            optimum = np.abs(best) ** alpha + beta / 2 * (best - v) ** 2
+            assert np.all(chosen <= optimum + 1e-6)

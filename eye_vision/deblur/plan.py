@@ -34,7 +34,7 @@ METHODS = tuple(_SOLVERS)
 # Mirror padding per side as a multiple of the kernel's extent k on each blurred axis.
 # Eqs 33–34 give k (Wiener) and k·n_RL (RL); the border test (tests/test_vision_deblur.py)
 # measures what suffices, and these defaults are those measurements.
-_PAD_FACTOR = {"wiener": 1.0, "richardson_lucy": 0.5, "sparse": 1.0}
+_PAD_FACTOR = {"wiener": 1.0, "richardson_lucy": 1.0, "sparse": 1.0}
 
 
 _SPARSE_MIN_PAD = 8   # a few mirrored rows/cols keep the periodic seam's false gradient off the frame

@@ -1,0 +1,202 @@
+"""Benchmark: timeline PSF build, deconvolution speed vs scikit-image, quality on rendered frames.
+
+Run: ``python benchmarks/bench_deblur.py`` (``--quick`` for fewer repeats, ``--only
+psf|speed|quality`` for one part).  Everything runs in one process; medians of repeated
+runs are printed with the ratios to the peer.
+
+* PSF build: ``ev.psf_from_timeline`` for a 33 ms exposure right after an MSDSVS saccade /
+  a step starts, split into its parts (response set-up, path sampling, splat).
+* Speed: ``ev.deconvolution_plan`` built once and applied per frame (Wiener, Richardson–Lucy
+  10 iterations, sparse prior) on VGA and UVGA, grey and colour, vs
+  ``skimage.restoration.wiener`` / ``richardson_lucy`` on the same frame (unpadded, so the
+  peer does less work than ours; scikit-image has no colour mode, so it runs per channel).
+  Agreement at equal settings is tested in tests/test_vision_deblur.py (Wiener to 1e-5 on
+  the same padded problem, Richardson–Lucy to 1e-4 away from the borders).
+* Quality: frames rendered with the true rotation homography (skimage ``camera`` grey,
+  ``astronaut`` colour, bicubic-resized to 720 × 880 so the scene exceeds the VGA frame),
+  PSNR gain of each method with the timeline PSF and with the renderer's own exact kernel
+  (built here from the renderer's sample angles), and the gain in the outer 10 % band vs the
+  interior.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import statistics
+import time
+
+import cv2
+import numpy as np
+from skimage import data, restoration
+
+import eye_vision as ev
+import qcontrol as qc
+from eye_vision.motion import exposure_path
+from eye_vision.psf import psf_from_path
+
+PLANT = qc.Plant.thesis()
+# Thesis camera (Table 6: a 41 × 41 kernel at 49.99 °/s and 31 × 31 at 37.49 °/s over a
+# 33 ms VGA exposure): q = 20 px for 1.65° and 15 px for 1.24°, i.e. f ≈ 694 px (≈ 12.1 px/°,
+# 49.5° horizontal field of view).
+VGA = ev.Camera(640, 480, 694.0)
+UVGA = ev.Camera(1280, 960, 1388.0)
+FRAME_S = 1 / 30
+WINDOW = (0.0, FRAME_S)   # a 30 fps exposure opening as the move starts
+MOTIONS = {"saccade": qc.saccade(PLANT, 0, 4), "step": qc.Timeline.step(0, 4)}
+RENDER_SAMPLES = 512
+
+
+def median_ms(function, repeats: int) -> float:
+    function()   # warm-up (plans, caches, FFT twiddles)
+    times = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        function()
+        times.append(time.perf_counter() - start)
+    return 1e3 * statistics.median(times)
+
+
+def load() -> str:
+    return "load average " + " ".join(f"{v:.2f}" for v in os.getloadavg()) + f" on {os.cpu_count()} CPUs"
+
+
+def scene(name: str) -> np.ndarray:
+    image = {"camera": data.camera, "astronaut": data.astronaut}[name]()
+    return cv2.resize(image, (880, 720), interpolation=cv2.INTER_CUBIC)
+
+
+def exact_kernel(pan_deg: np.ndarray, start_deg: float, camera: ev.Camera) -> np.ndarray:
+    """The renderer's own kernel: its sample angles, equal weights, bilinear, no motion module."""
+    shift = -camera.focal_length_px * np.tan(np.radians(pan_deg - start_deg))
+    q = math.ceil(float(np.abs(shift).max()))
+    kernel = np.zeros((2 * q + 1, 2 * q + 1))
+    low = np.floor(shift).astype(int)
+    frac = shift - low
+    np.add.at(kernel[q], low + q, 1 - frac)
+    np.add.at(kernel[q], np.minimum(low + q + 1, 2 * q), frac)
+    return kernel / kernel.sum()
+
+
+def psnr(a: np.ndarray, b: np.ndarray, mask: np.ndarray | None = None) -> float:
+    error = (a.astype(float) - b.astype(float)) ** 2
+    return 10 * math.log10(255.0 ** 2 / float(error[mask].mean() if mask is not None else error.mean()))
+
+
+def band_mask(shape: tuple[int, ...]) -> np.ndarray:
+    rows, cols = shape[:2]
+    mask = np.zeros((rows, cols), bool)
+    br, bc = round(0.1 * rows), round(0.1 * cols)
+    mask[:br] = mask[-br:] = True
+    mask[:, :bc] = mask[:, -bc:] = True
+    return mask if len(shape) == 2 else np.repeat(mask[..., None], shape[2], axis=2)
+
+
+def bench_psf(repeats: int) -> None:
+    print(f"\n## PSF build, 33 ms exposure at VGA (f = {VGA.focal_length_px} px), {load()}")
+    print(f"{'motion':>8} {'kernel':>8} {'samples':>8} {'total [ms]':>11} {'response+path':>14} {'splat':>7}")
+    for label, timeline in MOTIONS.items():
+        kernel = ev.psf_from_timeline(PLANT, timeline, WINDOW, VGA)
+        path = exposure_path(PLANT, timeline, WINDOW, VGA)
+        total = median_ms(lambda t=timeline: ev.psf_from_timeline(PLANT, t, WINDOW, VGA), repeats * 20)
+        sampling = median_ms(lambda t=timeline: exposure_path(PLANT, t, WINDOW, VGA), repeats * 20)
+        splat = median_ms(lambda p=path: psf_from_path(p), repeats * 20)
+        print(f"{label:>8} {kernel.shape[0]:>4}x{kernel.shape[1]:<3} {path.times.size:>8} {total:>11.3f} "
+              f"{sampling:>14.3f} {splat:>7.3f}")
+
+
+def _skimage_wiener(image: np.ndarray, psf: np.ndarray, nsr: float) -> np.ndarray:
+    x = image.astype(np.float32) / 255
+    if x.ndim == 2:
+        return restoration.wiener(x, psf, balance=nsr, reg=np.ones((1, 1)), clip=False)
+    return np.dstack([restoration.wiener(x[..., c], psf, balance=nsr, reg=np.ones((1, 1)), clip=False)
+                      for c in range(x.shape[2])])
+
+
+def _skimage_rl(image: np.ndarray, psf: np.ndarray, iterations: int) -> np.ndarray:
+    x = image.astype(np.float32) / 255
+    if x.ndim == 2:
+        return restoration.richardson_lucy(x, psf, num_iter=iterations, clip=False)
+    return np.dstack([restoration.richardson_lucy(x[..., c], psf, num_iter=iterations, clip=False)
+                      for c in range(x.shape[2])])
+
+
+def bench_speed(repeats: int) -> None:
+    print(f"\n## Deconvolution per frame, plan reused (saccade PSF, 30 fps), {load()}")
+    print(f"{'size':>5} {'ch':>2} {'method':>16} {'kernel':>8} {'grid':>10} {'ours [ms]':>10} "
+          f"{'skimage [ms]':>13} {'ratio':>6}")
+    rng = np.random.default_rng(0)
+    for size, camera in (("VGA", VGA), ("UVGA", UVGA)):
+        psf = ev.psf_from_timeline(PLANT, MOTIONS["saccade"], WINDOW, camera)
+        for channels in (1, 3):
+            shape = (camera.height, camera.width) + ((3,) if channels == 3 else ())
+            frame = cv2.GaussianBlur((rng.random(shape) * 255).astype(np.uint8), (0, 0), 2)
+            for method, options in (("wiener", {"nsr": 0.02}), ("richardson_lucy", {"iterations": 10}),
+                                    ("sparse", {})):
+                plan = ev.deconvolution_plan(psf, frame.shape, method=method, **options)
+                ours = median_ms(lambda p=plan, f=frame: p(f), repeats)
+                if method == "wiener":
+                    peer = median_ms(lambda f=frame, k=psf: _skimage_wiener(f, k, 0.02), max(repeats // 2, 3))
+                elif method == "richardson_lucy":
+                    peer = median_ms(lambda f=frame, k=psf: _skimage_rl(f, k, 10), 3)
+                else:
+                    peer = float("nan")
+                ratio = f"{peer / ours:6.1f}" if math.isfinite(peer) else f"{'-':>6}"
+                peer_text = f"{peer:13.1f}" if math.isfinite(peer) else f"{'-':>13}"
+                grid = "x".join(str(v) for v in plan.grid.shape)
+                print(f"{size:>5} {channels:>2} {method:>16} {psf.shape[0]:>4}x{psf.shape[1]:<3} {grid:>10} "
+                      f"{ours:10.1f} {peer_text} {ratio}")
+
+
+def bench_quality() -> None:
+    print(f"\n## Quality on rendered VGA frames (exposure {WINDOW[0]:.3f}-{WINDOW[1]:.4f} s), {load()}")
+    print(f"{'scene':>9} {'motion':>7} {'method':>16} {'blurry dB':>9} {'gain dB':>8} {'exact-k':>8} "
+          f"{'band':>6} {'inner':>6} {'gap':>5} {'time ms':>8}")
+    for name in ("camera", "astronaut"):
+        picture = scene(name)
+        if name == "camera":
+            picture = picture if picture.ndim == 2 else cv2.cvtColor(picture, cv2.COLOR_RGB2GRAY)
+        for label, timeline in MOTIONS.items():
+            blurry = ev.render_blurred(picture, VGA, PLANT, timeline, WINDOW, samples=RENDER_SAMPLES)
+            start = float(qc.simulate(PLANT, timeline, WINDOW[0]))
+            sharp = ev.render_view(picture, VGA, start)
+            _, pan, _ = ev.sub_exposure_angles(PLANT, timeline, WINDOW, samples=RENDER_SAMPLES)
+            k_exact = exact_kernel(pan, start, VGA)
+            k_model = ev.psf_from_timeline(PLANT, timeline, WINDOW, VGA)
+            band = band_mask(sharp.shape)
+            base = psnr(blurry, sharp)
+            base_band, base_inner = psnr(blurry, sharp, band), psnr(blurry, sharp, ~band)
+            gains = {}
+            for method in ("wiener", "richardson_lucy", "sparse"):
+                started = time.perf_counter()
+                out = ev.deblur(blurry, k_model, method=method)
+                elapsed = 1e3 * (time.perf_counter() - started)
+                exact = ev.deblur(blurry, k_exact, method=method)
+                gain = psnr(out, sharp) - base
+                band_gain = psnr(out, sharp, band) - base_band
+                inner_gain = psnr(out, sharp, ~band) - base_inner
+                gains[method] = gain
+                print(f"{name:>9} {label:>7} {method:>16} {base:9.2f} {gain:+8.2f} "
+                      f"{psnr(exact, sharp) - base:+8.2f} {band_gain:+6.2f} {inner_gain:+6.2f} "
+                      f"{inner_gain - band_gain:5.2f} {elapsed:8.0f}")
+            best = max(gains["wiener"], gains["richardson_lucy"])
+            print(f"{'':>9} {'':>7} {'sparse - best':>16} {'':>9} {gains['sparse'] - best:+8.2f}")
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="fewer repeats")
+    parser.add_argument("--only", choices=("psf", "speed", "quality"))
+    args = parser.parse_args(argv)
+    repeats = 5 if args.quick else 15
+    if args.only in (None, "psf"):
+        bench_psf(repeats)
+    if args.only in (None, "speed"):
+        bench_speed(repeats)
+    if args.only in (None, "quality"):
+        bench_quality()
+
+
+if __name__ == "__main__":
+    main()
