@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import numpy as np
 
-import qcontrol as qc
 from eye_vision import quality
 from eye_vision.experiments.common import (
     DEBLUR_METHODS,
@@ -26,7 +25,10 @@ from eye_vision.experiments.result import ExperimentResult
 from eye_vision.experiments.scenes import natural_scene
 from eye_vision.psf import psf_from_timeline
 from eye_vision.render import SensorNoise, render_blurred, render_view
+from qcontrol.plant import Plant
 from qcontrol.simulate import Response
+from qcontrol.synth.saccade import saccade
+from qcontrol.timeline import Timeline
 
 __all__ = ["FREQUENCY_ERRORS", "DAMPING_ERRORS", "model_mismatch"]
 
@@ -34,7 +36,7 @@ FREQUENCY_ERRORS = (-0.10, -0.05, -0.02, -0.01, 0.01, 0.02, 0.05, 0.10)
 DAMPING_ERRORS = (-0.20, -0.10, 0.10, 0.20)
 
 
-def _model(true_plant: qc.Plant, parameter: str, error: float) -> qc.Plant:
+def _model(true_plant: Plant, parameter: str, error: float) -> Plant:
     if parameter == "natural frequency":
         return true_plant.replace(natural_frequency_hz=true_plant.natural_frequency_hz * (1 + error))
     if parameter == "damping ratio":
@@ -55,10 +57,10 @@ def model_mismatch(*, quick: bool = False, progress: Progress = None, seed: int 
     >>> r = model_mismatch(quick=True)                   # doctest: +SKIP
     >>> r.column("lost wiener dB")                       # doctest: +SKIP
     """
-    true_plant, camera = qc.Plant.thesis(), vga_camera()
+    true_plant, camera = Plant.thesis(), vga_camera()
     scene = natural_scene("astronaut", grey=True)
-    frames = {"MSDSVS 0->4, frame 1": (qc.saccade(true_plant, 0, 4), (0.0, 1.0 / 29.0)),
-              "step 0->4, frame 2": (qc.Timeline.step(0, 4), (1.0 / 29.0, 2.0 / 29.0))}
+    frames = {"MSDSVS 0->4, frame 1": (saccade(true_plant, 0, 4), (0.0, 1.0 / 29.0)),
+              "step 0->4, frame 2": (Timeline.step(0, 4), (1.0 / 29.0, 2.0 / 29.0))}
     cases = [("exact", 0.0)]
     if quick:
         frames.pop("MSDSVS 0->4, frame 1")

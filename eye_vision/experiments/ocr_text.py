@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import cv2
 
-import qcontrol as qc
 from eye_vision import ocr
 from eye_vision.experiments.common import (
     DEBLUR_METHODS,
@@ -31,7 +30,10 @@ from eye_vision.experiments.result import ExperimentResult
 from eye_vision.experiments.scenes import OCR_TEXTS, PRINT_SIZES, printed_page
 from eye_vision.psf import psf_from_timeline
 from eye_vision.render import SensorNoise, render_blurred, render_view
+from qcontrol.plant import Plant
 from qcontrol.simulate import Response
+from qcontrol.synth.saccade import saccade
+from qcontrol.timeline import Timeline
 
 __all__ = ["MEAN_RATE_DEG_S", "OCR_FRAME_RATE_HZ", "ocr_experiment"]
 
@@ -39,8 +41,8 @@ MEAN_RATE_DEG_S = 32.5    # §3.9: mean angular velocity during the exposure
 OCR_FRAME_RATE_HZ = 30.0  # §3.9: VGA at 30 fps
 
 
-def _commands(plant: qc.Plant) -> dict[str, qc.Timeline]:
-    return {"step 0->2": qc.Timeline.step(0, 2), "MSDSVS 0->2": qc.saccade(plant, 0, 2)}
+def _commands(plant: Plant) -> dict[str, Timeline]:
+    return {"step 0->2": Timeline.step(0, 2), "MSDSVS 0->2": saccade(plant, 0, 2)}
 
 
 def ocr_experiment(*, quick: bool = False, progress: Progress = None, seed: int = 1) -> ExperimentResult:
@@ -56,7 +58,7 @@ def ocr_experiment(*, quick: bool = False, progress: Progress = None, seed: int 
     >>> r = ocr_experiment(quick=True)                               # doctest: +SKIP
     >>> r.column("blurry %"), r.column("sharp %")                    # doctest: +SKIP
     """
-    plant, camera = qc.Plant.thesis(), vga_camera()
+    plant, camera = Plant.thesis(), vga_camera()
     duration = 1.0 / OCR_FRAME_RATE_HZ
     reason = ocr.unavailable_reason()
     variants = ("blurry", *DEBLUR_METHODS, "unsupervised_wiener", "sharp")

@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import numpy as np
 
-import qcontrol as qc
 from eye_vision.experiments.common import (
     DEBLUR_METHODS,
     Progress,
@@ -26,13 +25,15 @@ from eye_vision.experiments.common import (
 from eye_vision.experiments.result import ExperimentResult
 from eye_vision.experiments.scenes import natural_scene
 from eye_vision.quality import normalized_differences
+from qcontrol.plant import Plant
+from qcontrol.timeline import Timeline
 
 __all__ = ["OSCILLATION_FPS", "oscillation", "square_wave"]
 
 OSCILLATION_FPS = 10.4  # Fig 14: "Images are obtained at 10.4fps"
 
 
-def square_wave(amplitude: int, half_period: float, toggles: int) -> qc.Timeline:
+def square_wave(amplitude: int, half_period: float, toggles: int) -> Timeline:
     """Command toggling between level 0 and ``amplitude`` every ``half_period`` s, from t = 0.
 
     Examples
@@ -43,7 +44,7 @@ def square_wave(amplitude: int, half_period: float, toggles: int) -> qc.Timeline
     ([2, -2, 2, -2], 0)
     """
     deltas = [amplitude if i % 2 == 0 else -amplitude for i in range(toggles)]
-    return qc.Timeline(times=np.arange(toggles) * half_period, deltas=np.array(deltas), initial_level=0)
+    return Timeline(times=np.arange(toggles) * half_period, deltas=np.array(deltas), initial_level=0)
 
 
 def _peaks(kernel: np.ndarray) -> int:
@@ -65,7 +66,7 @@ def oscillation(*, quick: bool = False, progress: Progress = None, seed: int = 1
     >>> r = oscillation(quick=True)                     # doctest: +SKIP
     >>> r.column("psf peaks")                           # doctest: +SKIP
     """
-    plant, camera = qc.Plant.thesis(), vga_camera()
+    plant, camera = Plant.thesis(), vga_camera()
     scene = natural_scene("astronaut", grey=True)   # grey: a 4-level ring needs ~750 views
     period = 1.0 / OSCILLATION_FPS
     frame = 4

@@ -10,7 +10,6 @@ studied (the thesis's frame of interest is the third).
 
 from __future__ import annotations
 
-import qcontrol as qc
 from eye_vision.experiments.common import (
     DEBLUR_METHODS,
     Progress,
@@ -24,6 +23,9 @@ from eye_vision.experiments.result import ExperimentResult
 from eye_vision.experiments.scenes import natural_scene
 from eye_vision.psf import psf_centroid
 from eye_vision.quality import normalized_differences
+from qcontrol.plant import Plant
+from qcontrol.synth.saccade import saccade
+from qcontrol.timeline import Timeline
 
 __all__ = ["FRAME_RATE_HZ", "saccade_vs_step"]
 
@@ -41,9 +43,9 @@ def saccade_vs_step(*, quick: bool = False, progress: Progress = None, seed: int
     >>> r = saccade_vs_step(quick=True)                      # doctest: +SKIP
     >>> r.column("path px")                                  # doctest: +SKIP
     """
-    plant, camera = qc.Plant.thesis(), vga_camera()
+    plant, camera = Plant.thesis(), vga_camera()
     scene = natural_scene("astronaut", grey=quick)
-    commands = {"MSDSVS 0->4": qc.saccade(plant, 0, 4), "step 0->4": qc.Timeline.step(0, 4)}
+    commands = {"MSDSVS 0->4": saccade(plant, 0, 4), "step 0->4": Timeline.step(0, 4)}
     frames = (2,) if quick else (2, 3)
     reference = "richardson_lucy"   # step 8 of §3.5.2 normalises by the thesis's own method (RL)
     psnr_cols = tuple(f"PSNR {v} dB" for v in ("blurry", *DEBLUR_METHODS))
