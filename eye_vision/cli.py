@@ -188,6 +188,12 @@ def _deblur_options(args: argparse.Namespace) -> dict:
         if args.iterations < 1:
             raise ValueError(f"--iterations {args.iterations} must be >= 1")
         options["iterations"] = args.iterations
+    if args.weight is not None:
+        if args.method != "sparse":
+            raise ValueError(f"--weight applies to --method sparse, not {args.method}")
+        if not (math.isfinite(args.weight) and args.weight > 0):
+            raise ValueError(f"--weight {args.weight!r} must be a positive number")
+        options["weight"] = args.weight
     return options
 
 
@@ -339,6 +345,7 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--method", choices=METHODS, default="wiener")
     p.add_argument("--nsr", help="Wiener noise-to-signal ratio, or 'auto' (default: the method's)")
     p.add_argument("--iterations", type=int, help="Richardson-Lucy iterations (default: the method's)")
+    p.add_argument("--weight", type=float, help="sparse prior: data weight lambda (default: the method's)")
     p.add_argument("-o", "--output", required=True, help="deblurred frame (.png, .tif, .bmp)")
     camera_args(p)
     p.set_defaults(run=_cmd_deblur)

@@ -69,6 +69,10 @@ def test_render_then_deblur_then_evaluate(files, capsys):
                  "--method", "richardson_lucy", "--iterations", "5", "-o", str(out / "r.png"), *CAMERA]) == 0
     np.testing.assert_array_equal(read_image(out / "r.png"),
                                   ev.deblur(blurry, kernel, method="richardson_lucy", iterations=5))
+    assert main(["deblur", str(out / "b.png"), "--psf", str(src / "k.npy"), "--method", "sparse",
+                 "--weight", "500", "-o", str(out / "p.png")]) == 0
+    np.testing.assert_array_equal(read_image(out / "p.png"),
+                                  ev.deblur(blurry, kernel, method="sparse", weight=500.0))
     capsys.readouterr()
 
     assert main(["evaluate", str(out / "w.png"), str(out / "s.png")]) == 0
@@ -149,6 +153,10 @@ BAD = {
                          "-o", "{out}/o.png"], "--nsr"),
     "deblur: iterations for wiener": (["deblur", "{src}/scene.png", "--psf", "{src}/big.npy",
                                        "--iterations", "3", "-o", "{out}/o.png"], "--iterations"),
+    "deblur: weight for RL": (["deblur", "{src}/scene.png", "--psf", "{src}/big.npy", "--method",
+                               "richardson_lucy", "--weight", "5", "-o", "{out}/o.png"], "--weight"),
+    "deblur: bad weight": (["deblur", "{src}/scene.png", "--psf", "{src}/big.npy", "--method", "sparse",
+                            "--weight", "-5", "-o", "{out}/o.png"], "--weight -5.0"),
     "deblur: unknown method": (["deblur", "{src}/scene.png", "--psf", "{src}/big.npy", "--method", "magic",
                                 "-o", "{out}/o.png"], "--method"),
     "deblur: frame vs camera size": (["deblur", "{src}/scene.png", "--timeline", "{src}/step.json", *WINDOW,
