@@ -191,3 +191,56 @@ def test_shrink_matches_a_brute_force_minimiser():
             chosen = np.abs(w) ** alpha + beta / 2 * (w - v) ** 2
             optimum = np.abs(best) ** alpha + beta / 2 * (best - v) ** 2
             assert np.all(chosen <= optimum + 1e-6)
+
+
+# ---- the issue's "done when" on frames rendered with the true rotation homography ----------
+
+def _rendered(motion):
+    """VGA frame of skimage's `camera` (grey, resized to 720 x 880) during a 30 fps exposure
+    opening as an MSDSVS saccade / a step 0 -> 4 starts; thesis camera f = 694 px."""
+    skimage_data = pytest.importorskip("skimage.data")
+    import cv2
+
+    import qcontrol as qc
+
+    plant, camera, window = qc.Plant.thesis(), ev.Camera(640, 480, 694.0), (0.0, 1 / 30)
+    timeline = qc.saccade(plant, 0, 4) if motion == "saccade" else qc.Timeline.step(0, 4)
+    scene = cv2.resize(skimage_data.camera(), (880, 720), interpolation=cv2.INTER_CUBIC)
+    blurry = ev.render_blurred(scene, camera, plant, timeline, window, samples=512)
+    start = float(qc.simulate(plant, timeline, window[0]))
+    sharp = ev.render_view(scene, camera, start)
+    _, pan, _ = ev.sub_exposure_angles(plant, timeline, window, samples=512)
+    shift = -camera.focal_length_px * np.tan(np.radians(pan - start))    # the renderer's own kernel
+    q = int(np.ceil(np.abs(shift).max()))
+    exact = np.zeros((2 * q + 1, 2 * q + 1))
+    low = np.floor(shift).astype(int)
+    np.add.at(exact[q], low + q, 1 - (shift - low))
+    np.add.at(exact[q], np.minimum(low + q + 1, 2 * q), shift - low)
+    return sharp, blurry, ev.psf_from_timeline(plant, timeline, window, camera), exact / exact.sum()
+
+
+def _psnr8(a, b, mask=None):
+    error = (a.astype(float) - b.astype(float)) ** 2
+    return 10 * np.log10(255.0 ** 2 / (error[mask] if mask is not None else error).mean())
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("motion", ["saccade", "step"])
+def test_rendered_frames_meet_the_issue_targets(motion):
+    sharp, blurry, psf, exact = _rendered(motion)
+    band = np.zeros(sharp.shape, bool)
+    band[:48] = band[-48:] = True
+    band[:, :64] = band[:, -64:] = True                                    # outer 10 %
+    base = _psnr8(blurry, sharp)
+    gains = {}
+    for method in ("wiener", "richardson_lucy", "sparse"):
+        out = ev.deblur(blurry, psf, method=method)
+        gains[method] = _psnr8(out, sharp) - base
+        assert gains[method] >= 3.0, (method, gains[method])
+        with_exact = _psnr8(ev.deblur(blurry, exact, method=method), sharp) - base
+        assert abs(gains[method] - with_exact) <= 0.5, (method, gains[method], with_exact)
+        if method == "richardson_lucy":   # the masked boundary: the border band keeps up
+            band_gain = _psnr8(out, sharp, band) - _psnr8(blurry, sharp, band)
+            inner_gain = _psnr8(out, sharp, ~band) - _psnr8(blurry, sharp, ~band)
+            assert inner_gain - band_gain <= 1.0, (band_gain, inner_gain)
+    assert gains["sparse"] >= max(gains["wiener"], gains["richardson_lucy"]) + 1.0, gains

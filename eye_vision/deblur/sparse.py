@@ -100,7 +100,7 @@ class SparseSolver:
     >>> k = np.zeros((3, 3)); k[1, :2] = 0.5
     >>> solver = SparseSolver.build(grid, k)
     >>> [round(b, 2) for b in solver.betas], solver.inner
-    ([1.0, 2.83, 8.0, 22.63, 64.0, 181.02], 2)
+    ([8.0, 22.63, 64.0, 181.02], 2)
     """
 
     grid: Grid
@@ -116,17 +116,21 @@ class SparseSolver:
 
     @classmethod
     def build(cls, grid: Grid, kernel: np.ndarray, *, weight: float = 1000.0, alpha: float = 2 / 3,
-              beta_max: float = 256.0, inner: int = 2, mu_ratio: float = 0.3) -> SparseSolver:
+              beta_max: float = 256.0, inner: int = 2, mu_ratio: float = 0.3,
+              beta_min: float = 8.0, beta_rate: float = 2 * math.sqrt(2)) -> SparseSolver:
         """Precompute transfer functions and the x-step denominators of every stage.
 
         ``weight`` is λ (for intensities in 0..1), ``mu_ratio`` = μ/λ, ``inner`` the
-        iterations per β stage; the defaults are those measured in docs/vision.md.
+        iterations per β stage, β runs ``beta_min · beta_rate^i < beta_max``; the defaults
+        are those measured in docs/vision.md (starting at β = 8 instead of Krishnan &
+        Fergus's 1 loses < 0.05 dB on the rendered frames and saves a third of the time).
         """
         if grid.axes != (-2, -1):
             raise ValueError(f"the sparse prior couples rows and columns: grid axes {grid.axes} "
                              "must be (-2, -1)")
-        for name, value, low in (("weight", weight, 0.0), ("beta_max", beta_max, 1.0),
-                                 ("mu_ratio", mu_ratio, 0.0)):
+        for name, value, low in (("weight", weight, 0.0), ("beta_max", beta_max, 0.0),
+                                 ("mu_ratio", mu_ratio, 0.0), ("beta_min", beta_min, 0.0),
+                                 ("beta_rate", beta_rate, 1.0)):
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not (
                     math.isfinite(value) and value > low):
                 raise ValueError(f"{name}={value!r} must be a number > {low:g}")
@@ -142,10 +146,10 @@ class SparseSolver:
         fx = 2.0 - 2.0 * np.cos(2 * np.pi * np.arange(cols // 2 + 1) / cols)  # |Dx|², half spectrum
         gradient_power = (fy[:, None] + fx[None, :])[None]
         mu = weight * mu_ratio
-        betas, beta = [], 1.0
-        while beta < beta_max:
+        betas, beta = [], float(beta_min)
+        while beta < beta_max:   # the continuation β_min, β_min·rate, … < β_max
             betas.append(beta)
-            beta *= 2.0 * math.sqrt(2.0)
+            beta *= beta_rate
         inverse = []
         for b in betas:
             array = (1.0 / (mu * power + b * gradient_power)).astype(np.float32)
