@@ -124,9 +124,13 @@ def common_rectangle(mask: np.ndarray) -> tuple[slice, slice]:
 
 
 def panorama_difference(image: np.ndarray, covered: np.ndarray, reference: np.ndarray,
-                        reference_covered: np.ndarray, *, trim: float = 0.1, align: bool = True) -> float:
+                        reference_covered: np.ndarray, *, region: tuple[slice, slice] | None = None,
+                        trim: float = 0.1, align: bool = True) -> float:
     """Thesis difference value (eqs 14–15, :func:`eye_vision.quality.difference_value`) of
     ``image`` against ``reference`` on the largest rectangle both cover; lower is better.
+
+    Pass ``region`` (e.g. :func:`common_rectangle` of every compared panorama's coverage)
+    to score several panoramas on the same pixels; it must lie where both cover.
 
     Examples
     --------
@@ -139,5 +143,10 @@ def panorama_difference(image: np.ndarray, covered: np.ndarray, reference: np.nd
     """
     from eye_vision.quality import difference_value
 
-    rows, cols = common_rectangle(np.asarray(covered, bool) & np.asarray(reference_covered, bool))
+    both = np.asarray(covered, bool) & np.asarray(reference_covered, bool)
+    if region is None:
+        region = common_rectangle(both)
+    elif not both[region].all():
+        raise ValueError("region must lie where both panoramas cover")
+    rows, cols = region
     return difference_value(image[rows, cols], reference[rows, cols], trim=trim, align=align).value
