@@ -8,7 +8,11 @@ plans keyed by the PSF bytes, the frame shape and the options (a pure constructo
 ``functools.lru_cache``, no other state).
 
 Colour is one stacked problem (§4.2.3, Fig 50): the kernel is the same for every channel,
-so the channels are stacked on a leading axis and go through every transform together.
+so one plan and one set of transfer functions serve all of them; the channels are stacked
+on a leading axis and go through the transforms in blocks that stay in the CPU cache (the
+thesis batched them to save GPU launches; on a CPU a whole VGA colour stack — 4 MB of
+float32 plus its spectrum — falls out of cache and ran 2× slower than blocks of one plane
+in benchmarks/bench_deblur.py's setting).
 """
 
 from __future__ import annotations
@@ -32,11 +36,14 @@ _SOLVERS = {"wiener": WienerSolver, "richardson_lucy": RichardsonLucySolver, "sp
 METHODS = tuple(_SOLVERS)
 
 # Mirror padding per side as a multiple of the kernel's extent k on each blurred axis.
-# Eqs 33–34 give k (Wiener) and k·n_RL (RL); the border test (tests/test_vision_deblur.py)
-# measures what suffices, and these defaults are those measurements.
-_PAD_FACTOR = {"wiener": 1.0, "richardson_lucy": 1.0, "sparse": 1.0}
+# Eqs 33–34 give k (Wiener) and k·n_RL (RL).  Measured on rendered frames (docs/vision.md,
+# benchmarks/bench_deblur.py): RL and the sparse method estimate the pad (masked boundary)
+# and need only k (k/2 left the band 1.0–1.1 dB behind the interior); Wiener's gain keeps
+# rising up to about 4k (+0.2 to +2.2 dB over k), then saturates.
+_PAD_FACTOR = {"wiener": 4.0, "richardson_lucy": 1.0, "sparse": 1.0}
 
 
+_CACHE_BYTES = 2 << 20   # a padded float32 block this small stays in the L2/L3 cache
 _SPARSE_MIN_PAD = 8   # a few mirrored rows/cols keep the periodic seam's false gradient off the frame
 
 
@@ -80,7 +87,7 @@ class DeblurPlan:
     >>> psf = np.zeros((9, 9)); psf[4, :5] = 0.2
     >>> plan = ev.deconvolution_plan(psf, (48, 64), method="wiener", nsr=1e-3)
     >>> plan.grid.axes, plan.grid.pad
-    ((-1,), (0, 5))
+    ((-1,), (0, 20))
     >>> frame = np.random.default_rng(0).random((48, 64)).astype(np.float32)
     >>> plan(frame).shape, plan(frame).dtype
     ((48, 64), dtype('float32'))
@@ -93,6 +100,12 @@ class DeblurPlan:
     grid: Grid
     solver: object
 
+    @property
+    def channel_block(self) -> int:
+        """Channels per transform call: as many as keep a padded block within ~2 MB."""
+        rows, cols = self.grid.shape
+        return max(1, int(_CACHE_BYTES // (4 * rows * cols)))
+
     def __call__(self, image: np.ndarray) -> np.ndarray:
         """Deblur one frame; same shape and dtype as ``image`` (floats clipped to its range)."""
         image = check_frame(image, self.psf.shape)
@@ -104,24 +117,28 @@ class DeblurPlan:
             raise ValueError(f"image shape {image.shape} differs from the plan's frame_shape "
                              f"{self.frame_shape}")
         integer = np.issubdtype(image.dtype, np.integer)
-        if integer:
-            info = np.iinfo(image.dtype)
-            scale = np.float32(1.0 / info.max)
-            stack = image.astype(np.float32) * scale
-        else:
-            stack = image.astype(np.float32, copy=False)
-        # channels first and contiguous: one stacked problem for every transform (Fig 50)
-        stack = stack[np.newaxis] if image.ndim == 2 else np.ascontiguousarray(np.moveaxis(stack, -1, 0))
-        if self.method == "richardson_lucy" and float(stack.min()) < 0:
-            raise ValueError(f"image minimum {float(stack.min())!r} < 0: Richardson-Lucy needs "
+        low, high = (np.iinfo(image.dtype).min, np.iinfo(image.dtype).max) if integer else (
+            float(image.min()), float(image.max()))
+        if self.method == "richardson_lucy" and low < 0 and float(image.min()) < 0:
+            raise ValueError(f"image minimum {float(image.min())!r} < 0: Richardson-Lucy needs "
                              "non-negative intensities")
-        grid = self.grid
-        out = grid.crop(self.solver(grid.pad_frame(stack), stack))
-        out = out[0] if image.ndim == 2 else np.moveaxis(out, 0, -1)
-        if integer:
-            return np.clip(np.rint(out / scale), info.min, info.max).astype(image.dtype)
-        low, high = float(image.min()), float(image.max())
-        return np.clip(out, low, high).astype(image.dtype, copy=False)
+        scale = np.float32(1.0 / high) if integer else np.float32(1.0)
+        planes = image[np.newaxis] if image.ndim == 2 else np.moveaxis(image, -1, 0)
+        out = np.empty(image.shape, dtype=image.dtype)
+        target = out[np.newaxis] if image.ndim == 2 else np.moveaxis(out, -1, 0)
+        grid, block = self.grid, self.channel_block
+        state = self.solver.prepare(planes, scale)   # per-frame state (Wiener's automatic NSR)
+        for first in range(0, planes.shape[0], block):
+            # channels first and contiguous: a stacked problem for every transform (Fig 50)
+            stack = planes[first:first + block].astype(np.float32)
+            if integer:
+                stack *= scale
+            result = grid.crop(self.solver(grid.pad_frame(stack), state))
+            if integer:
+                target[first:first + block] = np.clip(np.rint(result / scale), low, high)
+            else:
+                target[first:first + block] = np.clip(result, low, high)
+        return out
 
 
 def deconvolution_plan(psf: np.ndarray, frame_shape: tuple[int, ...], *, method: str = "wiener",

@@ -32,7 +32,7 @@ class RichardsonLucySolver:
     >>> k = np.zeros((3, 3)); k[1, :2] = 0.5
     >>> solver = RichardsonLucySolver.build(grid, k, iterations=5)
     >>> flat = np.full((1, 16, 16), 0.25, np.float32)
-    >>> bool(np.allclose(grid.crop(solver(grid.pad_frame(flat), flat)), 0.25, atol=1e-6))  # fixed point
+    >>> bool(np.allclose(grid.crop(solver(grid.pad_frame(flat))), 0.25, atol=1e-6))  # fixed point
     True
     """
 
@@ -67,7 +67,11 @@ class RichardsonLucySolver:
             array.setflags(write=False)
         return cls(grid, otf, conj, int(iterations), start, normaliser)
 
-    def __call__(self, padded: np.ndarray, frame: np.ndarray) -> np.ndarray:
+    def prepare(self, planes: np.ndarray, scale: float = 1.0) -> None:
+        """No per-frame state."""
+        return None
+
+    def __call__(self, padded: np.ndarray, state: None = None) -> np.ndarray:
         """Deconvolve a padded non-negative ``(C, rows, cols)`` float32 stack."""
         grid = self.grid
         estimate = padded.copy() if self.start == "blurry" else np.full_like(padded, 0.5)

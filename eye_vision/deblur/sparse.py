@@ -163,7 +163,11 @@ class SparseSolver:
         return cls(grid, otf, conj, observed, float(weight), float(mu), float(alpha), tuple(betas),
                    tuple(inverse), int(inner))
 
-    def __call__(self, padded: np.ndarray, frame: np.ndarray) -> np.ndarray:
+    def prepare(self, planes: np.ndarray, scale: float = 1.0) -> None:
+        """No per-frame state."""
+        return None
+
+    def __call__(self, padded: np.ndarray, state: None = None) -> np.ndarray:
         """Deconvolve a padded ``(C, rows, cols)`` float32 stack."""
         grid, lam, mu = self.grid, np.float32(self.weight), np.float32(self.mu)
         data = (lam * self.observed) * padded

@@ -34,10 +34,12 @@ def estimate_noise(stack: np.ndarray) -> float:
     0.05
     """
     x = np.asarray(stack, dtype=np.float32)
-    if x.shape[1] > 256:
-        x = x[:, ::2]   # every other row pair: half the work, the same statistic
-    detail = (x[:, 1:, 1:] - x[:, :-1, 1:] - x[:, 1:, :-1] + x[:, :-1, :-1]) * 0.5
-    return float(np.median(np.abs(detail))) / 0.6745
+    rows, cols = (x.shape[1] // 2) * 2, (x.shape[2] // 2) * 2
+    x = x[:, :rows, :cols]
+    # orthonormal Haar HH coefficients of the non-overlapping 2 x 2 blocks
+    detail = np.abs(x[:, 0::2, 0::2] - x[:, 0::2, 1::2] - x[:, 1::2, 0::2] + x[:, 1::2, 1::2]).ravel()
+    middle = detail.size // 2
+    return float(np.partition(detail, middle)[middle]) * 0.5 / 0.6745
 
 
 def estimate_nsr(stack: np.ndarray) -> float:
@@ -52,7 +54,7 @@ def estimate_nsr(stack: np.ndarray) -> float:
     >>> estimate_nsr(smooth) >= 0.02, estimate_nsr(smooth + rng.normal(0, 1, smooth.shape)) > 0.1
     (True, True)
     """
-    variance = float(np.var(stack))
+    variance = float(np.var(stack[:, ::2, ::2]))   # a quarter of the pixels: the same statistic
     if not variance > 0:
         return 1.0
     return max(estimate_noise(stack) ** 2 / variance, _NSR_FLOOR)
@@ -86,6 +88,9 @@ class WienerSolver:
     ...                             nsr=1e-3, regularization="identity")
     >>> solver.gain.shape
     (1, 1, 21)
+    >>> frame = np.ones((1, 32, 32), np.float32)
+    >>> bool(np.allclose(grid.crop(solver(grid.pad_frame(frame))), 1 / (1 + 1e-3), atol=1e-5))  # DC gain
+    True
     """
 
     grid: Grid
@@ -98,7 +103,7 @@ class WienerSolver:
 
     @classmethod
     def build(cls, grid: Grid, kernel: np.ndarray, *, nsr: float | str = "auto",
-              regularization: str = "identity", boundary: str = "taper") -> WienerSolver:
+              regularization: str = "identity", boundary: str = "mirror") -> WienerSolver:
         if boundary not in ("taper", "mirror"):
             raise ValueError(f"boundary={boundary!r} must be 'taper' or 'mirror'")
         if regularization not in ("laplacian", "identity"):
@@ -131,9 +136,19 @@ class WienerSolver:
         """Eq 26 with a constant noise-to-signal ratio ``nsr``."""
         return (self.conj_otf / (self.power + np.float32(nsr) * self.penalty)).astype(np.complex64)
 
-    def __call__(self, padded: np.ndarray, frame: np.ndarray) -> np.ndarray:
-        """Deconvolve a padded ``(C, rows, cols)`` float32 stack (``frame``: the unpadded one)."""
-        gain = self.gain if self.gain is not None else self.gain_for(estimate_nsr(frame))
+    def prepare(self, planes: np.ndarray, scale: float = 1.0) -> np.ndarray:
+        """Per-frame state: the gain, estimated from the unpadded ``planes · scale`` if ``nsr="auto"``."""
+        if self.gain is not None:
+            return self.gain
+        middle = planes[planes.shape[0] // 2][np.newaxis]    # one channel (G of RGB) speaks for all
+        return self.gain_for(estimate_nsr(middle.astype(np.float32) * np.float32(scale)))
+
+    def __call__(self, padded: np.ndarray, gain: np.ndarray | None = None) -> np.ndarray:
+        """Deconvolve a padded ``(C, rows, cols)`` float32 stack with ``gain`` (default: the fixed one)."""
+        if gain is None:
+            if self.gain is None:
+                raise ValueError("nsr='auto' needs the frame: call prepare(frame) and pass its gain")
+            gain = self.gain
         spectrum = self.grid.forward(padded)
         if self.taper is not None:
             # pad region -> blend of the mirror copy and its blurred version (K ⊗ pad): data
