@@ -252,7 +252,7 @@ def test_refinement_corrects_angle_errors_inside_the_band(scene):
     before = placement_error_px(guess, [Placement(a) for a in truth], CAM, canvas)
     after = placement_error_px(fixed, [Placement(a) for a in truth], CAM, canvas)
     assert before.max() > 1.0
-    assert after.max() < 0.1
+    assert after.max() < 0.2                    # chained 1/10-px registrations
     assert all(s.accepted for s in steps[1:]) and all(p.tilt_deg == 0.0 for p in fixed)
 
 

@@ -27,19 +27,20 @@ INTERPOLATIONS = {"linear": cv2.INTER_LINEAR, "cubic": cv2.INTER_CUBIC}
 
 @dataclass(frozen=True, eq=False)
 class Tile:
-    """One frame warped onto the canvas: ``image`` (int16, 3 channels) and ``mask``
-    (uint8, 255 where the frame covers) with top-left ``corner`` = (x, y) on the canvas."""
+    """One frame warped onto the canvas: ``image`` (as warped, or int16 with 3 channels once
+    scaled for the blenders) and ``mask`` (uint8, 255 where the frame covers) with top-left
+    ``corner`` = (x, y) on the canvas."""
 
     corner: tuple[int, int]
     image: np.ndarray
     mask: np.ndarray
 
 
-def warp_tile(image16: np.ndarray, placement: Placement, camera: Camera, canvas: Canvas,
+def warp_tile(image: np.ndarray, placement: Placement, camera: Camera, canvas: Canvas,
               warper: cv2.PyRotationWarper, *, interpolation: str = "linear",
               margin: tuple[int, int] = (0, 0)) -> Tile | None:
-    """Project a blender-ready frame (:func:`~eye_vision.panorama.blending.to_blend_input`)
-    through the rotation of ``placement`` (eq 28); ``None`` if it misses the canvas.
+    """Project a frame (any dtype OpenCV remaps) through the rotation of ``placement``
+    (eq 28) onto the canvas; ``None`` if it misses the canvas.
 
     ``margin = (rows, cols)`` leaves that many source pixels at each border out of the
     coverage mask (a deblurred frame is unreliable within its PSF's reach of the border:
@@ -56,7 +57,7 @@ def warp_tile(image16: np.ndarray, placement: Placement, camera: Camera, canvas:
     >>> tile.corner, tile.image.shape[:2] == canvas.shape, int(tile.mask.min())
     ((0, 0), True, 255)
     """
-    rows, cols = image16.shape[:2]
+    rows, cols = image.shape[:2]
     roi, xmap, ymap = warper.buildMaps((cols, rows), canvas.intrinsics(camera), canvas.rotation(placement))
     cx, cy, cw, ch = canvas.roi
     x0, y0 = max(roi[0], cx), max(roi[1], cy)
@@ -66,7 +67,7 @@ def warp_tile(image16: np.ndarray, placement: Placement, camera: Camera, canvas:
         return None
     window = (slice(y0 - roi[1], y1 - roi[1]), slice(x0 - roi[0], x1 - roi[0]))
     xmap, ymap = xmap[window], ymap[window]
-    image = cv2.remap(image16, xmap, ymap, INTERPOLATIONS[interpolation], borderMode=cv2.BORDER_REFLECT)
+    warped = cv2.remap(image, xmap, ymap, INTERPOLATIONS[interpolation], borderMode=cv2.BORDER_REFLECT)
     # covered where the source position lies inside the frame
     mr, mc = (int(v) for v in margin)
     if 2 * mr >= rows or 2 * mc >= cols or mr < 0 or mc < 0:
@@ -75,7 +76,7 @@ def warp_tile(image16: np.ndarray, placement: Placement, camera: Camera, canvas:
                            cv2.inRange(ymap, float(mr), rows - 1.0 - mr))
     if not mask.any():
         return None
-    return Tile((x0 - cx, y0 - cy), image, mask)
+    return Tile((x0 - cx, y0 - cy), warped, mask)
 
 
 class Compositor:
@@ -176,8 +177,11 @@ class Compositor:
         if frame.shape[:2] != (self.camera.height, self.camera.width):
             raise ValueError(f"frame shape {frame.shape} does not match the camera "
                              f"({self.camera.height} rows x {self.camera.width} cols)")
-        tile = warp_tile(to_blend_input(frame, self.gain), placement, self.camera, self.canvas,
-                         self._warper, interpolation=self.interpolation, margin=margin)
+        # warp in the frame's own dtype and channels (cheapest), then scale to the blenders' int16
+        warped = warp_tile(np.ascontiguousarray(frame), placement, self.camera, self.canvas,
+                           self._warper, interpolation=self.interpolation, margin=margin)
+        tile = None if warped is None else Tile(warped.corner, to_blend_input(warped.image, self.gain),
+                                                warped.mask)
         if tile is None:     # the frame falls outside the canvas: nothing to blend
             return
         if self._live is None:

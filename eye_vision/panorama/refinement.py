@@ -29,6 +29,7 @@ __all__ = ["RefinementStep", "model_band_deg", "refine_placements"]
 
 _MIN_SIGNIFICANCE = 12.0   # correlation peak, in standard deviations of the surface
 _MIN_TEXTURE = 2e-3        # mean gradient magnitude / value range
+_MAX_PATCH = (256, 320)    # registration window (rows, cols) cut from the overlap's centre
 
 
 @dataclass(frozen=True)
@@ -111,6 +112,14 @@ def _overlap(a: Tile, b: Tile):
     return cut(a, a.image), cut(b, b.image), joint
 
 
+def _central(ref: np.ndarray, mov: np.ndarray, joint: np.ndarray):
+    """The overlap's central window of at most ``_MAX_PATCH`` (the FFTs' cost)."""
+    r0 = max(0, (joint.shape[0] - _MAX_PATCH[0]) // 2)
+    c0 = max(0, (joint.shape[1] - _MAX_PATCH[1]) // 2)
+    window = (slice(r0, r0 + _MAX_PATCH[0]), slice(c0, c0 + _MAX_PATCH[1]))
+    return ref[window], mov[window], joint[window]
+
+
 def _texture(patch: np.ndarray, joint: np.ndarray) -> float:
     gr, gc = np.gradient(patch)
     return float(np.hypot(gr, gc)[joint].mean())
@@ -178,14 +187,14 @@ def refine_placements(frames: Sequence[np.ndarray], predicted: Sequence[Placemen
         if share < min_overlap:
             keep = f"overlap {share:.0%} < {min_overlap:.0%}"
         else:
-            ref, mov, joint = found
+            ref, mov, joint = _central(*found)
             if min(_texture(ref, joint), _texture(mov, joint)) < _MIN_TEXTURE * value_range:
                 keep = "textureless overlap"
         if keep is None:
             jac = canvas.jacobian(guess, camera)[:, columns]            # (x, y) per degree
             reach = np.abs(jac) @ np.full(len(columns), bands[i])      # band in canvas px
             result = band_limited_shift(ref, mov, max_shift=(reach[1], reach[0]),
-                                        weight=joint.astype(np.float32))
+                                        weight=joint.astype(np.float32), upsample=10)
             if result.significance < _MIN_SIGNIFICANCE:
                 keep = f"weak correlation peak ({result.significance:.1f} sigma)"
             else:

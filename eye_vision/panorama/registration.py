@@ -12,6 +12,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import scipy.fft
 from skimage.registration import phase_cross_correlation
 
 __all__ = ["Registration", "band_limited_shift"]
@@ -82,9 +83,9 @@ def band_limited_shift(reference: np.ndarray, moving: np.ndarray, *, max_shift: 
         raise ValueError(f"patches of {reference.shape} are too small to register (>= 8 x 8)")
     window = _hann(reference.shape) * (1.0 if weight is None else weight.astype(np.float32))
     a, b = _prepared(reference, window), _prepared(moving, window)
-    spectrum = np.fft.rfft2(b) * np.conj(np.fft.rfft2(a))
+    spectrum = scipy.fft.rfft2(b, workers=-1) * np.conj(scipy.fft.rfft2(a, workers=-1))
     spectrum /= np.maximum(np.abs(spectrum), 1e-12)
-    surface = np.fft.irfft2(spectrum, s=reference.shape)          # peak at +shift
+    surface = scipy.fft.irfft2(spectrum, s=reference.shape, workers=-1)   # peak at +shift
     dr = np.fft.fftfreq(rows, 1.0 / rows)
     dc = np.fft.fftfreq(cols, 1.0 / cols)
     inside = (np.abs(dr)[:, None] <= max_shift[0]) & (np.abs(dc)[None, :] <= max_shift[1])

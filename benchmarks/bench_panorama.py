@@ -1,0 +1,114 @@
+"""Benchmark: dynamics-based stitching per frame vs OpenCV's feature-based stitcher.
+
+Run: ``python benchmarks/bench_panorama.py [--frames N] [--repeats R]``.  For VGA
+(640x480) and UVGA (1280x960) colour frames of the §5.4 sweep (step moves, ~37 °/s during
+the 33 ms exposures) it prints the median time per frame of
+
+* warp + blend (feather and multi-band): :class:`eye_vision.panorama.Compositor` ``add`` for
+  every frame plus the final blend, divided by the frame count (thesis Tables 9-10:
+  28.9 ms CPU / 11.1 ms GPU per VGA frame; target here <= 10 ms);
+* the Wiener pipeline per frame: PSF from the timeline, deconvolution plan, deblurring
+  (mirror padding), warp + blend (target <= 33 ms, 30 fps);
+* warp + blend with refinement (registration against the previous frame);
+* ``cv2.Stitcher`` (PANORAMA) on the same frames in the same process, per frame,
+
+and the ratios of the peer to each.  Frames are rendered first (not timed).
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import time
+
+import cv2
+import numpy as np
+
+from eye_vision.camera import Camera
+from eye_vision.deblur import deconvolution_plan
+from eye_vision.experiments.panorama_sweep import DEBLUR_OPTIONS, make_sweep, panorama_scene
+from eye_vision.panorama import Compositor, placements_from_model
+from eye_vision.panorama.peer import feature_stitch
+from eye_vision.panorama.refinement import model_band_deg, refine_placements
+from eye_vision.psf import psf_from_timeline
+from eye_vision.render import SensorNoise, render_blurred
+
+
+def median_seconds(function, repeats: int) -> float:
+    times = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        function()
+        times.append(time.perf_counter() - start)
+    return statistics.median(times)
+
+
+def run_size(width: int, height: int, n_frames: int, repeats: int) -> None:
+    camera = Camera.from_field_of_view(width, height, horizontal_fov_deg=50.0)
+    levels = tuple(range(0, 2 * n_frames, 2)) if 2 * (n_frames - 1) <= 16 else None
+    if levels is None:
+        raise SystemExit(f"--frames {n_frames}: at most 9 positions fit the 16-level stroke")
+    sweep = make_sweep(levels=levels, camera=camera)
+    scale = width / 640
+    scene = panorama_scene()
+    scene = cv2.resize(scene, (int(scene.shape[1] * scale), int(scene.shape[0] * scale)),
+                       interpolation=cv2.INTER_CUBIC)
+    tl, plant, windows = sweep.timeline, sweep.plant, sweep.timeline.exposures
+    frames = [render_blurred(scene, camera, plant, tl, w, samples=48, noise=SensorNoise(), seed=i)
+              for i, w in enumerate(windows)]
+    start_plan = placements_from_model(plant, tl, windows, camera, anchor="start")
+    centroid_plan = placements_from_model(plant, tl, windows, camera, anchor="centroid")
+    n = len(frames)
+
+    def warp_blend(blend: str, plan=centroid_plan, images=frames):
+        comp = Compositor.for_plan(plan, camera, dtype=np.uint8, channels=3, blend=blend)
+        for frame, placement in zip(images, plan, strict=True):
+            comp.add(frame, placement)
+        return comp.panorama()
+
+    def wiener_pipeline():
+        comp = Compositor.for_plan(start_plan, camera, dtype=np.uint8, channels=3)
+        for frame, window, placement in zip(frames, windows, start_plan, strict=True):
+            psf = psf_from_timeline(plant, tl, window, camera)                        # PSF
+            sharp = deconvolution_plan(psf, frame.shape, **DEBLUR_OPTIONS)(frame)     # deblur
+            comp.add(sharp, placement)                                                # warp + blend
+        return comp.panorama()
+
+    band = model_band_deg(plant, tl, windows, camera, anchor="centroid")
+
+    def refined():
+        comp = Compositor.for_plan(centroid_plan, camera, dtype=np.uint8, channels=3)
+        placed, _ = refine_placements(frames, centroid_plan, camera, comp.canvas, band_deg=band,
+                                      axes=("pan",), value_range=255.0)
+        for frame, placement in zip(frames, placed, strict=True):
+            comp.add(frame, placement)
+        return comp.panorama()
+
+    peer_status = feature_stitch(frames).message
+    results = {
+        "warp + feather blend": median_seconds(lambda: warp_blend("feather"), repeats) / n,
+        "warp + multi-band blend": median_seconds(lambda: warp_blend("multiband"), repeats) / n,
+        "PSF + Wiener + warp + feather": median_seconds(wiener_pipeline, repeats) / n,
+        "refinement + warp + feather": median_seconds(refined, repeats) / n,
+        "cv2.Stitcher PANORAMA": median_seconds(lambda: feature_stitch(frames), max(1, repeats // 3)) / n,
+    }
+    peer = results["cv2.Stitcher PANORAMA"]
+    print(f"\n{width}x{height}, {n} frames (mean rate {sweep.mean_rate_deg_s:.1f} deg/s in exposure); "
+          f"cv2.Stitcher: {peer_status}")
+    print(f"{'per frame':<32} {'median [ms]':>12} {'fps':>8} {'stitcher / this':>16}")
+    for name, seconds in results.items():
+        print(f"{name:<32} {seconds * 1e3:>12.2f} {1 / seconds:>8.1f} {peer / seconds:>15.1f}x")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--frames", type=int, default=9, help="frames per sweep (<= 9)")
+    parser.add_argument("--repeats", type=int, default=9, help="repetitions per measurement")
+    args = parser.parse_args()
+    print(f"OpenCV {cv2.__version__}, {cv2.getNumThreads()} threads")
+    for width, height in ((640, 480), (1280, 960)):
+        run_size(width, height, args.frames, args.repeats)
+
+
+if __name__ == "__main__":
+    main()
