@@ -52,6 +52,18 @@ def read_image(path: str | os.PathLike) -> np.ndarray:
 
     Raises ``FileNotFoundError`` for a missing file and ``ValueError`` for one OpenCV
     cannot decode. An alpha channel is dropped.
+
+    Examples
+    --------
+    >>> import numpy as np, tempfile, pathlib
+    >>> from eye_vision.image_files import read_image, write_image
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     path = write_image(pathlib.Path(d) / "g.png", np.full((2, 3), 7, np.uint8))
+    ...     read_image(path).tolist()
+    [[7, 7, 7], [7, 7, 7]]
+    >>> read_image("no-such-file.png")
+    Traceback (most recent call last):
+    FileNotFoundError: [Errno 2] No such file: 'no-such-file.png'
     """
     src = Path(path)
     if not src.is_file():
@@ -122,7 +134,19 @@ def kernel_picture(kernel: np.ndarray, *, zoom: int = 1) -> np.ndarray:
 
 
 def write_kernel(path: str | os.PathLike, kernel: np.ndarray) -> Path:
-    """``.npy``: the float64 kernel exactly; an image suffix: :func:`kernel_picture` of it."""
+    """``.npy``: the float64 kernel exactly; an image suffix: :func:`kernel_picture` of it.
+
+    Examples
+    --------
+    >>> import numpy as np, tempfile, pathlib
+    >>> from eye_vision.image_files import read_kernel, write_kernel
+    >>> k = np.array([[0.0, 0.25, 0.75]])
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     exact = read_kernel(write_kernel(pathlib.Path(d) / "k.npy", k))
+    ...     picture = read_kernel(write_kernel(pathlib.Path(d) / "k.png", k))
+    >>> exact.tolist(), picture.round(3).tolist()       # a picture keeps 8-bit levels only
+    ([[0.0, 0.25, 0.75]], [[0.0, 0.25, 0.75]])
+    """
     out = Path(path)
     if out.suffix.lower() == ".npy":
         _atomic(out, lambda tmp: np.save(tmp, np.asarray(kernel, dtype=np.float64), allow_pickle=False))
@@ -134,6 +158,15 @@ def read_kernel(path: str | os.PathLike) -> np.ndarray:
     """A PSF from ``.npy`` (as saved) or an image (grey levels, normalised to sum 1 here).
 
     Raises ``ValueError`` for a kernel that is not 2-D, not finite, negative or all zero.
+
+    Examples
+    --------
+    >>> import numpy as np, tempfile, pathlib
+    >>> from eye_vision.image_files import read_kernel
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     np.save(pathlib.Path(d) / "k.npy", np.array([[1.0, 3.0]]))
+    ...     read_kernel(pathlib.Path(d) / "k.npy").tolist()              # normalised to sum 1
+    [[0.25, 0.75]]
     """
     src = Path(path)
     if src.suffix.lower() == ".npy":

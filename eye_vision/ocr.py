@@ -117,6 +117,12 @@ class CharacterAccuracy:
         recognized text", Figs 39b, 41b).
     total : int
         Non-whitespace characters in ``truth``.
+
+    Examples
+    --------
+    >>> from eye_vision.ocr import CharacterAccuracy
+    >>> CharacterAccuracy("AB", "A", correct=1, inaccurate=0, total=2).rate
+    0.5
     """
 
     truth: str

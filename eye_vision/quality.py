@@ -112,6 +112,13 @@ class DifferenceResult:
         with ``reference[i + rows, j + cols]``.
     region : (int, int)
         ``(rows, cols)`` size of the evaluated (trimmed) region, ``m × n`` of eq 15.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from eye_vision.quality import difference_value
+    >>> difference_value(np.full((20, 20), 3.0), np.zeros((20, 20)))
+    DifferenceResult(value=3.0, shift=(0, 0), region=(16, 16))
     """
 
     value: float
@@ -165,7 +172,9 @@ def difference_value(image: np.ndarray, reference: np.ndarray, *, trim: float = 
         score = cv2.matchTemplate(b.astype(np.float32), template, cv2.TM_CCOEFF_NORMED)
         score = np.nan_to_num(score, nan=-np.inf)  # flat windows have no defined correlation
         best_r, best_c = np.unravel_index(int(np.argmax(score)), score.shape)
-        if np.isfinite(score[best_r, best_c]):
+        best = score[best_r, best_c]
+        # a flat template matches nothing in particular, and a tie keeps the images as they lie
+        if np.ptp(template) > 0 and np.isfinite(best) and not score[mr, mc] >= best - 1e-6:
             dr, dc = int(best_r) - mr, int(best_c) - mc
     window = a[mr:rows - mr, mc:cols - mc]
     clean = b[mr + dr:rows - mr + dr, mc + dc:cols - mc + dc]
@@ -311,6 +320,13 @@ class QualityReport:
         Thesis metric (eqs 14–15) with its alignment shift.
     mean_peak_gradient, reference_mean_peak_gradient : float
         Table 17's figure for the image and for the reference.
+
+    Examples
+    --------
+    >>> from skimage import data
+    >>> from eye_vision.quality import evaluate
+    >>> evaluate(data.camera()[::4, ::4], data.camera()[::4, ::4]).psnr_db
+    inf
     """
 
     psnr_db: float
@@ -320,7 +336,17 @@ class QualityReport:
     reference_mean_peak_gradient: float
 
     def lines(self) -> list[str]:
-        """Human-readable summary, one metric per line."""
+        """Human-readable summary, one metric per line.
+
+        Examples
+        --------
+        >>> import cv2
+        >>> from skimage import data
+        >>> from eye_vision.quality import evaluate
+        >>> ref = data.camera()[::4, ::4]
+        >>> print(evaluate(cv2.blur(ref, (5, 1)), ref).lines()[0])
+        psnr: 22.57 dB
+        """
         d = self.difference
         return [
             f"psnr: {self.psnr_db:.2f} dB",

@@ -152,3 +152,10 @@ def test_bad_inputs_name_the_argument(call, match):
 def test_non_numeric_image_is_a_type_error():
     with pytest.raises(TypeError, match="image must have an integer or float dtype"):
         q.grey(np.array([["a"]]))
+
+
+def test_flat_or_periodic_images_keep_zero_shift_on_ties():
+    flat = q.difference_value(np.full((40, 40), 9.0), np.full((40, 40), 5.0))
+    assert flat.shift == (0, 0) and flat.value == 4.0
+    stripes = np.tile(np.repeat([0.0, 255.0], 2), (40, 10))      # period 4: shifts of 4 tie with 0
+    assert q.difference_value(stripes, stripes).shift == (0, 0)

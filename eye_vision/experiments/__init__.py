@@ -57,6 +57,13 @@ def run_all(out_dir: str | os.PathLike, *, progress: Callable[[str], None] | Non
     """Run every experiment, writing ``<name>.md`` + PNGs into ``out_dir`` (created if missing).
 
     Returns the results (each has ``.to_markdown()``).
+
+    Examples
+    --------
+    >>> from eye_vision import experiments
+    >>> list(experiments.EXPERIMENTS)
+    ['saccade_vs_step', 'oscillation', 'mismatch', 'ocr']
+    >>> results = experiments.run_all("vision-results", progress=print)   # doctest: +SKIP
     """
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)

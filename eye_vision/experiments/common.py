@@ -81,7 +81,15 @@ def window_for_mean_rate(plant, command: Command, duration: float, rate_deg_s: f
 
 
 def as_uint8(image: np.ndarray) -> np.ndarray:
-    """uint8 copy of an 8-bit-scaled or [0, 1] float image (for writing and OCR)."""
+    """uint8 copy of an 8-bit-scaled or [0, 1] float image (for writing and OCR).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from eye_vision.experiments.common import as_uint8
+    >>> as_uint8(np.array([0.0, 0.5, 1.0])).tolist(), as_uint8(np.array([3.0, 300.0])).tolist()
+    ([0, 128, 255], [3, 255])
+    """
     image = np.asarray(image)
     if image.dtype == np.uint8:
         return image
@@ -90,7 +98,15 @@ def as_uint8(image: np.ndarray) -> np.ndarray:
 
 
 def psf_picture(kernel: np.ndarray, *, size: int = 168) -> np.ndarray:
-    """A kernel enlarged (nearest neighbour) to about ``size`` pixels, peak white."""
+    """A kernel enlarged (nearest neighbour) to about ``size`` pixels, peak white.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from eye_vision.experiments.common import psf_picture
+    >>> psf_picture(np.eye(3) / 3, size=12).shape
+    (12, 12)
+    """
     return kernel_picture(kernel, zoom=max(1, size // max(kernel.shape)))
 
 
@@ -101,6 +117,15 @@ def deblur_all(blurry: np.ndarray, kernel: np.ndarray, *, methods: tuple[str, ..
 
     ``unsupervised_wiener`` (Orieux et al. 2010) estimates its own regularisation by Gibbs
     sampling — the "no tuning" peer of §3.9; its circular boundary is left as scikit-image has it.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from eye_vision.experiments.common import deblur_all
+    >>> frame = np.random.default_rng(0).integers(0, 256, (40, 50), dtype=np.uint8)
+    >>> images, seconds = deblur_all(frame, np.full((1, 3), 1 / 3), peer=True)
+    >>> sorted(images) == sorted(seconds), images["unsupervised_wiener"].dtype
+    (True, dtype('uint8'))
     """
     from skimage.restoration import unsupervised_wiener
 
@@ -139,6 +164,13 @@ class FrameStudy:
         Deblurring time per method.
     psnr, ssim, difference, peak_gradient : dict of str -> float
         Scores per variant (``"blurry"``, each method, ``"sharp"`` for the gradient).
+
+    Examples
+    --------
+    >>> import dataclasses
+    >>> from eye_vision.experiments.common import FrameStudy
+    >>> [f.name for f in dataclasses.fields(FrameStudy)][:3]
+    ['blurry', 'sharp', 'kernel']
     """
 
     blurry: np.ndarray
@@ -160,6 +192,18 @@ def study_frame(scene: np.ndarray, camera: Camera, plant, timeline: Command, win
     ``plant`` is the true dynamics (the renderer); ``psf_plant`` (default ``plant``) the model
     the PSF assumes. PSNR/SSIM are taken on the central 80 % (the thesis trims 10 % per border,
     §3.5.2), the difference value (eqs 14–15) with its own alignment and trim.
+
+    Examples
+    --------
+    >>> from eye_vision import Camera
+    >>> from eye_vision.experiments.common import study_frame
+    >>> from eye_vision.experiments.scenes import natural_scene
+    >>> from qcontrol.plant import Plant
+    >>> from qcontrol.timeline import Timeline
+    >>> st = study_frame(natural_scene("camera", size=(120, 160), grey=True), Camera(96, 72, 90.0),
+    ...                  Plant.thesis(), Timeline.step(0, 4), (0.0, 0.03))
+    >>> st.kernel.shape, bool(st.psnr["richardson_lucy"] > st.psnr["blurry"])
+    ((13, 13), True)
     """
     from eye_vision import quality
     from eye_vision.psf import psf_from_timeline

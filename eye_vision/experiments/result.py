@@ -60,12 +60,35 @@ class ExperimentResult:
     notes: tuple[str, ...] = ()
 
     def column(self, name: str) -> list:
-        """The values of one column, in row order."""
+        """The values of one column, in row order.
+
+        Examples
+        --------
+        >>> from eye_vision.experiments import ExperimentResult
+        >>> ExperimentResult("d", "D", "", ("case", "dB"), (("a", 1.0), ("b", 2.0))).column("dB")
+        [1.0, 2.0]
+        """
         index = self.columns.index(name)
         return [row[index] for row in self.rows]
 
     def to_markdown(self) -> str:
-        """The experiment as a markdown section (title, setup, table, notes, image list)."""
+        """The experiment as a markdown section (title, setup, table, notes, image list).
+
+        Examples
+        --------
+        >>> from eye_vision.experiments import ExperimentResult
+        >>> r = ExperimentResult("d", "Demo", "Setup.", ("x",), ((float("inf"),),), notes=("n",))
+        >>> print(r.to_markdown())
+        ## Demo
+        <BLANKLINE>
+        Setup.
+        <BLANKLINE>
+        | x |
+        |---|
+        | inf |
+        <BLANKLINE>
+        - n
+        """
         lines = [f"## {self.title}", "", self.setup, "",
                  "| " + " | ".join(self.columns) + " |",
                  "|" + "|".join("---" for _ in self.columns) + "|"]
