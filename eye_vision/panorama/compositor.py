@@ -58,6 +58,11 @@ def warp_tile(image: np.ndarray, placement: Placement, camera: Camera, canvas: C
     ((0, 0), True, 255)
     """
     rows, cols = image.shape[:2]
+    mr, mc = (int(v) for v in margin)
+    if 2 * mr >= rows or 2 * mc >= cols or mr < 0 or mc < 0:
+        raise ValueError(f"margin={margin!r} must be >= 0 and leave part of the {rows}x{cols} frame")
+    if canvas.projection == "plane":
+        return _warp_planar(image, placement, camera, canvas, interpolation, (mr, mc))
     roi, xmap, ymap = warper.buildMaps((cols, rows), canvas.intrinsics(camera), canvas.rotation(placement))
     cx, cy, cw, ch = canvas.roi
     x0, y0 = max(roi[0], cx), max(roi[1], cy)
@@ -68,15 +73,46 @@ def warp_tile(image: np.ndarray, placement: Placement, camera: Camera, canvas: C
     window = (slice(y0 - roi[1], y1 - roi[1]), slice(x0 - roi[0], x1 - roi[0]))
     xmap, ymap = xmap[window], ymap[window]
     warped = cv2.remap(image, xmap, ymap, INTERPOLATIONS[interpolation], borderMode=cv2.BORDER_REFLECT)
-    # covered where the source position lies inside the frame
-    mr, mc = (int(v) for v in margin)
-    if 2 * mr >= rows or 2 * mc >= cols or mr < 0 or mc < 0:
-        raise ValueError(f"margin={margin!r} must be >= 0 and leave part of the {rows}x{cols} frame")
+    # covered where the source position lies inside the frame (less the margin)
     mask = cv2.bitwise_and(cv2.inRange(xmap, float(mc), cols - 1.0 - mc),
                            cv2.inRange(ymap, float(mr), rows - 1.0 - mr))
     if not mask.any():
         return None
     return Tile((x0 - cx, y0 - cy), warped, mask)
+
+
+def _warp_planar(image: np.ndarray, placement: Placement, camera: Camera, canvas: Canvas,
+                 interpolation: str, margin: tuple[int, int]) -> Tile | None:
+    """The plane warper's mapping is the homography ``C_canvas R C⁻¹`` (eq 28): one
+    ``cv2.warpPerspective`` (float64 matrix) instead of building and applying maps."""
+    rows, cols = image.shape[:2]
+    k = camera.intrinsic_matrix
+    rotation = Camera.rotation(*canvas.reference).T @ placement.rotation()
+    to_canvas = np.array([[canvas.scale, 0.0, -canvas.roi[0]], [0.0, canvas.scale, -canvas.roi[1]],
+                          [0.0, 0.0, 1.0]]) @ rotation @ np.linalg.inv(k)
+    mr, mc = margin
+    corners = np.array([[mc, mr, 1.0], [cols - 1.0 - mc, mr, 1.0], [cols - 1.0 - mc, rows - 1.0 - mr, 1.0],
+                        [mc, rows - 1.0 - mr, 1.0]]) @ to_canvas.T
+    if np.any(corners[:, 2] <= 0):
+        raise ValueError(f"placement {placement} looks away from the planar canvas (more than 90 deg "
+                         f"from its reference); use projection='cylindrical' or 'spherical'")
+    points = corners[:, :2] / corners[:, 2:]
+    height, width = canvas.shape
+    x0 = max(int(np.floor(points[:, 0].min())), 0)
+    y0 = max(int(np.floor(points[:, 1].min())), 0)
+    x1 = min(int(np.ceil(points[:, 0].max())) + 1, width)
+    y1 = min(int(np.ceil(points[:, 1].max())) + 1, height)
+    if x1 <= x0 or y1 <= y0:
+        return None
+    shifted = np.array([[1.0, 0.0, -x0], [0.0, 1.0, -y0], [0.0, 0.0, 1.0]]) @ to_canvas
+    warped = cv2.warpPerspective(image, shifted, (x1 - x0, y1 - y0), flags=INTERPOLATIONS[interpolation],
+                                 borderMode=cv2.BORDER_REFLECT)
+    mask = np.zeros((y1 - y0, x1 - x0), np.uint8)
+    # the frame's (margin-shrunk) rectangle maps to a convex quadrilateral; 4 fractional bits
+    cv2.fillConvexPoly(mask, np.rint((points - [x0, y0]) * 16).astype(np.int32), 255, cv2.LINE_8, 4)
+    if not mask.any():
+        return None
+    return Tile((x0, y0), warped, mask)
 
 
 class Compositor:
