@@ -122,10 +122,21 @@ def _skimage_rl(image: np.ndarray, psf: np.ndarray, iterations: int) -> np.ndarr
                       for c in range(x.shape[2])])
 
 
+def _padded_peer(peer, plan: ev.DeblurPlan):
+    """The peer on our mirror-padded grid, cropped: the same output as ours (tested to 1e-5)."""
+    def run(frame: np.ndarray) -> np.ndarray:
+        planes = frame[np.newaxis] if frame.ndim == 2 else np.moveaxis(frame, -1, 0)
+        padded = plan.grid.pad_frame(planes)
+        return np.stack([plan.grid.crop(peer(p)[np.newaxis])[0] for p in padded], axis=-1)
+    return run
+
+
 def bench_speed(repeats: int) -> None:
     print(f"\n## Deconvolution per frame, plan reused (saccade PSF, 30 fps), {load()}")
+    print("peer A = scikit-image on our mirror-padded grid (the same output; Wiener agrees to 1e-5),")
+    print("peer B = scikit-image on the bare frame (less work, ringing borders; RL starts flat)")
     print(f"{'size':>5} {'ch':>2} {'method':>16} {'kernel':>8} {'grid':>10} {'ours [ms]':>10} "
-          f"{'skimage [ms]':>13} {'ratio':>6}")
+          f"{'peer A [ms]':>12} {'A/ours':>7} {'peer B [ms]':>12} {'B/ours':>7}")
     rng = np.random.default_rng(0)
     for size, camera in (("VGA", VGA), ("UVGA", UVGA)):
         psf = ev.psf_from_timeline(PLANT, MOTIONS["saccade"], WINDOW, camera)
@@ -136,17 +147,27 @@ def bench_speed(repeats: int) -> None:
                                     ("sparse", {})):
                 plan = ev.deconvolution_plan(psf, frame.shape, method=method, **options)
                 ours = median_ms(lambda p=plan, f=frame: p(f), repeats)
+                peers = [float("nan"), float("nan")]
                 if method == "wiener":
-                    peer = median_ms(lambda f=frame, k=psf: _skimage_wiener(f, k, 0.02), max(repeats // 2, 3))
+                    def single(x, k=psf):
+                        return restoration.wiener(x / 255, k, balance=0.02, reg=np.ones((1, 1)), clip=False)
+                    padded = _padded_peer(single, plan)
+                    few = max(repeats // 2, 3)
+                    peers = [median_ms(lambda f=frame, run=padded: run(f), few),
+                             median_ms(lambda f=frame, k=psf: _skimage_wiener(f, k, 0.02), few)]
                 elif method == "richardson_lucy":
-                    peer = median_ms(lambda f=frame, k=psf: _skimage_rl(f, k, 10), 3)
-                else:
-                    peer = float("nan")
-                ratio = f"{peer / ours:6.1f}" if math.isfinite(peer) else f"{'-':>6}"
-                peer_text = f"{peer:13.1f}" if math.isfinite(peer) else f"{'-':>13}"
+                    def single(x, k=psf):
+                        return restoration.richardson_lucy(x / 255, k, num_iter=10, clip=False)
+                    padded = _padded_peer(single, plan)
+                    peers = [median_ms(lambda f=frame, run=padded: run(f), 3),
+                             median_ms(lambda f=frame, k=psf: _skimage_rl(f, k, 10), 3)]
+                cells = []
+                for peer in peers:
+                    finite = math.isfinite(peer)
+                    cells.append(f"{peer:12.1f} {peer / ours:7.1f}" if finite else f"{'-':>12} {'-':>7}")
                 grid = "x".join(str(v) for v in plan.grid.shape)
                 print(f"{size:>5} {channels:>2} {method:>16} {psf.shape[0]:>4}x{psf.shape[1]:<3} {grid:>10} "
-                      f"{ours:10.1f} {peer_text} {ratio}")
+                      f"{ours:10.1f} {' '.join(cells)}")
 
 
 def bench_quality() -> None:

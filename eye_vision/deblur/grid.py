@@ -121,13 +121,28 @@ class Grid:
         """Lengths of the transformed axes, in ``axes`` order."""
         return tuple(self.shape[a] for a in self.axes)
 
-    def pad_frame(self, stack: np.ndarray) -> np.ndarray:
-        """Mirror-pad a ``(C, rows, cols)`` stack to :attr:`shape` (flipped copies, Fig 56)."""
+    def pad_frame(self, stack: np.ndarray, dtype=np.float32) -> np.ndarray:
+        """Mirror-pad a ``(C, rows, cols)`` stack to :attr:`shape` (flipped copies, Fig 56).
+
+        The copy converts to ``dtype`` on the way (one pass over the frame, not two).
+        """
         (r0, c0), (rows, cols) = self.offset, self.shape
-        widths = ((0, 0), (r0, rows - self.rows - r0), (c0, cols - self.cols - c0))
-        if not any(w for pair in widths for w in pair):
-            return np.ascontiguousarray(stack)
-        return np.pad(stack, widths, mode="symmetric")
+        r1, c1 = rows - self.rows - r0, cols - self.cols - c0
+        if max(r0, r1) > self.rows or max(c0, c1) > self.cols:   # wider than one flipped copy
+            widths = ((0, 0), (r0, r1), (c0, c1))
+            return np.pad(np.asarray(stack, dtype=dtype), widths, mode="symmetric")
+        out = np.empty((stack.shape[0], rows, cols), dtype=dtype)
+        out[:, r0:r0 + self.rows, c0:c0 + self.cols] = stack
+        body = slice(r0, r0 + self.rows)
+        if c0:
+            out[:, body, :c0] = out[:, body, 2 * c0 - 1:c0 - 1:-1]
+        if c1:
+            out[:, body, c0 + self.cols:] = out[:, body, c0 + self.cols - 1:c0 + self.cols - 1 - c1:-1]
+        if r0:
+            out[:, :r0] = out[:, 2 * r0 - 1:r0 - 1:-1]
+        if r1:
+            out[:, r0 + self.rows:] = out[:, r0 + self.rows - 1:r0 + self.rows - 1 - r1:-1]
+        return out
 
     def crop(self, stack: np.ndarray) -> np.ndarray:
         """The frame region of a padded stack."""

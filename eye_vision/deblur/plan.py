@@ -122,22 +122,25 @@ class DeblurPlan:
         if self.method == "richardson_lucy" and low < 0 and float(image.min()) < 0:
             raise ValueError(f"image minimum {float(image.min())!r} < 0: Richardson-Lucy needs "
                              "non-negative intensities")
-        scale = np.float32(1.0 / high) if integer else np.float32(1.0)
+        # Wiener and RL are linear / homogeneous in the intensity: they run on the raw values;
+        # the sparse prior's weights are for intensities in 0..1
+        scale = 1.0 / high if integer and not self.solver.scale_invariant else 1.0
         planes = image[np.newaxis] if image.ndim == 2 else np.moveaxis(image, -1, 0)
         out = np.empty(image.shape, dtype=image.dtype)
         target = out[np.newaxis] if image.ndim == 2 else np.moveaxis(out, -1, 0)
         grid, block = self.grid, self.channel_block
         state = self.solver.prepare(planes, scale)   # per-frame state (Wiener's automatic NSR)
         for first in range(0, planes.shape[0], block):
-            # channels first and contiguous: a stacked problem for every transform (Fig 50)
-            stack = planes[first:first + block].astype(np.float32)
+            # channels first, contiguous, float32: a stacked problem for every transform (Fig 50)
+            padded = grid.pad_frame(planes[first:first + block])
+            if scale != 1.0:
+                padded *= np.float32(scale)
+            result = grid.crop(self.solver(padded, state))
+            if scale != 1.0:
+                result *= np.float32(1.0 / scale)
             if integer:
-                stack *= scale
-            result = grid.crop(self.solver(grid.pad_frame(stack), state))
-            if integer:
-                target[first:first + block] = np.clip(np.rint(result / scale), low, high)
-            else:
-                target[first:first + block] = np.clip(result, low, high)
+                np.rint(result, out=result)
+            target[first:first + block] = np.clip(result, low, high, out=result)
         return out
 
 

@@ -43,6 +43,8 @@ class RichardsonLucySolver:
     start: str
     normaliser: np.ndarray | None
 
+    scale_invariant = True   # output scales with the input (no 0..1 normalisation needed)
+
     @classmethod
     def build(cls, grid: Grid, kernel: np.ndarray, *, iterations: int = 10,
               start: str = "blurry", boundary: str = "masked") -> RichardsonLucySolver:

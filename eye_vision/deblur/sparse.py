@@ -114,6 +114,8 @@ class SparseSolver:
     inverse_denominators: tuple[np.ndarray, ...]
     inner: int
 
+    scale_invariant = False   # output scales with the input (no 0..1 normalisation needed)
+
     @classmethod
     def build(cls, grid: Grid, kernel: np.ndarray, *, weight: float = 1000.0, alpha: float = 2 / 3,
               beta_max: float = 256.0, inner: int = 2, mu_ratio: float = 0.3,

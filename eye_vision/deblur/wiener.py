@@ -101,6 +101,8 @@ class WienerSolver:
     nsr: float | None
     taper: np.ndarray | None
 
+    scale_invariant = True   # output scales with the input (no 0..1 normalisation needed)
+
     @classmethod
     def build(cls, grid: Grid, kernel: np.ndarray, *, nsr: float | str = "auto",
               regularization: str = "identity", boundary: str = "mirror") -> WienerSolver:
