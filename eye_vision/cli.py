@@ -361,6 +361,8 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("-o", "--output", required=True, help="output directory (created if missing)")
     p.add_argument("--quick", action="store_true", help="smaller frames / fewer cases (for tests)")
     p.set_defaults(run=_cmd_experiment)
+    from eye_vision.panorama.cli import add_panorama_parser  # the `panorama` subcommand
+    add_panorama_parser(sub)
     return parser
 
 

@@ -1,0 +1,122 @@
+"""``eye-vision panorama``: stitch frame files by the model or by known angles.
+
+``eye-vision panorama FRAME... --timeline T.json [--plant P.yaml] -o pano.png`` places the
+frames (files in exposure order, one per exposure of the timeline) by the predicted motion;
+``--angles PAN[,TILT] ...`` gives known static angles instead.  The camera size is the
+frames'; its focal length comes from ``--hfov`` or ``--focal-length-px``.  Registered on
+the ``eye-vision`` parser by :func:`add_panorama_parser` (argparse stays at the CLI edge).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+from eye_vision import image_files as files
+from eye_vision.camera import Camera
+from eye_vision.panorama.blending import BLENDS
+from eye_vision.panorama.projection import PROJECTIONS
+from eye_vision.panorama.stitching import stitch
+from qcontrol.cli_support import plant_for_timeline
+from qcontrol.timeline import Timeline
+
+__all__ = ["add_panorama_parser", "run_panorama"]
+
+
+def _angle_pair(text: str) -> tuple[float, float]:
+    parts = text.split(",")
+    if len(parts) not in (1, 2):
+        raise argparse.ArgumentTypeError(f"{text!r} must be PAN or PAN,TILT in degrees")
+    try:
+        values = [float(p) for p in parts]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} must be PAN or PAN,TILT in degrees") from None
+    return (values[0], values[1] if len(values) == 2 else 0.0)
+
+
+def add_panorama_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
+    """Add the ``panorama`` subcommand to the ``eye-vision`` subparsers ``sub``."""
+    p = sub.add_parser("panorama", help="stitch frames placed by the model (or by known angles)")
+    p.add_argument("frames", nargs="+", help="frame images, in exposure order")
+    source = p.add_mutually_exclusive_group(required=True)
+    source.add_argument("--timeline", help="timeline JSON with one exposure per frame")
+    source.add_argument("--angles", nargs="+", type=_angle_pair, metavar="PAN[,TILT]",
+                        help="known static angles in degrees, one per frame")
+    p.add_argument("--plant", help="plant YAML/JSON (default: the timeline's, else the thesis's)")
+    p.add_argument("--axis", choices=("pan", "tilt"), default="pan")
+    p.add_argument("--hfov", type=float, default=60.0, help="horizontal field of view, deg (default 60)")
+    p.add_argument("--focal-length-px", type=float, help="focal length in pixels (overrides --hfov)")
+    p.add_argument("--deblur", choices=("wiener", "richardson_lucy"),
+                   help="deconvolve each frame with its predicted PSF first (with --timeline)")
+    p.add_argument("--nsr", type=float, help="Wiener noise-to-signal ratio (default: the method's)")
+    p.add_argument("--anchor", choices=("auto", "start", "centroid"), default="auto",
+                   help="model placement (default: start with --deblur, centroid without)")
+    p.add_argument("--projection", choices=("auto",) + PROJECTIONS, default="auto")
+    p.add_argument("--blend", choices=BLENDS, default="feather")
+    p.add_argument("--refine", action="store_true", help="correct placements by phase correlation")
+    p.add_argument("--band-deg", type=float, help="largest refinement correction, deg "
+                   "(default: from a 5%% frequency uncertainty; required with --angles)")
+    p.add_argument("-o", "--output", required=True, help="panorama image (.png, .tif, .bmp)")
+    p.set_defaults(run=run_panorama)
+    return p
+
+
+def run_panorama(args: argparse.Namespace) -> int:
+    """Handler of ``eye-vision panorama`` (inputs checked before any work)."""
+    out = files.check_output_path(args.output, files.IMAGE_SUFFIXES)
+    if args.angles is not None and len(args.angles) != len(args.frames):
+        raise ValueError(f"{len(args.frames)} frames but {len(args.angles)} --angles: one per frame")
+    if args.nsr is not None and args.deblur != "wiener":
+        raise ValueError("--nsr needs --deblur wiener")
+    options: dict = {"projection": args.projection, "blend": args.blend, "refine": args.refine,
+                     "band_deg": args.band_deg}
+    if args.timeline is not None:
+        timeline = Timeline.from_json(Path(args.timeline).read_text(encoding="utf-8"))
+        if len(timeline.exposures) != len(args.frames):
+            raise ValueError(f"{len(args.frames)} frames but the timeline has {len(timeline.exposures)} "
+                             f"exposures: one frame file per exposure, in order")
+        plant, origin = plant_for_timeline(timeline, args.plant)
+        options.update(plant=plant, timeline=timeline, axis=args.axis, anchor=args.anchor)
+        if args.deblur is not None:
+            options.update(deblur=args.deblur,
+                           deblur_options={} if args.nsr is None else {"nsr": args.nsr})
+    else:
+        for flag, value in (("--plant", args.plant), ("--deblur", args.deblur)):
+            if value is not None:
+                raise ValueError(f"{flag} needs --timeline (known angles carry no motion)")
+        if args.refine and args.band_deg is None:
+            raise ValueError("--refine with --angles needs --band-deg")
+        options["angles"] = args.angles
+        origin = "given angles"
+    frames = [files.read_image(path) for path in args.frames]
+    rows, cols = frames[0].shape[:2]
+    for path, frame in zip(args.frames, frames, strict=True):
+        if frame.shape != frames[0].shape:
+            raise ValueError(f"{path} is {frame.shape[1]}x{frame.shape[0]} but {args.frames[0]} is "
+                             f"{cols}x{rows}: all frames must have one size")
+    if args.focal_length_px is not None:
+        camera = Camera(cols, rows, args.focal_length_px)
+    else:
+        if not 0 < args.hfov < 180:
+            raise ValueError(f"--hfov {args.hfov} must be in (0, 180) degrees")
+        camera = Camera.from_field_of_view(cols, rows, horizontal_fov_deg=args.hfov)
+    start = time.perf_counter()
+
+    def progress(done: int, total: int) -> None:
+        if total >= 8 and (done == total or done % 4 == 0):
+            print(f"  composited {done}/{total} frames", file=sys.stderr, flush=True)
+
+    try:
+        pano = stitch(frames, camera=camera, progress=progress, **options)
+    except TypeError as error:      # wrong dtypes are bad input here
+        raise ValueError(str(error)) from None
+    files.write_image(out, pano.image)
+    print(f"plant: {options['plant'].describe()} [{origin}]" if "plant" in options else f"placements: {origin}")
+    print(f"{pano.message}; canvas {pano.canvas.shape[1]}x{pano.canvas.shape[0]} px "
+          f"({time.perf_counter() - start:.2f} s)")
+    for i, p in enumerate(pano.placements):
+        print(f"frame {i}: pan {p.pan_deg:.4f} deg, tilt {p.tilt_deg:.4f} deg ({p.source})")
+    print(f"wrote {out}")
+    return 0
