@@ -47,11 +47,19 @@ def shrink(v: np.ndarray, beta: float, alpha: float, *, steps: int = 2) -> np.nd
     lam = 1.0 / beta
     base = (2.0 * lam * (1.0 - alpha)) ** (1.0 / (2.0 - alpha))
     threshold = base + lam * alpha * base ** (alpha - 1.0)
-    magnitude = np.abs(v)
-    dtype = magnitude.dtype.type
-    # the fixed point s = |v| − λα s^(α−1) starts at |v| and stays above `base` for |v| > τ;
-    # below τ the result is 0, so clamp there to keep the power finite and mask at the end
-    s = np.maximum(magnitude, dtype(threshold))
+    v = np.ascontiguousarray(v)
+    flat = v.reshape(-1)
+    dtype = flat.dtype.type
+    # below the threshold τ the minimiser is 0 — at the β of the later stages that is most
+    # pixels of a natural image, so only the rest is solved (gathered, then scattered back)
+    keep = np.flatnonzero(np.abs(flat) > dtype(threshold))
+    out = np.zeros_like(v)
+    if keep.size == 0:
+        return out
+    value = flat[keep]
+    magnitude = np.abs(value)
+    # the fixed point s = |v| − λα s^(α−1) starts at |v| and stays above `base` for |v| > τ
+    s = magnitude.copy()
     t = np.empty_like(s)
     c = dtype(lam * alpha)
     for _ in range(steps):
@@ -63,9 +71,8 @@ def shrink(v: np.ndarray, beta: float, alpha: float, *, steps: int = 2) -> np.nd
             np.multiply(t, c, out=t)
         np.subtract(magnitude, t, out=s)
         np.maximum(s, dtype(base), out=s)
-    np.greater(magnitude, dtype(threshold), out=t)   # reuse t as the keep mask (0/1)
-    np.multiply(s, t, out=s)
-    return np.copysign(s, v, out=s)
+    out.reshape(-1)[keep] = np.copysign(s, value, out=s)
+    return out
 
 
 def _gradients(x: np.ndarray, out: np.ndarray) -> None:
