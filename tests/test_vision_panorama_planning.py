@@ -1,0 +1,95 @@
+"""Scan planning (§5.1) and the panorama experiments (quick versions are slow-marked)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import eye_vision as ev
+import qcontrol as qc
+from eye_vision.panorama.planning import plan_scan
+
+CAM = ev.Camera.from_field_of_view(640, 480, horizontal_fov_deg=50.0)
+PLANT = qc.Plant.thesis()
+
+
+def _blur_px(plant, timeline, window) -> float:
+    """Independent blur: peak-to-peak content shift from densely simulated angles (eq 20)."""
+    t = np.linspace(window.start, window.end, 4001)
+    cols = CAM.content_shift_px(pan_deg=qc.simulate(plant, timeline, t))[1]
+    return float(np.ptp(cols))
+
+
+def test_plan_frames_sit_on_the_clock_and_meet_the_bound():
+    period = 1 / 30
+    plan = plan_scan(PLANT, [0, 4, 8, 12, 16], CAM, frame_period_s=period, exposure_s=0.01, max_blur_px=1.0)
+    assert plan.success
+    tl = plan.timeline
+    starts = np.array([e.start for e in tl.exposures])
+    np.testing.assert_allclose(starts / period, np.rint(starts / period), atol=1e-9)
+    np.testing.assert_array_equal(np.rint(starts / period).astype(int), plan.frame_ticks)
+    assert tl.levels_at(tl.end_time + 1.0) == 16
+    for window in tl.exposures:
+        assert _blur_px(tl.plant, tl, window) <= 1.0 + 1e-3
+
+
+def test_plan_is_the_earliest_frame_a_brute_force_finds():
+    # one move per method: the planner's tick equals an exhaustive scan of ticks
+    period, exposure = 1 / 30, 0.01
+    for method in ("msdsvs", "time_optimal", "step"):
+        plan = plan_scan(PLANT, [0, 6], CAM, frame_period_s=period, exposure_s=exposure, max_blur_px=0.5,
+                         methods=[method])
+        tl = plan.timeline
+        first_ok = next(k for k in range(1, 200)
+                        if k * period + exposure >= tl.end_time - 1e-12
+                        and _blur_px(tl.plant, tl, qc.Exposure(k * period, k * period + exposure)) <= 0.5)
+        assert plan.frame_ticks[1] == first_ok, method
+
+
+def test_vibration_suppression_scans_faster_than_steps_and_accept_is_applied():
+    both = plan_scan(PLANT, [0, 4, 8], CAM, max_blur_px=1.0)
+    steps = plan_scan(PLANT, [0, 4, 8], CAM, max_blur_px=1.0, methods=["step"])
+    assert both.total_time_s < steps.total_time_s and "step" not in both.move_methods
+    seen = []
+
+    def not_before_50_ms(timeline, window):      # e.g. a quality test that fails early frames
+        seen.append(window.start)
+        return window.start == 0.0 or window.start > 0.05
+
+    quick = plan_scan(PLANT, [0, 4], CAM, max_blur_px=1.0, methods=["time_optimal"])
+    picky = plan_scan(PLANT, [0, 4], CAM, max_blur_px=1.0, methods=["time_optimal"], accept=not_before_50_ms)
+    assert quick.timeline.exposures[1].start < 0.05 < picky.timeline.exposures[1].start
+    assert len(seen) > 2
+
+
+def test_plan_failure_and_bad_inputs():
+    fail = plan_scan(PLANT, [0, 8], CAM, max_blur_px=0.01, methods=["step"], max_wait_frames=2)
+    assert not fail.success and fail.timeline is None and "move 0 (0->8)" in fail.message
+    assert np.isnan(fail.total_time_s)
+    with pytest.raises(ValueError, match="exposure_s=0.05 must be in"):
+        plan_scan(PLANT, [0, 4], CAM, exposure_s=0.05)
+    with pytest.raises(ValueError, match="methods="):
+        plan_scan(PLANT, [0, 4], CAM, methods=["bang"])
+    with pytest.raises(ValueError, match="max_blur_px=-1"):
+        plan_scan(PLANT, [0, 4], CAM, max_blur_px=-1)
+
+
+@pytest.mark.slow
+def test_panorama_sweep_quick_runs_and_deblurring_wins():
+    from eye_vision.experiments.panorama_sweep import panorama_sweep
+
+    result = panorama_sweep(quick=True)
+    diff = dict(zip(result.column("case"), result.column("difference"), strict=True))
+    assert diff["dynamics + Wiener deblurring"] < diff["dynamics, blurry at the exposure start"]
+    shift = dict(zip(result.column("case"), result.column("misalignment mean px"), strict=True))
+    assert shift["dynamics + Wiener deblurring"] < 0.5
+    assert "comparison" in result.images and result.images["comparison"].ndim == 3
+
+
+@pytest.mark.slow
+def test_scan_tradeoff_quick_runs():
+    from eye_vision.experiments.panorama_scan import scan_tradeoff
+
+    result = scan_tradeoff(quick=True)
+    rows = [r for r in result.rows if not np.isnan(r[2])]
+    assert {r[0] for r in rows} >= {"step"} and result.images["fig53"].ndim == 3
