@@ -292,3 +292,18 @@ def test_stitch_refines_a_detuned_model(scene):
     after = placement_error_px(refined.placements, truth, CAM, plain.canvas)
     assert before.max() > 0.5 and after.max() < 0.2
     assert "refined" in refined.message and refined.predicted == plain.placements
+
+
+def test_refinement_below_one_pixel_at_a_quarter_overlap():
+    rng = np.random.default_rng(4)
+    scene = (255 * ndi.gaussian_filter(rng.random((700, 1800)), 1.5)).astype(np.float32)
+    tele = ev.Camera(320, 240, 600.0)                    # 29.9 deg field, frames 22 deg apart
+    truth = [Placement(a) for a in (-22.0, 0.0, 22.0)]
+    frames = [ev.render_view(scene, tele, p.pan_deg) for p in truth]
+    guess = [truth[0], Placement(0.4), Placement(21.7)]
+    canvas = Canvas.covering(guess, tele)
+    fixed, steps = refine_placements(frames, guess, tele, canvas, band_deg=0.6, axes=("pan",),
+                                     value_range=255.0)
+    assert [round(s.overlap, 2) for s in steps[1:]] == [0.25, 0.22]
+    assert placement_error_px(guess, truth, tele, canvas)[1:].min() > 3.0
+    assert placement_error_px(fixed, truth, tele, canvas).max() < 1.0
