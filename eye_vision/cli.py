@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import sys
 import time
 from collections.abc import Sequence
@@ -268,6 +269,8 @@ def _cmd_experiment(args: argparse.Namespace) -> int:
         raise ValueError(f"-o {out}: exists and is not a directory")
     if not out.parent.is_dir():
         raise ValueError(f"-o {out}: directory {out.parent} does not exist")
+    if not os.access(out if out.is_dir() else out.parent, os.W_OK):
+        raise ValueError(f"-o {out}: not writable")
     out.mkdir(exist_ok=True)
     for name in names:
         start = time.perf_counter()
