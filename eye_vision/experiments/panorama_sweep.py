@@ -210,8 +210,9 @@ def _figure(panels: dict[str, np.ndarray], values: dict[str, float]) -> np.ndarr
 
 
 def panorama_sweep(*, quick: bool = False, progress: Callable[[str], None] | None = None,
-                   frequency_error: float = 0.05) -> ExperimentResult:
-    """Run the §5.4 comparison (``quick``: 5 frames, for tests).
+                   frequency_error: float = 0.05, hfov_deg: float = 50.0) -> ExperimentResult:
+    """Run the §5.4 comparison (``quick``: 5 frames, for tests; ``hfov_deg``: the camera's
+    field — narrower means more pixels per degree, so more blur for the same motion).
 
     Examples
     --------
@@ -222,7 +223,7 @@ def panorama_sweep(*, quick: bool = False, progress: Callable[[str], None] | Non
     """
     say = progress if progress is not None else (lambda message: None)
     levels = (0, 4, 8, 12, 16) if quick else SWEEP_LEVELS
-    sweep = make_sweep(levels=levels)
+    sweep = make_sweep(levels=levels, camera=Camera.from_field_of_view(640, 480, horizontal_fov_deg=hfov_deg))
     scene = panorama_scene()
     cam, tl, plant = sweep.camera, sweep.timeline, sweep.plant
     say(f"panorama sweep: {len(levels)} frames, mean rate {sweep.mean_rate_deg_s:.1f} deg/s in exposure")
@@ -314,8 +315,8 @@ def panorama_sweep(*, quick: bool = False, progress: Callable[[str], None] | Non
     ]
     setup = (f"thesis plant (14.4 Hz, zeta 0.19), scan levels {'-'.join(map(str, levels))} with step moves "
              f"(33 ms exposure, 20 ms move slots), mean rate {sweep.mean_rate_deg_s:.1f} deg/s during the "
-             f"exposures; VGA camera, 50 deg horizontal field (f = {cam.focal_length_px:.1f} px); scene "
-             f"{scene.shape[1]}x{scene.shape[0]} (skimage astronaut, coffee, rocket + printed text); "
+             f"exposures; VGA camera, {hfov_deg:g} deg horizontal field (f = {cam.focal_length_px:.1f} px); "
+             f"scene {scene.shape[1]}x{scene.shape[0]} (skimage astronaut, coffee, rocket + printed text); "
              f"sensor noise: full well 4000 e-, read noise 4 e-, 8 bit; {canvas.projection} canvas "
              f"{canvas.shape[1]}x{canvas.shape[0]}, feather blending; Wiener with Laplacian regularisation")
     return ExperimentResult("panorama_sweep", "Dynamics-based panorama vs feature-based stitching "
@@ -327,12 +328,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="panorama_sweep", description=__doc__.splitlines()[0])
     parser.add_argument("-o", "--out", required=True, help="output directory (created)")
     parser.add_argument("--quick", action="store_true", help="5 frames instead of 17")
+    parser.add_argument("--hfov", type=float, default=50.0, help="camera field of view, deg (default 50)")
     args = parser.parse_args(argv)
     from pathlib import Path
 
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    result = panorama_sweep(quick=args.quick, progress=lambda m: print(m, file=sys.stderr, flush=True))
+    result = panorama_sweep(quick=args.quick, hfov_deg=args.hfov,
+                            progress=lambda m: print(m, file=sys.stderr, flush=True))
     for path in write_result(result, out):
         print(path)
     print(result.to_markdown())
