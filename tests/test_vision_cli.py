@@ -106,6 +106,14 @@ def test_experiment_writes_its_table_and_images(files, capsys):
     assert "experiment mismatch done in" in captured.err and "mismatch.md" in captured.out
 
 
+def test_evaluate_says_why_ocr_is_skipped(files, capsys, monkeypatch):
+    src, _ = files
+    reason = "OCR unavailable: pytesseract is not installed; pip install 'qcontrol[vision-ocr]'"
+    monkeypatch.setattr(ocr, "unavailable_reason", lambda: reason)
+    assert main(["evaluate", str(src / "scene.png"), str(src / "scene.png"), "--text", "x"]) == 0
+    assert capsys.readouterr().out.splitlines()[-1] == f"ocr: skipped: {reason}"
+
+
 def test_existing_subcommands_still_work(files, capsys):
     src, _ = files
     assert main(["camera", *CAMERA]) == 0

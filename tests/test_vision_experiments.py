@@ -106,3 +106,13 @@ def test_result_markdown_and_writer(tmp_path):
     assert names == ["x.md", "x_img.png"]
     with pytest.raises(ValueError, match="must be an existing directory"):
         write_result(r, tmp_path / "missing")
+
+
+@pytest.mark.slow
+def test_ocr_experiment_says_why_when_tesseract_is_absent(monkeypatch):
+    from eye_vision.experiments import ocr_text
+
+    reason = "OCR unavailable: the tesseract binary is not on PATH; apt-get install tesseract-ocr"
+    monkeypatch.setattr(ocr_text.ocr, "unavailable_reason", lambda: reason)
+    r = ocr_text.ocr_experiment(quick=True)
+    assert r.notes == (reason,) and r.column("blurry %") == ["n/a"] and "(absent)" in r.setup
