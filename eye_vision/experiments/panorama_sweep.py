@@ -186,14 +186,15 @@ def _figure(panels: dict[str, np.ndarray], values: dict[str, float]) -> np.ndarr
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
-    fig = Figure(figsize=(11, 2.3 * len(panels) + 2.6), dpi=90)
-    grid = fig.add_gridspec(len(panels) + 1, 1, height_ratios=[1.0] * len(panels) + [1.2])
+    rows = (len(panels) + 1) // 2
+    fig = Figure(figsize=(12, 3.1 * rows + 3.0), dpi=90)
+    grid = fig.add_gridspec(rows + 1, 2, height_ratios=[1.0] * rows + [0.9])
     for k, (title, image) in enumerate(panels.items()):
-        ax = fig.add_subplot(grid[k])
+        ax = fig.add_subplot(grid[k // 2, k % 2])
         ax.imshow(image, cmap="gray" if image.ndim == 2 else None)
-        ax.set_title(title, fontsize=9)
+        ax.set_title(title, fontsize=10)
         ax.set_axis_off()
-    ax = fig.add_subplot(grid[-1])
+    ax = fig.add_subplot(grid[-1, :])
     names = list(values)
     shown = [0.0 if np.isnan(v) else v for v in values.values()]
     bars = ax.barh(names, shown, color=["tab:blue"] * (len(names) - 1) + ["tab:red"])
