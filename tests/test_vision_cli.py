@@ -24,6 +24,11 @@ def files(tmp_path):
     out.mkdir()
     write_image(src / "scene.png", natural_scene("camera", size=(200, 260)))
     (src / "step.json").write_text(qc.Timeline.step(0, 2).to_json(), encoding="utf-8")
+    one = qc.Timeline(times=np.array([0.0]), deltas=np.array([2]), exposures=(qc.Exposure(0.0, 0.02),))
+    two = qc.Timeline(times=np.array([0.0]), deltas=np.array([2]),
+                      exposures=(qc.Exposure(0.0, 0.02), qc.Exposure(0.05, 0.07)))
+    (src / "one.json").write_text(one.to_json(), encoding="utf-8")
+    (src / "two.json").write_text(two.to_json(), encoding="utf-8")
     (src / "fake.png").write_text("not an image", encoding="utf-8")
     (src / "binary.json").write_bytes(bytes(range(256)))
     np.save(src / "big.npy", np.ones((251, 251)))   # the scene is 200 x 260
@@ -44,6 +49,8 @@ def test_psf_writes_the_library_kernel(files, capsys):
     np.testing.assert_array_equal(kernel, expected)
     assert "centre of gravity" in capsys.readouterr().out
     assert main(["psf", str(src / "step.json"), *WINDOW, "-o", str(out / "k.png"), *CAMERA]) == 0
+    assert main(["psf", str(src / "one.json"), "-o", str(out / "k1.npy"), *CAMERA]) == 0   # its only exposure
+    np.testing.assert_array_equal(np.load(out / "k1.npy"), expected)
     picture = read_image(out / "k.png")
     assert picture.shape == kernel.shape and picture.max() == 255
     peak = np.unravel_index(np.argmax(kernel), kernel.shape)
@@ -131,6 +138,7 @@ BAD = {
     "psf: non-numeric exposure": (["psf", "{src}/step.json", "--exposure", "abc", "1", "-o", "{out}/k.npy"],
                                   "--exposure"),
     "psf: no exposure at all": (["psf", "{src}/step.json", "-o", "{out}/k.npy"], "--exposure"),
+    "psf: which of two exposures": (["psf", "{src}/two.json", "-o", "{out}/k.npy"], "has 2 exposures"),
     "psf: output dir missing": (["psf", "{src}/step.json", *WINDOW, "-o", "{out}/no/k.npy"], "does not exist"),
     "psf: output type": (["psf", "{src}/step.json", *WINDOW, "-o", "{out}/k.txt"], "file type"),
     "psf: output is a directory": (["psf", "{src}/step.json", *WINDOW, "-o", "{out}/d.png"], "is a directory"),
