@@ -7,7 +7,8 @@ runs are printed with the ratios to the peer.
 * PSF build: ``ev.psf_from_timeline`` for a 33 ms exposure right after an MSDSVS saccade /
   a step starts, split into its parts (response set-up, path sampling, splat).
 * Speed: ``ev.deconvolution_plan`` built once and applied per frame (Wiener, Richardson–Lucy
-  10 iterations, sparse prior) on VGA and UVGA, grey and colour, vs
+  10 iterations, sparse prior) on VGA and UVGA, grey and colour (skimage ``camera`` /
+  ``astronaut`` resized and blurred by the saccade PSF), vs
   ``skimage.restoration.wiener`` / ``richardson_lucy`` on the same frame (unpadded, so the
   peer does less work than ours; scikit-image has no colour mode, so it runs per channel).
   Agreement at equal settings is tested in tests/test_vision_deblur.py (Wiener to 1e-5 on
@@ -79,6 +80,14 @@ def exact_kernel(pan_deg: np.ndarray, start_deg: float, camera: ev.Camera) -> np
     return kernel / kernel.sum()
 
 
+def _embed(kernel: np.ndarray, size: int) -> np.ndarray:
+    """``kernel`` centred in a ``size × size`` zero array (both odd)."""
+    out = np.zeros((size, size))
+    start = (size - kernel.shape[0]) // 2
+    out[start:start + kernel.shape[0], start:start + kernel.shape[1]] = kernel
+    return out
+
+
 def psnr(a: np.ndarray, b: np.ndarray, mask: np.ndarray | None = None) -> float:
     error = (a.astype(float) - b.astype(float)) ** 2
     return 10 * math.log10(255.0 ** 2 / float(error[mask].mean() if mask is not None else error.mean()))
@@ -137,12 +146,14 @@ def bench_speed(repeats: int) -> None:
     print("peer B = scikit-image on the bare frame (less work, ringing borders; RL starts flat)")
     print(f"{'size':>5} {'ch':>2} {'method':>16} {'kernel':>8} {'grid':>10} {'ours [ms]':>10} "
           f"{'peer A [ms]':>12} {'A/ours':>7} {'peer B [ms]':>12} {'B/ours':>7}")
-    rng = np.random.default_rng(0)
     for size, camera in (("VGA", VGA), ("UVGA", UVGA)):
         psf = ev.psf_from_timeline(PLANT, MOTIONS["saccade"], WINDOW, camera)
         for channels in (1, 3):
-            shape = (camera.height, camera.width) + ((3,) if channels == 3 else ())
-            frame = cv2.GaussianBlur((rng.random(shape) * 255).astype(np.uint8), (0, 0), 2)
+            picture = data.camera() if channels == 1 else data.astronaut()   # natural content
+            sharp = cv2.resize(picture, (camera.width, camera.height), interpolation=cv2.INTER_CUBIC)
+            # blurred by the PSF (filter2D correlates, so flip it): a blurry input, as in use
+            frame = cv2.filter2D(sharp, -1, np.ascontiguousarray(psf[::-1, ::-1]).astype(np.float32),
+                                 borderType=cv2.BORDER_REFLECT)
             for method, options in (("wiener", {"nsr": 0.02}), ("richardson_lucy", {"iterations": 10}),
                                     ("sparse", {})):
                 plan = ev.deconvolution_plan(psf, frame.shape, method=method, **options)
@@ -185,6 +196,10 @@ def bench_quality() -> None:
             _, pan, _ = ev.sub_exposure_angles(PLANT, timeline, WINDOW, samples=RENDER_SAMPLES)
             k_exact = exact_kernel(pan, start, VGA)
             k_model = ev.psf_from_timeline(PLANT, timeline, WINDOW, VGA)
+            size = max(k_model.shape[0], k_exact.shape[0])
+            distance = np.abs(_embed(k_model, size) - _embed(k_exact, size)).sum()
+            print(f"{name:>9} {label:>7} kernel {k_model.shape[0]}x{k_model.shape[1]}, L1 distance to the "
+                  f"renderer's exact kernel {distance:.4f}")
             band = band_mask(sharp.shape)
             base = psnr(blurry, sharp)
             base_band, base_inner = psnr(blurry, sharp, band), psnr(blurry, sharp, ~band)
@@ -198,8 +213,8 @@ def bench_quality() -> None:
                 band_gain = psnr(out, sharp, band) - base_band
                 inner_gain = psnr(out, sharp, ~band) - base_inner
                 gains[method] = gain
-                print(f"{name:>9} {label:>7} {method:>16} {base:9.2f} {gain:+8.2f} "
-                      f"{psnr(exact, sharp) - base:+8.2f} {band_gain:+6.2f} {inner_gain:+6.2f} "
+                print(f"{name:>9} {label:>7} {method:>16} {base:9.2f} {gain:+8.3f} "
+                      f"{psnr(exact, sharp) - base:+8.3f} {band_gain:+6.2f} {inner_gain:+6.2f} "
                       f"{inner_gain - band_gain:5.2f} {elapsed:8.0f}")
             best = max(gains["wiener"], gains["richardson_lucy"])
             print(f"{'':>9} {'':>7} {'sparse - best':>16} {'':>9} {gains['sparse'] - best:+8.2f}")
