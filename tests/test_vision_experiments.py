@@ -116,3 +116,19 @@ def test_ocr_experiment_says_why_when_tesseract_is_absent(monkeypatch):
     monkeypatch.setattr(ocr_text.ocr, "unavailable_reason", lambda: reason)
     r = ocr_text.ocr_experiment(quick=True)
     assert r.notes == (reason,) and r.column("blurry %") == ["n/a"] and "(absent)" in r.setup
+
+
+@pytest.mark.slow
+def test_ocr_seed_sweep_reports_every_draw(results):
+    r = results[1]["ocr_seeds"]
+    if ocr.unavailable_reason() is not None:
+        pytest.skip(ocr.unavailable_reason())
+    rows = {row[0]: dict(zip(r.columns, row, strict=True)) for row in r.rows}
+    assert list(rows) == ["blurry", *DEBLUR_METHODS]
+    for m in DEBLUR_METHODS:
+        d = rows[m]
+        assert d["min %"] <= d["mean %"] <= d["max %"] and d["mean %"] >= 95
+        gain = d["mean %"] - rows["blurry"]["mean %"]
+        assert d["gain over blurry (mean, points)"] == pytest.approx(gain, abs=0.11)
+        draws = [d["seed 1 %"], d["seed 2 %"]]
+        assert d["min %"] == min(draws) and d["max %"] == max(draws)

@@ -6,6 +6,7 @@
 ``saccade_vs_step`` Figs 7–8, 15–18: the frame of interest after an MSDSVS saccade vs a step
 ``oscillation``     Figs 14, 19–24: oscillations of 1, 2, 4 levels at 10.4 fps (multi-peak PSFs)
 ``mismatch``        Fig 12 / §3.3: PSNR lost when the PSF's plant is off in frequency or damping
+``ocr_seeds``       §3.9's headline case over several sensor-noise draws (OCR of blur is fragile)
 ==================  ===========================================================================
 
 Each experiment takes ``quick`` (fewer cases, for tests) and ``progress`` (a callable
@@ -26,6 +27,11 @@ __all__ = ["EXPERIMENTS", "ExperimentResult", "run_all", "write_result"]
 def _ocr(**kw) -> ExperimentResult:
     from eye_vision.experiments.ocr_text import ocr_experiment
     return ocr_experiment(**kw)
+
+
+def _ocr_seeds(**kw) -> ExperimentResult:
+    from eye_vision.experiments.ocr_text import ocr_seed_sweep
+    return ocr_seed_sweep(**kw)
 
 
 def _saccade(**kw) -> ExperimentResult:
@@ -49,6 +55,7 @@ EXPERIMENTS: dict[str, Callable[..., ExperimentResult]] = {
     "oscillation": _oscillation,
     "mismatch": _mismatch,
     "ocr": _ocr,
+    "ocr_seeds": _ocr_seeds,
 }
 
 
@@ -62,7 +69,7 @@ def run_all(out_dir: str | os.PathLike, *, progress: Callable[[str], None] | Non
     --------
     >>> from eye_vision import experiments
     >>> list(experiments.EXPERIMENTS)
-    ['saccade_vs_step', 'oscillation', 'mismatch', 'ocr']
+    ['saccade_vs_step', 'oscillation', 'mismatch', 'ocr', 'ocr_seeds']
     >>> results = experiments.run_all("vision-results", progress=print)   # doctest: +SKIP
     """
     out = Path(out_dir)

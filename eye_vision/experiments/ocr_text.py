@@ -14,6 +14,7 @@ true rotation homography. Engine: Tesseract 5 (the thesis used Microsoft OneNote
 from __future__ import annotations
 
 import cv2
+import numpy as np
 
 from eye_vision import ocr
 from eye_vision.experiments.common import (
@@ -35,7 +36,7 @@ from qcontrol.simulate import Response
 from qcontrol.synth.saccade import saccade
 from qcontrol.timeline import Timeline
 
-__all__ = ["MEAN_RATE_DEG_S", "OCR_FRAME_RATE_HZ", "ocr_experiment"]
+__all__ = ["MEAN_RATE_DEG_S", "OCR_FRAME_RATE_HZ", "ocr_experiment", "ocr_seed_sweep"]
 
 MEAN_RATE_DEG_S = 32.5    # §3.9: mean angular velocity during the exposure
 OCR_FRAME_RATE_HZ = 30.0  # §3.9: VGA at 30 fps
@@ -115,3 +116,59 @@ def ocr_experiment(*, quick: bool = False, progress: Progress = None, seed: int 
     notes = [reason] if reason is not None else readings
     return ExperimentResult("ocr", "§3.9: OCR recognition rate of blurry, deblurred and sharp text", setup,
                             columns, tuple(rows), images, tuple(notes))
+
+
+def ocr_seed_sweep(*, quick: bool = False, progress: Progress = None, seeds: int = 10) -> ExperimentResult:
+    """The §3.9 headline case (sentence, medium print, step 0→2) over several sensor-noise seeds.
+
+    OCR of a blurry frame is fragile — Tesseract may drop a whole line for one noise draw and
+    not for the next — so one seed is not a measurement. This repeats the rendering with
+    seeds ``1..seeds`` (``quick``: 2) and reports each variant's mean, min and max rate.
+
+    Examples
+    --------
+    >>> from eye_vision.experiments.ocr_text import ocr_seed_sweep
+    >>> r = ocr_seed_sweep(quick=True)                                 # doctest: +SKIP
+    >>> r.column("mean %")                                             # doctest: +SKIP
+    """
+    plant, camera = Plant.thesis(), vga_camera()
+    duration = 1.0 / OCR_FRAME_RATE_HZ
+    timeline = Timeline.step(0, 2)
+    window = window_for_mean_rate(plant, timeline, duration, MEAN_RATE_DEG_S, latest_start=0.03)
+    kernel = psf_from_timeline(plant, timeline, window, camera)
+    text = OCR_TEXTS["sentence"]
+    page = printed_page(text, "medium")
+    variants = ("blurry", *DEBLUR_METHODS)
+    seed_list = tuple(range(1, (2 if quick else seeds) + 1))
+    reason = ocr.unavailable_reason()
+    rates: dict[str, list[float]] = {v: [] for v in variants}
+    sharp_rate = float("nan")
+    if reason is None:
+        sharp = render_view(page, camera, float(Response(plant, timeline).angle(window[0])))
+        sharp_rate = 100.0 * ocr.ocr_accuracy(sharp, text).rate
+        for seed in seed_list:
+            if progress is not None:
+                progress(f"  ocr_seeds: seed {seed}")
+            blurry = render_blurred(page, camera, plant, timeline, window, noise=SensorNoise(), seed=seed)
+            restored, _ = deblur_all(blurry, kernel)
+            frames = {"blurry": blurry, **restored}
+            for v in variants:
+                rates[v].append(100.0 * ocr.ocr_accuracy(as_uint8(frames[v]), text).rate)
+    columns = ("variant", "mean %", "min %", "max %", "gain over blurry (mean, points)", "of sharp (mean)",
+               *(f"seed {s} %" for s in seed_list))
+    rows = []
+    for v in variants:
+        if reason is not None:
+            rows.append((v, *("n/a" for _ in columns[1:])))
+            continue
+        mean = float(np.mean(rates[v]))
+        rows.append((v, round(mean, 1), round(min(rates[v]), 1), round(max(rates[v]), 1),
+                     round(mean - float(np.mean(rates["blurry"])), 1), f"{mean / sharp_rate:.1%}",
+                     *(round(r, 1) for r in rates[v])))
+    setup = (f"As the ocr experiment's headline row (100-character sentence, 16 px capitals, step 0->2, 1/30 s "
+             f"exposure [{window[0] * 1e3:.2f}, {window[1] * 1e3:.2f}] ms at a mean {MEAN_RATE_DEG_S} deg/s, "
+             f"VGA, 60 deg field of view), rendered with sensor-noise seeds {seed_list[0]}..{seed_list[-1]}. "
+             f"The sharp frame (no noise) reads {sharp_rate:.1f} %.")
+    notes = (reason,) if reason is not None else ()
+    return ExperimentResult("ocr_seeds", "§3.9: OCR rates over sensor-noise draws (headline case)", setup,
+                            columns, tuple(rows), {}, notes)
