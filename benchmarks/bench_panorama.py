@@ -18,6 +18,7 @@ and the ratios of the peer to each.  Frames are rendered first (not timed).
 from __future__ import annotations
 
 import argparse
+import os
 import statistics
 import time
 
@@ -34,13 +35,16 @@ from eye_vision.psf import psf_from_timeline
 from eye_vision.render import SensorNoise, render_blurred
 
 
-def median_seconds(function, repeats: int) -> float:
-    times = []
+def median_seconds(function, repeats: int) -> tuple[float, float]:
+    """Median wall-clock and process CPU seconds of ``function()`` (CPU time sums OpenCV's
+    threads; on a loaded machine it shows the work done, wall time the waiting too)."""
+    wall, cpu = [], []
     for _ in range(repeats):
-        start = time.perf_counter()
+        start, start_cpu = time.perf_counter(), time.process_time()
         function()
-        times.append(time.perf_counter() - start)
-    return statistics.median(times)
+        wall.append(time.perf_counter() - start)
+        cpu.append(time.process_time() - start_cpu)
+    return statistics.median(wall), statistics.median(cpu)
 
 
 def run_size(width: int, height: int, n_frames: int, repeats: int) -> None:
@@ -86,18 +90,19 @@ def run_size(width: int, height: int, n_frames: int, repeats: int) -> None:
 
     peer_status = feature_stitch(frames).message
     results = {
-        "warp + feather blend": median_seconds(lambda: warp_blend("feather"), repeats) / n,
-        "warp + multi-band blend": median_seconds(lambda: warp_blend("multiband"), repeats) / n,
-        "PSF + Wiener + warp + feather": median_seconds(wiener_pipeline, repeats) / n,
-        "refinement + warp + feather": median_seconds(refined, repeats) / n,
-        "cv2.Stitcher PANORAMA": median_seconds(lambda: feature_stitch(frames), max(1, repeats // 3)) / n,
+        "warp + feather blend": median_seconds(lambda: warp_blend("feather"), repeats),
+        "warp + multi-band blend": median_seconds(lambda: warp_blend("multiband"), repeats),
+        "PSF + Wiener + warp + feather": median_seconds(wiener_pipeline, repeats),
+        "refinement + warp + feather": median_seconds(refined, repeats),
+        "cv2.Stitcher PANORAMA": median_seconds(lambda: feature_stitch(frames), max(1, repeats // 3)),
     }
-    peer = results["cv2.Stitcher PANORAMA"]
+    peer = results["cv2.Stitcher PANORAMA"][0]
     print(f"\n{width}x{height}, {n} frames (mean rate {sweep.mean_rate_deg_s:.1f} deg/s in exposure); "
-          f"cv2.Stitcher: {peer_status}")
-    print(f"{'per frame':<32} {'median [ms]':>12} {'fps':>8} {'stitcher / this':>16}")
-    for name, seconds in results.items():
-        print(f"{name:<32} {seconds * 1e3:>12.2f} {1 / seconds:>8.1f} {peer / seconds:>15.1f}x")
+          f"cv2.Stitcher: {peer_status}; load average {os.getloadavg()[0]:.2f}")
+    print(f"{'per frame':<32} {'median wall [ms]':>17} {'fps':>7} {'CPU [ms]':>9} {'stitcher / this':>16}")
+    for name, (wall, cpu) in results.items():
+        print(f"{name:<32} {wall / n * 1e3:>17.2f} {n / wall:>7.1f} {cpu / n * 1e3:>9.2f} "
+              f"{peer / wall:>15.1f}x")
 
 
 def main() -> None:
