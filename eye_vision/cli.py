@@ -8,7 +8,8 @@ Subcommands
 ``render SCENE.png TIMELINE.json --exposure T0 T1 -o blurry.png``  physically blurred frame
 ``deblur FRAME.png (--psf K.npy | --timeline T.json --exposure T0 T1) -o out.png``
 ``evaluate OUT.png REFERENCE.png [--text TRUTH]``                  every quality metric (+ OCR)
-``experiment NAME|all -o DIR``                                      the thesis's single-frame experiments
+``experiment NAME|all -o DIR``                                      the thesis's experiments (PNGs + tables)
+``panorama FRAME... (--timeline T.json | --angles PAN[,TILT]...) -o pano.png``   dynamics-based stitching
 
 Every input is checked, and every output path validated, before any work; a bad one
 exits with status 2 and one line ``eye-vision: error: ...``. Files are written atomically

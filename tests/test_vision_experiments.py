@@ -13,19 +13,22 @@ from eye_vision import experiments, ocr
 from eye_vision.experiments.common import DEBLUR_METHODS, mean_rate, window_for_mean_rate
 from eye_vision.experiments.result import ExperimentResult, write_result
 
+#: This file's experiments (the panorama ones are tested in tests/test_vision_panorama*.py).
+SINGLE_FRAME = ("saccade_vs_step", "oscillation", "mismatch", "ocr", "ocr_seeds")
+
 
 @pytest.fixture(scope="module")
 def results(tmp_path_factory):
     out = tmp_path_factory.mktemp("vision-experiments")
     messages: list[str] = []
-    runs = experiments.run_all(out, progress=messages.append, quick=True)
+    runs = experiments.run_all(out, progress=messages.append, quick=True, names=SINGLE_FRAME)
     return out, {r.name: r for r in runs}, messages
 
 
 @pytest.mark.slow
 def test_run_all_writes_a_table_and_images_per_experiment(results):
     out, by_name, messages = results
-    assert list(by_name) == list(experiments.EXPERIMENTS)
+    assert list(by_name) == list(SINGLE_FRAME) and set(SINGLE_FRAME) <= set(experiments.EXPERIMENTS)
     for name, result in by_name.items():
         text = (out / f"{name}.md").read_text(encoding="utf-8")
         assert text.strip() == result.to_markdown().strip()
@@ -132,3 +135,9 @@ def test_ocr_seed_sweep_reports_every_draw(results):
         assert d["gain over blurry (mean, points)"] == pytest.approx(gain, abs=0.11)
         draws = [d["seed 1 %"], d["seed 2 %"]]
         assert d["min %"] == min(draws) and d["max %"] == max(draws)
+
+
+def test_run_all_refuses_unknown_names(tmp_path):
+    with pytest.raises(ValueError, match=r"names=\['nope'\] must be experiments"):
+        experiments.run_all(tmp_path, names=["nope"])
+    assert not list(tmp_path.iterdir())

@@ -7,6 +7,8 @@
 ``oscillation``     Figs 14, 19–24: oscillations of 1, 2, 4 levels at 10.4 fps (multi-peak PSFs)
 ``mismatch``        Fig 12 / §3.3: PSNR lost when the PSF's plant is off in frequency or damping
 ``ocr_seeds``       §3.9's headline case over several sensor-noise draws (OCR of blur is fragile)
+``panorama_sweep``  §5.4: panoramas from a sweep, dynamics-based vs feature-based (panorama package)
+``panorama_scan``   Fig 53: scan time vs image quality, t_stationary swept (panorama package)
 ==================  ===========================================================================
 
 Each experiment takes ``quick`` (fewer cases, for tests) and ``progress`` (a callable
@@ -16,7 +18,7 @@ receiving one-line messages, or ``None``).
 from __future__ import annotations
 
 import os
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 from eye_vision.experiments.result import ExperimentResult, write_result
@@ -32,6 +34,16 @@ def _ocr(**kw) -> ExperimentResult:
 def _ocr_seeds(**kw) -> ExperimentResult:
     from eye_vision.experiments.ocr_text import ocr_seed_sweep
     return ocr_seed_sweep(**kw)
+
+
+def _panorama_sweep(**kw) -> ExperimentResult:
+    from eye_vision.experiments.panorama_sweep import panorama_sweep
+    return panorama_sweep(**kw)
+
+
+def _panorama_scan(**kw) -> ExperimentResult:
+    from eye_vision.experiments.panorama_scan import scan_tradeoff
+    return scan_tradeoff(**kw)
 
 
 def _saccade(**kw) -> ExperimentResult:
@@ -56,26 +68,35 @@ EXPERIMENTS: dict[str, Callable[..., ExperimentResult]] = {
     "mismatch": _mismatch,
     "ocr": _ocr,
     "ocr_seeds": _ocr_seeds,
+    "panorama_sweep": _panorama_sweep,
+    "panorama_scan": _panorama_scan,
 }
 
 
 def run_all(out_dir: str | os.PathLike, *, progress: Callable[[str], None] | None = None,
-            quick: bool = False) -> list[ExperimentResult]:
-    """Run every experiment, writing ``<name>.md`` + PNGs into ``out_dir`` (created if missing).
+            quick: bool = False, names: Sequence[str] | None = None) -> list[ExperimentResult]:
+    """Run every experiment (or those in ``names``), writing ``<name>.md`` + PNGs into
+    ``out_dir`` (created if missing).
 
-    Returns the results (each has ``.to_markdown()``).
+    Returns the results in :data:`EXPERIMENTS` order (each has ``.to_markdown()``).
 
     Examples
     --------
     >>> from eye_vision import experiments
     >>> list(experiments.EXPERIMENTS)
-    ['saccade_vs_step', 'oscillation', 'mismatch', 'ocr', 'ocr_seeds']
+    ['saccade_vs_step', 'oscillation', 'mismatch', 'ocr', 'ocr_seeds', 'panorama_sweep', 'panorama_scan']
     >>> results = experiments.run_all("vision-results", progress=print)   # doctest: +SKIP
     """
+    chosen = list(EXPERIMENTS) if names is None else list(names)
+    unknown = [n for n in chosen if n not in EXPERIMENTS]
+    if unknown:
+        raise ValueError(f"names={unknown!r} must be experiments: {', '.join(EXPERIMENTS)}")
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     results = []
     for name, experiment in EXPERIMENTS.items():
+        if name not in chosen:
+            continue
         if progress is not None:
             progress(f"vision experiment {name} ...")
         result = experiment(quick=quick, progress=progress)
