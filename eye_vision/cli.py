@@ -58,11 +58,11 @@ def _camera(args: argparse.Namespace) -> Camera:
 
 
 def _cmd_motion(args: argparse.Namespace) -> int:
-    timeline = Timeline.from_json(Path(args.timeline).read_text(encoding="utf-8"))
+    timeline = _load_timeline(args.timeline)
     plant, origin = plant_for_timeline(timeline, args.plant)
     camera = _camera(args)
     if args.exposure:
-        windows = [Exposure(*args.exposure)]
+        windows = [_window(args.exposure)]
     elif timeline.exposures:
         windows = list(timeline.exposures)
     else:

@@ -139,6 +139,8 @@ BAD = {
                                   "--exposure"),
     "psf: no exposure at all": (["psf", "{src}/step.json", "-o", "{out}/k.npy"], "--exposure"),
     "psf: which of two exposures": (["psf", "{src}/two.json", "-o", "{out}/k.npy"], "has 2 exposures"),
+    "motion: binary timeline": (["motion", "{src}/binary.json"], "binary.json"),
+    "motion: end before start": (["motion", "{src}/step.json", "--exposure", "0.02", "0.01"], "--exposure"),
     "psf: output dir missing": (["psf", "{src}/step.json", *WINDOW, "-o", "{out}/no/k.npy"], "does not exist"),
     "psf: output type": (["psf", "{src}/step.json", *WINDOW, "-o", "{out}/k.txt"], "file type"),
     "psf: output is a directory": (["psf", "{src}/step.json", *WINDOW, "-o", "{out}/d.png"], "is a directory"),
