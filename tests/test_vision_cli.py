@@ -3,6 +3,8 @@ one line on stderr, nothing written."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -119,6 +121,23 @@ def test_evaluate_says_why_ocr_is_skipped(files, capsys, monkeypatch):
     monkeypatch.setattr(ocr, "unavailable_reason", lambda: reason)
     assert main(["evaluate", str(src / "scene.png"), str(src / "scene.png"), "--text", "x"]) == 0
     assert capsys.readouterr().out.splitlines()[-1] == f"ocr: skipped: {reason}"
+
+
+def test_ctrl_c_exits_130_and_leaves_no_partial_file(files, capsys, monkeypatch):
+    import cv2
+
+    src, out = files
+
+    def interrupted_write(path, image):
+        Path(path).write_bytes(b"half")        # a partial file under the temporary name ...
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(cv2, "imwrite", interrupted_write)
+    argv = ["render", str(src / "scene.png"), str(src / "step.json"), *WINDOW, "-o", str(out / "b.png"),
+            *CAMERA]
+    assert main(argv) == 130
+    assert capsys.readouterr().err.strip().splitlines()[-1] == "eye-vision: interrupted"
+    assert list(out.iterdir()) == []             # ... removed; the target never appeared
 
 
 def test_existing_subcommands_still_work(files, capsys):
