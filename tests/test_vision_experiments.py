@@ -141,3 +141,14 @@ def test_run_all_refuses_unknown_names(tmp_path):
     with pytest.raises(ValueError, match=r"names=\['nope'\] must be experiments"):
         experiments.run_all(tmp_path, names=["nope"])
     assert not list(tmp_path.iterdir())
+
+
+def test_result_is_read_only_and_checks_its_table():
+    r = ExperimentResult("x", "T", "S", ("a",), ([1],), {"img": np.zeros((2, 2), np.uint8)})
+    assert r.rows == ((1,),)
+    with pytest.raises(TypeError):
+        r.images["new"] = np.zeros(1)
+    with pytest.raises(ValueError, match="read-only"):
+        r.images["img"][0, 0] = 1
+    with pytest.raises(ValueError, match=r"rows\[0\] has 2 cells; the table has 1 columns"):
+        ExperimentResult("x", "T", "S", ("a",), ((1, 2),))

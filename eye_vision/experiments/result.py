@@ -4,8 +4,10 @@ from __future__ import annotations
 
 import math
 import os
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
+from types import MappingProxyType
 
 import numpy as np
 
@@ -38,8 +40,8 @@ class ExperimentResult:
         Table header.
     rows : tuple of tuple
         Table rows (numbers or strings), one per case.
-    images : dict of str -> ndarray
-        uint8 pictures to write as ``<name>_<key>.png``.
+    images : mapping of str -> ndarray
+        uint8 pictures to write as ``<name>_<key>.png`` (stored read-only).
     notes : tuple of str
         Findings and caveats, one sentence each.
 
@@ -56,8 +58,24 @@ class ExperimentResult:
     setup: str
     columns: tuple[str, ...]
     rows: tuple[tuple, ...]
-    images: dict[str, np.ndarray] = field(default_factory=dict)
+    images: Mapping[str, np.ndarray] = field(default_factory=dict)
     notes: tuple[str, ...] = ()
+
+    def __post_init__(self) -> None:
+        columns = tuple(self.columns)
+        rows = tuple(tuple(row) for row in self.rows)
+        for i, row in enumerate(rows):
+            if len(row) != len(columns):
+                raise ValueError(f"rows[{i}] has {len(row)} cells; the table has {len(columns)} columns")
+        frozen = {}
+        for key, image in self.images.items():
+            array = np.array(image)          # a private copy, read-only
+            array.setflags(write=False)
+            frozen[str(key)] = array
+        object.__setattr__(self, "columns", columns)
+        object.__setattr__(self, "rows", rows)
+        object.__setattr__(self, "images", MappingProxyType(frozen))
+        object.__setattr__(self, "notes", tuple(self.notes))
 
     def column(self, name: str) -> list:
         """The values of one column, in row order.
