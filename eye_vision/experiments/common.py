@@ -6,6 +6,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from types import MappingProxyType
 
 import numpy as np
 from scipy.optimize import brentq
@@ -150,7 +151,8 @@ def deblur_all(blurry: np.ndarray, kernel: np.ndarray, *, methods: tuple[str, ..
 
 @dataclass(frozen=True, eq=False)
 class FrameStudy:
-    """One blurry frame, its ground truth, the timeline PSF and every method's result and scores.
+    """One blurry frame, its ground truth, the timeline PSF and every method's result and scores
+    (read-only arrays and mappings).
 
     Attributes
     ----------
@@ -222,4 +224,7 @@ def study_frame(scene: np.ndarray, camera: Camera, plant, timeline: Command, win
             diff[name] = quality.difference_value(image, sharp).value
             grad[name] = quality.mean_peak_gradient(image)
         grad["sharp"] = quality.mean_peak_gradient(sharp)
-    return FrameStudy(blurry, sharp, kernel, restored, seconds, psnr, ssim, diff, grad)
+    for array in (blurry, sharp, kernel, *restored.values()):
+        array.setflags(write=False)
+    ro = MappingProxyType
+    return FrameStudy(blurry, sharp, kernel, ro(restored), ro(seconds), ro(psnr), ro(ssim), ro(diff), ro(grad))
