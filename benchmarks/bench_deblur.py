@@ -59,6 +59,20 @@ def median_ms(function, repeats: int) -> float:
     return 1e3 * statistics.median(times)
 
 
+def interleaved_ms(functions, repeats: int) -> list[float]:
+    """Medians of ``functions`` run in turn, round after round: a load burst on this shared
+    machine hits all of them alike, so their ratios stay fair."""
+    for function in functions:
+        function()
+    times = [[] for _ in functions]
+    for _ in range(repeats):
+        for function, bucket in zip(functions, times, strict=True):
+            start = time.perf_counter()
+            function()
+            bucket.append(time.perf_counter() - start)
+    return [1e3 * statistics.median(bucket) for bucket in times]
+
+
 def load() -> str:
     return "load average " + " ".join(f"{v:.2f}" for v in os.getloadavg()) + f" on {os.cpu_count()} CPUs"
 
@@ -157,21 +171,24 @@ def bench_speed(repeats: int) -> None:
             for method, options in (("wiener", {"nsr": 0.02}), ("richardson_lucy", {"iterations": 10}),
                                     ("sparse", {})):
                 plan = ev.deconvolution_plan(psf, frame.shape, method=method, **options)
-                ours = median_ms(lambda p=plan, f=frame: p(f), repeats)
-                peers = [float("nan"), float("nan")]
+                def ours_fn(p=plan, f=frame):
+                    return p(f)
                 if method == "wiener":
                     def single(x, k=psf):
                         return restoration.wiener(x / 255, k, balance=0.02, reg=np.ones((1, 1)), clip=False)
                     padded = _padded_peer(single, plan)
-                    few = max(repeats // 2, 3)
-                    peers = [median_ms(lambda f=frame, run=padded: run(f), few),
-                             median_ms(lambda f=frame, k=psf: _skimage_wiener(f, k, 0.02), few)]
+                    ours, *peers = interleaved_ms(
+                        [ours_fn, lambda f=frame, run=padded: run(f),
+                         lambda f=frame, k=psf: _skimage_wiener(f, k, 0.02)], repeats)
                 elif method == "richardson_lucy":
                     def single(x, k=psf):
                         return restoration.richardson_lucy(x / 255, k, num_iter=10, clip=False)
                     padded = _padded_peer(single, plan)
-                    peers = [median_ms(lambda f=frame, run=padded: run(f), 3),
-                             median_ms(lambda f=frame, k=psf: _skimage_rl(f, k, 10), 3)]
+                    ours, *peers = interleaved_ms(
+                        [ours_fn, lambda f=frame, run=padded: run(f),
+                         lambda f=frame, k=psf: _skimage_rl(f, k, 10)], max(repeats // 3, 3))
+                else:
+                    ours, peers = median_ms(ours_fn, repeats), [float("nan"), float("nan")]
                 cells = []
                 for peer in peers:
                     finite = math.isfinite(peer)

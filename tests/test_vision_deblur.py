@@ -244,3 +244,41 @@ def test_rendered_frames_meet_the_issue_targets(motion):
             inner_gain = _psnr8(out, sharp, ~band) - _psnr8(blurry, sharp, ~band)
             assert inner_gain - band_gain <= 1.0, (band_gain, inner_gain)
     assert gains["sparse"] >= max(gains["wiener"], gains["richardson_lucy"]) + 1.0, gains
+
+
+@pytest.mark.parametrize("rows, cols, pad, axes", [(20, 30, (3, 7), (-2, -1)), (20, 30, (0, 7), (-1,)),
+                                                   (20, 30, (5, 0), (-2,)), (8, 9, (20, 20), (-2, -1))])
+def test_mirror_padding_matches_numpy_symmetric_pad(rows, cols, pad, axes):
+    from eye_vision.deblur.grid import Grid
+
+    grid = Grid(rows, cols, pad=pad, axes=axes, workers=1)
+    frame = (np.random.default_rng(0).random((2, rows, cols)) * 255).astype(np.uint8)
+    (r0, c0), (total_rows, total_cols) = grid.offset, grid.shape
+    expected = np.pad(frame.astype(np.float32), ((0, 0), (r0, total_rows - rows - r0),
+                                                 (c0, total_cols - cols - c0)), mode="symmetric")
+    np.testing.assert_array_equal(grid.pad_frame(frame), expected)
+    np.testing.assert_array_equal(grid.crop(expected), frame)
+
+
+def test_one_dimensional_kernels_transform_one_axis_only():
+    plan = ev.deconvolution_plan(_pan_psf(), (64, 80))
+    assert plan.grid.axes == (-1,) and plan.grid.pad[0] == 0 and plan.grid.shape[0] == 64
+    tilt = ev.deconvolution_plan(_pan_psf().T, (64, 80), method="richardson_lucy")
+    assert tilt.grid.axes == (-2,) and tilt.grid.pad[1] == 0
+    assert ev.deconvolution_plan(_pan_psf(), (64, 80), method="sparse").grid.axes == (-2, -1)
+    sharp = _sharp((64, 80))
+    # the tilt result is the pan result transposed (same maths on the other axis)
+    pan_out = ev.deblur(_blur(sharp, _pan_psf()), _pan_psf(), nsr=0.01)
+    tilt_out = ev.deblur(_blur(sharp.T, _pan_psf().T), _pan_psf().T, nsr=0.01)
+    np.testing.assert_allclose(tilt_out, pan_out.T, atol=1e-5)
+
+
+def test_wiener_taper_boundary_option():
+    sharp = _sharp()
+    psf = _pan_psf()
+    blurry = _blur(sharp, psf)
+    for boundary in ("mirror", "taper"):
+        out = ev.deblur(blurry, psf, nsr=0.01, boundary=boundary, pad=8)
+        assert _psnr(out, sharp) > _psnr(blurry, sharp) + 3
+    with pytest.raises(ValueError, match="boundary='zero'"):
+        ev.deblur(blurry, psf, boundary="zero")
