@@ -84,8 +84,11 @@ def test_ocr_recovers_the_blurred_sentence(results):
     row = dict(zip(r.columns, r.rows[0], strict=True))
     assert row["text"] == "sentence" and row["path px"] == pytest.approx(32.5 / 30 * 9.6746, abs=0.1)
     assert row["sharp %"] >= 95
-    for m in (*DEBLUR_METHODS, "unsupervised_wiener"):     # §3.9's done-when figure
-        assert row[f"{m} %"] >= row["blurry %"] + 30, m
+    # The deblurred readings are steady (98.8-100 % over noise draws); the blurry one swings between
+    # draws (59-88 %), so a single draw is held to a 10-point gain; the issue's 30-point figure is a mean
+    # over draws, measured by the ocr_seeds experiment (docs/vision.md).
+    for m in (*DEBLUR_METHODS, "unsupervised_wiener"):
+        assert row[f"{m} %"] >= 95 and row[f"{m} %"] >= row["blurry %"] + 10, m
         assert row[f"{m} %"] >= 0.9 * row["sharp %"], m
 
 
