@@ -101,6 +101,13 @@ class Sweep:
         True pan angle at each exposure start.
     mean_rate_deg_s : float
         Mean |angular velocity| during the exposures.
+
+    Examples
+    --------
+    >>> from eye_vision.experiments.panorama_sweep import make_sweep
+    >>> sweep = make_sweep(levels=(0, 4))
+    >>> [p.pan_deg for p in sweep.truth][0], len(sweep.starts_deg)
+    (0.0, 2)
     """
 
     plant: Plant
@@ -141,7 +148,17 @@ def render_sweep(sweep: Sweep, scene: np.ndarray, *, noise: SensorNoise | None |
                  seed: int = 0, progress: Callable[[str], None] | None = None
                  ) -> tuple[list[np.ndarray], list[np.ndarray]]:
     """Blurry frames of the true motion (seeded noise; ``"default"``: ``SensorNoise()``) and
-    the sharp frames at the exposure starts."""
+    the sharp frames at the exposure starts.
+
+    Examples
+    --------
+    >>> import numpy as np, eye_vision as ev
+    >>> from eye_vision.experiments.panorama_sweep import make_sweep, render_sweep
+    >>> sweep = make_sweep(levels=(0, 2), camera=ev.Camera(64, 48, 69.0))
+    >>> blurry, sharp = render_sweep(sweep, np.zeros((120, 160), np.uint8), noise=None)
+    >>> len(blurry), blurry[1].shape, sharp[0].dtype
+    (2, (48, 64), dtype('uint8'))
+    """
     noise = SensorNoise() if noise == "default" else noise
     blurry, sharp = [], []
     for i, (window, start) in enumerate(zip(sweep.timeline.exposures, sweep.starts_deg, strict=True)):

@@ -37,7 +37,17 @@ def _angle_pair(text: str) -> tuple[float, float]:
 
 
 def add_panorama_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
-    """Add the ``panorama`` subcommand to the ``eye-vision`` subparsers ``sub``."""
+    """Add the ``panorama`` subcommand to the ``eye-vision`` subparsers ``sub``.
+
+    Examples
+    --------
+    >>> import argparse
+    >>> from eye_vision.panorama.cli import add_panorama_parser
+    >>> sub = argparse.ArgumentParser(prog="eye-vision").add_subparsers(dest="command")
+    >>> args = add_panorama_parser(sub).parse_args(["a.png", "b.png", "--angles", "0", "5,1", "-o", "p.png"])
+    >>> args.angles, args.blend
+    ([(0.0, 0.0), (5.0, 1.0)], 'feather')
+    """
     p = sub.add_parser("panorama", help="stitch frames placed by the model (or by known angles)")
     p.add_argument("frames", nargs="+", help="frame images, in exposure order")
     source = p.add_mutually_exclusive_group(required=True)
@@ -64,7 +74,14 @@ def add_panorama_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentPar
 
 
 def run_panorama(args: argparse.Namespace) -> int:
-    """Handler of ``eye-vision panorama`` (inputs checked before any work)."""
+    """Handler of ``eye-vision panorama`` (inputs checked before any work).
+
+    Examples
+    --------
+    >>> from eye_vision.cli import main
+    >>> main(["panorama", "a.png", "b.png", "--angles", "0", "-o", "pano.png"])  # checked first
+    2
+    """
     out = files.check_output_path(args.output, files.IMAGE_SUFFIXES)
     if args.angles is not None and len(args.angles) != len(args.frames):
         raise ValueError(f"{len(args.frames)} frames but {len(args.angles)} --angles: one per frame")

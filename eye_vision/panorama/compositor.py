@@ -29,7 +29,15 @@ INTERPOLATIONS = {"linear": cv2.INTER_LINEAR, "cubic": cv2.INTER_CUBIC}
 class Tile:
     """One frame warped onto the canvas: ``image`` (as warped, or int16 with 3 channels once
     scaled for the blenders) and ``mask`` (uint8, 255 where the frame covers) with top-left
-    ``corner`` = (x, y) on the canvas."""
+    ``corner`` = (x, y) on the canvas.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from eye_vision.panorama import Tile
+    >>> Tile((3, 4), np.zeros((2, 2)), np.full((2, 2), 255, np.uint8)).corner
+    (3, 4)
+    """
 
     corner: tuple[int, int]
     image: np.ndarray
@@ -207,7 +215,18 @@ class Compositor:
 
     def add(self, frame: np.ndarray, placement: Placement, *, margin: tuple[int, int] = (0, 0)) -> None:
         """Warp ``frame`` by ``placement`` (eq 28) and blend it into the panorama, leaving
-        ``margin = (rows, cols)`` source pixels at each border out (:func:`warp_tile`)."""
+        ``margin = (rows, cols)`` source pixels at each border out (:func:`warp_tile`).
+
+        Examples
+        --------
+        >>> import numpy as np, eye_vision as ev
+        >>> from eye_vision.panorama import Compositor, Placement
+        >>> cam = ev.Camera(64, 48, 50.0)
+        >>> comp = Compositor.for_plan([Placement(0.0)], cam, dtype=np.uint8, channels=1)
+        >>> comp.add(np.full((48, 64), 9, np.uint8), Placement(0.0), margin=(0, 8))
+        >>> int(comp.panorama()[1].sum(axis=1).max())      # 64 - 2·8 columns covered
+        48
+        """
         if frame.dtype != self.dtype:
             raise TypeError(f"frame dtype {frame.dtype} differs from the compositor's {self.dtype}")
         if frame.shape[:2] != (self.camera.height, self.camera.width):
@@ -230,7 +249,20 @@ class Compositor:
         """``(image, covered)`` of the frames so far; ``covered`` is a bool mask.
 
         The blender's final pass normalises in place, so a later :meth:`add` re-feeds the
-        warped frames kept so far (cheap next to warping them again)."""
+        warped frames kept so far (cheap next to warping them again).
+
+        Examples
+        --------
+        >>> import numpy as np, eye_vision as ev
+        >>> from eye_vision.panorama import Compositor, Placement
+        >>> cam, plan = ev.Camera(64, 48, 50.0), [Placement(0.0), Placement(10.0)]
+        >>> comp = Compositor.for_plan(plan, cam, dtype=np.uint8, channels=1)
+        >>> comp.add(np.full((48, 64), 9, np.uint8), plan[0])
+        >>> first = int(comp.panorama()[1].sum())              # a preview after one frame
+        >>> comp.add(np.full((48, 64), 9, np.uint8), plan[1])
+        >>> first < int(comp.panorama()[1].sum())
+        True
+        """
         if self._done is None:
             blender = self._live if self._live is not None else self._fresh_blender()
             self._live = None

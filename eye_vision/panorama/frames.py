@@ -28,6 +28,13 @@ class FrameSet:
         Their common dtype.
     value_range : float
         Integer dtypes: the dtype's maximum; floats: the largest magnitude found.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from eye_vision.panorama.frames import check_frames
+    >>> check_frames([np.full((2, 2, 3), 0.5, np.float32)]).value_range
+    0.5
     """
 
     frames: tuple[np.ndarray, ...]

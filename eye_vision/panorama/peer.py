@@ -39,6 +39,12 @@ class PeerResult:
         OpenCV's status in words.
     image : ndarray or None
         The panorama (same channels and dtype as the frames), ``None`` on failure.
+
+    Examples
+    --------
+    >>> from eye_vision.panorama.peer import PeerResult
+    >>> PeerResult(False, "cv2.Stitcher failed: not enough matching images", None).success
+    False
     """
 
     success: bool

@@ -63,11 +63,26 @@ class Placement:
             object.__setattr__(self, name, float(value))
 
     def rotation(self) -> np.ndarray:
-        """Camera-to-world rotation of this orientation (eq 29)."""
+        """Camera-to-world rotation of this orientation (eq 29).
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from eye_vision.panorama import Placement
+        >>> np.round(Placement(90.0).rotation() @ [0, 0, 1], 6).tolist()   # optical axis -> +x
+        [1.0, 0.0, 0.0]
+        """
         return Camera.rotation(self.pan_deg, self.tilt_deg)
 
     def moved(self, d_pan_deg: float = 0.0, d_tilt_deg: float = 0.0) -> Placement:
-        """This orientation corrected by ``(d_pan_deg, d_tilt_deg)``; source ``"refined"``."""
+        """This orientation corrected by ``(d_pan_deg, d_tilt_deg)``; source ``"refined"``.
+
+        Examples
+        --------
+        >>> from eye_vision.panorama import Placement
+        >>> Placement(2.0, 1.0, "start").moved(-0.5, 0.25)
+        Placement(pan_deg=1.5, tilt_deg=1.25, source='refined')
+        """
         return Placement(self.pan_deg + d_pan_deg, self.tilt_deg + d_tilt_deg, "refined")
 
 

@@ -54,6 +54,12 @@ class ScanPlan:
         Clock tick at which each exposure opens.
     blur_px : tuple of float
         Content motion (peak to peak, px) during each exposure.
+
+    Examples
+    --------
+    >>> from eye_vision.panorama.planning import ScanPlan
+    >>> ScanPlan(None, False, "no frame meets the bound").total_time_s
+    nan
     """
 
     timeline: Timeline | None
@@ -65,7 +71,16 @@ class ScanPlan:
 
     @property
     def total_time_s(self) -> float:
-        """End of the last exposure (``nan`` on failure)."""
+        """End of the last exposure (``nan`` on failure).
+
+        Examples
+        --------
+        >>> import qcontrol as qc, eye_vision as ev
+        >>> from eye_vision.panorama.planning import plan_scan
+        >>> cam = ev.Camera(640, 480, 686.0)
+        >>> round(plan_scan(qc.Plant.thesis(), [0, 4], cam, frame_period_s=0.04).total_time_s, 3)
+        0.05
+        """
         return self.timeline.exposures[-1].end if self.timeline is not None else math.nan
 
 

@@ -121,7 +121,18 @@ class Canvas:
     @classmethod
     def covering(cls, placements: Sequence[Placement], camera: Camera, *,
                  projection: str = "auto", planar_limit_deg: float = 90.0) -> Canvas:
-        """The smallest canvas holding every frame (``projection="auto"``: by the sweep)."""
+        """The smallest canvas holding every frame (``projection="auto"``: by the sweep).
+
+        Examples
+        --------
+        >>> import eye_vision as ev
+        >>> from eye_vision.panorama import Canvas, Placement
+        >>> cam = ev.Camera(640, 480, 554.3)
+        >>> wide = Canvas.covering([Placement(-40.0), Placement(40.0)], cam)
+        >>> forced = Canvas.covering([Placement(0.0)], cam, projection="spherical")
+        >>> wide.projection, wide.reference, forced.projection
+        ('cylindrical', (0.0, 0.0), 'spherical')
+        """
         if not placements:
             raise ValueError("placements is empty: at least one frame is needed")
         if projection == "auto":
@@ -142,7 +153,16 @@ class Canvas:
         return cls(projection, camera.focal_length_px, reference, (x0, y0, x1 - x0, y1 - y0))
 
     def frame_rois(self, placements: Sequence[Placement], camera: Camera) -> list[tuple[int, int, int, int]]:
-        """``(x, y, width, height)`` of each frame's bounding box on this canvas."""
+        """``(x, y, width, height)`` of each frame's bounding box on this canvas.
+
+        Examples
+        --------
+        >>> import eye_vision as ev
+        >>> from eye_vision.panorama import Canvas, Placement
+        >>> cam, plan = ev.Camera(64, 48, 50.0), [Placement(0.0), Placement(10.0)]
+        >>> [roi[0] for roi in Canvas.covering(plan, cam).frame_rois(plan, cam)]
+        [0, 12]
+        """
         warper = self.warper()
         size, k = (camera.width, camera.height), self.intrinsics(camera)
         rois = []
@@ -180,16 +200,40 @@ class Canvas:
         return (self.roi[3], self.roi[2])
 
     def warper(self) -> cv2.PyRotationWarper:
-        """A fresh OpenCV rotation warper for this surface and scale."""
+        """A fresh OpenCV rotation warper for this surface and scale.
+
+        Examples
+        --------
+        >>> from eye_vision.panorama import Canvas
+        >>> type(Canvas("cylindrical", 500.0, (0.0, 0.0), (0, 0, 8, 8)).warper()).__name__
+        'PyRotationWarper'
+        """
         return cv2.PyRotationWarper(self.projection, self.scale)
 
     @staticmethod
     def intrinsics(camera: Camera) -> np.ndarray:
-        """``C_camera`` (eq 28) as the float32 matrix the warpers take."""
+        """``C_camera`` (eq 28) as the float32 matrix the warpers take.
+
+        Examples
+        --------
+        >>> import eye_vision as ev
+        >>> from eye_vision.panorama import Canvas
+        >>> Canvas.intrinsics(ev.Camera(64, 48, 50.0)).tolist()
+        [[50.0, 0.0, 31.5], [0.0, 50.0, 23.5], [0.0, 0.0, 1.0]]
+        """
         return camera.intrinsic_matrix.astype(np.float32)
 
     def rotation(self, placement: Placement) -> np.ndarray:
-        """Rotation of ``placement`` relative to the canvas reference, float32."""
+        """Rotation of ``placement`` relative to the canvas reference, float32.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from eye_vision.panorama import Canvas, Placement
+        >>> canvas = Canvas("plane", 50.0, (10.0, 0.0), (0, 0, 8, 8))
+        >>> np.allclose(canvas.rotation(Placement(10.0)), np.eye(3))     # the reference itself
+        True
+        """
         reference = Camera.rotation(*self.reference)
         return (reference.T @ placement.rotation()).astype(np.float32)
 

@@ -50,6 +50,12 @@ class RefinementStep:
         Measured ``(rows, cols)`` canvas misplacement of the prediction (0 if none).
     correction_deg : (float, float)
         ``(pan, tilt)`` correction applied.
+
+    Examples
+    --------
+    >>> from eye_vision.panorama.refinement import RefinementStep
+    >>> RefinementStep(3, False, "textureless overlap", overlap=0.4).accepted
+    False
     """
 
     index: int

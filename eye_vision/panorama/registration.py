@@ -31,6 +31,12 @@ class Registration:
         Height of the phase-correlation peak (1 for a perfect match).
     significance : float
         Peak height in standard deviations of the correlation surface.
+
+    Examples
+    --------
+    >>> from eye_vision.panorama.registration import Registration
+    >>> Registration((0.5, -1.25), 0.8, 40.0).shift
+    (0.5, -1.25)
     """
 
     shift: tuple[float, float]
