@@ -51,7 +51,7 @@ from qcontrol.synth.base import ScanTask
 from qcontrol.synth.scan import compose_scan
 from qcontrol.timeline import Timeline
 
-__all__ = ["Sweep", "make_sweep", "panorama_scene", "panorama_sweep", "render_sweep"]
+__all__ = ["Sweep", "disturbed", "make_sweep", "panorama_scene", "panorama_sweep", "render_sweep"]
 
 #: Wiener options of the deblurred cases (Laplacian regularisation: the better of the two
 #: regularisers on these frames; see docs/vision.md).
@@ -178,6 +178,26 @@ def _detuned(plant: Plant, error: float) -> Plant:
     return plant.replace(**changes)
 
 
+def disturbed(timeline: Timeline, *, at_s: float = 0.30, levels: int = -2, width_s: float = 0.003) -> Timeline:
+    """``timeline`` with an unmodelled pulse (a knock on the mount, §5.5): ``levels`` for
+    ``width_s`` seconds from ``at_s`` — the prediction does not know it.
+
+    Examples
+    --------
+    >>> from eye_vision.experiments.panorama_sweep import disturbed, make_sweep
+    >>> tl = make_sweep().timeline
+    >>> hit = disturbed(tl)
+    >>> int(hit.levels_at(0.301)) - int(tl.levels_at(0.301)), hit.final_level == tl.final_level
+    (-2, True)
+    """
+    times = np.concatenate([timeline.times, [at_s, at_s + width_s]])
+    deltas = np.concatenate([timeline.deltas, [levels, -levels]])
+    order = np.argsort(times, kind="stable")
+    return Timeline(times=times[order], deltas=deltas[order].tolist(), initial_level=timeline.initial_level,
+                    min_level=timeline.min_level, max_level=timeline.max_level,
+                    exposures=timeline.exposures, plant=timeline.plant, meta=dict(timeline.meta))
+
+
 def _peer_difference(blurry, sharp) -> tuple[str, float, float, np.ndarray | None]:
     """(message, difference, seconds, panorama) of cv2.Stitcher on the blurry frames,
     scored against its own stitch of the sharp frames."""
@@ -290,6 +310,24 @@ def panorama_sweep(*, quick: bool = False, progress: Callable[[str], None] | Non
                      float(np.nanmean(shift)), float(np.nanmax(shift)), float(error.mean()),
                      round(seconds, 3)))
         values[name] = value
+    # §5.5: an unmodelled knock on the mount; frames rendered from the disturbed motion
+    hit = disturbed(tl)
+    hit_sweep = Sweep(plant, hit, cam, tuple(float(Response(plant, hit).angle(e.start)) for e in hit.exposures),
+                      sweep.mean_rate_deg_s)
+    say("  disturbance: rendering the knocked sweep")
+    hit_blurry, hit_sharp = render_sweep(hit_sweep, scene, seed=100)
+    hit_reference = stitch(hit_sharp, angles=[(a, 0.0) for a in hit_sweep.starts_deg], camera=cam,
+                           canvas=canvas)
+    hit_deblurred, _ = deblur_frames(hit_blurry, plant, tl, tl.exposures, cam, options=DEBLUR_OPTIONS)
+    for refine in (False, True):
+        pano = stitch(hit_blurry, plant=plant, timeline=tl, camera=cam, canvas=canvas, refine=refine, **wiener)
+        shift = np.hypot(*measured_misalignment_px(hit_deblurred, pano.placements, cam, canvas,
+                                                   hit_reference.image, hit_reference.covered).T)
+        error = placement_error_px(pano.placements, hit_sweep.truth, cam, canvas)
+        value = panorama_difference(pano.image, pano.covered, hit_reference.image, hit_reference.covered)
+        rows.append(("knock (-2 levels for 3 ms at 300 ms, unmodelled): deblurring"
+                     + (" + refinement" if refine else ", no refinement"), len(hit_blurry), value, "",
+                     float(np.nanmean(shift)), float(np.nanmax(shift)), float(error.mean()), ""))
     say("  cv2.Stitcher (PANORAMA) on the blurry and the sharp frames")
     message, peer_value, peer_seconds, peer_image = _peer_difference(blurry, sharp)
     rows.append(("cv2.Stitcher PANORAMA (feature-based): " + message, len(blurry), peer_value,
@@ -317,6 +355,10 @@ def panorama_sweep(*, quick: bool = False, progress: Callable[[str], None] | Non
                      f"({rows[k + 1][5]:.2f} max) refined; {sum(s.accepted for s in steps)} of "
                      f"{len(steps) - 1} frames corrected, smallest overlap "
                      f"{min(s.overlap for s in steps[1:]):.0%}")
+    knock = [r for r in rows if r[0].startswith("knock")]
+    notes.append(f"knock on the mount (§5.5, unmodelled): misalignment {knock[0][4]:.2f} px mean "
+                 f"({knock[0][5]:.2f} max) from the model alone, {knock[1][4]:.2f} px ({knock[1][5]:.2f} max) "
+                 f"refined")
     notes += [
         "the feature-based stitcher is scored against its own panorama of the sharp frames after a "
         "SIFT homography (its spherical geometry differs from the planar canvas), as §5.4 did",
@@ -325,7 +367,8 @@ def panorama_sweep(*, quick: bool = False, progress: Callable[[str], None] | Non
         "corners from where the true start angle puts them (blurry frames at the centroid are off the "
         "start by design; a frame deblurred with a detuned PSF is itself shifted, so its content, not "
         "its start angle, is what refinement aligns)",
-        "every dynamics-based case is scored on the same region (where all of them cover)",
+        "every dynamics-based case is scored on the same region (where all of them cover); the knock rows "
+        "against the sharp panorama of the knocked motion, on their own region",
         "the difference value rewards smoothing: feather-blending 17 frames that a detuned model "
         "misplaces by ~0.5 px averages away deblurring noise, so a detuned model can score lower "
         "than the matching one although each of its frames is worse (checked frame by frame and with "
