@@ -58,7 +58,17 @@ class SensorNoise:
             raise ValueError(f"read_noise={self.read_noise!r} must be >= 0 electrons")
 
     def apply(self, image: np.ndarray, full_scale: float, rng: np.random.Generator) -> np.ndarray:
-        """Noisy copy of ``image`` (float, ``0..full_scale``), clipped to the full scale."""
+        """Noisy copy of ``image`` (float, ``0..full_scale``), clipped to the full scale.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from eye_vision import SensorNoise
+        >>> grey = np.full((100, 100), 128.0)
+        >>> noisy = SensorNoise(full_well=1000.0, read_noise=0.0).apply(grey, 255.0, np.random.default_rng(0))
+        >>> round(float(noisy.std()), 0)      # shot noise: sqrt(502 e-) / 1000 e- * 255 DN
+        6.0
+        """
         electrons = np.clip(image, 0, full_scale) * (self.full_well / full_scale)
         noisy = rng.poisson(electrons).astype(float) + rng.normal(0.0, self.read_noise, image.shape)
         out = np.clip(noisy * (full_scale / self.full_well), 0, full_scale)

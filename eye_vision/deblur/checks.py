@@ -36,7 +36,14 @@ def check_psf(psf: np.ndarray) -> np.ndarray:
 
 
 def frame_geometry(shape: tuple[int, ...], name: str = "image") -> tuple[int, int, int]:
-    """``(rows, cols, channels)`` of a ``(rows, cols)`` or ``(rows, cols, channels)`` frame."""
+    """``(rows, cols, channels)`` of a ``(rows, cols)`` or ``(rows, cols, channels)`` frame.
+
+    Examples
+    --------
+    >>> from eye_vision.deblur.checks import frame_geometry
+    >>> frame_geometry((480, 640)), frame_geometry((480, 640, 3))
+    ((480, 640, 0), (480, 640, 3))
+    """
     if len(shape) not in (2, 3):
         raise ValueError(f"{name} shape {tuple(shape)} must be (rows, cols) or (rows, cols, channels)")
     if min(shape) < 1:

@@ -125,6 +125,13 @@ class Grid:
         """Mirror-pad a ``(C, rows, cols)`` stack to :attr:`shape` (flipped copies, Fig 56).
 
         The copy converts to ``dtype`` on the way (one pass over the frame, not two).
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from eye_vision.deblur.grid import Grid
+        >>> Grid(1, 4, pad=(0, 2), axes=(-1,), workers=1).pad_frame(np.array([[[1, 2, 3, 4]]]))[0, 0].tolist()
+        [2.0, 1.0, 1.0, 2.0, 3.0, 4.0, 4.0, 3.0]
         """
         (r0, c0), (rows, cols) = self.offset, self.shape
         r1, c1 = rows - self.rows - r0, cols - self.cols - c0
@@ -145,22 +152,56 @@ class Grid:
         return out
 
     def crop(self, stack: np.ndarray) -> np.ndarray:
-        """The frame region of a padded stack."""
+        """The frame region of a padded stack.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from eye_vision.deblur.grid import Grid
+        >>> g = Grid(1, 4, pad=(0, 2), axes=(-1,), workers=1)
+        >>> g.crop(g.pad_frame(np.array([[[1, 2, 3, 4]]])))[0, 0].tolist()
+        [1.0, 2.0, 3.0, 4.0]
+        """
         r0, c0 = self.offset
         return stack[:, r0:r0 + self.rows, c0:c0 + self.cols]
 
     def forward(self, stack: np.ndarray) -> np.ndarray:
-        """Real FFT over the transformed axes."""
+        """Real FFT over the transformed axes.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from eye_vision.deblur.grid import Grid
+        >>> Grid(2, 8, pad=(0, 0), axes=(-1,), workers=1).forward(np.ones((1, 2, 8), np.float32)).shape
+        (1, 2, 5)
+        """
         return sfft.rfftn(stack, axes=self.axes, workers=self.workers)
 
     def inverse(self, spectrum: np.ndarray) -> np.ndarray:
-        """Inverse of :meth:`forward` (real output of the padded shape)."""
+        """Inverse of :meth:`forward` (real output of the padded shape).
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from eye_vision.deblur.grid import Grid
+        >>> g = Grid(2, 8, pad=(0, 0), axes=(-1,), workers=1)
+        >>> g.inverse(g.forward(np.ones((1, 2, 8), np.float32))).round(6).max()
+        np.float32(1.0)
+        """
         return sfft.irfftn(spectrum, s=self.fft_lengths, axes=self.axes, workers=self.workers)
 
     def transfer(self, kernel: np.ndarray) -> np.ndarray:
         """Transfer function (OTF) of a convolution kernel centred at ``shape // 2``.
 
         Broadcasts against :meth:`forward` of a ``(C, rows, cols)`` stack; complex64.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from eye_vision.deblur.grid import Grid
+        >>> delta = np.zeros((3, 3)); delta[1, 1] = 1.0               # the identity kernel
+        >>> np.abs(Grid(4, 4, pad=(0, 0), axes=(-2, -1), workers=1).transfer(delta)).round(6).tolist()
+        [[[1.0, 1.0, 1.0], [1.0, 1.0, 1.0], [1.0, 1.0, 1.0], [1.0, 1.0, 1.0]]]
         """
         rows, cols = self.shape
         kr, kc = kernel.shape

@@ -48,6 +48,17 @@ class RichardsonLucySolver:
     @classmethod
     def build(cls, grid: Grid, kernel: np.ndarray, *, iterations: int = 10,
               start: str = "blurry", boundary: str = "masked") -> RichardsonLucySolver:
+        """Precompute ``H``, ``H*`` and, for the masked boundary, ``1 ⊘ (K̂ ⊗ M)``.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from eye_vision.deblur.grid import Grid
+        >>> from eye_vision.deblur.richardson_lucy import RichardsonLucySolver
+        >>> s = RichardsonLucySolver.build(Grid(8, 8, pad=(0, 3), axes=(-1,), workers=1), np.ones((1, 3)))
+        >>> s.iterations, s.normaliser.shape      # observed-pixel weights on the padded grid
+        (10, (1, 8, 15))
+        """
         if isinstance(iterations, bool) or not isinstance(iterations, (int, np.integer)) or iterations < 1:
             raise ValueError(f"iterations={iterations!r} must be a positive integer")
         if start not in ("blurry", "flat"):
@@ -70,7 +81,18 @@ class RichardsonLucySolver:
         return cls(grid, otf, conj, int(iterations), start, normaliser)
 
     def prepare(self, planes: np.ndarray, scale: float = 1.0) -> None:
-        """No per-frame state."""
+        """No per-frame state.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from eye_vision.deblur.grid import Grid
+        >>> from eye_vision.deblur.richardson_lucy import RichardsonLucySolver
+        >>> grid = Grid(8, 8, pad=(2, 2), axes=(-2, -1), workers=1)
+        >>> solver = RichardsonLucySolver.build(grid, np.ones((3, 3)))
+        >>> solver.prepare(np.zeros((1, 8, 8))) is None
+        True
+        """
         return None
 
     def __call__(self, padded: np.ndarray, state: None = None) -> np.ndarray:

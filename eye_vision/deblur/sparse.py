@@ -133,6 +133,16 @@ class SparseSolver:
         iterations per β stage, β runs ``beta_min · beta_rate^i < beta_max``; the defaults
         are those measured in docs/vision.md (starting at β = 8 instead of Krishnan &
         Fergus's 1 loses < 0.05 dB on the rendered frames and saves a third of the time).
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from eye_vision.deblur.grid import Grid
+        >>> from eye_vision.deblur.sparse import SparseSolver
+        >>> s = SparseSolver.build(Grid(16, 16, pad=(4, 4), axes=(-2, -1), workers=1), np.ones((1, 3)),
+        ...                        beta_min=1.0, beta_rate=4.0, beta_max=100.0)
+        >>> s.betas, len(s.inverse_denominators)
+        ((1.0, 4.0, 16.0, 64.0), 4)
         """
         if grid.axes != (-2, -1):
             raise ValueError(f"the sparse prior couples rows and columns: grid axes {grid.axes} "
@@ -173,7 +183,17 @@ class SparseSolver:
                    tuple(inverse), int(inner))
 
     def prepare(self, planes: np.ndarray, scale: float = 1.0) -> None:
-        """No per-frame state."""
+        """No per-frame state.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from eye_vision.deblur.grid import Grid
+        >>> from eye_vision.deblur.sparse import SparseSolver
+        >>> solver = SparseSolver.build(Grid(8, 8, pad=(2, 2), axes=(-2, -1), workers=1), np.ones((3, 3)))
+        >>> solver.prepare(np.zeros((1, 8, 8))) is None
+        True
+        """
         return None
 
     def __call__(self, padded: np.ndarray, state: None = None) -> np.ndarray:

@@ -62,7 +62,18 @@ def estimate_nsr(stack: np.ndarray) -> float:
 
 def taper_weights(grid: Grid, kernel: np.ndarray) -> np.ndarray:
     """Weight 1 on the frame falling linearly to 0 over one kernel extent into the pad
-    (distance measured both ways round the periodic grid); broadcasts over the stack."""
+    (distance measured both ways round the periodic grid); broadcasts over the stack.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from eye_vision.deblur.grid import Grid
+    >>> from eye_vision.deblur.wiener import taper_weights
+    >>> k = np.zeros((5, 5)); k[2, :4] = 0.25                  # extent 4 columns
+    >>> w = taper_weights(Grid(4, 10, pad=(0, 4), axes=(-1,), workers=1), k)
+    >>> w.shape, w[0, 0].round(2).tolist()                      # 18 columns: pad 4, frame 10, pad 4
+    ((1, 4, 18), [0.0, 0.25, 0.5, 0.75, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 0.75, 0.5, 0.25, 0.0])
+    """
     (rows, cols), (r0, c0) = grid.shape, grid.offset
     extent = kernel_extent(kernel)
     weights = []
@@ -106,6 +117,17 @@ class WienerSolver:
     @classmethod
     def build(cls, grid: Grid, kernel: np.ndarray, *, nsr: float | str = "auto",
               regularization: str = "identity", boundary: str = "mirror") -> WienerSolver:
+        """Precompute ``H*``, ``|H|²``, the penalty and (fixed ``nsr``) the gain of eq 26.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from eye_vision.deblur.grid import Grid
+        >>> from eye_vision.deblur.wiener import WienerSolver
+        >>> s = WienerSolver.build(Grid(8, 8, pad=(0, 2), axes=(-1,), workers=1), np.ones((1, 3)), nsr=0.1)
+        >>> s.nsr, s.gain.dtype
+        (0.1, dtype('complex64'))
+        """
         if boundary not in ("taper", "mirror"):
             raise ValueError(f"boundary={boundary!r} must be 'taper' or 'mirror'")
         if regularization not in ("laplacian", "identity"):
@@ -135,11 +157,31 @@ class WienerSolver:
         return cls(grid, conj, power, penalty, gain, fixed, taper)
 
     def gain_for(self, nsr: float) -> np.ndarray:
-        """Eq 26 with a constant noise-to-signal ratio ``nsr``."""
+        """Eq 26 with a constant noise-to-signal ratio ``nsr``.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from eye_vision.deblur.grid import Grid
+        >>> from eye_vision.deblur.wiener import WienerSolver
+        >>> s = WienerSolver.build(Grid(8, 8, pad=(0, 2), axes=(-1,), workers=1), np.ones((1, 3)))
+        >>> round(float(s.gain_for(1.0)[0, 0, 0].real), 6)      # DC of an unnormalised box: 3 / (9 + 1)
+        0.3
+        """
         return (self.conj_otf / (self.power + np.float32(nsr) * self.penalty)).astype(np.complex64)
 
     def prepare(self, planes: np.ndarray, scale: float = 1.0) -> np.ndarray:
-        """Per-frame state: the gain, estimated from the unpadded ``planes · scale`` if ``nsr="auto"``."""
+        """Per-frame state: the gain, estimated from the unpadded ``planes · scale`` if ``nsr="auto"``.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from eye_vision.deblur.grid import Grid
+        >>> from eye_vision.deblur.wiener import WienerSolver
+        >>> s = WienerSolver.build(Grid(8, 8, pad=(0, 2), axes=(-1,), workers=1), np.ones((1, 3)))
+        >>> s.prepare(np.random.default_rng(0).random((1, 8, 8))).shape
+        (1, 1, 7)
+        """
         if self.gain is not None:
             return self.gain
         middle = planes[planes.shape[0] // 2][np.newaxis]    # one channel (G of RGB) speaks for all
