@@ -242,8 +242,8 @@ def stitch(
     if deblur is not None:
         frames, reach = deblur_frames(frames, plant, timeline, windows, camera, axis=axis,
                                       method=deblur, options=deblur_options)
-        if deblur_border == "mask":
-            margins = reach
+        if deblur_border == "mask":   # at most a quarter of the frame each side
+            margins = [(min(r, camera.height // 4), min(c, camera.width // 4)) for r, c in reach]
         how += f", {deblur} deblurring"
     elif deblur_options:
         raise ValueError("deblur_options given without deblur=")
