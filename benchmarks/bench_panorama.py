@@ -35,16 +35,17 @@ from eye_vision.psf import psf_from_timeline
 from eye_vision.render import SensorNoise, render_blurred
 
 
-def median_seconds(function, repeats: int) -> tuple[float, float]:
-    """Median wall-clock and process CPU seconds of ``function()`` (CPU time sums OpenCV's
-    threads; on a loaded machine it shows the work done, wall time the waiting too)."""
+def median_seconds(function, repeats: int) -> tuple[float, float, float]:
+    """Median wall-clock, median process CPU and fastest wall-clock seconds of ``function()``
+    (CPU time sums OpenCV's threads; on a loaded machine it shows the work done, the median
+    wall time the waiting too, and the fastest run what a quiet machine would see)."""
     wall, cpu = [], []
     for _ in range(repeats):
         start, start_cpu = time.perf_counter(), time.process_time()
         function()
         wall.append(time.perf_counter() - start)
         cpu.append(time.process_time() - start_cpu)
-    return statistics.median(wall), statistics.median(cpu)
+    return statistics.median(wall), statistics.median(cpu), min(wall)
 
 
 def run_size(width: int, height: int, n_frames: int, repeats: int) -> None:
@@ -99,10 +100,11 @@ def run_size(width: int, height: int, n_frames: int, repeats: int) -> None:
     peer = results["cv2.Stitcher PANORAMA"][0]
     print(f"\n{width}x{height}, {n} frames (mean rate {sweep.mean_rate_deg_s:.1f} deg/s in exposure); "
           f"cv2.Stitcher: {peer_status}; load average {os.getloadavg()[0]:.2f}")
-    print(f"{'per frame':<32} {'median wall [ms]':>17} {'fps':>7} {'CPU [ms]':>9} {'stitcher / this':>16}")
-    for name, (wall, cpu) in results.items():
+    print(f"{'per frame':<32} {'median wall [ms]':>17} {'fps':>7} {'CPU [ms]':>9} {'fastest [ms]':>13} "
+          f"{'stitcher / this':>16}")
+    for name, (wall, cpu, fastest) in results.items():
         print(f"{name:<32} {wall / n * 1e3:>17.2f} {n / wall:>7.1f} {cpu / n * 1e3:>9.2f} "
-              f"{peer / wall:>15.1f}x")
+              f"{fastest / n * 1e3:>13.2f} {peer / wall:>15.1f}x")
 
 
 def main() -> None:
