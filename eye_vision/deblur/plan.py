@@ -24,8 +24,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from eye_vision.camera import Camera
 from eye_vision.deblur.checks import check_frame, check_psf, frame_geometry
 from eye_vision.deblur.grid import Grid, kernel_axes, kernel_extent
+from eye_vision.deblur.rectify import Rectifier
 from eye_vision.deblur.richardson_lucy import RichardsonLucySolver
 from eye_vision.deblur.sparse import SparseSolver
 from eye_vision.deblur.wiener import WienerSolver
@@ -99,6 +101,7 @@ class DeblurPlan:
     options: tuple
     grid: Grid
     solver: object
+    rectifier: Rectifier | None = None
 
     @property
     def channel_block(self) -> int:
@@ -130,12 +133,19 @@ class DeblurPlan:
         target = out[np.newaxis] if image.ndim == 2 else np.moveaxis(out, -1, 0)
         grid, block = self.grid, self.channel_block
         state = self.solver.prepare(planes, scale)   # per-frame state (Wiener's automatic NSR)
+        rectifier = self.rectifier
         for first in range(0, planes.shape[0], block):
             # channels first, contiguous, float32: a stacked problem for every transform (Fig 50)
-            padded = grid.pad_frame(planes[first:first + block])
+            chunk = planes[first:first + block]
+            if rectifier is not None:   # onto the cylinder, where the kernel is exact everywhere
+                chunk = np.stack([rectifier.to_cylinder(p.astype(np.float32)) for p in chunk])
+                np.clip(chunk, low, high, out=chunk)   # no bicubic overshoot (RL needs B >= 0)
+            padded = grid.pad_frame(chunk)
             if scale != 1.0:
                 padded *= np.float32(scale)
             result = grid.crop(self.solver(padded, state))
+            if rectifier is not None:
+                result = np.stack([rectifier.from_cylinder(np.ascontiguousarray(p)) for p in result])
             if scale != 1.0:
                 result *= np.float32(1.0 / scale)
             if integer:
@@ -146,7 +156,7 @@ class DeblurPlan:
 
 def deconvolution_plan(psf: np.ndarray, frame_shape: tuple[int, ...], *, method: str = "wiener",
                        pad: int | tuple[int, int] | str = "auto", workers: int = -1,
-                       **options) -> DeblurPlan:
+                       camera: Camera | None = None, axis: str = "pan", **options) -> DeblurPlan:
     """Build a :class:`DeblurPlan` for ``psf`` and frames of ``frame_shape``.
 
     Parameters
@@ -163,6 +173,11 @@ def deconvolution_plan(psf: np.ndarray, frame_shape: tuple[int, ...], *, method:
         Mirror padding per side (§5.2.2); ``"auto"`` is the measured default.
     workers : int
         ``scipy.fft`` threads (-1: all CPUs).
+    camera, axis : Camera or None, {"pan", "tilt"}
+        With a camera (of the frame's size), deconvolve on the cylinder around the rotation
+        axis (:class:`~eye_vision.deblur.rectify.Rectifier`), where a rotation is the same
+        shift for every pixel — eq 20's centre kernel then fits the whole frame, not only
+        its centre (beyond the thesis; +0.4 to +4.9 dB on the rendered frames, docs/vision.md).
 
     Examples
     --------
@@ -176,6 +191,17 @@ def deconvolution_plan(psf: np.ndarray, frame_shape: tuple[int, ...], *, method:
     kernel = check_psf(psf)
     shape = tuple(int(v) for v in frame_shape)
     rows, cols, _ = frame_geometry(shape, "frame_shape")
+    rectifier = None
+    if camera is not None:
+        if not isinstance(camera, Camera):
+            raise TypeError(f"camera={type(camera).__name__} must be an eye_vision.Camera or None")
+        if (camera.height, camera.width) != (rows, cols):
+            raise ValueError(f"camera is {camera.height}x{camera.width} (rows x cols), the frames "
+                             f"{rows}x{cols}")
+        rectifier = Rectifier.build(camera, axis)
+        rows, cols = rectifier.shape
+    elif axis not in ("pan", "tilt"):
+        raise ValueError(f"axis={axis!r} must be 'pan' or 'tilt'")
     if kernel.shape[0] > rows or kernel.shape[1] > cols:
         raise ValueError(f"psf shape {kernel.shape} is larger than the frame ({rows}, {cols})")
     axes = (-2, -1) if method == "sparse" else kernel_axes(kernel)   # the prior couples both axes
@@ -189,19 +215,21 @@ def deconvolution_plan(psf: np.ndarray, frame_shape: tuple[int, ...], *, method:
         raise TypeError(f"unknown option(s) {sorted(unknown)} for method={method!r}")
     solver = builder(grid, kernel, **options)
     kernel.setflags(write=False)
-    return DeblurPlan(kernel, shape, method, tuple(sorted(options.items())), grid, solver)
+    return DeblurPlan(kernel, shape, method, tuple(sorted(options.items())), grid, solver, rectifier)
 
 
 @functools.lru_cache(maxsize=8)
 def _cached_plan(psf_bytes: bytes, psf_shape: tuple[int, int], frame_shape: tuple[int, ...],
-                 method: str, pad, workers: int, options: tuple) -> DeblurPlan:
+                 method: str, pad, workers: int, camera: Camera | None, axis: str,
+                 options: tuple) -> DeblurPlan:
     psf = np.frombuffer(psf_bytes, dtype=np.float64).reshape(psf_shape)
     return deconvolution_plan(psf, frame_shape, method=method, pad=pad, workers=workers,
-                              **dict(options))
+                              camera=camera, axis=axis, **dict(options))
 
 
 def deblur(image: np.ndarray, psf: np.ndarray, *, method: str = "wiener",
-           pad: int | tuple[int, int] | str = "auto", workers: int = -1, **options) -> np.ndarray:
+           pad: int | tuple[int, int] | str = "auto", workers: int = -1,
+           camera: Camera | None = None, axis: str = "pan", **options) -> np.ndarray:
     """Non-blind deconvolution of ``image`` by ``psf`` (a plan from a small cache).
 
     Parameters
@@ -210,8 +238,8 @@ def deblur(image: np.ndarray, psf: np.ndarray, *, method: str = "wiener",
         Integer (scaled by the type's maximum) or floating frame.
     psf : (M, N) ndarray
         Kernel (see :func:`deconvolution_plan`); one kernel for every channel.
-    method, pad, workers, **options
-        As :func:`deconvolution_plan`.
+    method, pad, workers, camera, axis, **options
+        As :func:`deconvolution_plan` (``camera=``: deconvolve on the rotation's cylinder).
 
     Returns
     -------
@@ -239,5 +267,8 @@ def deblur(image: np.ndarray, psf: np.ndarray, *, method: str = "wiener",
         hash(key)
     except TypeError:
         raise TypeError(f"options {sorted(options)} must be hashable values") from None
-    plan = _cached_plan(kernel.tobytes(), kernel.shape, image.shape, method, pad_key, workers, key)
+    if camera is not None and not isinstance(camera, Camera):
+        raise TypeError(f"camera={type(camera).__name__} must be an eye_vision.Camera or None")
+    plan = _cached_plan(kernel.tobytes(), kernel.shape, image.shape, method, pad_key, workers, camera,
+                        axis, key)
     return plan(image)

@@ -73,8 +73,10 @@ class RichardsonLucySolver:
             observed[:] = 0
             r0, c0 = grid.offset
             observed[:, r0:r0 + grid.rows, c0:c0 + grid.cols] = 1
-            normaliser = np.maximum(grid.inverse(grid.forward(observed) * conj), np.float32(1e-3))
-            normaliser = (1.0 / normaliser).astype(np.float32)
+            reach = grid.inverse(grid.forward(observed) * conj)        # K̂ ⊗ M
+            # a pixel whose blur barely reaches the observed frame is not constrained by the data:
+            # it is dropped (0) rather than divided by ~0, which would amplify FFT round-off
+            normaliser = np.where(reach > 1e-2, 1.0 / np.maximum(reach, 1e-2), 0.0).astype(np.float32)
             normaliser.setflags(write=False)
         for array in (otf, conj):
             array.setflags(write=False)
@@ -113,4 +115,5 @@ class RichardsonLucySolver:
             estimate *= grid.inverse(grid.forward(ratio) * self.conj_otf)   # (…) ⊗ K̂ ⊙ Iⁿ, eq 13
             if self.normaliser is not None:
                 estimate *= self.normaliser                                 # ⊘ (M ⊗ K̂)
+            np.maximum(estimate, 0, out=estimate)   # FFT round-off must not make it negative
         return estimate
