@@ -115,7 +115,7 @@ class Rectifier:
         >>> from eye_vision.deblur.rectify import Rectifier
         >>> r = Rectifier.build(ev.Camera(64, 48, 40.0), "pan")
         >>> r.to_cylinder(np.ones((48, 64), np.float32)).shape
-        (48, 57)
+        (48, 55)
         """
         return cv2.remap(plane, *self.to_maps, cv2.INTER_CUBIC, borderMode=cv2.BORDER_REFLECT)
 
