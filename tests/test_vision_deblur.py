@@ -282,3 +282,73 @@ def test_wiener_taper_boundary_option():
         assert _psnr(out, sharp) > _psnr(blurry, sharp) + 3
     with pytest.raises(ValueError, match="boundary='zero'"):
         ev.deblur(blurry, psf, boundary="zero")
+
+
+# ---- cylindrical rectification -----------------------------------------------------------
+
+def test_on_the_cylinder_a_pan_is_the_same_shift_for_every_pixel():
+    from eye_vision.deblur.rectify import Rectifier
+
+    camera = ev.Camera(160, 120, 120.0)                 # wide: 67° across, the plane model's worst case
+    rng = np.random.default_rng(5)
+    scene = scipy.ndimage.gaussian_filter(rng.random((300, 600)), 3.0).astype(np.float32)
+    rectifier = Rectifier.build(camera, "pan")
+    before = rectifier.to_cylinder(ev.render_view(scene, camera, 0.0))
+    after = rectifier.to_cylinder(ev.render_view(scene, camera, 3.0))
+    shift = camera.focal_length_px * np.radians(3.0)   # f Δθ on the cylinder, every column
+    expected = scipy.ndimage.shift(before, (0.0, -shift), order=3, mode="nearest")
+    inner = (slice(10, -10), slice(12, -12))
+    assert np.abs(after - expected)[inner].mean() < 0.03 * np.abs(after - before)[inner].mean()
+    # on the plane the same rotation moves the edges 1/cos²φ farther than the centre
+    centre_shift = camera.focal_length_px * np.tan(np.radians(3.0))     # eq 20
+    plane = scipy.ndimage.shift(ev.render_view(scene, camera, 0.0), (0.0, -centre_shift), order=3)
+    assert np.abs(ev.render_view(scene, camera, 3.0) - plane)[inner].mean() > \
+        5 * np.abs(after - expected)[inner].mean()
+
+
+@pytest.mark.parametrize("axis", ["pan", "tilt"])
+def test_rectifier_round_trip(axis):
+    from eye_vision.deblur.rectify import Rectifier
+
+    camera = ev.Camera(96, 64, 80.0)
+    frame = _sharp((64, 96)).astype(np.float32)
+    rectifier = Rectifier.build(camera, axis)
+    back = rectifier.from_cylinder(rectifier.to_cylinder(frame))
+    error = np.abs(back - frame)[3:-3, 3:-3]       # two bicubic resamplings
+    assert error.mean() < 2e-3 and error.max() < 1e-2   # (the frame spans about 0.3 .. 0.7)
+    assert rectifier.to_maps[0].flags.writeable is False
+
+
+def test_rectified_deblur_checks_the_camera():
+    psf = _pan_psf()
+    with pytest.raises(ValueError, match="camera is 48x64"):
+        ev.deblur(np.zeros((60, 80)), psf, camera=ev.Camera(64, 48, 100.0))
+    with pytest.raises(TypeError, match="camera=str"):
+        ev.deblur(np.zeros((60, 80)), psf, camera="vga")
+    with pytest.raises(ValueError, match="axis='roll'"):
+        ev.deblur(np.zeros((60, 80)), psf, camera=ev.Camera(80, 60, 100.0), axis="roll")
+    out = ev.deblur((np.random.default_rng(0).random((60, 80, 3)) * 255).astype(np.uint8), psf,
+                    camera=ev.Camera(80, 60, 100.0), method="richardson_lucy")
+    assert out.shape == (60, 80, 3) and out.dtype == np.uint8
+
+
+@pytest.mark.slow
+def test_rectified_deblurring_of_a_wide_field_colour_frame():
+    skimage_data = pytest.importorskip("skimage.data")
+    import cv2
+
+    import qcontrol as qc
+
+    plant, camera, window = qc.Plant.thesis(), ev.Camera(640, 480, 694.0), (0.0, 1 / 30)
+    timeline = qc.Timeline.step(0, 4)
+    scene = cv2.resize(skimage_data.astronaut(), (880, 720), interpolation=cv2.INTER_CUBIC)
+    blurry = ev.render_blurred(scene, camera, plant, timeline, window, samples=512)
+    sharp = ev.render_view(scene, camera, 0.0)
+    psf = ev.psf_from_timeline(plant, timeline, window, camera)
+    base = _psnr8(blurry, sharp)
+    plain = {m: _psnr8(ev.deblur(blurry, psf, method=m), sharp) - base for m in ("wiener", "sparse")}
+    rectified = {m: _psnr8(ev.deblur(blurry, psf, method=m, camera=camera), sharp) - base
+                 for m in ("wiener", "richardson_lucy", "sparse")}
+    assert rectified["wiener"] > plain["wiener"] + 1.0
+    assert rectified["sparse"] > plain["sparse"] + 3.0
+    assert rectified["sparse"] >= max(rectified["wiener"], rectified["richardson_lucy"]) + 1.0
