@@ -13,7 +13,8 @@ runs are printed with the ratios to the peer.
   peer does less work than ours; scikit-image has no colour mode, so it runs per channel).
   Agreement at equal settings is tested in tests/test_vision_deblur.py (Wiener to 1e-5 on
   the same padded problem, Richardson–Lucy to 1e-4 away from the borders).
-* Quality: frames rendered with the true rotation homography (skimage ``camera`` grey,
+* Quality (``/cyl``: deconvolved on the rotation's cylinder, ``camera=``): frames rendered
+  with the true rotation homography (skimage ``camera`` grey,
   ``astronaut`` colour, bicubic-resized to 720 × 880 so the scene exceeds the VGA frame),
   PSNR gain of each method with the timeline PSF and with the renderer's own exact kernel
   (built here from the renderer's sample angles), and the gain in the outer 10 % band vs the
@@ -221,20 +222,24 @@ def bench_quality() -> None:
             base = psnr(blurry, sharp)
             base_band, base_inner = psnr(blurry, sharp, band), psnr(blurry, sharp, ~band)
             gains = {}
-            for method in ("wiener", "richardson_lucy", "sparse"):
+            for method, camera in (("wiener", None), ("richardson_lucy", None), ("sparse", None),
+                                   ("wiener", VGA), ("richardson_lucy", VGA), ("sparse", VGA)):
                 started = time.perf_counter()
-                out = ev.deblur(blurry, k_model, method=method)
+                out = ev.deblur(blurry, k_model, method=method, camera=camera)
                 elapsed = 1e3 * (time.perf_counter() - started)
-                exact = ev.deblur(blurry, k_exact, method=method)
+                exact = ev.deblur(blurry, k_exact, method=method, camera=camera)
                 gain = psnr(out, sharp) - base
                 band_gain = psnr(out, sharp, band) - base_band
                 inner_gain = psnr(out, sharp, ~band) - base_inner
-                gains[method] = gain
-                print(f"{name:>9} {label:>7} {method:>16} {base:9.2f} {gain:+8.3f} "
+                gains[method, camera is not None] = gain
+                shown = method if camera is None else method[:12] + "/cyl"
+                print(f"{name:>9} {label:>7} {shown:>16} {base:9.2f} {gain:+8.3f} "
                       f"{psnr(exact, sharp) - base:+8.3f} {band_gain:+6.2f} {inner_gain:+6.2f} "
                       f"{inner_gain - band_gain:5.2f} {elapsed:8.0f}")
-            best = max(gains["wiener"], gains["richardson_lucy"])
-            print(f"{'':>9} {'':>7} {'sparse - best':>16} {'':>9} {gains['sparse'] - best:+8.2f}")
+            for rectified in (False, True):
+                best = max(gains["wiener", rectified], gains["richardson_lucy", rectified])
+                shown = "sparse - best" + ("/cyl" if rectified else "")
+                print(f"{'':>9} {'':>7} {shown:>16} {'':>9} {gains['sparse', rectified] - best:+8.2f}")
 
 
 def main(argv: list[str] | None = None) -> None:
