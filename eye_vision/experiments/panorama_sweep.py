@@ -8,7 +8,9 @@ shot + read noise; the reference is the panorama of the sharp frames at the true
 exposure-start angles on the same canvas (Fig 58(c)).  Compared (difference value,
 eqs 14–15, lower is better):
 
-* dynamics-based + Wiener deblurring (frames at the exposure start, Fig 58(a));
+* dynamics-based + Wiener deblurring (frames at the exposure start, Fig 58(a)), deconvolved
+  on the cylinder around the pan axis (the centre PSF then fits the whole frame) and, as
+  the thesis, on the image plane;
 * dynamics-based on the blurry frames (at the PSF centroid, eqs 30–32, Fig 58(b)), and at
   the exposure start (what ignoring eqs 30–32 costs);
 * dynamics-based + deblurring + refinement;
@@ -290,6 +292,9 @@ def panorama_sweep(*, quick: bool = False, progress: Callable[[str], None] | Non
         run(f"{error:+.0%} fn model: deblurring, no refinement", blurry, off, plant=wrong, **wiener)
         run(f"{error:+.0%} fn model: deblurring + refinement", blurry, off, plant=wrong, refine=True,
             frequency_uncertainty=max(abs(error), 0.05), **wiener)
+    plane, _ = deblur_frames(blurry, plant, tl, tl.exposures, cam, options=DEBLUR_OPTIONS, rectify=False)
+    run("dynamics + Wiener deblurring on the image plane (thesis; not rectified)", blurry, plane,
+        plant=plant, deblur_rectify=False, **wiener)
     columns = ("case", "frames", "difference", "vs dynamics+deblur", "misalignment mean px",
                "misalignment max px", "placement error mean px", "seconds")
     rows = [("sharp frames at the true angles (reference)", len(sharp), 0.0, "", 0.0, 0.0, 0.0, "")]

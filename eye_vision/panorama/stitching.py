@@ -90,9 +90,15 @@ def psf_reach(psf: np.ndarray) -> tuple[int, int]:
     return (int(np.max(np.abs(rows - q_rows))), int(np.max(np.abs(cols - q_cols))))
 
 
-def deblur_frames(frames, plant, timeline, windows, camera, *, axis="pan", method="wiener", options=None):
+def deblur_frames(frames, plant, timeline, windows, camera, *, axis="pan", method="wiener", options=None,
+                  rectify=True):
     """Each frame deconvolved with its own predicted PSF (mirror padding, §5.2.2), and the
     PSF's reach (:func:`psf_reach`) per frame.
+
+    With ``rectify`` the deconvolution runs on the cylinder around the rotation axis
+    (``deconvolution_plan(camera=, axis=)``), where a rotation shifts every pixel alike, so
+    the image-centre PSF fits the whole frame (beyond the thesis: at a 50° field the edges
+    otherwise move 1.22× faster than the centre and keep a sub-pixel misregistration).
 
     Examples
     --------
@@ -107,10 +113,14 @@ def deblur_frames(frames, plant, timeline, windows, camera, *, axis="pan", metho
     from eye_vision.deblur import deconvolution_plan
     from eye_vision.psf import psf_from_timeline
 
+    options = dict(options or {})
+    if rectify:
+        options.setdefault("camera", camera)
+        options.setdefault("axis", axis)
     out, reach = [], []
     for frame, window in zip(frames, windows, strict=True):
         psf = psf_from_timeline(plant, timeline, window, camera, axis=axis)
-        out.append(deconvolution_plan(psf, frame.shape, method=method, **dict(options or {}))(frame))
+        out.append(deconvolution_plan(psf, frame.shape, method=method, **options)(frame))
         reach.append(psf_reach(psf))
     return out, reach
 
@@ -128,6 +138,7 @@ def stitch(
     deblur: str | None = None,
     deblur_options: dict | None = None,
     deblur_border: str = "mask",
+    deblur_rectify: bool = True,
     projection: str = "auto",
     canvas: Canvas | None = None,
     blend: str = "feather",
@@ -168,6 +179,9 @@ def stitch(
         ``"mask"``: leave out of the panorama the band of each deblurred frame within its
         PSF's reach of the border, which depends on content the frame never saw (the
         overlapping neighbours cover it); ``"keep"``: use the whole frame.
+    deblur_rectify : bool
+        Deconvolve on the cylinder around the rotation axis, where the centre PSF holds for
+        the whole frame (:func:`deblur_frames`); ``False``: on the image plane, as the thesis.
     projection : {"auto", "plane", "cylindrical", "spherical"}
         Canvas surface (``"auto"``: by the field swept, :func:`choose_projection`).
     canvas : Canvas or None
@@ -241,10 +255,10 @@ def stitch(
     margins = [(0, 0)] * len(frames)
     if deblur is not None:
         frames, reach = deblur_frames(frames, plant, timeline, windows, camera, axis=axis,
-                                      method=deblur, options=deblur_options)
+                                      method=deblur, options=deblur_options, rectify=deblur_rectify)
         if deblur_border == "mask":   # at most a quarter of the frame each side
             margins = [(min(r, camera.height // 4), min(c, camera.width // 4)) for r, c in reach]
-        how += f", {deblur} deblurring"
+        how += f", {deblur} deblurring" + (" (rectified)" if deblur_rectify else "")
     elif deblur_options:
         raise ValueError("deblur_options given without deblur=")
     if canvas is None:
