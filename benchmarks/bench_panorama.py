@@ -8,7 +8,8 @@ the 33 ms exposures) it prints the median time per frame of
   every frame plus the final blend, divided by the frame count (thesis Tables 9-10:
   28.9 ms CPU / 11.1 ms GPU per VGA frame; target here <= 10 ms);
 * the Wiener pipeline per frame: PSF from the timeline, deconvolution plan, deblurring
-  (mirror padding), warp + blend (target <= 33 ms, 30 fps);
+  (mirror padding, on the cylinder around the pan axis as ``ev.stitch`` does), warp + blend
+  (target <= 33 ms, 30 fps);
 * warp + blend with refinement (registration against the previous frame);
 * ``cv2.Stitcher`` (PANORAMA) on the same frames in the same process, per frame,
 
@@ -75,7 +76,8 @@ def run_size(width: int, height: int, n_frames: int, repeats: int) -> None:
         comp = Compositor.for_plan(start_plan, camera, dtype=np.uint8, channels=3)
         for frame, window, placement in zip(frames, windows, start_plan, strict=True):
             psf = psf_from_timeline(plant, tl, window, camera)                        # PSF
-            sharp = deconvolution_plan(psf, frame.shape, **DEBLUR_OPTIONS)(frame)     # deblur
+            sharp = deconvolution_plan(psf, frame.shape, camera=camera, axis="pan",    # deblur on
+                                       **DEBLUR_OPTIONS)(frame)                       # the cylinder
             comp.add(sharp, placement)                                                # warp + blend
         return comp.panorama()
 
