@@ -374,11 +374,11 @@ def panorama_sweep(*, quick: bool = False, progress: Callable[[str], None] | Non
         "its start angle, is what refinement aligns)",
         "every dynamics-based case is scored on the same region (where all of them cover); the knock rows "
         "against the sharp panorama of the knocked motion, on their own region",
-        "the difference value rewards smoothing: feather-blending 17 frames that a detuned model "
-        "misplaces by ~0.5 px averages away deblurring noise, so a detuned model can score lower "
-        "than the matching one although each of its frames is worse (checked frame by frame and with "
-        "blend='none', where the matching model wins)",
     ]
+    if any(r[2] < base for r in rows if " fn model" in r[0]):
+        notes.append("a detuned model scored lower than the matching one: the difference value rewards "
+                     "smoothing, and feather-blending frames a detuned model misplaces by ~0.5 px averages "
+                     "away deblurring noise (compare frame by frame, or with blend='none')")
     setup = (f"thesis plant (14.4 Hz, zeta 0.19), scan levels {'-'.join(map(str, levels))} with step moves "
              f"(33 ms exposure, 20 ms move slots), mean rate {sweep.mean_rate_deg_s:.1f} deg/s during the "
              f"exposures; VGA camera, {hfov_deg:g} deg horizontal field (f = {cam.focal_length_px:.1f} px); "
