@@ -63,7 +63,8 @@ def ocr_experiment(*, quick: bool = False, progress: Progress = None, seed: int 
     duration = 1.0 / OCR_FRAME_RATE_HZ
     reason = ocr.unavailable_reason()
     variants = ("blurry", *DEBLUR_METHODS, "unsupervised_wiener", "sharp")
-    columns = ("command", "text", "print", "path px", "psf", *(f"{v} %" for v in variants))
+    columns = ("command", "text", "print", "path px", "psf", *(f"{v} %" for v in variants),
+               "inaccurate chars (" + " / ".join(variants) + ")")
     cases = [("step 0->2", "sentence", "medium")]
     if not quick:
         cases = [("step 0->2", "letters", "large"), ("step 0->2", "digits", "large"),
@@ -89,12 +90,13 @@ def ocr_experiment(*, quick: bool = False, progress: Progress = None, seed: int 
         head = (command_name, text_name, f"{print_size} ({cap} px caps)",
                 round(path_px, 1), f"{kernel.shape[0]}x{kernel.shape[1]}")
         if reason is not None:
-            rows.append((*head, *("n/a" for _ in variants)))
+            rows.append((*head, *("n/a" for _ in variants), "n/a"))
         else:
             mode = 6 if text_name == "sentence" else 7   # Tesseract: a block of lines / a single line
             scores = {v: ocr.ocr_accuracy(as_uint8(frames[v]), OCR_TEXTS[text_name], page_segmentation=mode)
                       for v in variants}
-            rows.append((*head, *(round(100.0 * scores[v].rate, 1) for v in variants)))
+            rows.append((*head, *(round(100.0 * scores[v].rate, 1) for v in variants),
+                         " / ".join(str(scores[v].inaccurate) for v in variants)))
             if text_name == "sentence" and print_size == "medium":
                 readings += [f"{command_name}, {v}: {scores[v].correct}/{scores[v].total} correct, "
                              f"{scores[v].inaccurate} inaccurate, read {scores[v].recognized!r}"
