@@ -160,8 +160,8 @@ LAYERS = (
     ("qcontrol.simulate", "qcontrol.metrics"),
     ("qcontrol.synth",),
     ("qcontrol.export", "qcontrol.hardware", "qcontrol.plots", "eye_vision"),
-    ("qcontrol.scenario",),
-    ("qcontrol.cli", "eye_vision.cli"),
+    ("qcontrol.scenario", "eye_vision.experiments"),  # what composes everything and writes results
+    ("qcontrol.cli", "eye_vision.cli", "eye_vision.panorama.cli"),
 )
 #: package faces: they re-export from every layer and are imported by nobody inside
 FACES = ("qcontrol", "eye_vision")

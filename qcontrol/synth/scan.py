@@ -49,6 +49,7 @@ def compose_scan(
     >>> tl.times.tolist(), len(tl.exposures)
     ([0.033, 0.126], 3)
     """
+    resolved = method.resolve_options(options, where=method.name)  # a mapping or an options object
     model = scan_plant(plant, task)
     timeline = Timeline.step(task.levels[0], task.levels[0], min_level=model.min_level,
                              max_level=model.max_level)
@@ -58,7 +59,7 @@ def compose_scan(
                 f"scan move {j} ({start}->{target}) picks a different linear model than the "
                 f"largest move (amplitude-dependent frequency); split the scan"
             )
-        move = method.design(model, SaccadeTask(start, target), options)
+        move = method.design(model, SaccadeTask(start, target), resolved)
         if move.times.size and move.end_time - move.start_time > task.move_time_s:
             raise ValueError(
                 f"scan move {j} ({start}->{target}): the {method.name} command lasts "

@@ -1,0 +1,260 @@
+"""Benchmark: timeline PSF build, deconvolution speed vs scikit-image, quality on rendered frames.
+
+Run: ``python benchmarks/bench_deblur.py`` (``--quick`` for fewer repeats, ``--only
+psf|speed|quality`` for one part).  Everything runs in one process; medians of repeated
+runs are printed with the ratios to the peer.
+
+* PSF build: ``ev.psf_from_timeline`` for a 33 ms exposure right after an MSDSVS saccade /
+  a step starts, split into its parts (response set-up, path sampling, splat).
+* Speed: ``ev.deconvolution_plan`` built once and applied per frame (Wiener, Richardson–Lucy
+  10 iterations, sparse prior) on VGA and UVGA, grey and colour (skimage ``camera`` /
+  ``astronaut`` resized and blurred by the saccade PSF), vs
+  ``skimage.restoration.wiener`` / ``richardson_lucy`` on the same frame (unpadded, so the
+  peer does less work than ours; scikit-image has no colour mode, so it runs per channel).
+  Agreement at equal settings is tested in tests/test_vision_deblur.py (Wiener to 1e-5 on
+  the same padded problem, Richardson–Lucy to 1e-4 away from the borders).
+* Quality (``/cyl``: deconvolved on the rotation's cylinder, ``camera=``): frames rendered
+  with the true rotation homography (skimage ``camera`` grey,
+  ``astronaut`` colour, bicubic-resized to 720 × 880 so the scene exceeds the VGA frame),
+  PSNR gain of each method with the timeline PSF and with the renderer's own exact kernel
+  (built here from the renderer's sample angles), and the gain in the outer 10 % band vs the
+  interior.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import statistics
+import time
+
+import cv2
+import numpy as np
+from skimage import data, restoration
+
+import eye_vision as ev
+import qcontrol as qc
+from eye_vision.motion import exposure_path
+from eye_vision.psf import psf_from_path
+
+PLANT = qc.Plant.thesis()
+# Thesis camera (Table 6: a 41 × 41 kernel at 49.99 °/s and 31 × 31 at 37.49 °/s over a
+# 33 ms VGA exposure): q = 20 px for 1.65° and 15 px for 1.24°, i.e. f ≈ 694 px (≈ 12.1 px/°,
+# 49.5° horizontal field of view).
+VGA = ev.Camera(640, 480, 694.0)
+UVGA = ev.Camera(1280, 960, 1388.0)
+FRAME_S = 1 / 30
+WINDOW = (0.0, FRAME_S)   # a 30 fps exposure opening as the move starts
+MOTIONS = {"saccade": qc.saccade(PLANT, 0, 4), "step": qc.Timeline.step(0, 4)}
+RENDER_SAMPLES = 512
+
+
+def median_ms(function, repeats: int) -> float:
+    function()   # warm-up (plans, caches, FFT twiddles)
+    times = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        function()
+        times.append(time.perf_counter() - start)
+    return 1e3 * statistics.median(times)
+
+
+def interleaved_ms(functions, repeats: int) -> list[float]:
+    """Medians of ``functions`` run in turn, round after round: a load burst on this shared
+    machine hits all of them alike, so their ratios stay fair."""
+    for function in functions:
+        function()
+    times = [[] for _ in functions]
+    for _ in range(repeats):
+        for function, bucket in zip(functions, times, strict=True):
+            start = time.perf_counter()
+            function()
+            bucket.append(time.perf_counter() - start)
+    return [1e3 * statistics.median(bucket) for bucket in times]
+
+
+def load() -> str:
+    return "load average " + " ".join(f"{v:.2f}" for v in os.getloadavg()) + f" on {os.cpu_count()} CPUs"
+
+
+def scene(name: str) -> np.ndarray:
+    image = {"camera": data.camera, "astronaut": data.astronaut}[name]()
+    return cv2.resize(image, (880, 720), interpolation=cv2.INTER_CUBIC)
+
+
+def exact_kernel(pan_deg: np.ndarray, start_deg: float, camera: ev.Camera) -> np.ndarray:
+    """The renderer's own kernel: its sample angles, equal weights, bilinear, no motion module."""
+    shift = -camera.focal_length_px * np.tan(np.radians(pan_deg - start_deg))
+    q = math.ceil(float(np.abs(shift).max()))
+    kernel = np.zeros((2 * q + 1, 2 * q + 1))
+    low = np.floor(shift).astype(int)
+    frac = shift - low
+    np.add.at(kernel[q], low + q, 1 - frac)
+    np.add.at(kernel[q], np.minimum(low + q + 1, 2 * q), frac)
+    return kernel / kernel.sum()
+
+
+def _embed(kernel: np.ndarray, size: int) -> np.ndarray:
+    """``kernel`` centred in a ``size × size`` zero array (both odd)."""
+    out = np.zeros((size, size))
+    start = (size - kernel.shape[0]) // 2
+    out[start:start + kernel.shape[0], start:start + kernel.shape[1]] = kernel
+    return out
+
+
+def psnr(a: np.ndarray, b: np.ndarray, mask: np.ndarray | None = None) -> float:
+    error = (a.astype(float) - b.astype(float)) ** 2
+    return 10 * math.log10(255.0 ** 2 / float(error[mask].mean() if mask is not None else error.mean()))
+
+
+def band_mask(shape: tuple[int, ...]) -> np.ndarray:
+    rows, cols = shape[:2]
+    mask = np.zeros((rows, cols), bool)
+    br, bc = round(0.1 * rows), round(0.1 * cols)
+    mask[:br] = mask[-br:] = True
+    mask[:, :bc] = mask[:, -bc:] = True
+    return mask if len(shape) == 2 else np.repeat(mask[..., None], shape[2], axis=2)
+
+
+def bench_psf(repeats: int) -> None:
+    print(f"\n## PSF build, 33 ms exposure at VGA (f = {VGA.focal_length_px} px), {load()}")
+    print(f"{'motion':>8} {'kernel':>8} {'samples':>8} {'total [ms]':>11} {'response+path':>14} {'splat':>7}")
+    for label, timeline in MOTIONS.items():
+        kernel = ev.psf_from_timeline(PLANT, timeline, WINDOW, VGA)
+        path = exposure_path(PLANT, timeline, WINDOW, VGA)
+        total = median_ms(lambda t=timeline: ev.psf_from_timeline(PLANT, t, WINDOW, VGA), repeats * 20)
+        sampling = median_ms(lambda t=timeline: exposure_path(PLANT, t, WINDOW, VGA), repeats * 20)
+        splat = median_ms(lambda p=path: psf_from_path(p), repeats * 20)
+        print(f"{label:>8} {kernel.shape[0]:>4}x{kernel.shape[1]:<3} {path.times.size:>8} {total:>11.3f} "
+              f"{sampling:>14.3f} {splat:>7.3f}")
+
+
+def _skimage_wiener(image: np.ndarray, psf: np.ndarray, nsr: float) -> np.ndarray:
+    x = image.astype(np.float32) / 255
+    if x.ndim == 2:
+        return restoration.wiener(x, psf, balance=nsr, reg=np.ones((1, 1)), clip=False)
+    return np.dstack([restoration.wiener(x[..., c], psf, balance=nsr, reg=np.ones((1, 1)), clip=False)
+                      for c in range(x.shape[2])])
+
+
+def _skimage_rl(image: np.ndarray, psf: np.ndarray, iterations: int) -> np.ndarray:
+    x = image.astype(np.float32) / 255
+    if x.ndim == 2:
+        return restoration.richardson_lucy(x, psf, num_iter=iterations, clip=False)
+    return np.dstack([restoration.richardson_lucy(x[..., c], psf, num_iter=iterations, clip=False)
+                      for c in range(x.shape[2])])
+
+
+def _padded_peer(peer, plan: ev.DeblurPlan):
+    """The peer on our mirror-padded grid, cropped: the same output as ours (tested to 1e-5)."""
+    def run(frame: np.ndarray) -> np.ndarray:
+        planes = frame[np.newaxis] if frame.ndim == 2 else np.moveaxis(frame, -1, 0)
+        padded = plan.grid.pad_frame(planes)
+        return np.stack([plan.grid.crop(peer(p)[np.newaxis])[0] for p in padded], axis=-1)
+    return run
+
+
+def bench_speed(repeats: int) -> None:
+    print(f"\n## Deconvolution per frame, plan reused (saccade PSF, 30 fps), {load()}")
+    print("peer A = scikit-image on our mirror-padded grid (the same output; Wiener agrees to 1e-5),")
+    print("peer B = scikit-image on the bare frame (less work, ringing borders; RL starts flat)")
+    print(f"{'size':>5} {'ch':>2} {'method':>16} {'kernel':>8} {'grid':>10} {'ours [ms]':>10} "
+          f"{'peer A [ms]':>12} {'A/ours':>7} {'peer B [ms]':>12} {'B/ours':>7}")
+    for size, camera in (("VGA", VGA), ("UVGA", UVGA)):
+        psf = ev.psf_from_timeline(PLANT, MOTIONS["saccade"], WINDOW, camera)
+        for channels in (1, 3):
+            picture = data.camera() if channels == 1 else data.astronaut()   # natural content
+            sharp = cv2.resize(picture, (camera.width, camera.height), interpolation=cv2.INTER_CUBIC)
+            # blurred by the PSF (filter2D correlates, so flip it): a blurry input, as in use
+            frame = cv2.filter2D(sharp, -1, np.ascontiguousarray(psf[::-1, ::-1]).astype(np.float32),
+                                 borderType=cv2.BORDER_REFLECT)
+            for method, options in (("wiener", {"nsr": 0.02}), ("richardson_lucy", {"iterations": 10}),
+                                    ("sparse", {})):
+                plan = ev.deconvolution_plan(psf, frame.shape, method=method, **options)
+                def ours_fn(p=plan, f=frame):
+                    return p(f)
+                if method == "wiener":
+                    def single(x, k=psf):
+                        return restoration.wiener(x / 255, k, balance=0.02, reg=np.ones((1, 1)), clip=False)
+                    padded = _padded_peer(single, plan)
+                    ours, *peers = interleaved_ms(
+                        [ours_fn, lambda f=frame, run=padded: run(f),
+                         lambda f=frame, k=psf: _skimage_wiener(f, k, 0.02)], repeats)
+                elif method == "richardson_lucy":
+                    def single(x, k=psf):
+                        return restoration.richardson_lucy(x / 255, k, num_iter=10, clip=False)
+                    padded = _padded_peer(single, plan)
+                    ours, *peers = interleaved_ms(
+                        [ours_fn, lambda f=frame, run=padded: run(f),
+                         lambda f=frame, k=psf: _skimage_rl(f, k, 10)], max(repeats // 3, 3))
+                else:
+                    ours, peers = median_ms(ours_fn, repeats), [float("nan"), float("nan")]
+                cells = []
+                for peer in peers:
+                    finite = math.isfinite(peer)
+                    cells.append(f"{peer:12.1f} {peer / ours:7.1f}" if finite else f"{'-':>12} {'-':>7}")
+                grid = "x".join(str(v) for v in plan.grid.shape)
+                print(f"{size:>5} {channels:>2} {method:>16} {psf.shape[0]:>4}x{psf.shape[1]:<3} {grid:>10} "
+                      f"{ours:10.1f} {' '.join(cells)}")
+
+
+def bench_quality() -> None:
+    print(f"\n## Quality on rendered VGA frames (exposure {WINDOW[0]:.3f}-{WINDOW[1]:.4f} s), {load()}")
+    print(f"{'scene':>9} {'motion':>7} {'method':>16} {'blurry dB':>9} {'gain dB':>8} {'exact-k':>8} "
+          f"{'band':>6} {'inner':>6} {'gap':>5} {'time ms':>8}")
+    for name in ("camera", "astronaut"):
+        picture = scene(name)
+        if name == "camera":
+            picture = picture if picture.ndim == 2 else cv2.cvtColor(picture, cv2.COLOR_RGB2GRAY)
+        for label, timeline in MOTIONS.items():
+            blurry = ev.render_blurred(picture, VGA, PLANT, timeline, WINDOW, samples=RENDER_SAMPLES)
+            start = float(qc.simulate(PLANT, timeline, WINDOW[0]))
+            sharp = ev.render_view(picture, VGA, start)
+            _, pan, _ = ev.sub_exposure_angles(PLANT, timeline, WINDOW, samples=RENDER_SAMPLES)
+            k_exact = exact_kernel(pan, start, VGA)
+            k_model = ev.psf_from_timeline(PLANT, timeline, WINDOW, VGA)
+            size = max(k_model.shape[0], k_exact.shape[0])
+            distance = np.abs(_embed(k_model, size) - _embed(k_exact, size)).sum()
+            print(f"{name:>9} {label:>7} kernel {k_model.shape[0]}x{k_model.shape[1]}, L1 distance to the "
+                  f"renderer's exact kernel {distance:.4f}")
+            band = band_mask(sharp.shape)
+            base = psnr(blurry, sharp)
+            base_band, base_inner = psnr(blurry, sharp, band), psnr(blurry, sharp, ~band)
+            gains = {}
+            for method, camera in (("wiener", None), ("richardson_lucy", None), ("sparse", None),
+                                   ("wiener", VGA), ("richardson_lucy", VGA), ("sparse", VGA)):
+                started = time.perf_counter()
+                out = ev.deblur(blurry, k_model, method=method, camera=camera)
+                elapsed = 1e3 * (time.perf_counter() - started)
+                exact = ev.deblur(blurry, k_exact, method=method, camera=camera)
+                gain = psnr(out, sharp) - base
+                band_gain = psnr(out, sharp, band) - base_band
+                inner_gain = psnr(out, sharp, ~band) - base_inner
+                gains[method, camera is not None] = gain
+                shown = method if camera is None else method[:12] + "/cyl"
+                print(f"{name:>9} {label:>7} {shown:>16} {base:9.2f} {gain:+8.3f} "
+                      f"{psnr(exact, sharp) - base:+8.3f} {band_gain:+6.2f} {inner_gain:+6.2f} "
+                      f"{inner_gain - band_gain:5.2f} {elapsed:8.0f}")
+            for rectified in (False, True):
+                best = max(gains["wiener", rectified], gains["richardson_lucy", rectified])
+                shown = "sparse - best" + ("/cyl" if rectified else "")
+                print(f"{'':>9} {'':>7} {shown:>16} {'':>9} {gains['sparse', rectified] - best:+8.2f}")
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="fewer repeats")
+    parser.add_argument("--only", choices=("psf", "speed", "quality"))
+    args = parser.parse_args(argv)
+    repeats = 5 if args.quick else 15
+    if args.only in (None, "psf"):
+        bench_psf(repeats)
+    if args.only in (None, "speed"):
+        bench_speed(repeats)
+    if args.only in (None, "quality"):
+        bench_quality()
+
+
+if __name__ == "__main__":
+    main()
