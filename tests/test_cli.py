@@ -58,10 +58,26 @@ def test_demo_writes_report(tmp_path):
     folder = tmp_path / "scenarios"
     folder.mkdir()
     shutil.copy(STEP, folder)
-    proc = run("qcontrol", "demo", "--scenarios", str(folder), "-o", "demo", cwd=tmp_path)
+    proc = run("qcontrol", "demo", "--scenarios", str(folder), "-o", "demo", "--no-vision", cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr
     report = (tmp_path / "demo" / "report.md").read_text()
     assert "## step_fig9" in report and "[1/1] step_fig9" in proc.stderr
+    assert "Vision experiments" not in report
+
+
+@pytest.mark.slow
+def test_demo_has_a_vision_section(tmp_path, capsys):
+    folder = tmp_path / "scenarios"
+    folder.mkdir()
+    shutil.copy(STEP, folder)
+    assert main(["demo", "--scenarios", str(folder), "-o", str(tmp_path / "demo"), "--quick"]) == 0
+    report = (tmp_path / "demo" / "report.md").read_text()
+    from eye_vision.experiments import EXPERIMENTS
+
+    assert "# Vision experiments (eye_vision)" in report
+    assert report.count("## vision: ") == len(EXPERIMENTS)
+    assert all((tmp_path / "demo" / "vision" / f"{name}.md").exists() for name in EXPERIMENTS)
+    assert "vision experiment ocr" in capsys.readouterr().err
 
 
 @pytest.mark.parametrize(
@@ -200,7 +216,7 @@ def test_demo_fails_when_a_scenario_cannot_be_designed(tmp_path, capsys):
     (folder / "impossible.yaml").write_text(
         _SCENARIO.replace("target_level: 2", "target_level: 4")
         + "methods: [{name: msdsvs, min_interval_s: 0.03}]\n", encoding="utf-8")
-    assert main(["demo", "--scenarios", str(folder), "-o", str(tmp_path / "demo")]) == 1
+    assert main(["demo", "--scenarios", str(folder), "-o", str(tmp_path / "demo"), "--no-vision"]) == 1
     assert "could not be designed" in capsys.readouterr().err
     assert (tmp_path / "demo" / "report.md").exists()
 

@@ -135,12 +135,30 @@ def _cmd_demo(args: argparse.Namespace) -> int:
         report += [f"## {scenario.name}", "", scenario.description, "",
                    f"Plant: {scenario.plant.describe()}. Outputs: [`{scenario.name}/`]"
                    f"({scenario.name}/table.md).", "", result.to_markdown(), ""]
+    if not args.no_vision:
+        report += _vision_section(out / "vision", quick=args.quick)
     (out / "report.md").write_text("\n".join(report), encoding="utf-8")
     print(out / "report.md")
     if failures:
         _progress(f"{failures} (case, method) pair(s) could not be designed; see report.md")
         return 1
     return 0
+
+
+def _vision_section(folder: Path, *, quick: bool) -> list[str]:
+    """Run the eye_vision experiments into ``folder``; their sections for report.md."""
+    from eye_vision.experiments import run_all  # the vision side, imported only when run
+
+    started = time.perf_counter()
+    _progress(f"vision experiments -> {folder}{' (quick)' if quick else ''}")
+    results = run_all(folder, progress=_progress, quick=quick)
+    _progress(f"    done in {time.perf_counter() - started:.1f} s -> {folder}")
+    lines = ["# Vision experiments (eye_vision)", "",
+             f"Images and tables in [`{folder.name}/`]({folder.name}/); each experiment is also "
+             "`eye-vision experiment NAME -o DIR`.", ""]
+    for result in results:
+        lines += [result.to_markdown().replace("## ", "## vision: ", 1), ""]
+    return lines
 
 
 def _cmd_methods(args: argparse.Namespace) -> int:
@@ -188,6 +206,10 @@ def _parser() -> argparse.ArgumentParser:
     p = sub.add_parser("demo", help="run every shipped scenario into a folder")
     p.add_argument("-o", "--output", default="qcontrol-demo", help="output folder")
     p.add_argument("--scenarios", help="folder of scenarios (default: the shipped ones)")
+    p.add_argument("--no-vision", action="store_true",
+                   help="skip the vision experiments (eye_vision: deblurring, OCR, panoramas)")
+    p.add_argument("--quick", action="store_true",
+                   help="the vision experiments at lower resolution and fewer cases")
     p.set_defaults(run=_cmd_demo)
 
     p = sub.add_parser("methods", help="list synthesis methods and their options")
