@@ -12,7 +12,7 @@ Public API (this release)
 :func:`psf_centroid`         kernel centre of gravity relative to its centre (eq 30)
 :func:`render_view`          sharp frame of a planar scene at given angles (homography, eq 28)
 :func:`render_blurred`       physically integrated blurry frame of the true motion (+ sensor noise)
-:func:`deblur`               Wiener / Richardson–Lucy deconvolution (cached plan)
+:func:`deblur`               Wiener / Richardson–Lucy / sparse-prior deconvolution (cached plan)
 :func:`deconvolution_plan`   reusable :class:`DeblurPlan` for one PSF and frame size
 :func:`stitch`               dynamics-based panorama (eqs 28–32), result :class:`Panorama`
 :mod:`eye_vision.panorama`   its parts: placement, projection, blending, refinement, peer, planning

@@ -77,7 +77,7 @@ class DeblurPlan:
     frame_shape : tuple
         ``(rows, cols)`` or ``(rows, cols, channels)`` of the frames it accepts.
     method : str
-        ``"wiener"`` or ``"richardson_lucy"``.
+        ``"wiener"``, ``"richardson_lucy"`` or ``"sparse"``.
     options : tuple
         The method's options as sorted ``(name, value)`` pairs.
     grid : Grid
@@ -165,10 +165,14 @@ def deconvolution_plan(psf: np.ndarray, frame_shape: tuple[int, ...], *, method:
         Convolution kernel, centre pixel ``(M // 2, N // 2)`` = exposure start; normalised here.
     frame_shape : tuple
         ``(rows, cols)`` or ``(rows, cols, channels)``.
-    method : {"wiener", "richardson_lucy"}
+    method : {"wiener", "richardson_lucy", "sparse"}
         Wiener (eqs 25–27; options ``nsr`` = float or ``"auto"``, ``regularization`` =
-        ``"laplacian"`` or ``"identity"``) or Richardson–Lucy (eq 13; options
-        ``iterations`` = 10, ``start`` = ``"blurry"`` or ``"flat"``).
+        ``"identity"`` or ``"laplacian"``, ``boundary`` = ``"mirror"`` or ``"taper"``),
+        Richardson–Lucy (eq 13; ``iterations`` = 10, ``start`` = ``"blurry"`` or ``"flat"``,
+        ``boundary`` = ``"masked"`` or ``"mirror"``) or the sparse-gradient prior
+        (Krishnan & Fergus 2009; ``weight``, ``alpha``, ``inner``, ``mu_ratio``,
+        ``beta_min``, ``beta_rate``, ``beta_max``; see
+        :class:`~eye_vision.deblur.sparse.SparseSolver`).
     pad : "auto", int or (rows, cols)
         Mirror padding per side (§5.2.2); ``"auto"`` is the measured default.
     workers : int
