@@ -8,8 +8,8 @@ the 33 ms exposures) it prints the median time per frame of
   every frame plus the final blend, divided by the frame count (thesis Tables 9-10:
   28.9 ms CPU / 11.1 ms GPU per VGA frame; target here <= 10 ms);
 * the Wiener pipeline per frame: PSF from the timeline, deconvolution plan, deblurring
-  (mirror padding, on the cylinder around the pan axis as ``ev.stitch`` does), warp + blend
-  (target <= 33 ms, 30 fps);
+  (mirror padding), warp + blend (target <= 33 ms, 30 fps) — on the image plane (the
+  thesis) and on the cylinder around the pan axis (``ev.stitch``'s default);
 * warp + blend with refinement (registration against the previous frame);
 * ``cv2.Stitcher`` (PANORAMA) on the same frames in the same process, per frame,
 
@@ -72,13 +72,13 @@ def run_size(width: int, height: int, n_frames: int, repeats: int) -> None:
             comp.add(frame, placement)
         return comp.panorama()
 
-    def wiener_pipeline():
+    def wiener_pipeline(rectify: bool):
+        surface = {"camera": camera, "axis": "pan"} if rectify else {}
         comp = Compositor.for_plan(start_plan, camera, dtype=np.uint8, channels=3)
         for frame, window, placement in zip(frames, windows, start_plan, strict=True):
-            psf = psf_from_timeline(plant, tl, window, camera)                        # PSF
-            sharp = deconvolution_plan(psf, frame.shape, camera=camera, axis="pan",    # deblur on
-                                       **DEBLUR_OPTIONS)(frame)                       # the cylinder
-            comp.add(sharp, placement)                                                # warp + blend
+            psf = psf_from_timeline(plant, tl, window, camera)                              # PSF
+            sharp = deconvolution_plan(psf, frame.shape, **surface, **DEBLUR_OPTIONS)(frame)  # deblur
+            comp.add(sharp, placement)                                                      # warp + blend
         return comp.panorama()
 
     band = model_band_deg(plant, tl, windows, camera, anchor="centroid")
@@ -95,7 +95,8 @@ def run_size(width: int, height: int, n_frames: int, repeats: int) -> None:
     results = {
         "warp + feather blend": median_seconds(lambda: warp_blend("feather"), repeats),
         "warp + multi-band blend": median_seconds(lambda: warp_blend("multiband"), repeats),
-        "PSF + Wiener + warp + feather": median_seconds(wiener_pipeline, repeats),
+        "PSF + Wiener + warp + feather": median_seconds(lambda: wiener_pipeline(False), repeats),
+        "  the same, Wiener on the cylinder": median_seconds(lambda: wiener_pipeline(True), repeats),
         "refinement + warp + feather": median_seconds(refined, repeats),
         "cv2.Stitcher PANORAMA": median_seconds(lambda: feature_stitch(frames), max(1, repeats // 3)),
     }
