@@ -205,19 +205,28 @@ class SparseSolver:
         x = padded
         spectrum = grid.forward(x)
         dual = np.zeros_like(padded)
+        u = np.empty_like(padded)
         gradients = np.empty((2,) + x.shape, np.float32)
         divergence = np.empty_like(x)
         for beta, inverse in zip(self.betas, self.inverse_denominators, strict=True):
             for _ in range(self.inner):
-                blurred = grid.inverse(spectrum * self.otf)                       # K ⊗ x
-                u = (data + mu * (blurred + dual)) * scale                       # u step
-                dual += blurred - u
+                spectrum *= self.otf
+                blurred = grid.inverse(spectrum)                                 # K ⊗ x
+                np.add(blurred, dual, out=u)                                     # u step:
+                u *= mu                                                          # (λMB + μ(Kx + d))
+                u += data                                                        #   / (λM + μ)
+                u *= scale
+                dual += blurred                                                  # d += Kx − u
+                dual -= u
                 u -= dual
                 _gradients(x, gradients)
                 w = shrink(gradients, beta, self.alpha)                          # w step
                 _divergence(w, divergence)                                       # ∇ᵀw
-                spectrum = grid.forward(u) * mu_conj
-                spectrum += np.float32(beta) * grid.forward(divergence)
+                spectrum = grid.forward(u)
+                spectrum *= mu_conj
+                extra = grid.forward(divergence)
+                extra *= np.float32(beta)
+                spectrum += extra
                 spectrum *= inverse                                              # x step
                 x = grid.inverse(spectrum)
         return x
