@@ -1,7 +1,7 @@
 """Benchmark: timeline PSF build, deconvolution speed vs scikit-image, quality on rendered frames.
 
 Run: ``python benchmarks/bench_deblur.py`` (``--quick`` for fewer repeats, ``--only
-psf|speed|quality`` for one part).  Everything runs in one process; medians of repeated
+psf|speed|budget|quality`` for one part).  Everything runs in one process; medians of repeated
 runs are printed with the ratios to the peer.
 
 * PSF build: ``ev.psf_from_timeline`` for a 33 ms exposure right after an MSDSVS saccade /
@@ -13,6 +13,8 @@ runs are printed with the ratios to the peer.
   peer does less work than ours; scikit-image has no colour mode, so it runs per channel).
   Agreement at equal settings is tested in tests/test_vision_deblur.py (Wiener to 1e-5 on
   the same padded problem, Richardson–Lucy to 1e-4 away from the borders).
+* Budget: the issue's per-frame limits (Wiener VGA colour 16 ms, RL VGA grey 60 ms,
+  sparse VGA grey 150 ms) on rendered frames, the plans interleaved round by round.
 * Quality (``/cyl``: deconvolved on the rotation's cylinder, ``camera=``): frames rendered
   with the true rotation homography (skimage ``camera`` grey,
   ``astronaut`` colour, bicubic-resized to 720 × 880 so the scene exceeds the VGA frame),
@@ -60,9 +62,9 @@ def median_ms(function, repeats: int) -> float:
     return 1e3 * statistics.median(times)
 
 
-def interleaved_ms(functions, repeats: int) -> list[float]:
+def interleaved_ms(functions, repeats: int, fastest: list | None = None) -> list[float]:
     """Medians of ``functions`` run in turn, round after round: a load burst on this shared
-    machine hits all of them alike, so their ratios stay fair."""
+    machine hits all of them alike, so their ratios stay fair.  ``fastest`` collects minima."""
     for function in functions:
         function()
     times = [[] for _ in functions]
@@ -71,6 +73,8 @@ def interleaved_ms(functions, repeats: int) -> list[float]:
             start = time.perf_counter()
             function()
             bucket.append(time.perf_counter() - start)
+    if fastest is not None:
+        fastest.extend(1e3 * min(bucket) for bucket in times)
     return [1e3 * statistics.median(bucket) for bucket in times]
 
 
@@ -159,7 +163,7 @@ def bench_speed(repeats: int) -> None:
     print(f"\n## Deconvolution per frame, plan reused (saccade PSF, 30 fps), {load()}")
     print("peer A = scikit-image on our mirror-padded grid (the same output; Wiener agrees to 1e-5),")
     print("peer B = scikit-image on the bare frame (less work, ringing borders; RL starts flat)")
-    print(f"{'size':>5} {'ch':>2} {'method':>16} {'kernel':>8} {'grid':>10} {'ours [ms]':>10} "
+    print(f"{'size':>5} {'ch':>2} {'method':>16} {'kernel':>8} {'grid':>10} {'ours [ms]':>10} {'(min)':>7} "
           f"{'peer A [ms]':>12} {'A/ours':>7} {'peer B [ms]':>12} {'B/ours':>7}")
     for size, camera in (("VGA", VGA), ("UVGA", UVGA)):
         psf = ev.psf_from_timeline(PLANT, MOTIONS["saccade"], WINDOW, camera)
@@ -180,23 +184,40 @@ def bench_speed(repeats: int) -> None:
                     padded = _padded_peer(single, plan)
                     ours, *peers = interleaved_ms(
                         [ours_fn, lambda f=frame, run=padded: run(f),
-                         lambda f=frame, k=psf: _skimage_wiener(f, k, 0.02)], repeats)
+                         lambda f=frame, k=psf: _skimage_wiener(f, k, 0.02)], repeats, fastest := [])
                 elif method == "richardson_lucy":
                     def single(x, k=psf):
                         return restoration.richardson_lucy(x / 255, k, num_iter=10, clip=False)
                     padded = _padded_peer(single, plan)
                     ours, *peers = interleaved_ms(
                         [ours_fn, lambda f=frame, run=padded: run(f),
-                         lambda f=frame, k=psf: _skimage_rl(f, k, 10)], max(repeats // 3, 3))
+                         lambda f=frame, k=psf: _skimage_rl(f, k, 10)], max(repeats // 3, 3), fastest := [])
                 else:
-                    ours, peers = median_ms(ours_fn, repeats), [float("nan"), float("nan")]
+                    (ours,), peers = interleaved_ms([ours_fn], repeats, fastest := []), [float("nan")] * 2
                 cells = []
                 for peer in peers:
                     finite = math.isfinite(peer)
                     cells.append(f"{peer:12.1f} {peer / ours:7.1f}" if finite else f"{'-':>12} {'-':>7}")
                 grid = "x".join(str(v) for v in plan.grid.shape)
                 print(f"{size:>5} {channels:>2} {method:>16} {psf.shape[0]:>4}x{psf.shape[1]:<3} {grid:>10} "
-                      f"{ours:10.1f} {' '.join(cells)}")
+                      f"{ours:10.1f} {fastest[0]:7.1f} {' '.join(cells)}")
+
+
+def bench_budget(repeats: int) -> None:
+    """The issue's per-frame budgets on rendered VGA frames, all plans interleaved round by round."""
+    print(f"\n## Budgets on rendered VGA frames (saccade exposure, plans reused), {load()}")
+    psf = ev.psf_from_timeline(PLANT, MOTIONS["saccade"], WINDOW, VGA)
+    grey = ev.render_blurred(scene("camera"), VGA, PLANT, MOTIONS["saccade"], WINDOW, samples=256)
+    colour = ev.render_blurred(scene("astronaut"), VGA, PLANT, MOTIONS["saccade"], WINDOW, samples=256)
+    cases = [("Wiener, colour", colour, "wiener", 16.0), ("RL 10 it., grey", grey, "richardson_lucy", 60.0),
+             ("sparse, grey", grey, "sparse", 150.0), ("Wiener, grey", grey, "wiener", float("nan"))]
+    plans = [ev.deconvolution_plan(psf, frame.shape, method=method) for _, frame, method, _ in cases]
+    fastest: list[float] = []
+    medians = interleaved_ms([lambda p=p, f=c[1]: p(f) for p, c in zip(plans, cases, strict=True)],
+                             repeats, fastest)
+    print(f"{'case':>16} {'median [ms]':>12} {'min [ms]':>9} {'budget [ms]':>12}")
+    for (label, _, _, budget), median, low in zip(cases, medians, fastest, strict=True):
+        print(f"{label:>16} {median:12.1f} {low:9.1f} {budget:12.0f}")
 
 
 def bench_quality() -> None:
@@ -245,13 +266,15 @@ def bench_quality() -> None:
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="fewer repeats")
-    parser.add_argument("--only", choices=("psf", "speed", "quality"))
+    parser.add_argument("--only", choices=("psf", "speed", "budget", "quality"))
     args = parser.parse_args(argv)
     repeats = 5 if args.quick else 15
     if args.only in (None, "psf"):
         bench_psf(repeats)
     if args.only in (None, "speed"):
         bench_speed(repeats)
+    if args.only in (None, "budget"):
+        bench_budget(repeats)
     if args.only in (None, "quality"):
         bench_quality()
 
