@@ -74,6 +74,7 @@ from qcontrol.hardware.protocol import (
     crc32,
     encode_frame,
     open_payload,
+    seq_newer,
 )
 from qcontrol.hardware.safety import check_start_units, check_table_for_device
 from qcontrol.hardware.target import RunReport, TableTarget, UploadResult, check_wait_seconds
@@ -94,11 +95,6 @@ __all__ = [
     "WrongDevice",
     "check_table_for_device",
 ]
-
-
-def _seq_before(a: int, b: int) -> bool:
-    """``a`` was sent before ``b`` (serial-number order modulo 2^16)."""
-    return 1 <= (b - a) % 0x10000 <= 0x7FFF
 
 
 class Adapter(TableTarget):
@@ -318,12 +314,7 @@ class Adapter(TableTarget):
                 raise WrongDevice(f"the device answered {name} in protocol {reply.version}, this host speaks "
                                   f"{PROTOCOL_VERSION}")
             if reply.type == MsgType.NAK:
-                nak = Nak.unpack(reply.payload)
-                if nak.code == NakCode.BAD_SESSION:
-                    mine = f"session {self.session.session}" if self.session else "this host's session"
-                    raise SessionTakenOver(f"{name} refused: {mine} ({self.host_name!r}) is over: "
-                                           f"{nak.message}")
-                raise DeviceRefused(name, nak)
+                raise self._refusal(name, Nak.unpack(reply.payload))
             if reply.type != (int(msg_type) | 0x80):
                 raise HardwareError(f"device answered {name} with message type 0x{reply.type:02x}")
             return reply
@@ -335,6 +326,15 @@ class Adapter(TableTarget):
                               "noise")
         raise LinkTimeout(f"no reply to {name} (seq {seq}) after {attempts}: is the device connected and "
                           "powered?")
+
+    def _refusal(self, name: str, nak: Nak) -> HardwareError:
+        """The exception for a NAK to request ``name`` (one mapping for every request path):
+        ``BAD_SESSION`` is :class:`SessionTakenOver` (the device is another host's now, so no
+        safety STOP goes into its session), anything else :class:`DeviceRefused`."""
+        if nak.code == NakCode.BAD_SESSION:
+            mine = f"session {self.session.session}" if self.session else "this host's session"
+            return SessionTakenOver(f"{name} refused: {mine} ({self.host_name!r}) is over: {nak.message}")
+        return DeviceRefused(name, nak)
 
     def _drain(self, seconds: float) -> None:
         """Read and drop input for ``seconds`` (the back-off before a resend)."""
@@ -561,11 +561,11 @@ class Adapter(TableTarget):
             elif reply.type == MsgType.NAK:
                 nak = Nak.unpack(reply.payload)
                 if nak.code != NakCode.OUT_OF_ORDER:
-                    raise DeviceRefused(f"CHUNK of rows {flight[reply.seq]}..", nak)
+                    raise self._refusal(f"CHUNK of rows {flight[reply.seq]}..", nak)
                 go_back = max(acked, nak.detail)  # the device names the row it expects
             else:
                 (received,) = struct.unpack("<I", reply.payload)
-                for seq in [s for s in flight if s == reply.seq or _seq_before(s, reply.seq)]:
+                for seq in [s for s in flight if s == reply.seq or seq_newer(reply.seq, s)]:
                     del flight[seq]  # acknowledged cumulatively
                 if received > acked:
                     acked, stalls = received, 0

@@ -239,7 +239,9 @@ class Device:
         self._nonce = 0
         self._open_reply = b""
         self._old_nonces: deque[tuple[int, int, int, str]] = deque(maxlen=16)  # nonce, token, session, host
-        self.session_frames = 0  # frames of the current session answered (the watchdog's heartbeat)
+        # valid, new frames of the current session executed, and OPENs (the watchdog's heartbeat):
+        # retransmissions answered from the cache, stale, anonymous and damaged frames do not count
+        self.session_frames = 0
         self.cut_short_by = ""
         self.run_rows = 0  # rows of the running / last table
         self.stop_state: tuple[DeviceState, int] = (DeviceState.IDLE, 0)  # state and level the last STOP found
@@ -322,7 +324,6 @@ class Device:
             return self._execute(frame)  # a probe / panic button outside the session
         if frame.token != self.token:
             return self._refuse(frame, NakCode.BAD_SESSION, self.session, self._not_current(frame.token))
-        self.session_frames += 1
         key = (frame.seq, frame.type, frame.payload)
         if self._cache is not None and self._cache[:3] == key:
             return self._cache[3]  # a retransmission of the last request: its reply, not executed again
@@ -330,6 +331,7 @@ class Device:
             return self._refuse(frame, NakCode.STALE, self.last_seq or 0,
                                 f"seq {frame.seq} is not newer than the last executed seq {self.last_seq}: "
                                 "a late duplicate, not executed")
+        self.session_frames += 1  # only a valid, new frame of the session feeds the watchdog (no replay)
         reply = self._execute(frame)
         self.last_seq = frame.seq
         self._cache = (*key, reply)
@@ -370,8 +372,7 @@ class Device:
         (nonce,) = _NONCE.unpack_from(p)
         if self.token and nonce == self._nonce:
             # the OPEN of the current session again (a retry after a lost reply, or a late copy):
-            # its reply, never a second session
-            self.session_frames += 1
+            # its reply, never a second session (and, a copy, it does not feed the watchdog)
             return encode_frame(MsgType.OPEN | 0x80, frame.seq, self._open_reply, token=frame.token)
         for old, _, session, host in self._old_nonces:
             if old == nonce:
