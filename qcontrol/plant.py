@@ -31,7 +31,36 @@ import numpy as np
 
 from qcontrol.validate import integer
 
-__all__ = ["Mode", "Plant"]
+__all__ = ["DAMPING_RANGE", "DEGREES_PER_LEVEL_RANGE", "FREQUENCY_RANGE_HZ", "Mode", "Plant",
+           "TIME_CONSTANT_PERIODS", "TIME_CONSTANT_RANGE_S"]
+
+# Physically meaningful parameter ranges (closed intervals).  A compliant PZT positioner
+# is nowhere near either end (the thesis's plants: 11.4-16.1 Hz, zeta 0.19, 0.64 deg/level,
+# tau 5 ms); inside them every closed-form response, modal coefficient, level angle and
+# metric is a finite float64 number (tests/test_plant.py checks the corners), outside them
+# poles, residues or angles overflow / underflow (fn 1e150 Hz, 5e-324 deg/level).
+#: natural frequencies (``natural_frequency_hz``, ``large_stroke_frequency_hz``), Hz
+FREQUENCY_RANGE_HZ = (1e-3, 1e6)
+#: damping ratio: underdamped (eqs 6, 41, 43 need 0 < zeta < 1), kept off both ends (a
+#: vibration lasts ~1/zeta periods: 1e-4 keeps the dense metrics' work bounded)
+DAMPING_RANGE = (1e-4, 0.999)
+#: static gain Psi (eq 36), degrees per level
+DEGREES_PER_LEVEL_RANGE = (1e-9, 1e3)
+#: lag time constant tau of the third-order model (eq 40), seconds ...
+TIME_CONSTANT_RANGE_S = (1e-7, 1e3)
+#: ... and in periods of the natural frequency (the metrics step at tau / 4 over many periods)
+TIME_CONSTANT_PERIODS = (1e-3, 1e3)
+
+
+def _within(name: str, value: Any, bounds: tuple[float, float], unit: str, why: str = "") -> float:
+    """``value`` as a float if it is a finite number in ``bounds`` (closed), else ``ValueError``
+    naming ``name``, the range and the value."""
+    number = _finite(name, value)
+    low, high = bounds
+    if not low <= number <= high:
+        raise ValueError(f"{name}={number!r} must be within [{low:g}, {high:g}]{unit}"
+                         f"{why or ' (the physically meaningful range qcontrol computes exactly)'}")
+    return number
 
 
 @dataclass(frozen=True)
@@ -91,23 +120,30 @@ class Plant:
     Parameters
     ----------
     natural_frequency_hz : float
-        Undamped natural frequency ``fn`` in Hz (``ωn = 2π fn``), > 0.
+        Undamped natural frequency ``fn`` in Hz (``ωn = 2π fn``), within
+        :data:`FREQUENCY_RANGE_HZ` = [1e-3, 1e6] Hz.
     damping_ratio : float
-        ``ζ`` in (0, 1): the closed-form responses (eqs 6, 41, 43) need underdamping.
+        ``ζ`` within :data:`DAMPING_RANGE` = [1e-4, 0.999]: the closed-form responses
+        (eqs 6, 41, 43) need underdamping.
     degrees_per_level : float
-        ``Ψ`` of eq 36, static gain in degrees per level, > 0.
+        ``Ψ`` of eq 36, static gain in degrees per level, within
+        :data:`DEGREES_PER_LEVEL_RANGE` = [1e-9, 1e3].
     time_constant_s : float or None
-        ``τ`` of eq 40 in seconds; ``None`` for the second-order model.
+        ``τ`` of eq 40 in seconds, within :data:`TIME_CONSTANT_RANGE_S` = [1e-7, 1e3] s and
+        :data:`TIME_CONSTANT_PERIODS` = [1e-3, 1e3] periods of ``fn``; ``None`` for the
+        second-order model.
     min_level, max_level : int
         Allowed command levels (``0..16`` for one actuator, ``-16..16`` for the pair).
     units_per_actuator : int
         PZT units per cellular actuator (16); a level's magnitude cannot exceed it.
     level_angles_deg : tuple of float or None
         Optional measured angle of every level ``min_level..max_level`` (Fig 71);
-        level 0 must map to 0°, the table must increase strictly.
+        level 0 must map to 0°, the table must increase strictly, and no angle may exceed
+        1e3 deg/level × ``units_per_actuator`` in magnitude.
     large_stroke_frequency_hz : float or None
         Natural frequency used for moves of at least ``large_stroke_fraction`` of the
-        full stroke (§3.2.2: 16.1 Hz); ``None`` disables the amplitude dependence.
+        full stroke (§3.2.2: 16.1 Hz), within :data:`FREQUENCY_RANGE_HZ`; ``None`` disables
+        the amplitude dependence.
     large_stroke_fraction : float
         Fraction of ``units_per_actuator`` from which the large-stroke model is used.
     name : str
@@ -121,6 +157,11 @@ class Plant:
     (90.478, 2)
     >>> round(plant.residue, 1)  # K of eq 5 for Ψ = 0.6407 deg/level
     5244.9
+    >>> qc.Plant.second_order(natural_frequency_hz=1e150, damping_ratio=0.19)
+    Traceback (most recent call last):
+    ...
+    ValueError: natural_frequency_hz=1e+150 must be within [0.001, 1e+06] Hz (the physically meaningful
+    range qcontrol computes exactly)
     """
 
     natural_frequency_hz: float
@@ -137,25 +178,21 @@ class Plant:
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
-        fn = _finite("natural_frequency_hz", self.natural_frequency_hz)
-        if fn <= 0:
-            raise ValueError(f"natural_frequency_hz={fn!r} must be > 0")
-        set_(self, "natural_frequency_hz", fn)
-        zeta = _finite("damping_ratio", self.damping_ratio)
-        if not 0 < zeta < 1:
-            raise ValueError(
-                f"damping_ratio={zeta!r} must be in (0, 1): the closed-form response "
-                "(eqs 6, 41, 43) needs an underdamped plant"
-            )
-        set_(self, "damping_ratio", zeta)
-        psi = _finite("degrees_per_level", self.degrees_per_level)
-        if psi <= 0:
-            raise ValueError(f"degrees_per_level={psi!r} must be > 0")
-        set_(self, "degrees_per_level", psi)
+        set_(self, "natural_frequency_hz",
+             _within("natural_frequency_hz", self.natural_frequency_hz, FREQUENCY_RANGE_HZ, " Hz"))
+        set_(self, "damping_ratio", _within(
+            "damping_ratio", self.damping_ratio, DAMPING_RANGE, "",
+            ": the closed-form response (eqs 6, 41, 43) needs an underdamped plant, kept off both ends"))
+        set_(self, "degrees_per_level",
+             _within("degrees_per_level", self.degrees_per_level, DEGREES_PER_LEVEL_RANGE, " deg/level"))
         if self.time_constant_s is not None:
-            tau = _finite("time_constant_s", self.time_constant_s)
-            if tau <= 0:
-                raise ValueError(f"time_constant_s={tau!r} must be > 0 (or None)")
+            tau = _within("time_constant_s", self.time_constant_s, TIME_CONSTANT_RANGE_S, " s (or None)")
+            period = 1.0 / self.natural_frequency_hz
+            low, high = TIME_CONSTANT_PERIODS
+            if not low * period <= tau <= high * period:
+                raise ValueError(f"time_constant_s={tau!r} must be within [{low:g}, {high:g}] periods of "
+                                 f"natural_frequency_hz={self.natural_frequency_hz!r} (here [{low * period:g}, "
+                                 f"{high * period:g}] s)")
             set_(self, "time_constant_s", tau)
         units = _integer("units_per_actuator", self.units_per_actuator)
         if units < 1:
@@ -193,12 +230,15 @@ class Plant:
                 )
             if any(b <= a for a, b in zip(table, table[1:], strict=False)):
                 raise ValueError("level_angles_deg must increase strictly with the level")
+            steepest = DEGREES_PER_LEVEL_RANGE[1] * units
+            extreme = max(abs(table[0]), abs(table[-1]))
+            if extreme > steepest:
+                raise ValueError(f"level_angles_deg reaches {extreme!r} deg; at most {steepest:g} deg "
+                                 f"({DEGREES_PER_LEVEL_RANGE[1]:g} deg/level x {units} units)")
             set_(self, "level_angles_deg", table)
         if self.large_stroke_frequency_hz is not None:
-            f_large = _finite("large_stroke_frequency_hz", self.large_stroke_frequency_hz)
-            if f_large <= 0:
-                raise ValueError(f"large_stroke_frequency_hz={f_large!r} must be > 0")
-            set_(self, "large_stroke_frequency_hz", f_large)
+            set_(self, "large_stroke_frequency_hz", _within(
+                "large_stroke_frequency_hz", self.large_stroke_frequency_hz, FREQUENCY_RANGE_HZ, " Hz"))
         frac = _finite("large_stroke_fraction", self.large_stroke_fraction)
         if not 0 < frac <= 1:
             raise ValueError(f"large_stroke_fraction={frac!r} must be in (0, 1]")
@@ -730,9 +770,6 @@ class Plant:
             return cls(natural_frequency_hz=fn, damping_ratio=zeta, **fields)
         except ValueError as error:
             raise ValueError(f"{where}: {error}") from None
-        except ArithmeticError as error:  # e.g. residue / (2 pi fn)^2 for fn = 1e-300 or 1e300
-            raise ValueError(f"{where}: residue={residue!r} with natural_frequency_hz={fn!r} cannot be "
-                             f"converted to degrees per level ({type(error).__name__})") from None
 
     def describe(self) -> str:
         """One-line human description of the model (used in reports).
@@ -763,7 +800,11 @@ def _gain(natural_frequency_hz: float, degrees_per_level: float | None, residue:
         raise ValueError("give degrees_per_level or residue, not both")
     if residue is None:
         return 0.6407 if degrees_per_level is None else degrees_per_level
-    fn = _finite("natural_frequency_hz", natural_frequency_hz)
-    if fn <= 0:
-        raise ValueError(f"natural_frequency_hz={fn!r} must be > 0")
-    return _finite("residue", residue) / (2.0 * math.pi * fn) ** 2
+    fn = _within("natural_frequency_hz", natural_frequency_hz, FREQUENCY_RANGE_HZ, " Hz")
+    k = _finite("residue", residue)
+    psi = k / (2.0 * math.pi * fn) ** 2  # fn in range: no overflow, no division by zero
+    low, high = DEGREES_PER_LEVEL_RANGE
+    if not low <= psi <= high:
+        raise ValueError(f"residue={residue!r} with natural_frequency_hz={fn!r} gives degrees_per_level="
+                         f"{psi!r}, which must be within [{low:g}, {high:g}] deg/level")
+    return psi

@@ -126,7 +126,7 @@ def _malformed_inputs():
          "plant.level_angles_deg: 5 must be a list"),
         ("fn0.json", json.dumps({**_TIMELINE, "plant": {
             "order": 2, "natural_frequency_hz": 0, "damping_ratio": 0.19, "residue": 6650}}), [],
-         "natural_frequency_hz=0.0 must be > 0"),
+         "natural_frequency_hz=0.0 must be within [0.001, 1e+06] Hz"),
         ("ok.json", json.dumps(_TIMELINE), ["--dt", "0", "--csv", "x.csv"],
          "--dt 0.0 must be a positive sample period"),
         ("ok.json", json.dumps(_TIMELINE), ["--dt", "-1", "--csv", "x.csv"],

@@ -310,10 +310,16 @@ def test_defect7_a_host_whose_session_was_taken_over_is_told_who_took_it():
 @pytest.mark.parametrize(("content", "why"), [
     (b"[" * 30_000 + b"]" * 30_000, "nested"),  # protocol 1: RecursionError killed the emulator
     (json.dumps({"natural_frequency_hz": 1e-300, "damping_ratio": 0.19, "residue": 6650}).encode(),
-     "ZeroDivisionError"),
+     "natural_frequency_hz=1e-300 must be within [0.001, 1e+06] Hz"),
     (json.dumps({"natural_frequency_hz": 1e300, "damping_ratio": 0.19, "residue": 6650}).encode(),
-     "OverflowError"),
-    (json.dumps({**qc.Plant.thesis().to_dict(), "degrees_per_level": 1e308}).encode(), "cannot be computed"),
+     "natural_frequency_hz=1e+300 must be within"),
+    (json.dumps({**qc.Plant.thesis().to_dict(), "degrees_per_level": 1e308}).encode(),
+     "degrees_per_level=1e+308 must be within [1e-09, 1000] deg/level"),
+    # these two passed the protocol-2 checks and broke the simulation (review, finding 1)
+    (json.dumps({**qc.Plant.thesis().to_dict(), "natural_frequency_hz": 1e150}).encode(),
+     "natural_frequency_hz=1e+150 must be within"),
+    (json.dumps({**qc.Plant.thesis().to_dict(), "degrees_per_level": 5e-324}).encode(),
+     "degrees_per_level=5e-324 must be within"),
     (b'{"natural_frequency_hz": NaN, "damping_ratio": 0.19}', "not a number"),
     (b"\xff\xfe", "not a plant"),
 ])

@@ -117,3 +117,64 @@ def test_plant_is_immutable():
     plant = qc.Plant.thesis()
     with pytest.raises(AttributeError):
         plant.damping_ratio = 0.3  # type: ignore[misc]
+
+
+# ---------------------------------------------------------------------- physically meaningful ranges
+OUT_OF_RANGE = [
+    ({"natural_frequency_hz": 1e150}, "natural_frequency_hz=1e+150 must be within [0.001, 1e+06] Hz"),
+    ({"natural_frequency_hz": 1e-4}, "natural_frequency_hz=0.0001 must be within"),
+    ({"damping_ratio": 1e-5}, "damping_ratio=1e-05 must be within [0.0001, 0.999]"),
+    ({"damping_ratio": 1.0 - 1e-9}, "damping_ratio=.* must be within"),
+    ({"degrees_per_level": 5e-324}, "degrees_per_level=5e-324 must be within [1e-09, 1000] deg/level"),
+    ({"degrees_per_level": 1e308}, "degrees_per_level=1e+308 must be within"),
+    ({"time_constant_s": 1e-8}, "time_constant_s=1e-08 must be within [1e-07, 1000] s"),
+    ({"time_constant_s": 1e4}, "time_constant_s=10000.0 must be within"),
+    ({"time_constant_s": 1e-5}, "time_constant_s=1e-05 must be within [0.001, 1000] periods of "),
+    ({"large_stroke_frequency_hz": 1e150}, "large_stroke_frequency_hz=1e+150 must be within"),
+    ({"level_angles_deg": [1e300 * k for k in range(17)]}, "level_angles_deg reaches 1.6e+301 deg"),
+]
+
+
+@pytest.mark.parametrize(("changes", "match"), OUT_OF_RANGE)
+def test_parameters_outside_their_physical_range_are_refused_on_every_path(changes, match, tmp_path):
+    """fn 1e150 Hz or 5e-324 deg/level passed the old checks and broke the simulation later
+    ("Maximum allowed size exceeded", OverflowError in metrics): Plant itself refuses them, so a
+    plant file, a timeline's plant and Plant.from_dict (the emulator's WRITE) all do, one ValueError."""
+    import json
+
+    from qcontrol.scenario import load_plant
+
+    match = match.replace("[", r"\[").replace("]", r"\]").replace("+", r"\+")
+    base = qc.Plant.thesis(order=3 if "time_constant_s" in changes else 2).to_dict()
+    with pytest.raises(ValueError, match=match):
+        qc.Plant(**{"natural_frequency_hz": 14.4, "damping_ratio": 0.19, **changes})
+    with pytest.raises(ValueError, match=match):
+        qc.Plant.from_dict({**base, **changes})
+    path = tmp_path / "plant.json"
+    path.write_text(json.dumps({**base, **changes}))
+    with pytest.raises(ValueError, match=match):
+        load_plant(path)
+    timeline = qc.Timeline.step(0, 1).to_dict()
+    timeline["plant"] = {**base, **changes}
+    with pytest.raises(ValueError, match=match):
+        qc.Timeline.from_dict(timeline)
+
+
+def test_a_residue_is_converted_only_within_the_ranges():
+    with pytest.raises(ValueError, match=r"natural_frequency_hz=1e-300 must be within"):
+        qc.Plant.second_order(1e-300, 0.19, residue=6650.3)  # was a ZeroDivisionError patched in from_dict
+    with pytest.raises(ValueError, match=r"residue=6650.3 with natural_frequency_hz=1000000.0 gives "
+                                         r"degrees_per_level=.* must be within \[1e-09, 1000\]"):
+        qc.Plant.second_order(1e6, 0.19, residue=6650.3)
+
+
+def test_the_range_ends_and_the_shipped_plants_are_accepted():
+    low, high = qc.plant.FREQUENCY_RANGE_HZ
+    tau_low, tau_high = qc.plant.TIME_CONSTANT_RANGE_S
+    for fn in (low, high, 11.4, 14.4, 16.1):
+        for zeta in (*qc.plant.DAMPING_RANGE, 0.19):
+            qc.Plant(fn, zeta, degrees_per_level=qc.plant.DEGREES_PER_LEVEL_RANGE[0])
+            for periods in qc.plant.TIME_CONSTANT_PERIODS:
+                tau = min(max(periods / fn, tau_low), tau_high)
+                qc.Plant(fn, zeta, degrees_per_level=qc.plant.DEGREES_PER_LEVEL_RANGE[1], time_constant_s=tau)
+    assert qc.Plant.thesis(order=3).time_constant_s == 0.005

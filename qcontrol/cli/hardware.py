@@ -38,7 +38,7 @@ from qcontrol.export.quantize import format_tick
 from qcontrol.export.table import TABLE_FORMAT, SwitchingTable, build_table
 from qcontrol.hardware.adapter import Adapter
 from qcontrol.hardware.ports import FaultyPort
-from qcontrol.hardware.safety import check_plant_computable, check_start_units
+from qcontrol.hardware.safety import check_start_units, check_table_for_device
 from qcontrol.hardware.target import check_wait_seconds
 from qcontrol.plant import Plant
 from qcontrol.scenario import load_plant
@@ -81,9 +81,6 @@ def _cmd_send(args: argparse.Namespace) -> int:
     _check_send_options(args)
     table, plant = _table(args)
     check_start_units(table, (0, 0))  # the session about to open switches every unit OFF
-    model = plant if plant is not None else table.plant
-    if model is not None:  # before the port is opened: no traceback halfway through a run
-        check_plant_computable(model, where="the table's plant" if plant is None else "the plant")
     with Adapter.open(args.port, baudrate=args.baud, timeout_s=args.timeout, retries=args.retries,
                       expected_device_id=args.device_id, window=args.window) as host:
         report = host.run(table, plant=plant, trigger=args.trigger, timeout_s=args.run_timeout,
@@ -127,6 +124,10 @@ def _cmd_link_test(args: argparse.Namespace) -> int:
     with Adapter.open(args.port, baudrate=args.baud, timeout_s=args.timeout, retries=3,
                       window=args.window) as host:
         identity = host.identify()
+        if args.rows > identity.max_rows:  # before any timing: the uploads could never be verified
+            raise ValueError(f"--rows={args.rows} exceeds the device's capacity of {identity.max_rows} rows "
+                             f"(device {identity.device_id}): give --rows {identity.max_rows} or fewer")
+        check_table_for_device(table, identity)
         print(f"device {identity.device_id} ({identity.name}), protocol {identity.protocol}, tick "
               f"{identity.tick_ns} ns, capacity {identity.max_rows} rows, max payload {identity.max_payload} "
               f"bytes; {host.session.describe() if host.session else 'no session'}")

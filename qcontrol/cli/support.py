@@ -70,10 +70,11 @@ def plant_for_timeline(timeline: Timeline, plant_file: str | None = None, *,
 
 def run_command(prog: str, parser: argparse.ArgumentParser, argv: Sequence[str] | None) -> int:
     """Parse ``argv`` and run the chosen subcommand (``args.run``); bad input (``ValueError``,
-    ``OSError``, and ``ArithmeticError`` from values too extreme to compute with) becomes one
-    line ``<prog>: error: ...`` on stderr and exit status 2.  An error that carries a
+    ``OSError``) becomes one line ``<prog>: error: ...`` on stderr and exit status 2.  An error that carries a
     ``safety_outcome`` (what the hardware's safety STOP did) gets it on a second line,
-    ``<prog>: safety: ...``: it is never lost with the rest of the message.
+    ``<prog>: safety: ...``: it is never lost with the rest of the message.  Ctrl-C
+    (``KeyboardInterrupt``) prints ``<prog>: interrupted`` (and the safety line, if any) and
+    returns 130, the shell's status for SIGINT.
 
     Examples
     --------
@@ -101,16 +102,19 @@ def run_command(prog: str, parser: argparse.ArgumentParser, argv: Sequence[str] 
     args = parser.parse_args(argv)
     try:
         return args.run(args)
+    except KeyboardInterrupt as interrupt:  # Ctrl-C: one line (and what the safety STOP did), no traceback
+        print(f"{prog}: interrupted", file=sys.stderr)
+        if getattr(interrupt, "safety_outcome", ""):
+            print(f"{prog}: safety: {interrupt.safety_outcome}", file=sys.stderr)
+        return 130
     except BrokenPipeError:  # e.g. ``| head``: the reader left; stop quietly, as SIGPIPE would
         devnull = os.open(os.devnull, os.O_WRONLY)
         os.dup2(devnull, sys.stdout.fileno())
         return 141
-    except (ValueError, OSError, ArithmeticError) as error:
+    except (ValueError, OSError) as error:
         message = str(error).splitlines()[0] if str(error) else type(error).__name__
         if isinstance(error, OSError) and error.filename and error.strerror:
             message = f"{error.filename}: {error.strerror}"
-        if isinstance(error, ArithmeticError):
-            message = f"a value is too extreme to compute with ({type(error).__name__}: {message})"
         print(f"{prog}: error: {message}", file=sys.stderr)
         if getattr(error, "safety_outcome", ""):
             print(f"{prog}: safety: {error.safety_outcome}", file=sys.stderr)

@@ -38,6 +38,7 @@ import json
 import math
 import os
 import select
+import shutil
 import threading
 import time
 from collections import deque
@@ -61,12 +62,20 @@ __all__ = ["RESOURCE_PLANT", "RESOURCE_SIMULATION", "Emulator", "serve_pty", "si
 REPORT_FORMAT = "qcontrol.emulator_report/2"
 #: a report samples the simulated angle at most this many times (whatever the run's length)
 MAX_SAMPLES = 2001
-#: overshoot and settling time (dense evaluations) only for responses up to this long
+#: overshoot and settling time (dense evaluations) only for responses up to this long ...
 METRICS_SPAN_S = 60.0
+#: ... and at most this many periods of the plant's fastest dynamics (the metrics' grid steps at
+#: 1/64 of the period and 1/4 of the lag's tau; 60 s at the thesis's 16.1 Hz is 966 periods)
+METRICS_CYCLES = 1000.0
 #: replies the host has not read yet, at most (older ones are dropped: the device never blocks)
 OUTBOX_BYTES = 4096
 #: a WRITE resource's JSON may nest at most this deep (a plant needs 2)
 MAX_JSON_DEPTH = 8
+#: run reports kept in memory (:attr:`Emulator.reports`); ``--report FILE`` holds every run
+REPORT_HISTORY = 100
+#: repeated event lines of one kind (STOP, session, note) are printed at most once per this many
+#: seconds; the rest are counted and summarised ("STOP x N more in the last second")
+LOG_PERIOD_S = 1.0
 
 
 def json_depth(data: bytes) -> int:
@@ -99,11 +108,12 @@ def json_depth(data: bytes) -> int:
 
 
 def plant_from_json(data: bytes, *, where: str = "plant sent by the host") -> Plant:
-    """Parse a WRITE of the plant resource: bounded depth, strict JSON, ``Plant``'s rules, simulable.
+    """Parse a WRITE of the plant resource: bounded depth, strict JSON, ``Plant``'s rules.
 
     Anything else raises ``ValueError`` (the device answers ``NAK BAD_DATA``): nesting
-    deeper than :data:`MAX_JSON_DEPTH`, NaN/Infinity, unknown keys, values ``Plant``
-    refuses, and values whose arithmetic overflows (:func:`~qcontrol.hardware.safety.check_plant_computable`).
+    deeper than :data:`MAX_JSON_DEPTH`, NaN/Infinity, unknown keys, and values ``Plant``
+    refuses (its parameter ranges, e.g. ``FREQUENCY_RANGE_HZ``, keep every plant it builds
+    simulable).
 
     Examples
     --------
@@ -118,11 +128,9 @@ def plant_from_json(data: bytes, *, where: str = "plant sent by the host") -> Pl
     >>> plant_from_json(b'{"natural_frequency_hz": 1e-300, "damping_ratio": 0.19, "residue": 6650}')
     Traceback (most recent call last):
     ...
-    ValueError: plant sent by the host: residue=6650 with natural_frequency_hz=1e-300 cannot be converted to
-    degrees per level (ZeroDivisionError)
+    ValueError: plant sent by the host: natural_frequency_hz=1e-300 must be within [0.001, 1e+06] Hz (the
+    physically meaningful range qcontrol computes exactly)
     """
-    from qcontrol.hardware.safety import check_plant_computable
-
     depth = json_depth(data)
     if depth > MAX_JSON_DEPTH:
         raise ValueError(f"{where}: JSON nested {depth} deep (at most {MAX_JSON_DEPTH})")
@@ -135,9 +143,6 @@ def plant_from_json(data: bytes, *, where: str = "plant sent by the host") -> Pl
         plant = Plant.from_dict(raw, where=where)
     except (TypeError, KeyError, UnicodeDecodeError, RecursionError) as error:
         raise ValueError(f"{where}: not a plant ({type(error).__name__}: {error})") from None
-    except ArithmeticError as error:
-        raise ValueError(f"{where}: its numbers overflow ({type(error).__name__}: {error})") from None
-    check_plant_computable(plant, where=where)
     return plant
 
 
@@ -172,7 +177,9 @@ def simulate_executed(plant: Plant, rows: Sequence[Any], *, tick_s: float, initi
     period = max(sample_period_s, span / (MAX_SAMPLES - 1))
     t = np.arange(MAX_SAMPLES if period > sample_period_s else int(span / period) + 1) * period
     angle = Response(model, command).angle(t)
-    dense = span <= METRICS_SPAN_S  # overshoot / settling evaluate densely: only for a bounded span
+    tau = model.time_constant_s
+    cycles = span / (model.period if tau is None else min(model.period, 16.0 * tau))
+    dense = span <= METRICS_SPAN_S and cycles <= METRICS_CYCLES  # dense evaluations: bounded work
     return {
         "plant": model.describe(),
         "initial_level": initial_level,
@@ -185,9 +192,63 @@ def simulate_executed(plant: Plant, rows: Sequence[Any], *, tick_s: float, initi
         "residual_levels": res.amplitude,
         "settling_time_s": metrics.settling_time(model, command, band) if moved and dense else None,
         "metrics_note": "" if dense else (f"overshoot and settling not computed: the response lasts "
-                                          f"{span:.6g} s (> {METRICS_SPAN_S:g} s)"),
+                                          f"{span:.6g} s, {cycles:.6g} cycles (more than {METRICS_SPAN_S:g} s "
+                                          f"or {METRICS_CYCLES:g} cycles)"),
         "samples": {"period_s": period, "angle_deg": [round(float(a), 9) for a in angle]},
     }
+
+
+class LineLimiter:
+    """Event lines, at most one per kind every ``period_s`` (the rest counted, then summarised).
+
+    A flood of requests (45 000 STOPs a second) must not become a flood of lines on a
+    terminal or pipe that the serve loop then waits for: the first line of a kind in a
+    period is emitted, later ones are counted and, once the period is over (at the next
+    line of that kind or at :meth:`flush`, which the serve loop calls), summarised in one
+    line ``"<kind> x N more in the last second (the last: ...)"``.
+
+    Examples
+    --------
+    >>> from qcontrol.hardware.emulator import LineLimiter
+    >>> now = [0.0]
+    >>> log = LineLimiter(print, lambda: now[0])
+    >>> for i in range(5):
+    ...     log.say("STOP", f"STOP: all units OFF (#{i})")
+    STOP: all units OFF (#0)
+    >>> now[0] = 1.5; log.flush()
+    STOP x 4 more in the last second (the last: STOP: all units OFF (#4))
+    """
+
+    def __init__(self, emit: Callable[[str], None], clock: Callable[[], float],
+                 period_s: float = LOG_PERIOD_S) -> None:
+        self._emit, self._clock, self.period_s = emit, clock, period_s
+        self._windows: dict[str, list] = {}  # kind -> [window start, lines suppressed, last line]
+
+    def say(self, kind: str, text: str) -> None:
+        """Emit ``text`` unless a line of ``kind`` was emitted less than ``period_s`` ago (then count it)."""
+        now = self._clock()
+        window = self._windows.get(kind)
+        if window is not None and now - window[0] < self.period_s:
+            window[1] += 1
+            window[2] = text
+            return
+        self._summarise(kind)
+        self._windows[kind] = [now, 0, text]
+        self._emit(text)
+
+    def flush(self) -> None:
+        """Summarise every kind whose period is over."""
+        now = self._clock()
+        for kind in [k for k, w in self._windows.items() if now - w[0] >= self.period_s]:
+            self._summarise(kind)
+            del self._windows[kind]
+
+    def _summarise(self, kind: str) -> None:
+        window = self._windows.get(kind)
+        if window is not None and window[1]:
+            period = "second" if self.period_s == 1.0 else f"{self.period_s:g} s"
+            self._emit(f"{kind} x {window[1]} more in the last {period} (the last: {window[2]})")
+            window[1] = 0
 
 
 class Emulator:
@@ -203,7 +264,9 @@ class Emulator:
     speed : float
         Simulated seconds per wall second while a table runs (``inf``: at once).
     report_path : path, optional
-        Write every run report (JSON list) there.
+        Write every run report (JSON list) there (by the simulation worker, never under
+        the lock the I/O thread takes); :attr:`reports` keeps the last
+        :data:`REPORT_HISTORY` in memory.
     trigger_after_s : float, optional
         The emulated *hardware* trigger input fires this many wall seconds after a table
         starts waiting for it (``None``: only a software TRIGGER starts it).
@@ -211,7 +274,8 @@ class Emulator:
         Wall clock in seconds (``time.monotonic``; tests pass a fake to step time).
     on_message : callable, optional
         Receives one line per event (session opened, link lost, watchdog, run complete,
-        plant notes); ``qcontrol emulate`` prints them.
+        plant notes); ``qcontrol emulate`` prints them.  Repeated STOP, session and note
+        lines are rate-limited (:class:`LineLimiter`).
 
     Examples
     --------
@@ -241,9 +305,12 @@ class Emulator:
         self.speed = float(speed)
         self.report_path = Path(report_path) if report_path else None
         self.trigger_after_s = trigger_after_s
-        self.reports: list[dict[str, Any]] = []
+        self.reports: deque[dict[str, Any]] = deque(maxlen=REPORT_HISTORY)
+        self.runs_reported = 0  # every run, completed or cut short, gets the next number
+        self._reports_written = 0
         self._clock = clock
         self._on_message = on_message
+        self._log = LineLimiter(self._say, clock)
         self.device = Device(self.config, resources={RESOURCE_SIMULATION: self._report_bytes},
                              writers={RESOURCE_PLANT: self._set_plant}, on_event=self._event)
         self._running_since: float | None = None
@@ -264,18 +331,18 @@ class Emulator:
             return
         if kind == "stop":
             state, level = device.stop_state
-            self._say(f"STOP: all units OFF (the device was {state.name} at level {level})")
+            self._log.say("STOP", f"STOP: all units OFF (the device was {state.name} at level {level})")
             return
         self.session_plant = None  # a new session (or none) simulates on the emulator's plant again
         if kind == "open" and device.opened is not None:
             host = f" (host {device.host!r})" if device.host else ""
-            self._say(f"{device.opened.describe()}: all units OFF{host}")
+            self._log.say("session", f"{device.opened.describe()}: all units OFF{host}")
 
     def _set_plant(self, data: bytes) -> None:
         plant = plant_from_json(data)
         if self.own_plant_given and plant != self.plant:
-            self._say(f"note: the host's plant ({plant.describe()}) replaces the emulator's --plant "
-                      f"({self.plant.describe()}) for this session")
+            self._log.say("note", f"note: the host's plant ({plant.describe()}) replaces the emulator's "
+                                  f"--plant ({self.plant.describe()}) for this session")
         self.session_plant = plant
 
     def _completed(self, device: Device, *, cut_short_by: str = "") -> None:
@@ -290,7 +357,8 @@ class Emulator:
             source = "emulator --plant"
         else:
             source = "emulator default (thesis 2nd order, levels -16..16)"
-        run = device.runs + (1 if cut_short_by else 0)
+        self.runs_reported += 1
+        run = self.runs_reported
         head = {"format": REPORT_FORMAT, "device_id": self.config.device_id, "run": run,
                 "session": device.session, "completed": not cut_short_by,
                 "ended_by": cut_short_by or "last row", "rows_run": len(ran), "table_rows": device.run_rows,
@@ -298,8 +366,8 @@ class Emulator:
                 "transitions": [list(r) for r in ran],
                 "safety_off_rows": [list(row) for row, r in zip(rows, log, strict=True) if r.safety]}
         if cut_short_by:
-            self._say(f"run {run} cut short by {cut_short_by} after {len(ran)} of {device.run_rows} rows: all "
-                      "units OFF")
+            self._log.say("cut short", f"run {run} cut short by {cut_short_by} after {len(ran)} of "
+                                       f"{device.run_rows} rows: all units OFF")
         with self._lock:
             self._pending += 1
             if self._worker is None:
@@ -307,26 +375,48 @@ class Emulator:
         self._worker.submit(self._simulate, head, plant, rows, device.run_initial_level, device.level)
 
     def _simulate(self, head: dict[str, Any], plant: Plant, rows: list, initial_level: int, level: int) -> None:
+        """The worker thread: simulate, keep the report, write the file; the lock is held only to
+        append to :attr:`reports` (the I/O thread's READ takes it too, and must never wait)."""
         try:
             try:
                 report = {**head, **simulate_executed(plant, rows, tick_s=head["tick_s"],
                                                       initial_level=initial_level)}
                 text = ""
-            except (ValueError, ArithmeticError) as error:  # a plant the checks let through: say so
+            except Exception as error:  # noqa: BLE001 - the worker's boundary: a failure is reported, never lost
                 report = {**head, "simulation_error": f"{type(error).__name__}: {error}"}
                 text = f" (simulation failed: {error})"
             with self._lock:
                 self.reports.append(report)
-                if self.report_path is not None:  # atomically: a reader never sees half a file
-                    partial = self.report_path.with_name(self.report_path.name + ".partial")
-                    partial.write_text(json.dumps(self.reports, indent=1, allow_nan=False), encoding="utf-8")
-                    os.replace(partial, self.report_path)
-            how = "complete" if head["completed"] else f"(cut short by {head['ended_by']}) reported"
-            self._say(f"run {head['run']} {how}: {len(rows)} transitions, final level {level} "
-                      f"(simulated on {head['plant_source']} plant){text}")
+            if self.report_path is not None:
+                self._write_report(report)
+            ran, safety = head["rows_run"], len(head["safety_off_rows"])
+            off = f" + {safety} safety OFF row(s)" if safety else ""
+            if head["completed"]:
+                what = f"run {head['run']} complete: {ran} transitions{off}"
+            else:
+                what = (f"run {head['run']} (cut short by {head['ended_by']}) reported: {ran} of "
+                        f"{head['table_rows']} rows run{off}")
+            self._say(f"{what}, final level {level} (simulated on {head['plant_source']} plant){text}")
         finally:
             with self._lock:
                 self._pending -= 1
+
+    def _write_report(self, report: dict[str, Any]) -> None:
+        """Add ``report`` to the ``--report`` file (a JSON list of every run), atomically: the file
+        is copied, the report appended, the copy renamed; a reader never sees half a file."""
+        path = self.report_path
+        assert path is not None
+        text = json.dumps(report, indent=1, allow_nan=False)
+        partial = path.with_name(path.name + ".partial")
+        if self._reports_written == 0 or not path.exists():
+            partial.write_text(f"[\n{text}\n]", encoding="utf-8")
+        else:
+            shutil.copyfile(path, partial)
+            with partial.open("r+b") as out:  # the list ends in "\n]": replace that by ",\n<report>\n]"
+                out.seek(-2, os.SEEK_END)
+                out.write(f",\n{text}\n]".encode())
+        os.replace(partial, path)
+        self._reports_written += 1
 
     def wait_for_reports(self, timeout_s: float = 30.0) -> bool:
         """Wait (at most ``timeout_s``) until every queued simulation is reported; whether it was.
@@ -488,6 +578,7 @@ class Emulator:
                 self._say(f"the host does not read its replies: dropping the oldest (output bounded to "
                           f"{OUTBOX_BYTES} bytes)")
             self.replies_dropped = outbox.dropped
+            self._log.flush()
             if watchdog_s is not None and self.device.busy() and now - last_frame > watchdog_s:
                 self.lose_link(f"watchdog: no valid frame for {watchdog_s:g} s (last one "
                                f"{now - last_frame:.3f} s ago)")

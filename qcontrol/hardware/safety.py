@@ -9,52 +9,12 @@ off the wire.
 
 from __future__ import annotations
 
-import math
-
-import numpy as np
-
 from qcontrol.export.table import SwitchingTable
 from qcontrol.hardware.device import CLOCK_MAX
 from qcontrol.hardware.protocol import Identity
 from qcontrol.plant import Plant
 
-__all__ = ["check_plant_computable", "check_start_units", "check_table_for_device", "mask_units"]
-
-
-def check_plant_computable(plant: Plant, *, where: str = "plant") -> None:
-    """Refuse (``ValueError``) a plant whose numbers overflow when its response is computed.
-
-    ``Plant`` accepts any positive, finite parameters; a frequency of 1e-300 Hz or a
-    gain of 1e308 deg/level is legal but makes poles, residues or angles infinite.  This
-    evaluates, for the plant and its full-stroke move (``for_move``), the poles, modal
-    coefficients, the angles of the extreme levels and a sampled step response, and
-    refuses any overflow or non-finite result, so neither the emulator (``NAK BAD_DATA``)
-    nor the host (``qcontrol send``, one error line) crashes on one.
-
-    Examples
-    --------
-    >>> import qcontrol as qc
-    >>> from qcontrol.hardware.safety import check_plant_computable
-    >>> check_plant_computable(qc.Plant.thesis())
-    >>> check_plant_computable(qc.Plant.thesis().replace(degrees_per_level=1e308))
-    Traceback (most recent call last):
-    ...
-    ValueError: plant: its values cannot be computed (overflow encountered in multiply): not usable
-    """
-    try:
-        with np.errstate(over="raise", invalid="raise", divide="raise"):
-            for model in (plant, plant.for_move(plant.min_level, plant.max_level)):
-                for level in (plant.min_level, plant.max_level):
-                    angle = float(model.angle_of_level(level))
-                    if not math.isfinite(angle):
-                        raise ValueError(f"angle of level {level} = {angle} deg")
-                values = [abs(p) for p in model.poles()] + [abs(m.coefficient) for m in model.modes()]
-                step = model.step_response(np.linspace(0.0, 10.0 * model.period, 64))
-                if not (all(math.isfinite(v) for v in values) and np.all(np.isfinite(step))):
-                    raise ValueError("non-finite poles, modal coefficients or step response")
-    except (ArithmeticError, FloatingPointError, ValueError) as error:
-        raise ValueError(f"{where}: its values cannot be computed ({error}): not usable") from None
-
+__all__ = ["check_start_units", "check_table_for_device", "mask_units"]
 
 
 def check_table_for_device(table: SwitchingTable, identity: Identity, plant: Plant | None = None) -> None:

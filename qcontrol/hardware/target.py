@@ -156,7 +156,10 @@ class RunReport:
         if self.plant_note:
             lines.append(self.plant_note)
         sim = self.simulation
-        if sim:
+        if sim and "simulation_error" in sim:
+            lines.append(f"simulated response: none (the device's simulation of this run failed: "
+                         f"{sim['simulation_error']})")
+        elif sim:
             settle = sim.get("settling_time_s")
             settling = "n/a (no net move)" if settle is None else f"{settle * 1e3:.2f} ms"
             lines.append(
@@ -370,7 +373,19 @@ class TableTarget:
 
 def _plant_note(table: SwitchingTable, model: Plant | None, simulation: dict[str, Any] | None,
                 sent: bool) -> str:
-    if not simulation:
+    """What to say about the plant the device simulated on ("" if it is the table's, or there is no
+    simulation: a report whose simulation failed carries no plant, :meth:`RunReport.to_text` says so).
+
+    Examples
+    --------
+    >>> import qcontrol as qc
+    >>> from qcontrol.export import build_table
+    >>> from qcontrol.hardware.target import _plant_note
+    >>> table = build_table(qc.Timeline(times=[0.0], deltas=[1], plant=qc.Plant.thesis()))
+    >>> _plant_note(table, table.plant, {"simulation_error": "OverflowError: ..."}, True)
+    ''
+    """
+    if not simulation or "plant" not in simulation:
         return ""
     if model is None:
         return (f"note: the table carries no plant: the device simulated on its own ({simulation['plant']}, "
