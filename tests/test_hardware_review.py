@@ -3,6 +3,8 @@ in-process and deterministic (fake clocks, injected slow writers), each failing 
 
 from __future__ import annotations
 
+import time
+
 import pytest
 from test_export_timelines import pursuit_timeline
 
@@ -376,3 +378,42 @@ def test_link_test_checks_the_rows_against_the_capacity_before_timing_pings(monk
                        "give --rows 100 or fewer\n") and "round trip" not in out.out
     kinds = [MsgType(FrameDecoder().feed(f)[0].type).name for f in port.frames if f != b"\x00"]
     assert "STATUS" not in kinds and "BEGIN" not in kinds
+
+
+def test_the_emulators_lines_never_wait_for_a_blocked_stdout():
+    """``qcontrol emulate`` printed every event line with flush on the serve loop's thread: a terminal
+    or pipe that does not keep up held the loop (and the watchdog).  Injected: a stdout whose write
+    blocks until released (at most 10 s); 5000 lines are handed over while it is still blocked."""
+    import threading
+
+    from qcontrol.cli.emulate import LinePrinter
+
+    class Blocked:
+        def __init__(self) -> None:
+            self.release, self.lines = threading.Event(), []
+
+        def write(self, text: str) -> int:
+            self.release.wait(10.0)
+            self.lines.append(text)
+            return len(text)
+
+        def flush(self) -> None:
+            pass
+
+    out = Blocked()
+    printer = LinePrinter(out, limit=100)
+    for i in range(5000):
+        printer(f"STOP: all units OFF (#{i})")
+    handed_over_while_blocked = not out.release.is_set()
+    out.release.set()
+    deadline = time.monotonic() + 10.0
+    while "".join(out.lines).count("\n") < 101 and time.monotonic() < deadline:  # the queue drains
+        time.sleep(0.01)
+    printer("session 2: all units OFF")
+    printer.close()
+    text = "".join(out.lines).splitlines()
+    assert handed_over_while_blocked and printer.dropped >= 5000 - 101
+    assert text[0] == "STOP: all units OFF (#0)" and text[-1] == "session 2: all units OFF"
+    notes = [line for line in text if line.endswith(" event line(s) dropped: stdout did not keep up)")]
+    assert sum(int(note[1:].split()[0]) for note in notes) == printer.dropped  # every dropped line said
+    assert len(text) == 5000 - printer.dropped + len(notes) + 1

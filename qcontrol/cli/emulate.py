@@ -8,8 +8,11 @@ from __future__ import annotations
 
 import argparse
 import math
+import queue
 import sys
+import threading
 from collections.abc import Sequence
+from typing import TextIO
 
 from qcontrol.durations import format_tick, parse_interval, parse_tick
 from qcontrol.hardware.device import MIN_PAYLOAD, DeviceConfig
@@ -17,7 +20,70 @@ from qcontrol.hardware.emulator import Emulator, serve_pty
 from qcontrol.hardware.ports import open_port
 from qcontrol.hardware.protocol import MAX_PAYLOAD
 
-__all__ = ["add_emulator_arguments", "check_int_option", "device_config_from_args", "main", "run_emulator"]
+__all__ = ["LinePrinter", "add_emulator_arguments", "check_int_option", "device_config_from_args", "main",
+           "run_emulator"]
+
+
+class LinePrinter:
+    """The emulator's event lines, printed by a thread of their own: the serve loop never waits
+    for stdout (a slow terminal, a pipe nobody reads).
+
+    At most ``limit`` lines wait; beyond that lines are dropped and counted, and the next line
+    that fits is preceded by ``(N event line(s) dropped: stdout did not keep up)``.  The
+    emulator rate-limits repeated lines itself (:class:`~qcontrol.hardware.emulator.LineLimiter`).
+
+    Examples
+    --------
+    >>> import io
+    >>> from qcontrol.cli.emulate import LinePrinter
+    >>> out = io.StringIO()
+    >>> printer = LinePrinter(out)
+    >>> printer("session 1: all units OFF"); printer.close()
+    >>> out.getvalue()
+    'session 1: all units OFF\\n'
+    """
+
+    def __init__(self, stream: TextIO | None = None, limit: int = 1000) -> None:
+        self._stream = stream
+        self._lines: queue.Queue[str | None] = queue.Queue(maxsize=limit)
+        self.dropped = 0
+        self._said_dropped = 0
+        self._thread = threading.Thread(target=self._run, name="qcontrol-emulator-lines", daemon=True)
+        self._thread.start()
+
+    def __call__(self, text: str) -> None:
+        """Queue ``text`` (never blocks; dropped and counted when the queue is full)."""
+        try:
+            if self.dropped > self._said_dropped:
+                missed = self.dropped - self._said_dropped
+                self._lines.put_nowait(f"({missed} event line(s) dropped: stdout did not keep up)")
+                self._said_dropped = self.dropped
+            self._lines.put_nowait(text)
+        except queue.Full:
+            self.dropped += 1
+
+    def _run(self) -> None:
+        while (text := self._lines.get()) is not None:
+            print(text, file=self._stream or sys.stdout, flush=True)
+
+    def close(self, timeout_s: float = 2.0) -> None:
+        """Print what is queued (waiting at most ``timeout_s``), then stop the thread.
+
+        Examples
+        --------
+        >>> import io
+        >>> from qcontrol.cli.emulate import LinePrinter
+        >>> out = io.StringIO(); printer = LinePrinter(out)
+        >>> for i in range(3):
+        ...     printer(f"line {i}")
+        >>> printer.close(); out.getvalue().splitlines()
+        ['line 0', 'line 1', 'line 2']
+        """
+        try:
+            self._lines.put(None, timeout=timeout_s)
+        except queue.Full:
+            return
+        self._thread.join(timeout_s)
 
 
 def add_emulator_arguments(p: argparse.ArgumentParser) -> None:
@@ -155,19 +221,24 @@ def run_emulator(args: argparse.Namespace) -> int:
     _seconds_option("--trigger-after", args.trigger_after, zero=True)
     _seconds_option("--max-seconds", args.max_seconds)
     plant = load_plant(args.plant) if args.plant else None
+    printer = LinePrinter()
     emulator = Emulator(config, plant=plant, speed=args.speed, report_path=args.report,
-                        trigger_after_s=args.trigger_after, on_message=lambda text: print(text, flush=True))
+                        trigger_after_s=args.trigger_after, on_message=printer)
     described += f", watchdog {watchdog:g} s" if watchdog is not None else ", watchdog off"
-    if args.port == "pty":  # the first line names the port (its last word is the path)
-        why = serve_pty(emulator, watchdog, args.max_seconds, described)
-    else:
-        port = open_port(args.port, baudrate=args.baud, timeout=0.01)
-        print(f"qcontrol emulator (device id {args.device_id}) serving {args.port}", flush=True)
-        print(described, flush=True)
-        try:
-            why = emulator.serve(port, watchdog_s=watchdog, max_seconds=args.max_seconds)
-        finally:
-            port.close()
+    try:
+        if args.port == "pty":  # the first line names the port (its last word is the path)
+            why = serve_pty(emulator, watchdog, args.max_seconds, described)
+        else:
+            port = open_port(args.port, baudrate=args.baud, timeout=0.01)
+            print(f"qcontrol emulator (device id {args.device_id}) serving {args.port}", flush=True)
+            print(described, flush=True)
+            try:
+                why = emulator.serve(port, watchdog_s=watchdog, max_seconds=args.max_seconds)
+            finally:
+                port.close()
+    finally:
+        emulator.wait_for_reports(5.0)  # the last run's "reported" line, then every line queued
+        printer.close()
     print(f"emulator stopped: {why}; {emulator.device.runs} run(s)", file=sys.stderr, flush=True)
     return 0
 

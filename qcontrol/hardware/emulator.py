@@ -225,7 +225,20 @@ class LineLimiter:
         self._windows: dict[str, list] = {}  # kind -> [window start, lines suppressed, last line]
 
     def say(self, kind: str, text: str) -> None:
-        """Emit ``text`` unless a line of ``kind`` was emitted less than ``period_s`` ago (then count it)."""
+        """Emit ``text`` unless a line of ``kind`` was emitted less than ``period_s`` ago (then count it).
+
+        Examples
+        --------
+        >>> from qcontrol.hardware.emulator import LineLimiter
+        >>> now = [0.0]
+        >>> log = LineLimiter(print, lambda: now[0])
+        >>> log.say("STOP", "STOP 1"); log.say("session", "session 1"); log.say("STOP", "STOP 2")
+        STOP 1
+        session 1
+        >>> now[0] = 1.0; log.say("STOP", "STOP 3")
+        STOP x 1 more in the last second (the last: STOP 2)
+        STOP 3
+        """
         now = self._clock()
         window = self._windows.get(kind)
         if window is not None and now - window[0] < self.period_s:
@@ -237,7 +250,18 @@ class LineLimiter:
         self._emit(text)
 
     def flush(self) -> None:
-        """Summarise every kind whose period is over."""
+        """Summarise every kind whose period is over.
+
+        Examples
+        --------
+        >>> from qcontrol.hardware.emulator import LineLimiter
+        >>> now = [0.0]
+        >>> log = LineLimiter(print, lambda: now[0])
+        >>> log.say("STOP", "STOP 1"); log.say("STOP", "STOP 2"); log.flush()   # the second still counted
+        STOP 1
+        >>> now[0] = 2.0; log.flush()
+        STOP x 1 more in the last second (the last: STOP 2)
+        """
         now = self._clock()
         for kind in [k for k, w in self._windows.items() if now - w[0] >= self.period_s]:
             self._summarise(kind)
