@@ -212,15 +212,29 @@ def settling_time(
     if outside.size == 0:
         return 0.0
     i = int(outside[-1])
-    sign = math.copysign(1.0, error[i])
-    right = candidates[i + 1] if i + 1 < candidates.size else quiet
-    exit_time = brentq(
-        lambda x: sign * (float(response.angle(np.asarray(x))) - thetaf) - half_width,
-        candidates[i],
-        right,
-        xtol=_XTOL,
-    )
-    return float(exit_time - t_ref)
+    return float(_last_exit(response, thetaf, half_width, candidates, i, quiet) - t_ref)
+
+
+def _last_exit(response: Response, thetaf: float, half_width: float,
+               candidates: np.ndarray, i: int, quiet: float) -> float:
+    """Band exit between the last outside candidate ``candidates[i]`` and the next one.
+
+    The angle is monotonic between consecutive critical times, so the exit is the one root
+    of ``|θ − θ_f| − b`` there. When no sign change is left to bracket — the last outside
+    candidate is the quiet time itself (the envelope meets the band at it, so rounding puts
+    it a hair outside), or the next candidate sits on the band edge — the exit is the
+    right end: the response is inside the band from there on by construction.
+    """
+    left = float(candidates[i])
+    right = float(candidates[i + 1]) if i + 1 < candidates.size else max(quiet, left)
+    sign = math.copysign(1.0, float(response.angle(np.asarray(left))) - thetaf)
+
+    def beyond(x: float) -> float:
+        return sign * (float(response.angle(np.asarray(x))) - thetaf) - half_width
+
+    if right <= left or beyond(right) >= 0.0 or beyond(left) <= 0.0:
+        return right
+    return float(brentq(beyond, left, right, xtol=_XTOL))
 
 
 def _extreme(plant: Plant, command: Command) -> tuple[float, float]:
