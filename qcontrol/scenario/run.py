@@ -255,13 +255,21 @@ def _design(choice: MethodChoice, plant: Plant, task: Task) -> Command:
 def run_case(scenario: Scenario, label: str, task: Task, choice: MethodChoice,
              names: tuple[str, ...]) -> CaseResult:
     """Design and evaluate one method on one case."""
-    design_plant, evaluation_plant = _plants(scenario, task)
     common = dict(case=label, method=choice.label, method_name=choice.method.name, task=task,
-                  design_plant=design_plant, evaluation_plant=evaluation_plant,
                   implementable=choice.method.implementable)
+    try:
+        design_plant, evaluation_plant = _plants(scenario, task)
+    except ValueError as error:  # a scan whose moves need different linear models
+        return CaseResult(command=None, error=str(error), design_plant=scenario.plant,
+                          evaluation_plant=scenario.evaluation_plant or scenario.plant,
+                          **common)
+    common.update(design_plant=design_plant, evaluation_plant=evaluation_plant)
     started = time.perf_counter()
     try:
-        command = _design(choice, design_plant, task)
+        # a composed scan sees the scenario's plant with its amplitude rule, so that
+        # compose_scan's one-model check compares the moves, not the chosen model with itself
+        command = _design(choice, scenario.plant if task.kind == "scan" else design_plant,
+                          task)
     except ValueError as error:
         return CaseResult(command=None, error=str(error), **common)
     elapsed = time.perf_counter() - started

@@ -15,19 +15,37 @@ __all__ = ["scan_plant", "compose_scan"]
 def scan_plant(plant: Plant, task: ScanTask) -> Plant:
     """The single linear plant a scan is simulated on: the one its largest move picks.
 
-    Superposition needs one LTI model; with the amplitude rule of §3.2.2 every move of a
-    scan normally picks the same one (it is checked by :func:`compose_scan`).
+    Superposition needs one LTI model, so every move of the scan must pick the same one
+    under the amplitude rule of §3.2.2 (:meth:`Plant.for_move`); a scan mixing small and
+    large moves is refused with ``ValueError``.  Give the plant *with* its amplitude rule
+    (the scenario's plant, not a model already chosen for one move), or the check
+    compares a model with itself.
 
     Examples
     --------
     >>> import qcontrol as qc
     >>> from qcontrol.synth.base import ScanTask
-    >>> scan_plant(qc.Plant.thesis(), ScanTask((0, 16, 8), 0.033, 0.06)).natural_frequency_hz
+    >>> scan_plant(qc.Plant.thesis(), ScanTask((0, 16, 0), 0.033, 0.06)).natural_frequency_hz
     16.1
+    >>> scan_plant(qc.Plant.thesis(), ScanTask((0, 2, 16), 0.033, 0.06))
+    Traceback (most recent call last):
+    ...
+    ValueError: scan move 0 (0->2) picks a different linear model (14.4 Hz) than the largest ...
     """
     pairs = list(zip(task.levels, task.levels[1:], strict=False))
     largest = max(pairs, key=lambda pair: abs(pair[1] - pair[0]))
-    return plant.for_move(*largest)
+    model = plant.for_move(*largest)
+    for j, (start, target) in enumerate(pairs):
+        picked = plant.for_move(start, target)
+        if picked != model:
+            raise ValueError(
+                f"scan move {j} ({start}->{target}) picks a different linear model "
+                f"({picked.natural_frequency_hz:g} Hz) than the largest move "
+                f"{largest[0]}->{largest[1]} ({model.natural_frequency_hz:g} Hz) under the "
+                f"amplitude-dependent frequency (§3.2.2); split the scan into scans of small "
+                f"and of large moves"
+            )
+    return model
 
 
 def compose_scan(
@@ -36,7 +54,8 @@ def compose_scan(
     """Design each move with ``method`` and place it at its slot of the scan timeline.
 
     Raises ``ValueError`` if a move's command outlasts ``move_time_s`` (it would collide
-    with the next exposure) or if moves would need different linear models.
+    with the next exposure) or if moves would need different linear models
+    (:func:`scan_plant`: pass the plant with its amplitude rule).
 
     Examples
     --------
@@ -53,11 +72,6 @@ def compose_scan(
     timeline = Timeline.step(task.levels[0], task.levels[0], min_level=model.min_level,
                              max_level=model.max_level)
     for j, (start, target) in enumerate(zip(task.levels, task.levels[1:], strict=False)):
-        if plant.for_move(start, target) != model:
-            raise ValueError(
-                f"scan move {j} ({start}->{target}) picks a different linear model than the "
-                f"largest move (amplitude-dependent frequency); split the scan"
-            )
         move = method.design(model, SaccadeTask(start, target), options)
         if move.times.size and move.end_time - move.start_time > task.move_time_s:
             raise ValueError(
