@@ -27,10 +27,10 @@ def scan_plant(plant: Plant, task: ScanTask) -> Plant:
     >>> from qcontrol.synth.base import ScanTask
     >>> scan_plant(qc.Plant.thesis(), ScanTask((0, 16, 0), 0.033, 0.06)).natural_frequency_hz
     16.1
-    >>> scan_plant(qc.Plant.thesis(), ScanTask((0, 2, 16), 0.033, 0.06))
+    >>> scan_plant(qc.Plant.thesis(), ScanTask((0, 2, 16), 0.033, 0.06))  # doctest: +ELLIPSIS
     Traceback (most recent call last):
     ...
-    ValueError: scan move 0 (0->2) picks a different linear model (14.4 Hz) than the largest ...
+    ValueError: scan move 0 (0->2) picks a different linear model (14.4 Hz) than the largest...
     """
     pairs = list(zip(task.levels, task.levels[1:], strict=False))
     largest = max(pairs, key=lambda pair: abs(pair[1] - pair[0]))
