@@ -52,7 +52,8 @@ def design_saccade(
         then fewest toggles.
     levels : {"bounded", "actuator", "pair"}
         Running level within ``[min(p0,p1), max(p0,p1)]`` (eq 47), the plant's range,
-        or ``±units`` (both actuators, antagonist braking).
+        or both actuators (antagonist braking) over the pair range the plant declares:
+        ``[min_level, max_level]`` if it has negative levels, else ``[−max_level, max_level]``.
     robust : {"none", "zvd"}
         ``"zvd"`` also nulls the derivative of the residual with respect to ``ωn``
         (and hence ``ζ``), see :mod:`.robust`.

@@ -36,7 +36,8 @@ class SaccadeOptions(Options):
     objective: str = option("min_switches", "fewest toggles then earliest last switch, or the "
                             "reverse", kind=str, choices=OBJECTIVES)
     levels: str = option("bounded", "running level within [p0, p1] (eq 47), the plant's range, "
-                         "or +-units (antagonistic pair)", kind=str, choices=LEVEL_MODES)
+                         "or both actuators: the plant's range mirrored (antagonistic pair)", kind=str,
+                         choices=LEVEL_MODES)
     robust: str = option("none", "zvd: also zero d(residual)/d(omega_n)", kind=str,
                          choices=ROBUSTNESS)
     min_interval_s: float = option(0.0, "smallest time between switches (s)", kind=float,

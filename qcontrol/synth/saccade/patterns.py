@@ -34,17 +34,41 @@ import numpy as np
 from qcontrol.plant import Plant
 
 __all__ = ["LEVEL_MODES", "Structure", "amplitude_patterns", "breaks_cap", "level_bounds",
-           "structures"]
+           "pair_range", "structures"]
 
 LEVEL_MODES = ("bounded", "actuator", "pair")
 _FIXED, _THETA, _T = 0, 1, 2
+
+
+def pair_range(plant: Plant) -> tuple[int, int]:
+    """The level range of the antagonistic pair, from the plant's declared range.
+
+    A plant that declares negative levels (``min_level < 0``, e.g. ``Plant.thesis(pair=True)``)
+    declares the pair itself: ``[min_level, max_level]``.  A one-actuator plant
+    (``0..max_level``) gets the antagonist mirrored (the linear model is symmetric,
+    docs/models.md): ``[−max_level, max_level]``, so a plant limited to ``max_level = 12``
+    is never driven past 12 on either side.
+
+    Examples
+    --------
+    >>> import qcontrol as qc
+    >>> from qcontrol.synth.saccade.patterns import pair_range
+    >>> pair_range(qc.Plant.thesis()), pair_range(qc.Plant.thesis().replace(max_level=12))
+    ((-16, 16), (-12, 12))
+    >>> pair_range(qc.Plant.thesis(pair=True).replace(min_level=-8))
+    (-8, 16)
+    """
+    if plant.min_level < 0:
+        return (int(plant.min_level), int(plant.max_level))
+    return (-int(plant.max_level), int(plant.max_level))
 
 
 def level_bounds(plant: Plant, start_level: int, target_level: int, levels: str) -> tuple[int, int]:
     """Absolute level range a move may use: ``(lowest, highest)``.
 
     ``bounded``: ``[min(p0, p1), max(p0, p1)]`` (eq 47); ``actuator``: the plant's
-    ``[min_level, max_level]``; ``pair``: ``[−units, +units]`` of the antagonistic pair.
+    ``[min_level, max_level]``; ``pair``: both actuators of the antagonistic pair
+    (:func:`pair_range`, from the plant's declared range).
     Raises ``ValueError`` if the start or target is outside the range.
 
     Examples
@@ -60,8 +84,7 @@ def level_bounds(plant: Plant, start_level: int, target_level: int, levels: str)
     for name, value in (("start_level", start_level), ("target_level", target_level)):
         if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
             raise ValueError(f"{name}={value!r} must be an integer level")
-    units = plant.units_per_actuator
-    outer = (-units, units) if levels == "pair" else (plant.min_level, plant.max_level)
+    outer = pair_range(plant) if levels == "pair" else (plant.min_level, plant.max_level)
     for name, value in (("start_level", start_level), ("target_level", target_level)):
         if not outer[0] <= value <= outer[1]:
             where = "the antagonistic pair's" if levels == "pair" else "the plant's"

@@ -2,7 +2,8 @@
 design path found (:class:`Draft`) and the result (:class:`SaccadeDesign`).
 
 The design plant is ``plant.for_move(p0, p1)`` (the amplitude-dependent frequency rule of
-§3.2.2), widened to ``±units`` for ``levels="pair"``; it is stored in the Timeline
+§3.2.2), widened to the pair's range (:func:`~.patterns.pair_range`, from the plant's declared
+range) for ``levels="pair"``; it is stored in the Timeline
 (``plant=``) together with metadata saying which objective was met, over which search
 space, and whether the optimum is proven or only the best found.  Every design path
 (pattern search, bang-bang, robust, tick grid) returns a :class:`Draft`; :func:`verified`
@@ -95,8 +96,7 @@ class SaccadeRequest:
         bounds = level_bounds(plant, start_level, target_level, options.levels)
         design = plant.for_move(start_level, target_level)
         if options.levels == "pair":
-            units = plant.units_per_actuator
-            design = design.replace(min_level=-units, max_level=units)
+            design = design.replace(min_level=bounds[0], max_level=bounds[1])
         request = cls(design, start_level, target_level, options, tuple(exposures), bounds)
         top = options.max_switches
         if top is not None and top < abs(request.move):
