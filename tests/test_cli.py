@@ -211,12 +211,12 @@ def test_broken_pipe_is_quiet(tmp_path):
     assert "Traceback" not in proc.stderr and "Broken pipe" not in proc.stderr
 
 
-def test_compare_shows_progress_on_a_terminal_only(capsys, monkeypatch):
+def test_compare_shows_progress_on_stderr_unless_quiet(capsys):
+    """Issue 9 item 16: a script (stderr not a terminal) sees progress too; --quiet hides it."""
     assert main(["compare", str(STEP)]) == 0
-    assert capsys.readouterr().err == ""  # captured stderr is not a terminal
-    monkeypatch.setattr(sys.stderr, "isatty", lambda: True)
-    assert main(["compare", str(STEP)]) == 0
-    assert "0->4" in capsys.readouterr().err
+    assert "0->4" in capsys.readouterr().err  # captured stderr is not a terminal
+    assert main(["compare", str(STEP), "--quiet"]) == 0
+    assert capsys.readouterr().err == ""
 
 
 def test_eye_vision_motion_applies_the_amplitude_dependent_frequency(tmp_path):

@@ -88,18 +88,31 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     return 0
 
 
+def _status(result, strict: bool) -> int:
+    """Exit status of a run: 1 if nothing could be designed (or, with ``--strict``, if
+    anything failed), else 0; the reason goes to stderr on one line."""
+    if result.all_failed:
+        print(f"qcontrol: every method failed on every case ({len(result.results)} "
+              f"failure(s), listed under the table)", file=sys.stderr)
+        return 1
+    if strict and not result.success:
+        failed = sum(not r.success for r in result.results)
+        print(f"qcontrol: {failed} (case, method) pair(s) failed (--strict)", file=sys.stderr)
+        return 1
+    return 0
+
+
 def _cmd_design(args: argparse.Namespace) -> int:
     scenario = load_scenario(args.scenario)
-    result = run_scenario(scenario, progress=_progress)
+    result = run_scenario(scenario, progress=None if args.quiet else _progress)
     for path in write_outputs(result, args.output):
         print(path)
-    return 0 if result.success or not args.strict else 1
+    return _status(result, args.strict)
 
 
 def _cmd_compare(args: argparse.Namespace) -> int:
     scenario = load_scenario(args.scenario)
-    chatty = args.verbose or sys.stderr.isatty()  # a terminal sees progress; a pipe does not
-    result = run_scenario(scenario, progress=_progress if chatty else None)
+    result = run_scenario(scenario, progress=None if args.quiet else _progress)
     if args.format == "json":
         print(json.dumps(result.to_dict(), indent=2))
     elif args.format == "markdown":
@@ -110,7 +123,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     notes = [f"{r.case} / {r.method}: {n}" for r in result.results for n in r.notes]
     for note in notes:
         print(f"note: {note}", file=sys.stderr)
-    return 0 if result.success or not args.strict else 1
+    return _status(result, args.strict)
 
 
 def _cmd_demo(args: argparse.Namespace) -> int:
@@ -175,13 +188,16 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("scenario", help="scenario YAML")
     p.add_argument("-o", "--output", required=True, help="output folder")
     p.add_argument("--strict", action="store_true", help="exit 1 if any method failed a case")
+    p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
     p.set_defaults(run=_cmd_design)
 
     p = sub.add_parser("compare", help="print methods x metrics for a scenario")
     p.add_argument("scenario", help="scenario YAML")
     p.add_argument("--format", choices=("text", "markdown", "json"), default="text")
+    p.add_argument("--quiet", action="store_true",
+                   help="no progress lines on stderr (shown by default, also in scripts)")
     p.add_argument("--verbose", action="store_true",
-                   help="progress on stderr (default when stderr is a terminal)")
+                   help="progress on stderr (the default; kept for older scripts)")
     p.add_argument("--strict", action="store_true", help="exit 1 if any method failed a case")
     p.set_defaults(run=_cmd_compare)
 

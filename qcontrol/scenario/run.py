@@ -126,10 +126,12 @@ class ScenarioResult:
         """
         header = ["case", "method"] + [METRICS[name].header for name in self.metric_names]
         rows = [header]
+        failed = 0
         for result in self.results:
             method = result.method + ("" if result.implementable else " (not implementable)")
             if result.error is not None:
-                rows.append([result.case, method, f"failed: {result.error}"]
+                failed += 1  # the text goes under the table (:meth:`failures`), not in a cell
+                rows.append([result.case, method, f"failed [{failed}]"]
                             + [""] * (len(self.metric_names) - 1))
                 continue
             rows.append([result.case, method] + [
@@ -137,6 +139,34 @@ class ScenarioResult:
                 for name in self.metric_names
             ])
         return rows
+
+    @property
+    def all_failed(self) -> bool:
+        """True if no (case, method) could be designed (the CLI then exits non-zero)."""
+        return bool(self.results) and not any(result.success for result in self.results)
+
+    def failures(self) -> list[str]:
+        """One line per failed (case, method), numbered as the table's ``failed [k]`` cells.
+
+        Examples
+        --------
+        >>> import qcontrol as qc
+        >>> from qcontrol.scenario import parse_scenario
+        >>> res = qc.run_scenario(parse_scenario(
+        ...     "{version: 1, plant: {preset: thesis}, task: {kind: saccade, target_level: 4},"
+        ...     " methods: [step, {name: msdsvs, max_switches: 4, min_interval_s: 0.05}],"
+        ...     " metrics: {include: [n_switches]}}"))
+        >>> print(res.to_text())  # doctest: +ELLIPSIS
+        case  method    switches
+        ----  ------  ----------
+        0->4  step             4
+        0->4  msdsvs  failed [1]
+        <BLANKLINE>
+        failed:
+        [1] 0->4 / msdsvs: no zero-vibration command with at most 4 switches ends within ...
+        """
+        failed = [r for r in self.results if r.error is not None]
+        return [f"[{k}] {r.case} / {r.method}: {r.error}" for k, r in enumerate(failed, 1)]
 
     def to_markdown(self) -> str:
         """GitHub-flavoured markdown table of :meth:`rows`.
@@ -157,6 +187,9 @@ class ScenarioResult:
         rows = self.rows()
         lines = ["| " + " | ".join(rows[0]) + " |", "|" + "---|" * len(rows[0])]
         lines += ["| " + " | ".join(row) + " |" for row in rows[1:]]
+        failures = self.failures()
+        if failures:
+            lines += ["", "Failed:", ""] + [f"- {line}" for line in failures]
         return "\n".join(lines)
 
     def to_text(self) -> str:
@@ -184,6 +217,9 @@ class ScenarioResult:
             text.append("  ".join(cells).rstrip())
             if k == 0:
                 text.append("  ".join("-" * w for w in widths))
+        failures = self.failures()
+        if failures:
+            text += ["", "failed:"] + failures
         return "\n".join(text)
 
     def to_dict(self) -> dict[str, Any]:

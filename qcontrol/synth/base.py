@@ -98,6 +98,12 @@ class PursuitTask:
             )
         for name in ("start_level", "target_level"):
             object.__setattr__(self, name, integer(name, getattr(self, name)))
+        step = self.target_level - self.start_level
+        if abs(step) != 1:  # every pursuit method tracks within one increment: refuse up front
+            raise ValueError(
+                f"target_level - start_level = {step} must be +1 or -1: pursuit tracks within "
+                "one level increment (§6.2, eq 47)"
+            )
         if self.pulses is not None:
             object.__setattr__(self, "pulses", integer("pulses", self.pulses, minimum=1))
         if self.exposure is not None and (
