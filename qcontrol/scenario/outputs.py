@@ -3,26 +3,14 @@
 from __future__ import annotations
 
 import json
-import re
 from pathlib import Path
 
 from qcontrol.plots import pursuit_figure, response_figure
+from qcontrol.scenario.names import slug
 from qcontrol.scenario.run import ScenarioResult
 from qcontrol.timeline import Timeline
 
-__all__ = ["slug", "write_outputs"]
-
-
-def slug(text: str) -> str:
-    """File-name-safe form of a label.
-
-    Examples
-    --------
-    >>> slug("0->4 / MSDSVS (bounded)")
-    '0-4_msdsvs_bounded'
-    """
-    cleaned = re.sub(r"[^a-z0-9-]+", "_", text.lower().replace("->", "-")).strip("_")
-    return cleaned or "case"
+__all__ = ["slug", "write_outputs"]  # slug re-exported from .names
 
 
 def write_outputs(result: ScenarioResult, folder: str | Path) -> list[Path]:

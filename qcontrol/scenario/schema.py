@@ -66,6 +66,7 @@ import yaml
 
 from qcontrol.plant import Plant
 from qcontrol.scenario.catalogue import METRICS, MetricSettings
+from qcontrol.scenario.names import clash
 from qcontrol.synth import Method, PursuitTask, SaccadeTask, ScanTask, Task, get_method
 from qcontrol.synth.pursuit.targets import profile_from_spec
 from qcontrol.timeline import Exposure
@@ -340,6 +341,9 @@ def _cases(check: _Path, value: Any, plant: Plant) -> tuple[str, tuple[tuple[str
     duplicate = next((x for x in labels if labels.count(x) > 1), None)
     if duplicate is not None:
         raise check.error("task.cases", f"two cases are labelled {duplicate!r}; labels must differ")
+    if (same := clash(labels)) is not None:  # output files are named by the slug
+        raise check.error("task.cases", f"case labels {same[0]!r} and {same[1]!r} give the same "
+                                        f"file name {same[2]!r}; make them differ")
     return kind, tuple(cases)
 
 
@@ -480,6 +484,9 @@ def _methods(check: _Path, value: Any, kind: str) -> tuple[MethodChoice, ...]:
     if duplicate is not None:
         raise check.error("methods", f"two methods are labelled {duplicate!r}; add distinct "
                                      "'label' keys")
+    if (same := clash(labels)) is not None:  # output files are named by the slug
+        raise check.error("methods", f"method labels {same[0]!r} and {same[1]!r} give the same "
+                                     f"file name {same[2]!r}; add distinct 'label' keys")
     return tuple(choices)
 
 
