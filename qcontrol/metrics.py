@@ -25,7 +25,7 @@ from typing import Any
 import numpy as np
 from scipy.optimize import brentq
 
-from qcontrol.plant import Plant
+from qcontrol.plant import Plant, require_plant
 from qcontrol.simulate import Command, Response, modal_states, residual
 from qcontrol.timeline import Exposure, Timeline
 
@@ -55,7 +55,7 @@ def _per_move(metric: Callable[..., float]) -> Callable[..., float]:
 
     @functools.wraps(metric)
     def on_the_move(plant: Plant, command: Command, *args: Any, **kwargs: Any) -> float:
-        return metric(plant.for_command(command), command, *args, **kwargs)
+        return metric(require_plant(plant).for_command(command), command, *args, **kwargs)
 
     return on_the_move
 

@@ -558,6 +558,11 @@ class Plant:
         >>> moved.for_command(qc.Timeline.step(0, 1)) is moved   # idempotent on a linear plant
         True
         """
+        if not all(hasattr(command, name) for name in ("times", "deltas", "initial_level")):
+            raise TypeError(
+                f"command={_shown(command)} must be a qcontrol.Timeline (or an object with "
+                f"times, deltas and initial_level); got {type(command).__name__}"
+            )
         if self.is_linear:
             return self
         initial = float(command.initial_level)
@@ -767,3 +772,27 @@ def _gain(natural_frequency_hz: float, degrees_per_level: float | None, residue:
     if fn <= 0:
         raise ValueError(f"natural_frequency_hz={fn!r} must be > 0")
     return _finite("residue", residue) / (2.0 * math.pi * fn) ** 2
+
+
+def _shown(value: Any, limit: int = 60) -> str:
+    """``repr(value)`` cut to ``limit`` characters, for messages."""
+    text = repr(value)
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def require_plant(plant: Any, name: str = "plant") -> Plant:
+    """``plant`` if it is a :class:`Plant`, else ``TypeError`` naming the argument.
+
+    Examples
+    --------
+    >>> import qcontrol as qc
+    >>> from qcontrol.plant import require_plant
+    >>> require_plant(None)
+    Traceback (most recent call last):
+    ...
+    TypeError: plant=None must be a qcontrol.Plant (e.g. qc.Plant.thesis()); got NoneType
+    """
+    if not isinstance(plant, Plant):
+        raise TypeError(f"{name}={_shown(plant)} must be a qcontrol.Plant (e.g. qc.Plant.thesis()); "
+                        f"got {type(plant).__name__}")
+    return plant

@@ -25,7 +25,7 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-from qcontrol.plant import Plant
+from qcontrol.plant import Plant, require_plant
 
 __all__ = [
     "Command",
@@ -104,7 +104,7 @@ class Response:
     """
 
     def __init__(self, plant: Plant, command: Command) -> None:
-        plant = plant.for_command(command)  # the one plant-per-move rule (§3.2.2)
+        plant = require_plant(plant).for_command(command)  # the plant-per-move rule (§3.2.2)
         self.plant = plant
         self.command = command
         self._times = np.asarray(command.times, dtype=float)
@@ -335,7 +335,7 @@ def residual(plant: Plant, command: Command) -> Residual:
     >>> qc.residual(p, zv).amplitude > 0.5
     True
     """
-    plant = plant.for_command(command)  # the one plant-per-move rule (§3.2.2)
+    plant = require_plant(plant).for_command(command)  # the plant-per-move rule (§3.2.2)
     times = np.asarray(command.times, dtype=float)
     deltas = np.asarray(command.deltas, dtype=float)
     if times.size == 0:

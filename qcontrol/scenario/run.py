@@ -354,6 +354,13 @@ def run_scenario(
     >>> [r.metrics["n_switches"] for r in qc.run_scenario(s).results]
     [1.0, 2.0]
     """
+    if not isinstance(scenario, Scenario):
+        hint = " (a path: load it first with qc.load_scenario(path))" if isinstance(
+            scenario, (str, bytes)) or hasattr(scenario, "__fspath__") else ""
+        raise TypeError(f"scenario={scenario!r:.60} must be a Scenario from qc.load_scenario or "
+                        f"parse_scenario; got {type(scenario).__name__}{hint}")
+    if progress is not None and not callable(progress):
+        raise TypeError(f"progress={progress!r:.60} must be a callable taking a message, or None")
     names = _metric_names(scenario)
     results = []
     total = len(scenario.cases) * len(scenario.methods)

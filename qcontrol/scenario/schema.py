@@ -194,6 +194,35 @@ def _read_yaml(text: str) -> Any:
     return yaml.load(text, Loader=_Loader)  # noqa: S506 - a SafeLoader subclass
 
 
+def read_text_file(path: Any, what: str) -> str:
+    """The UTF-8 text of a user's file, or ``ScenarioError`` naming the file (unreadable,
+    binary / not UTF-8); ``TypeError`` if ``path`` is not a path.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> from qcontrol.scenario.schema import read_text_file
+    >>> path = pathlib.Path(tempfile.mkdtemp()) / "x.yaml"
+    >>> _ = path.write_bytes(b"\\xa6\\x00binary")
+    >>> read_text_file(path, "scenario")  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    qcontrol.scenario.schema.ScenarioError: .../x.yaml: not a text scenario (byte 0xa6 at offset 0 is not UTF-8)
+    """
+    if not isinstance(path, (str, Path)) and not hasattr(path, "__fspath__"):
+        raise TypeError(f"path={path!r:.60} must be a file path (str or os.PathLike); "
+                        f"got {type(path).__name__}")
+    path = Path(path)
+    try:
+        return path.read_text(encoding="utf-8")
+    except OSError as error:
+        raise ScenarioError(f"{path}: cannot read the {what} ({error.strerror})") from None
+    except UnicodeDecodeError as error:
+        byte = error.object[error.start:error.start + 1].hex()
+        raise ScenarioError(f"{path}: not a text {what} (byte 0x{byte} at offset "
+                            f"{error.start} is not UTF-8)") from None
+
+
 def load_scenario(path: str | Path) -> Scenario:
     """Read and validate a scenario YAML file.
 
@@ -210,11 +239,8 @@ def load_scenario(path: str | Path) -> Scenario:
     >>> s.kind, s.plant.natural_frequency_hz
     ('saccade', 14.4)
     """
+    text = read_text_file(path, "scenario")
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as error:
-        raise ScenarioError(f"{path}: cannot read the scenario ({error.strerror})") from None
     return parse_scenario(text, source=str(path), default_name=path.stem)
 
 
@@ -231,11 +257,8 @@ def load_plant(path: str | Path) -> Plant:
     >>> load_plant(path).describe()
     'order 3, fn 11.4 Hz, zeta 0.2, 0.6407 deg/level, tau 5 ms, levels 0..16'
     """
+    text = read_text_file(path, "plant file")
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as error:
-        raise ScenarioError(f"{path}: cannot read the plant file ({error.strerror})") from None
     try:
         data = _read_yaml(text)
     except yaml.YAMLError as error:
