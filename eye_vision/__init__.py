@@ -15,7 +15,23 @@ Examples
 640
 """
 
-from eye_vision.camera import Camera
-from eye_vision.motion import ExposurePath, exposure_path
+import importlib
+
+#: public names and their modules, imported on first use (PEP 562) so that the
+#: ``eye-vision`` command's ``--help`` / ``--version`` do not import numpy
+_PUBLIC = {"Camera": "eye_vision.camera", "ExposurePath": "eye_vision.motion",
+           "exposure_path": "eye_vision.motion"}
 
 __all__ = ["Camera", "ExposurePath", "exposure_path"]
+
+
+def __getattr__(name: str):
+    if name in _PUBLIC:
+        value = getattr(importlib.import_module(_PUBLIC[name]), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module 'eye_vision' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))

@@ -12,22 +12,30 @@ import argparse
 import sys
 from collections.abc import Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-from eye_vision.camera import Camera
-from eye_vision.motion import exposure_path
-from qcontrol.cli.support import plant_for_timeline, run_command
-from qcontrol.timeline import Exposure, Timeline
+from qcontrol.cli import add_version
+from qcontrol.cli.support import run_command
+
+if TYPE_CHECKING:  # the library is imported by the commands, so --help/--version stay light
+    from eye_vision.camera import Camera
 
 __all__ = ["main"]
 
 
 def _camera(args: argparse.Namespace) -> Camera:
+    from eye_vision.camera import Camera
+
     if args.focal_length_px is not None:
         return Camera(args.width, args.height, args.focal_length_px)
     return Camera.from_field_of_view(args.width, args.height, horizontal_fov_deg=args.hfov)
 
 
 def _cmd_motion(args: argparse.Namespace) -> int:
+    from eye_vision.motion import exposure_path
+    from qcontrol.cli.support import plant_for_timeline
+    from qcontrol.timeline import Exposure, Timeline
+
     timeline = Timeline.from_json(Path(args.timeline).read_text(encoding="utf-8"))
     plant, origin = plant_for_timeline(timeline, args.plant)
     camera = _camera(args)
@@ -60,6 +68,7 @@ def _cmd_camera(args: argparse.Namespace) -> int:
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="eye-vision",
                                      description="Dynamics-based vision for the camera eye.")
+    add_version(parser, "eye-vision")
     sub = parser.add_subparsers(dest="command", required=True)
 
     def camera_args(p: argparse.ArgumentParser) -> None:

@@ -36,17 +36,33 @@ Examples
 0.544
 """
 
-from qcontrol import metrics, profiles, scenario, synth
-from qcontrol.plant import Plant
-from qcontrol.scenario import Scenario, ScenarioResult, load_scenario, run_scenario
-from qcontrol.simulate import Residual, Response, residual, simulate, velocity
-from qcontrol.synth.pursuit import PursuitDesign, design_pursuit, pursuit
-from qcontrol.synth.pwm import pwm_lqr, pwm_open_loop
-from qcontrol.synth.saccade import SaccadeDesign, design_saccade, saccade
-from qcontrol.synth.saccade.sensitivity import SensitivityCurve, sensitivity
-from qcontrol.timeline import TIMELINE_FORMAT, Exposure, Timeline
+import importlib
+import sys
+import types
 
-__version__ = "0.1.0"
+from qcontrol.version import __version__ as __version__
+
+#: the public names and the module each comes from; imported on first use (PEP 562), so
+#: ``import qcontrol`` (and so ``qcontrol --help`` / ``--version``) does not pay for
+#: scipy, cvxpy, matplotlib or the synthesis registry until something needs them
+_PUBLIC = {
+    "Plant": "qcontrol.plant",
+    "Scenario": "qcontrol.scenario", "ScenarioResult": "qcontrol.scenario",
+    "load_scenario": "qcontrol.scenario", "run_scenario": "qcontrol.scenario",
+    "Residual": "qcontrol.simulate", "Response": "qcontrol.simulate",
+    "residual": "qcontrol.simulate",
+    "velocity": "qcontrol.simulate",
+    "PursuitDesign": "qcontrol.synth.pursuit", "design_pursuit": "qcontrol.synth.pursuit",
+    "pursuit": "qcontrol.synth.pursuit",
+    "pwm_lqr": "qcontrol.synth.pwm", "pwm_open_loop": "qcontrol.synth.pwm",
+    "SaccadeDesign": "qcontrol.synth.saccade", "design_saccade": "qcontrol.synth.saccade",
+    "saccade": "qcontrol.synth.saccade",
+    "SensitivityCurve": "qcontrol.synth.saccade.sensitivity",
+    "sensitivity": "qcontrol.synth.saccade.sensitivity",
+    "TIMELINE_FORMAT": "qcontrol.timeline", "Exposure": "qcontrol.timeline",
+    "Timeline": "qcontrol.timeline",
+}
+_SUBMODULES = ("metrics", "profiles", "scenario", "synth")
 
 #: internals that were exported at the top before 0.2 (issue 8): where they live now
 _MOVED = {"Command": "qcontrol.simulate", "Mode": "qcontrol.plant",
@@ -54,15 +70,43 @@ _MOVED = {"Command": "qcontrol.simulate", "Mode": "qcontrol.plant",
 
 
 def __getattr__(name: str):
-    """Deprecated top-level names: still found for one release, with a warning."""
+    """Public names on first use; deprecated top-level names with a warning."""
+    if name in _PUBLIC:
+        value = getattr(importlib.import_module(_PUBLIC[name]), name)
+        globals()[name] = value  # later look-ups are plain attribute reads
+        return value
+    if name in _SUBMODULES:
+        return importlib.import_module(f"qcontrol.{name}")
     if name in _MOVED:
-        import importlib
         import warnings
 
         warnings.warn(f"qcontrol.{name} is deprecated; import it from {_MOVED[name]}",
                       DeprecationWarning, stacklevel=2)
         return getattr(importlib.import_module(_MOVED[name]), name)
     raise AttributeError(f"module 'qcontrol' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))
+
+
+class _Face(types.ModuleType):
+    """The package face: ``qcontrol.simulate`` is the function, although a submodule has the
+    same name (the import system binds a loaded submodule on its parent; the face keeps the
+    function, as the eager ``from qcontrol.simulate import simulate`` used to)."""
+
+    @property
+    def simulate(self):
+        from qcontrol.simulate import simulate
+
+        return simulate
+
+    @simulate.setter
+    def simulate(self, value) -> None:  # the submodule being bound: keep the function
+        pass
+
+
+sys.modules[__name__].__class__ = _Face
 
 __all__ = [
     "TIMELINE_FORMAT",

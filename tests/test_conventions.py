@@ -156,7 +156,7 @@ def test_public_classes_have_an_example(name, cls):
 LAYERS = (
     ("qcontrol.plant", "qcontrol.profiles", "qcontrol.timeline", "qcontrol.durations", "qcontrol.validate",
      "qcontrol.allocation",
-     "qcontrol.ticks"),
+     "qcontrol.ticks", "qcontrol.version"),
     ("qcontrol.simulate", "qcontrol.metrics"),
     ("qcontrol.synth",),
     ("qcontrol.export", "qcontrol.hardware", "qcontrol.plots", "eye_vision"),

@@ -25,6 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from qcontrol import metrics
+from qcontrol.cli import COMMANDS, DESCRIPTION, add_version
 from qcontrol.cli.export import add_export_commands
 from qcontrol.cli.hardware import add_hardware_commands
 from qcontrol.cli.sensitivity import add_saccade_commands
@@ -168,13 +169,11 @@ def _cmd_methods(args: argparse.Namespace) -> int:
 
 
 def _parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
-        prog="qcontrol",
-        description="Command design for quantized, compliant actuators.",
-    )
+    parser = argparse.ArgumentParser(prog="qcontrol", description=DESCRIPTION)
+    add_version(parser, "qcontrol")
     sub = parser.add_subparsers(dest="command", required=True)
 
-    p = sub.add_parser("simulate", help="metrics (and samples/plot) of a timeline JSON")
+    p = sub.add_parser("simulate", help=COMMANDS["simulate"])
     p.add_argument("timeline", help="timeline file (qcontrol.timeline/1 JSON)")
     p.add_argument("--plant", help="plant YAML/JSON (default: the timeline's, else the thesis's)")
     p.add_argument("--band", type=float, default=0.02, help="settling band, fraction of the move")
@@ -184,14 +183,14 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--plot", help="write a PNG of command and response")
     p.set_defaults(run=_cmd_simulate)
 
-    p = sub.add_parser("design", help="design a scenario and write all outputs")
+    p = sub.add_parser("design", help=COMMANDS["design"])
     p.add_argument("scenario", help="scenario YAML")
     p.add_argument("-o", "--output", required=True, help="output folder")
     p.add_argument("--strict", action="store_true", help="exit 1 if any method failed a case")
     p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
     p.set_defaults(run=_cmd_design)
 
-    p = sub.add_parser("compare", help="print methods x metrics for a scenario")
+    p = sub.add_parser("compare", help=COMMANDS["compare"])
     p.add_argument("scenario", help="scenario YAML")
     p.add_argument("--format", choices=("text", "markdown", "json"), default="text")
     p.add_argument("--quiet", action="store_true",
@@ -201,12 +200,12 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--strict", action="store_true", help="exit 1 if any method failed a case")
     p.set_defaults(run=_cmd_compare)
 
-    p = sub.add_parser("demo", help="run every shipped scenario into a folder")
+    p = sub.add_parser("demo", help=COMMANDS["demo"])
     p.add_argument("-o", "--output", default="qcontrol-demo", help="output folder")
     p.add_argument("--scenarios", help="folder of scenarios (default: the shipped ones)")
     p.set_defaults(run=_cmd_demo)
 
-    p = sub.add_parser("methods", help="list synthesis methods and their options")
+    p = sub.add_parser("methods", help=COMMANDS["methods"])
     p.set_defaults(run=_cmd_methods)
 
     add_export_commands(sub)

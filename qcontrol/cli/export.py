@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from qcontrol.allocation import POLICIES
+from qcontrol.cli import COMMANDS
 from qcontrol.cli.support import plant_for_timeline, plant_source
 from qcontrol.export.formats import FORMATS, c_identifier, dumps, write_table
 from qcontrol.export.quantize import (
@@ -228,7 +229,7 @@ def add_export_commands(sub: argparse._SubParsersAction) -> None:
     >>> parser.parse_args(["export", "tl.json", "--format", "c", "-o", "tl.h"]).format
     'c'
     """
-    p = sub.add_parser("export", help="write the switching table of a timeline (CSV, JSON or C header)")
+    p = sub.add_parser("export", help=COMMANDS["export"])
     p.add_argument("timeline", help="timeline file (qcontrol.timeline/1 JSON)")
     p.add_argument("--format", choices=FORMATS, help="csv, json or c (default: from -o's suffix, else csv)")
     p.add_argument("-o", "--output", help="output file (default: stdout)")

@@ -24,6 +24,7 @@ import statistics
 import time
 from pathlib import Path
 
+from qcontrol.cli import COMMANDS
 from qcontrol.cli.emulate import add_emulator_arguments, check_int_option, run_emulator
 from qcontrol.cli.export import (
     add_table_options,
@@ -173,7 +174,7 @@ def add_hardware_commands(sub: argparse._SubParsersAction) -> None:
     >>> args.retries, args.trigger, args.run_timeout
     (3, 'hardware', None)
     """
-    p = sub.add_parser("send", help="upload a timeline or table to a PZT driver, run it, print the report")
+    p = sub.add_parser("send", help=COMMANDS["send"])
     p.add_argument("file", help="timeline JSON, or a switching table (CSV / JSON / C header)")
     p.add_argument("--port", required=True, help="serial device path or pyserial URL (115200 8N1 raw)")
     p.add_argument("--baud", type=int, default=115200, help="baud rate (default 115200)")
@@ -193,8 +194,7 @@ def add_hardware_commands(sub: argparse._SubParsersAction) -> None:
     add_table_options(p)
     p.set_defaults(run=_cmd_send)
 
-    p = sub.add_parser("link-test", help="round trip and a fault-free and a fault-injected upload to a device "
-                                         "(nothing runs)")
+    p = sub.add_parser("link-test", help=COMMANDS["link-test"])
     p.add_argument("--port", required=True, help="serial device path or pyserial URL (115200 8N1 raw)")
     p.add_argument("--baud", type=int, default=115200, help="baud rate (default 115200)")
     p.add_argument("--timeout", type=float, default=0.5, help="seconds to wait for each reply (default 0.5)")
@@ -203,6 +203,6 @@ def add_hardware_commands(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--window", type=int, default=1, help="CHUNKs in flight (default 1: stop-and-wait)")
     p.set_defaults(run=_cmd_link_test)
 
-    p = sub.add_parser("emulate", help="emulated PZT driver on a serial port or a new pty")
+    p = sub.add_parser("emulate", help=COMMANDS["emulate"])
     add_emulator_arguments(p)
     p.set_defaults(run=_cmd_emulate)

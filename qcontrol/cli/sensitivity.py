@@ -12,6 +12,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from qcontrol.cli import COMMANDS
 from qcontrol.cli.support import plant_for_timeline
 from qcontrol.simulate import residual
 from qcontrol.synth.saccade.sensitivity import max_residual, sensitivity
@@ -74,8 +75,7 @@ def add_saccade_commands(sub: argparse._SubParsersAction) -> None:
     >>> parser.parse_args(["sensitivity", "tl.json", "--band", "0.2"]).band
     0.2
     """
-    p = sub.add_parser("sensitivity", help="residual vibration vs frequency/damping error "
-                                           "(Fig 12) of a timeline")
+    p = sub.add_parser("sensitivity", help=COMMANDS["sensitivity"])
     p.add_argument("timeline", help="timeline file (qcontrol.timeline/1 JSON)")
     p.add_argument("--plant", help="plant YAML/JSON (default: the timeline's, else the thesis's)")
     p.add_argument("--band", type=float, default=0.1, help="relative error band (0.1 = +-10 %%)")

@@ -7,9 +7,11 @@ import argparse
 import os
 import sys
 from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
-from qcontrol.plant import Plant
-from qcontrol.timeline import Timeline
+if TYPE_CHECKING:  # imported where used, so run_command stays light for --help/--version
+    from qcontrol.plant import Plant
+    from qcontrol.timeline import Timeline
 
 __all__ = ["plant_for_timeline", "plant_source", "run_command"]
 
@@ -60,6 +62,8 @@ def plant_for_timeline(timeline: Timeline, plant_file: str | None = None, *,
     """
     plant, origin = source if source is not None else plant_source(timeline, plant_file)
     if plant is None:
+        from qcontrol.plant import Plant
+
         plant, origin = Plant.thesis(), DEFAULT_PLANT_NOTE
     moved = plant.for_command(timeline)
     if moved.natural_frequency_hz != plant.natural_frequency_hz:

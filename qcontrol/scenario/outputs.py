@@ -5,7 +5,6 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from qcontrol.plots import pursuit_figure, response_figure
 from qcontrol.scenario.names import slug
 from qcontrol.scenario.run import ScenarioResult
 from qcontrol.timeline import Timeline
@@ -27,6 +26,8 @@ def write_outputs(result: ScenarioResult, folder: str | Path) -> list[Path]:
     >>> sorted(p.name for p in write_outputs(result, tempfile.mkdtemp()))
     ['0-2.png', '0-2__step.timeline.json', 'metrics.json', 'table.md']
     """
+    from qcontrol.plots import pursuit_figure, response_figure  # matplotlib: only to write
+
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     written: list[Path] = []

@@ -1,0 +1,48 @@
+"""Start-up time of the command-line tools (issue 9, item 15), with a peer in the same run.
+
+Each command is run as the console script runs it (``from <pkg>.cli import main``) in a
+fresh interpreter; the peer is the bare interpreter (``python -c pass``), so the ratio
+says how much the toolbox adds to Python's own start-up.  Runs are interleaved and the
+median of ``--repeat`` is printed.
+
+    python benchmarks/bench_startup.py [--repeat 5]
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import subprocess
+import sys
+import time
+
+COMMANDS = [("qcontrol", ["--help"]), ("qcontrol", ["--version"]),
+            ("eye_vision", ["--help"]), ("eye_vision", ["--version"])]
+
+
+def wall(code: str, args: list[str]) -> float:
+    started = time.perf_counter()
+    subprocess.run([sys.executable, "-c", code, *args], capture_output=True, check=False)
+    return time.perf_counter() - started
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeat", type=int, default=5)
+    repeat = parser.parse_args().repeat
+    peer = []
+    runs: dict[str, list[float]] = {f"{p} {' '.join(a)}": [] for p, a in COMMANDS}
+    for _ in range(repeat):
+        peer.append(wall("pass", []))
+        for package, args in COMMANDS:
+            code = f"import sys; from {package}.cli import main; sys.exit(main())"
+            runs[f"{package} {' '.join(args)}"].append(wall(code, args))
+    base = statistics.median(peer)
+    print(f"{'python -c pass (peer)':28s} median {base:.3f} s")
+    for label, times in runs.items():
+        median = statistics.median(times)
+        print(f"{label.replace('_', '-'):28s} median {median:.3f} s  ({median / base:.1f} x peer)")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,63 @@
+"""--help and --version start without the heavy libraries (issue 9, item 15).
+
+Start-up *time* is measured by ``benchmarks/bench_startup.py``; here the cause is pinned:
+which modules the answer needs.
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import pytest
+
+import qcontrol
+from qcontrol.cli import COMMANDS
+
+HEAVY = ("numpy", "scipy", "matplotlib", "cvxpy", "casadi", "control", "yaml")
+
+
+@pytest.mark.parametrize(("package", "args"), [("qcontrol", ["--help"]), ("qcontrol", ["--version"]),
+                                               ("qcontrol", []), ("eye_vision", ["--help"]),
+                                               ("eye_vision", ["--version"])])
+def test_help_and_version_import_no_heavy_library(package, args):
+    code = (f"import sys\nfrom {package}.cli import main\ntry:\n    main({args!r})\n"
+            f"except SystemExit:\n    pass\n"
+            f"print('LOADED', sorted(m for m in {HEAVY!r} if m in sys.modules))")
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert proc.stdout.strip().splitlines()[-1] == "LOADED []", proc.stdout + proc.stderr
+
+
+@pytest.mark.parametrize(("package", "prog"), [("qcontrol", "qcontrol"), ("eye_vision", "eye-vision")])
+def test_version_flag(package, prog, capsys):
+    main = __import__(f"{package}.cli", fromlist=["main"]).main
+    with pytest.raises(SystemExit) as stop:
+        main(["--version"])
+    assert stop.value.code == 0
+    assert capsys.readouterr().out.strip() == f"{prog} {qcontrol.__version__}"
+
+
+def test_the_light_top_level_lists_exactly_the_real_subcommands():
+    from qcontrol.cli.app import _parser
+
+    (sub,) = [a for a in _parser()._actions if a.dest == "command"]
+    helps = {choice.dest: choice.help for choice in sub._choices_actions}
+    assert helps == COMMANDS
+
+
+def test_lazy_top_namespace_still_exports_everything():
+    import qcontrol as qc
+
+    for name in qc.__all__:
+        assert getattr(qc, name) is not None
+    assert set(qc.__all__) <= set(dir(qc))
+    with pytest.raises(AttributeError, match="no attribute 'nope'"):
+        qc.nope  # noqa: B018
+
+
+def test_simulate_stays_the_function_after_its_module_is_imported():
+    import qcontrol as qc
+    import qcontrol.simulate  # noqa: F401  (binds the submodule on the package, then the face)
+
+    assert callable(qc.simulate) and qc.simulate.__module__ == "qcontrol.simulate"
+    assert qc.simulate(qc.Plant.thesis(), qc.Timeline.step(0, 1), 10.0) > 0.6
