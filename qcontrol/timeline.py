@@ -584,7 +584,10 @@ class Timeline:
         unknown = sorted(set(data) - allowed)
         if unknown:
             raise ValueError(f"unknown key(s) {', '.join(unknown)}; allowed: {', '.join(sorted(allowed))}")
-        events = data.get("events", [])
+        if "events" not in data:
+            raise ValueError("'events' is required: a list of {\"t\": ..., \"delta\": ...} "
+                             "([] for a command without switches)")
+        events = data["events"]
         if not isinstance(events, list):
             raise ValueError("'events' must be a list of {\"t\": ..., \"delta\": ...}")
         times, deltas = [], []

@@ -29,7 +29,7 @@ from qcontrol.cli import COMMANDS, DESCRIPTION, add_version
 from qcontrol.cli.export import add_export_commands
 from qcontrol.cli.hardware import add_hardware_commands
 from qcontrol.cli.sensitivity import add_saccade_commands
-from qcontrol.cli.support import plant_for_timeline, run_command
+from qcontrol.cli.support import figure_path, plant_for_timeline, run_command
 from qcontrol.scenario import load_scenario, run_scenario, shipped_scenarios_dir
 from qcontrol.scenario.outputs import write_outputs
 from qcontrol.simulate import Response, residual
@@ -53,6 +53,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
                                        and args.until > timeline.start_time):
         raise ValueError(f"--until {args.until!r} must be a time in seconds after the first "
                          f"switch ({timeline.start_time!r} s)")
+    plot = figure_path(args.plot, "--plot") if args.plot else None
     plant, origin = plant_for_timeline(timeline, args.plant)
     print(f"plant: {plant.describe()} [{origin}]")
     print(f"timeline: {timeline.n_events} events, {timeline.n_switches} unit switches, "
@@ -67,7 +68,9 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         print(f"settling time ({args.band:.0%} band, from first switch): {settle * 1e3:.3f} ms")
         print(f"overshoot: {metrics.overshoot(plant, timeline):.2%}")
     print(f"peak velocity: {metrics.peak_velocity(plant, timeline):.2f} deg/s")
-    print(f"max unit switching rate: {metrics.max_unit_switching_rate(timeline):.1f} Hz")
+    rate = metrics.max_unit_switching_rate(timeline)
+    print(f"max unit switching rate: {rate:.1f} Hz" if rate > 0 else
+          "max unit switching rate: n/a (no unit switches twice)")
     for exposure in timeline.exposures:
         motion = metrics.exposure_motion(plant, timeline, exposure)
         print(f"exposure {exposure.label or ''} [{exposure.start * 1e3:.2f}, "
@@ -80,12 +83,12 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         np.savetxt(args.csv, data, delimiter=",", header="time_s,level,angle_deg,velocity_deg_s",
                    comments="", fmt=["%.9f", "%d", "%.9e", "%.9e"])
         print(f"wrote {args.csv}")
-    if args.plot:
+    if plot is not None:
         from qcontrol.plots import response_figure
 
         response_figure([("timeline", plant, timeline)], horizon=until,
-                        exposures=timeline.exposures).savefig(args.plot, dpi=110)
-        print(f"wrote {args.plot}")
+                        exposures=timeline.exposures).savefig(plot, dpi=110)
+        print(f"wrote {plot}")
     return 0
 
 

@@ -148,7 +148,22 @@ def timeline_from_args(args: argparse.Namespace, timeline: Timeline, plant: Plan
     return from_rest(timeline, plant, tick_s=options["tick"], min_interval_s=options["min_interval"])
 
 
+_SUFFIX_FORMATS = {"": "csv", ".csv": "csv", ".json": "json", ".h": "c", ".hpp": "c"}
+
+
+def _format_from_suffix(output: str | None) -> str:
+    """The table format ``-o FILE`` asks for by its suffix; an unknown suffix is refused
+    (it would silently get CSV)."""
+    suffix = Path(output).suffix.lower() if output else ""
+    if suffix not in _SUFFIX_FORMATS:
+        raise ValueError(f"-o {output}: unknown suffix {suffix!r}; use .csv, .json or .h, or give "
+                         f"--format {{{','.join(FORMATS)}}}")
+    return _SUFFIX_FORMATS[suffix]
+
+
 def _cmd_export(args: argparse.Namespace) -> int:
+    if args.format is None:
+        _format_from_suffix(args.output)  # refused before any work
     timeline = load_timeline(args.timeline)
     source = plant_source(timeline, args.plant)  # the plant file is read once, here
     plant, origin = table_plant(args, timeline, source)
@@ -156,10 +171,7 @@ def _cmd_export(args: argparse.Namespace) -> int:
     options = _table_options(args)
     table = build_table(timeline, tick_s=options["tick"], policy=options["policy"],
                         min_interval_s=options["min_interval"], plant=plant, plant_origin=origin)
-    fmt = args.format
-    if fmt is None:
-        suffix = Path(args.output).suffix.lower() if args.output else ""
-        fmt = {".json": "json", ".h": "c", ".hpp": "c"}.get(suffix, "csv")
+    fmt = args.format if args.format is not None else _format_from_suffix(args.output)
     if args.name is not None and fmt != "c":
         raise ValueError(f"--name={args.name!r} applies to the C header format only (--format c or -o FILE.h)")
     log = sys.stderr if args.output is None else sys.stdout

@@ -13,7 +13,7 @@ import argparse
 from pathlib import Path
 
 from qcontrol.cli import COMMANDS
-from qcontrol.cli.support import plant_for_timeline
+from qcontrol.cli.support import figure_path, plant_for_timeline
 from qcontrol.simulate import residual
 from qcontrol.synth.saccade.sensitivity import max_residual, sensitivity
 from qcontrol.timeline import Timeline
@@ -32,6 +32,8 @@ def _cmd_sensitivity(args: argparse.Namespace) -> int:
     if not 0 < args.limit <= 1:
         raise ValueError(f"--limit {args.limit!r} must be a fraction of the move in (0, 1] "
                          "(e.g. 0.05 for 5 %)")
+    output = figure_path(args.output, "-o") if args.output else None
+    vectors = figure_path(args.vectors, "--vectors") if args.vectors else None
     move = abs(timeline.final_level - timeline.initial_level)
     nominal = residual(plant, timeline)
     print(f"plant: {plant.describe()} [{origin}]")
@@ -49,17 +51,17 @@ def _cmd_sensitivity(args: argparse.Namespace) -> int:
                  " (sampled)")
         print(f"{parameter}: max residual over +-{args.band:.0%} = {worst:.3%} of the move "
               f"({step:.3%} of a step's); <= {args.limit:.0%} of the move for errors {where}")
-    if args.output:
+    if output is not None:
         from qcontrol.plots.saccade import sensitivity_figure
 
         sensitivity_figure(plant, [("timeline", timeline)], band=args.band,
-                           limit=args.limit).savefig(args.output, dpi=110)
-        print(f"wrote {args.output}")
-    if args.vectors:
+                           limit=args.limit).savefig(output, dpi=110)
+        print(f"wrote {output}")
+    if vectors is not None:
         from qcontrol.plots.saccade import vector_diagram
 
-        vector_diagram(plant, timeline).savefig(args.vectors, dpi=110)
-        print(f"wrote {args.vectors}")
+        vector_diagram(plant, timeline).savefig(vectors, dpi=110)
+        print(f"wrote {vectors}")
     return 0
 
 

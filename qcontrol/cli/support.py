@@ -7,13 +7,14 @@ import argparse
 import os
 import sys
 from collections.abc import Sequence
+from pathlib import Path
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:  # imported where used, so run_command stays light for --help/--version
     from qcontrol.plant import Plant
     from qcontrol.timeline import Timeline
 
-__all__ = ["plant_for_timeline", "plant_source", "run_command"]
+__all__ = ["figure_path", "plant_for_timeline", "plant_source", "run_command"]
 
 DEFAULT_PLANT_NOTE = "thesis 2nd-order default (the timeline carries none)"
 
@@ -70,6 +71,34 @@ def plant_for_timeline(timeline: Timeline, plant_file: str | None = None, *,
         origin += (f"; {moved.natural_frequency_hz:g} Hz for this "
                    f"{abs(timeline.final_level - timeline.initial_level)}-level move (§3.2.2)")
     return moved, origin
+
+
+def figure_path(value: str, flag: str) -> Path:
+    """The file a figure given as ``flag VALUE`` is written to, decided before any work.
+
+    A name without a suffix gets ``.png`` (what matplotlib's ``savefig`` does, so the
+    message names the real file); a suffix matplotlib cannot write is a ``ValueError``.
+
+    Examples
+    --------
+    >>> from qcontrol.cli.support import figure_path
+    >>> str(figure_path("adir/plot", "--plot")), str(figure_path("x.svg", "--plot"))
+    ('adir/plot.png', 'x.svg')
+    >>> figure_path("x.docx", "--plot")  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    ValueError: --plot x.docx: matplotlib cannot write '.docx' files; use one of ...
+    """
+    path = Path(value)
+    if not path.suffix:
+        return path.with_name(path.name + ".png")
+    from matplotlib.backend_bases import FigureCanvasBase
+
+    kinds = FigureCanvasBase.get_supported_filetypes()
+    if path.suffix[1:].lower() not in kinds:
+        raise ValueError(f"{flag} {value}: matplotlib cannot write {path.suffix!r} files; use one "
+                         f"of {', '.join('.' + k for k in sorted(kinds))}")
+    return path
 
 
 def run_command(prog: str, parser: argparse.ArgumentParser, argv: Sequence[str] | None) -> int:

@@ -76,6 +76,7 @@ class MetricSpec:
     compute: Callable[[Evaluation], float]
     digits: int = 2
     scientific: bool = False
+    count: bool = False  # a whole number (switches, a frame index): stored as an int in JSON
 
     def format(self, value: float) -> str:
         """Display text of ``value`` (``n/a`` for NaN or ``None``).
@@ -169,6 +170,12 @@ def _robust_residual(ev: Evaluation) -> float:
     return 100.0 * max_residual(ev.plant, ev.command, band=0.1)
 
 
+def _max_unit_rate(timeline) -> float:
+    """n/a (NaN) when no unit switches twice: a rate of 0 Hz would read as a measurement."""
+    rate = metrics.max_unit_switching_rate(timeline)
+    return rate if rate > 0 else math.nan
+
+
 def _last_switch(ev: Evaluation) -> float:
     times = np.asarray(ev.command.times, dtype=float)
     return 1e3 * float(times[-1]) if times.size else 0.0
@@ -178,10 +185,10 @@ _SACCADE = frozenset({"saccade"})
 _ALL = frozenset({"saccade", "pursuit", "scan"})
 _SPECS = (
     MetricSpec("n_switches", "switches", _ALL,
-               _needs_timeline(lambda tl: tl.n_switches), digits=0),
+               _needs_timeline(lambda tl: tl.n_switches), digits=0, count=True),
     MetricSpec("last_switch_ms", "last switch [ms]", _ALL, _last_switch),
     MetricSpec("window_switches", "switches in window", frozenset({"pursuit"}),
-               _window_switches, digits=0),
+               _window_switches, digits=0, count=True),
     MetricSpec("settling_time_ms", "settling [ms]", _ALL, _settling),
     MetricSpec("overshoot_pct", "overshoot [%]", _SACCADE,
                lambda ev: 100.0 * metrics.overshoot(ev.plant, ev.command)),
@@ -192,7 +199,7 @@ _SPECS = (
     MetricSpec("residual_vibration", "residual [levels]", _ALL,
                lambda ev: metrics.residual_vibration(ev.plant, ev.command), scientific=True),
     MetricSpec("max_unit_rate_hz", "max unit rate [Hz]", _ALL,
-               _needs_timeline(metrics.max_unit_switching_rate), digits=1),
+               _needs_timeline(_max_unit_rate), digits=1),
     MetricSpec("rms_error_deg", "RMS error [deg]", frozenset({"pursuit"}),
                lambda ev: metrics.rms_error(ev.plant, ev.command, _reference(ev), _window(ev),
                                             sample_period=ev.settings.sample_period_s),
@@ -202,7 +209,7 @@ _SPECS = (
                                             sample_period=ev.settings.sample_period_s),
                digits=4),
     MetricSpec("first_still_frame", "first still frame", frozenset({"saccade", "scan"}),
-               _first_still_frame, digits=0),
+               _first_still_frame, digits=0, count=True),
     MetricSpec("max_exposure_motion_deg", "max motion in exposure [deg]",
                frozenset({"saccade", "scan"}), _max_motion, digits=4),
     MetricSpec("total_time_ms", "total time [ms]", frozenset({"scan"}), _total_time, digits=1),

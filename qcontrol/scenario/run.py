@@ -233,11 +233,13 @@ class ScenarioResult:
         ...     "{version: 1, plant: {preset: thesis}, task: {kind: saccade, target_level: 4},"
         ...     " methods: [step], metrics: {include: [n_switches]}}"))
         >>> d = json.loads(json.dumps(res.to_dict()))       # plain JSON data
-        >>> d["kind"], d["metric_units"], d["results"][0]["metrics"]
-        ('saccade', {'n_switches': 'switches'}, {'n_switches': 4.0})
+        >>> d["kind"], d["metric_units"], d["results"][0]["metrics"]  # counts are integers
+        ('saccade', {'n_switches': 'switches'}, {'n_switches': 4})
         """
-        def clean(value: float):
-            return None if isinstance(value, float) and math.isnan(value) else value
+        def clean(name: str, value: float):
+            if isinstance(value, float) and math.isnan(value):
+                return None
+            return int(value) if METRICS[name].count and float(value).is_integer() else value
 
         return {
             "scenario": self.scenario.name,
@@ -252,7 +254,7 @@ class ScenarioResult:
                     "implementable": r.implementable,
                     "design_plant": r.design_plant.to_dict(),
                     "evaluation_plant": r.evaluation_plant.to_dict(),
-                    "metrics": {k: clean(v) for k, v in r.metrics.items()},
+                    "metrics": {k: clean(k, v) for k, v in r.metrics.items()},
                     "notes": list(r.notes),
                     "error": r.error,
                     "design_seconds": r.design_seconds,

@@ -306,7 +306,7 @@ def parse_scenario(text: str, *, source: str = "<string>", default_name: str = "
     )
     kind, cases = _cases(check, data["task"], plant)
     methods = _methods(check, data["methods"], kind)
-    metrics = _metrics(check, data.get("metrics", {}) or {})
+    metrics = _metrics(check, data.get("metrics", {}) or {}, kind)
     description = data.get("description", "")
     if not isinstance(description, str):
         raise check.error("description", "must be a string")
@@ -513,7 +513,7 @@ def _methods(check: _Path, value: Any, kind: str) -> tuple[MethodChoice, ...]:
     return tuple(choices)
 
 
-def _metrics(check: _Path, value: Any) -> MetricSettings:
+def _metrics(check: _Path, value: Any, kind: str) -> MetricSettings:
     value = check.mapping(value, "metrics", _METRIC_KEYS)
     band = check.number(value.get("band", 0.02), "metrics.band")
     if band >= 1:
@@ -531,5 +531,10 @@ def _metrics(check: _Path, value: Any) -> MetricSettings:
             if not isinstance(name, str) or name not in METRICS:
                 raise check.error(f"metrics.include[{i}]",
                                   f"{name!r} is not a metric; known: {', '.join(METRICS)}")
+            if kind not in METRICS[name].kinds:  # it would be a column of n/a
+                fitting = [m for m, spec in METRICS.items() if kind in spec.kinds]
+                raise check.error(f"metrics.include[{i}]",
+                                  f"{name!r} is not defined for a {kind} task; a {kind} has: "
+                                  f"{', '.join(fitting)}")
         include = tuple(include)
     return MetricSettings(band, sample, horizon, still, include)
