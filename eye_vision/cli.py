@@ -11,7 +11,6 @@ from __future__ import annotations
 import argparse
 import sys
 from collections.abc import Sequence
-from pathlib import Path
 from typing import TYPE_CHECKING
 
 from qcontrol.cli import add_version
@@ -33,10 +32,10 @@ def _camera(args: argparse.Namespace) -> Camera:
 
 def _cmd_motion(args: argparse.Namespace) -> int:
     from eye_vision.motion import exposure_path
-    from qcontrol.cli.support import plant_for_timeline
-    from qcontrol.timeline import Exposure, Timeline
+    from qcontrol.cli.support import load_timeline, plant_for_timeline
+    from qcontrol.timeline import Exposure
 
-    timeline = Timeline.from_json(Path(args.timeline).read_text(encoding="utf-8"))
+    timeline = load_timeline(args.timeline)
     plant, origin = plant_for_timeline(timeline, args.plant)
     camera = _camera(args)
     if args.exposure:

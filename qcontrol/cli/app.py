@@ -29,12 +29,11 @@ from qcontrol.cli import COMMANDS, DESCRIPTION, add_version
 from qcontrol.cli.export import add_export_commands
 from qcontrol.cli.hardware import add_hardware_commands
 from qcontrol.cli.sensitivity import add_saccade_commands
-from qcontrol.cli.support import figure_path, plant_for_timeline, run_command
+from qcontrol.cli.support import figure_path, load_timeline, plant_for_timeline, run_command
 from qcontrol.scenario import load_scenario, run_scenario, shipped_scenarios_dir
 from qcontrol.scenario.outputs import write_outputs
 from qcontrol.simulate import Response, residual
 from qcontrol.synth import METHODS
-from qcontrol.timeline import Timeline
 
 __all__ = ["main"]
 
@@ -44,7 +43,7 @@ def _progress(message: str) -> None:
 
 
 def _cmd_simulate(args: argparse.Namespace) -> int:
-    timeline = Timeline.from_json(Path(args.timeline).read_text(encoding="utf-8"))
+    timeline = load_timeline(args.timeline)
     if not (math.isfinite(args.dt) and args.dt > 0):
         raise ValueError(f"--dt {args.dt!r} must be a positive sample period in seconds")
     if not 0 < args.band < 1:

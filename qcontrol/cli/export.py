@@ -16,7 +16,7 @@ from typing import Any
 
 from qcontrol.allocation import POLICIES
 from qcontrol.cli import COMMANDS
-from qcontrol.cli.support import plant_for_timeline, plant_source
+from qcontrol.cli.support import load_timeline, plant_for_timeline, plant_source
 from qcontrol.export.formats import FORMATS, c_identifier, dumps, write_table
 from qcontrol.export.quantize import (
     DEFAULT_TICK_S,
@@ -36,27 +36,6 @@ __all__ = ["TABLE_OPTION_DEFAULTS", "add_export_commands", "add_table_options", 
 #: defaults of the table options (``None`` in argparse, so a command can tell what was given)
 TABLE_OPTION_DEFAULTS = {"tick": format_tick(DEFAULT_TICK_S), "policy": "fixed",
                          "min_interval": f"{DEFAULT_MIN_INTERVAL_S * 1e3:g}ms"}
-
-
-def load_timeline(path: str) -> Timeline:
-    """Read a ``qcontrol.timeline/1`` file, naming the file in errors.
-
-    Examples
-    --------
-    >>> import tempfile, pathlib, qcontrol as qc
-    >>> from qcontrol.cli.export import load_timeline
-    >>> path = pathlib.Path(tempfile.mkdtemp()) / "tl.json"
-    >>> _ = path.write_text("{}")
-    >>> try:
-    ...     load_timeline(str(path))
-    ... except ValueError as error:
-    ...     print(str(error).startswith(str(path)), str(error).split(": ", 1)[1])
-    True missing 'format' (expected 'qcontrol.timeline/1')
-    """
-    try:
-        return Timeline.from_json(Path(path).read_text(encoding="utf-8"))
-    except ValueError as error:
-        raise ValueError(f"{path}: {error}") from None
 
 
 def table_plant(args: argparse.Namespace, timeline: Timeline,

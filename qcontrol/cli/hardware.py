@@ -22,18 +22,17 @@ from __future__ import annotations
 import argparse
 import statistics
 import time
-from pathlib import Path
 
 from qcontrol.cli import COMMANDS
 from qcontrol.cli.emulate import add_emulator_arguments, check_int_option, run_emulator
 from qcontrol.cli.export import (
     add_table_options,
     given_table_options,
-    load_timeline,
     table_from_args,
     table_plant,
     timeline_from_args,
 )
+from qcontrol.cli.support import load_timeline, read_text
 from qcontrol.export.formats import loads
 from qcontrol.export.quantize import format_tick
 from qcontrol.export.table import TABLE_FORMAT, SwitchingTable, build_table
@@ -50,7 +49,7 @@ __all__ = ["add_hardware_commands"]
 
 
 def _table(args: argparse.Namespace) -> tuple[SwitchingTable, Plant | None]:
-    text = Path(args.file).read_text(encoding="utf-8")
+    text = read_text(args.file, "timeline or table")
     given_plant = load_plant(args.plant) if args.plant else None
     if TABLE_FORMAT.split("/")[0] in text[:4000]:
         table = loads(text, where=args.file)

@@ -10,19 +10,17 @@ switch-vector diagram.
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 
 from qcontrol.cli import COMMANDS
-from qcontrol.cli.support import figure_path, plant_for_timeline
+from qcontrol.cli.support import figure_path, load_timeline, plant_for_timeline
 from qcontrol.simulate import residual
 from qcontrol.synth.saccade.sensitivity import max_residual, sensitivity
-from qcontrol.timeline import Timeline
 
 __all__ = ["add_saccade_commands"]
 
 
 def _cmd_sensitivity(args: argparse.Namespace) -> int:
-    timeline = Timeline.from_json(Path(args.timeline).read_text(encoding="utf-8"))
+    timeline = load_timeline(args.timeline)
     plant, origin = plant_for_timeline(timeline, args.plant)
     if timeline.final_level == timeline.initial_level:
         raise ValueError("the timeline's net move is zero: the residual relative to a step is "

@@ -14,9 +14,58 @@ if TYPE_CHECKING:  # imported where used, so run_command stays light for --help/
     from qcontrol.plant import Plant
     from qcontrol.timeline import Timeline
 
-__all__ = ["figure_path", "plant_for_timeline", "plant_source", "run_command"]
+__all__ = ["figure_path", "load_timeline", "plant_for_timeline", "plant_source", "read_text",
+           "run_command"]
 
 DEFAULT_PLANT_NOTE = "thesis 2nd-order default (the timeline carries none)"
+
+
+def read_text(path: str, what: str) -> str:
+    """The UTF-8 text of a user's ``what`` file; a binary file is a ``ValueError`` naming the
+    file (an unreadable one stays an ``OSError``, which names it too).
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> from qcontrol.cli.support import read_text
+    >>> path = pathlib.Path(tempfile.mkdtemp()) / "tl.json"
+    >>> _ = path.write_bytes(bytes([0xA6, 0x00]))
+    >>> try:
+    ...     read_text(str(path), "timeline")
+    ... except ValueError as error:
+    ...     print(str(error).split(": ", 1)[1])
+    not a text timeline file (byte 0xa6 at offset 0 is not UTF-8)
+    """
+    try:
+        return Path(path).read_text(encoding="utf-8")
+    except UnicodeDecodeError as error:
+        byte = error.object[error.start:error.start + 1].hex()
+        raise ValueError(f"{path}: not a text {what} file (byte 0x{byte} at offset "
+                         f"{error.start} is not UTF-8)") from None
+
+
+def load_timeline(path: str) -> Timeline:
+    """Read a ``qcontrol.timeline/1`` file, naming the file in every error.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib, qcontrol as qc
+    >>> from qcontrol.cli.support import load_timeline
+    >>> path = pathlib.Path(tempfile.mkdtemp()) / "tl.json"
+    >>> _ = path.write_text("{}")
+    >>> try:
+    ...     load_timeline(str(path))
+    ... except ValueError as error:
+    ...     print(str(error).startswith(str(path)), str(error).split(": ", 1)[1])
+    True missing 'format' (expected 'qcontrol.timeline/1')
+    """
+    from qcontrol.timeline import Timeline
+
+    text = read_text(path, "timeline")
+    try:
+        return Timeline.from_json(text)
+    except ValueError as error:
+        raise ValueError(f"{path}: {error}") from None
 
 
 def plant_source(timeline: Timeline, plant_file: str | None = None) -> tuple[Plant | None, str]:
