@@ -29,7 +29,13 @@ from qcontrol.cli import COMMANDS, DESCRIPTION, add_version
 from qcontrol.cli.export import add_export_commands
 from qcontrol.cli.hardware import add_hardware_commands
 from qcontrol.cli.sensitivity import add_saccade_commands
-from qcontrol.cli.support import figure_path, load_timeline, plant_for_timeline, run_command
+from qcontrol.cli.support import (
+    figure_path,
+    load_timeline,
+    output_path,
+    plant_for_timeline,
+    run_command,
+)
 from qcontrol.scenario import load_scenario, run_scenario, shipped_scenarios_dir
 from qcontrol.scenario.outputs import write_outputs
 from qcontrol.simulate import Response, residual
@@ -53,6 +59,8 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         raise ValueError(f"--until {args.until!r} must be a time in seconds after the first "
                          f"switch ({timeline.start_time!r} s)")
     plot = figure_path(args.plot, "--plot") if args.plot else None
+    if args.csv:
+        output_path(args.csv, "--csv")
     plant, origin = plant_for_timeline(timeline, args.plant)
     print(f"plant: {plant.describe()} [{origin}]")
     print(f"timeline: {timeline.n_events} events, {timeline.n_switches} unit switches, "
@@ -106,6 +114,7 @@ def _status(result, strict: bool) -> int:
 
 
 def _cmd_design(args: argparse.Namespace) -> int:
+    output_path(args.output, "-o", folder=True)
     scenario = load_scenario(args.scenario)
     result = run_scenario(scenario, progress=None if args.quiet else _progress)
     for path in write_outputs(result, args.output):
@@ -134,7 +143,7 @@ def _cmd_demo(args: argparse.Namespace) -> int:
     files = sorted(folder.glob("*.yaml"))
     if not files:
         raise ValueError(f"{folder}: no *.yaml scenarios found")
-    out = Path(args.output)
+    out = output_path(args.output, "-o", folder=True)
     out.mkdir(parents=True, exist_ok=True)
     report = ["# qcontrol demo", "", f"Scenarios from `{folder}`.", ""]
     failures = 0

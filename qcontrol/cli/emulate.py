@@ -11,6 +11,7 @@ import math
 import sys
 from collections.abc import Sequence
 
+from qcontrol.cli.support import output_path
 from qcontrol.durations import format_tick, parse_interval, parse_tick
 from qcontrol.hardware.device import MIN_PAYLOAD, DeviceConfig
 from qcontrol.hardware.emulator import Emulator, serve_pty
@@ -155,6 +156,8 @@ def run_emulator(args: argparse.Namespace) -> int:
     _seconds_option("--trigger-after", args.trigger_after, zero=True)
     _seconds_option("--max-seconds", args.max_seconds)
     plant = load_plant(args.plant) if args.plant else None
+    if args.report:  # checked at start-up, not at the first completed run
+        output_path(args.report, "--report")
     emulator = Emulator(config, plant=plant, speed=args.speed, report_path=args.report,
                         trigger_after_s=args.trigger_after, on_message=lambda text: print(text, flush=True))
     described += f", watchdog {watchdog:g} s" if watchdog is not None else ", watchdog off"

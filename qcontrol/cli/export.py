@@ -16,7 +16,7 @@ from typing import Any
 
 from qcontrol.allocation import POLICIES
 from qcontrol.cli import COMMANDS
-from qcontrol.cli.support import load_timeline, plant_for_timeline, plant_source
+from qcontrol.cli.support import load_timeline, output_path, plant_for_timeline, plant_source
 from qcontrol.export.formats import FORMATS, c_identifier, dumps, write_table
 from qcontrol.export.quantize import (
     DEFAULT_TICK_S,
@@ -143,6 +143,10 @@ def _format_from_suffix(output: str | None) -> str:
 def _cmd_export(args: argparse.Namespace) -> int:
     if args.format is None:
         _format_from_suffix(args.output)  # refused before any work
+    if args.output is not None:
+        output_path(args.output, "-o")
+    if not 0 < args.band < 1:  # before anything is written
+        raise ValueError(f"--band {args.band!r} must be a fraction of the move in (0, 1)")
     timeline = load_timeline(args.timeline)
     source = plant_source(timeline, args.plant)  # the plant file is read once, here
     plant, origin = table_plant(args, timeline, source)

@@ -14,8 +14,8 @@ if TYPE_CHECKING:  # imported where used, so run_command stays light for --help/
     from qcontrol.plant import Plant
     from qcontrol.timeline import Timeline
 
-__all__ = ["figure_path", "load_timeline", "plant_for_timeline", "plant_source", "read_text",
-           "run_command"]
+__all__ = ["figure_path", "load_timeline", "output_path", "plant_for_timeline", "plant_source",
+           "read_text", "run_command"]
 
 DEFAULT_PLANT_NOTE = "thesis 2nd-order default (the timeline carries none)"
 
@@ -122,6 +122,45 @@ def plant_for_timeline(timeline: Timeline, plant_file: str | None = None, *,
     return moved, origin
 
 
+def output_path(value: str, flag: str, *, folder: bool = False) -> Path:
+    """An output file (or ``folder``) given as ``flag VALUE``, checked before any work:
+    a file's folder must exist and the file must not be a folder; a folder must not be an
+    existing file and must sit inside an existing folder.  ``ValueError`` names the flag.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> from qcontrol.cli.support import output_path
+    >>> root = pathlib.Path(tempfile.mkdtemp())
+    >>> output_path(str(root / "r.json"), "--report") == root / "r.json"
+    True
+    >>> output_path("/nonexistent/r.json", "--report")
+    Traceback (most recent call last):
+    ...
+    ValueError: --report /nonexistent/r.json: the folder /nonexistent does not exist
+    >>> _ = (root / "file").write_text("x")
+    >>> output_path(str(root / "file"), "-o", folder=True)  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    ValueError: -o .../file: is an existing file, not a folder
+    """
+    path = Path(value)
+    if folder:
+        if path.exists() and not path.is_dir():
+            raise ValueError(f"{flag} {value}: is an existing file, not a folder")
+        ancestor = path
+        while not ancestor.exists() and ancestor != ancestor.parent:
+            ancestor = ancestor.parent
+        if not ancestor.is_dir():
+            raise ValueError(f"{flag} {value}: {ancestor} is not a folder")
+        return path
+    if path.is_dir():
+        raise ValueError(f"{flag} {value}: is a folder; give a file name")
+    if not path.parent.is_dir():
+        raise ValueError(f"{flag} {value}: the folder {path.parent} does not exist")
+    return path
+
+
 def figure_path(value: str, flag: str) -> Path:
     """The file a figure given as ``flag VALUE`` is written to, decided before any work.
 
@@ -138,9 +177,9 @@ def figure_path(value: str, flag: str) -> Path:
     ...
     ValueError: --plot x.docx: matplotlib cannot write '.docx' files; use one of ...
     """
-    path = Path(value)
+    path = output_path(value, flag)
     if not path.suffix:
-        return path.with_name(path.name + ".png")
+        return output_path(str(path.with_name(path.name + ".png")), flag)
     from matplotlib.backend_bases import FigureCanvasBase
 
     kinds = FigureCanvasBase.get_supported_filetypes()
