@@ -46,6 +46,8 @@ __all__ = [
 ]
 
 _XTOL = 1e-13
+#: most samples a tracking metric evaluates (80 MB per array), checked before allocating
+MAX_SAMPLES = 10_000_000
 
 
 def _per_move(metric: Callable[..., float]) -> Callable[..., float]:
@@ -349,7 +351,13 @@ def _window_samples(window: tuple[float, float], sample_period: float) -> np.nda
         raise ValueError(f"window={window!r} must be (start, end) with end > start")
     if not sample_period > 0:
         raise ValueError(f"sample_period={sample_period!r} must be > 0")
-    n = max(1, int(round((t1 - t0) / sample_period)))
+    count = (t1 - t0) / sample_period
+    if not count <= MAX_SAMPLES:
+        raise ValueError(
+            f"window={window!r} at sample_period={sample_period!r} s is {count:.3g} samples, "
+            f"over the limit of {MAX_SAMPLES:,}; raise sample_period or shorten the window"
+        )
+    n = max(1, int(round(count)))
     return t0 + (np.arange(n) + 0.5) * (t1 - t0) / n  # midpoint rule
 
 

@@ -43,9 +43,19 @@ from qcontrol.synth import METHODS
 
 __all__ = ["main"]
 
+#: most rows ``simulate --csv`` writes (about 0.5 GB of text), checked before any work
+MAX_CSV_ROWS = 10_000_000
+
 
 def _progress(message: str) -> None:
     print(message, file=sys.stderr, flush=True)
+
+
+def _check_rows(span: float, dt: float) -> None:
+    count = span / dt + 1
+    if not count <= MAX_CSV_ROWS:
+        raise ValueError(f"--csv would write {count:.3g} samples ({span:g} s at --dt {dt:g} s), "
+                         f"over the limit of {MAX_CSV_ROWS:,}; raise --dt or lower --until")
 
 
 def _cmd_simulate(args: argparse.Namespace) -> int:
@@ -61,6 +71,8 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     plot = figure_path(args.plot, "--plot") if args.plot else None
     if args.csv:
         output_path(args.csv, "--csv")
+        if args.until is not None:  # the default span is checked once it is known
+            _check_rows(args.until - timeline.start_time, args.dt)
     plant, origin = plant_for_timeline(timeline, args.plant)
     print(f"plant: {plant.describe()} [{origin}]")
     print(f"timeline: {timeline.n_events} events, {timeline.n_switches} unit switches, "
@@ -84,6 +96,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
               f"{exposure.end * 1e3:.2f}] ms: motion {motion:.4f} deg")
     until = args.until if args.until is not None else metrics.quiet_time(plant, timeline, 0.01) + 0.05
     if args.csv:
+        _check_rows(until - timeline.start_time, args.dt)
         t = np.arange(timeline.start_time, until + args.dt / 2, args.dt)
         response = Response(plant, timeline)
         data = np.column_stack((t, timeline.levels_at(t), response.angle(t), response.velocity(t)))

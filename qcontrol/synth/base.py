@@ -63,6 +63,13 @@ class SaccadeTask:
         return f"{self.start_level}->{self.target_level}"
 
 
+#: bounds of a pursuit task's sizes, checked before any work (a thesis pursuit lasts < 1 s
+#: with 20 pulses): a day-long duration would need ~10^10 error samples, a billion pulses
+#: as many primitives
+MAX_PURSUIT_DURATION_S = 60.0
+MAX_PULSES = 100_000
+
+
 @dataclass(frozen=True)
 class PursuitTask:
     """Track ``profile`` (degrees above the start level) for ``duration`` seconds.
@@ -90,7 +97,8 @@ class PursuitTask:
     kind: str = field(default="pursuit", init=False)
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "duration", seconds("duration", self.duration))
+        object.__setattr__(self, "duration", seconds("duration", self.duration,
+                                                     maximum=MAX_PURSUIT_DURATION_S))
         if abs(self.profile.duration - self.duration) > 1e-12:
             raise ValueError(
                 f"the profile lasts {self.profile.duration} s but the task's duration is "
@@ -105,7 +113,8 @@ class PursuitTask:
                 "one level increment (§6.2, eq 47)"
             )
         if self.pulses is not None:
-            object.__setattr__(self, "pulses", integer("pulses", self.pulses, minimum=1))
+            object.__setattr__(self, "pulses", integer("pulses", self.pulses, minimum=1,
+                                                       maximum=MAX_PULSES))
         if self.exposure is not None and (
             self.exposure.start < 0 or self.exposure.end > self.duration + 1e-12
         ):

@@ -1,0 +1,58 @@
+"""Sizes a user controls are bounded before work starts (issue 9, item 8)."""
+
+from __future__ import annotations
+
+import time
+
+import pytest
+
+import qcontrol as qc
+from qcontrol import metrics
+from qcontrol.cli import main
+from qcontrol.scenario import ScenarioError, parse_scenario
+
+
+@pytest.fixture
+def timeline_file(tmp_path):
+    path = tmp_path / "t.json"
+    path.write_text(qc.Timeline.step(0, 4).to_json(), encoding="utf-8")
+    return path
+
+
+@pytest.mark.parametrize(("extra", "needle"), [
+    (["--until", "1e9"], "--csv would write 1e+13 samples"),
+    (["--dt", "1e-9"], "over the limit of 10,000,000; raise --dt or lower --until"),
+    (["--dt", "1e-9", "--until", "1"], "--csv would write 1e+09 samples"),
+])
+def test_simulate_csv_size_is_bounded_before_work(tmp_path, capsys, timeline_file, extra, needle):
+    out = tmp_path / "x.csv"
+    started = time.perf_counter()
+    assert main(["simulate", str(timeline_file), "--csv", str(out), *extra]) == 2
+    assert time.perf_counter() - started < 5.0
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and needle in err[0]
+    assert not out.exists()
+
+
+@pytest.mark.parametrize(("method", "duration", "needle"), [
+    ("pwm_open_loop", "1.0e6", "duration=1000000.0 must be a finite number of seconds"),
+    ("pursuit", "3600", "<= 60"),
+])
+def test_a_pursuit_duration_is_bounded_in_validation(method, duration, needle):
+    text = (f"{{version: 1, plant: {{preset: thesis}}, task: {{kind: pursuit, duration_s: {duration},"
+            f" profile: {{shape: ramp}}, pulses: 20}}, methods: [{method}]}}")
+    with pytest.raises(ScenarioError, match=needle):
+        parse_scenario(text)
+
+
+def test_pulses_are_bounded():
+    with pytest.raises(ScenarioError, match=r"pulses.*<= 100000"):
+        parse_scenario("{version: 1, plant: {preset: thesis}, task: {kind: pursuit, duration_s: 1,"
+                       " profile: {shape: ramp}, pulses: 1000000000}, methods: [pursuit]}")
+
+
+def test_tracking_metrics_refuse_a_sample_count_over_the_limit():
+    zero = lambda t: 0.0 * t  # noqa: E731
+    with pytest.raises(ValueError, match=r"1e\+10 samples, over the limit of 10,000,000; raise "
+                                         r"sample_period"):
+        metrics.rms_error(qc.Plant.thesis(), qc.Timeline.step(0, 1), zero, (0.0, 1e6))
