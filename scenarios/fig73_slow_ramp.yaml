@@ -22,5 +22,5 @@ methods:
   - {name: pursuit, label: proposed rms timings, objective: rms}
   - {name: pwm_lqr, label: PWM-LQR 1 kHz}
 metrics:
-  include: [rms_error_deg, max_error_deg, n_switches, window_switches, max_unit_rate_hz,
+  include: [rms_error_deg, max_error_deg, n_switches, window_switches, max_unit_rate_hz, max_unit_rate_fifo_hz,
             settling_time_ms, residual_vibration]

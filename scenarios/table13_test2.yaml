@@ -24,5 +24,5 @@ methods:
   - {name: pwm_open_loop, label: open-loop PWM}
   - {name: pwm_lqr, label: PWM-LQR 1 kHz}
 metrics:
-  include: [rms_error_deg, max_error_deg, n_switches, window_switches, max_unit_rate_hz,
+  include: [rms_error_deg, max_error_deg, n_switches, window_switches, max_unit_rate_hz, max_unit_rate_fifo_hz,
             residual_vibration]

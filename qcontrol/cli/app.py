@@ -87,9 +87,11 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         print(f"settling time ({args.band:.0%} band, from first switch): {settle * 1e3:.3f} ms")
         print(f"overshoot: {metrics.overshoot(plant, timeline):.2%}")
     print(f"peak velocity: {metrics.peak_velocity(plant, timeline):.2f} deg/s")
-    rate = metrics.max_unit_switching_rate(timeline)
-    print(f"max unit switching rate: {rate:.1f} Hz" if rate > 0 else
-          "max unit switching rate: n/a (no unit switches twice)")
+    rates = {policy: metrics.max_unit_switching_rate(timeline, policy)
+             for policy in ("fixed", "fifo")}  # the export's default and wear-levelling
+    print("max unit switching rate: " + (", ".join(
+        f"{rate:.1f} Hz ({policy} allocation)" for policy, rate in rates.items())
+        if rates["fixed"] > 0 else "n/a (no unit switches twice)"))
     for exposure in timeline.exposures:
         motion = metrics.exposure_motion(plant, timeline, exposure)
         print(f"exposure {exposure.label or ''} [{exposure.start * 1e3:.2f}, "

@@ -170,9 +170,11 @@ def _robust_residual(ev: Evaluation) -> float:
     return 100.0 * max_residual(ev.plant, ev.command, band=0.1)
 
 
-def _max_unit_rate(timeline) -> float:
-    """n/a (NaN) when no unit switches twice: a rate of 0 Hz would read as a measurement."""
-    rate = metrics.max_unit_switching_rate(timeline)
+def _max_unit_rate(timeline, policy: str = "fixed") -> float:
+    """Under the export's allocation ``policy`` (``fixed``: the export's default; ``fifo``:
+    the wear-levelling one a pursuit with ``min_on_time_s`` is designed for), labelled in
+    the header; n/a (NaN) when no unit switches twice (0 Hz would read as a measurement)."""
+    rate = metrics.max_unit_switching_rate(timeline, policy)
     return rate if rate > 0 else math.nan
 
 
@@ -198,8 +200,10 @@ _SPECS = (
                lambda ev: metrics.peak_velocity(ev.plant, ev.command), digits=1),
     MetricSpec("residual_vibration", "residual [levels]", _ALL,
                lambda ev: metrics.residual_vibration(ev.plant, ev.command), scientific=True),
-    MetricSpec("max_unit_rate_hz", "max unit rate [Hz]", _ALL,
+    MetricSpec("max_unit_rate_hz", "max unit rate, fixed [Hz]", _ALL,
                _needs_timeline(_max_unit_rate), digits=1),
+    MetricSpec("max_unit_rate_fifo_hz", "max unit rate, fifo [Hz]", _ALL,
+               _needs_timeline(lambda tl: _max_unit_rate(tl, "fifo")), digits=1),
     MetricSpec("rms_error_deg", "RMS error [deg]", frozenset({"pursuit"}),
                lambda ev: metrics.rms_error(ev.plant, ev.command, _reference(ev), _window(ev),
                                             sample_period=ev.settings.sample_period_s),
@@ -224,7 +228,8 @@ DEFAULT_METRICS = MappingProxyType({
     "saccade": ("n_switches", "last_switch_ms", "settling_time_ms", "overshoot_pct",
                 "peak_velocity_deg_s", "residual_vibration"),
     "pursuit": ("rms_error_deg", "max_error_deg", "n_switches", "window_switches",
-                "max_unit_rate_hz", "settling_time_ms", "residual_vibration"),
+                "max_unit_rate_hz", "max_unit_rate_fifo_hz", "settling_time_ms",
+                "residual_vibration"),
     "scan": ("total_time_ms", "n_switches", "max_exposure_motion_deg", "first_still_frame",
              "residual_vibration"),
 })
