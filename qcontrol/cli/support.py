@@ -170,8 +170,8 @@ def figure_path(value: str, flag: str) -> Path:
     Examples
     --------
     >>> from qcontrol.cli.support import figure_path
-    >>> str(figure_path("adir/plot", "--plot")), str(figure_path("x.svg", "--plot"))
-    ('adir/plot.png', 'x.svg')
+    >>> str(figure_path("plot", "--plot")), str(figure_path("x.svg", "--plot"))
+    ('plot.png', 'x.svg')
     >>> figure_path("x.docx", "--plot")  # doctest: +ELLIPSIS
     Traceback (most recent call last):
     ...
