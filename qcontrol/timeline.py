@@ -93,6 +93,11 @@ def _freeze(array: np.ndarray) -> np.ndarray:
     return array
 
 
+#: largest |t| of a switch instant (s): a command lasts seconds, a hardware table at most
+#: hours; bounded so a mistyped 1e300 is an error, not a 300-digit time in every report
+MAX_TIME_S = 1e6
+
+
 def _as_times(values: Any) -> np.ndarray:
     try:
         times = np.array(values, dtype=float).reshape(-1)
@@ -102,6 +107,11 @@ def _as_times(values: Any) -> np.ndarray:
     if bad.size:
         i = int(bad[0])
         raise ValueError(f"times[{i}]={float(times[i])!r} is not finite")
+    bad = np.flatnonzero(np.abs(times) > MAX_TIME_S)
+    if bad.size:
+        i = int(bad[0])
+        raise ValueError(f"times[{i}]={float(times[i]):.6g} s is beyond the limit of "
+                         f"+-{MAX_TIME_S:g} s (about 11.6 days) for a switch instant")
     step = np.diff(times)
     bad = np.flatnonzero(step <= 0)
     if bad.size:

@@ -56,3 +56,15 @@ def test_tracking_metrics_refuse_a_sample_count_over_the_limit():
     with pytest.raises(ValueError, match=r"1e\+10 samples, over the limit of 10,000,000; raise "
                                          r"sample_period"):
         metrics.rms_error(qc.Plant.thesis(), qc.Timeline.step(0, 1), zero, (0.0, 1e6))
+
+
+def test_switch_instants_are_bounded(tmp_path, capsys):
+    with pytest.raises(ValueError, match=r"times\[1\]=1e\+300 s is beyond the limit of \+-1e\+06 s"):
+        qc.Timeline(times=[0.0, 1e300], deltas=[1, 1])
+    path = tmp_path / "far.json"
+    path.write_text('{"format": "qcontrol.timeline/1", "events": [{"t": 1e300, "delta": 1}]}',
+                    encoding="utf-8")
+    assert main(["simulate", str(path)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith(f"qcontrol: error: {path}: times[0]=1e+300 s is beyond the limit")
+    assert len(err) < 200
