@@ -24,14 +24,32 @@ Examples
 640
 """
 
-from eye_vision.camera import Camera
-from eye_vision.deblur import DeblurPlan, deblur, deconvolution_plan
-from eye_vision.motion import ExposurePath, exposure_path
-from eye_vision.panorama import Panorama, stitch
-from eye_vision.psf import psf_centroid, psf_from_path, psf_from_timeline
-from eye_vision.render import SensorNoise, render_blurred, render_view, sub_exposure_angles
+import importlib
 
-__all__ = ["Camera", "DeblurPlan", "ExposurePath", "SensorNoise", "deblur", "deconvolution_plan",
-           "exposure_path", "psf_centroid", "psf_from_path", "psf_from_timeline", "render_blurred",
-           "render_view", "sub_exposure_angles"]
-__all__ += ["Panorama", "stitch"]
+#: public names and their modules, imported on first use (PEP 562) so that the
+#: ``eye-vision`` command's ``--help`` / ``--version`` do not import numpy or OpenCV
+_PUBLIC = {
+    "Camera": "eye_vision.camera",
+    "DeblurPlan": "eye_vision.deblur", "deblur": "eye_vision.deblur",
+    "deconvolution_plan": "eye_vision.deblur",
+    "ExposurePath": "eye_vision.motion", "exposure_path": "eye_vision.motion",
+    "Panorama": "eye_vision.panorama", "stitch": "eye_vision.panorama",
+    "psf_centroid": "eye_vision.psf", "psf_from_path": "eye_vision.psf",
+    "psf_from_timeline": "eye_vision.psf",
+    "SensorNoise": "eye_vision.render", "render_blurred": "eye_vision.render",
+    "render_view": "eye_vision.render", "sub_exposure_angles": "eye_vision.render",
+}
+
+__all__ = sorted(_PUBLIC)
+
+
+def __getattr__(name: str):
+    if name in _PUBLIC:
+        value = getattr(importlib.import_module(_PUBLIC[name]), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module 'eye_vision' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))

@@ -31,6 +31,7 @@ import numpy as np
 from eye_vision import image_files as files
 from eye_vision.camera import Camera
 from eye_vision.motion import exposure_path
+from qcontrol.cli import add_version
 from qcontrol.cli.support import plant_for_timeline, run_command
 from qcontrol.timeline import Exposure, Timeline
 
@@ -294,6 +295,7 @@ def _cmd_camera(args: argparse.Namespace) -> int:
 def _parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="eye-vision",
                                      description="Dynamics-based vision for the camera eye.")
+    add_version(parser, "eye-vision")
     sub = parser.add_subparsers(dest="command", required=True)
 
     def camera_args(p: argparse.ArgumentParser) -> None:

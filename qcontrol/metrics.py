@@ -25,7 +25,7 @@ from typing import Any
 import numpy as np
 from scipy.optimize import brentq
 
-from qcontrol.plant import Plant
+from qcontrol.plant import Plant, require_plant
 from qcontrol.simulate import Command, Response, modal_states, residual
 from qcontrol.timeline import Exposure, Timeline
 
@@ -46,6 +46,8 @@ __all__ = [
 ]
 
 _XTOL = 1e-13
+#: most samples a tracking metric evaluates (80 MB per array), checked before allocating
+MAX_SAMPLES = 10_000_000
 
 
 def _per_move(metric: Callable[..., float]) -> Callable[..., float]:
@@ -55,7 +57,7 @@ def _per_move(metric: Callable[..., float]) -> Callable[..., float]:
 
     @functools.wraps(metric)
     def on_the_move(plant: Plant, command: Command, *args: Any, **kwargs: Any) -> float:
-        return metric(plant.for_command(command), command, *args, **kwargs)
+        return metric(require_plant(plant).for_command(command), command, *args, **kwargs)
 
     return on_the_move
 
@@ -212,15 +214,29 @@ def settling_time(
     if outside.size == 0:
         return 0.0
     i = int(outside[-1])
-    sign = math.copysign(1.0, error[i])
-    right = candidates[i + 1] if i + 1 < candidates.size else quiet
-    exit_time = brentq(
-        lambda x: sign * (float(response.angle(np.asarray(x))) - thetaf) - half_width,
-        candidates[i],
-        right,
-        xtol=_XTOL,
-    )
-    return float(exit_time - t_ref)
+    return float(_last_exit(response, thetaf, half_width, candidates, i, quiet) - t_ref)
+
+
+def _last_exit(response: Response, thetaf: float, half_width: float,
+               candidates: np.ndarray, i: int, quiet: float) -> float:
+    """Band exit between the last outside candidate ``candidates[i]`` and the next one.
+
+    The angle is monotonic between consecutive critical times, so the exit is the one root
+    of ``|θ − θ_f| − b`` there. When no sign change is left to bracket — the last outside
+    candidate is the quiet time itself (the envelope meets the band at it, so rounding puts
+    it a hair outside), or the next candidate sits on the band edge — the exit is the
+    right end: the response is inside the band from there on by construction.
+    """
+    left = float(candidates[i])
+    right = float(candidates[i + 1]) if i + 1 < candidates.size else max(quiet, left)
+    sign = math.copysign(1.0, float(response.angle(np.asarray(left))) - thetaf)
+
+    def beyond(x: float) -> float:
+        return sign * (float(response.angle(np.asarray(x))) - thetaf) - half_width
+
+    if right <= left or beyond(right) >= 0.0 or beyond(left) <= 0.0:
+        return right
+    return float(brentq(beyond, left, right, xtol=_XTOL))
 
 
 def _extreme(plant: Plant, command: Command) -> tuple[float, float]:
@@ -335,7 +351,13 @@ def _window_samples(window: tuple[float, float], sample_period: float) -> np.nda
         raise ValueError(f"window={window!r} must be (start, end) with end > start")
     if not sample_period > 0:
         raise ValueError(f"sample_period={sample_period!r} must be > 0")
-    n = max(1, int(round((t1 - t0) / sample_period)))
+    count = (t1 - t0) / sample_period
+    if not count <= MAX_SAMPLES:
+        raise ValueError(
+            f"window={window!r} at sample_period={sample_period!r} s is {count:.3g} samples, "
+            f"over the limit of {MAX_SAMPLES:,}; raise sample_period or shorten the window"
+        )
+    n = max(1, int(round(count)))
     return t0 + (np.arange(n) + 0.5) * (t1 - t0) / n  # midpoint rule
 
 

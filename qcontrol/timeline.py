@@ -95,6 +95,11 @@ def _freeze(array: np.ndarray) -> np.ndarray:
     return array
 
 
+#: largest |t| of a switch instant (s): a command lasts seconds, a hardware table at most
+#: hours; bounded so a mistyped 1e300 is an error, not a 300-digit time in every report
+MAX_TIME_S = 1e6
+
+
 def _as_times(values: Any) -> np.ndarray:
     try:
         times = np.array(values, dtype=float).reshape(-1)
@@ -110,6 +115,11 @@ def _as_times(values: Any) -> np.ndarray:
     if bad.size:
         i = int(bad[0])
         raise ValueError(f"times[{i}]={float(times[i])!r} is not finite")
+    bad = np.flatnonzero(np.abs(times) > MAX_TIME_S)
+    if bad.size:
+        i = int(bad[0])
+        raise ValueError(f"times[{i}]={float(times[i]):.6g} s is beyond the limit of "
+                         f"+-{MAX_TIME_S:g} s (about 11.6 days) for a switch instant")
     step = np.diff(times)
     bad = np.flatnonzero(step <= 0)
     if bad.size:
@@ -593,7 +603,10 @@ class Timeline:
         unknown = sorted(set(data) - allowed)
         if unknown:
             raise ValueError(f"unknown key(s) {', '.join(unknown)}; allowed: {', '.join(sorted(allowed))}")
-        events = data.get("events", [])
+        if "events" not in data:
+            raise ValueError("'events' is required: a list of {\"t\": ..., \"delta\": ...} "
+                             "([] for a command without switches)")
+        events = data["events"]
         if not isinstance(events, list):
             raise ValueError("'events' must be a list of {\"t\": ..., \"delta\": ...}")
         times, deltas = [], []

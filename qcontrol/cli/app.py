@@ -25,25 +25,41 @@ from pathlib import Path
 import numpy as np
 
 from qcontrol import metrics
+from qcontrol.cli import COMMANDS, DESCRIPTION, add_version
 from qcontrol.cli.export import add_export_commands
 from qcontrol.cli.hardware import add_hardware_commands
 from qcontrol.cli.sensitivity import add_saccade_commands
-from qcontrol.cli.support import plant_for_timeline, run_command
+from qcontrol.cli.support import (
+    figure_path,
+    load_timeline,
+    output_path,
+    plant_for_timeline,
+    run_command,
+)
 from qcontrol.scenario import load_scenario, run_scenario, shipped_scenarios_dir
 from qcontrol.scenario.outputs import write_outputs
 from qcontrol.simulate import Response, residual
 from qcontrol.synth import METHODS
-from qcontrol.timeline import Timeline
 
 __all__ = ["main"]
+
+#: most rows ``simulate --csv`` writes (about 0.5 GB of text), checked before any work
+MAX_CSV_ROWS = 10_000_000
 
 
 def _progress(message: str) -> None:
     print(message, file=sys.stderr, flush=True)
 
 
+def _check_rows(span: float, dt: float) -> None:
+    count = span / dt + 1
+    if not count <= MAX_CSV_ROWS:
+        raise ValueError(f"--csv would write {count:.3g} samples ({span:g} s at --dt {dt:g} s), "
+                         f"over the limit of {MAX_CSV_ROWS:,}; raise --dt or lower --until")
+
+
 def _cmd_simulate(args: argparse.Namespace) -> int:
-    timeline = Timeline.from_json(Path(args.timeline).read_text(encoding="utf-8"))
+    timeline = load_timeline(args.timeline)
     if not (math.isfinite(args.dt) and args.dt > 0):
         raise ValueError(f"--dt {args.dt!r} must be a positive sample period in seconds")
     if not 0 < args.band < 1:
@@ -52,6 +68,11 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
                                        and args.until > timeline.start_time):
         raise ValueError(f"--until {args.until!r} must be a time in seconds after the first "
                          f"switch ({timeline.start_time!r} s)")
+    plot = figure_path(args.plot, "--plot") if args.plot else None
+    if args.csv:
+        output_path(args.csv, "--csv")
+        if args.until is not None:  # the default span is checked once it is known
+            _check_rows(args.until - timeline.start_time, args.dt)
     plant, origin = plant_for_timeline(timeline, args.plant)
     print(f"plant: {plant.describe()} [{origin}]")
     print(f"timeline: {timeline.n_events} events, {timeline.n_switches} unit switches, "
@@ -66,40 +87,59 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         print(f"settling time ({args.band:.0%} band, from first switch): {settle * 1e3:.3f} ms")
         print(f"overshoot: {metrics.overshoot(plant, timeline):.2%}")
     print(f"peak velocity: {metrics.peak_velocity(plant, timeline):.2f} deg/s")
-    print(f"max unit switching rate: {metrics.max_unit_switching_rate(timeline):.1f} Hz")
+    rates = {policy: metrics.max_unit_switching_rate(timeline, policy)
+             for policy in ("fixed", "fifo")}  # the export's default and wear-levelling
+    print("max unit switching rate: " + (", ".join(
+        f"{rate:.1f} Hz ({policy} allocation)" for policy, rate in rates.items())
+        if rates["fixed"] > 0 else "n/a (no unit switches twice)"))
     for exposure in timeline.exposures:
         motion = metrics.exposure_motion(plant, timeline, exposure)
         print(f"exposure {exposure.label or ''} [{exposure.start * 1e3:.2f}, "
               f"{exposure.end * 1e3:.2f}] ms: motion {motion:.4f} deg")
     until = args.until if args.until is not None else metrics.quiet_time(plant, timeline, 0.01) + 0.05
     if args.csv:
+        _check_rows(until - timeline.start_time, args.dt)
         t = np.arange(timeline.start_time, until + args.dt / 2, args.dt)
         response = Response(plant, timeline)
         data = np.column_stack((t, timeline.levels_at(t), response.angle(t), response.velocity(t)))
         np.savetxt(args.csv, data, delimiter=",", header="time_s,level,angle_deg,velocity_deg_s",
                    comments="", fmt=["%.9f", "%d", "%.9e", "%.9e"])
         print(f"wrote {args.csv}")
-    if args.plot:
+    if plot is not None:
         from qcontrol.plots import response_figure
 
         response_figure([("timeline", plant, timeline)], horizon=until,
-                        exposures=timeline.exposures).savefig(args.plot, dpi=110)
-        print(f"wrote {args.plot}")
+                        exposures=timeline.exposures).savefig(plot, dpi=110)
+        print(f"wrote {plot}")
+    return 0
+
+
+def _status(result, strict: bool) -> int:
+    """Exit status of a run: 1 if nothing could be designed (or, with ``--strict``, if
+    anything failed), else 0; the reason goes to stderr on one line."""
+    if result.all_failed:
+        print(f"qcontrol: every method failed on every case ({len(result.results)} "
+              f"failure(s), listed under the table)", file=sys.stderr)
+        return 1
+    if strict and not result.success:
+        failed = sum(not r.success for r in result.results)
+        print(f"qcontrol: {failed} (case, method) pair(s) failed (--strict)", file=sys.stderr)
+        return 1
     return 0
 
 
 def _cmd_design(args: argparse.Namespace) -> int:
+    output_path(args.output, "-o", folder=True)
     scenario = load_scenario(args.scenario)
-    result = run_scenario(scenario, progress=_progress)
+    result = run_scenario(scenario, progress=None if args.quiet else _progress)
     for path in write_outputs(result, args.output):
         print(path)
-    return 0 if result.success or not args.strict else 1
+    return _status(result, args.strict)
 
 
 def _cmd_compare(args: argparse.Namespace) -> int:
     scenario = load_scenario(args.scenario)
-    chatty = args.verbose or sys.stderr.isatty()  # a terminal sees progress; a pipe does not
-    result = run_scenario(scenario, progress=_progress if chatty else None)
+    result = run_scenario(scenario, progress=None if args.quiet else _progress)
     if args.format == "json":
         print(json.dumps(result.to_dict(), indent=2))
     elif args.format == "markdown":
@@ -110,7 +150,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     notes = [f"{r.case} / {r.method}: {n}" for r in result.results for n in r.notes]
     for note in notes:
         print(f"note: {note}", file=sys.stderr)
-    return 0 if result.success or not args.strict else 1
+    return _status(result, args.strict)
 
 
 def _cmd_demo(args: argparse.Namespace) -> int:
@@ -118,7 +158,7 @@ def _cmd_demo(args: argparse.Namespace) -> int:
     files = sorted(folder.glob("*.yaml"))
     if not files:
         raise ValueError(f"{folder}: no *.yaml scenarios found")
-    out = Path(args.output)
+    out = output_path(args.output, "-o", folder=True)
     out.mkdir(parents=True, exist_ok=True)
     report = ["# qcontrol demo", "", f"Scenarios from `{folder}`.", ""]
     failures = 0
@@ -173,13 +213,11 @@ def _cmd_methods(args: argparse.Namespace) -> int:
 
 
 def _parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
-        prog="qcontrol",
-        description="Command design for quantized, compliant actuators.",
-    )
+    parser = argparse.ArgumentParser(prog="qcontrol", description=DESCRIPTION)
+    add_version(parser, "qcontrol")
     sub = parser.add_subparsers(dest="command", required=True)
 
-    p = sub.add_parser("simulate", help="metrics (and samples/plot) of a timeline JSON")
+    p = sub.add_parser("simulate", help=COMMANDS["simulate"])
     p.add_argument("timeline", help="timeline file (qcontrol.timeline/1 JSON)")
     p.add_argument("--plant", help="plant YAML/JSON (default: the timeline's, else the thesis's)")
     p.add_argument("--band", type=float, default=0.02, help="settling band, fraction of the move")
@@ -189,21 +227,24 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--plot", help="write a PNG of command and response")
     p.set_defaults(run=_cmd_simulate)
 
-    p = sub.add_parser("design", help="design a scenario and write all outputs")
+    p = sub.add_parser("design", help=COMMANDS["design"])
     p.add_argument("scenario", help="scenario YAML")
     p.add_argument("-o", "--output", required=True, help="output folder")
     p.add_argument("--strict", action="store_true", help="exit 1 if any method failed a case")
+    p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
     p.set_defaults(run=_cmd_design)
 
-    p = sub.add_parser("compare", help="print methods x metrics for a scenario")
+    p = sub.add_parser("compare", help=COMMANDS["compare"])
     p.add_argument("scenario", help="scenario YAML")
     p.add_argument("--format", choices=("text", "markdown", "json"), default="text")
+    p.add_argument("--quiet", action="store_true",
+                   help="no progress lines on stderr (shown by default, also in scripts)")
     p.add_argument("--verbose", action="store_true",
-                   help="progress on stderr (default when stderr is a terminal)")
+                   help="progress on stderr (the default; kept for older scripts)")
     p.add_argument("--strict", action="store_true", help="exit 1 if any method failed a case")
     p.set_defaults(run=_cmd_compare)
 
-    p = sub.add_parser("demo", help="run every shipped scenario into a folder")
+    p = sub.add_parser("demo", help=COMMANDS["demo"])
     p.add_argument("-o", "--output", default="qcontrol-demo", help="output folder")
     p.add_argument("--scenarios", help="folder of scenarios (default: the shipped ones)")
     p.add_argument("--no-vision", action="store_true",
@@ -212,7 +253,7 @@ def _parser() -> argparse.ArgumentParser:
                    help="the vision experiments at lower resolution and fewer cases")
     p.set_defaults(run=_cmd_demo)
 
-    p = sub.add_parser("methods", help="list synthesis methods and their options")
+    p = sub.add_parser("methods", help=COMMANDS["methods"])
     p.set_defaults(run=_cmd_methods)
 
     add_export_commands(sub)

@@ -14,6 +14,7 @@ import threading
 from collections.abc import Sequence
 from typing import TextIO
 
+from qcontrol.cli.support import output_path
 from qcontrol.durations import format_tick, parse_interval, parse_tick
 from qcontrol.hardware.device import MIN_PAYLOAD, DeviceConfig
 from qcontrol.hardware.emulator import Emulator, serve_pty
@@ -221,6 +222,8 @@ def run_emulator(args: argparse.Namespace) -> int:
     _seconds_option("--trigger-after", args.trigger_after, zero=True)
     _seconds_option("--max-seconds", args.max_seconds)
     plant = load_plant(args.plant) if args.plant else None
+    if args.report:  # checked at start-up, not at the first completed run
+        output_path(args.report, "--report")
     printer = LinePrinter()
     emulator = Emulator(config, plant=plant, speed=args.speed, report_path=args.report,
                         trigger_after_s=args.trigger_after, on_message=printer)

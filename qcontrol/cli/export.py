@@ -15,7 +15,8 @@ from pathlib import Path
 from typing import Any
 
 from qcontrol.allocation import POLICIES
-from qcontrol.cli.support import plant_for_timeline, plant_source
+from qcontrol.cli import COMMANDS
+from qcontrol.cli.support import load_timeline, output_path, plant_for_timeline, plant_source
 from qcontrol.export.formats import FORMATS, c_identifier, dumps, write_table
 from qcontrol.export.quantize import (
     DEFAULT_TICK_S,
@@ -35,27 +36,6 @@ __all__ = ["TABLE_OPTION_DEFAULTS", "add_export_commands", "add_table_options", 
 #: defaults of the table options (``None`` in argparse, so a command can tell what was given)
 TABLE_OPTION_DEFAULTS = {"tick": format_tick(DEFAULT_TICK_S), "policy": "fixed",
                          "min_interval": f"{DEFAULT_MIN_INTERVAL_S * 1e3:g}ms"}
-
-
-def load_timeline(path: str) -> Timeline:
-    """Read a ``qcontrol.timeline/1`` file, naming the file in errors.
-
-    Examples
-    --------
-    >>> import tempfile, pathlib, qcontrol as qc
-    >>> from qcontrol.cli.export import load_timeline
-    >>> path = pathlib.Path(tempfile.mkdtemp()) / "tl.json"
-    >>> _ = path.write_text("{}")
-    >>> try:
-    ...     load_timeline(str(path))
-    ... except ValueError as error:
-    ...     print(str(error).startswith(str(path)), str(error).split(": ", 1)[1])
-    True missing 'format' (expected 'qcontrol.timeline/1')
-    """
-    try:
-        return Timeline.from_json(Path(path).read_text(encoding="utf-8"))
-    except ValueError as error:
-        raise ValueError(f"{path}: {error}") from None
 
 
 def table_plant(args: argparse.Namespace, timeline: Timeline,
@@ -147,7 +127,26 @@ def timeline_from_args(args: argparse.Namespace, timeline: Timeline, plant: Plan
     return from_rest(timeline, plant, tick_s=options["tick"], min_interval_s=options["min_interval"])
 
 
+_SUFFIX_FORMATS = {"": "csv", ".csv": "csv", ".json": "json", ".h": "c", ".hpp": "c"}
+
+
+def _format_from_suffix(output: str | None) -> str:
+    """The table format ``-o FILE`` asks for by its suffix; an unknown suffix is refused
+    (it would silently get CSV)."""
+    suffix = Path(output).suffix.lower() if output else ""
+    if suffix not in _SUFFIX_FORMATS:
+        raise ValueError(f"-o {output}: unknown suffix {suffix!r}; use .csv, .json or .h, or give "
+                         f"--format {{{','.join(FORMATS)}}}")
+    return _SUFFIX_FORMATS[suffix]
+
+
 def _cmd_export(args: argparse.Namespace) -> int:
+    if args.format is None:
+        _format_from_suffix(args.output)  # refused before any work
+    if args.output is not None:
+        output_path(args.output, "-o")
+    if not 0 < args.band < 1:  # before anything is written
+        raise ValueError(f"--band {args.band!r} must be a fraction of the move in (0, 1)")
     timeline = load_timeline(args.timeline)
     source = plant_source(timeline, args.plant)  # the plant file is read once, here
     plant, origin = table_plant(args, timeline, source)
@@ -155,10 +154,7 @@ def _cmd_export(args: argparse.Namespace) -> int:
     options = _table_options(args)
     table = build_table(timeline, tick_s=options["tick"], policy=options["policy"],
                         min_interval_s=options["min_interval"], plant=plant, plant_origin=origin)
-    fmt = args.format
-    if fmt is None:
-        suffix = Path(args.output).suffix.lower() if args.output else ""
-        fmt = {".json": "json", ".h": "c", ".hpp": "c"}.get(suffix, "csv")
+    fmt = args.format if args.format is not None else _format_from_suffix(args.output)
     if args.name is not None and fmt != "c":
         raise ValueError(f"--name={args.name!r} applies to the C header format only (--format c or -o FILE.h)")
     log = sys.stderr if args.output is None else sys.stdout
@@ -228,7 +224,7 @@ def add_export_commands(sub: argparse._SubParsersAction) -> None:
     >>> parser.parse_args(["export", "tl.json", "--format", "c", "-o", "tl.h"]).format
     'c'
     """
-    p = sub.add_parser("export", help="write the switching table of a timeline (CSV, JSON or C header)")
+    p = sub.add_parser("export", help=COMMANDS["export"])
     p.add_argument("timeline", help="timeline file (qcontrol.timeline/1 JSON)")
     p.add_argument("--format", choices=FORMATS, help="csv, json or c (default: from -o's suffix, else csv)")
     p.add_argument("-o", "--output", help="output file (default: stdout)")

@@ -10,18 +10,17 @@ switch-vector diagram.
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 
-from qcontrol.cli.support import plant_for_timeline
+from qcontrol.cli import COMMANDS
+from qcontrol.cli.support import figure_path, load_timeline, plant_for_timeline
 from qcontrol.simulate import residual
 from qcontrol.synth.saccade.sensitivity import max_residual, sensitivity
-from qcontrol.timeline import Timeline
 
 __all__ = ["add_saccade_commands"]
 
 
 def _cmd_sensitivity(args: argparse.Namespace) -> int:
-    timeline = Timeline.from_json(Path(args.timeline).read_text(encoding="utf-8"))
+    timeline = load_timeline(args.timeline)
     plant, origin = plant_for_timeline(timeline, args.plant)
     if timeline.final_level == timeline.initial_level:
         raise ValueError("the timeline's net move is zero: the residual relative to a step is "
@@ -31,6 +30,8 @@ def _cmd_sensitivity(args: argparse.Namespace) -> int:
     if not 0 < args.limit <= 1:
         raise ValueError(f"--limit {args.limit!r} must be a fraction of the move in (0, 1] "
                          "(e.g. 0.05 for 5 %)")
+    output = figure_path(args.output, "-o") if args.output else None
+    vectors = figure_path(args.vectors, "--vectors") if args.vectors else None
     move = abs(timeline.final_level - timeline.initial_level)
     nominal = residual(plant, timeline)
     print(f"plant: {plant.describe()} [{origin}]")
@@ -48,17 +49,17 @@ def _cmd_sensitivity(args: argparse.Namespace) -> int:
                  " (sampled)")
         print(f"{parameter}: max residual over +-{args.band:.0%} = {worst:.3%} of the move "
               f"({step:.3%} of a step's); <= {args.limit:.0%} of the move for errors {where}")
-    if args.output:
+    if output is not None:
         from qcontrol.plots.saccade import sensitivity_figure
 
         sensitivity_figure(plant, [("timeline", timeline)], band=args.band,
-                           limit=args.limit).savefig(args.output, dpi=110)
-        print(f"wrote {args.output}")
-    if args.vectors:
+                           limit=args.limit).savefig(output, dpi=110)
+        print(f"wrote {output}")
+    if vectors is not None:
         from qcontrol.plots.saccade import vector_diagram
 
-        vector_diagram(plant, timeline).savefig(args.vectors, dpi=110)
-        print(f"wrote {args.vectors}")
+        vector_diagram(plant, timeline).savefig(vectors, dpi=110)
+        print(f"wrote {vectors}")
     return 0
 
 
@@ -74,8 +75,7 @@ def add_saccade_commands(sub: argparse._SubParsersAction) -> None:
     >>> parser.parse_args(["sensitivity", "tl.json", "--band", "0.2"]).band
     0.2
     """
-    p = sub.add_parser("sensitivity", help="residual vibration vs frequency/damping error "
-                                           "(Fig 12) of a timeline")
+    p = sub.add_parser("sensitivity", help=COMMANDS["sensitivity"])
     p.add_argument("timeline", help="timeline file (qcontrol.timeline/1 JSON)")
     p.add_argument("--plant", help="plant YAML/JSON (default: the timeline's, else the thesis's)")
     p.add_argument("--band", type=float, default=0.1, help="relative error band (0.1 = +-10 %%)")

@@ -7,13 +7,65 @@ import argparse
 import os
 import sys
 from collections.abc import Sequence
+from pathlib import Path
+from typing import TYPE_CHECKING
 
-from qcontrol.plant import Plant
-from qcontrol.timeline import Timeline
+if TYPE_CHECKING:  # imported where used, so run_command stays light for --help/--version
+    from qcontrol.plant import Plant
+    from qcontrol.timeline import Timeline
 
-__all__ = ["plant_for_timeline", "plant_source", "run_command"]
+__all__ = ["figure_path", "load_timeline", "output_path", "plant_for_timeline", "plant_source",
+           "read_text", "run_command"]
 
 DEFAULT_PLANT_NOTE = "thesis 2nd-order default (the timeline carries none)"
+
+
+def read_text(path: str, what: str) -> str:
+    """The UTF-8 text of a user's ``what`` file; a binary file is a ``ValueError`` naming the
+    file (an unreadable one stays an ``OSError``, which names it too).
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> from qcontrol.cli.support import read_text
+    >>> path = pathlib.Path(tempfile.mkdtemp()) / "tl.json"
+    >>> _ = path.write_bytes(bytes([0xA6, 0x00]))
+    >>> try:
+    ...     read_text(str(path), "timeline")
+    ... except ValueError as error:
+    ...     print(str(error).split(": ", 1)[1])
+    not a text timeline file (byte 0xa6 at offset 0 is not UTF-8)
+    """
+    try:
+        return Path(path).read_text(encoding="utf-8")
+    except UnicodeDecodeError as error:
+        byte = error.object[error.start:error.start + 1].hex()
+        raise ValueError(f"{path}: not a text {what} file (byte 0x{byte} at offset "
+                         f"{error.start} is not UTF-8)") from None
+
+
+def load_timeline(path: str) -> Timeline:
+    """Read a ``qcontrol.timeline/1`` file, naming the file in every error.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib, qcontrol as qc
+    >>> from qcontrol.cli.support import load_timeline
+    >>> path = pathlib.Path(tempfile.mkdtemp()) / "tl.json"
+    >>> _ = path.write_text("{}")
+    >>> try:
+    ...     load_timeline(str(path))
+    ... except ValueError as error:
+    ...     print(str(error).startswith(str(path)), str(error).split(": ", 1)[1])
+    True missing 'format' (expected 'qcontrol.timeline/1')
+    """
+    from qcontrol.timeline import Timeline
+
+    text = read_text(path, "timeline")
+    try:
+        return Timeline.from_json(text)
+    except ValueError as error:
+        raise ValueError(f"{path}: {error}") from None
 
 
 def plant_source(timeline: Timeline, plant_file: str | None = None) -> tuple[Plant | None, str]:
@@ -60,12 +112,81 @@ def plant_for_timeline(timeline: Timeline, plant_file: str | None = None, *,
     """
     plant, origin = source if source is not None else plant_source(timeline, plant_file)
     if plant is None:
+        from qcontrol.plant import Plant
+
         plant, origin = Plant.thesis(), DEFAULT_PLANT_NOTE
     moved = plant.for_command(timeline)
     if moved.natural_frequency_hz != plant.natural_frequency_hz:
         origin += (f"; {moved.natural_frequency_hz:g} Hz for this "
                    f"{abs(timeline.final_level - timeline.initial_level)}-level move (§3.2.2)")
     return moved, origin
+
+
+def output_path(value: str, flag: str, *, folder: bool = False) -> Path:
+    """An output file (or ``folder``) given as ``flag VALUE``, checked before any work:
+    a file's folder must exist and the file must not be a folder; a folder must not be an
+    existing file and must sit inside an existing folder.  ``ValueError`` names the flag.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> from qcontrol.cli.support import output_path
+    >>> root = pathlib.Path(tempfile.mkdtemp())
+    >>> output_path(str(root / "r.json"), "--report") == root / "r.json"
+    True
+    >>> output_path("/nonexistent/r.json", "--report")
+    Traceback (most recent call last):
+    ...
+    ValueError: --report /nonexistent/r.json: the folder /nonexistent does not exist
+    >>> _ = (root / "file").write_text("x")
+    >>> output_path(str(root / "file"), "-o", folder=True)  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    ValueError: -o .../file: is an existing file, not a folder
+    """
+    path = Path(value)
+    if folder:
+        if path.exists() and not path.is_dir():
+            raise ValueError(f"{flag} {value}: is an existing file, not a folder")
+        ancestor = path
+        while not ancestor.exists() and ancestor != ancestor.parent:
+            ancestor = ancestor.parent
+        if not ancestor.is_dir():
+            raise ValueError(f"{flag} {value}: {ancestor} is not a folder")
+        return path
+    if path.is_dir():
+        raise ValueError(f"{flag} {value}: is a folder; give a file name")
+    if not path.parent.is_dir():
+        raise ValueError(f"{flag} {value}: the folder {path.parent} does not exist")
+    return path
+
+
+def figure_path(value: str, flag: str) -> Path:
+    """The file a figure given as ``flag VALUE`` is written to, decided before any work.
+
+    A name without a suffix gets ``.png`` (what matplotlib's ``savefig`` does, so the
+    message names the real file); a suffix matplotlib cannot write is a ``ValueError``.
+
+    Examples
+    --------
+    >>> from qcontrol.cli.support import figure_path
+    >>> str(figure_path("plot", "--plot")), str(figure_path("x.svg", "--plot"))
+    ('plot.png', 'x.svg')
+    >>> figure_path("x.docx", "--plot")  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    ValueError: --plot x.docx: matplotlib cannot write '.docx' files; use one of ...
+    """
+    path = output_path(value, flag)
+    if not path.suffix:
+        return output_path(str(path.with_name(path.name + ".png")), flag)
+    from matplotlib.backend_bases import FigureCanvasBase
+
+    kinds = FigureCanvasBase.get_supported_filetypes()
+    if path.suffix[1:].lower() not in kinds:
+        raise ValueError(f"{flag} {value}: matplotlib cannot write {path.suffix!r} files; use one "
+                         f"of {', '.join('.' + k for k in sorted(kinds))}")
+    return path
 
 
 def run_command(prog: str, parser: argparse.ArgumentParser, argv: Sequence[str] | None) -> int:

@@ -76,6 +76,7 @@ class MetricSpec:
     compute: Callable[[Evaluation], float]
     digits: int = 2
     scientific: bool = False
+    count: bool = False  # a whole number (switches, a frame index): stored as an int in JSON
 
     def format(self, value: float) -> str:
         """Display text of ``value`` (``n/a`` for NaN or ``None``).
@@ -169,6 +170,14 @@ def _robust_residual(ev: Evaluation) -> float:
     return 100.0 * max_residual(ev.plant, ev.command, band=0.1)
 
 
+def _max_unit_rate(timeline, policy: str = "fixed") -> float:
+    """Under the export's allocation ``policy`` (``fixed``: the export's default; ``fifo``:
+    the wear-levelling one a pursuit with ``min_on_time_s`` is designed for), labelled in
+    the header; n/a (NaN) when no unit switches twice (0 Hz would read as a measurement)."""
+    rate = metrics.max_unit_switching_rate(timeline, policy)
+    return rate if rate > 0 else math.nan
+
+
 def _last_switch(ev: Evaluation) -> float:
     times = np.asarray(ev.command.times, dtype=float)
     return 1e3 * float(times[-1]) if times.size else 0.0
@@ -178,10 +187,10 @@ _SACCADE = frozenset({"saccade"})
 _ALL = frozenset({"saccade", "pursuit", "scan"})
 _SPECS = (
     MetricSpec("n_switches", "switches", _ALL,
-               _needs_timeline(lambda tl: tl.n_switches), digits=0),
+               _needs_timeline(lambda tl: tl.n_switches), digits=0, count=True),
     MetricSpec("last_switch_ms", "last switch [ms]", _ALL, _last_switch),
     MetricSpec("window_switches", "switches in window", frozenset({"pursuit"}),
-               _window_switches, digits=0),
+               _window_switches, digits=0, count=True),
     MetricSpec("settling_time_ms", "settling [ms]", _ALL, _settling),
     MetricSpec("overshoot_pct", "overshoot [%]", _SACCADE,
                lambda ev: 100.0 * metrics.overshoot(ev.plant, ev.command)),
@@ -191,8 +200,10 @@ _SPECS = (
                lambda ev: metrics.peak_velocity(ev.plant, ev.command), digits=1),
     MetricSpec("residual_vibration", "residual [levels]", _ALL,
                lambda ev: metrics.residual_vibration(ev.plant, ev.command), scientific=True),
-    MetricSpec("max_unit_rate_hz", "max unit rate [Hz]", _ALL,
-               _needs_timeline(metrics.max_unit_switching_rate), digits=1),
+    MetricSpec("max_unit_rate_hz", "max unit rate, fixed [Hz]", _ALL,
+               _needs_timeline(_max_unit_rate), digits=1),
+    MetricSpec("max_unit_rate_fifo_hz", "max unit rate, fifo [Hz]", _ALL,
+               _needs_timeline(lambda tl: _max_unit_rate(tl, "fifo")), digits=1),
     MetricSpec("rms_error_deg", "RMS error [deg]", frozenset({"pursuit"}),
                lambda ev: metrics.rms_error(ev.plant, ev.command, _reference(ev), _window(ev),
                                             sample_period=ev.settings.sample_period_s),
@@ -202,7 +213,7 @@ _SPECS = (
                                             sample_period=ev.settings.sample_period_s),
                digits=4),
     MetricSpec("first_still_frame", "first still frame", frozenset({"saccade", "scan"}),
-               _first_still_frame, digits=0),
+               _first_still_frame, digits=0, count=True),
     MetricSpec("max_exposure_motion_deg", "max motion in exposure [deg]",
                frozenset({"saccade", "scan"}), _max_motion, digits=4),
     MetricSpec("total_time_ms", "total time [ms]", frozenset({"scan"}), _total_time, digits=1),
@@ -217,7 +228,8 @@ DEFAULT_METRICS = MappingProxyType({
     "saccade": ("n_switches", "last_switch_ms", "settling_time_ms", "overshoot_pct",
                 "peak_velocity_deg_s", "residual_vibration"),
     "pursuit": ("rms_error_deg", "max_error_deg", "n_switches", "window_switches",
-                "max_unit_rate_hz", "settling_time_ms", "residual_vibration"),
+                "max_unit_rate_hz", "max_unit_rate_fifo_hz", "settling_time_ms",
+                "residual_vibration"),
     "scan": ("total_time_ms", "n_switches", "max_exposure_motion_deg", "first_still_frame",
              "residual_vibration"),
 })

@@ -3,26 +3,13 @@
 from __future__ import annotations
 
 import json
-import re
 from pathlib import Path
 
-from qcontrol.plots import pursuit_figure, response_figure
+from qcontrol.scenario.names import slug
 from qcontrol.scenario.run import ScenarioResult
 from qcontrol.timeline import Timeline
 
-__all__ = ["slug", "write_outputs"]
-
-
-def slug(text: str) -> str:
-    """File-name-safe form of a label.
-
-    Examples
-    --------
-    >>> slug("0->4 / MSDSVS (bounded)")
-    '0-4_msdsvs_bounded'
-    """
-    cleaned = re.sub(r"[^a-z0-9-]+", "_", text.lower().replace("->", "-")).strip("_")
-    return cleaned or "case"
+__all__ = ["slug", "write_outputs"]  # slug re-exported from .names
 
 
 def write_outputs(result: ScenarioResult, folder: str | Path) -> list[Path]:
@@ -39,6 +26,8 @@ def write_outputs(result: ScenarioResult, folder: str | Path) -> list[Path]:
     >>> sorted(p.name for p in write_outputs(result, tempfile.mkdtemp()))
     ['0-2.png', '0-2__step.timeline.json', 'metrics.json', 'table.md']
     """
+    from qcontrol.plots import pursuit_figure, response_figure  # matplotlib: only to write
+
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     written: list[Path] = []

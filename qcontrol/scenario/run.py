@@ -126,10 +126,12 @@ class ScenarioResult:
         """
         header = ["case", "method"] + [METRICS[name].header for name in self.metric_names]
         rows = [header]
+        failed = 0
         for result in self.results:
             method = result.method + ("" if result.implementable else " (not implementable)")
             if result.error is not None:
-                rows.append([result.case, method, f"failed: {result.error}"]
+                failed += 1  # the text goes under the table (:meth:`failures`), not in a cell
+                rows.append([result.case, method, f"failed [{failed}]"]
                             + [""] * (len(self.metric_names) - 1))
                 continue
             rows.append([result.case, method] + [
@@ -137,6 +139,34 @@ class ScenarioResult:
                 for name in self.metric_names
             ])
         return rows
+
+    @property
+    def all_failed(self) -> bool:
+        """True if no (case, method) could be designed (the CLI then exits non-zero)."""
+        return bool(self.results) and not any(result.success for result in self.results)
+
+    def failures(self) -> list[str]:
+        """One line per failed (case, method), numbered as the table's ``failed [k]`` cells.
+
+        Examples
+        --------
+        >>> import qcontrol as qc
+        >>> from qcontrol.scenario import parse_scenario
+        >>> res = qc.run_scenario(parse_scenario(
+        ...     "{version: 1, plant: {preset: thesis}, task: {kind: saccade, target_level: 4},"
+        ...     " methods: [step, {name: msdsvs, max_switches: 4, min_interval_s: 0.05}],"
+        ...     " metrics: {include: [n_switches]}}"))
+        >>> print(res.to_text())  # doctest: +ELLIPSIS
+        case  method    switches
+        ----  ------  ----------
+        0->4  step             4
+        0->4  msdsvs  failed [1]
+        <BLANKLINE>
+        failed:
+        [1] 0->4 / msdsvs: no zero-vibration command with at most 4 switches ends within ...
+        """
+        failed = [r for r in self.results if r.error is not None]
+        return [f"[{k}] {r.case} / {r.method}: {r.error}" for k, r in enumerate(failed, 1)]
 
     def to_markdown(self) -> str:
         """GitHub-flavoured markdown table of :meth:`rows`.
@@ -157,6 +187,9 @@ class ScenarioResult:
         rows = self.rows()
         lines = ["| " + " | ".join(rows[0]) + " |", "|" + "---|" * len(rows[0])]
         lines += ["| " + " | ".join(row) + " |" for row in rows[1:]]
+        failures = self.failures()
+        if failures:
+            lines += ["", "Failed:", ""] + [f"- {line}" for line in failures]
         return "\n".join(lines)
 
     def to_text(self) -> str:
@@ -184,6 +217,9 @@ class ScenarioResult:
             text.append("  ".join(cells).rstrip())
             if k == 0:
                 text.append("  ".join("-" * w for w in widths))
+        failures = self.failures()
+        if failures:
+            text += ["", "failed:"] + failures
         return "\n".join(text)
 
     def to_dict(self) -> dict[str, Any]:
@@ -197,11 +233,13 @@ class ScenarioResult:
         ...     "{version: 1, plant: {preset: thesis}, task: {kind: saccade, target_level: 4},"
         ...     " methods: [step], metrics: {include: [n_switches]}}"))
         >>> d = json.loads(json.dumps(res.to_dict()))       # plain JSON data
-        >>> d["kind"], d["metric_units"], d["results"][0]["metrics"]
-        ('saccade', {'n_switches': 'switches'}, {'n_switches': 4.0})
+        >>> d["kind"], d["metric_units"], d["results"][0]["metrics"]  # counts are integers
+        ('saccade', {'n_switches': 'switches'}, {'n_switches': 4})
         """
-        def clean(value: float):
-            return None if isinstance(value, float) and math.isnan(value) else value
+        def clean(name: str, value: float):
+            if isinstance(value, float) and math.isnan(value):
+                return None
+            return int(value) if METRICS[name].count and float(value).is_integer() else value
 
         return {
             "scenario": self.scenario.name,
@@ -216,7 +254,7 @@ class ScenarioResult:
                     "implementable": r.implementable,
                     "design_plant": r.design_plant.to_dict(),
                     "evaluation_plant": r.evaluation_plant.to_dict(),
-                    "metrics": {k: clean(v) for k, v in r.metrics.items()},
+                    "metrics": {k: clean(k, v) for k, v in r.metrics.items()},
                     "notes": list(r.notes),
                     "error": r.error,
                     "design_seconds": r.design_seconds,
@@ -255,13 +293,21 @@ def _design(choice: MethodChoice, plant: Plant, task: Task) -> Command:
 def run_case(scenario: Scenario, label: str, task: Task, choice: MethodChoice,
              names: tuple[str, ...]) -> CaseResult:
     """Design and evaluate one method on one case."""
-    design_plant, evaluation_plant = _plants(scenario, task)
     common = dict(case=label, method=choice.label, method_name=choice.method.name, task=task,
-                  design_plant=design_plant, evaluation_plant=evaluation_plant,
                   implementable=choice.method.implementable)
+    try:
+        design_plant, evaluation_plant = _plants(scenario, task)
+    except ValueError as error:  # a scan whose moves need different linear models
+        return CaseResult(command=None, error=str(error), design_plant=scenario.plant,
+                          evaluation_plant=scenario.evaluation_plant or scenario.plant,
+                          **common)
+    common.update(design_plant=design_plant, evaluation_plant=evaluation_plant)
     started = time.perf_counter()
     try:
-        command = _design(choice, design_plant, task)
+        # a composed scan sees the scenario's plant with its amplitude rule, so that
+        # compose_scan's one-model check compares the moves, not the chosen model with itself
+        command = _design(choice, scenario.plant if task.kind == "scan" else design_plant,
+                          task)
     except ValueError as error:
         return CaseResult(command=None, error=str(error), **common)
     elapsed = time.perf_counter() - started
@@ -310,6 +356,13 @@ def run_scenario(
     >>> [r.metrics["n_switches"] for r in qc.run_scenario(s).results]
     [1.0, 2.0]
     """
+    if not isinstance(scenario, Scenario):
+        hint = " (a path: load it first with qc.load_scenario(path))" if isinstance(
+            scenario, (str, bytes)) or hasattr(scenario, "__fspath__") else ""
+        raise TypeError(f"scenario={scenario!r:.60} must be a Scenario from qc.load_scenario or "
+                        f"parse_scenario; got {type(scenario).__name__}{hint}")
+    if progress is not None and not callable(progress):
+        raise TypeError(f"progress={progress!r:.60} must be a callable taking a message, or None")
     names = _metric_names(scenario)
     results = []
     total = len(scenario.cases) * len(scenario.methods)

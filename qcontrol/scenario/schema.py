@@ -66,6 +66,7 @@ import yaml
 
 from qcontrol.plant import Plant
 from qcontrol.scenario.catalogue import METRICS, MetricSettings
+from qcontrol.scenario.names import clash
 from qcontrol.synth import Method, PursuitTask, SaccadeTask, ScanTask, Task, get_method
 from qcontrol.synth.pursuit.targets import check_within_increment, profile_from_spec
 from qcontrol.timeline import Exposure
@@ -195,6 +196,35 @@ def _read_yaml(text: str) -> Any:
     return yaml.load(text, Loader=_Loader)  # noqa: S506 - a SafeLoader subclass
 
 
+def read_text_file(path: Any, what: str) -> str:
+    """The UTF-8 text of a user's file, or ``ScenarioError`` naming the file (unreadable,
+    binary / not UTF-8); ``TypeError`` if ``path`` is not a path.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> from qcontrol.scenario.schema import read_text_file
+    >>> path = pathlib.Path(tempfile.mkdtemp()) / "x.yaml"
+    >>> _ = path.write_bytes(b"\\xa6\\x00binary")
+    >>> read_text_file(path, "scenario")  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    qcontrol.scenario.schema.ScenarioError: .../x.yaml: not a text scenario (byte 0xa6 at offset 0 is not UTF-8)
+    """
+    if not isinstance(path, (str, Path)) and not hasattr(path, "__fspath__"):
+        raise TypeError(f"path={path!r:.60} must be a file path (str or os.PathLike); "
+                        f"got {type(path).__name__}")
+    path = Path(path)
+    try:
+        return path.read_text(encoding="utf-8")
+    except OSError as error:
+        raise ScenarioError(f"{path}: cannot read the {what} ({error.strerror})") from None
+    except UnicodeDecodeError as error:
+        byte = error.object[error.start:error.start + 1].hex()
+        raise ScenarioError(f"{path}: not a text {what} (byte 0x{byte} at offset "
+                            f"{error.start} is not UTF-8)") from None
+
+
 def load_scenario(path: str | Path) -> Scenario:
     """Read and validate a scenario YAML file.
 
@@ -211,11 +241,8 @@ def load_scenario(path: str | Path) -> Scenario:
     >>> s.kind, s.plant.natural_frequency_hz
     ('saccade', 14.4)
     """
+    text = read_text_file(path, "scenario")
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as error:
-        raise ScenarioError(f"{path}: cannot read the scenario ({error.strerror})") from None
     return parse_scenario(text, source=str(path), default_name=path.stem)
 
 
@@ -232,11 +259,8 @@ def load_plant(path: str | Path) -> Plant:
     >>> load_plant(path).describe()
     'order 3, fn 11.4 Hz, zeta 0.2, 0.6407 deg/level, tau 5 ms, levels 0..16'
     """
+    text = read_text_file(path, "plant file")
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as error:
-        raise ScenarioError(f"{path}: cannot read the plant file ({error.strerror})") from None
     try:
         data = _read_yaml(text)
     except yaml.YAMLError as error:
@@ -284,7 +308,7 @@ def parse_scenario(text: str, *, source: str = "<string>", default_name: str = "
     )
     kind, cases = _cases(check, data["task"], plant)
     methods = _methods(check, data["methods"], kind)
-    metrics = _metrics(check, {} if data.get("metrics") is None else data["metrics"])
+    metrics = _metrics(check, {} if data.get("metrics") is None else data["metrics"], kind)
     description = data.get("description", "")
     if not isinstance(description, str):
         raise check.error("description", "must be a string")
@@ -345,6 +369,9 @@ def _cases(check: _Path, value: Any, plant: Plant) -> tuple[str, tuple[tuple[str
     duplicate = next((x for x in labels if labels.count(x) > 1), None)
     if duplicate is not None:
         raise check.error("task.cases", f"two cases are labelled {duplicate!r}; labels must differ")
+    if (same := clash(labels)) is not None:  # output files are named by the slug
+        raise check.error("task.cases", f"case labels {same[0]!r} and {same[1]!r} give the same "
+                                        f"file name {same[2]!r}; make them differ")
     return kind, tuple(cases)
 
 
@@ -496,10 +523,13 @@ def _methods(check: _Path, value: Any, kind: str) -> tuple[MethodChoice, ...]:
     if duplicate is not None:
         raise check.error("methods", f"two methods are labelled {duplicate!r}; add distinct "
                                      "'label' keys")
+    if (same := clash(labels)) is not None:  # output files are named by the slug
+        raise check.error("methods", f"method labels {same[0]!r} and {same[1]!r} give the same "
+                                     f"file name {same[2]!r}; add distinct 'label' keys")
     return tuple(choices)
 
 
-def _metrics(check: _Path, value: Any) -> MetricSettings:
+def _metrics(check: _Path, value: Any, kind: str) -> MetricSettings:
     value = check.mapping(value, "metrics", _METRIC_KEYS)
     band = check.number(value.get("band", 0.02), "metrics.band")
     if band >= 1:
@@ -517,5 +547,10 @@ def _metrics(check: _Path, value: Any) -> MetricSettings:
             if not isinstance(name, str) or name not in METRICS:
                 raise check.error(f"metrics.include[{i}]",
                                   f"{name!r} is not a metric; known: {', '.join(METRICS)}")
+            if kind not in METRICS[name].kinds:  # it would be a column of n/a
+                fitting = [m for m, spec in METRICS.items() if kind in spec.kinds]
+                raise check.error(f"metrics.include[{i}]",
+                                  f"{name!r} is not defined for a {kind} task; a {kind} has: "
+                                  f"{', '.join(fitting)}")
         include = tuple(include)
     return MetricSettings(band, sample, horizon, still, include)
