@@ -68,11 +68,13 @@ TIMELINE_ACCEPTED = {
     "initial_level": (0,),
     "min_level": (-1, 0, -(10**30)), "max_level": INTEGER,
     "events": ([],), "exposures": ([],), "plant": (None,),
-    "events[0].t": (-1, 0, -(10**30)), "events[1].t": (2.5, *INTEGRAL),  # still increasing
+    # switch instants within +-1e6 s (Timeline's bound), still increasing
+    "events[0].t": (-1, 0), "events[1].t": (2.5,),
     "events[1].delta": (-1,),  # 2 then 1: level 1
     "exposures[0].start": (-1, 0, -(10**30)), "exposures[0].end": (2.5, *INTEGRAL),
-    "plant.natural_frequency_hz": (2.5, *INTEGRAL), "plant.degrees_per_level": (None, 2.5, *INTEGRAL),
-    "plant.time_constant_s": (2.5, *INTEGRAL), "plant.min_level": (-1, 0),
+    # plant parameters within Plant's physical ranges (1e-3..1e6 Hz, 1e-9..1e3 deg/level, ...)
+    "plant.natural_frequency_hz": (2.5,), "plant.degrees_per_level": (None, 2.5),
+    "plant.time_constant_s": (2.5,), "plant.min_level": (-1, 0),
     "plant.units_per_actuator": INTEGER, "plant.name": ("x",),
     "meta": ({"a": 1}, None),  # any JSON object, or none
     "meta.method": (*WRONG, *HUGE[:2]),  # any JSON value

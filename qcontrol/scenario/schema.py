@@ -68,6 +68,7 @@ from qcontrol.plant import Plant
 from qcontrol.scenario.catalogue import METRICS, MetricSettings
 from qcontrol.scenario.names import clash
 from qcontrol.synth import Method, PursuitTask, SaccadeTask, ScanTask, Task, get_method
+from qcontrol.synth.base import MAX_PURSUIT_DURATION_S
 from qcontrol.synth.pursuit.targets import check_within_increment, profile_from_spec
 from qcontrol.timeline import Exposure
 
@@ -435,6 +436,9 @@ def _pursuit(check: _Path, fields: Mapping[str, Any], where: str, plant: Plant):
         if key not in fields:
             raise check.error(f"{where}.{key}", "is required for a pursuit")
     duration = check.number(fields["duration_s"], f"{where}.duration_s")
+    if not 0 < duration <= MAX_PURSUIT_DURATION_S:
+        raise check.error(f"{where}.duration_s", f"{duration!r} s must be in (0, {MAX_PURSUIT_DURATION_S:g}] "
+                                                 "(a pursuit's desired motion)")
     start = _level(check, fields.get("start_level", 0), f"{where}.start_level", plant)
     target = _level(check, fields.get("target_level", start + 1), f"{where}.target_level", plant)
     try:
