@@ -25,13 +25,14 @@ Examples
 """
 
 import importlib
+import sys
+import types
 
 #: public names and their modules, imported on first use (PEP 562) so that the
 #: ``eye-vision`` command's ``--help`` / ``--version`` do not import numpy or OpenCV
 _PUBLIC = {
     "Camera": "eye_vision.camera",
-    "DeblurPlan": "eye_vision.deblur", "deblur": "eye_vision.deblur",
-    "deconvolution_plan": "eye_vision.deblur",
+    "DeblurPlan": "eye_vision.deblur", "deconvolution_plan": "eye_vision.deblur",
     "ExposurePath": "eye_vision.motion", "exposure_path": "eye_vision.motion",
     "Panorama": "eye_vision.panorama", "stitch": "eye_vision.panorama",
     "psf_centroid": "eye_vision.psf", "psf_from_path": "eye_vision.psf",
@@ -40,7 +41,7 @@ _PUBLIC = {
     "render_view": "eye_vision.render", "sub_exposure_angles": "eye_vision.render",
 }
 
-__all__ = sorted(_PUBLIC)
+__all__ = sorted([*_PUBLIC, "deblur"])
 
 
 def __getattr__(name: str):
@@ -53,3 +54,22 @@ def __getattr__(name: str):
 
 def __dir__() -> list[str]:
     return sorted(set(globals()) | set(__all__))
+
+
+class _Face(types.ModuleType):
+    """The package face: ``eye_vision.deblur`` is the function although a subpackage has the
+    same name (the import system binds a loaded subpackage on its parent; the face keeps the
+    function, as an eager ``from eye_vision.deblur import deblur`` would)."""
+
+    @property
+    def deblur(self):
+        from eye_vision.deblur import deblur
+
+        return deblur
+
+    @deblur.setter
+    def deblur(self, value) -> None:  # the subpackage being bound: keep the function
+        pass
+
+
+sys.modules[__name__].__class__ = _Face

@@ -25,15 +25,16 @@ import sys
 import time
 from collections.abc import Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-import numpy as np
-
-from eye_vision import image_files as files
-from eye_vision.camera import Camera
-from eye_vision.motion import exposure_path
 from qcontrol.cli import add_version
-from qcontrol.cli.support import plant_for_timeline, run_command
-from qcontrol.timeline import Exposure, Timeline
+from qcontrol.cli.support import run_command
+
+if TYPE_CHECKING:  # the commands import the library when they run: --help/--version stay light
+    import numpy as np
+
+    from eye_vision.camera import Camera
+    from qcontrol.timeline import Exposure, Timeline
 
 __all__ = ["main"]
 
@@ -49,6 +50,8 @@ class _Parser(argparse.ArgumentParser):
 
 
 def _camera(args: argparse.Namespace) -> Camera:
+    from eye_vision.camera import Camera
+
     for name in ("width", "height"):
         value = getattr(args, name)
         if not 1 <= value <= _MAX_SIDE:
@@ -59,6 +62,9 @@ def _camera(args: argparse.Namespace) -> Camera:
 
 
 def _cmd_motion(args: argparse.Namespace) -> int:
+    from eye_vision.motion import exposure_path
+    from qcontrol.cli.support import plant_for_timeline
+
     timeline = _load_timeline(args.timeline)
     plant, origin = plant_for_timeline(timeline, args.plant)
     camera = _camera(args)
@@ -85,6 +91,8 @@ def _progress(message: str) -> None:
 
 
 def _load_timeline(path: str) -> Timeline:
+    from qcontrol.timeline import Timeline
+
     src = Path(path)
     if not src.is_file():
         raise FileNotFoundError(2, "No such file", str(src))
@@ -98,6 +106,8 @@ def _load_timeline(path: str) -> Timeline:
 
 
 def _window(values: Sequence[float] | None, timeline: Timeline | None = None) -> Exposure:
+    from qcontrol.timeline import Exposure
+
     if values is None:
         if timeline is not None and len(timeline.exposures) == 1:
             return timeline.exposures[0]
@@ -113,6 +123,7 @@ def _window(values: Sequence[float] | None, timeline: Timeline | None = None) ->
 
 def _kernel_from_timeline(args: argparse.Namespace, camera: Camera) -> tuple[np.ndarray, str]:
     from eye_vision.psf import psf_from_timeline
+    from qcontrol.cli.support import plant_for_timeline
 
     timeline = _load_timeline(args.timeline)
     window = _window(args.exposure, timeline)
@@ -123,6 +134,7 @@ def _kernel_from_timeline(args: argparse.Namespace, camera: Camera) -> tuple[np.
 
 
 def _cmd_psf(args: argparse.Namespace) -> int:
+    from eye_vision import image_files as files
     from eye_vision.psf import psf_centroid
 
     out = files.check_output_path(args.output, (".npy", *files.IMAGE_SUFFIXES))
@@ -137,7 +149,9 @@ def _cmd_psf(args: argparse.Namespace) -> int:
 
 
 def _cmd_render(args: argparse.Namespace) -> int:
+    from eye_vision import image_files as files
     from eye_vision.render import SensorNoise, render_blurred, render_view
+    from qcontrol.cli.support import plant_for_timeline
     from qcontrol.simulate import Response
 
     out = files.check_output_path(args.output, files.IMAGE_SUFFIXES)
@@ -201,6 +215,7 @@ def _deblur_options(args: argparse.Namespace) -> dict:
 
 
 def _cmd_deblur(args: argparse.Namespace) -> int:
+    from eye_vision import image_files as files
     from eye_vision.deblur import deblur
 
     out = files.check_output_path(args.output, files.IMAGE_SUFFIXES)
@@ -233,6 +248,7 @@ def _cmd_deblur(args: argparse.Namespace) -> int:
 
 
 def _cmd_evaluate(args: argparse.Namespace) -> int:
+    from eye_vision import image_files as files
     from eye_vision import ocr, quality
 
     image, reference = files.read_image(args.image), files.read_image(args.reference)
@@ -292,9 +308,33 @@ def _cmd_camera(args: argparse.Namespace) -> int:
     return 0
 
 
+#: every subcommand and its one-line help, in ``--help`` order: the one table the full parser
+#: takes its help from, so ``eye-vision --help`` is printed without importing the library
+COMMANDS = {
+    "motion": "predicted camera motion during exposures",
+    "camera": "camera intrinsics",
+    "psf": "blur kernel of an exposure, from the timeline",
+    "render": "physically blurred frame of a scene image",
+    "deblur": "non-blind deconvolution with a known PSF",
+    "evaluate": "quality of an image against its sharp reference",
+    "experiment": "run the thesis's single-frame experiments",
+    "panorama": "stitch frames placed by the model (or by known angles)",
+}
+_DESCRIPTION = "Dynamics-based vision for the camera eye."
+
+
+def _top_parser() -> argparse.ArgumentParser:
+    """The top level alone: subcommand names and helps, no library imported."""
+    parser = _Parser(prog="eye-vision", description=_DESCRIPTION)
+    add_version(parser, "eye-vision")
+    sub = parser.add_subparsers(dest="command", required=True)
+    for name, text in COMMANDS.items():
+        sub.add_parser(name, help=text)
+    return parser
+
+
 def _parser() -> argparse.ArgumentParser:
-    parser = _Parser(prog="eye-vision",
-                                     description="Dynamics-based vision for the camera eye.")
+    parser = _Parser(prog="eye-vision", description=_DESCRIPTION)
     add_version(parser, "eye-vision")
     sub = parser.add_subparsers(dest="command", required=True)
 
@@ -304,7 +344,7 @@ def _parser() -> argparse.ArgumentParser:
         p.add_argument("--hfov", type=float, default=60.0, help="horizontal field of view, deg")
         p.add_argument("--focal-length-px", type=float, help="focal length in pixels (overrides --hfov)")
 
-    p = sub.add_parser("motion", help="predicted camera motion during exposures")
+    p = sub.add_parser("motion", help=COMMANDS["motion"])
     p.add_argument("timeline", help="timeline JSON")
     p.add_argument("--exposure", type=float, nargs=2, metavar=("START", "END"),
                    help="window in seconds (default: the timeline's exposures)")
@@ -313,7 +353,7 @@ def _parser() -> argparse.ArgumentParser:
     camera_args(p)
     p.set_defaults(run=_cmd_motion)
 
-    p = sub.add_parser("camera", help="camera intrinsics")
+    p = sub.add_parser("camera", help=COMMANDS["camera"])
     camera_args(p)
     p.set_defaults(run=_cmd_camera)
 
@@ -323,14 +363,14 @@ def _parser() -> argparse.ArgumentParser:
         p.add_argument("--axis", choices=("pan", "tilt"), default="pan")
         p.add_argument("--plant", help="plant YAML/JSON (default: the timeline's, else the thesis's)")
 
-    p = sub.add_parser("psf", help="blur kernel of an exposure, from the timeline")
+    p = sub.add_parser("psf", help=COMMANDS["psf"])
     p.add_argument("timeline", help="timeline JSON")
     motion_args(p)
     p.add_argument("-o", "--output", required=True, help="psf.npy (exact float64) or psf.png (picture)")
     camera_args(p)
     p.set_defaults(run=_cmd_psf)
 
-    p = sub.add_parser("render", help="physically blurred frame of a scene image")
+    p = sub.add_parser("render", help=COMMANDS["render"])
     p.add_argument("scene", help="scene image (seen at angle 0 with the camera's focal length)")
     p.add_argument("timeline", help="timeline JSON (the true motion)")
     motion_args(p)
@@ -343,7 +383,7 @@ def _parser() -> argparse.ArgumentParser:
 
     from eye_vision.deblur import METHODS
 
-    p = sub.add_parser("deblur", help="non-blind deconvolution with a known PSF")
+    p = sub.add_parser("deblur", help=COMMANDS["deblur"])
     p.add_argument("frame", help="blurry frame image")
     p.add_argument("--psf", help="kernel file (.npy from `psf`, or a kernel picture)")
     p.add_argument("--timeline", help="timeline JSON: build the PSF from the dynamics")
@@ -356,13 +396,13 @@ def _parser() -> argparse.ArgumentParser:
     camera_args(p)
     p.set_defaults(run=_cmd_deblur)
 
-    p = sub.add_parser("evaluate", help="quality of an image against its sharp reference")
+    p = sub.add_parser("evaluate", help=COMMANDS["evaluate"])
     p.add_argument("image", help="image to judge (e.g. a deblurred frame)")
     p.add_argument("reference", help="sharp reference image of the same size")
     p.add_argument("--text", help="the text in the image: scores Tesseract OCR character accuracy")
     p.set_defaults(run=_cmd_evaluate)
 
-    p = sub.add_parser("experiment", help="run the thesis's single-frame experiments")
+    p = sub.add_parser("experiment", help=COMMANDS["experiment"])
     p.add_argument("name", help="experiment name, or 'all'")
     p.add_argument("-o", "--output", required=True, help="output directory (created if missing)")
     p.add_argument("--quick", action="store_true", help="smaller frames / fewer cases (for tests)")
@@ -383,8 +423,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     focal length: 554.256 px; 9.6746 px/deg
     0
     """
+    args = list(sys.argv[1:] if argv is None else argv)
     try:
-        return run_command("eye-vision", _parser(), argv)
+        if not args or args[0].startswith("-"):  # --help, --version, no subcommand: stay light
+            _top_parser().parse_args(args)
+        return run_command("eye-vision", _parser(), args)
     except SystemExit as stop:  # argparse's usage errors (already one line) and --help
         return stop.code if isinstance(stop.code, int) else 2
     except KeyboardInterrupt:  # Ctrl-C: stop cleanly; atomic writes leave no partial files

@@ -31,9 +31,11 @@ def test_help_and_version_import_no_heavy_library(package, args):
 @pytest.mark.parametrize(("package", "prog"), [("qcontrol", "qcontrol"), ("eye_vision", "eye-vision")])
 def test_version_flag(package, prog, capsys):
     main = __import__(f"{package}.cli", fromlist=["main"]).main
-    with pytest.raises(SystemExit) as stop:
-        main(["--version"])
-    assert stop.value.code == 0
+    try:  # qcontrol's main exits like argparse; eye-vision's main returns the status
+        status = main(["--version"])
+    except SystemExit as stop:
+        status = stop.code
+    assert status == 0
     assert capsys.readouterr().out.strip() == f"{prog} {qcontrol.__version__}"
 
 
@@ -61,3 +63,11 @@ def test_simulate_stays_the_function_after_its_module_is_imported():
 
     assert callable(qc.simulate) and qc.simulate.__module__ == "qcontrol.simulate"
     assert qc.simulate(qc.Plant.thesis(), qc.Timeline.step(0, 1), 10.0) > 0.6
+
+
+def test_the_light_eye_vision_top_level_lists_exactly_the_real_subcommands():
+    from eye_vision.cli import COMMANDS, _parser
+
+    (sub,) = [a for a in _parser()._actions if a.dest == "command"]
+    helps = {choice.dest: choice.help for choice in sub._choices_actions}
+    assert helps == COMMANDS

@@ -48,6 +48,7 @@ def add_panorama_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentPar
     >>> args.angles, args.blend
     ([(0.0, 0.0), (5.0, 1.0)], 'feather')
     """
+    # the help is also in eye_vision.cli.COMMANDS (tests/test_startup.py checks they agree)
     p = sub.add_parser("panorama", help="stitch frames placed by the model (or by known angles)")
     p.add_argument("frames", nargs="+", help="frame images, in exposure order")
     source = p.add_mutually_exclusive_group(required=True)

@@ -437,8 +437,9 @@ def _pursuit(check: _Path, fields: Mapping[str, Any], where: str, plant: Plant):
             raise check.error(f"{where}.{key}", "is required for a pursuit")
     duration = check.number(fields["duration_s"], f"{where}.duration_s")
     if not 0 < duration <= MAX_PURSUIT_DURATION_S:
-        raise check.error(f"{where}.duration_s", f"{duration!r} s must be in (0, {MAX_PURSUIT_DURATION_S:g}] "
-                                                 "(a pursuit's desired motion)")
+        raise check.error(f"{where}.duration_s", f"duration={duration!r} must be a finite number of seconds "
+                                                 f"> 0 and <= {MAX_PURSUIT_DURATION_S:g} (a pursuit's desired "
+                                                 "motion)")
     start = _level(check, fields.get("start_level", 0), f"{where}.start_level", plant)
     target = _level(check, fields.get("target_level", start + 1), f"{where}.target_level", plant)
     try:
