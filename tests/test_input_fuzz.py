@@ -37,8 +37,9 @@ ACCEPTED = {
         "task.frames.rate_hz": (2.5,),  # 0.01-s exposures fit in a 0.4-s frame period
     },
     "table14_tests5_10": {
-        "task.duration_s": NUMBER, "task.cases[*].duration_s": NUMBER,  # the ramp fits any
-        # duration; the pulse-based designs then refuse a control frequency below 2 fn
+        # the ramp fits any duration up to the 60-s pursuit bound (1e300 is refused, naming
+        # the key); the pulse-based designs then refuse a control frequency below 2 fn
+        "task.duration_s": (2.5,), "task.cases[*].duration_s": (2.5,),
         "task.pulses": (None,), "task.cases[*].pulses": (None,),  # optional
         "task.cases": (None,),  # no cases: the task block alone
         "task.cases[*].label": ("x",),
