@@ -7,7 +7,10 @@ subcommands; nothing below it parses arguments or prints.
 ``app``            the parser, ``simulate``, ``design``, ``compare``, ``demo``, ``methods``
 ``sensitivity``    ``qcontrol sensitivity`` (Fig 12 curves, Fig 83 vectors)
 ``export``         ``qcontrol export`` and the table options ``send`` shares
-``support``        how a timeline file's plant is chosen; errors as one line
+``hardware``       ``qcontrol send`` and ``qcontrol link-test``
+``emulate``        ``qcontrol emulate`` (also ``python -m qcontrol.cli.emulate``)
+``support``        how a timeline file's plant is chosen, files and output paths, errors
+                   as one line
 =================  ==============================================================
 
 The entry point imports the subcommand modules only when called, so importing
