@@ -169,7 +169,10 @@ def test_incremental_equals_batch(scene):
     frames = [ev.render_blurred(scene, CAM, plant, tl, w) for w in tl.exposures]
     batch = ev.stitch(frames, plant=plant, timeline=tl, camera=CAM)
     plan = placements_from_model(plant, tl, tl.exposures, CAM, anchor="centroid")
-    comp = Compositor.for_plan(plan, CAM, dtype=np.uint8, channels=1)
+    # ev.stitch sizes the blending gain from the frames' peak; a live compositor is told it
+    # (e.g. the sensor's bit depth) since it cannot see the frames to come
+    peak = max(float(f.max()) for f in frames)
+    comp = Compositor.for_plan(plan, CAM, dtype=np.uint8, channels=1, value_range=peak)
     snapshots = []
 
     def on_frame(frame, placement):          # a frame-grabber callback
@@ -216,6 +219,28 @@ def test_colour_float_frames_keep_their_dtype_and_values():
     assert pano.image.dtype == np.float32 and pano.image.shape[2] == 3
     assert np.abs(pano.image[pano.covered] - 0.25).max() < 1e-3
     assert not pano.image.flags.writeable and not pano.covered.flags.writeable
+
+
+def test_twelve_bit_frames_in_uint16_keep_at_least_the_precision_of_uint8():
+    # 17 frames over every pixel; the canvas sits half a pixel off the frame grid, so the
+    # bilinear warp is the mean of 2x2 neighbours: an exact reference in float
+    rng = np.random.default_rng(3)
+    base = ndi.gaussian_filter(rng.random((120, 160)), 2.0)
+    base = (base - base.min()) / np.ptp(base)
+
+    def relative_error(frame, peak):
+        pano = ev.stitch([frame] * 17, angles=[0.0] * 17, camera=CAM)
+        f = frame.astype(float)
+        reference = (f[:-1, :-1] + f[1:, :-1] + f[:-1, 1:] + f[1:, 1:]) / 4
+        assert pano.image.shape == reference.shape and pano.image.dtype == frame.dtype
+        levels = len(np.unique(pano.image[pano.covered]))
+        return float(np.abs(pano.image - reference)[pano.covered].mean()) / peak, levels
+
+    error8, _ = relative_error(np.rint(255 * base).astype(np.uint8), 255)
+    frame12 = np.rint(4095 * base).astype(np.uint16)
+    error12, levels12 = relative_error(frame12, 4095)
+    assert error12 < error8 < 2e-3            # finer levels: no worse than 8 bits
+    assert levels12 > 0.4 * len(np.unique(frame12))     # hundreds of levels kept, not ~100
 
 
 # --- registration and refinement --------------------------------------------------------------

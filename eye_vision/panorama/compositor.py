@@ -138,7 +138,10 @@ class Compositor:
     channels : {1, 3}
         The frames' channels.
     value_range : float or None
-        Largest pixel magnitude expected (integer dtypes: their maximum by default).
+        Largest pixel magnitude expected (integer dtypes: their maximum by default; give
+        the sensor's range, e.g. 4095 for 12-bit data in uint16, to keep its precision).
+        :func:`~eye_vision.stitch` uses the peak of the frames it blends: pass the same to
+        get its result incrementally.
     max_overlap : int
         Most frames that will cover one pixel (sets the int16 gain of the blenders;
         :meth:`for_plan` counts it from the planned placements).

@@ -90,6 +90,12 @@ def psf_reach(psf: np.ndarray) -> tuple[int, int]:
     return (int(np.max(np.abs(rows - q_rows))), int(np.max(np.abs(cols - q_cols))))
 
 
+def _peak(frames: Sequence[np.ndarray]) -> float:
+    """Largest pixel magnitude over ``frames`` (1.0 for all-black frames: any scale)."""
+    peak = max(float(np.max(np.abs(f))) if f.dtype.kind == "f" else float(np.max(f)) for f in frames)
+    return peak if peak > 0 else 1.0
+
+
 def deblur_frames(frames, plant, timeline, windows, camera, *, axis="pan", method="wiener", options=None,
                   rectify=True):
     """Each frame deconvolved with its own predicted PSF (mirror padding, §5.2.2), and the
@@ -265,8 +271,10 @@ def stitch(
         canvas = Canvas.covering(predicted, camera, projection=projection)
     elif not isinstance(canvas, Canvas):
         raise TypeError(f"canvas={type(canvas).__name__} must be a Canvas")
-    # headroom for deconvolution overshoot is in the blending gain
-    value_range = None if np.issubdtype(frame_set.dtype, np.integer) else frame_set.value_range
+    # the blending gain is sized from the values actually blended (after deblurring), not the
+    # dtype's maximum: 12-bit data in uint16 keeps its levels; the gain keeps 10 % headroom
+    # for interpolation and deconvolution overshoot
+    value_range = _peak(frames)
     placements, steps = predicted, ()
     if refine:
         if band_deg is None:
