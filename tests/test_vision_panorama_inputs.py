@@ -55,11 +55,60 @@ TL = qc.Timeline.step(0, 4).replace(exposures=[(0.0, 0.01), (0.02, 0.03)])
     ({"frames": [FRAME], "angles": [0.0], "refine": True}, ValueError, "needs band_deg="),
     ({"frames": [FRAME], "angles": [0.0], "canvas": (0, 0, 10, 10)}, TypeError, "must be a Canvas"),
     ({"frames": [FRAME], "angles": [0.0], "camera": (64, 48)}, TypeError, "eye_vision.Camera"),
+    ({"frames": [FRAME] * 2, "plant": "thesis", "timeline": TL},
+     TypeError, "plant='thesis' must be a qcontrol.Plant"),
+    ({"frames": [FRAME] * 2, "plant": PLANT, "timeline": [0, 1]},
+     TypeError, r"timeline=\[0, 1\] must be a qcontrol.Timeline"),
+    ({"frames": [FRAME], "plant": PLANT, "timeline": TL, "exposures": [0.01]}, TypeError,
+     r"exposures\[0\]=0.01 must be an Exposure or a \(start, end\) pair"),
+    ({"frames": [FRAME], "plant": PLANT, "timeline": TL, "exposures": 0.01},
+     TypeError, "exposures=0.01 must be a sequence"),
+    ({"frames": [FRAME], "plant": PLANT, "timeline": TL, "exposures": [("a", 1.0)]},
+     ValueError, r"exposures\[0\]: exposure start"),
+    ({"frames": [FRAME] * 2, "angles": [0.0, 1.0], "refine": True, "band_deg": [1.0, 1.0, 1.0]}, ValueError,
+     "band_deg has 3 values for 2 frames"),
+    ({"frames": [FRAME] * 2, "angles": [0.0, 1.0], "refine": True, "band_deg": [1.0, -1.0]}, ValueError,
+     r"band_deg\[1\]=-1.0 must be a finite number of degrees >= 0"),
+    ({"frames": [FRAME] * 2, "angles": [0.0, 1.0], "refine": True, "band_deg": "1"},
+     TypeError, "band_deg='1' must be degrees"),
+    ({"frames": [FRAME], "angles": [0.0], "min_overlap": "x"},
+     ValueError, "min_overlap='x' must be a finite number"),
+    ({"frames": [FRAME], "angles": [0.0], "min_overlap": -1},
+     ValueError, "min_overlap=-1 must be a finite number >= 0"),
+    ({"frames": [FRAME], "angles": [0.0], "progress": 3}, TypeError, "progress=3 must be None or a callable"),
+    ({"frames": [FRAME] * 2, "plant": PLANT, "timeline": TL, "deblur": "blind"}, ValueError,
+     r"deblur='blind' must be None or one of \('wiener', 'richardson_lucy', 'sparse'\)"),
+    ({"frames": [FRAME] * 2, "plant": PLANT, "timeline": TL, "deblur": "wiener", "deblur_options": 1e-3},
+     TypeError, "deblur_options=0.001 must be a dict"),
+    ({"frames": [FRAME], "angles": [0.0], "refine": "yes"}, TypeError, "refine='yes' must be True or False"),
+    ({"frames": [FRAME] * 2, "plant": PLANT, "timeline": TL, "frequency_uncertainty": 2.0}, ValueError,
+     "frequency_uncertainty=2.0 must be"),
 ])
 def test_stitch_refuses(kwargs, error, match):
     kwargs.setdefault("camera", CAM)
     with pytest.raises(error, match=match):
         ev.stitch(**kwargs)
+
+
+def test_stitch_refuses_a_bad_option_before_any_work(monkeypatch):
+    # a late option is checked before the frames are placed, deblurred or warped
+    import eye_vision.panorama.stitching as stitching
+
+    def no_work(*args, **kwargs):
+        raise AssertionError("work started before the options were checked")
+
+    monkeypatch.setattr(stitching, "placements_from_model", no_work)
+    monkeypatch.setattr(stitching, "deblur_frames", no_work)
+    for bad in ({"progress": 3}, {"min_overlap": -1}, {"band_deg": [1.0] * 3, "refine": True},
+                {"interpolation": "nearest"}, {"blend": "average"}):
+        with pytest.raises((TypeError, ValueError)) as caught:
+            ev.stitch([FRAME] * 2, plant=PLANT, timeline=TL, camera=CAM, deblur="wiener", **bad)
+        assert next(iter(bad)) in str(caught.value)
+
+
+def test_sparse_deblurring_is_offered_by_stitch():
+    pano = ev.stitch([FRAME] * 2, plant=PLANT, timeline=TL, camera=CAM, deblur="sparse")
+    assert "sparse deblurring" in pano.message
 
 
 def test_placement_and_canvas_refusals():

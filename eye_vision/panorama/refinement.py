@@ -18,6 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from eye_vision.camera import Camera
+from eye_vision.panorama.arguments import band_values
 from eye_vision.panorama.compositor import Tile, warp_tile
 from eye_vision.panorama.placement import Placement, placements_from_model
 from eye_vision.panorama.projection import Canvas
@@ -173,9 +174,7 @@ def refine_placements(frames: Sequence[np.ndarray], predicted: Sequence[Placemen
     n = len(frames)
     if len(predicted) != n:
         raise ValueError(f"{n} frames but {len(predicted)} placements")
-    bands = np.broadcast_to(np.asarray(band_deg, dtype=float), (n,))
-    if not np.all(np.isfinite(bands)) or np.any(bands < 0):
-        raise ValueError(f"band_deg={band_deg!r} must be non-negative degrees (one or one per frame)")
+    bands = np.asarray(band_values(band_deg, n))
     if not set(axes) <= {"pan", "tilt"} or not axes:
         raise ValueError(f"axes={axes!r} must be a non-empty subset of ('pan', 'tilt')")
     columns = [i for i, name in enumerate(("pan", "tilt")) if name in axes]

@@ -21,12 +21,21 @@ from dataclasses import dataclass
 import numpy as np
 
 from eye_vision.camera import Camera
-from eye_vision.panorama.compositor import Compositor
+from eye_vision.panorama.arguments import (
+    band_values,
+    check_command,
+    check_exposures,
+    check_fraction,
+    check_progress,
+)
+from eye_vision.panorama.blending import make_blender
+from eye_vision.panorama.compositor import INTERPOLATIONS, Compositor
 from eye_vision.panorama.frames import check_frames
 from eye_vision.panorama.placement import Placement, placements_from_angles, placements_from_model
-from eye_vision.panorama.projection import Canvas
+from eye_vision.panorama.projection import PROJECTIONS, Canvas
 from eye_vision.panorama.refinement import RefinementStep, refine_placements
-from qcontrol.plant import Plant
+from qcontrol import validate
+from qcontrol.plant import Plant, require_plant
 from qcontrol.simulate import Command
 from qcontrol.timeline import Exposure
 
@@ -131,6 +140,31 @@ def deblur_frames(frames, plant, timeline, windows, camera, *, axis="pan", metho
     return out, reach
 
 
+def _check_options(n_frames: int, *, deblur, deblur_options, deblur_border, projection, blend,
+                   sharpness, bands, interpolation, refine, frequency_uncertainty, progress) -> None:
+    """Refuse a bad option of :func:`stitch` before any work, naming it."""
+    if deblur is not None:
+        from eye_vision.deblur import METHODS
+        if deblur not in METHODS:
+            raise ValueError(f"deblur={deblur!r} must be None or one of {METHODS}")
+    if deblur_options is not None and not isinstance(deblur_options, dict):
+        raise TypeError(f"deblur_options={deblur_options!r:.60} must be a dict of "
+                        f"deconvolution_plan options (e.g. {{'nsr': 1e-3}})")
+    if deblur_options and deblur is None:
+        raise ValueError("deblur_options given without deblur=")
+    if deblur_border not in ("mask", "keep"):
+        raise ValueError(f"deblur_border={deblur_border!r} must be 'mask' or 'keep'")
+    if projection != "auto" and projection not in PROJECTIONS:
+        raise ValueError(f"projection={projection!r} must be 'auto' or one of {PROJECTIONS}")
+    make_blender(blend, sharpness=sharpness, bands=bands)
+    if interpolation not in INTERPOLATIONS:
+        raise ValueError(f"interpolation={interpolation!r} must be one of {sorted(INTERPOLATIONS)}")
+    if not isinstance(refine, (bool, np.bool_)):
+        raise TypeError(f"refine={refine!r:.60} must be True or False")
+    validate.real("frequency_uncertainty", frequency_uncertainty, minimum=0.0, maximum=0.99)
+    check_progress(progress)
+
+
 def stitch(
     frames: Sequence[np.ndarray],
     *,
@@ -177,8 +211,9 @@ def stitch(
         Model placement: ``"start"`` (exposure start, right for deblurred frames),
         ``"centroid"`` (PSF centre of gravity, right for blurry frames); ``"auto"`` picks
         ``"start"`` with ``deblur`` and ``"centroid"`` without.
-    deblur : {None, "wiener", "richardson_lucy"}
-        Deconvolve each frame with its predicted PSF before stitching (model mode only).
+    deblur : {None, "wiener", "richardson_lucy", "sparse"}
+        Deconvolve each frame with its predicted PSF before stitching (model mode only;
+        the methods of :func:`eye_vision.deconvolution_plan`).
     deblur_options : dict
         Passed to :func:`eye_vision.deconvolution_plan` (e.g. ``{"nsr": 1e-3}``).
     deblur_border : {"mask", "keep"}
@@ -224,6 +259,13 @@ def stitch(
         raise TypeError(f"camera={type(camera).__name__} must be an eye_vision.Camera")
     frame_set = check_frames(frames, camera)
     frames = list(frame_set.frames)
+    _check_options(len(frames), deblur=deblur, deblur_options=deblur_options,
+                   deblur_border=deblur_border, projection=projection, blend=blend,
+                   sharpness=sharpness, bands=bands, interpolation=interpolation, refine=refine,
+                   frequency_uncertainty=frequency_uncertainty, progress=progress)
+    min_overlap = check_fraction("min_overlap", min_overlap)
+    if band_deg is not None:
+        band_deg = band_values(band_deg, len(frames))
     model_args = {"plant": plant, "timeline": timeline, "exposures": exposures}
     windows = None
     if angles is not None:
@@ -239,11 +281,12 @@ def stitch(
         if plant is None or timeline is None:
             raise ValueError("give angles=[(pan, tilt), ...] or the model: plant= and timeline= "
                              "(exposures= defaults to timeline.exposures)")
+        plant, timeline = require_plant(plant), check_command(timeline)
         if exposures is None:
             exposures = getattr(timeline, "exposures", ())
             if not exposures:
                 raise ValueError("the timeline has no exposures: give exposures=[(start, end), ...]")
-        windows = [e if isinstance(e, Exposure) else Exposure(*e) for e in exposures]
+        windows = check_exposures(exposures)
         if len(windows) != len(frames):
             raise ValueError(f"{len(frames)} frames but {len(windows)} exposures: one window per "
                              f"frame, in order")
@@ -256,8 +299,6 @@ def stitch(
         how = f"model placements at the {'exposure start' if anchor == 'start' else 'PSF centroid'}"
     if len(predicted) != len(frames):
         raise ValueError(f"{len(frames)} frames but {len(predicted)} angles: one per frame")
-    if deblur_border not in ("mask", "keep"):
-        raise ValueError(f"deblur_border={deblur_border!r} must be 'mask' or 'keep'")
     margins = [(0, 0)] * len(frames)
     if deblur is not None:
         frames, reach = deblur_frames(frames, plant, timeline, windows, camera, axis=axis,
@@ -265,8 +306,6 @@ def stitch(
         if deblur_border == "mask":   # at most a quarter of the frame each side
             margins = [(min(r, camera.height // 4), min(c, camera.width // 4)) for r, c in reach]
         how += f", {deblur} deblurring" + (" (rectified)" if deblur_rectify else "")
-    elif deblur_options:
-        raise ValueError("deblur_options given without deblur=")
     if canvas is None:
         canvas = Canvas.covering(predicted, camera, projection=projection)
     elif not isinstance(canvas, Canvas):
