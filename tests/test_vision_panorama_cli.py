@@ -89,6 +89,17 @@ def test_bad_files_exit_2(tmp_path, scan, capsys):
     cases.append(("file type must be one of", capsys.readouterr().err))
     assert main(["panorama", *paths, "--timeline", str(tmp_path / "none.json"), "-o", out]) == 2
     cases.append(("No such file", capsys.readouterr().err))
+    colour = write_image(tmp_path / "colour.png", np.zeros((120, 160, 3), np.uint8))
+    assert main(["panorama", paths[0], str(colour), paths[2], "--timeline", timeline, "-o", out]) == 2
+    cases.append((f"{colour} is 160x120 with 3 channels but {paths[0]} is 160x120 grey",
+                  capsys.readouterr().err))
+    deep = write_image(tmp_path / "deep.png", np.zeros((120, 160), np.uint16))
+    assert main(["panorama", paths[0], paths[1], str(deep), "--timeline", timeline, "-o", out]) == 2
+    cases.append((f"{deep} is uint16 but {paths[0]} is uint8", capsys.readouterr().err))
+    assert main(["panorama", *paths, "--timeline", paths[0], "-o", out]) == 2
+    cases.append((f"{paths[0]}: not a text timeline file", capsys.readouterr().err))
+    assert main(["panorama", *paths, "--timeline", timeline, "--plant", paths[0], "-o", out]) == 2
+    cases.append((f"{paths[0]}: not a text plant file", capsys.readouterr().err))
     for expected, err in cases:
         assert expected in err and err.count("\n") == 1, (expected, err)
     assert not (tmp_path / "pano.png").exists()

@@ -12,15 +12,13 @@ from __future__ import annotations
 import argparse
 import sys
 import time
-from pathlib import Path
 
 from eye_vision import image_files as files
 from eye_vision.camera import Camera
 from eye_vision.panorama.blending import BLENDS
 from eye_vision.panorama.projection import PROJECTIONS
 from eye_vision.panorama.stitching import stitch
-from qcontrol.cli.support import plant_for_timeline
-from qcontrol.timeline import Timeline
+from qcontrol.cli.support import load_timeline, plant_for_timeline
 
 __all__ = ["add_panorama_parser", "run_panorama"]
 
@@ -34,6 +32,13 @@ def _angle_pair(text: str) -> tuple[float, float]:
     except ValueError:
         raise argparse.ArgumentTypeError(f"{text!r} must be PAN or PAN,TILT in degrees") from None
     return (values[0], values[1] if len(values) == 2 else 0.0)
+
+
+def _size(frame) -> str:
+    """``"320x240 grey"`` / ``"320x240 with 3 channels"``: a frame's size for messages."""
+    rows, cols = frame.shape[:2]
+    channels = 1 if frame.ndim == 2 else frame.shape[2]
+    return f"{cols}x{rows} " + ("grey" if channels == 1 else f"with {channels} channels")
 
 
 def add_panorama_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -91,7 +96,7 @@ def run_panorama(args: argparse.Namespace) -> int:
     options: dict = {"projection": args.projection, "blend": args.blend, "refine": args.refine,
                      "band_deg": args.band_deg}
     if args.timeline is not None:
-        timeline = Timeline.from_json(Path(args.timeline).read_text(encoding="utf-8"))
+        timeline = load_timeline(args.timeline)
         if len(timeline.exposures) != len(args.frames):
             raise ValueError(f"{len(args.frames)} frames but the timeline has {len(timeline.exposures)} "
                              f"exposures: one frame file per exposure, in order")
@@ -112,8 +117,11 @@ def run_panorama(args: argparse.Namespace) -> int:
     rows, cols = frames[0].shape[:2]
     for path, frame in zip(args.frames, frames, strict=True):
         if frame.shape != frames[0].shape:
-            raise ValueError(f"{path} is {frame.shape[1]}x{frame.shape[0]} but {args.frames[0]} is "
-                             f"{cols}x{rows}: all frames must have one size")
+            raise ValueError(f"{path} is {_size(frame)} but {args.frames[0]} is {_size(frames[0])}: "
+                             f"all frames must have one size and the same channels")
+        if frame.dtype != frames[0].dtype:
+            raise ValueError(f"{path} is {frame.dtype} but {args.frames[0]} is {frames[0].dtype}: "
+                             f"all frames must have one bit depth")
     if args.focal_length_px is not None:
         camera = Camera(cols, rows, args.focal_length_px)
     else:
