@@ -9,6 +9,7 @@ failed or interrupted write leaves nothing half-written.
 from __future__ import annotations
 
 import os
+import stat
 import tempfile
 from pathlib import Path
 
@@ -77,10 +78,29 @@ def read_image(path: str | os.PathLike) -> np.ndarray:
     return image
 
 
+def _umask() -> int:
+    """The process umask, read without changing it (Linux: /proc; elsewhere set and restored)."""
+    try:
+        for line in Path("/proc/self/status").read_text().splitlines():
+            if line.startswith("Umask:"):
+                return int(line.split()[1], 8)
+    except OSError:
+        pass
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
 def _atomic(out: Path, write) -> None:
+    """Write through a temporary file beside ``out``, then rename it over ``out``.
+
+    The file gets the mode a plain write would give it: an existing file's, else
+    ``0o666`` less the umask (``mkstemp`` alone would leave it ``0o600``).
+    """
     fd, tmp = tempfile.mkstemp(dir=out.parent, prefix=f".{out.name}.", suffix=out.suffix)
     os.close(fd)
     try:
+        os.chmod(tmp, stat.S_IMODE(out.stat().st_mode) if out.is_file() else 0o666 & ~_umask())
         write(tmp)
         os.replace(tmp, out)
     except BaseException:

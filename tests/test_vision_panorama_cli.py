@@ -103,3 +103,22 @@ def test_bad_files_exit_2(tmp_path, scan, capsys):
     for expected, err in cases:
         assert expected in err and err.count("\n") == 1, (expected, err)
     assert not (tmp_path / "pano.png").exists()
+
+
+@pytest.mark.parametrize("umask", [0o022, 0o077])
+def test_written_panorama_gets_the_umask_mode_and_a_replaced_file_keeps_its_own(tmp_path, scan, umask):
+    import os
+    import stat
+
+    _, _, paths, timeline = scan
+    out = tmp_path / "pano.png"
+    old = os.umask(umask)
+    try:
+        assert main(["panorama", *paths, "--timeline", timeline, "-o", str(out)]) == 0
+        assert stat.S_IMODE(out.stat().st_mode) == 0o666 & ~umask
+        out.chmod(0o640)
+        assert main(["panorama", *paths, "--timeline", timeline, "-o", str(out)]) == 0
+        assert stat.S_IMODE(out.stat().st_mode) == 0o640
+    finally:
+        os.umask(old)
+    assert not [p.name for p in tmp_path.iterdir() if p.name.startswith(".pano.png")]   # no temporaries left
