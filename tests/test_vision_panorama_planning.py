@@ -93,3 +93,12 @@ def test_scan_tradeoff_quick_runs():
     result = scan_tradeoff(quick=True)
     rows = [r for r in result.rows if not np.isnan(r[2])]
     assert {r[0] for r in rows} >= {"step"} and result.images["fig53"].ndim == 3
+
+
+def test_scan_experiment_docstring_states_the_planner_clock_it_uses():
+    import re
+
+    from eye_vision.experiments import panorama_scan
+
+    said = {float(f) for f in re.findall(r"(\d+(?:\.\d+)?) fps", panorama_scan.__doc__)}
+    assert said == {1 / panorama_scan.PLANNER_FRAME_PERIOD_S}

@@ -9,7 +9,8 @@ PSF (Wiener, Laplacian regularisation) and scored with the thesis's difference v
 frames taken after a move are plotted against the total scan time, for MSDSVS
 (vibration-suppressing: fewest switches, and time-optimal) and step commands.  MSDSVS cannot fit a move
 slot shorter than its own command (those points are absent).  The planner's answer
-(:func:`eye_vision.panorama.planning.plan_scan`, 30 fps clock, 1 px bound) is added.
+(:func:`eye_vision.panorama.planning.plan_scan`, 25 fps clock: a 40 ms frame period, room
+for the 33 ms exposure; 1 px bound) is added.
 
 Run: ``eye-vision experiment panorama_scan -o DIR``.
 """
@@ -37,6 +38,7 @@ from qcontrol.synth.scan import compose_scan
 __all__ = ["scan_tradeoff"]
 
 LEVELS = (0, 4, 8, 12, 16)
+PLANNER_FRAME_PERIOD_S = 0.04     # the planner's frame clock: 25 fps
 METHODS = {"MSDSVS (vibration suppression)": ("msdsvs", {"objective": "min_switches"}),
            "MSDSVS time-optimal": ("msdsvs", {"objective": "min_time"}),
            "step": ("step", {})}
@@ -112,10 +114,10 @@ def scan_tradeoff(*, quick: bool = False, progress: Callable[[str], None] | None
                 f"difference {np.mean(scores):.2f}")
     plans = []
     for methods in (["msdsvs", "time_optimal", "step"], ["step"]):
-        plan = plan_scan(plant, LEVELS, camera, exposure_s=exposure, frame_period_s=0.04, max_blur_px=1.0,
-                         methods=methods)
-        plans.append(f"planner ({', '.join(methods)}; 25 fps clock, 33 ms exposure, <= 1 px): "
-                     f"{plan.message}; moves {', '.join(plan.move_methods)}")
+        plan = plan_scan(plant, LEVELS, camera, exposure_s=exposure,
+                         frame_period_s=PLANNER_FRAME_PERIOD_S, max_blur_px=1.0, methods=methods)
+        plans.append(f"planner ({', '.join(methods)}; {1 / PLANNER_FRAME_PERIOD_S:g} fps clock, "
+                     f"33 ms exposure, <= 1 px): {plan.message}; moves {', '.join(plan.move_methods)}")
     notes = tuple(plans) + (
         "t_stationary = move slot + exposure (Fig 52: from a new command to the end of the next exposure); "
         "MSDSVS points are missing where its command is longer than the move slot",
