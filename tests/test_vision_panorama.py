@@ -3,6 +3,7 @@ incremental = batch, zero overlap, 2-DOF angles, refinement (tests of the stitch
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -47,16 +48,19 @@ def test_start_placement_is_the_simulated_angle_at_the_exposure_start():
     assert all(p.tilt_deg == 0.0 and p.source == "start" for p in placed)
 
 
-@pytest.mark.parametrize("axis", ["pan", "tilt"])
-def test_centroid_placement_is_the_time_average_of_the_content_shift(axis):
-    # independent of the PSF: eq 20 on densely simulated angles, averaged over the exposure
-    plant = qc.Plant.thesis()
-    tl = qc.Timeline.step(0, 6)
+@pytest.mark.parametrize(("axis", "degrees_per_level", "start_level"),
+                         [("pan", 0.6407, 0), ("tilt", 0.6407, 0), ("pan", 2.5, 8), ("tilt", 2.5, 8)])
+def test_centroid_placement_is_the_time_average_of_the_content_shift(axis, degrees_per_level, start_level):
+    # independent of the PSF: eq 20 with the rotation since the start, on densely simulated
+    # angles, averaged over the exposure; level 8 at 2.5°/level starts 20° off axis, where
+    # eq 31's θ₀ + arctan(−K/f) and a tangent form arctan(tan θ₀ − K/f) differ by degrees
+    plant = dataclasses.replace(qc.Plant.thesis(), degrees_per_level=degrees_per_level)
+    tl = qc.Timeline.step(start_level, start_level + 6)
     window = (0.004, 0.037)
     cog, = placements_from_model(plant, tl, [window], CAM, anchor="centroid", axis=axis)
     t = np.linspace(*window, 20001)
-    mean_tan = np.mean(np.tan(np.radians(qc.simulate(plant, tl, t))))
-    expected = math.degrees(math.atan(mean_tan))
+    theta = np.radians(qc.simulate(plant, tl, t))
+    expected = math.degrees(theta[0] + math.atan(np.mean(np.tan(theta - theta[0]))))
     got = cog.pan_deg if axis == "pan" else cog.tilt_deg
     assert got == pytest.approx(expected, abs=2e-3)
     assert (cog.tilt_deg if axis == "pan" else cog.pan_deg) == 0.0
@@ -98,6 +102,34 @@ def test_blurry_frames_are_best_placed_at_the_psf_centroid():
     assert centroid.source == "centroid"
     assert abs(centroid.pan_deg - best) < 0.05 * abs(best - start.pan_deg)
     assert abs(centroid.pan_deg - best) * CAM.pixels_per_degree() < 0.2     # pixels
+
+
+def test_centroid_placement_of_the_same_motion_does_not_depend_on_the_start_angle():
+    # a pure rotation: the blurry frame, hence its placement, moves with θ₀ and nothing else
+    plant = dataclasses.replace(qc.Plant.thesis(), degrees_per_level=2.5)
+    window = (0.002, 0.027)
+    placed = [placements_from_model(plant, qc.Timeline.step(level, level + 2), [window], CAM,
+                                    anchor="centroid")[0].pan_deg - 2.5 * level for level in (0, 6, 10)]
+    assert placed == pytest.approx([placed[0]] * 3, abs=1e-6)
+    assert placed[0] > 3.0                                   # a 5° move, 3° of it in the exposure
+
+
+def test_blurry_frames_off_axis_are_best_placed_at_the_psf_centroid():
+    # the least-squares ground truth of the test above, 15° off axis
+    rng = np.random.default_rng(11)
+    smooth = ndi.gaussian_filter(rng.random((600, 1400)), 6.0)
+    smooth = ((smooth - smooth.min()) / np.ptp(smooth)).astype(np.float32)
+    plant = dataclasses.replace(qc.Plant.thesis(), degrees_per_level=2.5)
+    tl = qc.Timeline.step(6, 8).replace(exposures=[(0.002, 0.027)])
+    blurry = ev.render_blurred(smooth, CAM, plant, tl, tl.exposures[0])
+    start, = placements_from_model(plant, tl, tl.exposures, CAM, anchor="start")
+    angles = np.linspace(start.pan_deg, start.pan_deg + 5.2, 209)
+    errors = [float(np.mean((blurry - ev.render_view(smooth, CAM, a))[10:-10, 20:-20] ** 2)) for a in angles]
+    k = int(np.argmin(errors))
+    e0, e1, e2 = errors[k - 1:k + 2]
+    best = angles[k] + (angles[1] - angles[0]) * 0.5 * (e0 - e2) / (e0 - 2 * e1 + e2)
+    centroid, = placements_from_model(plant, tl, tl.exposures, CAM, anchor="centroid")
+    assert abs(centroid.pan_deg - best) < 0.05 * abs(best - start.pan_deg)
 
 
 # --- projection ------------------------------------------------------------------------------

@@ -5,10 +5,12 @@ angle (§4.2.2); a frame left blurry is best placed at the centre of gravity of 
 (eqs 30–32), the time-average of the content shift during the exposure.  Both come from
 the simulated response of the plant to the command (no image analysis).
 
-Eq 31 writes ``θ̄ = arctan(K_cog / (f s)) + θ₀``; the PSF measures the shift about the
-start in the image plane, where a rotation to ``θ`` moves the centre by ``−f tan θ``
-(eq 20), so here ``θ̄ = arctan(tan θ₀ − K_cog / f)`` — the same to first order, and exact
-for the kernel the PSF module builds (it matters at 0.5 px for frames 10° off axis).
+Eq 31 writes ``θ̄ = arctan(K_cog / (f s)) + θ₀``; the PSF measures the frame-centre
+content shift since the exposure start, ``−f tan(θ − θ₀)`` (eq 20 with the rotation since
+the start, :func:`eye_vision.exposure_path`), so here ``θ̄ = θ₀ + arctan(−K_cog / f)``:
+eq 31 with the image-plane sign, exact for that kernel and, as a pure rotation must be,
+independent of ``θ₀`` (``arctan(tan θ₀ − K_cog / f)`` would be right only for a shift
+``−f (tan θ − tan θ₀)``; 25° off axis it misplaces a 5° blur by 0.6°).
 """
 
 from __future__ import annotations
@@ -174,7 +176,7 @@ def placements_from_model(
     for window, theta0 in zip(windows, starts, strict=True):
         cog_rows, cog_cols = psf_centroid(psf_from_timeline(plant, timeline, window, camera, axis=axis))
         cog = cog_cols if axis == "pan" else cog_rows            # eq 30, along the moving axis
-        # eqs 31–32 with eq 20's tangent: the centre moves by −f tan θ
-        theta = math.degrees(math.atan(math.tan(math.radians(theta0)) - cog / f))
+        # eqs 31–32: θ̄ = θ₀ + arctan(−K_cog / f), the kernel's shift being −f tan(θ − θ₀)
+        theta = theta0 + math.degrees(math.atan(-cog / f))
         placed.append(_oriented(axis, theta, "centroid"))
     return tuple(placed)
