@@ -17,6 +17,7 @@ from eye_vision.panorama import Canvas, Compositor, Placement, choose_projection
 from eye_vision.panorama.alignment import measured_misalignment_px, placement_error_px
 from eye_vision.panorama.refinement import model_band_deg, refine_placements
 from eye_vision.panorama.registration import band_limited_shift
+from eye_vision.panorama.stitching import deblur_frames
 
 CAM = ev.Camera(160, 120, 150.0)
 
@@ -130,6 +131,37 @@ def test_blurry_frames_off_axis_are_best_placed_at_the_psf_centroid():
     best = angles[k] + (angles[1] - angles[0]) * 0.5 * (e0 - e2) / (e0 - 2 * e1 + e2)
     centroid, = placements_from_model(plant, tl, tl.exposures, CAM, anchor="centroid")
     assert abs(centroid.pan_deg - best) < 0.05 * abs(best - start.pan_deg)
+
+
+def test_masking_the_deblurred_border_beats_keeping_it_at_the_seams(scene):
+    # a deblurred frame is unreliable within its PSF's reach of the border (content it never
+    # saw); "mask" leaves that band to the neighbours, "keep" blends it in
+    plant = qc.Plant.thesis()
+    tl = qc.Timeline.step(0, 8).replace(exposures=[(0.002, 0.027), (0.03, 0.055), (0.06, 0.085)])
+    frames = [ev.render_blurred(scene, CAM, plant, tl, w) for w in tl.exposures]
+    starts = placements_from_model(plant, tl, tl.exposures, CAM, anchor="start")
+    sharp = ev.stitch([ev.render_view(scene, CAM, p.pan_deg) for p in starts],
+                      angles=[p.pan_deg for p in starts], camera=CAM)
+    pano = {border: ev.stitch(frames, plant=plant, timeline=tl, camera=CAM, deblur="wiener",
+                              deblur_options={"nsr": 1e-3}, deblur_border=border, canvas=sharp.canvas)
+            for border in ("mask", "keep")}
+    masked, kept = pano["mask"], pano["keep"]
+    _, reach = deblur_frames(frames, plant, tl, tl.exposures, CAM)
+    widest = max(c for _, c in reach)
+    assert widest >= 4                                           # the blur reaches several pixels
+    # between the rows all frames span, only the panorama's outer bands go: the neighbours
+    # cover the inner ones
+    lost = (kept.covered & ~masked.covered)[10:-10]
+    cols = np.nonzero(lost.any(axis=0))[0]
+    lo, hi = np.nonzero(kept.covered[10:-10].all(axis=0))[0][[0, -1]]
+    assert cols.size and np.all((cols <= lo + widest + 1) | (cols >= hi - widest - 1))
+    assert (masked.covered & ~kept.covered).sum() < 1e-3 * kept.covered.sum()   # edge rasterisation
+    rows_lost = kept.covered.sum(axis=0) - masked.covered.sum(axis=0)
+    assert np.abs(rows_lost[lo + widest + 2:hi - widest - 1]).max() <= 2   # a pan blur masks no rows
+    seams = masked.covered & sharp.covered & (masked.image != kept.image)
+    assert seams.sum() > 0.1 * masked.covered.sum()
+    error = {name: float(np.abs(p.image.astype(float) - sharp.image)[seams].mean()) for name, p in pano.items()}
+    assert error["mask"] < 0.85 * error["keep"], error
 
 
 # --- projection ------------------------------------------------------------------------------
