@@ -43,6 +43,16 @@ def test_panorama_from_a_timeline_matches_the_library(tmp_path, scan, capsys):
     assert "PSF centroid" in text and "frame 2: pan" in text and str(out) in text
 
 
+@pytest.mark.parametrize("method", ["wiener", "sparse"])
+def test_panorama_with_deblurring_matches_the_library(tmp_path, scan, capsys, method):
+    plant, tl, paths, timeline = scan
+    out = tmp_path / "pano.png"
+    assert main(["panorama", *paths, "--timeline", timeline, "--deblur", method, "-o", str(out)]) == 0
+    expected = ev.stitch([read_image(p) for p in paths], plant=plant, timeline=tl, camera=CAM, deblur=method)
+    np.testing.assert_array_equal(read_image(out), expected.image)
+    assert f"{method} deblurring" in capsys.readouterr().out
+
+
 def test_panorama_from_angles_with_refinement(tmp_path, scan, capsys):
     _, _, paths, _ = scan
     out = tmp_path / "pano.png"

@@ -64,7 +64,7 @@ def add_panorama_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentPar
     p.add_argument("--axis", choices=("pan", "tilt"), default="pan")
     p.add_argument("--hfov", type=float, default=60.0, help="horizontal field of view, deg (default 60)")
     p.add_argument("--focal-length-px", type=float, help="focal length in pixels (overrides --hfov)")
-    p.add_argument("--deblur", choices=("wiener", "richardson_lucy"),
+    p.add_argument("--deblur", choices=("wiener", "richardson_lucy", "sparse"),
                    help="deconvolve each frame with its predicted PSF first (with --timeline)")
     p.add_argument("--nsr", type=float, help="Wiener noise-to-signal ratio (default: the method's)")
     p.add_argument("--anchor", choices=("auto", "start", "centroid"), default="auto",
