@@ -3,6 +3,7 @@ incremental = batch, zero overlap, 2-DOF angles, refinement (tests of the stitch
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -16,6 +17,7 @@ from eye_vision.panorama import Canvas, Compositor, Placement, choose_projection
 from eye_vision.panorama.alignment import measured_misalignment_px, placement_error_px
 from eye_vision.panorama.refinement import model_band_deg, refine_placements
 from eye_vision.panorama.registration import band_limited_shift
+from eye_vision.panorama.stitching import deblur_frames
 
 CAM = ev.Camera(160, 120, 150.0)
 
@@ -47,16 +49,19 @@ def test_start_placement_is_the_simulated_angle_at_the_exposure_start():
     assert all(p.tilt_deg == 0.0 and p.source == "start" for p in placed)
 
 
-@pytest.mark.parametrize("axis", ["pan", "tilt"])
-def test_centroid_placement_is_the_time_average_of_the_content_shift(axis):
-    # independent of the PSF: eq 20 on densely simulated angles, averaged over the exposure
-    plant = qc.Plant.thesis()
-    tl = qc.Timeline.step(0, 6)
+@pytest.mark.parametrize(("axis", "degrees_per_level", "start_level"),
+                         [("pan", 0.6407, 0), ("tilt", 0.6407, 0), ("pan", 2.5, 8), ("tilt", 2.5, 8)])
+def test_centroid_placement_is_the_time_average_of_the_content_shift(axis, degrees_per_level, start_level):
+    # independent of the PSF: eq 20 with the rotation since the start, on densely simulated
+    # angles, averaged over the exposure; level 8 at 2.5°/level starts 20° off axis, where
+    # eq 31's θ₀ + arctan(−K/f) and a tangent form arctan(tan θ₀ − K/f) differ by degrees
+    plant = dataclasses.replace(qc.Plant.thesis(), degrees_per_level=degrees_per_level)
+    tl = qc.Timeline.step(start_level, start_level + 6)
     window = (0.004, 0.037)
     cog, = placements_from_model(plant, tl, [window], CAM, anchor="centroid", axis=axis)
     t = np.linspace(*window, 20001)
-    mean_tan = np.mean(np.tan(np.radians(qc.simulate(plant, tl, t))))
-    expected = math.degrees(math.atan(mean_tan))
+    theta = np.radians(qc.simulate(plant, tl, t))
+    expected = math.degrees(theta[0] + math.atan(np.mean(np.tan(theta - theta[0]))))
     got = cog.pan_deg if axis == "pan" else cog.tilt_deg
     assert got == pytest.approx(expected, abs=2e-3)
     assert (cog.tilt_deg if axis == "pan" else cog.pan_deg) == 0.0
@@ -98,6 +103,65 @@ def test_blurry_frames_are_best_placed_at_the_psf_centroid():
     assert centroid.source == "centroid"
     assert abs(centroid.pan_deg - best) < 0.05 * abs(best - start.pan_deg)
     assert abs(centroid.pan_deg - best) * CAM.pixels_per_degree() < 0.2     # pixels
+
+
+def test_centroid_placement_of_the_same_motion_does_not_depend_on_the_start_angle():
+    # a pure rotation: the blurry frame, hence its placement, moves with θ₀ and nothing else
+    plant = dataclasses.replace(qc.Plant.thesis(), degrees_per_level=2.5)
+    window = (0.002, 0.027)
+    placed = [placements_from_model(plant, qc.Timeline.step(level, level + 2), [window], CAM,
+                                    anchor="centroid")[0].pan_deg - 2.5 * level for level in (0, 6, 10)]
+    assert placed == pytest.approx([placed[0]] * 3, abs=1e-6)
+    assert placed[0] > 3.0                                   # a 5° move, 3° of it in the exposure
+
+
+def test_blurry_frames_off_axis_are_best_placed_at_the_psf_centroid():
+    # the least-squares ground truth of the test above, 15° off axis
+    rng = np.random.default_rng(11)
+    smooth = ndi.gaussian_filter(rng.random((600, 1400)), 6.0)
+    smooth = ((smooth - smooth.min()) / np.ptp(smooth)).astype(np.float32)
+    plant = dataclasses.replace(qc.Plant.thesis(), degrees_per_level=2.5)
+    tl = qc.Timeline.step(6, 8).replace(exposures=[(0.002, 0.027)])
+    blurry = ev.render_blurred(smooth, CAM, plant, tl, tl.exposures[0])
+    start, = placements_from_model(plant, tl, tl.exposures, CAM, anchor="start")
+    angles = np.linspace(start.pan_deg, start.pan_deg + 5.2, 209)
+    errors = [float(np.mean((blurry - ev.render_view(smooth, CAM, a))[10:-10, 20:-20] ** 2)) for a in angles]
+    k = int(np.argmin(errors))
+    e0, e1, e2 = errors[k - 1:k + 2]
+    best = angles[k] + (angles[1] - angles[0]) * 0.5 * (e0 - e2) / (e0 - 2 * e1 + e2)
+    centroid, = placements_from_model(plant, tl, tl.exposures, CAM, anchor="centroid")
+    assert abs(centroid.pan_deg - best) < 0.05 * abs(best - start.pan_deg)
+
+
+def test_masking_the_deblurred_border_beats_keeping_it_at_the_seams(scene):
+    # a deblurred frame is unreliable within its PSF's reach of the border (content it never
+    # saw); "mask" leaves that band to the neighbours, "keep" blends it in
+    plant = qc.Plant.thesis()
+    tl = qc.Timeline.step(0, 8).replace(exposures=[(0.002, 0.027), (0.03, 0.055), (0.06, 0.085)])
+    frames = [ev.render_blurred(scene, CAM, plant, tl, w) for w in tl.exposures]
+    starts = placements_from_model(plant, tl, tl.exposures, CAM, anchor="start")
+    sharp = ev.stitch([ev.render_view(scene, CAM, p.pan_deg) for p in starts],
+                      angles=[p.pan_deg for p in starts], camera=CAM)
+    pano = {border: ev.stitch(frames, plant=plant, timeline=tl, camera=CAM, deblur="wiener",
+                              deblur_options={"nsr": 1e-3}, deblur_border=border, canvas=sharp.canvas)
+            for border in ("mask", "keep")}
+    masked, kept = pano["mask"], pano["keep"]
+    _, reach = deblur_frames(frames, plant, tl, tl.exposures, CAM)
+    widest = max(c for _, c in reach)
+    assert widest >= 4                                           # the blur reaches several pixels
+    # between the rows all frames span, only the panorama's outer bands go: the neighbours
+    # cover the inner ones
+    lost = (kept.covered & ~masked.covered)[10:-10]
+    cols = np.nonzero(lost.any(axis=0))[0]
+    lo, hi = np.nonzero(kept.covered[10:-10].all(axis=0))[0][[0, -1]]
+    assert cols.size and np.all((cols <= lo + widest + 1) | (cols >= hi - widest - 1))
+    assert (masked.covered & ~kept.covered).sum() < 1e-3 * kept.covered.sum()   # edge rasterisation
+    rows_lost = kept.covered.sum(axis=0) - masked.covered.sum(axis=0)
+    assert np.abs(rows_lost[lo + widest + 2:hi - widest - 1]).max() <= 2   # a pan blur masks no rows
+    seams = masked.covered & sharp.covered & (masked.image != kept.image)
+    assert seams.sum() > 0.1 * masked.covered.sum()
+    error = {name: float(np.abs(p.image.astype(float) - sharp.image)[seams].mean()) for name, p in pano.items()}
+    assert error["mask"] < 0.85 * error["keep"], error
 
 
 # --- projection ------------------------------------------------------------------------------
@@ -169,7 +233,10 @@ def test_incremental_equals_batch(scene):
     frames = [ev.render_blurred(scene, CAM, plant, tl, w) for w in tl.exposures]
     batch = ev.stitch(frames, plant=plant, timeline=tl, camera=CAM)
     plan = placements_from_model(plant, tl, tl.exposures, CAM, anchor="centroid")
-    comp = Compositor.for_plan(plan, CAM, dtype=np.uint8, channels=1)
+    # ev.stitch sizes the blending gain from the frames' peak; a live compositor is told it
+    # (e.g. the sensor's bit depth) since it cannot see the frames to come
+    peak = max(float(f.max()) for f in frames)
+    comp = Compositor.for_plan(plan, CAM, dtype=np.uint8, channels=1, value_range=peak)
     snapshots = []
 
     def on_frame(frame, placement):          # a frame-grabber callback
@@ -216,6 +283,28 @@ def test_colour_float_frames_keep_their_dtype_and_values():
     assert pano.image.dtype == np.float32 and pano.image.shape[2] == 3
     assert np.abs(pano.image[pano.covered] - 0.25).max() < 1e-3
     assert not pano.image.flags.writeable and not pano.covered.flags.writeable
+
+
+def test_twelve_bit_frames_in_uint16_keep_at_least_the_precision_of_uint8():
+    # 17 frames over every pixel; the canvas sits half a pixel off the frame grid, so the
+    # bilinear warp is the mean of 2x2 neighbours: an exact reference in float
+    rng = np.random.default_rng(3)
+    base = ndi.gaussian_filter(rng.random((120, 160)), 2.0)
+    base = (base - base.min()) / np.ptp(base)
+
+    def relative_error(frame, peak):
+        pano = ev.stitch([frame] * 17, angles=[0.0] * 17, camera=CAM)
+        f = frame.astype(float)
+        reference = (f[:-1, :-1] + f[1:, :-1] + f[:-1, 1:] + f[1:, 1:]) / 4
+        assert pano.image.shape == reference.shape and pano.image.dtype == frame.dtype
+        levels = len(np.unique(pano.image[pano.covered]))
+        return float(np.abs(pano.image - reference)[pano.covered].mean()) / peak, levels
+
+    error8, _ = relative_error(np.rint(255 * base).astype(np.uint8), 255)
+    frame12 = np.rint(4095 * base).astype(np.uint16)
+    error12, levels12 = relative_error(frame12, 4095)
+    assert error12 < error8 < 2e-3            # finer levels: no worse than 8 bits
+    assert levels12 > 0.4 * len(np.unique(frame12))     # hundreds of levels kept, not ~100
 
 
 # --- registration and refinement --------------------------------------------------------------

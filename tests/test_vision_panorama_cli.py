@@ -43,6 +43,16 @@ def test_panorama_from_a_timeline_matches_the_library(tmp_path, scan, capsys):
     assert "PSF centroid" in text and "frame 2: pan" in text and str(out) in text
 
 
+@pytest.mark.parametrize("method", ["wiener", "sparse"])
+def test_panorama_with_deblurring_matches_the_library(tmp_path, scan, capsys, method):
+    plant, tl, paths, timeline = scan
+    out = tmp_path / "pano.png"
+    assert main(["panorama", *paths, "--timeline", timeline, "--deblur", method, "-o", str(out)]) == 0
+    expected = ev.stitch([read_image(p) for p in paths], plant=plant, timeline=tl, camera=CAM, deblur=method)
+    np.testing.assert_array_equal(read_image(out), expected.image)
+    assert f"{method} deblurring" in capsys.readouterr().out
+
+
 def test_panorama_from_angles_with_refinement(tmp_path, scan, capsys):
     _, _, paths, _ = scan
     out = tmp_path / "pano.png"
@@ -89,6 +99,36 @@ def test_bad_files_exit_2(tmp_path, scan, capsys):
     cases.append(("file type must be one of", capsys.readouterr().err))
     assert main(["panorama", *paths, "--timeline", str(tmp_path / "none.json"), "-o", out]) == 2
     cases.append(("No such file", capsys.readouterr().err))
+    colour = write_image(tmp_path / "colour.png", np.zeros((120, 160, 3), np.uint8))
+    assert main(["panorama", paths[0], str(colour), paths[2], "--timeline", timeline, "-o", out]) == 2
+    cases.append((f"{colour} is 160x120 with 3 channels but {paths[0]} is 160x120 grey",
+                  capsys.readouterr().err))
+    deep = write_image(tmp_path / "deep.png", np.zeros((120, 160), np.uint16))
+    assert main(["panorama", paths[0], paths[1], str(deep), "--timeline", timeline, "-o", out]) == 2
+    cases.append((f"{deep} is uint16 but {paths[0]} is uint8", capsys.readouterr().err))
+    assert main(["panorama", *paths, "--timeline", paths[0], "-o", out]) == 2
+    cases.append((f"{paths[0]}: not a text timeline file", capsys.readouterr().err))
+    assert main(["panorama", *paths, "--timeline", timeline, "--plant", paths[0], "-o", out]) == 2
+    cases.append((f"{paths[0]}: not a text plant file", capsys.readouterr().err))
     for expected, err in cases:
         assert expected in err and err.count("\n") == 1, (expected, err)
     assert not (tmp_path / "pano.png").exists()
+
+
+@pytest.mark.parametrize("umask", [0o022, 0o077])
+def test_written_panorama_gets_the_umask_mode_and_a_replaced_file_keeps_its_own(tmp_path, scan, umask):
+    import os
+    import stat
+
+    _, _, paths, timeline = scan
+    out = tmp_path / "pano.png"
+    old = os.umask(umask)
+    try:
+        assert main(["panorama", *paths, "--timeline", timeline, "-o", str(out)]) == 0
+        assert stat.S_IMODE(out.stat().st_mode) == 0o666 & ~umask
+        out.chmod(0o640)
+        assert main(["panorama", *paths, "--timeline", timeline, "-o", str(out)]) == 0
+        assert stat.S_IMODE(out.stat().st_mode) == 0o640
+    finally:
+        os.umask(old)
+    assert not [p.name for p in tmp_path.iterdir() if p.name.startswith(".pano.png")]   # no temporaries left
