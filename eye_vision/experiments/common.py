@@ -186,6 +186,25 @@ class FrameStudy:
     peak_gradient: dict
 
 
+def study_images(prefix: str, study: FrameStudy) -> dict[str, np.ndarray]:
+    """The pictures of one study, keyed as the experiments write them: ``<prefix>_blurry``,
+    ``<prefix>_<method>`` for every restored frame and ``<prefix>_psf``.
+
+    Examples
+    --------
+    >>> import numpy as np, types
+    >>> from eye_vision.experiments.common import study_images
+    >>> study = types.SimpleNamespace(blurry=np.zeros((4, 4)), kernel=np.ones((3, 3)) / 9,
+    ...                               restored={"wiener": np.ones((4, 4))})
+    >>> sorted(study_images("step", study))
+    ['step_blurry', 'step_psf', 'step_wiener']
+    """
+    images = {f"{prefix}_blurry": as_uint8(study.blurry)}
+    images.update({f"{prefix}_{m}": as_uint8(image) for m, image in study.restored.items()})
+    images[f"{prefix}_psf"] = psf_picture(study.kernel)
+    return images
+
+
 def study_frame(scene: np.ndarray, camera: Camera, plant, timeline: Command, window: tuple[float, float], *,
                 psf_plant=None, methods: tuple[str, ...] = DEBLUR_METHODS, seed: int = 1,
                 scores: bool = True) -> FrameStudy:

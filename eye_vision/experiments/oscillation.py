@@ -18,8 +18,8 @@ from eye_vision.experiments.common import (
     Progress,
     as_uint8,
     mean_rate,
-    psf_picture,
     study_frame,
+    study_images,
     vga_camera,
 )
 from eye_vision.experiments.result import ExperimentResult
@@ -87,9 +87,7 @@ def oscillation(*, quick: bool = False, progress: Progress = None, seed: int = 1
                      *(round(st.psnr[v], 2) for v in ("blurry", *DEBLUR_METHODS)),
                      *(round(st.ssim[v], 3) for v in ("blurry", *DEBLUR_METHODS)),
                      *(round(ratios[v], 3) for v in ("blurry", *DEBLUR_METHODS))))
-        images[f"{a}level_blurry"] = as_uint8(st.blurry)
-        images.update({f"{a}level_{m}": as_uint8(st.restored[m]) for m in DEBLUR_METHODS})
-        images[f"{a}level_psf"] = psf_picture(st.kernel)
+        images.update(study_images(f"{a}level", st))
         images.setdefault("sharp", as_uint8(st.sharp))
     setup = (f"Thesis plant; VGA camera, 60 deg field of view; grey astronaut scene "
              f"with shot + read noise. Square-wave command 0 <-> A levels toggling every "

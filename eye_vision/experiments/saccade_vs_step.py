@@ -15,8 +15,8 @@ from eye_vision.experiments.common import (
     Progress,
     as_uint8,
     mean_rate,
-    psf_picture,
     study_frame,
+    study_images,
     vga_camera,
 )
 from eye_vision.experiments.result import ExperimentResult
@@ -72,9 +72,7 @@ def saccade_vs_step(*, quick: bool = False, progress: Progress = None, seed: int
                          round(st.peak_gradient["sharp"], 1)))
             if k == 2:
                 tag = "msdsvs" if name.startswith("MSDSVS") else "step"
-                images[f"{tag}_blurry"] = as_uint8(st.blurry)
-                images.update({f"{tag}_{m}": as_uint8(st.restored[m]) for m in DEBLUR_METHODS})
-                images[f"{tag}_psf"] = psf_picture(st.kernel)
+                images.update(study_images(tag, st))
                 images.setdefault("sharp", as_uint8(st.sharp))
     setup = (f"Thesis plant (14.4 Hz, zeta 0.19); VGA camera, 60 deg horizontal field of view "
              f"({camera.pixels_per_degree():.2f} px/deg); {'grey' if quick else 'colour'} astronaut scene "
