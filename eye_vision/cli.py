@@ -348,7 +348,8 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("timeline", help="timeline JSON")
     p.add_argument("--exposure", type=float, nargs=2, metavar=("START", "END"),
                    help="window in seconds (default: the timeline's exposures)")
-    p.add_argument("--axis", choices=("pan", "tilt"), default="pan")
+    p.add_argument("--axis", choices=("pan", "tilt"), default="pan",
+                   help="the mechanism's rotation: pan (image columns) or tilt (rows)")
     p.add_argument("--plant", help="plant YAML/JSON (default: the timeline's, else the thesis's)")
     camera_args(p)
     p.set_defaults(run=_cmd_motion)
@@ -360,7 +361,8 @@ def _parser() -> argparse.ArgumentParser:
     def motion_args(p: argparse.ArgumentParser) -> None:
         p.add_argument("--exposure", type=float, nargs=2, metavar=("T0", "T1"),
                        help="exposure window in seconds (default: the timeline's only exposure)")
-        p.add_argument("--axis", choices=("pan", "tilt"), default="pan")
+        p.add_argument("--axis", choices=("pan", "tilt"), default="pan",
+                       help="the mechanism's rotation: pan (image columns) or tilt (rows)")
         p.add_argument("--plant", help="plant YAML/JSON (default: the timeline's, else the thesis's)")
 
     p = sub.add_parser("psf", help=COMMANDS["psf"])
@@ -388,7 +390,7 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--psf", help="kernel file (.npy from `psf`, or a kernel picture)")
     p.add_argument("--timeline", help="timeline JSON: build the PSF from the dynamics")
     motion_args(p)
-    p.add_argument("--method", choices=METHODS, default="wiener")
+    p.add_argument("--method", choices=METHODS, default="wiener", help="deconvolution method")
     p.add_argument("--nsr", help="Wiener noise-to-signal ratio, or 'auto' (default: the method's)")
     p.add_argument("--iterations", type=int, help="Richardson-Lucy iterations (default: the method's)")
     p.add_argument("--weight", type=float, help="sparse prior: data weight lambda (default: the method's)")

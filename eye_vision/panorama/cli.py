@@ -61,7 +61,8 @@ def add_panorama_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentPar
     source.add_argument("--angles", nargs="+", type=_angle_pair, metavar="PAN[,TILT]",
                         help="known static angles in degrees, one per frame")
     p.add_argument("--plant", help="plant YAML/JSON (default: the timeline's, else the thesis's)")
-    p.add_argument("--axis", choices=("pan", "tilt"), default="pan")
+    p.add_argument("--axis", choices=("pan", "tilt"), default="pan",
+                   help="the mechanism's rotation: pan (image columns) or tilt (rows)")
     p.add_argument("--hfov", type=float, default=60.0, help="horizontal field of view, deg (default 60)")
     p.add_argument("--focal-length-px", type=float, help="focal length in pixels (overrides --hfov)")
     p.add_argument("--deblur", choices=("wiener", "richardson_lucy", "sparse"),
@@ -69,8 +70,10 @@ def add_panorama_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentPar
     p.add_argument("--nsr", type=float, help="Wiener noise-to-signal ratio (default: the method's)")
     p.add_argument("--anchor", choices=("auto", "start", "centroid"), default="auto",
                    help="model placement (default: start with --deblur, centroid without)")
-    p.add_argument("--projection", choices=("auto",) + PROJECTIONS, default="auto")
-    p.add_argument("--blend", choices=BLENDS, default="feather")
+    p.add_argument("--projection", choices=("auto",) + PROJECTIONS, default="auto",
+                   help="canvas surface (auto: chosen by the field swept)")
+    p.add_argument("--blend", choices=BLENDS, default="feather",
+                   help="blender; none pastes later frames over earlier ones")
     p.add_argument("--refine", action="store_true", help="correct placements by phase correlation")
     p.add_argument("--band-deg", type=float, help="largest refinement correction, deg "
                    "(default: from a 5%% frequency uncertainty; required with --angles)")

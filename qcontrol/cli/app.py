@@ -236,7 +236,8 @@ def _parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("compare", help=COMMANDS["compare"])
     p.add_argument("scenario", help="scenario YAML")
-    p.add_argument("--format", choices=("text", "markdown", "json"), default="text")
+    p.add_argument("--format", choices=("text", "markdown", "json"), default="text",
+                   help="the table as aligned text, markdown, or JSON for scripts (default text)")
     p.add_argument("--quiet", action="store_true",
                    help="no progress lines on stderr (shown by default, also in scripts)")
     p.add_argument("--verbose", action="store_true",
