@@ -173,8 +173,8 @@ class Key:
     Examples
     --------
     >>> from qcontrol.scenario.reference import Key
-    >>> Key("metrics.band", (), "float", "0.02", "", "settling band").row()
-    '| `metrics.band` | float | 0.02 |  | settling band |'
+    >>> Key("metrics.band", (), "float", "0.02", "", "settling band").path
+    'metrics.band'
     """
 
     path: str
@@ -185,6 +185,14 @@ class Key:
     description: str
 
     def row(self) -> str:
+        """The key's row of the markdown table.
+
+        Examples
+        --------
+        >>> from qcontrol.scenario.reference import Key
+        >>> Key("metrics.band", (), "float", "0.02", "", "settling band").row()
+        '| `metrics.band` | float | 0.02 |  | settling band |'
+        """
         kinds = ", ".join(self.kinds)
         meaning = f"({kinds}) {self.description}" if kinds else self.description
         cells = (f"`{self.path}`", self.type, self.default, self.unit, meaning)
