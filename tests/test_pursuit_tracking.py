@@ -109,6 +109,7 @@ def test_off_instants_match_a_naive_resimulating_algorithm1():
 
 
 def test_midpoint_switch_omits_the_on_and_inverts_later_signs():
+    # eq 46: unit pulses |A_on| = |A_off| = 1, their signs inverted past the midpoint
     tracking, _ = _algorithm1("ramp", 0.5, 18)
     crossing = [p for p in tracking.primitives if p.midpoint_switch]
     assert len(crossing) == 1

@@ -105,6 +105,7 @@ def brute_force(plant, move, lower, upper, horizon, max_events=4):
     (1, "actuator", 0, 5), (2, "actuator", 0, 5),
 ])
 def test_min_switches_matches_an_independent_exhaustive_search(move, levels, lower, upper):
+    # eq 64: Σ Aᵢ = move with the fewest switches (qcontrol.synth.saccade.search.fewest_switches)
     plant = PLANT.replace(max_level=upper) if levels == "actuator" else PLANT
     design = qc.design_saccade(plant, 0, move, objective="min_switches", levels=levels)
     tl = design.timeline
