@@ -7,16 +7,16 @@ degrees *above the start level's angle* (``θ_d`` of §6.3), and knows its deriv
 
 Named shapes (``s = t / duration``, ``A`` the amplitude):
 
-==================  ==============================  =================================
-shape               θ_d(t)                          thesis use
-==================  ==============================  =================================
-``ramp``            ``A s``                          Table 13 test 1, Figs 73/77
-``half_triangle``   ``A (1 − |2s − 1|)``             Table 13 test 2 (0 → 1 level → 0)
-``half_sine``       ``A sin(π s)``                   Table 13 test 3
-``abs_sine``        ``A |sin(2π s)|``                Table 13 test 4 (one full period)
-``constant_velocity`` ``v t`` (``A = v · duration``)  §6.5 (8 °/s)
-``samples``         piecewise linear through points  measured trajectories
-==================  ==============================  =================================
+=====================  ================================  =================================
+shape                  θ_d(t)                            thesis use
+=====================  ================================  =================================
+``ramp``               ``A s``                           Table 13 test 1, Figs 73/77
+``half_triangle``      ``A (1 − |2s − 1|)``              Table 13 test 2 (0 → 1 level → 0)
+``half_sine``          ``A sin(π s)``                    Table 13 test 3
+``abs_sine``           ``A |sin(2π s)|``                 Table 13 test 4 (one full period)
+``constant_velocity``  ``v t`` (``A = v · duration``)    §6.5 (8 °/s)
+``samples``            piecewise linear through points   measured trajectories
+=====================  ================================  =================================
 """
 
 from __future__ import annotations

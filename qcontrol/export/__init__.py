@@ -3,16 +3,25 @@ CSV / JSON / C-header formats.
 
 Index
 -----
-:func:`build_table`          Timeline -> :class:`SwitchingTable` (snap, allocate, check)
-:class:`SwitchingTable`      rows ``tick,time_s,actuator,unit,state,level`` + metadata
-:func:`allocate`             per-unit transitions under a policy (``fixed``, ``fifo``, ``least_used``)
-:class:`UnitUsage`           per-unit switch counts, ON time, shortest toggle interval
-:func:`quantization_report`  residual vibration / settling of the snapped vs the exact command
-:func:`interval_conflict`    whether *any* allocation meets the minimum switching interval
-:func:`from_rest`            prepend the designed move from rest (level 0) to a timeline's initial level
-:func:`parse_tick`           ``"10us"``, ``"2.5us"``, ``"1ms"``, ``"400kHz"`` -> seconds
+:func:`build_table`
+    Timeline -> :class:`SwitchingTable` (snap, allocate, check)
+:class:`SwitchingTable`
+    rows ``tick,time_s,actuator,unit,state,level`` + metadata
+:func:`allocate`
+    per-unit transitions under a policy (``fixed``, ``fifo``, ``least_used``)
+:class:`UnitUsage`
+    per-unit switch counts, ON time, shortest toggle interval
+:func:`quantization_report`
+    residual vibration / settling of the snapped vs the exact command
+:func:`interval_conflict`
+    whether *any* allocation meets the minimum switching interval
+:func:`from_rest`
+    prepend the designed move from rest (level 0) to a timeline's initial level
+:func:`parse_tick`
+    ``"10us"``, ``"2.5us"``, ``"1ms"``, ``"400kHz"`` -> seconds
 :func:`write_table`, :func:`read_table`, :func:`dumps`, :func:`loads`
-                             the three formats (``csv``, ``json``, ``c``), one table
+    the three formats (``csv``, ``json``, ``c``), one table
+
 See ``docs/export.md``.
 
 Examples

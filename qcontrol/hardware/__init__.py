@@ -2,20 +2,30 @@
 
 Index
 -----
-:class:`Adapter`        host side over a serial port / pyserial URL: session (OPEN, token),
-                        identify, upload in chunks (stop-and-wait or a window), verify (CRC-32),
-                        arm, start (now / on a software or hardware trigger), stop, status, ``run``
-:mod:`.target`          :class:`TableTarget` (``run``/``wait`` shared by every backend),
-                        :class:`RunReport`, :class:`UploadResult`
-:mod:`.safety`          :func:`check_table_for_device` (what is checked before anything is sent)
-:mod:`.errors`          :class:`HardwareError` and its subclasses
-:class:`Device`         the device side as firmware implements it: a pure state machine
-:class:`Emulator`       the device against the plant model in simulated time (``qcontrol emulate``)
-:mod:`.protocol`        framing (COBS + CRC-16/CCITT), message types, payloads
-:mod:`.ports`           :class:`FdPort` (pty master), :class:`LoopbackPort` (in-process),
-                        :class:`FaultyPort` (fault injection)
-:mod:`.nifpga`          optional NI-FPGA DMA-FIFO backend (extra ``nifpga``; tested against a
-                        fake session only)
+:class:`Adapter`
+    host side over a serial port / pyserial URL: session (OPEN, token),
+    identify, upload in chunks (stop-and-wait or a window), verify (CRC-32),
+    arm, start (now / on a software or hardware trigger), stop, status, ``run``
+:mod:`.target`
+    :class:`TableTarget` (``run``/``wait`` shared by every backend),
+    :class:`RunReport`, :class:`UploadResult`
+:mod:`.safety`
+    :func:`check_table_for_device` (what is checked before anything is sent)
+:mod:`.errors`
+    :class:`HardwareError` and its subclasses
+:class:`Device`
+    the device side as firmware implements it: a pure state machine
+:class:`Emulator`
+    the device against the plant model in simulated time (``qcontrol emulate``)
+:mod:`.protocol`
+    framing (COBS + CRC-16/CCITT), message types, payloads
+:mod:`.ports`
+    :class:`FdPort` (pty master), :class:`LoopbackPort` (in-process),
+    :class:`FaultyPort` (fault injection)
+:mod:`.nifpga`
+    optional NI-FPGA DMA-FIFO backend (extra ``nifpga``; tested against a
+    fake session only)
+
 See ``docs/protocol.md``.
 
 Examples
