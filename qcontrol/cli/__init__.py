@@ -11,6 +11,8 @@ subcommands; nothing below it parses arguments or prints.
 ``emulate``        ``qcontrol emulate`` (also ``python -m qcontrol.cli.emulate``)
 ``support``        how a timeline file's plant is chosen, files and output paths, errors
                    as one line
+``reference``      the generated reference sections of the docs (``python -m
+                   qcontrol.cli.reference [--check]``)
 =================  ==============================================================
 
 The entry point imports the subcommand modules only when called, so importing
