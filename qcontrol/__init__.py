@@ -22,6 +22,9 @@ Synthesis
     :func:`saccade`           MSDSVS saccade: zero residual vibration, min switches / min time (§3.1)
     :func:`design_saccade`    the same with the optimality certificate (:class:`SaccadeDesign`)
     :func:`sensitivity`       residual vibration vs frequency / damping error (Fig 12)
+Identification
+    :func:`identify`          fit fn, zeta, deg/level (and tau) to a measured response (§3.2.1)
+    :class:`Identification`   the fitted plant, intervals and residual
 Scenarios
     :func:`load_scenario`, :func:`run_scenario`
 Profiles
@@ -47,6 +50,7 @@ from qcontrol.version import __version__ as __version__
 #: scipy, cvxpy, matplotlib or the synthesis registry until something needs them
 _PUBLIC = {
     "Plant": "qcontrol.plant",
+    "Identification": "qcontrol.identification", "identify": "qcontrol.identification",
     "Scenario": "qcontrol.scenario", "ScenarioResult": "qcontrol.scenario",
     "load_scenario": "qcontrol.scenario", "run_scenario": "qcontrol.scenario",
     "Residual": "qcontrol.simulate", "Response": "qcontrol.simulate",
@@ -111,6 +115,7 @@ sys.modules[__name__].__class__ = _Face
 __all__ = [
     "TIMELINE_FORMAT",
     "Exposure",
+    "Identification",
     "Plant",
     "PursuitDesign",
     "Residual",
@@ -122,6 +127,7 @@ __all__ = [
     "Timeline",
     "design_pursuit",
     "design_saccade",
+    "identify",
     "load_scenario",
     "metrics",
     "profiles",

@@ -158,7 +158,7 @@ LAYERS = (
      "qcontrol.allocation",
      "qcontrol.ticks", "qcontrol.version"),
     ("qcontrol.simulate", "qcontrol.metrics"),
-    ("qcontrol.synth",),
+    ("qcontrol.synth", "qcontrol.identification"),  # identification fits through simulate
     ("qcontrol.export", "qcontrol.hardware", "qcontrol.plots", "eye_vision"),
     ("qcontrol.scenario", "eye_vision.experiments"),  # what composes everything and writes results
     ("qcontrol.cli", "eye_vision.cli", "eye_vision.panorama.cli"),

@@ -9,6 +9,7 @@ subcommands; nothing below it parses arguments or prints.
 ``export``         ``qcontrol export`` and the table options ``send`` shares
 ``hardware``       ``qcontrol send`` and ``qcontrol link-test``
 ``emulate``        ``qcontrol emulate`` (also ``python -m qcontrol.cli.emulate``)
+``identify``       ``qcontrol identify`` (the plant from a measured response, §3.2.1)
 ``support``        how a timeline file's plant is chosen, files and output paths, errors
                    as one line
 =================  ==============================================================
@@ -48,6 +49,7 @@ COMMANDS = {
                  "(nothing runs)",
     "emulate": "emulated PZT driver on a serial port or a new pty",
     "sensitivity": "residual vibration vs frequency/damping error (Fig 12) of a timeline",
+    "identify": "fit the plant (fn, zeta, deg/level, tau) to a measured response CSV",
 }
 
 

@@ -8,6 +8,7 @@ Subcommands
 ``demo``                          every shipped scenario into ./qcontrol-demo/ + report.md
 ``methods``                       registered synthesis methods and their options
 ``sensitivity TIMELINE.json``     residual vibration vs frequency/damping error (Fig 12)
+``identify DATA.csv``             fn, zeta, deg/level (tau) from a measured response (§3.2.1)
 
 Bad input gives exit status 2 and one line ``qcontrol: error: ...`` on stderr.
 """
@@ -28,6 +29,7 @@ from qcontrol import metrics
 from qcontrol.cli import COMMANDS, DESCRIPTION, add_version
 from qcontrol.cli.export import add_export_commands
 from qcontrol.cli.hardware import add_hardware_commands
+from qcontrol.cli.identify import add_identify_command
 from qcontrol.cli.sensitivity import add_saccade_commands
 from qcontrol.cli.support import (
     figure_path,
@@ -259,6 +261,7 @@ def _parser() -> argparse.ArgumentParser:
     add_export_commands(sub)
     add_hardware_commands(sub)
     add_saccade_commands(sub)
+    add_identify_command(sub)
     return parser
 
 

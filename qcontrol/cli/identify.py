@@ -1,0 +1,163 @@
+"""``qcontrol identify DATA.csv``: the plant's parameters from a measured response (§3.2.1).
+
+The CSV holds ``time`` (s) and ``angle`` (deg) columns: with a header naming them
+(``time``/``t``…, ``angle``/``theta``…, any order, other columns ignored), or without a header
+as the first two columns.  Lines starting with ``#`` and blank lines are skipped.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+
+import numpy as np
+
+from qcontrol.cli import COMMANDS
+from qcontrol.cli.support import figure_path, load_timeline, read_text
+
+__all__ = ["add_identify_command", "read_response_csv"]
+
+
+def _column(header: list[str], names: tuple[str, ...], prefixes: tuple[str, ...]) -> int | None:
+    """Index of the first header cell equal to one of ``names`` or starting with a prefix."""
+    for k, name in enumerate(header):
+        if name in names or name.startswith(prefixes):
+            return k
+    return None
+
+
+def read_response_csv(path: str) -> tuple[np.ndarray, np.ndarray]:
+    """``(times, angles)`` of a measurement CSV; every error is one line naming the file.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> from qcontrol.cli.identify import read_response_csv
+    >>> path = pathlib.Path(tempfile.mkdtemp()) / "step.csv"
+    >>> _ = path.write_text("angle_deg,time_s\\n0.0,0.000\\n0.1,0.001\\n")
+    >>> read_response_csv(str(path))[0].tolist()
+    [0.0, 0.001]
+    >>> _ = path.write_text("time,angle\\n0.0,0.0\\n0.0,0.1\\n")
+    >>> try:
+    ...     read_response_csv(str(path))
+    ... except ValueError as error:
+    ...     print(str(error).split(": ", 1)[1])
+    line 3: time 0 s is not after the previous sample's 0 s (times must increase strictly)
+    """
+    text = read_text(path, "CSV")
+    rows: list[tuple[int, list[str]]] = [
+        (number, [cell.strip() for cell in line.split(",")])
+        for number, line in enumerate(text.splitlines(), 1)
+        if line.strip() and not line.lstrip().startswith("#")]
+    if not rows:
+        raise ValueError(f"{path}: no data (expected columns time, angle)")
+    first = rows[0][1]
+    try:
+        [float(cell) for cell in first]
+        columns = (0, 1)
+    except ValueError:  # a header
+        header = [cell.lower() for cell in first]
+        found = (_column(header, ("t", "t_s"), ("time",)),
+                 _column(header, ("y", "deg"), ("angle", "theta")))
+        for name, index in zip(("time", "angle"), found, strict=True):
+            if index is None:
+                raise ValueError(f"{path}: no {name!r} column in the header "
+                                 f"(columns: {', '.join(first)})") from None
+        columns = found
+        rows = rows[1:]
+    if len(rows) == 0:
+        raise ValueError(f"{path}: no data rows after the header")
+    times, angles = [], []
+    for number, cells in rows:
+        if len(cells) <= max(columns):
+            raise ValueError(f"{path}: line {number}: {len(cells)} column(s), need at least "
+                             f"{max(columns) + 1} (time, angle)")
+        try:
+            t, y = (float(cells[k]) for k in columns)
+        except ValueError:
+            raise ValueError(f"{path}: line {number}: {','.join(cells)!r} is not two numbers "
+                             "(time, angle)") from None
+        if not (math.isfinite(t) and math.isfinite(y)):
+            raise ValueError(f"{path}: line {number}: time {t!r}, angle {y!r} must be finite "
+                             "(NaN or inf in the data)")
+        if times and not t > times[-1]:
+            raise ValueError(f"{path}: line {number}: time {t:g} s is not after the previous "
+                             f"sample's {times[-1]:g} s (times must increase strictly)")
+        times.append(t)
+        angles.append(y)
+    return np.array(times), np.array(angles)
+
+
+def _interval(fit, name: str, scale: float = 1.0, digits: int = 5) -> str:
+    lo, hi = fit.intervals[name]
+    return f"[{lo * scale:.{digits}g}, {hi * scale:.{digits}g}]"
+
+
+def _cmd_identify(args: argparse.Namespace) -> int:
+    from qcontrol.identification import identify
+
+    plot = figure_path(args.plot, "--plot") if args.plot else None
+    times, angles = read_response_csv(args.data)
+    timeline = load_timeline(args.timeline) if args.timeline else None
+    try:
+        fit = identify(times, angles, timeline, order=args.order, step_levels=args.step_levels,
+                       move_gap_s=args.move_gap)
+    except ValueError as error:
+        raise ValueError(f"{args.data}: {error}") from None
+    if args.json:
+        print(json.dumps(fit.to_dict(), indent=2))
+    else:
+        share = f"{fit.confidence:.0%}"
+        print(f"identified from {fit.times.size} samples ({args.data}), order {fit.order}, "
+              f"{share} intervals:")
+        print(f"natural frequency: {fit.natural_frequency_hz:.5g} Hz "
+              f"{_interval(fit, 'natural_frequency_hz')}")
+        if fit.large_stroke_frequency_hz is not None:
+            print(f"large-stroke frequency (§3.2.2): {fit.large_stroke_frequency_hz:.5g} Hz "
+                  f"{_interval(fit, 'large_stroke_frequency_hz')}")
+        print(f"damping ratio: {fit.damping_ratio:.5g} {_interval(fit, 'damping_ratio')}")
+        print(f"gain: {fit.gain_deg_per_level:.5g} deg/level {_interval(fit, 'gain_deg_per_level')}")
+        if fit.time_constant_s is not None:
+            print(f"time constant: {fit.time_constant_s * 1e3:.4g} ms "
+                  f"{_interval(fit, 'time_constant_s', 1e3, 4)}")
+        if fit.start_time_s is not None:
+            print(f"step start: {fit.start_time_s * 1e3:.4g} ms, size {fit.timeline.deltas[0]:+d} "
+                  f"level(s) (--step-levels)")
+        print(f"angle of level 0: {fit.offset_deg:.5g} deg")
+        print(f"residual RMS: {fit.residual_rms_deg:.3g} deg")
+        print(f"plant: {fit.plant.describe()}")
+    if plot is not None:
+        from qcontrol.plots import identification_figure
+
+        identification_figure(fit, title=args.data).savefig(plot, dpi=110)
+        print(f"wrote {plot}", file=sys.stderr if args.json else sys.stdout)
+    return 0
+
+
+def add_identify_command(sub: argparse._SubParsersAction) -> None:
+    """Register ``qcontrol identify`` on the CLI's subparsers.
+
+    Examples
+    --------
+    >>> import argparse
+    >>> from qcontrol.cli.identify import add_identify_command
+    >>> parser = argparse.ArgumentParser()
+    >>> add_identify_command(parser.add_subparsers(dest="command"))
+    >>> parser.parse_args(["identify", "step.csv", "--order", "3"]).order
+    3
+    """
+    p = sub.add_parser("identify", help=COMMANDS["identify"])
+    p.add_argument("data", help="CSV of time [s], angle [deg] (header optional)")
+    p.add_argument("--timeline", help="the command that produced it (qcontrol.timeline/1 JSON); "
+                   "default: one step, start and size found from the data")
+    p.add_argument("--order", type=int, choices=(2, 3), default=2,
+                   help="model: 2 (eq 5) or 3 (eq 40, with the lag tau)")
+    p.add_argument("--step-levels", type=int, default=1,
+                   help="size in levels of the step without --timeline (default 1)")
+    p.add_argument("--move-gap", type=float, default=0.1,
+                   help="rest (s) separating the timeline's moves (each its own plant, §3.2.2)")
+    p.add_argument("--json", action="store_true", help="print the result as JSON for scripts")
+    p.add_argument("--plot", help="write data, model and residual (PNG)")
+    p.set_defaults(run=_cmd_identify)

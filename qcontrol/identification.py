@@ -1,0 +1,542 @@
+"""Plant identification from a measured response (§3.2.1, Fig 9; §3.2.2).
+
+The thesis identified its model "by the observation of a step response" (Fig 9): 14.4 Hz,
+ζ 0.19, and 16.1 Hz for a full-stroke step.  :func:`identify` does the same by nonlinear
+least squares on samples ``(t, θ)`` of a measured response:
+
+``min_x Σᵢ (θ_model(tᵢ; x) − θᵢ)²``  with  ``θ_model = qcontrol.simulate(plant(x), command(x), t) + θ₀``
+
+so identification and simulation use one model (the exact closed form, eqs 6 / 41 / 43).
+``x`` holds ``ωn`` (as ``fn``), ``ζ``, the degrees per level ``Ψ`` (eq 36), ``τ`` for the
+third-order model (eq 40), the encoder's angle of level 0 ``θ₀``, and — for a bare step
+without a timeline — the step's start time.  Confidence intervals come from the Jacobian
+``J`` at the optimum: ``cov = s² (JᵀJ)⁻¹`` with ``s² = SSR / (n − p)`` and Student-t
+quantiles with ``n − p`` degrees of freedom (the linearised, white-noise intervals).
+
+* **One step, no timeline.** The start time and the size in degrees are found from the data;
+  the size in levels is ``step_levels`` (default 1, so the gain is the step's height).  The
+  initial guess: settled angles before and after, the crossings of the final value (the
+  damped period), the overshoot and the logarithmic decrement of successive lobes (ζ).
+* **Any switching command** (a :class:`~qcontrol.Timeline` whose instants are known): the
+  guess is a grid over ``fn`` and ``ζ`` with ``Ψ`` and ``θ₀`` solved linearly at each node.
+* **Several moves** (events separated by rests longer than ``move_gap_s``): each move is
+  simulated on the plant its amplitude picks (:meth:`Plant.for_command`, §3.2.2) and the moves'
+  level responses are superposed; the fit returns a :class:`~qcontrol.Plant` with a second
+  natural frequency ``large_stroke_frequency_hz`` when moves of both classes were measured,
+  and its level table ``level_angles_deg`` (Fig 71): the angle of every level the moves rest
+  at is a fitted parameter, the levels in between are interpolated.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from types import MappingProxyType
+from typing import Any
+
+import numpy as np
+
+from qcontrol.plant import DAMPING_RANGE, FREQUENCY_RANGE_HZ, TIME_CONSTANT_PERIODS, Plant
+from qcontrol.simulate import Response, simulate
+from qcontrol.timeline import Timeline
+from qcontrol.validate import integer, real
+
+__all__ = ["Identification", "identify", "split_moves"]
+
+#: fewest samples a fit accepts (a period needs many more; this guards the statistics)
+MIN_SAMPLES = 20
+
+
+@dataclass(frozen=True)
+class Identification:
+    """Result of :func:`identify`: the fitted plant, its parameters and their intervals.
+
+    Attributes
+    ----------
+    plant : Plant
+        The identified model (2nd or 3rd order; with ``large_stroke_frequency_hz`` and
+        ``level_angles_deg`` when several moves were fitted).
+    natural_frequency_hz, damping_ratio, gain_deg_per_level : float
+        ``fn``, ``ζ`` and ``Ψ`` (for a level table: the mean slope up to the highest rest level).
+    time_constant_s : float or None
+        ``τ`` of the third-order model, ``None`` for the second order.
+    large_stroke_frequency_hz : float or None
+        ``fn`` of the large moves (§3.2.2) when both classes of move were measured.
+    offset_deg : float
+        Measured angle of level 0 (the encoder's zero is not assumed).
+    start_time_s : float or None
+        Start of the step found from the data (``None`` when a timeline was given).
+    intervals : Mapping[str, tuple[float, float]]
+        ``confidence`` intervals of every fitted parameter, by name.
+    standard_errors : Mapping[str, float]
+        Standard error of every fitted parameter.
+    residual_rms_deg : float
+        RMS of ``θ_model − θ`` over the samples, degrees.
+    timeline : Timeline
+        The command the response was fitted to (found from the data for a bare step).
+    times, angles : ndarray
+        The samples fitted (read-only).
+    degrees_of_freedom : int
+        ``n − p``.
+    confidence : float
+        Level of :attr:`intervals` (0.95 by default).
+
+    Examples
+    --------
+    >>> import numpy as np, qcontrol as qc
+    >>> t = np.arange(0.0, 0.6, 1e-3)
+    >>> truth = qc.Plant.thesis()
+    >>> y = qc.simulate(truth, qc.Timeline.step(0, 4, at=0.05), t)
+    >>> fit = qc.identify(t, y, step_levels=4)
+    >>> round(fit.natural_frequency_hz, 6), round(fit.damping_ratio, 6), round(fit.start_time_s, 6)
+    (14.4, 0.19, 0.05)
+    >>> fit.residual_rms_deg < 1e-9
+    True
+    """
+
+    plant: Plant
+    natural_frequency_hz: float
+    damping_ratio: float
+    gain_deg_per_level: float
+    time_constant_s: float | None
+    large_stroke_frequency_hz: float | None
+    offset_deg: float
+    start_time_s: float | None
+    intervals: Mapping[str, tuple[float, float]]
+    standard_errors: Mapping[str, float]
+    residual_rms_deg: float
+    timeline: Timeline
+    times: np.ndarray
+    angles: np.ndarray
+    degrees_of_freedom: int
+    confidence: float = 0.95
+    move_gap_s: float = 0.1
+
+    @property
+    def order(self) -> int:
+        """2 or 3 (the model fitted)."""
+        return self.plant.order
+
+    def model(self, t: np.ndarray | Sequence[float] | float) -> np.ndarray:
+        """The fitted response in degrees at ``t`` (what the residual is measured against).
+
+        Examples
+        --------
+        >>> import numpy as np, qcontrol as qc
+        >>> t = np.arange(0.0, 0.5, 1e-3)
+        >>> y = qc.simulate(qc.Plant.thesis(), qc.Timeline.step(0, 1, at=0.02), t) + 0.3
+        >>> fit = qc.identify(t, y)
+        >>> bool(np.allclose(fit.model(t), y, atol=1e-9))
+        True
+        """
+        moves = split_moves(self.timeline, self.move_gap_s)
+        return _predict(self.plant, self.timeline, moves, self.offset_deg, np.asarray(t, float))
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain data for ``qcontrol identify --json`` (intervals as ``[low, high]``).
+
+        Examples
+        --------
+        >>> import numpy as np, qcontrol as qc
+        >>> t = np.arange(0.0, 0.5, 1e-3)
+        >>> fit = qc.identify(t, qc.simulate(qc.Plant.thesis(), qc.Timeline.step(0, 1, at=0.02), t))
+        >>> sorted(fit.to_dict())[:4]
+        ['confidence', 'damping_ratio', 'degrees_of_freedom', 'gain_deg_per_level']
+        """
+        return {
+            "order": self.order,
+            "natural_frequency_hz": self.natural_frequency_hz,
+            "damping_ratio": self.damping_ratio,
+            "gain_deg_per_level": self.gain_deg_per_level,
+            "time_constant_s": self.time_constant_s,
+            "large_stroke_frequency_hz": self.large_stroke_frequency_hz,
+            "offset_deg": self.offset_deg,
+            "start_time_s": self.start_time_s,
+            "residual_rms_deg": self.residual_rms_deg,
+            "samples": int(self.times.size),
+            "degrees_of_freedom": self.degrees_of_freedom,
+            "confidence": self.confidence,
+            "intervals": {k: [lo, hi] for k, (lo, hi) in self.intervals.items()},
+            "standard_errors": dict(self.standard_errors),
+            "plant": self.plant.to_dict(),
+        }
+
+
+def split_moves(timeline: Timeline, gap_s: float) -> tuple[Timeline, ...]:
+    """The timeline's moves: runs of events with no rest longer than ``gap_s`` between them.
+
+    Each move is a timeline of its own starting at the level the previous move left, so
+    :func:`qcontrol.simulate` picks its plant by its own amplitude (§3.2.2).
+
+    Examples
+    --------
+    >>> import qcontrol as qc
+    >>> from qcontrol.identification import split_moves
+    >>> tl = qc.Timeline(times=[0.0, 0.01, 0.5, 1.0], deltas=[3, 1, -4, 16])
+    >>> [(m.initial_level, m.final_level) for m in split_moves(tl, 0.1)]
+    [(0, 4), (4, 0), (0, 16)]
+    """
+    times, deltas = timeline.times, timeline.deltas
+    if times.size == 0:
+        return ()
+    cuts = np.flatnonzero(np.diff(times) > gap_s) + 1
+    moves, level = [], timeline.initial_level
+    for index in np.split(np.arange(times.size), cuts):
+        move = Timeline(times=times[index], deltas=deltas[index], initial_level=level,
+                        min_level=timeline.min_level, max_level=timeline.max_level)
+        moves.append(move)
+        level = move.final_level
+    return tuple(moves)
+
+
+def _predict(plant: Plant, timeline: Timeline, moves: tuple[Timeline, ...], offset: float,
+             t: np.ndarray) -> np.ndarray:
+    """θ₀ + the simulated response: one move through :func:`qcontrol.simulate` itself; several
+    moves superposed in the level coordinate, each on the plant its amplitude picks."""
+    if len(moves) <= 1:
+        return simulate(plant, timeline, t) + offset
+    levels = np.full(t.shape, float(timeline.initial_level))
+    for move in moves:
+        levels += Response(plant, move).levels(t) - move.initial_level
+    return plant.angle_of_level(levels) + offset
+
+
+# ---------------------------------------------------------------------------- parameters
+@dataclass(frozen=True)
+class _Layout:
+    """How the parameter vector ``x`` maps to a plant, a command and an offset."""
+
+    names: tuple[str, ...]
+    order: int
+    timeline: Timeline | None       # None: a bare step, start time fitted
+    step_levels: int
+    rest_levels: tuple[int, ...]    # levels with a fitted angle (level table), else ()
+    large: bool                     # a second (large-stroke) frequency is fitted
+
+    def value(self, x: np.ndarray, name: str) -> float:
+        return float(x[self.names.index(name)])
+
+    def plant(self, x: np.ndarray, lo: int, hi: int) -> Plant:
+        fn = self.value(x, "natural_frequency_hz")
+        fields: dict[str, Any] = {}
+        if self.order == 3:  # kept inside the range Plant accepts while the solver explores
+            low, high = TIME_CONSTANT_PERIODS
+            tau = self.value(x, "time_constant_s")
+            fields["time_constant_s"] = min(max(tau, 1.0001 * low / fn), 0.9999 * high / fn)
+        if self.large:
+            fields["large_stroke_frequency_hz"] = self.value(x, "large_stroke_frequency_hz")
+        if self.rest_levels:
+            table = _level_table(self.rest_levels, [self.value(x, _angle_name(p)) for p in
+                                                    self.rest_levels], lo, hi)
+            top = max(self.rest_levels, key=abs)
+            fields["level_angles_deg"] = table
+            fields["degrees_per_level"] = table[top - lo] / top
+        else:
+            fields["degrees_per_level"] = self.value(x, "gain_deg_per_level")
+        return Plant(natural_frequency_hz=fn, damping_ratio=self.value(x, "damping_ratio"),
+                     min_level=lo, max_level=hi, **fields)
+
+    def command(self, x: np.ndarray) -> Timeline:
+        if self.timeline is not None:
+            return self.timeline
+        start = self.value(x, "start_time_s")
+        n = self.step_levels
+        return Timeline(times=[start], deltas=[n], initial_level=max(0, -n),
+                        min_level=min(0, n), max_level=max(0, n, 16))
+
+
+def _angle_name(level: int) -> str:
+    return f"level_angle_deg[{level}]"
+
+
+def _level_table(levels: Sequence[int], angles: Sequence[float], lo: int, hi: int) -> tuple:
+    """Angles of every level ``lo..hi``: the fitted rest levels and level 0 (0°), linear in
+    between, the end segments' slopes beyond."""
+    known = dict(zip(levels, angles, strict=True)) | {0: 0.0}
+    grid = np.array(sorted(known), dtype=float)
+    values = np.array([known[int(p)] for p in grid])
+    every = np.arange(lo, hi + 1, dtype=float)
+    table = np.interp(every, grid, values)
+    if grid.size >= 2:
+        low_slope = (values[1] - values[0]) / (grid[1] - grid[0])
+        high_slope = (values[-1] - values[-2]) / (grid[-1] - grid[-2])
+        table = np.where(every < grid[0], values[0] + (every - grid[0]) * low_slope, table)
+        table = np.where(every > grid[-1], values[-1] + (every - grid[-1]) * high_slope, table)
+    return tuple(float(v) for v in table)
+
+
+# ---------------------------------------------------------------------------- initial guess
+@dataclass(frozen=True)
+class _StepGuess:
+    start: float
+    before: float
+    after: float
+    frequency_hz: float
+    damping: float
+
+
+def _noise(y: np.ndarray) -> float:
+    """Robust standard deviation of white noise from first differences (MAD / √2)."""
+    d = np.diff(y)
+    return float(1.4826 * np.median(np.abs(d - np.median(d))) / math.sqrt(2.0))
+
+
+def _step_guess(t: np.ndarray, y: np.ndarray) -> _StepGuess:
+    """Start, settled angles, damped period (crossings of the final value), ζ (logarithmic
+    decrement of successive lobes, else the overshoot) of one measured step."""
+    n = t.size
+    before = float(np.median(y[: max(3, n // 20)]))
+    tail = y[-max(5, n // 10):]
+    after = float(np.median(tail))
+    noise = _noise(tail)
+    height = after - before
+    if not abs(height) > 10 * noise or height == 0:
+        raise ValueError(f"no step found: the settled angles before ({before:.6g} deg) and after "
+                         f"({after:.6g} deg) differ by less than 10 x the noise ({noise:.3g} deg)")
+    u = (y - before) / height - 1.0                      # -1 at rest before, 0 once settled
+    band = max(5 * noise / abs(height), 0.01)
+    state = np.where(u > band, 1, np.where(u < -band, -1, 0))
+    marked = np.flatnonzero(state)
+    flips = marked[1:][np.diff(state[marked]) != 0]       # first sample of each new side
+    lasts = marked[:-1][np.diff(state[marked]) != 0]      # last sample of the side before
+    crossings = []
+    for a, b in zip(lasts, flips, strict=True):          # interpolate u = 0 in between
+        k = a + int(np.flatnonzero(np.sign(u[a:b + 1]) != np.sign(u[a]))[0])
+        crossings.append(t[k - 1] + (t[k] - t[k - 1]) * u[k - 1] / (u[k - 1] - u[k]))
+    if len(crossings) < 3:
+        raise ValueError(f"the data must contain at least one period of the oscillation about "
+                         f"the final angle: found {len(crossings)} crossing(s) of it, need 3 "
+                         f"(record longer, or is the response overdamped?)")
+    bounds = [*flips, n]
+    lobes = [np.max(np.abs(u[a:b])) for a, b in zip(bounds[:-1], bounds[1:], strict=True)]
+    peak = flips[0] + int(np.argmax(np.abs(u[flips[0]:bounds[1]])))
+    lobes = [e for e in lobes if e > 3 * band]
+    half = float(np.median(np.diff(crossings)))           # half the damped period
+    if len(lobes) >= 2:  # logarithmic decrement per half period, least squares over lobes
+        slope = np.polyfit(np.arange(len(lobes)), np.log(lobes), 1)[0]
+        decrement = -2.0 * slope
+        zeta = decrement / math.sqrt(4 * math.pi**2 + decrement**2)
+    else:  # overshoot M = e^{-ζπ/√(1-ζ²)}
+        lm = math.log(max(min(lobes[0], 0.999), 1e-6))
+        zeta = -lm / math.sqrt(math.pi**2 + lm**2)
+    zeta = min(max(zeta, 2 * DAMPING_RANGE[0]), 0.95)
+    frequency = 1.0 / (2.0 * half * math.sqrt(1.0 - zeta**2))
+    return _StepGuess(float(t[peak]) - half, before, after, frequency, zeta)
+
+
+def _grid_guess(t: np.ndarray, y: np.ndarray, timeline: Timeline,
+                moves: tuple[Timeline, ...]) -> tuple[float, float, float, float]:
+    """Best ``(fn, ζ, Ψ, θ₀)`` on a grid of fn (3 % steps) × ζ; Ψ and θ₀ linear per node."""
+    span = float(t[-1] - t[0])
+    step = float(np.median(np.diff(t)))
+    low = max(1.0 / span, FREQUENCY_RANGE_HZ[0])
+    high = min(0.25 / step, FREQUENCY_RANGE_HZ[1])
+    if not high > low:
+        raise ValueError(f"the samples ({t.size} over {span:g} s) are too few or too short to "
+                         "contain a period")
+    best = (math.inf, 0.0, 0.0, 0.0, 0.0)
+    ones = np.ones_like(t)
+    for fn in np.geomspace(low, high, max(2, int(math.log(high / low) / math.log(1.03)) + 1)):
+        for zeta in (0.03, 0.1, 0.2, 0.35, 0.6):
+            plant = Plant(fn, zeta, degrees_per_level=1.0, min_level=timeline.min_level,
+                          max_level=timeline.max_level, units_per_actuator=max(
+                              16, abs(timeline.min_level), timeline.max_level))
+            levels = _predict(plant, timeline, moves, 0.0, t)
+            a = np.column_stack((levels, ones))
+            coef, *_ = np.linalg.lstsq(a, y, rcond=None)
+            cost = float(np.sum((a @ coef - y) ** 2))
+            if cost < best[0] and coef[0] > 0:
+                best = (cost, float(fn), zeta, float(coef[0]), float(coef[1]))
+    if not math.isfinite(best[0]):
+        raise ValueError("no model with a positive gain fits the data and the timeline")
+    return best[1:]
+
+
+# ---------------------------------------------------------------------------- the fit
+def _samples(times: Any, angles: Any) -> tuple[np.ndarray, np.ndarray]:
+    t = np.asarray(times, dtype=float).reshape(-1)
+    y = np.asarray(angles, dtype=float).reshape(-1)
+    if t.size != y.size:
+        raise ValueError(f"times has {t.size} samples but angles has {y.size}")
+    if t.size < MIN_SAMPLES:
+        raise ValueError(f"times has {t.size} samples; at least {MIN_SAMPLES} are needed")
+    for name, values in (("times", t), ("angles", y)):
+        bad = np.flatnonzero(~np.isfinite(values))
+        if bad.size:
+            raise ValueError(f"{name}[{bad[0]}]={values[bad[0]]!r} is not finite")
+    bad = np.flatnonzero(np.diff(t) <= 0)
+    if bad.size:
+        i = int(bad[0])
+        raise ValueError(f"times must increase strictly: times[{i + 1}]={t[i + 1]!r} is not after "
+                         f"times[{i}]={t[i]!r}")
+    return t, y
+
+
+def identify(times: Any, angles: Any, timeline: Timeline | None = None, order: int = 2, *,
+             step_levels: int = 1, move_gap_s: float = 0.1,
+             confidence: float = 0.95) -> Identification:
+    """Fit ``fn``, ``ζ``, ``Ψ`` (and ``τ``) to a measured response (§3.2.1, Fig 9).
+
+    Parameters
+    ----------
+    times, angles : array_like
+        Samples of the measured response: strictly increasing seconds, degrees.
+    timeline : Timeline, optional
+        The command that produced it (switch instants known).  Without one the data is one
+        step whose start time and size are found from the data.
+    order : {2, 3}
+        Model fitted: eq 5 (2nd order) or eq 40 (with the lag ``τ``).
+    step_levels : int
+        Size in levels of the bare step (no ``timeline``): ``Ψ`` = its height / ``step_levels``;
+        negative for a step down.
+    move_gap_s : float
+        Events separated by a longer rest are separate moves, each simulated on the plant its
+        amplitude picks (§3.2.2); several moves fit a level table too.
+    confidence : float
+        Level of the intervals (Student-t on the linearised covariance ``s² (JᵀJ)⁻¹``).
+
+    Returns
+    -------
+    Identification
+
+    Examples
+    --------
+    >>> import numpy as np, qcontrol as qc
+    >>> rng = np.random.default_rng(0)
+    >>> t = np.arange(0.0, 1.0, 1e-3)                                  # 1 kHz, 1 s
+    >>> y = qc.simulate(qc.Plant.thesis(), qc.Timeline.step(0, 4, at=0.1), t)
+    >>> fit = qc.identify(t, y + rng.normal(0.0, 0.01, t.size), step_levels=4)
+    >>> lo, hi = fit.intervals["natural_frequency_hz"]
+    >>> bool(lo < 14.4 < hi), round(fit.damping_ratio, 2), round(fit.gain_deg_per_level, 3)
+    (True, 0.19, 0.641)
+    """
+    from scipy.optimize import least_squares
+    from scipy.stats import t as student
+
+    t, y = _samples(times, angles)
+    if order not in (2, 3) or isinstance(order, bool):
+        raise ValueError(f"order={order!r} must be 2 or 3")
+    step_levels = integer("step_levels", step_levels)
+    if step_levels == 0 or abs(step_levels) > 16:
+        raise ValueError(f"step_levels={step_levels!r} must be a nonzero level count within +-16")
+    move_gap_s = real("move_gap_s", move_gap_s)
+    if not move_gap_s > 0:
+        raise ValueError(f"move_gap_s={move_gap_s!r} must be > 0 seconds")
+    confidence = real("confidence", confidence)
+    if not 0 < confidence < 1:
+        raise ValueError(f"confidence={confidence!r} must be in (0, 1)")
+    if timeline is not None and not isinstance(timeline, Timeline):
+        raise TypeError(f"timeline={timeline!r} must be a qcontrol.Timeline or None")
+
+    names = ["natural_frequency_hz", "damping_ratio"]
+    lows, highs = [FREQUENCY_RANGE_HZ[0], DAMPING_RANGE[0]], [FREQUENCY_RANGE_HZ[1], DAMPING_RANGE[1]]
+    rest: tuple[int, ...] = ()
+    large = False
+    if timeline is None:
+        g = _step_guess(t, y)
+        psi = abs(g.after - g.before) / abs(step_levels)
+        offset = g.before if step_levels > 0 else g.after
+        fn, zeta, moves = g.frequency_hz, g.damping, ()
+        lo, hi = min(0, step_levels), max(0, step_levels, 16)
+        if (g.after - g.before) * step_levels < 0:
+            raise ValueError(f"the step goes {'up' if g.after > g.before else 'down'} but "
+                             f"step_levels={step_levels} says the opposite (the gain is positive)")
+    else:
+        if timeline.n_events == 0:
+            raise ValueError("timeline has no events: a response at rest identifies nothing")
+        moves = split_moves(timeline, move_gap_s)
+        fn, zeta, psi, offset = _grid_guess(t, y, timeline, moves)
+        lo, hi = timeline.min_level, timeline.max_level
+        if len(moves) > 1:
+            fraction = Plant.large_stroke_fraction  # the §3.2.2 rule's default threshold
+            kinds = {abs(m.final_level - m.initial_level) >= fraction * Plant.units_per_actuator
+                     for m in moves}
+            large = len(kinds) == 2  # both classes of move measured: fit both frequencies
+            rest = tuple(sorted(({m.final_level for m in moves} | {timeline.initial_level}) - {0}))
+    x0 = [fn, zeta]
+    if order == 3:
+        names.append("time_constant_s")
+        x0.append(0.05 / fn)
+        lows.append(0.0)
+        highs.append(np.inf)
+    if large:
+        names.append("large_stroke_frequency_hz")
+        x0.append(fn)
+        lows.append(FREQUENCY_RANGE_HZ[0])
+        highs.append(FREQUENCY_RANGE_HZ[1])
+    if rest:
+        names += [_angle_name(p) for p in rest]
+        x0 += [psi * p for p in rest]
+        lows += [-np.inf] * len(rest)
+        highs += [np.inf] * len(rest)
+    else:
+        names.append("gain_deg_per_level")
+        x0.append(psi)
+        lows.append(0.0)
+        highs.append(np.inf)
+    names.append("offset_deg")
+    x0.append(offset)
+    lows.append(-np.inf)
+    highs.append(np.inf)
+    if timeline is None:
+        names.append("start_time_s")
+        x0.append(g.start - (0.05 / fn if order == 3 else 0.0))
+        lows.append(-np.inf)
+        highs.append(np.inf)
+    layout = _Layout(tuple(names), order, timeline, step_levels, rest, large)
+    if t.size <= len(names):
+        raise ValueError(f"{t.size} samples cannot fit {len(names)} parameters")
+
+    def residuals(x: np.ndarray) -> np.ndarray:
+        command = layout.command(x)
+        plant = layout.plant(x, lo, hi)
+        return _predict(plant, command, moves or (command,), layout.value(x, "offset_deg"), t) - y
+
+    x0 = np.clip(np.array(x0, dtype=float), np.nextafter(lows, np.inf), np.nextafter(highs, -np.inf))
+    solution = least_squares(residuals, x0, bounds=(lows, highs), jac="3-point", x_scale="jac",
+                             xtol=1e-12, ftol=1e-12, gtol=1e-12, max_nfev=2000)
+    x = solution.x
+    dof = t.size - len(names)
+    r = solution.fun
+    s2 = float(r @ r) / dof
+    _, sv, vt = np.linalg.svd(solution.jac, full_matrices=False)
+    keep = sv > sv[0] * 1e-12
+    cov = (vt[keep].T / sv[keep] ** 2) @ vt[keep] * s2
+    se = np.sqrt(np.maximum(np.diag(cov), 0.0))
+    se[~np.isfinite(se)] = np.inf
+    quantile = float(student.ppf(0.5 + confidence / 2, dof))
+    intervals = {n: (float(v - quantile * e), float(v + quantile * e))
+                 for n, v, e in zip(names, x, se, strict=True)}
+    errors = {n: float(e) for n, e in zip(names, se, strict=True)}
+    plant = layout.plant(x, lo, hi)
+    if rest:  # Ψ reported = angle of the farthest rest level / that level (linear in x)
+        top = max(rest, key=abs)
+        k = names.index(_angle_name(top))
+        errors["gain_deg_per_level"] = float(se[k] / abs(top))
+        value = plant.degrees_per_level
+        intervals["gain_deg_per_level"] = (value - quantile * errors["gain_deg_per_level"],
+                                           value + quantile * errors["gain_deg_per_level"])
+    command = layout.command(x)
+    frozen_t, frozen_y = t.copy(), y.copy()
+    frozen_t.setflags(write=False)
+    frozen_y.setflags(write=False)
+    return Identification(
+        plant=plant.replace(name=f"identified {order}{'nd' if order == 2 else 'rd'} order"),
+        natural_frequency_hz=plant.natural_frequency_hz,
+        damping_ratio=plant.damping_ratio,
+        gain_deg_per_level=plant.degrees_per_level,
+        time_constant_s=plant.time_constant_s,
+        large_stroke_frequency_hz=plant.large_stroke_frequency_hz,
+        offset_deg=layout.value(x, "offset_deg"),
+        start_time_s=None if timeline is not None else layout.value(x, "start_time_s"),
+        intervals=MappingProxyType(intervals),
+        standard_errors=MappingProxyType(errors),
+        residual_rms_deg=float(np.sqrt(np.mean(r**2))),
+        timeline=command,
+        times=frozen_t,
+        angles=frozen_y,
+        degrees_of_freedom=dof,
+        confidence=confidence,
+        move_gap_s=move_gap_s,
+    )
