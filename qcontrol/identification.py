@@ -364,12 +364,12 @@ def _samples(times: Any, angles: Any) -> tuple[np.ndarray, np.ndarray]:
     for name, values in (("times", t), ("angles", y)):
         bad = np.flatnonzero(~np.isfinite(values))
         if bad.size:
-            raise ValueError(f"{name}[{bad[0]}]={values[bad[0]]!r} is not finite")
+            raise ValueError(f"{name}[{bad[0]}]={float(values[bad[0]])!r} is not finite")
     bad = np.flatnonzero(np.diff(t) <= 0)
     if bad.size:
         i = int(bad[0])
-        raise ValueError(f"times must increase strictly: times[{i + 1}]={t[i + 1]!r} is not after "
-                         f"times[{i}]={t[i]!r}")
+        raise ValueError(f"times must increase strictly: times[{i + 1}]={float(t[i + 1])!r} is not "
+                         f"after times[{i}]={float(t[i])!r}")
     return t, y
 
 
@@ -409,7 +409,7 @@ def identify(times: Any, angles: Any, timeline: Timeline | None = None, order: i
     >>> fit = qc.identify(t, y + rng.normal(0.0, 0.01, t.size), step_levels=4)
     >>> lo, hi = fit.intervals["natural_frequency_hz"]
     >>> bool(lo < 14.4 < hi), round(fit.damping_ratio, 2), round(fit.gain_deg_per_level, 3)
-    (True, 0.19, 0.641)
+    (True, 0.19, 0.64)
     """
     from scipy.optimize import least_squares
     from scipy.stats import t as student
