@@ -12,7 +12,7 @@ import pytest
 import qcontrol as qc
 from qcontrol.identification import _level_table, split_moves
 
-TRUTH = qc.Plant.thesis().for_move(0, 4)          # 14.4 Hz, zeta 0.19, 0.6407 deg/level
+TRUTH = qc.Plant.second_order(14.4, 0.19)          # 0.6407 deg/level: the 2nd-order thesis plant
 T = np.arange(0.0, 1.0, 1e-3)                     # 1 kHz for 1 s
 NOISE = 0.01                                      # deg, Gaussian
 
