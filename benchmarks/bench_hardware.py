@@ -239,27 +239,11 @@ def attack(n: int) -> None:
           f"after the flood stopped (max {max(reconnect) * 1e3:.1f} ms)")
 
 
-def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--rows", type=int, default=3000)
-    parser.add_argument("--repeat", type=int, default=21)
-    parser.add_argument("--pings", type=int, default=400)
-    parser.add_argument("--quantization", action="store_true", help="print the tick quantization costs first")
-    parser.add_argument("--baud", type=int, help="also upload through a UART relay at this baud rate")
-    parser.add_argument("--baud-rows", type=int, default=4096, help="rows of the table sent through the relay")
-    parser.add_argument("--attack", type=int, default=0, help="measure the reply-ignoring flood N times")
-    parser.add_argument("--only", action="store_true", help="only the --baud / --attack measurements")
-    args = parser.parse_args(argv)
-    if args.quantization:
-        quantization_costs()
-    if args.baud:
-        for window in (1, 4):
-            baud_upload(args.baud_rows, args.baud, max(3, args.repeat // 4), window)
-    if args.attack:
-        attack(args.attack)
-    if args.only:
-        return 0
-    table = _table(args.rows)
+def upload_vs_peer(rows: int, repeat: int, pings: int):
+    """Uploads of a ``rows``-row table to the emulator and the peer, interleaved; STATUS
+    round trips to both: ``(table, first, uploads, raw_times, latencies, raw_lat, ping,
+    status_reply)``."""
+    table = _table(rows)
     idle = Status(DeviceState.IDLE, 0, 0, 0, 0, (0, 0), 0, 0, 0, 0)
     status_reply = len(encode_frame(MsgType.STATUS | 0x80, 1, idle.pack()))
     sizes = {int(MsgType.BEGIN): len(encode_frame(0x82, 1)),
@@ -267,7 +251,7 @@ def main(argv: list[str] | None = None) -> int:
              int(MsgType.VERIFY): len(encode_frame(0x84, 1, bytes(4))),
              int(MsgType.STATUS): status_reply}
     emulator, emu_path = _spawn([sys.executable, "-m", "qcontrol.cli.emulate", "--port", "pty",
-                                 "--capacity", str(max(args.rows, 4096))])
+                                 "--capacity", str(max(rows, 4096))])
     peer, peer_path = _spawn([sys.executable, "-c", PEER, json.dumps(sizes)])
     fd = os.open(peer_path, os.O_RDWR | os.O_NOCTTY)
     tty.setraw(fd)
@@ -288,7 +272,7 @@ def main(argv: list[str] | None = None) -> int:
             first = host.upload(table)
             host.port = recorder.port
             uploads, raw_times = [], []
-            for _ in range(args.repeat):  # interleaved: protocol upload, then the peer's
+            for _ in range(repeat):  # interleaved: protocol upload, then the peer's
                 host.stop()
                 uploads.append(host.upload(table))
                 started = time.perf_counter()
@@ -297,7 +281,7 @@ def main(argv: list[str] | None = None) -> int:
                 raw_times.append(time.perf_counter() - started)
             latencies, raw_lat = [], []
             ping = encode_frame(MsgType.STATUS, 1)
-            for _ in range(args.pings):
+            for _ in range(pings):
                 started = time.perf_counter()
                 host.status()
                 latencies.append(time.perf_counter() - started)
@@ -309,6 +293,31 @@ def main(argv: list[str] | None = None) -> int:
         for proc in (emulator, peer):
             proc.terminate()
             proc.wait(timeout=10)
+    return table, first, uploads, raw_times, latencies, raw_lat, ping, status_reply
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--rows", type=int, default=3000)
+    parser.add_argument("--repeat", type=int, default=21)
+    parser.add_argument("--pings", type=int, default=400)
+    parser.add_argument("--quantization", action="store_true", help="print the tick quantization costs first")
+    parser.add_argument("--baud", type=int, help="also upload through a UART relay at this baud rate")
+    parser.add_argument("--baud-rows", type=int, default=4096, help="rows of the table sent through the relay")
+    parser.add_argument("--attack", type=int, default=0, help="measure the reply-ignoring flood N times")
+    parser.add_argument("--only", action="store_true", help="only the --baud / --attack measurements")
+    args = parser.parse_args(argv)
+    if args.quantization:
+        quantization_costs()
+    if args.baud:
+        for window in (1, 4):
+            baud_upload(args.baud_rows, args.baud, max(3, args.repeat // 4), window)
+    if args.attack:
+        attack(args.attack)
+    if args.only:
+        return 0
+    table, first, uploads, raw_times, latencies, raw_lat, ping, status_reply = upload_vs_peer(
+        args.rows, args.repeat, args.pings)
     seconds = [u.seconds for u in uploads]
     wire = first.bytes_sent
     median, raw_median = statistics.median(seconds), statistics.median(raw_times)
@@ -332,3 +341,15 @@ def main(argv: list[str] | None = None) -> int:
 
 if __name__ == "__main__":
     sys.exit(main())
+
+
+# the suite's protocol (python -m benchmarks): (case, ours median s, peer median s, note)
+def rows(quick: bool) -> list[tuple[str, float, float, str]]:
+    n_rows, repeat, pings = (200, 3, 20) if quick else (3000, 11, 200)
+    table, first, uploads, raw_times, latencies, raw_lat, _, _ = upload_vs_peer(n_rows, repeat, pings)
+    upload = statistics.median(u.seconds for u in uploads)
+    return [(f"upload {table.n_rows} rows to the emulator over a pty "
+             f"({table.n_rows / upload:,.0f} rows/s)", upload, statistics.median(raw_times),
+             f"no-protocol peer: the same {first.frames} frames, same reply sizes, stop-and-wait"),
+            ("STATUS round trip", statistics.median(latencies), statistics.median(raw_lat),
+             "no-protocol peer, same request and reply sizes")]

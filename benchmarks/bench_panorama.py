@@ -122,3 +122,28 @@ def main() -> None:
 
 if __name__ == "__main__":
     main()
+
+
+# the suite's protocol (python -m benchmarks): (case, ours median s, peer median s, note)
+def rows(quick: bool) -> list[tuple[str, float, float, str]]:
+    camera = Camera.from_field_of_view(640, 480, horizontal_fov_deg=50.0)
+    n_frames = 3 if quick else 9
+    sweep = make_sweep(levels=tuple(range(0, 2 * n_frames, 2)), camera=camera)
+    scene = panorama_scene()
+    tl, plant, windows = sweep.timeline, sweep.plant, sweep.timeline.exposures
+    frames = [render_blurred(scene, camera, plant, tl, w, samples=16 if quick else 48,
+                             noise=SensorNoise(), seed=i) for i, w in enumerate(windows)]
+    plan = placements_from_model(plant, tl, windows, camera, anchor="centroid")
+
+    def ours():
+        comp = Compositor.for_plan(plan, camera, dtype=np.uint8, channels=3, blend="feather")
+        for frame, placement in zip(frames, plan, strict=True):
+            comp.add(frame, placement)
+        return comp.panorama()
+
+    repeats = 1 if quick else 5
+    wall_ours = median_seconds(ours, repeats)[0]
+    wall_peer = median_seconds(lambda: feature_stitch(frames), repeats)[0]
+    status = feature_stitch(frames).message
+    return [(f"VGA sweep of {n_frames} frames, warp + feather", wall_ours, wall_peer,
+             f"cv2.Stitcher PANORAMA on the same frames ({status})")]

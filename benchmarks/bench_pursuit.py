@@ -167,3 +167,19 @@ def main(argv=None) -> int:
 
 if __name__ == "__main__":
     raise SystemExit(main())
+
+
+# the suite's protocol (python -m benchmarks): (case, ours median s, peer median s, note)
+def rows(quick: bool) -> list[tuple[str, float, float, str]]:
+    out = []
+    for shape, duration, pulses in TABLE13[:1] if quick else TABLE13:
+        profile = Profile.named(shape, duration=duration)
+        task = make_task(P3, profile, pulses=pulses)
+        desired = desired_motion(P3, task, lag_compensation=True)
+        t_on, t_target = on_grid(duration, pulses)
+        repeats = 3 if quick else 15
+        ours = median_seconds(lambda: track(P2, desired, t_on, t_target), repeats)  # noqa: B023
+        peer = median_seconds(lambda: naive_algorithm1(desired, t_on, t_target), repeats)  # noqa: B023
+        out.append((f"Algorithm 1, {shape}, {pulses} pulses", ours, peer,
+                    "Algorithm 1 re-simulating eq 59 per evaluation (same switch times)"))
+    return out

@@ -169,3 +169,20 @@ def main() -> None:
 
 if __name__ == "__main__":
     main()
+
+
+# the suite's protocol (python -m benchmarks): (case, ours median s, peer median s, note)
+def rows(quick: bool) -> list[tuple[str, float, float, str]]:
+    plant = qc.Plant.thesis()
+    qc.saccade(plant, 0, 4)  # warm imports
+    out = []
+    for n in (2,) if quick else (4, 8, 12):
+        repeats = 1 if quick else 3
+        ours = median_seconds(lambda n=n: qc.saccade(plant, 0, n), repeats)
+        peer = median_seconds(lambda n=n: peer_msdsvs(plant, n), repeats)
+        found, mine = peer_msdsvs(plant, n), qc.saccade(plant, 0, n)
+        agree = (found is not None and sum(map(abs, found[0])) == mine.n_switches
+                 and abs(found[1] - mine.end_time) < 1e-6)
+        out.append((f"MSDSVS 0->{n}, min_switches bounded", ours, peer,
+                    f"published nested-loop recipe + scipy root; same answer: {'yes' if agree else 'NO'}"))
+    return out

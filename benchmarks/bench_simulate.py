@@ -73,3 +73,22 @@ def main() -> None:
 
 if __name__ == "__main__":
     main()
+
+
+# the suite's protocol (python -m benchmarks): (case, ours median s, peer median s, note)
+def rows(quick: bool) -> list[tuple[str, float, float, str]]:
+    plant, dt = qc.Plant.thesis(), 1e-5
+    samples = 5_000 if quick else 50_000
+    t = np.arange(samples) * dt
+    sysd = control.sample_system(plant.to_state_space(), dt, method="zoh")
+    x0 = np.linalg.solve(np.eye(2) - sysd.A, sysd.B[:, 0] * 8)
+    out = []
+    for n in (20,) if quick else (20, 2000):
+        tl = random_timeline(n, dt, samples - 1)
+        u = tl.levels_at(t).astype(float)
+        repeats = 3 if quick else 15
+        ours = median_seconds(lambda tl=tl: qc.simulate(plant, tl, t), repeats)
+        peer = median_seconds(lambda u=u: control.forced_response(sysd, t, u, X0=x0), repeats)
+        out.append((f"{n} switches, {samples} samples", ours, peer,
+                    "control.forced_response on the ZOH model (same grid)"))
+    return out

@@ -46,3 +46,19 @@ def main() -> None:
 
 if __name__ == "__main__":
     main()
+
+
+# the suite's protocol (python -m benchmarks): (case, ours median s, peer median s, note)
+def rows(quick: bool) -> list[tuple[str, float, float, str]]:
+    repeat = 1 if quick else 5
+    chosen = COMMANDS[:1] if quick else COMMANDS
+    peer, runs = [], {f"{p} {' '.join(a)}": [] for p, a in chosen}
+    for _ in range(repeat):
+        peer.append(wall("pass", []))
+        for package, args in chosen:
+            code = f"import sys; from {package}.cli import main; sys.exit(main())"
+            runs[f"{package} {' '.join(args)}"].append(wall(code, args))
+    base = statistics.median(peer)
+    return [(label.replace("_", "-"), statistics.median(times), base,
+             "bare interpreter: python -c pass (ratio < 1: what the tool adds)")
+            for label, times in runs.items()]

@@ -494,7 +494,7 @@ def identify(times: Any, angles: Any, timeline: Timeline | None = None, order: i
         return _predict(plant, command, moves or (command,), layout.value(x, "offset_deg"), t) - y
 
     x0 = np.clip(np.array(x0, dtype=float), np.nextafter(lows, np.inf), np.nextafter(highs, -np.inf))
-    solution = least_squares(residuals, x0, bounds=(lows, highs), jac="3-point", x_scale="jac",
+    solution = least_squares(residuals, x0, bounds=(lows, highs), jac="2-point", x_scale="jac",
                              xtol=1e-12, ftol=1e-12, gtol=1e-12, max_nfev=2000)
     x = solution.x
     dof = t.size - len(names)
