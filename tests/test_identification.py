@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 
 import qcontrol as qc
-from qcontrol.identification import _level_table, split_moves
+from qcontrol.identification import split_moves
+from qcontrol.identification.moves import level_table
 
 TRUTH = qc.Plant.second_order(14.4, 0.19)          # 0.6407 deg/level: the 2nd-order thesis plant
 T = np.arange(0.0, 1.0, 1e-3)                     # 1 kHz for 1 s
@@ -104,10 +105,10 @@ def test_any_switching_command_with_its_timeline():
 
 
 @pytest.mark.slow
-def test_several_moves_recover_the_amplitude_dependent_plant_and_level_table():
+def test_several_moves_recover_the_amplitude_dependent_plant_andlevel_table():
     """§3.2.2: 14.4 Hz for moves below 77 % of full stroke, 16.1 Hz for a full-stroke move;
     the angles of the rest levels (a level table, Fig 71) are fitted, not assumed linear."""
-    table = _level_table([4, 8, 16], [2.5, 5.3, 11.0], 0, 16)
+    table = level_table([4, 8, 16], [2.5, 5.3, 11.0], 0, 16)
     truth = qc.Plant.second_order(14.4, 0.19, large_stroke_frequency_hz=16.1,
                                   level_angles_deg=table)
     command = qc.Timeline(times=[0.1, 0.8, 1.5, 2.2], deltas=[4, -4, 16, -8])

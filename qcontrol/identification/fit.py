@@ -1,35 +1,7 @@
-"""Plant identification from a measured response (§3.2.1, Fig 9; §3.2.2).
-
-The thesis identified its model "by the observation of a step response" (Fig 9): 14.4 Hz,
-ζ 0.19, and 16.1 Hz for a full-stroke step.  :func:`identify` does the same by nonlinear
-least squares on samples ``(t, θ)`` of a measured response:
-
-``min_x Σᵢ (θ_model(tᵢ; x) − θᵢ)²``  with  ``θ_model = qcontrol.simulate(plant(x), command(x), t) + θ₀``
-
-so identification and simulation use one model (the exact closed form, eqs 6 / 41 / 43).
-``x`` holds ``ωn`` (as ``fn``), ``ζ``, the degrees per level ``Ψ`` (eq 36), ``τ`` for the
-third-order model (eq 40), the encoder's angle of level 0 ``θ₀``, and — for a bare step
-without a timeline — the step's start time.  Confidence intervals come from the Jacobian
-``J`` at the optimum: ``cov = s² (JᵀJ)⁻¹`` with ``s² = SSR / (n − p)`` and Student-t
-quantiles with ``n − p`` degrees of freedom (the linearised, white-noise intervals).
-
-* **One step, no timeline.** The start time and the size in degrees are found from the data;
-  the size in levels is ``step_levels`` (default 1, so the gain is the step's height).  The
-  initial guess: settled angles before and after, the crossings of the final value (the
-  damped period), the overshoot and the logarithmic decrement of successive lobes (ζ).
-* **Any switching command** (a :class:`~qcontrol.Timeline` whose instants are known): the
-  guess is a grid over ``fn`` and ``ζ`` with ``Ψ`` and ``θ₀`` solved linearly at each node.
-* **Several moves** (events separated by rests longer than ``move_gap_s``): each move is
-  simulated on the plant its amplitude picks (:meth:`Plant.for_command`, §3.2.2) and the moves'
-  level responses are superposed; the fit returns a :class:`~qcontrol.Plant` with a second
-  natural frequency ``large_stroke_frequency_hz`` when moves of both classes were measured,
-  and its level table ``level_angles_deg`` (Fig 71): the angle of every level the moves rest
-  at is a fitted parameter, the levels in between are interpolated.
-"""
+"""The least-squares fit through :func:`qcontrol.simulate` and its result, :class:`Identification`."""
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from types import MappingProxyType
@@ -37,18 +9,19 @@ from typing import Any
 
 import numpy as np
 
+from qcontrol.identification.guess import grid_guess, step_guess
+from qcontrol.identification.moves import level_table, predict, split_moves
 from qcontrol.plant import DAMPING_RANGE, FREQUENCY_RANGE_HZ, TIME_CONSTANT_PERIODS, Plant
-from qcontrol.simulate import Response, simulate
 from qcontrol.timeline import Timeline
 from qcontrol.validate import integer, real
 
-__all__ = ["Identification", "identify", "split_moves"]
+__all__ = ["MIN_SAMPLES", "Identification", "identify"]
 
 #: fewest samples a fit accepts (a period needs many more; this guards the statistics)
 MIN_SAMPLES = 20
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)  # holds arrays: compared by identity
 class Identification:
     """Result of :func:`identify`: the fitted plant, its parameters and their intervals.
 
@@ -131,7 +104,7 @@ class Identification:
         True
         """
         moves = split_moves(self.timeline, self.move_gap_s)
-        return _predict(self.plant, self.timeline, moves, self.offset_deg, np.asarray(t, float))
+        return predict(self.plant, self.timeline, moves, self.offset_deg, np.asarray(t, float))
 
     def to_dict(self) -> dict[str, Any]:
         """Plain data for ``qcontrol identify --json`` (intervals as ``[low, high]``).
@@ -163,46 +136,6 @@ class Identification:
         }
 
 
-def split_moves(timeline: Timeline, gap_s: float) -> tuple[Timeline, ...]:
-    """The timeline's moves: runs of events with no rest longer than ``gap_s`` between them.
-
-    Each move is a timeline of its own starting at the level the previous move left, so
-    :func:`qcontrol.simulate` picks its plant by its own amplitude (§3.2.2).
-
-    Examples
-    --------
-    >>> import qcontrol as qc
-    >>> from qcontrol.identification import split_moves
-    >>> tl = qc.Timeline(times=[0.0, 0.01, 0.5, 1.0], deltas=[3, 1, -4, 16])
-    >>> [(m.initial_level, m.final_level) for m in split_moves(tl, 0.1)]
-    [(0, 4), (4, 0), (0, 16)]
-    """
-    times, deltas = timeline.times, timeline.deltas
-    if times.size == 0:
-        return ()
-    cuts = np.flatnonzero(np.diff(times) > gap_s) + 1
-    moves, level = [], timeline.initial_level
-    for index in np.split(np.arange(times.size), cuts):
-        move = Timeline(times=times[index], deltas=deltas[index], initial_level=level,
-                        min_level=timeline.min_level, max_level=timeline.max_level)
-        moves.append(move)
-        level = move.final_level
-    return tuple(moves)
-
-
-def _predict(plant: Plant, timeline: Timeline, moves: tuple[Timeline, ...], offset: float,
-             t: np.ndarray) -> np.ndarray:
-    """θ₀ + the simulated response: one move through :func:`qcontrol.simulate` itself; several
-    moves superposed in the level coordinate, each on the plant its amplitude picks."""
-    if len(moves) <= 1:
-        return simulate(plant, timeline, t) + offset
-    levels = np.full(t.shape, float(timeline.initial_level))
-    for move in moves:
-        levels += Response(plant, move).levels(t) - move.initial_level
-    return plant.angle_of_level(levels) + offset
-
-
-# ---------------------------------------------------------------------------- parameters
 @dataclass(frozen=True)
 class _Layout:
     """How the parameter vector ``x`` maps to a plant, a command and an offset."""
@@ -227,7 +160,7 @@ class _Layout:
         if self.large:
             fields["large_stroke_frequency_hz"] = self.value(x, "large_stroke_frequency_hz")
         if self.rest_levels:
-            table = _level_table(self.rest_levels, [self.value(x, _angle_name(p)) for p in
+            table = level_table(self.rest_levels, [self.value(x, _angle_name(p)) for p in
                                                     self.rest_levels], lo, hi)
             top = max(self.rest_levels, key=abs)
             fields["level_angles_deg"] = table
@@ -250,110 +183,6 @@ def _angle_name(level: int) -> str:
     return f"level_angle_deg[{level}]"
 
 
-def _level_table(levels: Sequence[int], angles: Sequence[float], lo: int, hi: int) -> tuple:
-    """Angles of every level ``lo..hi``: the fitted rest levels and level 0 (0°), linear in
-    between, the end segments' slopes beyond."""
-    known = dict(zip(levels, angles, strict=True)) | {0: 0.0}
-    grid = np.array(sorted(known), dtype=float)
-    values = np.array([known[int(p)] for p in grid])
-    every = np.arange(lo, hi + 1, dtype=float)
-    table = np.interp(every, grid, values)
-    if grid.size >= 2:
-        low_slope = (values[1] - values[0]) / (grid[1] - grid[0])
-        high_slope = (values[-1] - values[-2]) / (grid[-1] - grid[-2])
-        table = np.where(every < grid[0], values[0] + (every - grid[0]) * low_slope, table)
-        table = np.where(every > grid[-1], values[-1] + (every - grid[-1]) * high_slope, table)
-    return tuple(float(v) for v in table)
-
-
-# ---------------------------------------------------------------------------- initial guess
-@dataclass(frozen=True)
-class _StepGuess:
-    start: float
-    before: float
-    after: float
-    frequency_hz: float
-    damping: float
-
-
-def _noise(y: np.ndarray) -> float:
-    """Robust standard deviation of white noise from first differences (MAD / √2)."""
-    d = np.diff(y)
-    return float(1.4826 * np.median(np.abs(d - np.median(d))) / math.sqrt(2.0))
-
-
-def _step_guess(t: np.ndarray, y: np.ndarray) -> _StepGuess:
-    """Start, settled angles, damped period (crossings of the final value), ζ (logarithmic
-    decrement of successive lobes, else the overshoot) of one measured step."""
-    n = t.size
-    before = float(np.median(y[: max(3, n // 20)]))
-    tail = y[-max(5, n // 10):]
-    after = float(np.median(tail))
-    noise = _noise(tail)
-    height = after - before
-    if not abs(height) > 10 * noise or height == 0:
-        raise ValueError(f"no step found: the settled angles before ({before:.6g} deg) and after "
-                         f"({after:.6g} deg) differ by less than 10 x the noise ({noise:.3g} deg)")
-    u = (y - before) / height - 1.0                      # -1 at rest before, 0 once settled
-    band = max(5 * noise / abs(height), 0.01)
-    state = np.where(u > band, 1, np.where(u < -band, -1, 0))
-    marked = np.flatnonzero(state)
-    flips = marked[1:][np.diff(state[marked]) != 0]       # first sample of each new side
-    lasts = marked[:-1][np.diff(state[marked]) != 0]      # last sample of the side before
-    crossings = []
-    for a, b in zip(lasts, flips, strict=True):          # interpolate u = 0 in between
-        k = a + int(np.flatnonzero(np.sign(u[a:b + 1]) != np.sign(u[a]))[0])
-        crossings.append(t[k - 1] + (t[k] - t[k - 1]) * u[k - 1] / (u[k - 1] - u[k]))
-    if len(crossings) < 3:
-        raise ValueError(f"the data must contain at least one period of the oscillation about "
-                         f"the final angle: found {len(crossings)} crossing(s) of it, need 3 "
-                         f"(record longer, or is the response overdamped?)")
-    bounds = [*flips, n]
-    lobes = [np.max(np.abs(u[a:b])) for a, b in zip(bounds[:-1], bounds[1:], strict=True)]
-    peak = flips[0] + int(np.argmax(np.abs(u[flips[0]:bounds[1]])))
-    lobes = [e for e in lobes if e > 3 * band]
-    half = float(np.median(np.diff(crossings)))           # half the damped period
-    if len(lobes) >= 2:  # logarithmic decrement per half period, least squares over lobes
-        slope = np.polyfit(np.arange(len(lobes)), np.log(lobes), 1)[0]
-        decrement = -2.0 * slope
-        zeta = decrement / math.sqrt(4 * math.pi**2 + decrement**2)
-    else:  # overshoot M = e^{-ζπ/√(1-ζ²)}
-        lm = math.log(max(min(lobes[0], 0.999), 1e-6))
-        zeta = -lm / math.sqrt(math.pi**2 + lm**2)
-    zeta = min(max(zeta, 2 * DAMPING_RANGE[0]), 0.95)
-    frequency = 1.0 / (2.0 * half * math.sqrt(1.0 - zeta**2))
-    return _StepGuess(float(t[peak]) - half, before, after, frequency, zeta)
-
-
-def _grid_guess(t: np.ndarray, y: np.ndarray, timeline: Timeline,
-                moves: tuple[Timeline, ...]) -> tuple[float, float, float, float]:
-    """Best ``(fn, ζ, Ψ, θ₀)`` on a grid of fn (3 % steps) × ζ; Ψ and θ₀ linear per node."""
-    span = float(t[-1] - t[0])
-    step = float(np.median(np.diff(t)))
-    low = max(1.0 / span, FREQUENCY_RANGE_HZ[0])
-    high = min(0.25 / step, FREQUENCY_RANGE_HZ[1])
-    if not high > low:
-        raise ValueError(f"the samples ({t.size} over {span:g} s) are too few or too short to "
-                         "contain a period")
-    best = (math.inf, 0.0, 0.0, 0.0, 0.0)
-    ones = np.ones_like(t)
-    for fn in np.geomspace(low, high, max(2, int(math.log(high / low) / math.log(1.03)) + 1)):
-        for zeta in (0.03, 0.1, 0.2, 0.35, 0.6):
-            plant = Plant(fn, zeta, degrees_per_level=1.0, min_level=timeline.min_level,
-                          max_level=timeline.max_level, units_per_actuator=max(
-                              16, abs(timeline.min_level), timeline.max_level))
-            levels = _predict(plant, timeline, moves, 0.0, t)
-            a = np.column_stack((levels, ones))
-            coef, *_ = np.linalg.lstsq(a, y, rcond=None)
-            cost = float(np.sum((a @ coef - y) ** 2))
-            if cost < best[0] and coef[0] > 0:
-                best = (cost, float(fn), zeta, float(coef[0]), float(coef[1]))
-    if not math.isfinite(best[0]):
-        raise ValueError("no model with a positive gain fits the data and the timeline")
-    return best[1:]
-
-
-# ---------------------------------------------------------------------------- the fit
 def _samples(times: Any, angles: Any) -> tuple[np.ndarray, np.ndarray]:
     t = np.asarray(times, dtype=float).reshape(-1)
     y = np.asarray(angles, dtype=float).reshape(-1)
@@ -434,7 +263,7 @@ def identify(times: Any, angles: Any, timeline: Timeline | None = None, order: i
     rest: tuple[int, ...] = ()
     large = False
     if timeline is None:
-        g = _step_guess(t, y)
+        g = step_guess(t, y)
         psi = abs(g.after - g.before) / abs(step_levels)
         offset = g.before if step_levels > 0 else g.after
         fn, zeta, moves = g.frequency_hz, g.damping, ()
@@ -446,7 +275,7 @@ def identify(times: Any, angles: Any, timeline: Timeline | None = None, order: i
         if timeline.n_events == 0:
             raise ValueError("timeline has no events: a response at rest identifies nothing")
         moves = split_moves(timeline, move_gap_s)
-        fn, zeta, psi, offset = _grid_guess(t, y, timeline, moves)
+        fn, zeta, psi, offset = grid_guess(t, y, timeline, moves)
         lo, hi = timeline.min_level, timeline.max_level
         if len(moves) > 1:
             fraction = Plant.large_stroke_fraction  # the §3.2.2 rule's default threshold
@@ -491,7 +320,7 @@ def identify(times: Any, angles: Any, timeline: Timeline | None = None, order: i
     def residuals(x: np.ndarray) -> np.ndarray:
         command = layout.command(x)
         plant = layout.plant(x, lo, hi)
-        return _predict(plant, command, moves or (command,), layout.value(x, "offset_deg"), t) - y
+        return predict(plant, command, moves or (command,), layout.value(x, "offset_deg"), t) - y
 
     x0 = np.clip(np.array(x0, dtype=float), np.nextafter(lows, np.inf), np.nextafter(highs, -np.inf))
     solution = least_squares(residuals, x0, bounds=(lows, highs), jac="2-point", x_scale="jac",
