@@ -105,7 +105,7 @@ def test_any_switching_command_with_its_timeline():
 
 
 @pytest.mark.slow
-def test_several_moves_recover_the_amplitude_dependent_plant_andlevel_table():
+def test_several_moves_recover_the_amplitude_dependent_plant_and_level_table():
     """§3.2.2: 14.4 Hz for moves below 77 % of full stroke, 16.1 Hz for a full-stroke move;
     the angles of the rest levels (a level table, Fig 71) are fitted, not assumed linear."""
     table = level_table([4, 8, 16], [2.5, 5.3, 11.0], 0, 16)
