@@ -35,6 +35,15 @@ def test_recovers_fn_zeta_within_1_percent_and_gain_within_half_a_percent():
         assert fit.residual_rms_deg == pytest.approx(NOISE, rel=0.1)  # white noise is left
 
 
+@pytest.mark.parametrize("at", [0.0, 0.003, 0.7])
+def test_the_step_may_start_anywhere_in_the_record(at):
+    """At the first sample (no rest before it), or with only 0.3 s of ringing recorded."""
+    fit = qc.identify(T, _step(at=at, seed=5), step_levels=4)
+    assert fit.start_time_s == pytest.approx(at, abs=3e-4)
+    assert fit.natural_frequency_hz == pytest.approx(14.4, rel=0.01)
+    assert fit.damping_ratio == pytest.approx(0.19, rel=0.01)
+
+
 def test_noise_free_fit_is_exact_up_and_down_with_an_offset():
     for levels in (4, -3):
         y = _step(levels=levels, noise=0.0) + 1.25           # encoder zero at 1.25 deg

@@ -62,10 +62,12 @@ def step_guess(t: np.ndarray, y: np.ndarray) -> StepGuess:
     (14.4, 0.19, 0.1)
     """
     n = t.size
-    before = float(np.median(y[: max(3, n // 20)]))
     tail = y[-max(5, n // 10):]
     after = float(np.median(tail))
     noise = noise_level(tail)
+    first = float(np.median(y[:3]))                      # at rest (a step starts with zero slope)
+    moved = np.flatnonzero(np.abs(y - first) > 5 * noise)
+    before = float(np.median(y[: max(3, int(moved[0]) if moved.size else n)]))
     height = after - before
     if not abs(height) > 10 * noise or height == 0:
         raise ValueError(f"no step found: the settled angles before ({before:.6g} deg) and after "
