@@ -106,3 +106,24 @@ def test_missing_file_and_bad_plot_suffix(tmp_path, step_csv, capsys):
     assert "none.csv" in capsys.readouterr().err
     assert main(["identify", step_csv[0], "--plot", str(tmp_path / "fit.xyz")]) == 2
     assert "--plot" in capsys.readouterr().err
+
+
+@pytest.mark.slow
+def test_several_moves_print_both_frequencies_and_the_level_table(tmp_path, capsys):
+    from qcontrol.identification.moves import predict, split_moves
+
+    command = qc.Timeline(times=[0.1, 0.8, 1.5, 2.2], deltas=[4, -4, 16, -8])
+    t = np.arange(0.0, 2.9, 1e-3)
+    y = predict(qc.Plant.thesis(), command, split_moves(command, 0.1), 0.3, t)
+    data = _write(tmp_path / "moves.csv", t, y + np.random.default_rng(2).normal(0, 0.01, t.size))
+    timeline = tmp_path / "moves.json"
+    timeline.write_text(command.to_json())
+    assert main(["identify", data, "--timeline", str(timeline)]) == 0
+    out = capsys.readouterr().out
+    large = float(out.split("large-stroke frequency (§3.2.2): ")[1].split(" Hz")[0])
+    assert large == pytest.approx(16.1, rel=0.002)
+    table = out.split("level table (rest levels fitted, the others interpolated): ")[1]
+    assert table.startswith("4: 2.56") and "16: 10.25" in table
+    assert main(["identify", data, "--timeline", str(timeline), "--json"]) == 0
+    plant = qc.Plant.from_dict(json.loads(capsys.readouterr().out)["plant"])
+    assert plant.level_angles_deg is not None and plant.large_stroke_frequency_hz is not None

@@ -119,6 +119,11 @@ def _cmd_identify(args: argparse.Namespace) -> int:
                   f"{_interval(fit, 'large_stroke_frequency_hz')}")
         print(f"damping ratio: {fit.damping_ratio:.5g} {_interval(fit, 'damping_ratio')}")
         print(f"gain: {fit.gain_deg_per_level:.5g} deg/level {_interval(fit, 'gain_deg_per_level')}")
+        fitted = [name for name in fit.intervals if name.startswith("level_angle_deg[")]
+        if fitted:  # several moves: the rest levels' angles (the level table, Fig 71)
+            print("level table (rest levels fitted, the others interpolated): " + ", ".join(
+                f"{name[16:-1]}: {fit.plant.angle_of_level(int(name[16:-1])):.5g} deg "
+                f"{_interval(fit, name)}" for name in fitted))
         if fit.time_constant_s is not None:
             print(f"time constant: {fit.time_constant_s * 1e3:.4g} ms "
                   f"{_interval(fit, 'time_constant_s', 1e3, 4)}")
