@@ -324,7 +324,7 @@ def identify(times: Any, angles: Any, timeline: Timeline | None = None, order: i
 
     x0 = np.clip(np.array(x0, dtype=float), np.nextafter(lows, np.inf), np.nextafter(highs, -np.inf))
     solution = least_squares(residuals, x0, bounds=(lows, highs), jac="2-point", x_scale="jac",
-                             xtol=1e-12, ftol=1e-12, gtol=1e-12, max_nfev=2000)
+                             xtol=1e-10, ftol=1e-10, gtol=1e-10, max_nfev=2000)
     x = solution.x
     dof = t.size - len(names)
     r = solution.fun
