@@ -56,12 +56,25 @@ def peer(t: np.ndarray, y: np.ndarray) -> np.ndarray:
     return curve_fit(eq6, t, y, p0=[14.4 * 1.1, 0.19 * 1.1, 0.6407 * 0.9, 0.0, 0.1])[0]
 
 
+def _side_by_side(ours, peer, repeats: int) -> tuple[float, float]:
+    """Medians of ``ours`` and ``peer`` run in turn, round after round (a load burst on a
+    shared machine hits both alike, so the ratio stays fair)."""
+    ours(), peer()  # warm-up
+    times: tuple[list[float], list[float]] = ([], [])
+    for _ in range(repeats):
+        for function, bucket in zip((ours, peer), times, strict=True):
+            start = time.perf_counter()
+            function()
+            bucket.append(time.perf_counter() - start)
+    return statistics.median(times[0]), statistics.median(times[1])
+
+
 def rows(quick: bool) -> list[tuple[str, float, float, str]]:
     t = T[:600] if quick else T
     y = measured(0, t)
     repeats = 2 if quick else 15
-    ours = median_seconds(lambda: qc.identify(t, y, step_levels=4), repeats)
-    theirs = median_seconds(lambda: peer(t, y), repeats)
+    ours, theirs = _side_by_side(lambda: qc.identify(t, y, step_levels=4), lambda: peer(t, y),
+                                 repeats)
     fit, popt = qc.identify(t, y, step_levels=4), peer(t, y)
     return [(f"4-level step, {t.size} samples at 1 kHz, 0.01 deg noise", ours, theirs,
              f"scipy curve_fit of eq 6 from a 10 % guess; fn {fit.natural_frequency_hz:.4f} vs "

@@ -169,6 +169,19 @@ if __name__ == "__main__":
     raise SystemExit(main())
 
 
+def _side_by_side(ours, peer, repeats: int) -> tuple[float, float]:
+    """Medians of ``ours`` and ``peer`` run in turn, round after round (a load burst on a
+    shared machine hits both alike, so the ratio stays fair)."""
+    ours(), peer()  # warm-up
+    times: tuple[list[float], list[float]] = ([], [])
+    for _ in range(repeats):
+        for function, bucket in zip((ours, peer), times, strict=True):
+            start = time.perf_counter()
+            function()
+            bucket.append(time.perf_counter() - start)
+    return statistics.median(times[0]), statistics.median(times[1])
+
+
 # the suite's protocol (python -m benchmarks): (case, ours median s, peer median s, note)
 def rows(quick: bool) -> list[tuple[str, float, float, str]]:
     out = []
@@ -178,8 +191,8 @@ def rows(quick: bool) -> list[tuple[str, float, float, str]]:
         desired = desired_motion(P3, task, lag_compensation=True)
         t_on, t_target = on_grid(duration, pulses)
         repeats = 3 if quick else 15
-        ours = median_seconds(lambda: track(P2, desired, t_on, t_target), repeats)  # noqa: B023
-        peer = median_seconds(lambda: naive_algorithm1(desired, t_on, t_target), repeats)  # noqa: B023
+        ours, peer = _side_by_side(lambda: track(P2, desired, t_on, t_target),  # noqa: B023
+                                   lambda: naive_algorithm1(desired, t_on, t_target), repeats)  # noqa: B023
         out.append((f"Algorithm 1, {shape}, {pulses} pulses", ours, peer,
                     "Algorithm 1 re-simulating eq 59 per evaluation (same switch times)"))
     return out

@@ -171,6 +171,19 @@ if __name__ == "__main__":
     main()
 
 
+def _side_by_side(ours, peer, repeats: int) -> tuple[float, float]:
+    """Medians of ``ours`` and ``peer`` run in turn, round after round (a load burst on a
+    shared machine hits both alike, so the ratio stays fair)."""
+    ours(), peer()  # warm-up
+    times: tuple[list[float], list[float]] = ([], [])
+    for _ in range(repeats):
+        for function, bucket in zip((ours, peer), times, strict=True):
+            start = time.perf_counter()
+            function()
+            bucket.append(time.perf_counter() - start)
+    return statistics.median(times[0]), statistics.median(times[1])
+
+
 # the suite's protocol (python -m benchmarks): (case, ours median s, peer median s, note)
 def rows(quick: bool) -> list[tuple[str, float, float, str]]:
     plant = qc.Plant.thesis()
@@ -178,8 +191,8 @@ def rows(quick: bool) -> list[tuple[str, float, float, str]]:
     out = []
     for n in (2,) if quick else (4, 8, 12):
         repeats = 1 if quick else 3
-        ours = median_seconds(lambda n=n: qc.saccade(plant, 0, n), repeats)
-        peer = median_seconds(lambda n=n: peer_msdsvs(plant, n), repeats)
+        ours, peer = _side_by_side(lambda n=n: qc.saccade(plant, 0, n),
+                                   lambda n=n: peer_msdsvs(plant, n), repeats)
         found, mine = peer_msdsvs(plant, n), qc.saccade(plant, 0, n)
         agree = (found is not None and sum(map(abs, found[0])) == mine.n_switches
                  and abs(found[1] - mine.end_time) < 1e-6)

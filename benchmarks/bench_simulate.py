@@ -75,6 +75,19 @@ if __name__ == "__main__":
     main()
 
 
+def _side_by_side(ours, peer, repeats: int) -> tuple[float, float]:
+    """Medians of ``ours`` and ``peer`` run in turn, round after round (a load burst on a
+    shared machine hits both alike, so the ratio stays fair)."""
+    ours(), peer()  # warm-up
+    times: tuple[list[float], list[float]] = ([], [])
+    for _ in range(repeats):
+        for function, bucket in zip((ours, peer), times, strict=True):
+            start = time.perf_counter()
+            function()
+            bucket.append(time.perf_counter() - start)
+    return statistics.median(times[0]), statistics.median(times[1])
+
+
 # the suite's protocol (python -m benchmarks): (case, ours median s, peer median s, note)
 def rows(quick: bool) -> list[tuple[str, float, float, str]]:
     plant, dt = qc.Plant.thesis(), 1e-5
@@ -87,8 +100,8 @@ def rows(quick: bool) -> list[tuple[str, float, float, str]]:
         tl = random_timeline(n, dt, samples - 1)
         u = tl.levels_at(t).astype(float)
         repeats = 3 if quick else 15
-        ours = median_seconds(lambda tl=tl: qc.simulate(plant, tl, t), repeats)
-        peer = median_seconds(lambda u=u: control.forced_response(sysd, t, u, X0=x0), repeats)
+        ours, peer = _side_by_side(lambda tl=tl: qc.simulate(plant, tl, t),
+                                   lambda u=u: control.forced_response(sysd, t, u, X0=x0), repeats)
         out.append((f"{n} switches, {samples} samples", ours, peer,
                     "control.forced_response on the ZOH model (same grid)"))
     return out
