@@ -12,8 +12,6 @@ from pathlib import Path
 import pytest
 import yaml
 
-import qcontrol
-
 ROOT = Path(__file__).resolve().parents[1]
 HOWTO = ROOT / "docs" / "howto"
 #: a python block right after this marker is shown but not run; the reason follows it
@@ -21,7 +19,7 @@ NOT_RUN = re.compile(r"<!-- howto: not run \((?P<reason>[^)]*)\) -->\n```python\
 _BLOCK = re.compile(r"^```(?P<lang>\w*)[^\n]*\n(?P<body>.*?)^```\s*$", re.M | re.S)
 #: pages whose blocks take over ~1 s together (measured with --durations; the default run
 #: keeps the fast ones)
-SLOW = {"saccade.md", "pursuit.md", "export-send.md", "deblur.md", "panorama.md"}
+SLOW = {"saccade.md", "pursuit.md", "export-send.md", "deblur.md", "panorama.md", "identify.md"}
 
 
 def python_blocks(text: str) -> tuple[list[str], list[str]]:
@@ -58,14 +56,9 @@ def test_howto_runs_as_written(page, tmp_path, monkeypatch):
             exec(compile(block, f"{page.name}[block {k + 1}]", "exec"), namespace)  # noqa: S102
 
 
-def test_only_the_identify_guide_holds_a_block_back_and_only_until_identify_is_merged():
+def test_no_guide_holds_a_block_back():
     held = {page.name: python_blocks(page.read_text(encoding="utf-8"))[1] for page in PAGES}
-    assert {name for name, blocks in held.items() if blocks} <= {"identify.md"}
-    if "identify" in getattr(qcontrol, "__all__", ()):
-        pytest.fail("qc.identify exists now: remove the 'howto: not run' marker in docs/howto/identify.md "
-                    "so its example runs")
-    assert held["identify.md"], "identify.md should show its example"
-    compile(held["identify.md"][0], "identify.md", "exec")  # at least valid Python
+    assert not any(held.values()), f"guides with blocks that do not run: {[n for n, b in held.items() if b]}"
 
 
 def test_the_not_run_marker_is_recognised():
