@@ -18,5 +18,7 @@ methods:
   - {name: msdsvs, label: min_switches bounded, objective: min_switches, levels: bounded}
   - {name: msdsvs, label: robust bounded, objective: min_switches, levels: bounded, robust: zvd}
   - {name: msdsvs, label: min_time actuator, objective: min_time, levels: actuator}
+  - {name: settle_optimal, label: settle-optimal min_switches, objective: min_switches, levels: bounded}
+  - {name: settle_optimal, label: settle-optimal min_time, objective: min_time, levels: actuator}
 metrics:
   band: 0.02

@@ -22,6 +22,7 @@ methods:
   - um_zv
   - zv
   - zvd
+  - {name: band_robust, label: "band-robust <=5 %, <=20 switches", limit_pct: 5, max_switches: 20}
 metrics:
   band: 0.02
   include: [n_switches, last_switch_ms, settling_time_ms, peak_velocity_deg_s, residual_vibration,

@@ -17,5 +17,7 @@ methods:
   - step
   - {name: msdsvs, label: min_switches bounded, objective: min_switches, levels: bounded}
   - {name: msdsvs, label: min_time actuator, objective: min_time, levels: actuator}
+  - {name: settle_optimal, label: settle-optimal min_switches, objective: min_switches, levels: bounded}
+  - {name: settle_optimal, label: settle-optimal min_time, objective: min_time, levels: actuator}
 metrics:
   band: 0.02

@@ -284,9 +284,11 @@ def _plants(scenario: Scenario, task: Task) -> tuple[Plant, Plant]:
     return scenario.plant, evaluation
 
 
-def _design(choice: MethodChoice, plant: Plant, task: Task) -> Command:
+def _design(choice: MethodChoice, plant: Plant, task: Task, evaluation_plant: Plant) -> Command:
     if task.kind == "scan" and "scan" not in choice.method.tasks:
         return compose_scan(choice.method, plant, task, choice.options)
+    if choice.method.evaluation_aware:  # e.g. settle_optimal: instants tuned on the evaluation plant
+        return choice.method.design(plant, task, choice.options, evaluation_plant=evaluation_plant)
     return choice.method.design(plant, task, choice.options)
 
 
@@ -307,7 +309,7 @@ def run_case(scenario: Scenario, label: str, task: Task, choice: MethodChoice,
         # a composed scan sees the scenario's plant with its amplitude rule, so that
         # compose_scan's one-model check compares the moves, not the chosen model with itself
         command = _design(choice, scenario.plant if task.kind == "scan" else design_plant,
-                          task)
+                          task, evaluation_plant)
     except ValueError as error:
         return CaseResult(command=None, error=str(error), **common)
     elapsed = time.perf_counter() - started
@@ -325,7 +327,8 @@ def run_case(scenario: Scenario, label: str, task: Task, choice: MethodChoice,
             values[name] = math.nan
             notes.append(f"{name}: {error}")
     if isinstance(command, Timeline) and evaluation_plant != design_plant:
-        notes.append(f"designed on {design_plant.describe()}; evaluated on "
+        tuned = "; optimised and" if choice.method.evaluation_aware else ";"
+        notes.append(f"designed on {design_plant.describe()}{tuned} evaluated on "
                      f"{evaluation_plant.describe()}")
     return CaseResult(command=command, metrics=MappingProxyType(values), notes=tuple(notes),
                       design_seconds=elapsed, **common)

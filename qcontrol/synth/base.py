@@ -208,6 +208,9 @@ class Method:
         False for reference commands binary units cannot produce (continuous shapers).
     model : str
         Which plant model the method designs on (shown in reports).
+    evaluation_aware : bool
+        True for a method that also optimises on the evaluation plant: scenarios call
+        ``design(plant, task, options, evaluation_plant=...)``.
     """
 
     name: str
@@ -217,6 +220,7 @@ class Method:
     options_type: type[Options] | None = None
     implementable: bool = True
     model: str = "the scenario plant"
+    evaluation_aware: bool = False
 
     @property
     def options(self) -> tuple[Option, ...]:

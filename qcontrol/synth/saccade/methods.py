@@ -6,6 +6,10 @@
 ``um_zv``   unity-magnitude ZV ``+Δ −Δ +Δ`` (integer)
 ``zv``      continuous ZV shaper (reference only: non-integer amplitudes)
 ``zvd``     continuous ZVD shaper (reference only)
+``settle_optimal``  MSDSVS's pattern, instants minimising the 2 % settling time on the
+            evaluation model (all modes; CasADi/IPOPT, :mod:`.settle`)
+``band_robust``  earliest last switch with the residual bounded over a frequency band,
+            under a switch budget (CasADi/IPOPT, :mod:`.band`)
 =========  ====================================================================
 """
 
@@ -17,8 +21,10 @@ from typing import Any
 from qcontrol.plant import Plant
 from qcontrol.simulate import Command
 from qcontrol.synth.base import Method, SaccadeTask
+from qcontrol.synth.saccade.band import design_band_robust
 from qcontrol.synth.saccade.design import design_saccade
-from qcontrol.synth.saccade.options import MsdsvsOptions
+from qcontrol.synth.saccade.options import BandRobustOptions, MsdsvsOptions, SettleOptions
+from qcontrol.synth.saccade.settle import design_settle_saccade
 from qcontrol.synth.saccade.shapers import um_zv, zv, zvd
 from qcontrol.synth.saccade.ticks import round_to_ticks
 
@@ -48,6 +54,30 @@ def _design_msdsvs(plant: Plant, task: SaccadeTask, options: MsdsvsOptions) -> C
     return round_to_ticks(design.timeline, tick) if naive else design.timeline
 
 
+def _design_settle(plant: Plant, task: SaccadeTask, options: SettleOptions,
+                   evaluation_plant: Plant | None = None) -> Command:
+    """``Method.design`` of ``settle_optimal``: the seed on ``plant``, the settling time
+    minimised on ``evaluation_plant`` (the scenario's evaluation plant; default ``plant``).
+
+    Examples
+    --------
+    >>> import qcontrol as qc
+    >>> from qcontrol.synth import get_method
+    >>> from qcontrol.synth.base import SaccadeTask
+    >>> tl = get_method("settle_optimal")(qc.Plant.thesis(order=3), SaccadeTask(0, 4))
+    >>> tl.deltas.tolist(), round(tl.meta["settling_ms"], 2)
+    ([2, 1, 1], 51.62)
+    """
+    return design_settle_saccade(plant, task.start_level, task.target_level,
+                                 evaluation_plant=evaluation_plant, exposures=task.exposures,
+                                 options=options).timeline
+
+
+def _design_band(plant: Plant, task: SaccadeTask, options: BandRobustOptions) -> Command:
+    return design_band_robust(plant, task.start_level, task.target_level,
+                              exposures=task.exposures, options=options).timeline
+
+
 def _um_zv(plant: Plant, task: SaccadeTask, options: Mapping[str, Any]) -> Command:
     return um_zv(plant, task.start_level, task.target_level, task.exposures)
 
@@ -66,6 +96,15 @@ METHODS = (
     Method("msdsvs", "MSDSVS saccade: zero residual vibration, fewest switches or minimum "
            "time, optionally robust or on a tick grid (§3.1)", _SACCADE, _design_msdsvs,
            MsdsvsOptions, model=_MODEL),
+    Method("settle_optimal", "MSDSVS's switch pattern with the instants that minimise the 2 % "
+           "settling time on the evaluation model, lag mode included (CasADi/IPOPT)", _SACCADE,
+           _design_settle, SettleOptions, evaluation_aware=True,
+           model="seed: the design plant's oscillatory mode; instants: the evaluation plant, "
+                 "all modes"),
+    Method("band_robust", "earliest last switch whose residual stays under limit_pct over "
+           "+-frequency_error of omega_n, at most max_switches toggles (CasADi/IPOPT)",
+           _SACCADE, _design_band, BandRobustOptions,
+           model="the move's plant, oscillatory mode over a sampled frequency band"),
     Method("um_zv", "unity-magnitude ZV shaper +D -D +D (integer, exact damped instants)",
            _SACCADE, _um_zv, model=_MODEL),
     Method("zv", "continuous ZV shaper (non-integer amplitudes)", _SACCADE, _zv,

@@ -12,7 +12,8 @@ from dataclasses import dataclass
 from qcontrol.synth.options import Options, option
 from qcontrol.synth.saccade.patterns import LEVEL_MODES
 
-__all__ = ["OBJECTIVES", "ROBUSTNESS", "MsdsvsOptions", "SaccadeOptions"]
+__all__ = ["OBJECTIVES", "ROBUSTNESS", "BandRobustOptions", "MsdsvsOptions", "SaccadeOptions",
+           "SettleOptions"]
 
 OBJECTIVES = ("min_switches", "min_time")
 ROBUSTNESS = ("none", "zvd")
@@ -81,3 +82,70 @@ class MsdsvsOptions(SaccadeOptions):
         """
         return SaccadeOptions(**{spec.name: getattr(self, spec.name)
                                  for spec in SaccadeOptions.declared()})
+
+
+@dataclass(frozen=True)
+class SettleOptions(SaccadeOptions):
+    """Options of the settle-optimal saccade (:mod:`.settle`, registry entry
+    ``settle_optimal``): the :class:`SaccadeOptions` that pick the MSDSVS seed (its switch
+    pattern is kept; ``min_interval_s`` and the level mode also bind the optimised
+    instants) plus the settling band and the sampling of the band constraint.
+
+    Examples
+    --------
+    >>> from qcontrol.synth.saccade.options import SettleOptions
+    >>> SettleOptions(band=0.05).seed_options().objective
+    'min_switches'
+    >>> SettleOptions(band=1.5)
+    Traceback (most recent call last):
+    ...
+    ValueError: SettleOptions.band: 1.5 must be <= 0.5
+    """
+
+    band: float = option(0.02, "settling band, fraction of the move (2 %)", kind=float,
+                         minimum=1e-4, maximum=0.5)
+    samples: int = option(400, "samples of |deviation| <= band between the settling instant "
+                          "and one damped period after the last switch", kind=int, minimum=50,
+                          maximum=20000)
+
+    def seed_options(self) -> SaccadeOptions:
+        """The :class:`SaccadeOptions` part (the MSDSVS seed's request).
+
+        Examples
+        --------
+        >>> from qcontrol.synth.saccade.options import SaccadeOptions, SettleOptions
+        >>> type(SettleOptions().seed_options()) is SaccadeOptions
+        True
+        """
+        return SaccadeOptions(**{spec.name: getattr(self, spec.name)
+                                 for spec in SaccadeOptions.declared()})
+
+
+@dataclass(frozen=True)
+class BandRobustOptions(Options):
+    """Options of the band-robust saccade with a switch budget (:mod:`.band`, registry
+    entry ``band_robust``).
+
+    Examples
+    --------
+    >>> from qcontrol.synth.saccade.options import BandRobustOptions
+    >>> o = BandRobustOptions()
+    >>> o.limit_pct, o.frequency_error, o.max_switches
+    (5.0, 0.1, 20)
+    """
+
+    limit_pct: float = option(5.0, "largest residual vibration over the band, % of the move",
+                              kind=float, minimum=1e-3, maximum=100.0)
+    frequency_error: float = option(0.1, "half-width of the natural-frequency band (relative; "
+                                    "0.1 = +-10 %)", kind=float, minimum=1e-3, maximum=0.5)
+    band_samples: int = option(41, "frequencies sampled in the band by the constraint "
+                               "(checked afterwards by the refined max_residual)", kind=int,
+                               minimum=3, maximum=1001)
+    max_switches: int = option(20, "switch budget: most unit toggles of the command", kind=int,
+                               minimum=1)
+    levels: str = option("bounded", "running level within [p0, p1] (eq 47) or the plant's "
+                         "range", kind=str, choices=("bounded", "actuator"))
+    min_interval_s: float = option(0.0, "smallest time between switches (s)", kind=float,
+                                   minimum=0.0)
+    max_events: int = option(7, "most switch instants of a candidate pattern", kind=int,
+                             minimum=2, maximum=15)
