@@ -39,7 +39,7 @@ import numpy as np
 from qcontrol.plant import Plant
 
 __all__ = ["NlpSolution", "SolverError", "level_expression", "modal_state_expression",
-           "solve_nlp"]
+           "solve_nlp", "step_response_expression"]
 
 #: IPOPT options shared by every design: silent, tight, bounded work
 IPOPT_OPTIONS: Mapping[str, Any] = {
@@ -103,6 +103,30 @@ def level_expression(plant: Plant, deltas: Sequence[float], times: Any, samples:
             h = h + ca.exp(s.real * d) * (c.real * ca.cos(s.imag * d) - c.imag * ca.sin(s.imag * d))
         value = value + float(amplitude) * h
     return value
+
+
+def step_response_expression(plant: Plant, lags: Any) -> Any:
+    """Unit-step response ``h(max(d, 0))`` elementwise on a matrix of lags ``d = τ − tᵢ``
+    (eqs 6 / 41 / 43): the vectorised form, cheap to differentiate as a CasADi ``MX``.
+
+    Examples
+    --------
+    >>> import casadi as ca, numpy as np, qcontrol as qc
+    >>> from qcontrol.synth.nlp import step_response_expression
+    >>> p = qc.Plant.thesis(order=3)
+    >>> d = np.array([[-0.01, 0.0, 0.02]])
+    >>> h = np.array(ca.evalf(step_response_expression(p, ca.DM(d)))).ravel()
+    >>> bool(np.allclose(h, [0.0, 0.0, float(p.step_response(0.02))]))
+    True
+    """
+    import casadi as ca
+
+    d = ca.fmax(lags, 0)
+    h = 1
+    for mode in plant.modes():
+        s, c = mode.pole, mode.coefficient
+        h = h + ca.exp(s.real * d) * (c.real * ca.cos(s.imag * d) - c.imag * ca.sin(s.imag * d))
+    return h
 
 
 def modal_state_expression(pole: complex, deltas: Sequence[float], times: Any,

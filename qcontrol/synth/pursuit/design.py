@@ -176,6 +176,7 @@ def design_task(plant: Plant, task: PursuitTask, options: PursuitOptions) -> Pur
             bounds=(float(t_on[0]), float(t_target[-1])), min_on_time=min_on,
             hold_levels=[task.start_level + direction * side for side in sides],
             closing_switch=float(t_target[-1]) if with_tail else None,
+            solver=options.rms_solver,
         )
         optimised = Timeline.from_steps(snap_coincident(optimum.times), deltas,
                                         initial_level=task.start_level,
@@ -183,7 +184,7 @@ def design_task(plant: Plant, task: PursuitTask, options: PursuitOptions) -> Pur
         times, deltas = optimised.times, optimised.deltas
         meta.update(rms_targets_deg=optimum.rms_before, rms_optimised_deg=optimum.rms_after,
                     optimiser_success=optimum.success, optimiser_message=optimum.message,
-                    optimiser_iterations=optimum.iterations,
+                    optimiser_iterations=optimum.iterations, optimiser=options.rms_solver,
                     tracking_switches=int(np.abs(deltas).sum()))
     tail_switches = 0
     tail = None

@@ -27,7 +27,10 @@ from scipy.optimize import minimize
 from qcontrol.plant import Plant
 from qcontrol.simulate import Response
 
-__all__ = ["RmsOptimum", "optimise_timings", "snap_coincident"]
+__all__ = ["SOLVERS", "RmsOptimum", "optimise_timings", "snap_coincident"]
+
+#: the optimisers of :func:`optimise_timings`
+SOLVERS = ("slsqp", "ipopt")
 
 _MS = 1e-3  # decision variables in milliseconds (well scaled for SLSQP)
 
@@ -93,6 +96,7 @@ def optimise_timings(
     sample_period: float = 5e-4,
     report_period: float = 1e-4,
     max_iterations: int = 400,
+    solver: str = "slsqp",
 ) -> RmsOptimum:
     """Minimise the RMS tracking error over ``window`` by moving all switch instants.
 
@@ -127,6 +131,11 @@ def optimise_timings(
     report_period : float
         Sampling of the reported ``rms_before`` / ``rms_after`` (that of
         :func:`qcontrol.metrics.rms_error`).
+    solver : {"slsqp", "ipopt"}
+        :func:`scipy.optimize.minimize` (SLSQP, the analytic gradient above) or IPOPT
+        through CasADi (:mod:`qcontrol.synth.nlp`: the closed form written symbolically,
+        exact gradient and Hessian; needs a linear angle map ``Θ = Ψ p``).  Same problem,
+        same constraints, same warm start.
 
     Examples
     --------
@@ -140,6 +149,8 @@ def optimise_timings(
     >>> bool(res.rms_after < 1e-6 < res.rms_before), np.round(res.times, 6).tolist()
     (True, [0.0, 0.01])
     """
+    if solver not in SOLVERS:
+        raise ValueError(f"{solver=} must be one of {', '.join(map(repr, SOLVERS))}")
     times = np.asarray(times, dtype=float)
     deltas = np.asarray(deltas, dtype=float)
     samples = _samples(window, sample_period)
@@ -190,6 +201,13 @@ def optimise_timings(
     upper = np.full(n, hi)
     if closing_switch is not None and n and held[-1]:  # the final stay ends at closing_switch
         upper[-1] = min(hi, closing_switch - min_on_time)
+    if solver == "ipopt":
+        best, status, iterations = _ipopt(plant, times, deltas, initial_level, samples, desired,
+                                          scale, (lo, upper), floor, max_iterations)
+        rms_after = rms(best)
+        if not rms_after <= rms_before:
+            best, rms_after = times, rms_before
+        return RmsOptimum(best, rms_before, rms_after, True, status, iterations)
     result = minimize(
         objective,
         np.clip(times, lo, upper) / _MS,
@@ -205,6 +223,34 @@ def optimise_timings(
         best, rms_after = times, rms_before
     return RmsOptimum(best, rms_before, rms_after, bool(result.success), str(result.message),
                       int(result.nit))
+
+
+def _ipopt(plant: Plant, times: np.ndarray, deltas: np.ndarray, initial_level: int,
+           samples: np.ndarray, desired: np.ndarray, scale: float,
+           bounds: tuple[float, np.ndarray], floor: np.ndarray, max_iterations: int
+           ) -> tuple[np.ndarray, str, int]:
+    """The same problem on IPOPT: instants in ms, ``J/scale``, ordering with floors."""
+    import casadi as ca
+
+    from qcontrol.synth.nlp import solve_nlp, step_response_expression
+
+    if plant.level_angles_deg is not None:
+        raise ValueError("solver='ipopt' needs a linear angle map (Θ = Ψ p, eq 36); this "
+                         "plant has a level-angle table: use solver='slsqp'")
+    n = times.size
+    lo, upper = bounds
+    u = ca.MX.sym("u", n)  # instants in milliseconds
+    lags = ca.DM(samples) @ ca.DM.ones(1, n) - ca.DM.ones(samples.size, 1) @ (u * _MS).T
+    level = float(initial_level) + step_response_expression(plant, lags) @ ca.DM(deltas)
+    error = plant.degrees_per_level * level - ca.DM(desired)
+    objective = ca.sumsqr(error) / samples.size / scale
+    gaps = u[1:] - u[:-1] if n > 1 else ca.MX(0, 1)
+    solution = solve_nlp(
+        f"jointly optimised pursuit timings ({n} instants)", u, objective, gaps,
+        x0=np.clip(times, lo, upper) / _MS, lbx=np.full(n, lo / _MS), ubx=upper / _MS,
+        lbg=np.asarray(floor, dtype=float), ubg=np.full(max(n - 1, 0), np.inf),
+        options={"ipopt.max_iter": max_iterations, "ipopt.tol": 1e-12})
+    return np.clip(np.sort(solution.x * _MS), lo, upper), solution.status, solution.iterations
 
 
 def snap_coincident(times: np.ndarray, tolerance: float = 1e-9) -> np.ndarray:

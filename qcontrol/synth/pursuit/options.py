@@ -33,6 +33,10 @@ class PursuitOptions(Options):
     objective: str = option("targets", "'targets': Algorithm 1 as in the thesis; 'rms': all "
                             "instants optimised jointly for the RMS error", kind=str,
                             choices=OBJECTIVES)
+    rms_solver: str = option("slsqp", "optimiser of objective='rms': 'slsqp' (scipy, analytic "
+                             "gradient) or 'ipopt' (CasADi, exact gradient and Hessian); see "
+                             "docs/pursuit.md for the measured comparison", kind=str,
+                             choices=("slsqp", "ipopt"))
     tail: bool = option(True, "vibration-suppression tail after the exposure window; False = "
                         "tracking only over the whole duration (Tables 14-15)", kind=bool)
     lag_compensation: bool | None = option(None, "eq 42 (default: on for a third-order plant)",
