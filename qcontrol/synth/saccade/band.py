@@ -15,8 +15,9 @@ room for faster commands.  For every candidate pattern within the budget:
   ``limit · |p1 − p0|`` (squared, smooth), tightened by :data:`LIMIT_MARGIN`;
   ``tᵢ₊₁ − tᵢ ≥ min_interval_s``.
 
-Each pattern is solved by IPOPT from four fixed starts (instants spaced by 0.5, 0.75, 1
-and 1.25 half damped periods), so the result is deterministic.  Every optimum is checked
+Each pattern is solved by IPOPT from six fixed starts (instants spaced by 0.25, 0.5, …,
+1.5 half damped periods), so the result is deterministic; two instants that meet merge
+(``[1, 1, 2, −1, 1]`` can end as ``[2, 2, −1, 1]``).  Every optimum is checked
 with the refined :func:`~.sensitivity.max_residual` (201 samples plus a bounded
 maximisation) and kept only if it meets the limit.
 
@@ -49,7 +50,7 @@ __all__ = ["LIMIT_MARGIN", "BandCandidate", "BandRobustDesign", "candidate_patte
 
 #: relative tightening of the limit in the optimisation (between the sampled frequencies)
 LIMIT_MARGIN = 2e-3
-_START_SCALES = (0.5, 0.75, 1.0, 1.25)
+_START_SCALES = (0.25, 0.5, 0.75, 1.0, 1.25, 1.5)
 
 
 @dataclass(frozen=True)
@@ -198,7 +199,7 @@ def design_band_robust(
     >>> from qcontrol.synth.saccade.band import design_band_robust
     >>> d = design_band_robust(qc.Plant.thesis(), 0, 4, max_switches=6)
     >>> d.timeline.deltas.tolist(), round(d.timeline.end_time * 1e3, 2), d.worst_residual <= 0.05
-    ([1, 1, 2, -1, 1], 53.75, True)
+    ([2, 2, -1, 1], 53.76, True)
     """
     plant = require_plant(plant)
     model = plant.for_move(start_level, target_level)  # §3.2.2, as qc.saccade's design model

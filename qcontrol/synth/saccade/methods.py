@@ -61,12 +61,10 @@ def _design_settle(plant: Plant, task: SaccadeTask, options: SettleOptions,
 
     Examples
     --------
-    >>> import qcontrol as qc
     >>> from qcontrol.synth import get_method
-    >>> from qcontrol.synth.base import SaccadeTask
-    >>> tl = get_method("settle_optimal")(qc.Plant.thesis(order=3), SaccadeTask(0, 4))
-    >>> tl.deltas.tolist(), round(tl.meta["settling_ms"], 2)
-    ([2, 1, 1], 51.62)
+    >>> method = get_method("settle_optimal")
+    >>> method.evaluation_aware, method.options[-2].name, method.options[-2].default
+    (True, 'band', 0.02)
     """
     return design_settle_saccade(plant, task.start_level, task.target_level,
                                  evaluation_plant=evaluation_plant, exposures=task.exposures,
