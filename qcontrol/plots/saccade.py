@@ -8,6 +8,8 @@
   and of ``ζ`` for one or more commands, in percent of the move ``|p1 − p0|`` (the issue's
   measure, the default) or, with ``reference="step"``, of an unshaped step's residual.
 * :func:`saccade_figure` — command levels, angle response and the vector diagram.
+* :func:`tradeoff_figure` — band-robust saccades: fastest command per switch budget and
+  residual limit (:mod:`qcontrol.synth.saccade.band`).
 
 Every function reduces the plant to each command's move with ``plant.for_command`` first
 (the amplitude-dependent frequency of §3.2.2), so the base plant can be passed.
@@ -26,7 +28,7 @@ from qcontrol.simulate import Command, Response
 from qcontrol.synth.saccade.sensitivity import sensitivity
 from qcontrol.synth.saccade.timing import Oscillator
 
-__all__ = ["draw_vectors", "saccade_figure", "sensitivity_figure", "vector_diagram"]
+__all__ = ["draw_vectors", "saccade_figure", "sensitivity_figure", "tradeoff_figure", "vector_diagram"]
 
 
 _RESIDUAL_LABELS = {  # the two normalisations of .sensitivity (they differ by 1/sqrt(1-zeta^2))
@@ -207,4 +209,67 @@ def saccade_figure(plant: Plant, command: Command, *,
     ax_vec.set_title("switch vectors (Fig 83 style)", fontsize="small")
     if title:
         fig.suptitle(title)
+    return fig
+
+
+def tradeoff_figure(fronts: Sequence[tuple[float, Sequence[tuple[int, float, float]]]], *,
+                    budget: int, references: Sequence[tuple[str, int, float, float]] = (),
+                    title: str = "") -> Figure:
+    """Time / switches / robustness trade-off of band-robust saccades.
+
+    Parameters
+    ----------
+    fronts : sequence of (limit_pct, candidates)
+        For each residual limit (% of the move over the frequency band), the feasible
+        candidates as ``(switches, last_switch_s, worst_residual_pct)``.  Left: the last
+        switch of the fastest command within each switch budget up to ``budget`` (one
+        staircase per limit); right: that time against the limit, for a few budgets.
+    budget : int
+        The largest switch budget searched (the staircases stop there).
+    references : sequence of (label, switches, last_switch_s, worst_residual_pct)
+        Other designs to mark (e.g. ZVD-like robust MSDSVS).
+
+    Examples
+    --------
+    >>> from qcontrol.plots.saccade import tradeoff_figure
+    >>> fig = tradeoff_figure([(5.0, [(6, 0.0538, 4.99), (20, 0.0447, 4.99)])], budget=28,
+    ...                       references=[("ZVD-like", 6, 0.0715, 1.43)])
+    >>> len(fig.axes), fig.axes[0].get_xlabel()
+    (2, 'switch budget [unit toggles]')
+    """
+    fig = Figure(figsize=(10, 4), layout="constrained")
+    time_ax, limit_ax = fig.subplots(1, 2)
+
+    def fastest(candidates, within: int) -> float:
+        ends = [end for switches, end, _ in candidates if switches <= within]
+        return 1e3 * min(ends) if ends else float("nan")
+
+    budgets = np.arange(1, budget + 1)
+    for limit, candidates in fronts:
+        time_ax.step(budgets, [fastest(candidates, b) for b in budgets], where="post",
+                     label=f"<= {limit:g} % over the band")
+    shown = sorted({switches for _, c in fronts for switches, _, _ in c})
+    limits = [limit for limit, _ in fronts]
+    drawn: list[list[float]] = []
+    for within in shown:
+        line = [fastest(c, within) for _, c in fronts]
+        if any(np.allclose(line, other, equal_nan=True) for other in drawn):
+            continue  # a budget that buys nothing over a smaller one
+        drawn.append(line)
+        limit_ax.plot(limits, line, "o-", label=f"<= {within} toggles")
+    for label, switches, end, worst in references:
+        for ax, x in ((time_ax, switches), (limit_ax, worst)):
+            if ax is time_ax and switches > budget:
+                continue
+            ax.plot(x, 1e3 * end, "k^")
+            ax.annotate(f"{label} ({switches} toggles)", (x, 1e3 * end), fontsize="x-small",
+                        xytext=(4, 4), textcoords="offset points")
+    time_ax.set_xlabel("switch budget [unit toggles]")
+    time_ax.set_ylabel("last switch of the fastest command [ms]")
+    limit_ax.set_xlabel("worst residual over the band, limit [% of the move]")
+    limit_ax.set_ylabel("last switch of the fastest command [ms]")
+    for ax in (time_ax, limit_ax):
+        ax.grid(True, alpha=0.3)
+        ax.legend(loc="best", fontsize="small")
+    fig.suptitle(title or "band-robust saccades: time / switches / robustness", fontsize="small")
     return fig
