@@ -199,7 +199,7 @@ def solve_nlp(task: str, x: Any, objective: Any, constraints: Any, *, x0: np.nda
     ...                 lbg=np.array([-9.0]), ubg=np.array([1.0]))
     >>> np.round(sol.x, 6).tolist(), sol.status   # projection onto x0 + x1 <= 1
     ([0.0, 1.0], 'Solve_Succeeded')
-    >>> solve_nlp("toy", x, x[0], x[0] + x[1], x0=np.zeros(2), lbx=np.zeros(2),
+    >>> solve_nlp("toy", x, x[0], x[0] + x[1], x0=np.zeros(2), lbx=np.zeros(2),  # doctest: +ELLIPSIS
     ...           ubx=np.ones(2), lbg=np.array([3.0]), ubg=np.array([4.0]))
     Traceback (most recent call last):
     ...

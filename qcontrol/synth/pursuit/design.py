@@ -294,6 +294,9 @@ def pursuit(
         ends, the tail follows.
     objective : {"targets", "rms"}
         Algorithm 1 (default) or jointly optimised instants (beyond the thesis).
+    rms_solver : {"slsqp", "ipopt"}
+        Optimiser of ``objective="rms"``: scipy SLSQP (default, faster here) or IPOPT
+        through CasADi (exact gradient and Hessian); docs/pursuit.md compares them.
     tail : bool
         Append the vibration-suppression tail (default); ``False`` = tracking only.
     lag_compensation : bool, optional

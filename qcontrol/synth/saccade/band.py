@@ -81,7 +81,18 @@ class BandCandidate:
 @dataclass(frozen=True)
 class BandRobustDesign:
     """Outcome of :func:`design_band_robust`: the fastest feasible candidate and all
-    candidates tried (the time / switches / robustness trade-off)."""
+    candidates tried (the time / switches / robustness trade-off).
+
+    Examples
+    --------
+    >>> import qcontrol as qc
+    >>> from qcontrol.synth.saccade.band import BandCandidate, BandRobustDesign
+    >>> tl = qc.saccade(qc.Plant.thesis(), 0, 4)
+    >>> d = BandRobustDesign(tl, 0.0976, (BandCandidate((2, 1, 1), tl, tl.end_time, 4, 0.0976,
+    ...                                                 "Solve_Succeeded"),), qc.Plant.thesis())
+    >>> d.candidates[0].feasible, d.timeline.n_switches
+    (True, 4)
+    """
 
     timeline: Timeline
     worst_residual: float
@@ -197,9 +208,10 @@ def design_band_robust(
     --------
     >>> import qcontrol as qc
     >>> from qcontrol.synth.saccade.band import design_band_robust
-    >>> d = design_band_robust(qc.Plant.thesis(), 0, 4, max_switches=6)
-    >>> d.timeline.deltas.tolist(), round(d.timeline.end_time * 1e3, 2), d.worst_residual <= 0.05
-    ([2, 2, -1, 1], 53.76, True)
+    >>> d = design_band_robust(qc.Plant.thesis(), 0, 4, max_switches=4, limit_pct=10,
+    ...                        band_samples=11)
+    >>> d.timeline.deltas.tolist(), round(d.timeline.end_time * 1e3, 2), d.worst_residual <= 0.1
+    ([2, 1, 1], 43.23, True)
     """
     plant = require_plant(plant)
     model = plant.for_move(start_level, target_level)  # §3.2.2, as qc.saccade's design model

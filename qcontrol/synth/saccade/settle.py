@@ -65,6 +65,14 @@ class SettleDesign:
         switch (:func:`qcontrol.metrics.settling_time`).
     status : str
         IPOPT's return status; ``iterations`` its iteration count.
+
+    Examples
+    --------
+    >>> import qcontrol as qc
+    >>> from qcontrol.synth.saccade.settle import SettleDesign
+    >>> tl = qc.saccade(qc.Plant.thesis(), 0, 4)
+    >>> round(SettleDesign(tl, tl, qc.Plant.thesis(), 0.035, 0.039, "Solve_Succeeded", 9).gain, 6)
+    0.004
     """
 
     timeline: Timeline
