@@ -213,3 +213,12 @@ def test_import_qcontrol_does_not_load_casadi():
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                           timeout=120)
     assert proc.stdout.strip() == "False", proc.stdout + proc.stderr
+
+
+def test_settle_optimal_refuses_what_it_cannot_do():
+    with pytest.raises(ValueError, match=r"tick_s=0.001 cannot be combined with the settle-optimal"):
+        design_settle_saccade(P3, 0, 4, tick_s=1e-3)
+    with pytest.raises(ValueError, match="start_level == target_level == 4"):
+        design_settle_saccade(P3, 4, 4)
+    with pytest.raises(ValueError, match="the MSDSVS seed failed"):
+        design_settle_saccade(P3, 0, 4, horizon_s=0.01)

@@ -157,6 +157,13 @@ def design_settle_saccade(
     """
     import casadi as ca
 
+    if options.tick_s is not None:
+        raise ValueError(f"tick_s={options.tick_s!r} cannot be combined with the settle-optimal "
+                         "saccade: its optimised instants are continuous (round them with "
+                         "qcontrol export, or use msdsvs with tick_s)")
+    if start_level == target_level:
+        raise ValueError(f"settle-optimal saccade: start_level == target_level == {start_level}; "
+                         "a settling time needs a move")
     design = design_saccade(plant, start_level, target_level, exposures=exposures,
                             options=options.seed_options())
     if not design.success:
