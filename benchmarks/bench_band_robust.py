@@ -62,3 +62,25 @@ def main(argv=None) -> None:
 
 if __name__ == "__main__":
     main()
+
+
+# the suite's protocol (python -m benchmarks): (case, ours median s, peer median s, note)
+def rows(quick: bool) -> list[tuple[str, float, float, str]]:
+    """The band-robust design (5 %, <= 20 toggles) against the ZVD-like robust MSDSVS search.
+
+    Different answers (the peer is slower to settle, 1.43 % at 71.5 ms): the ratio says what
+    the casadi design costs beside the design it improves on, not a like-for-like speed-up.
+    """
+    import statistics
+
+    plant = qc.Plant.thesis()
+    ours, peer = [], []
+    for _ in range(1 if quick else 3):
+        started = time.perf_counter()
+        design_band_robust(plant, 0, 4, limit_pct=5.0, max_switches=20)
+        ours.append(time.perf_counter() - started)
+        started = time.perf_counter()
+        qc.saccade(plant, 0, 4, robust="zvd")
+        peer.append(time.perf_counter() - started)
+    return [("band_robust 0->4, <= 5 % over +-10 % fn, <= 20 toggles", statistics.median(ours),
+             statistics.median(peer), "peer: robust='zvd' MSDSVS (a different, slower command)")]

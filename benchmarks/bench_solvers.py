@@ -66,3 +66,20 @@ def main(argv=None) -> None:
 
 if __name__ == "__main__":
     main()
+
+
+# the suite's protocol (python -m benchmarks): (case, ours median s, peer median s, note)
+def rows(quick: bool) -> list[tuple[str, float, float, str]]:
+    """SLSQP (the default) as ours, IPOPT as the peer, interleaved per case."""
+    chosen = list(cases())[:1 if quick else 4]
+    out = []
+    for label, plant, task in chosen:
+        seconds = {"slsqp": [], "ipopt": []}
+        for _ in range(1 if quick else 3):
+            for solver in seconds:
+                started = time.perf_counter()
+                design_task(plant, task, PursuitOptions(objective="rms", rms_solver=solver))
+                seconds[solver].append(time.perf_counter() - started)
+        out.append((f"objective='rms' timings, {label}", statistics.median(seconds["slsqp"]),
+                    statistics.median(seconds["ipopt"]), "SLSQP (default) vs IPOPT via CasADi, same problem"))
+    return out
