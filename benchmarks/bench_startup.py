@@ -6,6 +6,8 @@ says how much the toolbox adds to Python's own start-up.  Runs are interleaved a
 median of ``--repeat`` is printed.
 
     python benchmarks/bench_startup.py [--repeat 5]
+
+Every line also says whether it is within the 0.3 s budget.
 """
 
 from __future__ import annotations
@@ -16,8 +18,20 @@ import subprocess
 import sys
 import time
 
-COMMANDS = [("qcontrol", ["--help"]), ("qcontrol", ["--version"]),
-            ("eye_vision", ["--help"]), ("eye_vision", ["--version"])]
+#: every subcommand of both tools, as ``<tool> <subcommand> --help`` (issue 9, item 15: each
+#: must start in 0.3 s or less on a quiet machine)
+SUBCOMMANDS = {
+    "qcontrol": ("simulate", "design", "compare", "demo", "methods", "export", "send",
+                 "link-test", "emulate", "sensitivity"),
+    "eye_vision": ("motion", "camera", "psf", "render", "deblur", "evaluate", "experiment",
+                   "panorama"),
+}
+COMMANDS = [(package, [flag]) for package in SUBCOMMANDS for flag in ("--help", "--version")]
+COMMANDS += [(package, [name, "--help"]) for package, names in SUBCOMMANDS.items()
+             for name in names]
+
+#: the start-up budget of a ``--help`` / ``--version`` call (issue 9, item 15)
+BUDGET_S = 0.3
 
 
 def wall(code: str, args: list[str]) -> float:
@@ -41,7 +55,9 @@ def main() -> None:
     print(f"{'python -c pass (peer)':28s} median {base:.3f} s")
     for label, times in runs.items():
         median = statistics.median(times)
-        print(f"{label.replace('_', '-'):28s} median {median:.3f} s  ({median / base:.1f} x peer)")
+        verdict = "ok" if median <= BUDGET_S else "OVER 0.3 s"
+        print(f"{label.replace('_', '-'):28s} median {median:.3f} s  ({median / base:.1f} x peer)"
+              f"  {verdict}")
 
 
 if __name__ == "__main__":

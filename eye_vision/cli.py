@@ -333,7 +333,15 @@ def _top_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _parser() -> argparse.ArgumentParser:
+#: the deconvolution methods ``deblur --method`` offers: ``eye_vision.deblur.METHODS``, named
+#: here so that building the parser does not import the deconvolution code (and scipy);
+#: tests/test_startup.py pins the two equal
+DEBLUR_METHODS = ("wiener", "richardson_lucy", "sparse")
+
+
+def _parser(command: str | None = None) -> argparse.ArgumentParser:
+    """The full parser; with ``command`` given, a subcommand whose arguments need a heavy
+    import (``panorama``) is only named unless it is that command."""
     parser = _Parser(prog="eye-vision", description=_DESCRIPTION)
     add_version(parser, "eye-vision")
     sub = parser.add_subparsers(dest="command", required=True)
@@ -381,14 +389,12 @@ def _parser() -> argparse.ArgumentParser:
     camera_args(p)
     p.set_defaults(run=_cmd_render)
 
-    from eye_vision.deblur import METHODS
-
     p = sub.add_parser("deblur", help=COMMANDS["deblur"])
     p.add_argument("frame", help="blurry frame image")
     p.add_argument("--psf", help="kernel file (.npy from `psf`, or a kernel picture)")
     p.add_argument("--timeline", help="timeline JSON: build the PSF from the dynamics")
     motion_args(p)
-    p.add_argument("--method", choices=METHODS, default="wiener")
+    p.add_argument("--method", choices=DEBLUR_METHODS, default="wiener")
     p.add_argument("--nsr", help="Wiener noise-to-signal ratio, or 'auto' (default: the method's)")
     p.add_argument("--iterations", type=int, help="Richardson-Lucy iterations (default: the method's)")
     p.add_argument("--weight", type=float, help="sparse prior: data weight lambda (default: the method's)")
@@ -407,8 +413,12 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("-o", "--output", required=True, help="output directory (created if missing)")
     p.add_argument("--quick", action="store_true", help="smaller frames / fewer cases (for tests)")
     p.set_defaults(run=_cmd_experiment)
-    from eye_vision.panorama.cli import add_panorama_parser  # the `panorama` subcommand
-    add_panorama_parser(sub)
+    if command in (None, "panorama"):
+        from eye_vision.panorama.cli import add_panorama_parser  # the `panorama` subcommand
+
+        add_panorama_parser(sub)
+    else:
+        sub.add_parser("panorama", help=COMMANDS["panorama"])
     return parser
 
 
@@ -427,7 +437,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         if not args or args[0].startswith("-"):  # --help, --version, no subcommand: stay light
             _top_parser().parse_args(args)
-        return run_command("eye-vision", _parser(), args)
+        return run_command("eye-vision", _parser(args[0]), args)
     except SystemExit as stop:  # argparse's usage errors (already one line) and --help
         return stop.code if isinstance(stop.code, int) else 2
     except KeyboardInterrupt:  # Ctrl-C: stop cleanly; atomic writes leave no partial files

@@ -23,7 +23,6 @@ from collections.abc import Callable
 from typing import Any
 
 import numpy as np
-from scipy.optimize import brentq
 
 from qcontrol.plant import Plant, require_plant
 from qcontrol.simulate import Command, Response, modal_states, residual
@@ -74,6 +73,15 @@ def _scalar(function: Callable[[np.ndarray], np.ndarray]) -> Callable[[float], f
     return lambda x: float(function(np.asarray(x)))
 
 
+def _brentq(function, a: float, b: float) -> float:
+    """The root of ``function`` bracketed by ``[a, b]`` (:func:`scipy.optimize.brentq`,
+    imported here so the modules that import this one, such as the export formats the
+    CLI's argument parser names, stay free of scipy until a metric is computed)."""
+    from scipy.optimize import brentq
+
+    return brentq(function, a, b, xtol=_XTOL)
+
+
 def _roots(function, t0: float, t1: float, step: float) -> np.ndarray:
     """Sign changes of ``function`` on ``[t0, t1]`` (bracketed on a grid, then brentq)."""
     if t1 <= t0:
@@ -87,7 +95,7 @@ def _roots(function, t0: float, t1: float, step: float) -> np.ndarray:
     for i in change:
         if values[i] == 0.0 or values[i + 1] == 0.0:
             continue
-        roots.append(brentq(scalar, grid[i], grid[i + 1], xtol=_XTOL))
+        roots.append(_brentq(scalar, grid[i], grid[i + 1]))
     return np.sort(np.asarray(roots, dtype=float))
 
 
@@ -138,7 +146,7 @@ def quiet_time(plant: Plant, command: Command, threshold_levels: float) -> float
     upper = max(max(math.log(a * len(terms) / threshold_levels) / r for a, r in terms), 1e-9)
     while envelope(upper) > 0:  # rounding at the analytic bound
         upper *= 1.01
-    return float(times[-1] + brentq(envelope, 0.0, upper, xtol=_XTOL))
+    return float(times[-1] + _brentq(envelope, 0.0, upper))
 
 
 def _final_angles(plant: Plant, command: Command) -> tuple[float, float]:
@@ -236,7 +244,7 @@ def _last_exit(response: Response, thetaf: float, half_width: float,
 
     if right <= left or beyond(right) >= 0.0 or beyond(left) <= 0.0:
         return right
-    return float(brentq(beyond, left, right, xtol=_XTOL))
+    return float(_brentq(beyond, left, right))
 
 
 def _extreme(plant: Plant, command: Command) -> tuple[float, float]:

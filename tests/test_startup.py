@@ -21,6 +21,7 @@ HEAVY = ("numpy", "scipy", "matplotlib", "cvxpy", "casadi", "control", "yaml")
                                                ("qcontrol", []), ("eye_vision", ["--help"]),
                                                ("eye_vision", ["--version"])])
 def test_help_and_version_import_no_heavy_library(package, args):
+    heavy = sorted(set(HEAVY + SUBCOMMAND_HEAVY))
     code = (f"import sys\nfrom {package}.cli import main\ntry:\n    main({args!r})\n"
             f"except SystemExit:\n    pass\n"
             f"print('LOADED', sorted(m for m in {HEAVY!r} if m in sys.modules))")
@@ -71,3 +72,51 @@ def test_the_light_eye_vision_top_level_lists_exactly_the_real_subcommands():
     (sub,) = [a for a in _parser()._actions if a.dest == "command"]
     helps = {choice.dest: choice.help for choice in sub._choices_actions}
     assert helps == COMMANDS
+
+
+#: what no ``SUBCOMMAND --help`` may load (numpy is allowed for qcontrol: the export and
+#: hardware parsers name the allocation policies, whose module is numpy's)
+SUBCOMMAND_HEAVY = ("scipy", "matplotlib", "cvxpy", "casadi", "cv2", "control", "yaml")
+
+
+def _loaded_after_help(package: str, commands: list[str]) -> list[str]:
+    """Heavy modules in ``sys.modules`` after ``COMMAND --help`` of every command, in a fresh
+    interpreter (the parser-building path of the console script)."""
+    heavy = sorted(set(HEAVY + SUBCOMMAND_HEAVY))
+    code = (f"import sys\nfrom {package}.cli import main\nfor command in {commands!r}:\n"
+            f"    try:\n        main([command, '--help'])\n    except SystemExit:\n        pass\n"
+            f"print('LOADED', sorted(m for m in {heavy!r} if m in sys.modules))")
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    assert "usage:" in proc.stdout, proc.stdout  # the help was really printed
+    return proc.stdout.strip().splitlines()[-1]
+
+
+def test_every_qcontrol_subcommand_help_imports_no_heavy_library():
+    assert _loaded_after_help("qcontrol", list(COMMANDS)) == "LOADED ['numpy']"
+
+
+def test_every_eye_vision_subcommand_help_imports_no_heavy_library():
+    from eye_vision.cli import COMMANDS as VISION
+
+    assert _loaded_after_help("eye_vision", [c for c in VISION if c != "panorama"]) == "LOADED []"
+
+
+@pytest.mark.xfail(strict=True, reason="eye_vision/panorama/cli.py (the panorama helper's) imports "
+                                       "the stitcher at module level; remove this mark once it is lazy")
+def test_eye_vision_panorama_help_imports_no_heavy_library():
+    assert _loaded_after_help("eye_vision", ["panorama"]) in ("LOADED []", "LOADED ['numpy']")
+
+
+def test_the_deblur_choices_of_the_light_parser_are_the_library_methods():
+    from eye_vision.cli import DEBLUR_METHODS
+    from eye_vision.deblur import METHODS
+
+    assert DEBLUR_METHODS == METHODS
+
+
+def test_a_subcommand_parser_built_lightly_still_names_panorama():
+    from eye_vision.cli import _parser
+
+    (sub,) = [a for a in _parser("psf")._actions if a.dest == "command"]
+    assert "panorama" in sub.choices and "--output" in sub.choices["psf"].format_help()

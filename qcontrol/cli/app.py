@@ -22,9 +22,6 @@ import time
 from collections.abc import Sequence
 from pathlib import Path
 
-import numpy as np
-
-from qcontrol import metrics
 from qcontrol.cli import COMMANDS, DESCRIPTION, add_version
 from qcontrol.cli.export import add_export_commands
 from qcontrol.cli.hardware import add_hardware_commands
@@ -36,12 +33,12 @@ from qcontrol.cli.support import (
     plant_for_timeline,
     run_command,
 )
-from qcontrol.scenario import load_scenario, run_scenario, shipped_scenarios_dir
-from qcontrol.scenario.outputs import write_outputs
-from qcontrol.simulate import Response, residual
-from qcontrol.synth import METHODS
 
 __all__ = ["main"]
+
+# The library is imported inside each command, not here: building the parser (``qcontrol
+# SUBCOMMAND --help``) then loads neither numpy nor scipy, matplotlib or the synthesis
+# registry (issue 9, item 15; tests/test_startup.py).
 
 #: most rows ``simulate --csv`` writes (about 0.5 GB of text), checked before any work
 MAX_CSV_ROWS = 10_000_000
@@ -59,6 +56,11 @@ def _check_rows(span: float, dt: float) -> None:
 
 
 def _cmd_simulate(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from qcontrol import metrics
+    from qcontrol.simulate import Response, residual
+
     timeline = load_timeline(args.timeline)
     if not (math.isfinite(args.dt) and args.dt > 0):
         raise ValueError(f"--dt {args.dt!r} must be a positive sample period in seconds")
@@ -129,6 +131,9 @@ def _status(result, strict: bool) -> int:
 
 
 def _cmd_design(args: argparse.Namespace) -> int:
+    from qcontrol.scenario import load_scenario, run_scenario
+    from qcontrol.scenario.outputs import write_outputs
+
     output_path(args.output, "-o", folder=True)
     scenario = load_scenario(args.scenario)
     result = run_scenario(scenario, progress=None if args.quiet else _progress)
@@ -138,6 +143,8 @@ def _cmd_design(args: argparse.Namespace) -> int:
 
 
 def _cmd_compare(args: argparse.Namespace) -> int:
+    from qcontrol.scenario import load_scenario, run_scenario
+
     scenario = load_scenario(args.scenario)
     result = run_scenario(scenario, progress=None if args.quiet else _progress)
     if args.format == "json":
@@ -154,6 +161,9 @@ def _cmd_compare(args: argparse.Namespace) -> int:
 
 
 def _cmd_demo(args: argparse.Namespace) -> int:
+    from qcontrol.scenario import load_scenario, run_scenario, shipped_scenarios_dir
+    from qcontrol.scenario.outputs import write_outputs
+
     folder = Path(args.scenarios) if args.scenarios else shipped_scenarios_dir()
     files = sorted(folder.glob("*.yaml"))
     if not files:
@@ -202,6 +212,8 @@ def _vision_section(folder: Path, *, quick: bool) -> list[str]:
 
 
 def _cmd_methods(args: argparse.Namespace) -> int:
+    from qcontrol.synth import METHODS
+
     for method in METHODS:
         flag = "" if method.implementable else "  [reference only: not implementable]"
         print(f"{method.name}: {method.summary}{flag}")

@@ -27,7 +27,6 @@ from qcontrol.export.quantize import (
 )
 from qcontrol.export.table import DEFAULT_MIN_INTERVAL_S, SwitchingTable, build_table
 from qcontrol.plant import Plant
-from qcontrol.synth.rest import describe_from_rest, from_rest
 from qcontrol.timeline import Timeline
 
 __all__ = ["TABLE_OPTION_DEFAULTS", "add_export_commands", "add_table_options", "given_table_options",
@@ -123,6 +122,8 @@ def timeline_from_args(args: argparse.Namespace, timeline: Timeline, plant: Plan
     """
     if not getattr(args, "from_rest", False):
         return timeline
+    from qcontrol.synth.rest import from_rest  # the synthesis layer, loaded when used
+
     options = _table_options(args)
     return from_rest(timeline, plant, tick_s=options["tick"], min_interval_s=options["min_interval"])
 
@@ -163,6 +164,8 @@ def _cmd_export(args: argparse.Namespace) -> int:
     else:
         name = args.name if args.name is not None else c_identifier(Path(args.output).stem)
         write_table(table, args.output, fmt, name=name if fmt == "c" else None)
+    from qcontrol.synth.rest import describe_from_rest
+
     if describe_from_rest(timeline.meta):
         print(describe_from_rest(timeline.meta), file=log)
     print(f"table: {table.n_rows} rows, tick {format_tick(table.tick_s)}, policy {table.policy}, "

@@ -41,14 +41,14 @@ from qcontrol.hardware.ports import FaultyPort
 from qcontrol.hardware.safety import check_start_units, check_table_for_device
 from qcontrol.hardware.target import check_wait_seconds
 from qcontrol.plant import Plant
-from qcontrol.scenario import load_plant
-from qcontrol.synth.rest import describe_from_rest
 from qcontrol.timeline import Timeline
 
 __all__ = ["add_hardware_commands"]
 
 
 def _table(args: argparse.Namespace) -> tuple[SwitchingTable, Plant | None]:
+    from qcontrol.scenario import load_plant  # the scenario layer (YAML), loaded when used
+
     text = read_text(args.file, "timeline or table")
     given_plant = load_plant(args.plant) if args.plant else None
     if TABLE_FORMAT.split("/")[0] in text[:4000]:
@@ -86,6 +86,8 @@ def _cmd_send(args: argparse.Namespace) -> int:
         report = host.run(table, plant=plant, trigger=args.trigger, timeout_s=args.run_timeout,
                           trigger_timeout_s=args.trigger_timeout)
         session = host.session
+    from qcontrol.synth.rest import describe_from_rest
+
     if describe_from_rest(table.timeline_meta):
         print(describe_from_rest(table.timeline_meta))
     print(f"table: {table.n_rows} rows, tick {format_tick(table.tick_s)}, policy {table.policy}, "

@@ -13,13 +13,14 @@ import argparse
 
 from qcontrol.cli import COMMANDS
 from qcontrol.cli.support import figure_path, load_timeline, plant_for_timeline
-from qcontrol.simulate import residual
-from qcontrol.synth.saccade.sensitivity import max_residual, sensitivity
 
 __all__ = ["add_saccade_commands"]
 
 
 def _cmd_sensitivity(args: argparse.Namespace) -> int:
+    from qcontrol.simulate import residual
+    from qcontrol.synth.saccade.sensitivity import max_residual, sensitivity
+
     timeline = load_timeline(args.timeline)
     plant, origin = plant_for_timeline(timeline, args.plant)
     if timeline.final_level == timeline.initial_level:

@@ -25,53 +25,38 @@ Examples
 [0.0, 0.01235]
 """
 
-from qcontrol.allocation import (
-    POLICIES,
-    Allocation,
-    AllocationPolicy,
-    FirstOnFirstOff,
-    FixedOrder,
-    LeastUsed,
-    UnitUsage,
-    allocate,
-    get_policy,
-    unit_usage,
-)
-from qcontrol.export.formats import (
-    FORMATS,
-    c_identifier,
-    dumps,
-    from_c_header,
-    from_csv,
-    from_json,
-    loads,
-    read_table,
-    to_c_header,
-    to_csv,
-    to_json,
-    write_table,
-)
-from qcontrol.export.intervals import IntervalConflict, interval_conflict, policies_meeting_interval
-from qcontrol.export.quantize import (
-    DEFAULT_TICK_S,
-    QuantizationReport,
-    format_tick,
-    parse_interval,
-    parse_tick,
-    quantization_report,
-    quantize_timeline,
-    snap_ticks,
-    tick_times,
-)
-from qcontrol.export.table import (
-    COLUMNS,
-    DEFAULT_MIN_INTERVAL_S,
-    TABLE_FORMAT,
-    SwitchingTable,
-    build_table,
-    timeline_hash,
-)
-from qcontrol.synth.rest import from_rest
+import importlib
+
+#: the public names and the module each comes from, imported on first use (PEP 562):
+#: importing one submodule (as the CLI's argument parsers do) does not load the others
+_PUBLIC = {
+    **dict.fromkeys(("POLICIES", "Allocation", "AllocationPolicy", "FirstOnFirstOff",
+                    "FixedOrder", "LeastUsed", "UnitUsage", "allocate", "get_policy",
+                    "unit_usage"), "qcontrol.allocation"),
+    **dict.fromkeys(("FORMATS", "c_identifier", "dumps", "from_c_header", "from_csv",
+                    "from_json", "loads", "read_table", "to_c_header", "to_csv", "to_json",
+                    "write_table"), "qcontrol.export.formats"),
+    **dict.fromkeys(("IntervalConflict", "interval_conflict", "policies_meeting_interval"),
+                    "qcontrol.export.intervals"),
+    **dict.fromkeys(("DEFAULT_TICK_S", "QuantizationReport", "format_tick", "parse_interval",
+                    "parse_tick", "quantization_report", "quantize_timeline", "snap_ticks",
+                    "tick_times"), "qcontrol.export.quantize"),
+    **dict.fromkeys(("COLUMNS", "DEFAULT_MIN_INTERVAL_S", "TABLE_FORMAT", "SwitchingTable",
+                    "build_table", "timeline_hash"), "qcontrol.export.table"),
+    **dict.fromkeys(("from_rest",), "qcontrol.synth.rest"),
+}
+
+
+def __getattr__(name: str):
+    if name in _PUBLIC:
+        value = getattr(importlib.import_module(_PUBLIC[name]), name)
+        globals()[name] = value  # later look-ups are plain attribute reads
+        return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))
 
 __all__ = [
     "COLUMNS",

@@ -30,24 +30,37 @@ Examples
 (True, [1, 2, 3])
 """
 
-from qcontrol.hardware.adapter import Adapter
-from qcontrol.hardware.device import Device, DeviceConfig, ExecutedRow
-from qcontrol.hardware.emulator import Emulator, simulate_executed
-from qcontrol.hardware.errors import (
-    DeviceRefused,
-    HardwareError,
-    LinkLost,
-    LinkTimeout,
-    ResourceChanged,
-    RunAborted,
-    RunTimeout,
-    SessionTakenOver,
-    WrongDevice,
-)
-from qcontrol.hardware.ports import FaultyPort, FdPort, LoopbackPort, open_port
-from qcontrol.hardware.protocol import DeviceState, Identity, MsgType, Nak, NakCode, SessionInfo, Status
-from qcontrol.hardware.safety import check_table_for_device
-from qcontrol.hardware.target import RunReport, TableTarget, UploadResult, default_run_timeout
+import importlib
+
+#: the public names and the module each comes from, imported on first use (PEP 562):
+#: importing one submodule (as the CLI's argument parsers do) does not load the others
+_PUBLIC = {
+    **dict.fromkeys(("Adapter",), "qcontrol.hardware.adapter"),
+    **dict.fromkeys(("Device", "DeviceConfig", "ExecutedRow"), "qcontrol.hardware.device"),
+    **dict.fromkeys(("Emulator", "simulate_executed"), "qcontrol.hardware.emulator"),
+    **dict.fromkeys(("DeviceRefused", "HardwareError", "LinkLost", "LinkTimeout",
+                    "ResourceChanged", "RunAborted", "RunTimeout", "SessionTakenOver",
+                    "WrongDevice"), "qcontrol.hardware.errors"),
+    **dict.fromkeys(("FaultyPort", "FdPort", "LoopbackPort", "open_port"),
+                    "qcontrol.hardware.ports"),
+    **dict.fromkeys(("DeviceState", "Identity", "MsgType", "Nak", "NakCode", "SessionInfo",
+                    "Status"), "qcontrol.hardware.protocol"),
+    **dict.fromkeys(("check_table_for_device",), "qcontrol.hardware.safety"),
+    **dict.fromkeys(("RunReport", "TableTarget", "UploadResult", "default_run_timeout"),
+                    "qcontrol.hardware.target"),
+}
+
+
+def __getattr__(name: str):
+    if name in _PUBLIC:
+        value = getattr(importlib.import_module(_PUBLIC[name]), name)
+        globals()[name] = value  # later look-ups are plain attribute reads
+        return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))
 
 __all__ = [
     "Adapter",
