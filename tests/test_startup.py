@@ -21,7 +21,6 @@ HEAVY = ("numpy", "scipy", "matplotlib", "cvxpy", "casadi", "control", "yaml")
                                                ("qcontrol", []), ("eye_vision", ["--help"]),
                                                ("eye_vision", ["--version"])])
 def test_help_and_version_import_no_heavy_library(package, args):
-    heavy = sorted(set(HEAVY + SUBCOMMAND_HEAVY))
     code = (f"import sys\nfrom {package}.cli import main\ntry:\n    main({args!r})\n"
             f"except SystemExit:\n    pass\n"
             f"print('LOADED', sorted(m for m in {HEAVY!r} if m in sys.modules))")
@@ -82,6 +81,7 @@ SUBCOMMAND_HEAVY = ("scipy", "matplotlib", "cvxpy", "casadi", "cv2", "control", 
 def _loaded_after_help(package: str, commands: list[str]) -> list[str]:
     """Heavy modules in ``sys.modules`` after ``COMMAND --help`` of every command, in a fresh
     interpreter (the parser-building path of the console script)."""
+    heavy = sorted(set(HEAVY + SUBCOMMAND_HEAVY))
     heavy = sorted(set(HEAVY + SUBCOMMAND_HEAVY))
     code = (f"import sys\nfrom {package}.cli import main\nfor command in {commands!r}:\n"
             f"    try:\n        main([command, '--help'])\n    except SystemExit:\n        pass\n"
