@@ -82,8 +82,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     True
     """
     args = list(sys.argv[1:] if argv is None else argv)
-    if not args or args[0].startswith("-"):
-        _top_parser().parse_args(args)  # prints help / version / the usage error and exits
-    from qcontrol.cli.app import main as run
+    try:
+        if not args or args[0].startswith("-"):
+            _top_parser().parse_args(args)  # prints help / version / the usage error and exits
+        from qcontrol.cli.app import main as run
 
-    return run(args)
+        return run(args)
+    except KeyboardInterrupt:  # Ctrl-C while the parser is built (the command's own is run_command's)
+        print("qcontrol: interrupted", file=sys.stderr)
+        return 130
