@@ -15,8 +15,28 @@ shape               θ_d(t)                          thesis use
 ``half_sine``       ``A sin(π s)``                   Table 13 test 3
 ``abs_sine``        ``A |sin(2π s)|``                Table 13 test 4 (one full period)
 ``constant_velocity`` ``v t`` (``A = v · duration``)  §6.5 (8 °/s)
+``smoothstep``      ``A (3s² − 2s³)``                rest to rest, velocity 0 at ends
+``minimum_jerk``    ``A (10s³ − 15s⁴ + 6s⁵)``        rest to rest, acceleration 0 too
+``trapezoid``       constant acceleration for a      velocity trapezoid (the "1/3 rule"
+                    fraction ``f`` of the duration,  by default: ``f = 1/3``)
+                    cruise, constant deceleration
+``s_curve``         the trapezoid with the           jerk-limited 7-segment motion
+                    acceleration itself ramped
+                    (constant jerk) over a fraction
+                    ``r`` of each acceleration phase
 ``samples``         piecewise linear through points  measured trajectories
+``expression``      a formula in ``t`` (seconds),    ``"8*t - 2*sin(2*pi*t)"``
+                    degrees; parsed, never eval'd
 ==================  ==============================  =================================
+
+``trapezoid`` and ``s_curve`` (``f = accel_fraction`` in ``(0, 0.5]``, ``r =
+jerk_fraction`` in ``(0, 0.5]``; ``r = 0.5`` leaves no constant-acceleration segment):
+the acceleration phase of length ``T_a = f T`` has the normalised velocity ``V(u)``,
+``u = τ/T_a``, of an acceleration that ramps up over ``r``, holds, and ramps down over
+``r`` (``V(u) = u`` for the trapezoid); the cruise speed is ``A / (T − T_a)``, the
+deceleration mirrors the acceleration, so both shapes are symmetric about ``T/2`` and
+go from rest to rest.  A formula (:meth:`Profile.from_expression`) is compiled by
+:func:`qcontrol.expressions.compile_expression`; its rate is a central difference.
 """
 
 from __future__ import annotations
@@ -28,14 +48,58 @@ from typing import Any
 
 import numpy as np
 
+from qcontrol.expressions import compile_expression
 from qcontrol.validate import seconds
 
 __all__ = ["Profile", "SHAPES"]
 
-SHAPES = ("ramp", "half_triangle", "half_sine", "abs_sine", "constant_velocity", "samples")
+SHAPES = ("ramp", "half_triangle", "half_sine", "abs_sine", "constant_velocity", "smoothstep",
+          "minimum_jerk", "trapezoid", "s_curve", "samples", "expression")
+#: defaults of the trapezoid / S-curve fractions (the "1/3 rule"; a quarter of each
+#: acceleration phase ramping the acceleration)
+DEFAULT_ACCEL_FRACTION = 1.0 / 3.0
+DEFAULT_JERK_FRACTION = 0.25
 
 
-def _value_and_rate(shape: str, s: np.ndarray, amplitude: float, duration: float):
+def _phase(u: np.ndarray, r: float) -> tuple[np.ndarray, np.ndarray]:
+    """Normalised position ``P(u)`` and velocity ``V(u)`` over one acceleration phase,
+    ``u`` in ``[0, 1]``, ``V(1) = 1``, ``P(1) = 1/2``: the acceleration is a trapezoid
+    ramping over ``r`` at each end (``r = 0``: constant acceleration, ``V = u``)."""
+    if r == 0.0:
+        return 0.5 * u**2, u
+    norm = 1.0 - r  # ∫ of the unnormalised acceleration over the phase
+
+    def rise(x):  # the jerk-up start, 0 <= x <= r
+        return x**3 / (6.0 * r), x**2 / (2.0 * r)
+
+    p_rise, v_rise = rise(u)
+    mid = u - r
+    p_mid, v_mid = r**2 / 6.0 + 0.5 * r * mid + 0.5 * mid**2, 0.5 * r + mid
+    p_end_mirror, v_end_mirror = rise(1.0 - u)  # V(u) + V(1 − u) = 1 − r, by symmetry
+    p_end = norm * u - 0.5 * norm + p_end_mirror
+    v_end = norm - v_end_mirror
+    position = np.where(u < r, p_rise, np.where(u <= 1.0 - r, p_mid, p_end))
+    velocity = np.where(u < r, v_rise, np.where(u <= 1.0 - r, v_mid, v_end))
+    return position / norm, velocity / norm
+
+
+def _accelerate_cruise_decelerate(s: np.ndarray, amplitude: float, duration: float,
+                                  f: float, r: float) -> tuple[np.ndarray, np.ndarray]:
+    """Trapezoid (``r = 0``) or S-curve: accelerate over ``f``, cruise, mirror."""
+    cruise = amplitude / (1.0 - f)  # in units of amplitude per duration: A / (T − T_a) · T
+    rising, mirrored = np.clip(s / f, 0.0, 1.0), np.clip((1.0 - s) / f, 0.0, 1.0)
+    p_up, v_up = _phase(rising, r)
+    p_down, v_down = _phase(mirrored, r)
+    value = np.where(s < f, cruise * f * p_up,
+                     np.where(s <= 1.0 - f, cruise * (0.5 * f + (s - f)),
+                              amplitude - cruise * f * p_down))
+    rate = np.where(s < f, v_up, np.where(s <= 1.0 - f, 1.0, v_down)) * cruise / duration
+    return value, rate
+
+
+def _value_and_rate(shape: str, s: np.ndarray, amplitude: float, duration: float,
+                    accel_fraction: float = DEFAULT_ACCEL_FRACTION,
+                    jerk_fraction: float = DEFAULT_JERK_FRACTION):
     if shape in ("ramp", "constant_velocity"):
         return amplitude * s, np.full_like(s, amplitude / duration)
     if shape == "half_triangle":
@@ -50,6 +114,16 @@ def _value_and_rate(shape: str, s: np.ndarray, amplitude: float, duration: float
         sine = np.sin(2.0 * np.pi * s)
         rate = amplitude * 2.0 * np.pi / duration * np.cos(2.0 * np.pi * s) * np.sign(sine)
         return amplitude * np.abs(sine), rate
+    if shape == "smoothstep":
+        return amplitude * s**2 * (3.0 - 2.0 * s), amplitude / duration * 6.0 * s * (1.0 - s)
+    if shape == "minimum_jerk":  # Flash & Hogan's minimum-jerk rest-to-rest motion
+        return (amplitude * s**3 * (10.0 - 15.0 * s + 6.0 * s**2),
+                amplitude / duration * 30.0 * s**2 * (1.0 - s) ** 2)
+    if shape == "trapezoid":
+        return _accelerate_cruise_decelerate(s, amplitude, duration, accel_fraction, 0.0)
+    if shape == "s_curve":
+        return _accelerate_cruise_decelerate(s, amplitude, duration, accel_fraction,
+                                             jerk_fraction)
     raise ValueError(f"shape={shape!r} is not one of {', '.join(SHAPES)}")
 
 
@@ -75,6 +149,9 @@ class Profile:
     sample_values_deg: tuple[float, ...] = ()
     function: Callable[[np.ndarray], np.ndarray] | None = field(default=None, repr=False)
     rate_function: Callable[[np.ndarray], np.ndarray] | None = field(default=None, repr=False)
+    accel_fraction: float = DEFAULT_ACCEL_FRACTION
+    jerk_fraction: float = DEFAULT_JERK_FRACTION
+    expression: str = ""
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "duration", _duration(self.duration))
@@ -82,6 +159,12 @@ class Profile:
             raise ValueError(f"shape={self.shape!r} is not one of {', '.join(SHAPES)}")
         if not math.isfinite(self.amplitude_deg):
             raise ValueError(f"amplitude_deg={self.amplitude_deg!r} must be finite")
+        for name in ("accel_fraction", "jerk_fraction"):
+            value = _real(name, getattr(self, name))
+            if not 0.0 < value <= 0.5:
+                raise ValueError(f"{name}={value!r} must be in (0, 0.5] (a fraction of the "
+                                 f"{'duration' if name == 'accel_fraction' else 'acceleration phase'})")
+            object.__setattr__(self, name, value)
 
     # ------------------------------------------------------------------ constructors
     @classmethod
@@ -95,8 +178,10 @@ class Profile:
         degrees_per_level: float = 0.6407,
         velocity: float | None = None,
         direction: int = 1,
+        accel_fraction: float | None = None,
+        jerk_fraction: float | None = None,
     ) -> Profile:
-        """A named shape of :data:`SHAPES` (except ``samples``).
+        """A named shape of :data:`SHAPES` (except ``samples`` and ``expression``).
 
         Parameters
         ----------
@@ -120,6 +205,12 @@ class Profile:
             Sign of the default size (``+1``: up; ``-1`` for a downward increment).  The
             pursuit functions and scenarios pass the sign of ``target_level −
             start_level``, so an omitted size is always one level toward the target.
+        accel_fraction : float, optional
+            ``trapezoid`` and ``s_curve``: the fraction of ``duration`` spent accelerating
+            (and again decelerating), in ``(0, 0.5]``; default 1/3.
+        jerk_fraction : float, optional
+            ``s_curve``: the fraction of each acceleration phase over which the
+            acceleration ramps up (and again down), in ``(0, 0.5]``; default 0.25.
 
         Examples
         --------
@@ -132,6 +223,10 @@ class Profile:
         1.6
         >>> float(Profile.named("half_sine", duration=0.4, direction=-1)(0.2))  # one level down
         -0.6407
+        >>> trap = Profile.named("trapezoid", duration=0.3, amplitude=1.2, units="degrees",
+        ...                      accel_fraction=0.25)
+        >>> round(float(trap.derivative(0.15)), 6)  # cruise: A / (T − T_a) = 1.2 / 0.225
+        5.333333
         """
         scale = _unit_scale(units, degrees_per_level)
         duration = _duration(duration)
@@ -139,6 +234,16 @@ class Profile:
             raise ValueError(f"{direction=} must be 1 or -1 (the sign of the default size)")
         if shape == "samples":
             raise ValueError("shape 'samples' needs Profile.from_samples(times, values)")
+        if shape == "expression":
+            raise ValueError("shape 'expression' needs Profile.from_expression(text, duration=...)")
+        fractions = {name: value for name, value in (("accel_fraction", accel_fraction),
+                                                      ("jerk_fraction", jerk_fraction))
+                     if value is not None}
+        takes = {"trapezoid": ("accel_fraction",), "s_curve": ("accel_fraction", "jerk_fraction")}
+        extra = sorted(set(fractions) - set(takes.get(shape, ())))
+        if extra:
+            raise ValueError(f"{extra[0]}={fractions[extra[0]]!r} does not apply to {shape!r} "
+                             f"(only to {' / '.join(s for s, n in takes.items() if extra[0] in n)})")
         if shape == "constant_velocity":
             if amplitude is not None:
                 raise ValueError(f"{amplitude=} does not apply to constant_velocity: give "
@@ -150,9 +255,9 @@ class Profile:
             raise ValueError(f"{velocity=} only applies to constant_velocity, not {shape!r} "
                              "(give amplitude=)")
         _value_and_rate(shape, np.zeros(1), 1.0, 1.0)  # validates the name
-        if amplitude is None:  # one level, whatever the units
-            return cls(shape, duration, amplitude_deg=direction * float(degrees_per_level))
-        return cls(shape, duration, amplitude_deg=_real("amplitude", amplitude) * scale)
+        size = (direction * float(degrees_per_level) if amplitude is None  # one level
+                else _real("amplitude", amplitude) * scale)
+        return cls(shape, duration, amplitude_deg=size, **fractions)
 
     @classmethod
     def from_samples(
@@ -227,6 +332,44 @@ class Profile:
         return cls("callable", duration, function=function, rate_function=derivative)
 
     @classmethod
+    def from_expression(cls, text: str, *, duration: float, units: str = "degrees",
+                        degrees_per_level: float = 0.6407,
+                        where: str = "expression") -> Profile:
+        """A formula in ``t`` (seconds) giving the angle above the start level, parsed with
+        :func:`qcontrol.expressions.compile_expression` (a whitelist of numbers, ``t``,
+        ``pi``, ``e``, ``+ - * / **`` and numpy functions; never ``eval``'d).
+
+        The formula must be finite on ``[0, duration]`` (checked on 1001 points); the
+        rate is a central difference (step 1 µs), as for :meth:`from_callable`.
+
+        Examples
+        --------
+        >>> from qcontrol.profiles import Profile
+        >>> p = Profile.from_expression("8*t - 2*sin(2*pi*t)", duration=0.5)
+        >>> round(float(p(0.5)), 6), round(float(p.derivative(0.25)), 4)
+        (4.0, 8.0)
+        >>> Profile.from_expression("open('x')", duration=0.5, where="e")  # doctest: +ELLIPSIS
+        Traceback (most recent call last):
+        ...
+        ValueError: e: 'open' is not allowed (allowed: numbers, t, pi, e, + - * / **, ...)
+        """
+        scale = _unit_scale(units, degrees_per_level)
+        formula = compile_expression(text, where=where)
+        duration = _duration(duration)
+        probe = np.linspace(0.0, duration, 1001)
+        values = formula(probe)
+        bad = np.flatnonzero(~np.isfinite(values))
+        if bad.size:
+            raise ValueError(f"{where}: {text!r:.60} is not finite at t = {probe[bad[0]]:.6g} s "
+                             f"(value {values[bad[0]]})")
+
+        def scaled(t: np.ndarray) -> np.ndarray:
+            return scale * formula(t)
+
+        return cls("expression", duration, float(np.max(np.abs(values))) * scale,
+                   function=scaled, expression=text)
+
+    @classmethod
     def from_spec(cls, spec: Mapping[str, Any], *, duration: float, degrees_per_level: float,
                   direction: int = 1, where: str = "profile") -> Profile:
         """Build from a scenario's ``profile`` mapping (errors name the field).
@@ -243,14 +386,17 @@ class Profile:
         ...                       degrees_per_level=0.6407)
         >>> p.describe()
         'half_sine, 0.3204 deg over 400 ms'
-        >>> Profile.from_spec({"shape": "ramp", "amplitdue": 1}, duration=0.4, degrees_per_level=0.6407)
+        >>> Profile.from_spec({"shape": "ramp", "amplitdue": 1}, duration=0.4,
+        ...                   degrees_per_level=0.6407)  # doctest: +NORMALIZE_WHITESPACE
         Traceback (most recent call last):
         ...
-        ValueError: profile: unknown key(s) amplitdue; allowed: amplitude, shape, times, units, values, velocity
+        ValueError: profile: unknown key(s) amplitdue; allowed: accel_fraction, amplitude,
+        expression, jerk_fraction, shape, times, units, values, velocity
         """
         if not isinstance(spec, Mapping):
             raise ValueError(f"{where}: must be a mapping with a 'shape' key, got {spec!r}")
-        allowed = {"shape", "amplitude", "units", "velocity", "times", "values"}
+        allowed = {"shape", "amplitude", "units", "velocity", "times", "values",
+                   "accel_fraction", "jerk_fraction", "expression"}
         unknown = sorted(set(spec) - allowed)
         if unknown:
             raise ValueError(f"{where}: unknown key(s) {', '.join(unknown)}; allowed: "
@@ -258,7 +404,14 @@ class Profile:
         shape = spec.get("shape")
         if shape not in SHAPES:
             raise ValueError(f"{where}.shape: {shape!r} is not one of {', '.join(SHAPES)}")
-        units = spec.get("units", "levels" if shape != "samples" else "degrees")
+        units = spec.get("units", "levels" if shape not in ("samples", "expression") else "degrees")
+        if (shape == "expression") != ("expression" in spec):
+            raise ValueError(f"{where}: the key 'expression' goes with shape: expression (a "
+                             "formula in t, seconds, giving degrees)")
+        if shape == "expression":
+            return cls.from_expression(spec["expression"], duration=duration, units=units,
+                                       degrees_per_level=degrees_per_level,
+                                       where=f"{where}.expression")
         try:
             if shape == "samples":
                 profile = cls.from_samples(spec.get("times", ()), spec.get("values", ()),
@@ -269,7 +422,9 @@ class Profile:
                 return profile
             return cls.named(shape, duration=duration, amplitude=spec.get("amplitude"),
                              units=units, degrees_per_level=degrees_per_level,
-                             velocity=spec.get("velocity"), direction=direction)
+                             velocity=spec.get("velocity"), direction=direction,
+                             accel_fraction=spec.get("accel_fraction"),
+                             jerk_fraction=spec.get("jerk_fraction"))
         except ValueError as error:
             raise ValueError(f"{where}: {error}") from None
 
@@ -280,12 +435,12 @@ class Profile:
     def __call__(self, t: np.ndarray | float) -> np.ndarray:
         """Desired angle in degrees above the start level at ``t`` (held outside)."""
         tc = self._clamped(t)
-        if self.shape == "callable":
+        if self.shape in ("callable", "expression"):
             return _angles(self.function(tc), tc.shape, "profile")
         if self.shape == "samples":
             return np.interp(tc, self.sample_times, self.sample_values_deg)
         value, _ = _value_and_rate(self.shape, tc / self.duration, self.amplitude_deg,
-                                   self.duration)
+                                   self.duration, self.accel_fraction, self.jerk_fraction)
         return value
 
     def derivative(self, t: np.ndarray | float) -> np.ndarray:
@@ -300,7 +455,7 @@ class Profile:
         """
         t = np.asarray(t, dtype=float)
         tc = self._clamped(t)
-        if self.shape == "callable":
+        if self.shape in ("callable", "expression"):
             if self.rate_function is not None:
                 rate = _angles(self.rate_function(tc), tc.shape, "profile derivative")
             else:
@@ -315,7 +470,7 @@ class Profile:
             rate = slopes[index]
         else:
             _, rate = _value_and_rate(self.shape, tc / self.duration, self.amplitude_deg,
-                                      self.duration)
+                                      self.duration, self.accel_fraction, self.jerk_fraction)
         return np.where((t < 0) | (t > self.duration), 0.0, rate)
 
     def describe(self) -> str:
@@ -333,6 +488,8 @@ class Profile:
             return f"samples ({len(self.sample_times)} points) over {self.duration * 1e3:g} ms"
         if self.shape == "callable":
             return f"callable over {self.duration * 1e3:g} ms"
+        if self.shape == "expression":
+            return f"expression {self.expression!r} deg over {self.duration * 1e3:g} ms"
         return f"{self.shape}, {self.amplitude_deg:.4g} deg over {self.duration * 1e3:g} ms"
 
 

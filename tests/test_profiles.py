@@ -77,7 +77,8 @@ def test_spec_errors_name_the_field(spec, match):
 
 def test_all_shapes_listed():
     assert set(SHAPES) == {"ramp", "half_triangle", "half_sine", "abs_sine",
-                           "constant_velocity", "samples"}
+                           "constant_velocity", "smoothstep", "minimum_jerk", "trapezoid",
+                           "s_curve", "samples", "expression"}
     with pytest.raises(ValueError, match="duration"):
         Profile.named("ramp", duration=0.0)
 
