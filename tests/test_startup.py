@@ -102,6 +102,7 @@ def test_every_eye_vision_subcommand_help_imports_no_heavy_library():
     assert _loaded_after_help("eye_vision", [c for c in VISION if c != "panorama"]) == "LOADED []"
 
 
+@pytest.mark.slow
 @pytest.mark.xfail(strict=True, reason="eye_vision/panorama/cli.py (the panorama helper's) imports "
                                        "the stitcher at module level; remove this mark once it is lazy")
 def test_eye_vision_panorama_help_imports_no_heavy_library():

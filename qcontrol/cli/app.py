@@ -110,8 +110,12 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     if plot is not None:
         from qcontrol.plots import response_figure
 
-        response_figure([("timeline", plant, timeline)], horizon=until,
-                        exposures=timeline.exposures).savefig(plot, dpi=110)
+        name = Path(args.timeline).name
+        response_figure([(Path(args.timeline).stem, plant, timeline)], horizon=until,
+                        exposures=timeline.exposures,
+                        title=f"{name}: levels {timeline.initial_level} -> "
+                              f"{timeline.final_level} on {plant.describe()}",
+                        ).savefig(plot, dpi=110)
         print(f"wrote {plot}")
     return 0
 

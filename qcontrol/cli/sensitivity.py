@@ -10,6 +10,7 @@ switch-vector diagram.
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 
 from qcontrol.cli import COMMANDS
 from qcontrol.cli.support import figure_path, load_timeline, plant_for_timeline
@@ -53,13 +54,17 @@ def _cmd_sensitivity(args: argparse.Namespace) -> int:
     if output is not None:
         from qcontrol.plots.saccade import sensitivity_figure
 
-        sensitivity_figure(plant, [("timeline", timeline)], band=args.band,
-                           limit=args.limit).savefig(output, dpi=110)
+        name = Path(args.timeline).name
+        sensitivity_figure(plant, [(Path(args.timeline).stem, timeline)], band=args.band,
+                           limit=args.limit,
+                           title=f"{name}: residual vibration vs model error on "
+                                 f"{plant.describe()}").savefig(output, dpi=110)
         print(f"wrote {output}")
     if vectors is not None:
         from qcontrol.plots.saccade import vector_diagram
 
-        vector_diagram(plant, timeline).savefig(vectors, dpi=110)
+        vector_diagram(plant, timeline, title=f"{Path(args.timeline).name}: switch vectors at "
+                                              "the last switch (eqs 62-63)").savefig(vectors, dpi=110)
         print(f"wrote {vectors}")
     return 0
 

@@ -5,7 +5,10 @@ The thesis's Figs 73, 77, 82 and 85 in one layout: the top panel draws the desir
 middle one the commanded levels, the bottom one a raster of every unit's toggles under
 the fixed allocation order (:meth:`qcontrol.Timeline.unit_switch_times`), which makes the
 high-frequency switching of PWM-LQR (Fig 73b) visible next to the few pulses of
-Algorithm 1 (Fig 77).
+Algorithm 1 (Fig 77).  A command with more than
+:data:`~qcontrol.plots.style.BUSY_SWITCHES` switches is drawn in the level panel as a thin,
+transparent staircase under its running mean over :data:`MEAN_WINDOW_S` (its duty cycle),
+below the commands with few switches; the desired curve is drawn on top of everything.
 """
 
 from __future__ import annotations
@@ -13,15 +16,25 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 
 import numpy as np
+from matplotlib import patheffects
 from matplotlib.figure import Figure
 
 from qcontrol.plant import Plant
-from qcontrol.plots.response import auto_horizon
+from qcontrol.plots.style import (
+    BUSY_SWITCHES,
+    focus_horizon,
+    line_styles,
+    outside_legend,
+    running_mean_level,
+)
 from qcontrol.simulate import Response
 from qcontrol.timeline import Exposure, Timeline
 from qcontrol.validate import seconds
 
-__all__ = ["pursuit_figure"]
+__all__ = ["MEAN_WINDOW_S", "pursuit_figure"]
+
+#: window of the running mean drawn over a busy command's level trace (5 PWM periods at 1 kHz)
+MEAN_WINDOW_S = 0.005
 
 
 def pursuit_figure(
@@ -68,21 +81,36 @@ def pursuit_figure(
         raise ValueError("entries must hold at least one (label, plant, timeline)")
     if exposure is None:
         exposure = next((tl.exposures[0] for _, _, tl in entries if tl.exposures), None)
-    horizon = auto_horizon(entries) if horizon is None else seconds("horizon", horizon)
+    beyond: dict[str, float] = {}
+    if horizon is None:
+        horizon, beyond = focus_horizon(entries)
+    else:
+        horizon = seconds("horizon", horizon)
     start = -0.02 * horizon
     t = np.linspace(start, horizon, samples)
-    fig = Figure(figsize=(8, 7.5), layout="constrained")
+    fig = Figure(figsize=(10, 7.5), layout="constrained")
     ax_angle, ax_level, ax_units = fig.subplots(3, 1, sharex=True, height_ratios=(2.2, 1, 1.6))
     if exposure is not None:
         for ax in (ax_angle, ax_level, ax_units):
             ax.axvspan(exposure.start * 1e3, exposure.end * 1e3, color="0.88", lw=0)
-    if reference is not None:
-        ax_angle.plot(t * 1e3, reference(t), "k--", lw=1.2, label="desired")
+    if reference is not None:  # first in the legend, drawn above every response
+        ax_angle.plot(t * 1e3, reference(t), "k--", lw=1.4, label="desired", zorder=10,
+                      path_effects=[patheffects.withStroke(linewidth=3, foreground="white")])
     rows: list[str] = []
-    for k, (label, plant, timeline) in enumerate(entries):
-        colour = f"C{k}"
-        ax_angle.plot(t * 1e3, Response(plant, timeline).angle(t), color=colour, label=label)
-        ax_level.step(t * 1e3, timeline.levels_at(t), where="post", color=colour, label=label)
+    busy_any = False
+    for (label, plant, timeline), style in zip(entries, line_styles(len(entries)), strict=True):
+        colour = style["color"]
+        shown = (f"{label} (off the axis: rings until {beyond[label] * 1e3:.0f} ms)"
+                 if label in beyond else label)
+        ax_angle.plot(t * 1e3, Response(plant, timeline).angle(t), label=shown, **style)
+        busy = timeline.n_switches > BUSY_SWITCHES
+        busy_any |= busy
+        ax_level.step(t * 1e3, timeline.levels_at(t), where="post", color=colour,
+                      lw=0.5 if busy else 1.5, alpha=0.3 if busy else 1.0, zorder=1 if busy else 3,
+                      linestyle="-" if busy else style["linestyle"])
+        if busy:
+            ax_level.plot(t * 1e3, running_mean_level(timeline, t, MEAN_WINDOW_S), color=colour,
+                          lw=1.8, zorder=2, linestyle=style["linestyle"])
         for (side, unit), toggles in timeline.unit_switch_times().items():
             row = len(rows)
             rows.append(f"{label}: {'+-'[side]}{unit} ({toggles.size})")
@@ -96,10 +124,13 @@ def pursuit_figure(
     ax_units.set_xlim(start * 1e3, horizon * 1e3)
     for ax in (ax_angle, ax_level):
         ax.grid(True, alpha=0.3)
-    ax_angle.legend(loc="best", fontsize="small")
+    outside_legend(fig, ax_angle)
     if exposure is not None:
         ax_angle.set_title("grey: exposure window; unit rows list toggle counts",
                            fontsize="small", loc="right")
+    if busy_any:
+        ax_level.set_title(f"busy commands: thin staircase and its {MEAN_WINDOW_S * 1e3:g} ms "
+                           "running mean", fontsize="small", loc="right")
     if title:
         fig.suptitle(title)
     return fig

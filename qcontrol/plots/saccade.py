@@ -22,6 +22,7 @@ from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
 from qcontrol.plant import Plant
+from qcontrol.plots.style import line_styles, outside_legend
 from qcontrol.simulate import Command, Response
 from qcontrol.synth.saccade.sensitivity import sensitivity
 from qcontrol.synth.saccade.timing import Oscillator
@@ -149,9 +150,9 @@ def sensitivity_figure(
     axes = fig.subplots(1, 2, sharey=True)
     for ax, parameter, name in zip(axes, ("frequency", "damping"),
                                    ("natural frequency", "damping ratio"), strict=True):
-        for label, command in commands:
+        for (label, command), style in zip(commands, line_styles(len(commands)), strict=True):
             curve = sensitivity(plant, command, parameter=parameter, errors=errors)
-            ax.plot(100 * curve.errors, 100 * curve.values(reference), label=label)
+            ax.plot(100 * curve.errors, 100 * curve.values(reference), label=label, **style)
         if band is not None:
             ax.axvspan(-100 * band, 100 * band, color="0.92", lw=0)
         if limit is not None:
@@ -159,7 +160,7 @@ def sensitivity_figure(
         ax.set_xlabel(f"{name} error [%]")
         ax.grid(True, alpha=0.3)
     axes[0].set_ylabel(_RESIDUAL_LABELS[reference])
-    axes[0].legend(loc="best", fontsize="small")
+    outside_legend(fig, axes[0])
     fig.suptitle(title or f"sensitivity on {plant.describe()}", fontsize="small")
     return fig
 
@@ -190,13 +191,13 @@ def saccade_figure(plant: Plant, command: Command, *,
     ax_level = fig.add_subplot(grid[0, 0])
     ax_angle = fig.add_subplot(grid[1, 0], sharex=ax_level)
     ax_vec = fig.add_subplot(grid[:, 1])
-    for label, cmd in entries:
+    for (label, cmd), style in zip(entries, line_styles(len(entries)), strict=True):
         times = np.concatenate(([t[0]], np.asarray(cmd.times, float), [horizon]))
         deltas = np.asarray(cmd.deltas, float)
         levels = float(cmd.initial_level) + np.concatenate(([0.0], np.cumsum(deltas),
                                                              [deltas.sum()]))
-        ax_level.step(1e3 * times, levels, where="post", label=label)
-        ax_angle.plot(1e3 * t, Response(plant, cmd).angle(t), label=label)
+        ax_level.step(1e3 * times, levels, where="post", label=label, **style)
+        ax_angle.plot(1e3 * t, Response(plant, cmd).angle(t), label=label, **style)
     ax_level.set_ylabel("level")
     ax_angle.set_ylabel("angle [deg]")
     ax_angle.set_xlabel("time [ms]")
