@@ -149,14 +149,14 @@ def _captured_figures(monkeypatch) -> list[Figure]:
 def test_simulate_plot_has_a_title_and_names_the_timeline(tmp_path, monkeypatch):
     from qcontrol.cli import main
 
-    path = tmp_path / "move_0_4.json"
+    path = tmp_path / "move_0_4.timeline.json"
     path.write_text(qc.saccade(P2, 0, 4).to_json(), encoding="utf-8")
     figures = _captured_figures(monkeypatch)
     assert main(["simulate", str(path), "--plot", str(tmp_path / "x.png")]) == 0
     (fig,) = figures
-    assert fig._suptitle is not None and "move_0_4.json" in fig._suptitle.get_text()
+    assert fig._suptitle is not None and "move_0_4.timeline.json" in fig._suptitle.get_text()
     texts = [t.get_text() for legend in fig.legends for t in legend.get_texts()]
-    assert texts == ["move_0_4"]
+    assert texts == ["move_0_4"]  # the file, not the word "timeline"
 
 
 @pytest.mark.slow

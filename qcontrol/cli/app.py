@@ -32,6 +32,7 @@ from qcontrol.cli.support import (
     output_path,
     plant_for_timeline,
     run_command,
+    timeline_label,
 )
 
 __all__ = ["main"]
@@ -111,10 +112,10 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         from qcontrol.plots import response_figure
 
         name = Path(args.timeline).name
-        response_figure([(Path(args.timeline).stem, plant, timeline)], horizon=until,
+        response_figure([(timeline_label(args.timeline), plant, timeline)], horizon=until,
                         exposures=timeline.exposures,
                         title=f"{name}: levels {timeline.initial_level} -> "
-                              f"{timeline.final_level} on {plant.describe()}",
+                              f"{timeline.final_level}\n{plant.describe()}",
                         ).savefig(plot, dpi=110)
         print(f"wrote {plot}")
     return 0

@@ -13,7 +13,7 @@ import argparse
 from pathlib import Path
 
 from qcontrol.cli import COMMANDS
-from qcontrol.cli.support import figure_path, load_timeline, plant_for_timeline
+from qcontrol.cli.support import figure_path, load_timeline, plant_for_timeline, timeline_label
 
 __all__ = ["add_saccade_commands"]
 
@@ -55,9 +55,9 @@ def _cmd_sensitivity(args: argparse.Namespace) -> int:
         from qcontrol.plots.saccade import sensitivity_figure
 
         name = Path(args.timeline).name
-        sensitivity_figure(plant, [(Path(args.timeline).stem, timeline)], band=args.band,
+        sensitivity_figure(plant, [(timeline_label(args.timeline), timeline)], band=args.band,
                            limit=args.limit,
-                           title=f"{name}: residual vibration vs model error on "
+                           title=f"{name}: residual vibration vs model error\n"
                                  f"{plant.describe()}").savefig(output, dpi=110)
         print(f"wrote {output}")
     if vectors is not None:

@@ -15,7 +15,7 @@ if TYPE_CHECKING:  # imported where used, so run_command stays light for --help/
     from qcontrol.timeline import Timeline
 
 __all__ = ["figure_path", "load_timeline", "output_path", "plant_for_timeline", "plant_source",
-           "read_text", "run_command"]
+           "read_text", "run_command", "timeline_label"]
 
 DEFAULT_PLANT_NOTE = "thesis 2nd-order default (the timeline carries none)"
 
@@ -187,6 +187,19 @@ def figure_path(value: str, flag: str) -> Path:
         raise ValueError(f"{flag} {value}: matplotlib cannot write {path.suffix!r} files; use one "
                          f"of {', '.join('.' + k for k in sorted(kinds))}")
     return path
+
+
+def timeline_label(path: str) -> str:
+    """How a figure's legend names the timeline in ``path``: the file name without
+    ``.json`` / ``.timeline``.
+
+    Examples
+    --------
+    >>> from qcontrol.cli.support import timeline_label
+    >>> timeline_label("out/0-4__msdsvs.timeline.json")
+    '0-4__msdsvs'
+    """
+    return Path(path).name.removesuffix(".json").removesuffix(".timeline")
 
 
 def run_command(prog: str, parser: argparse.ArgumentParser, argv: Sequence[str] | None) -> int:

@@ -5,8 +5,8 @@ the axes, a time axis sized by the commands being compared, and busy level trace
   up to 10 lines; up to 20, ``tab20``'s ten dark shades solid, then its ten light ones
   dashed (dash patterns alternating); beyond that a sampled ``turbo`` colormap with the
   dash patterns cycling.
-* :func:`outside_legend` — one legend for the figure, right of every axes, so it never
-  covers a transient.
+* :func:`outside_legend` — one legend for the figure, right of every axes (centred, clear
+  of the title), so it never covers a transient.
 * :func:`focus_horizon` — the automatic time axis of a comparison: until every command
   rings below 1 % of a level, except a command much slower than the others (an unshaped
   step beside vibration-suppressing designs), which continues off the axis and is named
@@ -82,7 +82,7 @@ def outside_legend(fig: Figure, axes, **kwargs: Any) -> Legend | None:
     if not handles:
         return None
     kwargs.setdefault("fontsize", "small")
-    return fig.legend(handles, labels, loc="outside right upper", **kwargs)
+    return fig.legend(handles, labels, loc="outside right center", **kwargs)
 
 
 def focus_horizon(entries: Sequence[tuple[str, Plant, Command]], *,
