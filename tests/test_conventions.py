@@ -155,7 +155,7 @@ def test_public_classes_have_an_example(name, cls):
 #: bottom to top; an import may go down or sideways (same layer), never up
 LAYERS = (
     ("qcontrol.plant", "qcontrol.profiles", "qcontrol.expressions", "qcontrol.timeline", "qcontrol.durations",
-     "qcontrol.validate",
+     "qcontrol.validate", "qcontrol.files",
      "qcontrol.allocation",
      "qcontrol.ticks", "qcontrol.version"),
     ("qcontrol.simulate", "qcontrol.metrics"),

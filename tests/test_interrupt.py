@@ -88,3 +88,40 @@ def test_ctrl_c_while_outputs_are_written_leaves_no_partial_file(tmp_path, monke
     written = write_outputs(result, tmp_path)
     assert sorted(p.name for p in written) == sorted(p.name for p in tmp_path.iterdir())
     assert qc.Timeline.from_json(written[0].read_text(encoding="utf-8")) == result.results[0].command
+
+
+def _half_then_interrupted(real):
+    def write(self, text, *args, **kwargs):
+        real(self, text[: len(text) // 2], *args, **kwargs)
+        raise KeyboardInterrupt
+
+    return write
+
+
+@pytest.mark.parametrize("command", ["export", "simulate"])
+def test_ctrl_c_while_a_cli_output_is_written_leaves_no_partial_file(tmp_path, monkeypatch, capsys,
+                                                                      command):
+    from pathlib import Path
+
+    import numpy as np
+
+    import qcontrol as qc
+
+    timeline = tmp_path / "tl.json"
+    timeline.write_text(qc.saccade(qc.Plant.thesis(), 0, 4).to_json(), encoding="utf-8")
+    out = tmp_path / "out.csv"
+    if command == "export":
+        monkeypatch.setattr(Path, "write_text", _half_then_interrupted(Path.write_text))
+        args = ["export", str(timeline), "-o", str(out)]
+    else:
+        real = np.savetxt
+
+        def half_savetxt(path, data, **kwargs):
+            real(path, data[: len(data) // 2], **kwargs)
+            raise KeyboardInterrupt
+
+        monkeypatch.setattr(np, "savetxt", half_savetxt)
+        args = ["simulate", str(timeline), "--csv", str(out)]
+    assert main(args) == 130
+    assert capsys.readouterr().err.splitlines()[-1] == "qcontrol: interrupted"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["tl.json"]  # no out.csv, no partial

@@ -60,6 +60,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     import numpy as np
 
     from qcontrol import metrics
+    from qcontrol.files import write_whole
     from qcontrol.simulate import Response, residual
 
     timeline = load_timeline(args.timeline)
@@ -105,18 +106,19 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         t = np.arange(timeline.start_time, until + args.dt / 2, args.dt)
         response = Response(plant, timeline)
         data = np.column_stack((t, timeline.levels_at(t), response.angle(t), response.velocity(t)))
-        np.savetxt(args.csv, data, delimiter=",", header="time_s,level,angle_deg,velocity_deg_s",
-                   comments="", fmt=["%.9f", "%d", "%.9e", "%.9e"])
+        write_whole(args.csv, lambda partial: np.savetxt(
+            partial, data, delimiter=",", header="time_s,level,angle_deg,velocity_deg_s",
+            comments="", fmt=["%.9f", "%d", "%.9e", "%.9e"]))
         print(f"wrote {args.csv}")
     if plot is not None:
         from qcontrol.plots import response_figure
 
         name = Path(args.timeline).name
-        response_figure([(timeline_label(args.timeline), plant, timeline)], horizon=until,
-                        exposures=timeline.exposures,
-                        title=f"{name}: levels {timeline.initial_level} -> "
-                              f"{timeline.final_level}\n{plant.describe()}",
-                        ).savefig(plot, dpi=110)
+        figure = response_figure([(timeline_label(args.timeline), plant, timeline)],
+                                 horizon=until, exposures=timeline.exposures,
+                                 title=f"{name}: levels {timeline.initial_level} -> "
+                                       f"{timeline.final_level}\n{plant.describe()}")
+        write_whole(plot, lambda partial: figure.savefig(partial, dpi=110))
         print(f"wrote {plot}")
     return 0
 

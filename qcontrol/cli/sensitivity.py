@@ -19,6 +19,7 @@ __all__ = ["add_saccade_commands"]
 
 
 def _cmd_sensitivity(args: argparse.Namespace) -> int:
+    from qcontrol.files import write_whole
     from qcontrol.simulate import residual
     from qcontrol.synth.saccade.sensitivity import max_residual, sensitivity
 
@@ -55,16 +56,18 @@ def _cmd_sensitivity(args: argparse.Namespace) -> int:
         from qcontrol.plots.saccade import sensitivity_figure
 
         name = Path(args.timeline).name
-        sensitivity_figure(plant, [(timeline_label(args.timeline), timeline)], band=args.band,
-                           limit=args.limit,
-                           title=f"{name}: residual vibration vs model error\n"
-                                 f"{plant.describe()}").savefig(output, dpi=110)
+        figure = sensitivity_figure(plant, [(timeline_label(args.timeline), timeline)],
+                                    band=args.band, limit=args.limit,
+                                    title=f"{name}: residual vibration vs model error\n"
+                                          f"{plant.describe()}")
+        write_whole(output, lambda partial: figure.savefig(partial, dpi=110))
         print(f"wrote {output}")
     if vectors is not None:
         from qcontrol.plots.saccade import vector_diagram
 
-        vector_diagram(plant, timeline, title=f"{Path(args.timeline).name}: switch vectors at "
-                                              "the last switch (eqs 62-63)").savefig(vectors, dpi=110)
+        diagram = vector_diagram(plant, timeline, title=f"{Path(args.timeline).name}: switch "
+                                                         "vectors at the last switch (eqs 62-63)")
+        write_whole(vectors, lambda partial: diagram.savefig(partial, dpi=110))
         print(f"wrote {vectors}")
     return 0
 

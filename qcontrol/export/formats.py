@@ -37,6 +37,7 @@ from typing import Any
 import numpy as np
 
 from qcontrol.export.table import COLUMNS, TABLE_FORMAT, SwitchingTable
+from qcontrol.files import write_whole
 from qcontrol.plant import Plant
 from qcontrol.timeline import Exposure
 
@@ -478,7 +479,8 @@ def loads(text: str, fmt: str | None = None, *, where: str | None = None) -> Swi
 
 def write_table(table: SwitchingTable, path: str | Path, fmt: str | None = None, *,
                 name: str | None = None) -> Path:
-    """Write ``table`` to ``path`` (format from ``fmt`` or the suffix .csv/.json/.h).
+    """Write ``table`` to ``path`` (format from ``fmt`` or the suffix .csv/.json/.h), whole
+    (:func:`qcontrol.files.write_whole`: an interrupted write leaves no partial file).
 
     A C header's symbols are named ``name``, by default after the file
     (:func:`c_identifier` of its stem: ``move.h`` -> ``move[]``, ``MOVE_H``, ...).
@@ -502,8 +504,7 @@ def write_table(table: SwitchingTable, path: str | Path, fmt: str | None = None,
         text = to_c_header(table, name=c_identifier(target.stem) if name is None else name)
     else:
         text = dumps(table, kind, name=name)
-    target.write_text(text, encoding="utf-8")
-    return target
+    return write_whole(target, lambda partial: partial.write_text(text, encoding="utf-8"))
 
 
 def read_table(path: str | Path, fmt: str | None = None) -> SwitchingTable:

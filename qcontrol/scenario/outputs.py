@@ -3,10 +3,9 @@
 from __future__ import annotations
 
 import json
-import os
-from collections.abc import Callable
 from pathlib import Path
 
+from qcontrol.files import write_whole
 from qcontrol.scenario.names import slug
 from qcontrol.scenario.run import ScenarioResult
 from qcontrol.timeline import Timeline
@@ -14,21 +13,10 @@ from qcontrol.timeline import Timeline
 __all__ = ["slug", "write_outputs"]  # slug re-exported from .names
 
 
-def _write_whole(path: Path, write: Callable[[Path], None]) -> None:
-    """``write(partial)`` into ``.<name>.partial`` beside ``path``, then rename it over
-    ``path``: an interrupted run (Ctrl-C, a full disk) never leaves a half-written output."""
-    partial = path.with_name(f".{path.name}.partial{path.suffix}")
-    try:
-        write(partial)
-        os.replace(partial, path)
-    except BaseException:
-        partial.unlink(missing_ok=True)
-        raise
-
-
 def write_outputs(result: ScenarioResult, folder: str | Path) -> list[Path]:
     """Write ``<case>__<method>.timeline.json``, ``metrics.json``, ``table.md`` and one
     ``<case>.png`` per case (all methods overlaid) into ``folder``; return the paths.
+    Each file is written whole (:func:`qcontrol.files.write_whole`).
 
     Examples
     --------
@@ -49,17 +37,17 @@ def write_outputs(result: ScenarioResult, folder: str | Path) -> list[Path]:
     for r in result.results:
         if isinstance(r.command, Timeline):
             path = folder / f"{slug(r.case)}__{slug(r.method)}.timeline.json"
-            _write_whole(path, lambda p, c=r.command: p.write_text(c.to_json(), encoding="utf-8"))
+            write_whole(path, lambda p, c=r.command: p.write_text(c.to_json(), encoding="utf-8"))
             written.append(path)
     path = folder / "metrics.json"
     text = json.dumps(result.to_dict(), indent=2)
-    _write_whole(path, lambda p: p.write_text(text, encoding="utf-8"))
+    write_whole(path, lambda p: p.write_text(text, encoding="utf-8"))
     written.append(path)
     path = folder / "table.md"
     header = f"# {scenario.name}\n\n{scenario.description}\n\nSource: `{scenario.source}`\n\n"
     notes = [f"- {r.case} / {r.method}: {note}" for r in result.results for note in r.notes]
     body = result.to_markdown() + ("\n\nNotes:\n" + "\n".join(notes) if notes else "")
-    _write_whole(path, lambda p: p.write_text(header + body + "\n", encoding="utf-8"))
+    write_whole(path, lambda p: p.write_text(header + body + "\n", encoding="utf-8"))
     written.append(path)
     for label, task in scenario.cases:
         entries = [(r.method, r.evaluation_plant, r.command) for r in result.results
@@ -76,6 +64,6 @@ def write_outputs(result: ScenarioResult, folder: str | Path) -> list[Path]:
             fig = response_figure(entries, horizon=scenario.metrics.horizon_s,
                                   exposures=getattr(task, "exposures", ()), title=title)
         path = folder / f"{slug(label)}.png"
-        _write_whole(path, lambda p, f=fig: f.savefig(p, dpi=110, format="png"))
+        write_whole(path, lambda p, f=fig: f.savefig(p, dpi=110, format="png"))
         written.append(path)
     return written
