@@ -73,9 +73,11 @@ def test_the_light_eye_vision_top_level_lists_exactly_the_real_subcommands():
     assert helps == COMMANDS
 
 
-#: what no ``SUBCOMMAND --help`` may load (numpy is allowed for qcontrol: the export and
-#: hardware parsers name the allocation policies, whose module is numpy's)
+#: what no ``SUBCOMMAND --help`` may load (numpy is allowed for the table and hardware
+#: commands: their parsers name the allocation policies, whose module is numpy's)
 SUBCOMMAND_HEAVY = ("scipy", "matplotlib", "cvxpy", "casadi", "cv2", "control", "yaml")
+#: the qcontrol subcommands whose ``--help`` may import numpy
+NUMPY_HELP = ("export", "send", "link-test", "emulate")
 
 
 def _loaded_after_help(package: str, commands: list[str]) -> list[str]:
@@ -93,7 +95,20 @@ def _loaded_after_help(package: str, commands: list[str]) -> list[str]:
 
 
 def test_every_qcontrol_subcommand_help_imports_no_heavy_library():
-    assert _loaded_after_help("qcontrol", list(COMMANDS)) == "LOADED ['numpy']"
+    light = [c for c in COMMANDS if c not in NUMPY_HELP]
+    assert _loaded_after_help("qcontrol", light) == "LOADED []"
+    assert _loaded_after_help("qcontrol", list(NUMPY_HELP)) == "LOADED ['numpy']"
+
+
+def test_a_subcommand_parser_built_lightly_still_names_every_subcommand():
+    from qcontrol.cli.app import _parser
+
+    (sub,) = [a for a in _parser("compare")._actions if a.dest == "command"]
+    assert list(sub.choices) == list(COMMANDS)
+    assert "--format" in sub.choices["compare"].format_help()
+    assert "--policy" not in sub.choices["export"].format_help()  # only named
+    (sub,) = [a for a in _parser("export")._actions if a.dest == "command"]
+    assert "--policy" in sub.choices["export"].format_help()
 
 
 def test_every_eye_vision_subcommand_help_imports_no_heavy_library():

@@ -15,6 +15,7 @@ Bad input gives exit status 2 and one line ``qcontrol: error: ...`` on stderr.
 from __future__ import annotations
 
 import argparse
+import importlib
 import json
 import math
 import sys
@@ -23,9 +24,6 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from qcontrol.cli import COMMANDS, DESCRIPTION, add_version
-from qcontrol.cli.export import add_export_commands
-from qcontrol.cli.hardware import add_hardware_commands
-from qcontrol.cli.sensitivity import add_saccade_commands
 from qcontrol.cli.support import (
     figure_path,
     load_timeline,
@@ -231,7 +229,18 @@ def _cmd_methods(args: argparse.Namespace) -> int:
     return 0
 
 
-def _parser() -> argparse.ArgumentParser:
+#: the subcommands registered by the other CLI modules, and the function that does it
+_GROUPS = {
+    "qcontrol.cli.export": ("add_export_commands", ("export",)),
+    "qcontrol.cli.hardware": ("add_hardware_commands", ("send", "link-test", "emulate")),
+    "qcontrol.cli.sensitivity": ("add_saccade_commands", ("sensitivity",)),
+}
+
+
+def _parser(command: str | None = None) -> argparse.ArgumentParser:
+    """The full parser; with ``command`` given, the subcommands of the other modules are
+    only named (their modules, and the libraries behind them, are not imported) unless
+    ``command`` is one of theirs."""
     parser = argparse.ArgumentParser(prog="qcontrol", description=DESCRIPTION)
     add_version(parser, "qcontrol")
     sub = parser.add_subparsers(dest="command", required=True)
@@ -275,9 +284,12 @@ def _parser() -> argparse.ArgumentParser:
     p = sub.add_parser("methods", help=COMMANDS["methods"])
     p.set_defaults(run=_cmd_methods)
 
-    add_export_commands(sub)
-    add_hardware_commands(sub)
-    add_saccade_commands(sub)
+    for module, (register, names) in _GROUPS.items():
+        if command is None or command in names:
+            getattr(importlib.import_module(module), register)(sub)
+        else:
+            for name in names:
+                sub.add_parser(name, help=COMMANDS[name])
     return parser
 
 
@@ -290,7 +302,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     >>> main(["compare", "no-such-file.yaml"])  # errors are one line on stderr, status 2
     2
     """
-    return run_command("qcontrol", _parser(), argv)
+    args = list(sys.argv[1:] if argv is None else argv)
+    return run_command("qcontrol", _parser(args[0] if args else None), args)
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -17,8 +17,6 @@ from typing import TextIO
 from qcontrol.cli.support import output_path
 from qcontrol.durations import format_tick, parse_interval, parse_tick
 from qcontrol.hardware.device import MIN_PAYLOAD, DeviceConfig
-from qcontrol.hardware.emulator import Emulator, serve_pty
-from qcontrol.hardware.ports import open_port
 from qcontrol.hardware.protocol import MAX_PAYLOAD
 
 __all__ = ["LinePrinter", "add_emulator_arguments", "check_int_option", "device_config_from_args", "main",
@@ -213,6 +211,8 @@ def run_emulator(args: argparse.Namespace) -> int:
     device: tick 10us, ...
     0
     """
+    from qcontrol.hardware.emulator import Emulator, serve_pty  # the simulation (numpy)
+    from qcontrol.hardware.ports import open_port
     from qcontrol.scenario import load_plant
 
     config, described = device_config_from_args(args)
