@@ -73,11 +73,8 @@ def test_the_light_eye_vision_top_level_lists_exactly_the_real_subcommands():
     assert helps == COMMANDS
 
 
-#: what no ``SUBCOMMAND --help`` may load (numpy is allowed for the table and hardware
-#: commands: their parsers name the allocation policies, whose module is numpy's)
+#: what no ``SUBCOMMAND --help`` may load, besides HEAVY
 SUBCOMMAND_HEAVY = ("scipy", "matplotlib", "cvxpy", "casadi", "cv2", "control", "yaml")
-#: the qcontrol subcommands whose ``--help`` may import numpy
-NUMPY_HELP = ("export", "send", "link-test", "emulate")
 
 
 def _loaded_after_help(package: str, commands: list[str]) -> list[str]:
@@ -95,9 +92,15 @@ def _loaded_after_help(package: str, commands: list[str]) -> list[str]:
 
 
 def test_every_qcontrol_subcommand_help_imports_no_heavy_library():
-    light = [c for c in COMMANDS if c not in NUMPY_HELP]
-    assert _loaded_after_help("qcontrol", light) == "LOADED []"
-    assert _loaded_after_help("qcontrol", list(NUMPY_HELP)) == "LOADED ['numpy']"
+    assert _loaded_after_help("qcontrol", list(COMMANDS)) == "LOADED []"
+
+
+def test_the_table_choices_of_the_light_parser_are_the_library_names():
+    from qcontrol.allocation import POLICIES
+    from qcontrol.cli.export import POLICY_NAMES, TABLE_FORMATS
+    from qcontrol.export.formats import FORMATS
+
+    assert POLICY_NAMES == tuple(POLICIES) and TABLE_FORMATS == FORMATS
 
 
 def test_a_subcommand_parser_built_lightly_still_names_every_subcommand():

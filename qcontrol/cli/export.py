@@ -12,25 +12,34 @@ from __future__ import annotations
 import argparse
 import sys
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from qcontrol.allocation import POLICIES
 from qcontrol.cli import COMMANDS
 from qcontrol.cli.support import load_timeline, output_path, plant_for_timeline, plant_source
-from qcontrol.export.formats import FORMATS, c_identifier, dumps, write_table
-from qcontrol.export.quantize import (
+from qcontrol.durations import (
+    DEFAULT_MIN_INTERVAL_S,
     DEFAULT_TICK_S,
     format_tick,
     parse_interval,
     parse_tick,
-    quantization_report,
 )
-from qcontrol.export.table import DEFAULT_MIN_INTERVAL_S, SwitchingTable, build_table
-from qcontrol.plant import Plant
-from qcontrol.timeline import Timeline
 
-__all__ = ["TABLE_OPTION_DEFAULTS", "add_export_commands", "add_table_options", "given_table_options",
-           "load_timeline", "table_from_args", "table_plant", "timeline_from_args"]
+if TYPE_CHECKING:
+    from qcontrol.export.table import SwitchingTable
+    from qcontrol.plant import Plant
+    from qcontrol.timeline import Timeline
+
+# The export library (and numpy) is imported inside the commands: ``export --help`` and
+# ``send --help`` build their parsers from the two tables below (issue 9, item 15).
+#: the allocation policies ``--policy`` offers: ``qcontrol.allocation.POLICIES``'s names
+#: (tests/test_startup.py pins the two equal)
+POLICY_NAMES = ("fixed", "fifo", "least_used")
+#: the table formats ``--format`` offers: ``qcontrol.export.formats.FORMATS`` (pinned equal too)
+TABLE_FORMATS = ("csv", "json", "c")
+
+__all__ = ["POLICY_NAMES", "TABLE_FORMATS", "TABLE_OPTION_DEFAULTS", "add_export_commands",
+           "add_table_options", "given_table_options", "load_timeline", "table_from_args",
+           "table_plant", "timeline_from_args"]
 
 #: defaults of the table options (``None`` in argparse, so a command can tell what was given)
 TABLE_OPTION_DEFAULTS = {"tick": format_tick(DEFAULT_TICK_S), "policy": "fixed",
@@ -90,6 +99,8 @@ def table_from_args(args: argparse.Namespace, timeline: Timeline, plant: Plant |
     ValueError: tick collision: events 0 (t=0.0 s) and 1 (t=0.0005 s) both snap to tick 0 at
     tick=0.001 s; use a finer tick or separate the switches
     """
+    from qcontrol.export.table import build_table
+
     options = _table_options(args)
     timeline = timeline_from_args(args, timeline, plant)
     return build_table(timeline, tick_s=options["tick"], policy=options["policy"],
@@ -137,11 +148,15 @@ def _format_from_suffix(output: str | None) -> str:
     suffix = Path(output).suffix.lower() if output else ""
     if suffix not in _SUFFIX_FORMATS:
         raise ValueError(f"-o {output}: unknown suffix {suffix!r}; use .csv, .json or .h, or give "
-                         f"--format {{{','.join(FORMATS)}}}")
+                         f"--format {{{','.join(TABLE_FORMATS)}}}")
     return _SUFFIX_FORMATS[suffix]
 
 
 def _cmd_export(args: argparse.Namespace) -> int:
+    from qcontrol.export.formats import c_identifier, dumps, write_table
+    from qcontrol.export.quantize import quantization_report
+    from qcontrol.export.table import build_table
+
     if args.format is None:
         _format_from_suffix(args.output)  # refused before any work
     if args.output is not None:
@@ -206,7 +221,7 @@ def add_table_options(p: argparse.ArgumentParser) -> None:
     ('2.5us', 'fifo', None)
     """
     p.add_argument("--tick", help="controller tick, e.g. 10us (default), 2.5us, 1ms, 400kHz")
-    p.add_argument("--policy", choices=tuple(POLICIES),
+    p.add_argument("--policy", choices=POLICY_NAMES,
                    help="unit allocation: fixed (thesis order, default), fifo or least_used (wear levelling)")
     p.add_argument("--min-interval",
                    help="minimum interval between two toggles of one unit (default 0.9ms; 0 disables)")
@@ -229,7 +244,8 @@ def add_export_commands(sub: argparse._SubParsersAction) -> None:
     """
     p = sub.add_parser("export", help=COMMANDS["export"])
     p.add_argument("timeline", help="timeline file (qcontrol.timeline/1 JSON)")
-    p.add_argument("--format", choices=FORMATS, help="csv, json or c (default: from -o's suffix, else csv)")
+    p.add_argument("--format", choices=TABLE_FORMATS,
+                   help="csv, json or c (default: from -o's suffix, else csv)")
     p.add_argument("-o", "--output", help="output file (default: stdout)")
     p.add_argument("--name", help="C header: symbol prefix and include guard (default: the output file's stem, "
                                   "else qc_table)")

@@ -22,6 +22,7 @@ from __future__ import annotations
 import argparse
 import statistics
 import time
+from typing import TYPE_CHECKING
 
 from qcontrol.cli import COMMANDS
 from qcontrol.cli.emulate import add_emulator_arguments, check_int_option, run_emulator
@@ -33,20 +34,21 @@ from qcontrol.cli.export import (
     timeline_from_args,
 )
 from qcontrol.cli.support import load_timeline, read_text
-from qcontrol.export.formats import loads
-from qcontrol.export.quantize import format_tick
-from qcontrol.export.table import TABLE_FORMAT, SwitchingTable, build_table
-from qcontrol.hardware.adapter import Adapter
-from qcontrol.hardware.ports import FaultyPort
-from qcontrol.hardware.safety import check_start_units, check_table_for_device
-from qcontrol.hardware.target import check_wait_seconds
-from qcontrol.plant import Plant
-from qcontrol.timeline import Timeline
+from qcontrol.durations import format_tick
+
+if TYPE_CHECKING:
+    from qcontrol.export.table import SwitchingTable
+    from qcontrol.plant import Plant
+
+# The export and hardware libraries (and numpy) are imported inside the commands, so that
+# ``send/link-test/emulate --help`` build their parsers light (issue 9, item 15).
 
 __all__ = ["add_hardware_commands"]
 
 
 def _table(args: argparse.Namespace) -> tuple[SwitchingTable, Plant | None]:
+    from qcontrol.export.formats import loads
+    from qcontrol.export.table import TABLE_FORMAT
     from qcontrol.scenario import load_plant  # the scenario layer (YAML), loaded when used
 
     text = read_text(args.file, "timeline or table")
@@ -67,6 +69,8 @@ def _table(args: argparse.Namespace) -> tuple[SwitchingTable, Plant | None]:
 
 
 def _check_send_options(args: argparse.Namespace) -> None:
+    from qcontrol.hardware.target import check_wait_seconds
+
     check_int_option("--baud", args.baud, 1, 2**31 - 1)
     check_wait_seconds("--timeout", args.timeout)
     check_int_option("--retries", args.retries, 0, 1000)
@@ -78,6 +82,9 @@ def _check_send_options(args: argparse.Namespace) -> None:
 
 
 def _cmd_send(args: argparse.Namespace) -> int:
+    from qcontrol.hardware.adapter import Adapter
+    from qcontrol.hardware.safety import check_start_units
+
     _check_send_options(args)
     table, plant = _table(args)
     check_start_units(table, (0, 0))  # the session about to open switches every unit OFF
@@ -111,12 +118,20 @@ def link_test_table(rows: int):
     >>> link_test_table(64).n_rows
     64
     """
+    from qcontrol.export.table import build_table
+    from qcontrol.timeline import Timeline
+
     times = [i * 1e-3 for i in range(rows)]
     return build_table(Timeline(times=times, deltas=[1 if i % 2 == 0 else -1 for i in range(rows)]),
                        policy="fifo")
 
 
 def _cmd_link_test(args: argparse.Namespace) -> int:
+    from qcontrol.hardware.adapter import Adapter
+    from qcontrol.hardware.ports import FaultyPort
+    from qcontrol.hardware.safety import check_table_for_device
+    from qcontrol.hardware.target import check_wait_seconds
+
     check_int_option("--baud", args.baud, 1, 2**31 - 1)
     check_wait_seconds("--timeout", args.timeout)
     check_int_option("--rows", args.rows, 1, 100_000)
