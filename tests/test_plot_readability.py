@@ -119,10 +119,25 @@ def test_a_busy_level_trace_is_thinned_under_its_running_mean(pursuit_with_lqr):
     assert mean.get_color() == busy.get_color() and mean.get_linewidth() > 1
     t_ms, values = mean.get_data()
     t = np.asarray(t_ms) / 1e3
+    lane = busy.get_ydata()[0] - lqr.initial_level  # its lane's offset in the panel
+    assert lane > 0 and proposed.get_ydata()[0] == ours.initial_level  # first lane at the bottom
+    values = np.asarray(values) - lane
     # independent: the level sampled every microsecond, averaged over the 5 ms window
     for k in (len(t) // 4, len(t) // 2, 3 * len(t) // 4):
         dense = np.linspace(t[k] - 0.0025, t[k] + 0.0025, 50001)
         assert values[k] == pytest.approx(float(np.mean(lqr.levels_at(dense))), abs=2e-3)
+
+
+def test_several_commands_get_a_lane_each_in_the_level_panel(pursuit_with_lqr):
+    fig, ours, lqr = pursuit_with_lqr
+    proposed, busy, _ = fig.axes[1].get_lines()
+    gap = np.min(busy.get_ydata()) - np.max(proposed.get_ydata())
+    assert gap > 0  # the lanes do not overlap
+    labels = [tick.get_text() for tick in fig.axes[1].get_yticklabels()]
+    assert labels == ["0", "1", "0", "1"]  # true levels, per lane
+    single = pursuit_figure([("proposed", P3, ours)])
+    np.testing.assert_array_equal(single.axes[1].get_lines()[0].get_ydata(),
+                                  ours.levels_at(single.axes[1].get_lines()[0].get_xdata() / 1e3))
 
 
 def test_running_mean_of_a_step_and_of_a_square_wave():

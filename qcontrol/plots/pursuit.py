@@ -5,10 +5,12 @@ The thesis's Figs 73, 77, 82 and 85 in one layout: the top panel draws the desir
 middle one the commanded levels, the bottom one a raster of every unit's toggles under
 the fixed allocation order (:meth:`qcontrol.Timeline.unit_switch_times`), which makes the
 high-frequency switching of PWM-LQR (Fig 73b) visible next to the few pulses of
-Algorithm 1 (Fig 77).  A command with more than
-:data:`~qcontrol.plots.style.BUSY_SWITCHES` switches is drawn in the level panel as a thin,
-transparent staircase under its running mean over :data:`MEAN_WINDOW_S` (its duty cycle),
-below the commands with few switches; the desired curve is drawn on top of everything.
+Algorithm 1 (Fig 77).  With several commands the level panel gives each its own lane (the
+first at the bottom, as in the raster; the tick labels are the true levels), so pulse
+trains between the same two levels do not hide each other; a command with more than
+:data:`~qcontrol.plots.style.BUSY_SWITCHES` switches is drawn there as a thin, transparent
+staircase under its running mean over :data:`MEAN_WINDOW_S` (its duty cycle).  The desired
+curve is drawn on top of everything.
 """
 
 from __future__ import annotations
@@ -88,8 +90,10 @@ def pursuit_figure(
         horizon = seconds("horizon", horizon)
     start = -0.02 * horizon
     t = np.linspace(start, horizon, samples)
-    fig = Figure(figsize=(10, 7.5), layout="constrained")
-    ax_angle, ax_level, ax_units = fig.subplots(3, 1, sharex=True, height_ratios=(2.2, 1, 1.6))
+    lanes = len(entries)  # the level panel grows with its lanes
+    fig = Figure(figsize=(10, 7.5 + 0.4 * max(lanes - 2, 0)), layout="constrained")
+    ax_angle, ax_level, ax_units = fig.subplots(3, 1, sharex=True,
+                                                height_ratios=(2.2, max(1.0, 0.5 * lanes), 1.6))
     if exposure is not None:
         for ax in (ax_angle, ax_level, ax_units):
             ax.axvspan(exposure.start * 1e3, exposure.end * 1e3, color="0.88", lw=0)
@@ -98,25 +102,35 @@ def pursuit_figure(
                       path_effects=[patheffects.withStroke(linewidth=3, foreground="white")])
     rows: list[str] = []
     busy_any = False
-    for (label, plant, timeline), style in zip(entries, line_styles(len(entries)), strict=True):
+    traces = [timeline.levels_at(t) for _, _, timeline in entries]
+    low = min(float(np.min(v)) for v in traces)
+    high = max(float(np.max(v)) for v in traces)
+    pitch = 1.6 * max(high - low, 1.0) if len(entries) > 1 else 0.0  # one lane per command
+    for k, ((label, plant, timeline), style, trace) in enumerate(
+            zip(entries, line_styles(len(entries)), traces, strict=True)):
+        lane = k * pitch
         colour = style["color"]
         shown = (f"{label} (off the axis: rings until {beyond[label] * 1e3:.0f} ms)"
                  if label in beyond else label)
         ax_angle.plot(t * 1e3, Response(plant, timeline).angle(t), label=shown, **style)
         busy = timeline.n_switches > BUSY_SWITCHES
         busy_any |= busy
-        ax_level.step(t * 1e3, timeline.levels_at(t), where="post", color=colour,
+        ax_level.step(t * 1e3, lane + trace, where="post", color=colour,
                       lw=0.5 if busy else 1.5, alpha=0.3 if busy else 1.0, zorder=1 if busy else 3,
                       linestyle="-" if busy else style["linestyle"])
         if busy:
-            ax_level.plot(t * 1e3, running_mean_level(timeline, t, MEAN_WINDOW_S), color=colour,
-                          lw=1.8, zorder=2, linestyle=style["linestyle"])
+            ax_level.plot(t * 1e3, lane + running_mean_level(timeline, t, MEAN_WINDOW_S),
+                          color=colour, lw=1.8, zorder=2, linestyle=style["linestyle"])
         for (side, unit), toggles in timeline.unit_switch_times().items():
             row = len(rows)
             rows.append(f"{label}: {'+-'[side]}{unit} ({toggles.size})")
             ax_units.vlines(toggles * 1e3, row - 0.4, row + 0.4, color=colour, lw=0.8)
     ax_angle.set_ylabel("angle [deg]")
-    ax_level.set_ylabel("level [units ON]")
+    ax_level.set_ylabel("level [units ON]" + ("\n(a lane per command)" if pitch else ""))
+    if pitch:
+        lanes = [k * pitch + v for k in range(len(entries)) for v in (low, high)]
+        ax_level.set_yticks(lanes, [f"{v:g}" for _ in entries for v in (low, high)],
+                            fontsize="x-small")
     ax_units.set_ylabel("unit")
     ax_units.set_yticks(range(len(rows)), rows, fontsize="x-small")
     ax_units.set_ylim(-0.6, max(len(rows), 1) - 0.4)
