@@ -57,7 +57,7 @@ def test_ctrl_c_during_a_long_run_exits_130_with_one_line(tmp_path, command):
 def test_ctrl_c_while_the_parser_is_built_is_one_line(monkeypatch, capsys):
     import qcontrol.cli.app as app
 
-    def interrupted():
+    def interrupted(*args):
         raise KeyboardInterrupt
 
     monkeypatch.setattr(app, "_parser", interrupted)  # as if Ctrl-C hit while importing/building
