@@ -16,6 +16,7 @@ Bad input gives exit status 2 and one line ``qcontrol: error: ...`` on stderr.
 from __future__ import annotations
 
 import argparse
+import importlib
 import json
 import math
 import sys
@@ -23,27 +24,21 @@ import time
 from collections.abc import Sequence
 from pathlib import Path
 
-import numpy as np
-
-from qcontrol import metrics
 from qcontrol.cli import COMMANDS, DESCRIPTION, add_version
-from qcontrol.cli.export import add_export_commands
-from qcontrol.cli.hardware import add_hardware_commands
-from qcontrol.cli.identify import add_identify_command
-from qcontrol.cli.sensitivity import add_saccade_commands
 from qcontrol.cli.support import (
     figure_path,
     load_timeline,
     output_path,
     plant_for_timeline,
     run_command,
+    timeline_label,
 )
-from qcontrol.scenario import load_scenario, run_scenario, shipped_scenarios_dir
-from qcontrol.scenario.outputs import write_outputs
-from qcontrol.simulate import Response, residual
-from qcontrol.synth import METHODS
 
 __all__ = ["main"]
+
+# The library is imported inside each command, not here: building the parser (``qcontrol
+# SUBCOMMAND --help``) then loads neither numpy nor scipy, matplotlib or the synthesis
+# registry (issue 9, item 15; tests/test_startup.py).
 
 #: most rows ``simulate --csv`` writes (about 0.5 GB of text), checked before any work
 MAX_CSV_ROWS = 10_000_000
@@ -61,6 +56,12 @@ def _check_rows(span: float, dt: float) -> None:
 
 
 def _cmd_simulate(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from qcontrol import metrics
+    from qcontrol.files import write_whole
+    from qcontrol.simulate import Response, residual
+
     timeline = load_timeline(args.timeline)
     if not (math.isfinite(args.dt) and args.dt > 0):
         raise ValueError(f"--dt {args.dt!r} must be a positive sample period in seconds")
@@ -104,14 +105,19 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         t = np.arange(timeline.start_time, until + args.dt / 2, args.dt)
         response = Response(plant, timeline)
         data = np.column_stack((t, timeline.levels_at(t), response.angle(t), response.velocity(t)))
-        np.savetxt(args.csv, data, delimiter=",", header="time_s,level,angle_deg,velocity_deg_s",
-                   comments="", fmt=["%.9f", "%d", "%.9e", "%.9e"])
+        write_whole(args.csv, lambda partial: np.savetxt(
+            partial, data, delimiter=",", header="time_s,level,angle_deg,velocity_deg_s",
+            comments="", fmt=["%.9f", "%d", "%.9e", "%.9e"]))
         print(f"wrote {args.csv}")
     if plot is not None:
         from qcontrol.plots import response_figure
 
-        response_figure([("timeline", plant, timeline)], horizon=until,
-                        exposures=timeline.exposures).savefig(plot, dpi=110)
+        name = Path(args.timeline).name
+        figure = response_figure([(timeline_label(args.timeline), plant, timeline)],
+                                 horizon=until, exposures=timeline.exposures,
+                                 title=f"{name}: levels {timeline.initial_level} -> "
+                                       f"{timeline.final_level}\n{plant.describe()}")
+        write_whole(plot, lambda partial: figure.savefig(partial, dpi=110))
         print(f"wrote {plot}")
     return 0
 
@@ -131,6 +137,9 @@ def _status(result, strict: bool) -> int:
 
 
 def _cmd_design(args: argparse.Namespace) -> int:
+    from qcontrol.scenario import load_scenario, run_scenario
+    from qcontrol.scenario.outputs import write_outputs
+
     output_path(args.output, "-o", folder=True)
     scenario = load_scenario(args.scenario)
     result = run_scenario(scenario, progress=None if args.quiet else _progress)
@@ -140,6 +149,8 @@ def _cmd_design(args: argparse.Namespace) -> int:
 
 
 def _cmd_compare(args: argparse.Namespace) -> int:
+    from qcontrol.scenario import load_scenario, run_scenario
+
     scenario = load_scenario(args.scenario)
     result = run_scenario(scenario, progress=None if args.quiet else _progress)
     if args.format == "json":
@@ -156,6 +167,9 @@ def _cmd_compare(args: argparse.Namespace) -> int:
 
 
 def _cmd_demo(args: argparse.Namespace) -> int:
+    from qcontrol.scenario import load_scenario, run_scenario, shipped_scenarios_dir
+    from qcontrol.scenario.outputs import write_outputs
+
     folder = Path(args.scenarios) if args.scenarios else shipped_scenarios_dir()
     files = sorted(folder.glob("*.yaml"))
     if not files:
@@ -204,6 +218,8 @@ def _vision_section(folder: Path, *, quick: bool) -> list[str]:
 
 
 def _cmd_methods(args: argparse.Namespace) -> int:
+    from qcontrol.synth import METHODS
+
     for method in METHODS:
         flag = "" if method.implementable else "  [reference only: not implementable]"
         print(f"{method.name}: {method.summary}{flag}")
@@ -214,7 +230,19 @@ def _cmd_methods(args: argparse.Namespace) -> int:
     return 0
 
 
-def _parser() -> argparse.ArgumentParser:
+#: the subcommands registered by the other CLI modules, and the function that does it
+_GROUPS = {
+    "qcontrol.cli.export": ("add_export_commands", ("export",)),
+    "qcontrol.cli.hardware": ("add_hardware_commands", ("send", "link-test", "emulate")),
+    "qcontrol.cli.sensitivity": ("add_saccade_commands", ("sensitivity",)),
+    "qcontrol.cli.identify": ("add_identify_command", ("identify",)),
+}
+
+
+def _parser(command: str | None = None) -> argparse.ArgumentParser:
+    """The full parser; with ``command`` given, the subcommands of the other modules are
+    only named (their modules, and the libraries behind them, are not imported) unless
+    ``command`` is one of theirs."""
     parser = argparse.ArgumentParser(prog="qcontrol", description=DESCRIPTION)
     add_version(parser, "qcontrol")
     sub = parser.add_subparsers(dest="command", required=True)
@@ -259,10 +287,12 @@ def _parser() -> argparse.ArgumentParser:
     p = sub.add_parser("methods", help=COMMANDS["methods"])
     p.set_defaults(run=_cmd_methods)
 
-    add_export_commands(sub)
-    add_hardware_commands(sub)
-    add_saccade_commands(sub)
-    add_identify_command(sub)
+    for module, (register, names) in _GROUPS.items():
+        if command is None or command in names:
+            getattr(importlib.import_module(module), register)(sub)
+        else:
+            for name in names:
+                sub.add_parser(name, help=COMMANDS[name])
     return parser
 
 
@@ -275,7 +305,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     >>> main(["compare", "no-such-file.yaml"])  # errors are one line on stderr, status 2
     2
     """
-    return run_command("qcontrol", _parser(), argv)
+    args = list(sys.argv[1:] if argv is None else argv)
+    return run_command("qcontrol", _parser(args[0] if args else None), args)
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -11,11 +11,13 @@ import argparse
 import json
 import math
 import sys
-
-import numpy as np
+from typing import TYPE_CHECKING
 
 from qcontrol.cli import COMMANDS
 from qcontrol.cli.support import figure_path, load_timeline, read_text
+
+if TYPE_CHECKING:  # numpy is imported when a CSV is read, not to build the parser
+    import numpy as np
 
 __all__ = ["add_identify_command", "read_response_csv"]
 
@@ -46,6 +48,8 @@ def read_response_csv(path: str) -> tuple[np.ndarray, np.ndarray]:
     ...     print(str(error).split(": ", 1)[1])
     line 3: time 0 s is not after the previous sample's 0 s (times must increase strictly)
     """
+    import numpy as np
+
     text = read_text(path, "CSV")
     rows: list[tuple[int, list[str]]] = [
         (number, [cell.strip() for cell in line.split(",")])

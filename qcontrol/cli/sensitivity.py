@@ -10,16 +10,19 @@ switch-vector diagram.
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 
 from qcontrol.cli import COMMANDS
-from qcontrol.cli.support import figure_path, load_timeline, plant_for_timeline
-from qcontrol.simulate import residual
-from qcontrol.synth.saccade.sensitivity import max_residual, sensitivity
+from qcontrol.cli.support import figure_path, load_timeline, plant_for_timeline, timeline_label
 
 __all__ = ["add_saccade_commands"]
 
 
 def _cmd_sensitivity(args: argparse.Namespace) -> int:
+    from qcontrol.files import write_whole
+    from qcontrol.simulate import residual
+    from qcontrol.synth.saccade.sensitivity import max_residual, sensitivity
+
     timeline = load_timeline(args.timeline)
     plant, origin = plant_for_timeline(timeline, args.plant)
     if timeline.final_level == timeline.initial_level:
@@ -52,13 +55,19 @@ def _cmd_sensitivity(args: argparse.Namespace) -> int:
     if output is not None:
         from qcontrol.plots.saccade import sensitivity_figure
 
-        sensitivity_figure(plant, [("timeline", timeline)], band=args.band,
-                           limit=args.limit).savefig(output, dpi=110)
+        name = Path(args.timeline).name
+        figure = sensitivity_figure(plant, [(timeline_label(args.timeline), timeline)],
+                                    band=args.band, limit=args.limit,
+                                    title=f"{name}: residual vibration vs model error\n"
+                                          f"{plant.describe()}")
+        write_whole(output, lambda partial: figure.savefig(partial, dpi=110))
         print(f"wrote {output}")
     if vectors is not None:
         from qcontrol.plots.saccade import vector_diagram
 
-        vector_diagram(plant, timeline).savefig(vectors, dpi=110)
+        diagram = vector_diagram(plant, timeline, title=f"{Path(args.timeline).name}: switch "
+                                                         "vectors at the last switch (eqs 62-63)")
+        write_whole(vectors, lambda partial: diagram.savefig(partial, dpi=110))
         print(f"wrote {vectors}")
     return 0
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+from qcontrol.files import write_whole
 from qcontrol.scenario.names import slug
 from qcontrol.scenario.run import ScenarioResult
 from qcontrol.timeline import Timeline
@@ -15,6 +16,7 @@ __all__ = ["slug", "write_outputs"]  # slug re-exported from .names
 def write_outputs(result: ScenarioResult, folder: str | Path) -> list[Path]:
     """Write ``<case>__<method>.timeline.json``, ``metrics.json``, ``table.md`` and one
     ``<case>.png`` per case (all methods overlaid) into ``folder``; return the paths.
+    Each file is written whole (:func:`qcontrol.files.write_whole`).
 
     Examples
     --------
@@ -35,16 +37,17 @@ def write_outputs(result: ScenarioResult, folder: str | Path) -> list[Path]:
     for r in result.results:
         if isinstance(r.command, Timeline):
             path = folder / f"{slug(r.case)}__{slug(r.method)}.timeline.json"
-            path.write_text(r.command.to_json(), encoding="utf-8")
+            write_whole(path, lambda p, c=r.command: p.write_text(c.to_json(), encoding="utf-8"))
             written.append(path)
     path = folder / "metrics.json"
-    path.write_text(json.dumps(result.to_dict(), indent=2), encoding="utf-8")
+    text = json.dumps(result.to_dict(), indent=2)
+    write_whole(path, lambda p: p.write_text(text, encoding="utf-8"))
     written.append(path)
     path = folder / "table.md"
     header = f"# {scenario.name}\n\n{scenario.description}\n\nSource: `{scenario.source}`\n\n"
     notes = [f"- {r.case} / {r.method}: {note}" for r in result.results for note in r.notes]
     body = result.to_markdown() + ("\n\nNotes:\n" + "\n".join(notes) if notes else "")
-    path.write_text(header + body + "\n", encoding="utf-8")
+    write_whole(path, lambda p: p.write_text(header + body + "\n", encoding="utf-8"))
     written.append(path)
     for label, task in scenario.cases:
         entries = [(r.method, r.evaluation_plant, r.command) for r in result.results
@@ -61,6 +64,6 @@ def write_outputs(result: ScenarioResult, folder: str | Path) -> list[Path]:
             fig = response_figure(entries, horizon=scenario.metrics.horizon_s,
                                   exposures=getattr(task, "exposures", ()), title=title)
         path = folder / f"{slug(label)}.png"
-        fig.savefig(path, dpi=110)
+        write_whole(path, lambda p, f=fig: f.savefig(p, dpi=110, format="png"))
         written.append(path)
     return written

@@ -104,6 +104,13 @@ KEY_DOCS: Mapping[str, tuple[str, str, str]] = {
                            "strictly increasing times [s] from 0 to `duration_s`"),
     "task.profile.values": ("list of float", "required for `samples`", "`samples` only: the "
                             "motion at `times`, in `units`; linear in between"),
+    "task.profile.accel_fraction": ("float", "1/3", "`trapezoid` and `s_curve` only: fraction "
+                                    "of `duration_s` spent accelerating (and decelerating), in (0, 0.5]"),
+    "task.profile.jerk_fraction": ("float", "0.25", "`s_curve` only: fraction of each "
+                                   "acceleration phase over which the acceleration ramps, in (0, 0.5]"),
+    "task.profile.expression": ("str", "required for `expression`", "`expression` only: a formula "
+                                "in `t` (seconds) giving the motion in `units`, e.g. "
+                                "`8*t - 2*sin(2*pi*t)`; parsed against a whitelist, never eval'd"),
     "task.exposure": ("mapping", "the whole duration", "window in which tracking is measured "
                                                        "(RMS error, switches in window)"),
     "task.exposure.start": ("float", "0", "window start [s], ≥ 0"),
