@@ -222,3 +222,18 @@ def test_plot_shows_data_model_and_residual():
     assert "14.4" in top.get_legend().get_texts()[1].get_text()
     residual = bottom.lines[0].get_ydata()
     np.testing.assert_allclose(residual, fit.angles - fit.model(fit.times))
+
+
+def test_intervals_contain_their_estimate_and_an_undetermined_tau_is_unbounded():
+    """A 2nd-order step fitted with order=3: τ runs to the plant's lower limit, where the data no
+    longer move it; its interval must not be the zero-width pseudo-inverse artefact (which did
+    not even contain the reported τ), and every interval contains the value reported."""
+    fit = qc.identify(T, _step(seed=0), order=3, step_levels=4)
+    assert fit.intervals["time_constant_s"] == (-math.inf, math.inf)
+    assert fit.standard_errors["time_constant_s"] == math.inf
+    for name in ("natural_frequency_hz", "damping_ratio", "gain_deg_per_level", "offset_deg",
+                 "start_time_s", "time_constant_s"):
+        lo, hi = fit.intervals[name]
+        assert lo <= getattr(fit, name) <= hi, name
+    lo, hi = fit.intervals["natural_frequency_hz"]     # the determined ones stay finite
+    assert 0 < hi - lo < 0.01 * 14.4

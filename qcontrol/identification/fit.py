@@ -329,16 +329,23 @@ def identify(times: Any, angles: Any, timeline: Timeline | None = None, order: i
     dof = t.size - len(names)
     r = solution.fun
     s2 = float(r @ r) / dof
-    _, sv, vt = np.linalg.svd(solution.jac, full_matrices=False)
-    keep = sv > sv[0] * 1e-12
-    cov = (vt[keep].T / sv[keep] ** 2) @ vt[keep] * s2
+    norms = np.linalg.norm(solution.jac, axis=0)   # columns scaled to 1: rank by direction
+    scale = np.where(norms > 0, norms, 1.0)
+    _, sv, vt = np.linalg.svd(solution.jac / scale, full_matrices=False)
+    keep = sv > sv[0] * 1e-10
+    cov = (vt[keep].T / sv[keep] ** 2) @ vt[keep] * s2 / np.outer(scale, scale)
     se = np.sqrt(np.maximum(np.diag(cov), 0.0))
-    se[~np.isfinite(se)] = np.inf
+    # a parameter the data do not determine (no effect, or only in a combination with others,
+    # e.g. τ held at the plant's range) has no finite interval, not the pseudo-inverse's 0
+    se[(norms == 0) | np.any(np.abs(vt[~keep]) > 1e-6, axis=0)] = np.inf
     quantile = float(student.ppf(0.5 + confidence / 2, dof))
-    intervals = {n: (float(v - quantile * e), float(v + quantile * e))
-                 for n, v, e in zip(names, x, se, strict=True)}
-    errors = {n: float(e) for n, e in zip(names, se, strict=True)}
     plant = layout.plant(x, lo, hi)
+    estimates = x.copy()
+    if order == 3:  # the reported τ (kept inside the plant's range) is the interval's centre
+        estimates[names.index("time_constant_s")] = plant.time_constant_s
+    intervals = {n: (float(v - quantile * e), float(v + quantile * e))
+                 for n, v, e in zip(names, estimates, se, strict=True)}
+    errors = {n: float(e) for n, e in zip(names, se, strict=True)}
     if rest:  # Ψ reported = angle of the farthest rest level / that level (linear in x)
         top = max(rest, key=abs)
         k = names.index(_angle_name(top))
