@@ -127,3 +127,15 @@ def test_several_moves_print_both_frequencies_and_the_level_table(tmp_path, caps
     assert main(["identify", data, "--timeline", str(timeline), "--json"]) == 0
     plant = qc.Plant.from_dict(json.loads(capsys.readouterr().out)["plant"])
     assert plant.level_angles_deg is not None and plant.large_stroke_frequency_hz is not None
+
+
+def test_json_is_strict_json_when_a_parameter_is_undetermined(tmp_path, capsys):
+    """order 3 on a 2nd-order step: τ's interval is unbounded, printed as null, not Infinity."""
+    y = qc.simulate(qc.Plant.second_order(14.4, 0.19), STEP, T) + \
+        np.random.default_rng(0).normal(0, 0.01, T.size)
+    assert main(["identify", _write(tmp_path / "s.csv", T, y), "--json", "--order", "3",
+                 "--step-levels", "4"]) == 0
+    data = json.loads(capsys.readouterr().out, parse_constant=lambda name: pytest.fail(name))
+    assert data["intervals"]["time_constant_s"] == [None, None]
+    assert data["standard_errors"]["time_constant_s"] is None
+    assert None not in data["intervals"]["natural_frequency_hz"]

@@ -107,7 +107,9 @@ class Identification:
         return predict(self.plant, self.timeline, moves, self.offset_deg, np.asarray(t, float))
 
     def to_dict(self) -> dict[str, Any]:
-        """Plain data for ``qcontrol identify --json`` (intervals as ``[low, high]``).
+        """Plain data for ``qcontrol identify --json`` (intervals as ``[low, high]``; an
+        unbounded end or standard error — a parameter the data do not determine — is ``None``,
+        so the output is strict JSON).
 
         Examples
         --------
@@ -130,8 +132,8 @@ class Identification:
             "samples": int(self.times.size),
             "degrees_of_freedom": self.degrees_of_freedom,
             "confidence": self.confidence,
-            "intervals": {k: [lo, hi] for k, (lo, hi) in self.intervals.items()},
-            "standard_errors": dict(self.standard_errors),
+            "intervals": {k: [_finite(lo), _finite(hi)] for k, (lo, hi) in self.intervals.items()},
+            "standard_errors": {k: _finite(e) for k, e in self.standard_errors.items()},
             "plant": self.plant.to_dict(),
         }
 
@@ -177,6 +179,10 @@ class _Layout:
         n = self.step_levels
         return Timeline(times=[start], deltas=[n], initial_level=max(0, -n),
                         min_level=min(0, n), max_level=max(0, n, 16))
+
+
+def _finite(value: float) -> float | None:
+    return value if np.isfinite(value) else None
 
 
 def _angle_name(level: int) -> str:
