@@ -320,3 +320,32 @@ def test_the_key_check_catches_a_misspelt_key():
 def test_the_cli_reference_lists_every_subcommand():
     text = cli_markdown()
     assert [f"### `{prog} {name}`" in text for prog, name in _parsers()].count(False) == 0
+
+
+def test_every_documented_numeric_default_is_the_one_the_validator_uses():
+    """The key table's defaults are text in KEY_DOCS: each number written there must be what
+    ``parse_scenario`` fills in when the key is left out (so a changed schema default
+    fails here instead of leaving the reference wrong)."""
+    from qcontrol.scenario import parse_scenario
+
+    def number(text: str) -> float | None:
+        try:
+            return float(text)
+        except ValueError:
+            return None
+
+    documented = {path: number(default) for path, (_, default, _) in ref.KEY_DOCS.items()
+                  if number(default) is not None}
+    base = "version: 1\nplant: {preset: thesis}\n"
+    saccade = parse_scenario(base + "methods: [step]\ntask: {kind: saccade, target_level: 4, "
+                             "frames: {rate_hz: 30, exposure_s: 0.01, count: 2}}\n")
+    pursuit = parse_scenario(base + "methods: [pursuit]\ntask: {kind: pursuit, duration_s: 0.4, "
+                             "profile: {shape: ramp}, exposure: {end: 0.3}}\n")
+    (_, jump), (_, track) = saccade.cases[0], pursuit.cases[0]
+    used = {"task.start_level": jump.start_level, "task.frames.start_s": jump.exposures[0].start,
+            "task.exposure.start": track.exposure.start, "metrics.band": saccade.metrics.band,
+            "metrics.sample_period_s": saccade.metrics.sample_period_s,
+            "metrics.still_threshold_deg": saccade.metrics.still_threshold_deg}
+    assert track.start_level == jump.start_level
+    assert documented.keys() == used.keys(), "a numeric default without a check here"
+    assert {path: pytest.approx(value) for path, value in documented.items()} == used
