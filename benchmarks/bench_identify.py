@@ -4,7 +4,7 @@ Run: ``python benchmarks/bench_identify.py [--repeats N]``.  A simulated 4-level
 thesis plant at 1 kHz with 0.01° Gaussian noise (1 s) is fitted by
 
 * ours — ``qc.identify(t, y, step_levels=4)``: initial guess from the data (crossings,
-  logarithmic decrement), ``least_squares`` through ``qcontrol.simulate`` with a 3-point
+  logarithmic decrement), ``least_squares`` through ``qcontrol.simulate`` with a 2-point
   Jacobian, t intervals from ``s² (JᵀJ)⁻¹``;
 * peer — ``scipy.optimize.curve_fit`` on eq 6 written out in numpy, started from a guess 10 %
   off the truth (a peer that is handed the start; it has no data-driven guess and no
