@@ -237,3 +237,13 @@ def test_intervals_contain_their_estimate_and_an_undetermined_tau_is_unbounded()
         assert lo <= getattr(fit, name) <= hi, name
     lo, hi = fit.intervals["natural_frequency_hz"]     # the determined ones stay finite
     assert 0 < hi - lo < 0.01 * 14.4
+
+
+def test_a_step_down_identifies_a_plant_on_the_levels_it_used():
+    """A bare step down is modelled as |n| -> 0: the identified plant keeps the actuator's
+    0..16 range (it was -n..16, so a design on it could command levels below 0)."""
+    fit = qc.identify(T, _step(levels=-3, noise=0.0), step_levels=-3)
+    assert (fit.plant.min_level, fit.plant.max_level) == (0, 16)
+    assert (fit.timeline.initial_level, fit.timeline.final_level) == (3, 0)
+    assert fit.timeline.min_level == 0
+    assert fit.gain_deg_per_level == pytest.approx(0.6407, rel=1e-7)

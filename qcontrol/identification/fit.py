@@ -178,7 +178,7 @@ class _Layout:
         start = self.value(x, "start_time_s")
         n = self.step_levels
         return Timeline(times=[start], deltas=[n], initial_level=max(0, -n),
-                        min_level=min(0, n), max_level=max(0, n, 16))
+                        min_level=0, max_level=max(abs(n), 16))
 
 
 def _finite(value: float) -> float | None:
@@ -273,7 +273,7 @@ def identify(times: Any, angles: Any, timeline: Timeline | None = None, order: i
         psi = abs(g.after - g.before) / abs(step_levels)
         offset = g.before if step_levels > 0 else g.after
         fn, zeta, moves = g.frequency_hz, g.damping, ()
-        lo, hi = min(0, step_levels), max(0, step_levels, 16)
+        lo, hi = 0, max(abs(step_levels), 16)  # a step down is modelled |n| -> 0
         if (g.after - g.before) * step_levels < 0:
             raise ValueError(f"the step goes {'up' if g.after > g.before else 'down'} but "
                              f"step_levels={step_levels} says the opposite (the gain is positive)")
