@@ -107,7 +107,9 @@ class Identification:
         return predict(self.plant, self.timeline, moves, self.offset_deg, np.asarray(t, float))
 
     def to_dict(self) -> dict[str, Any]:
-        """Plain data for ``qcontrol identify --json`` (intervals as ``[low, high]``).
+        """Plain data for ``qcontrol identify --json`` (intervals as ``[low, high]``; an
+        unbounded end or standard error — a parameter the data do not determine — is ``None``,
+        so the output is strict JSON).
 
         Examples
         --------
@@ -130,8 +132,8 @@ class Identification:
             "samples": int(self.times.size),
             "degrees_of_freedom": self.degrees_of_freedom,
             "confidence": self.confidence,
-            "intervals": {k: [lo, hi] for k, (lo, hi) in self.intervals.items()},
-            "standard_errors": dict(self.standard_errors),
+            "intervals": {k: [_finite(lo), _finite(hi)] for k, (lo, hi) in self.intervals.items()},
+            "standard_errors": {k: _finite(e) for k, e in self.standard_errors.items()},
             "plant": self.plant.to_dict(),
         }
 
@@ -176,7 +178,11 @@ class _Layout:
         start = self.value(x, "start_time_s")
         n = self.step_levels
         return Timeline(times=[start], deltas=[n], initial_level=max(0, -n),
-                        min_level=min(0, n), max_level=max(0, n, 16))
+                        min_level=0, max_level=max(abs(n), 16))
+
+
+def _finite(value: float) -> float | None:
+    return value if np.isfinite(value) else None
 
 
 def _angle_name(level: int) -> str:
@@ -267,7 +273,7 @@ def identify(times: Any, angles: Any, timeline: Timeline | None = None, order: i
         psi = abs(g.after - g.before) / abs(step_levels)
         offset = g.before if step_levels > 0 else g.after
         fn, zeta, moves = g.frequency_hz, g.damping, ()
-        lo, hi = min(0, step_levels), max(0, step_levels, 16)
+        lo, hi = 0, max(abs(step_levels), 16)  # a step down is modelled |n| -> 0
         if (g.after - g.before) * step_levels < 0:
             raise ValueError(f"the step goes {'up' if g.after > g.before else 'down'} but "
                              f"step_levels={step_levels} says the opposite (the gain is positive)")
@@ -329,16 +335,23 @@ def identify(times: Any, angles: Any, timeline: Timeline | None = None, order: i
     dof = t.size - len(names)
     r = solution.fun
     s2 = float(r @ r) / dof
-    _, sv, vt = np.linalg.svd(solution.jac, full_matrices=False)
-    keep = sv > sv[0] * 1e-12
-    cov = (vt[keep].T / sv[keep] ** 2) @ vt[keep] * s2
+    norms = np.linalg.norm(solution.jac, axis=0)   # columns scaled to 1: rank by direction
+    scale = np.where(norms > 0, norms, 1.0)
+    _, sv, vt = np.linalg.svd(solution.jac / scale, full_matrices=False)
+    keep = sv > sv[0] * 1e-10
+    cov = (vt[keep].T / sv[keep] ** 2) @ vt[keep] * s2 / np.outer(scale, scale)
     se = np.sqrt(np.maximum(np.diag(cov), 0.0))
-    se[~np.isfinite(se)] = np.inf
+    # a parameter the data do not determine (no effect, or only in a combination with others,
+    # e.g. τ held at the plant's range) has no finite interval, not the pseudo-inverse's 0
+    se[(norms == 0) | np.any(np.abs(vt[~keep]) > 1e-6, axis=0)] = np.inf
     quantile = float(student.ppf(0.5 + confidence / 2, dof))
-    intervals = {n: (float(v - quantile * e), float(v + quantile * e))
-                 for n, v, e in zip(names, x, se, strict=True)}
-    errors = {n: float(e) for n, e in zip(names, se, strict=True)}
     plant = layout.plant(x, lo, hi)
+    estimates = x.copy()
+    if order == 3:  # the reported τ (kept inside the plant's range) is the interval's centre
+        estimates[names.index("time_constant_s")] = plant.time_constant_s
+    intervals = {n: (float(v - quantile * e), float(v + quantile * e))
+                 for n, v, e in zip(names, estimates, se, strict=True)}
+    errors = {n: float(e) for n, e in zip(names, se, strict=True)}
     if rest:  # Ψ reported = angle of the farthest rest level / that level (linear in x)
         top = max(rest, key=abs)
         k = names.index(_angle_name(top))
