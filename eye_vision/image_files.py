@@ -16,7 +16,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-__all__ = ["IMAGE_SUFFIXES", "check_output_path", "kernel_picture", "read_image", "read_kernel",
+__all__ = ["IMAGE_SUFFIXES", "as_uint8", "check_output_path", "kernel_picture", "read_image", "read_kernel",
            "write_image", "write_kernel"]
 
 #: File types the image writers accept (OpenCV's lossless ones).
@@ -108,6 +108,32 @@ def _atomic(out: Path, write) -> None:
         raise
 
 
+def as_uint8(image: np.ndarray) -> np.ndarray:
+    """8-bit copy of an image: uint8 as is, uint16 divided by 257 (full scale to full scale),
+    float as intensities in [0, 1] (times 255, rounded, clipped).  The one conversion of the
+    package (files, OCR, experiment pictures).
+
+    Raises ``TypeError`` for any other dtype and ``ValueError`` for a NaN or infinite float.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from eye_vision.image_files import as_uint8
+    >>> as_uint8(np.array([0.0, 0.5, 1.0, 1.7])).tolist(), as_uint8(np.array([257, 65535], np.uint16)).tolist()
+    ([0, 128, 255, 255], [1, 255])
+    """
+    image = np.asarray(image)
+    if image.dtype == np.uint8:
+        return image
+    if image.dtype == np.uint16:
+        return np.rint(image / 257.0).astype(np.uint8)
+    if np.issubdtype(image.dtype, np.floating):
+        if not np.all(np.isfinite(image)):
+            raise ValueError("image must be finite (it contains NaN or inf)")
+        return np.clip(np.rint(image * 255.0), 0, 255).astype(np.uint8)
+    raise TypeError(f"image dtype {image.dtype} must be uint8, uint16 or float in [0, 1]")
+
+
 def write_image(path: str | os.PathLike, image: np.ndarray) -> Path:
     """Write a uint8/uint16 image (or a float image in [0, 1], rounded to uint8) atomically.
 
@@ -123,10 +149,8 @@ def write_image(path: str | os.PathLike, image: np.ndarray) -> Path:
     """
     out = Path(path)
     image = np.asarray(image)
-    if np.issubdtype(image.dtype, np.floating):
-        image = np.clip(np.rint(image * 255.0), 0, 255).astype(np.uint8)
-    if image.dtype not in (np.uint8, np.uint16):
-        raise TypeError(f"image dtype {image.dtype} must be uint8, uint16 or float in [0, 1]")
+    if image.dtype != np.uint16:
+        image = as_uint8(image)
     pixels = cv2.cvtColor(image, cv2.COLOR_RGB2BGR) if image.ndim == 3 else image
 
     def write(tmp: str) -> None:

@@ -54,20 +54,16 @@ def unavailable_reason() -> str | None:
 
 
 def _as_uint8(image: np.ndarray) -> np.ndarray:
+    from eye_vision.image_files import as_uint8
+
     image = np.asarray(image)
     if image.ndim not in (2, 3) or image.size == 0:
         raise ValueError(f"image must be a non-empty (rows, cols[, 3]) array, got shape {image.shape}")
-    if image.dtype == np.uint8:
-        return image
-    if np.issubdtype(image.dtype, np.floating):
-        if not np.all(np.isfinite(image)):
-            raise ValueError("image must be finite (it contains NaN or inf)")
-        return np.clip(np.rint(image * 255.0), 0, 255).astype(np.uint8)
-    raise TypeError(f"image must be uint8 or float in [0, 1], got {image.dtype}")
+    return as_uint8(image)
 
 
 def read_text(image: np.ndarray, *, page_segmentation: int = 6, language: str = "eng") -> str:
-    """Text Tesseract reads in ``image`` (uint8, or float in [0, 1]).
+    """Text Tesseract reads in ``image`` (uint8, uint16, or float in [0, 1]).
 
     Parameters
     ----------

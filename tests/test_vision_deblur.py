@@ -129,10 +129,16 @@ def test_wiener_equals_scikit_image_on_the_same_padded_problem():
     sharp = _sharp((90, 120)).astype(np.float32)
     psf = _diagonal_psf()
     blurry = _blur(sharp, psf).astype(np.float32)
-    for regularization, reg in (("identity", np.ones((1, 1))), ("laplacian", None)):
+    for regularization in ("identity", "laplacian"):
         plan = ev.deconvolution_plan(psf, blurry.shape, nsr=0.01, regularization=regularization,
                                      boundary="mirror")
         padded = plan.grid.pad_frame(blurry[np.newaxis])[0]
+        # ours leaves the zero frequency unregularised (DC gain 1): the same regulariser given to
+        # scikit-image as a transfer function (complex, so it is not taken as an impulse response)
+        reg = None
+        if regularization == "identity":
+            reg = np.ones((padded.shape[0], padded.shape[1] // 2 + 1), np.complex64)
+            reg[0, 0] = 0
         ours = plan(blurry)
         theirs = plan.grid.crop(restoration.wiener(padded, psf, balance=0.01, reg=reg,
                                                    clip=False)[np.newaxis])[0]

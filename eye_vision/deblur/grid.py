@@ -97,8 +97,12 @@ class Grid:
         pad_rows = pad_rows if -2 in self.axes else 0
         pad_cols = pad_cols if -1 in self.axes else 0
         object.__setattr__(self, "pad", (pad_rows, pad_cols))
-        workers = (os.cpu_count() or 1) if self.workers in (-1, None) else int(self.workers)
-        object.__setattr__(self, "workers", max(1, workers))
+        workers = self.workers
+        if workers is not None and (isinstance(workers, bool) or not isinstance(workers, (int, np.integer))
+                                    or not (workers == -1 or workers >= 1)):
+            raise ValueError(f"workers={workers!r} must be a positive integer, or -1 for all CPUs")
+        workers = (os.cpu_count() or 1) if workers in (-1, None) else int(workers)
+        object.__setattr__(self, "workers", workers)
 
     @property
     def shape(self) -> tuple[int, int]:

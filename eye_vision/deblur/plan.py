@@ -111,7 +111,10 @@ class DeblurPlan:
 
     def __call__(self, image: np.ndarray) -> np.ndarray:
         """Deblur one frame; same shape and dtype as ``image`` (floats clipped to its range)."""
-        image = check_frame(image, self.psf.shape)
+        return self._apply(check_frame(image, self.psf.shape))
+
+    def _apply(self, image: np.ndarray) -> np.ndarray:
+        """:meth:`__call__` for a frame that already passed :func:`check_frame`."""
         if image.shape != self.frame_shape:
             rows, cols, channels = frame_geometry(image.shape)
             if (rows, cols) == self.frame_shape[:2]:
@@ -125,9 +128,14 @@ class DeblurPlan:
         if self.method == "richardson_lucy" and low < 0 and float(image.min()) < 0:
             raise ValueError(f"image minimum {float(image.min())!r} < 0: Richardson-Lucy needs "
                              "non-negative intensities")
-        # Wiener and RL are linear / homogeneous in the intensity: they run on the raw values;
-        # the sparse prior's weights are for intensities in 0..1
-        scale = 1.0 / high if integer and not self.solver.scale_invariant else 1.0
+        # Wiener and RL are linear / homogeneous in the intensity: they run on the raw values.
+        # The sparse prior (|∇x|^α) is not: its weights are for a frame whose peak is 1, so the
+        # frame is divided by its own peak and the result multiplied back — deblur(k·x) = k·deblur(x)
+        # for every method, whatever the units (uint8, uint16, floats in 0..1 or 0..4095)
+        scale = 1.0
+        if not self.solver.scale_invariant:
+            peak = float(np.max(np.abs(image)))
+            scale = 1.0 / peak if peak > 0 else 1.0
         planes = image[np.newaxis] if image.ndim == 2 else np.moveaxis(image, -1, 0)
         out = np.empty(image.shape, dtype=image.dtype)
         target = out[np.newaxis] if image.ndim == 2 else np.moveaxis(out, -1, 0)
@@ -239,7 +247,7 @@ def deblur(image: np.ndarray, psf: np.ndarray, *, method: str = "wiener",
     Parameters
     ----------
     image : (rows, cols[, channels]) ndarray
-        Integer (scaled by the type's maximum) or floating frame.
+        Integer or floating frame, in any units (the output is in the same ones).
     psf : (M, N) ndarray
         Kernel (see :func:`deconvolution_plan`); one kernel for every channel.
     method, pad, workers, camera, axis, **options
@@ -275,4 +283,4 @@ def deblur(image: np.ndarray, psf: np.ndarray, *, method: str = "wiener",
         raise TypeError(f"camera={type(camera).__name__} must be an eye_vision.Camera or None")
     plan = _cached_plan(kernel.tobytes(), kernel.shape, image.shape, method, pad_key, workers, camera,
                         axis, key)
-    return plan(image)
+    return plan._apply(image)   # checked once, above

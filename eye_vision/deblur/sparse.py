@@ -121,7 +121,7 @@ class SparseSolver:
     inverse_denominators: tuple[np.ndarray, ...]
     inner: int
 
-    scale_invariant = False   # output scales with the input (no 0..1 normalisation needed)
+    scale_invariant = False   # |∇x|^α is not homogeneous: the plan runs it on the frame / its peak
 
     @classmethod
     def build(cls, grid: Grid, kernel: np.ndarray, *, weight: float = 1000.0, alpha: float = 2 / 3,
@@ -129,9 +129,10 @@ class SparseSolver:
               beta_min: float = 8.0, beta_rate: float = 2 * math.sqrt(2)) -> SparseSolver:
         """Precompute transfer functions and the x-step denominators of every stage.
 
-        ``weight`` is λ (for intensities in 0..1), ``mu_ratio`` = μ/λ, ``inner`` the
-        iterations per β stage, β runs ``beta_min · beta_rate^i < beta_max``; the defaults
-        are those measured in docs/vision.md (starting at β = 8 instead of Krishnan &
+        ``weight`` is λ (for a frame normalised to a peak of 1, as the plan does),
+        ``mu_ratio`` = μ/λ, ``inner`` the iterations per β stage, β runs
+        ``beta_min · beta_rate^i < beta_max``; the defaults are those measured in
+        docs/vision.md (starting at β = 8 instead of Krishnan &
         Fergus's 1 loses < 0.05 dB on the rendered frames and saves a third of the time).
 
         Examples

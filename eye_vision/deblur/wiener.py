@@ -4,6 +4,12 @@
 ``Î = G ⊙ B`` (eq 27).  ``R`` is the identity (classic Wiener) or the discrete Laplacian
 (the smoothness-weighted variant scikit-image uses by default), which damps the high
 frequencies where natural images carry little power.
+
+The zero frequency is never regularised (``|R(0)|² = 0`` for both): the mean of a frame
+is measured by every pixel, so its noise-to-signal ratio is ~0, and a normalised PSF has
+``H(0) = 1``; the gain at DC is then exactly 1 for every NSR (a flat frame stays flat at
+its own level; the identity regulariser taken literally would scale the mean by
+``1 / (1 + NSR)``).
 """
 
 from __future__ import annotations
@@ -100,7 +106,7 @@ class WienerSolver:
     >>> solver.gain.shape
     (1, 1, 21)
     >>> frame = np.ones((1, 32, 32), np.float32)
-    >>> bool(np.allclose(grid.crop(solver(grid.pad_frame(frame))), 1 / (1 + 1e-3), atol=1e-5))  # DC gain
+    >>> bool(np.allclose(grid.crop(solver(grid.pad_frame(frame))), 1.0, atol=1e-6))  # DC gain 1
     True
     """
 
@@ -140,7 +146,7 @@ class WienerSolver:
             fixed = float(nsr)
         otf = grid.transfer(kernel)
         if regularization == "identity":
-            penalty = np.ones(1, dtype=np.float32)
+            penalty = np.ones(otf.shape, dtype=np.float32)
         else:
             lap = _LAPLACIAN_2D.copy()
             if grid.axes == (-1,):
@@ -148,6 +154,7 @@ class WienerSolver:
             elif grid.axes == (-2,):
                 lap = np.array([[0.0, -1.0, 0.0], [0.0, 2.0, 0.0], [0.0, -1.0, 0.0]])
             penalty = (np.abs(grid.transfer(lap)) ** 2).astype(np.float32)
+        penalty.reshape(-1)[0] = 0.0   # DC (index 0 on every real-FFT axis): gain exactly 1/H(0) = 1
         power = (otf.real ** 2 + otf.imag ** 2).astype(np.float32)
         conj = np.conj(otf)
         gain = None if fixed is None else (conj / (power + np.float32(fixed) * penalty)).astype(np.complex64)
@@ -165,8 +172,10 @@ class WienerSolver:
         >>> from eye_vision.deblur.grid import Grid
         >>> from eye_vision.deblur.wiener import WienerSolver
         >>> s = WienerSolver.build(Grid(8, 8, pad=(0, 2), axes=(-1,), workers=1), np.ones((1, 3)))
-        >>> round(float(s.gain_for(1.0)[0, 0, 0].real), 6)      # DC of an unnormalised box: 3 / (9 + 1)
-        0.3
+        >>> round(float(s.gain_for(1.0)[0, 0, 0].real), 6)      # DC, unregularised: 1 / H(0) = 1 / 3
+        0.333333
+        >>> round(float(s.gain_for(1.0)[0, 0, 1].real), 6)      # H* / (|H|² + 1), H = 1 + 2 cos(2π/12)
+        0.322781
         """
         return (self.conj_otf / (self.power + np.float32(nsr) * self.penalty)).astype(np.complex64)
 

@@ -13,7 +13,7 @@ from scipy.optimize import brentq
 
 from eye_vision.camera import Camera
 from eye_vision.deblur import METHODS, deblur
-from eye_vision.image_files import kernel_picture
+from eye_vision.image_files import as_uint8, kernel_picture
 from qcontrol.simulate import Command, Response
 
 __all__ = ["FrameStudy", "Progress", "as_uint8", "deblur_all", "mean_rate", "psf_picture", "study_frame",
@@ -79,23 +79,6 @@ def window_for_mean_rate(plant, command: Command, duration: float, rate_deg_s: f
             return (float(t0), float(t0) + duration)
     raise ValueError(f"no exposure of {duration} s starting in [0, {latest_start}] s has a mean rate of "
                      f"{rate_deg_s} deg/s for this command")
-
-
-def as_uint8(image: np.ndarray) -> np.ndarray:
-    """uint8 copy of an 8-bit-scaled or [0, 1] float image (for writing and OCR).
-
-    Examples
-    --------
-    >>> import numpy as np
-    >>> from eye_vision.experiments.common import as_uint8
-    >>> as_uint8(np.array([0.0, 0.5, 1.0])).tolist(), as_uint8(np.array([3.0, 300.0])).tolist()
-    ([0, 128, 255], [3, 255])
-    """
-    image = np.asarray(image)
-    if image.dtype == np.uint8:
-        return image
-    scale = 255.0 if np.issubdtype(image.dtype, np.floating) and image.max(initial=0) <= 1.0 else 1.0
-    return np.clip(np.rint(image * scale), 0, 255).astype(np.uint8)
 
 
 def psf_picture(kernel: np.ndarray, *, size: int = 168) -> np.ndarray:
