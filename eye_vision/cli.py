@@ -121,6 +121,20 @@ def _window(values: Sequence[float] | None, timeline: Timeline | None = None) ->
         raise ValueError(f"--exposure {values[0]!r} {values[1]!r}: {exc}") from None
 
 
+def _read_frame(path: str) -> np.ndarray:
+    """An image file as the commands take it (uint8 or uint16, grey or RGB), checked on load:
+    any other pixel type (a signed or float TIFF) is one line naming the file, before any work."""
+    from eye_vision import image_files as files
+
+    image = files.read_image(path)
+    if image.dtype.name not in ("uint8", "uint16"):
+        raise ValueError(f"{path}: pixel type {image.dtype} is not supported (8- or 16-bit unsigned "
+                         "images: uint8 or uint16)")
+    if image.ndim not in (2, 3) or (image.ndim == 3 and image.shape[2] != 3) or min(image.shape[:2]) < 1:
+        raise ValueError(f"{path}: image shape {image.shape} must be (rows, cols) grey or (rows, cols, 3) RGB")
+    return image
+
+
 def _kernel_from_timeline(args: argparse.Namespace, camera: Camera) -> tuple[np.ndarray, str]:
     from eye_vision.psf import psf_from_timeline
     from qcontrol.cli.support import plant_for_timeline
@@ -160,7 +174,7 @@ def _cmd_render(args: argparse.Namespace) -> int:
     if sharp_out is not None and sharp_out.resolve() == out.resolve():
         raise ValueError(f"--sharp {sharp_out} must differ from -o {out}")
     camera = _camera(args)
-    scene = files.read_image(args.scene)
+    scene = _read_frame(args.scene)
     timeline = _load_timeline(args.timeline)
     window = _window(args.exposure, timeline)
     plant, origin = plant_for_timeline(timeline, args.plant)
@@ -224,7 +238,7 @@ def _cmd_deblur(args: argparse.Namespace) -> int:
     if args.psf is not None and args.exposure is not None:
         raise ValueError("--exposure belongs with --timeline, not --psf")
     options = _deblur_options(args)
-    frame = files.read_image(args.frame)
+    frame = _read_frame(args.frame)
     camera = _camera(args) if args.timeline else None
     if camera is not None and (camera.height, camera.width) != frame.shape[:2]:
         raise ValueError(f"{args.frame}: frame is {frame.shape[1]}x{frame.shape[0]} px but the camera is "
@@ -248,10 +262,9 @@ def _cmd_deblur(args: argparse.Namespace) -> int:
 
 
 def _cmd_evaluate(args: argparse.Namespace) -> int:
-    from eye_vision import image_files as files
     from eye_vision import ocr, quality
 
-    image, reference = files.read_image(args.image), files.read_image(args.reference)
+    image, reference = _read_frame(args.image), _read_frame(args.reference)
     if image.shape != reference.shape:
         raise ValueError(f"{args.image} is {image.shape} but {args.reference} is {reference.shape} "
                          "(rows, cols[, channels]); they must match")

@@ -224,8 +224,8 @@ def read_kernel(path: str | os.PathLike) -> np.ndarray:
         kernel = read_image(src)
         if kernel.ndim == 3:
             kernel = cv2.cvtColor(kernel, cv2.COLOR_RGB2GRAY)
-    if not np.issubdtype(kernel.dtype, np.number):
-        raise ValueError(f"{src}: kernel dtype {kernel.dtype} is not numeric")
+    if not np.issubdtype(kernel.dtype, np.number) or np.issubdtype(kernel.dtype, np.complexfloating):
+        raise ValueError(f"{src}: kernel dtype {kernel.dtype} must be real (integer or float)")
     kernel = np.asarray(kernel, dtype=np.float64)
     if kernel.ndim != 2:
         raise ValueError(f"{src}: kernel must be 2-D, got shape {kernel.shape}")

@@ -27,7 +27,7 @@ from qcontrol.timeline import Exposure
 __all__ = ["ExposurePath", "exposure_path"]
 
 _PROBES = 64            # coarse probes per window (plus the switch instants) to find the peak speed
-_MAX_SAMPLES = 200_000  # a guard: 200 000 samples resolve > 10 000 px of motion at 0.05 px
+_MAX_SAMPLES = 200_000  # a guard: 200 000 samples resolve 4 000 px of motion at the default 0.02 px
 
 
 def _frozen(values) -> np.ndarray:
@@ -120,6 +120,9 @@ class ExposurePath:
         """
         if not isinstance(other, ExposurePath):
             raise TypeError(f"other={type(other).__name__} must be an ExposurePath")
+        if {self.axis, other.axis} != {"pan", "tilt"}:
+            raise ValueError(f"combine needs one pan and one tilt path, got {self.axis!r} and "
+                             f"{other.axis!r} (two paths of one axis are one mechanism, not two)")
         if not (math.isclose(self.times[0], other.times[0], abs_tol=1e-12)
                 and math.isclose(self.times[-1], other.times[-1], abs_tol=1e-12)):
             raise ValueError(f"other covers [{other.times[0]}, {other.times[-1]}] s, this path "
@@ -153,11 +156,31 @@ def _sample_count(response: Response, window: Exposure, camera: Camera, max_step
     inside = response.breakpoints[(response.breakpoints > window.start)
                                   & (response.breakpoints < window.end)]
     probes = np.union1d(probes, inside)
+    # the fastest motion follows a switch within about one period: probe that stretch densely
+    # after every switch that reaches into the window (a long window's coarse probes alone
+    # would miss the whole move and under-sample it)
+    try:
+        period = float(response.plant.period)
+    except (ValueError, AttributeError, ZeroDivisionError):   # no oscillatory mode: the window's probes
+        period = math.nan
+    if math.isfinite(period) and period > 0:
+        dense = np.linspace(0.0, 1.5 * period, _PROBES + 1)
+        for switch in response.breakpoints[(response.breakpoints < window.end)
+                                           & (response.breakpoints + 1.5 * period > window.start)]:
+            extra = switch + dense
+            probes = np.union1d(probes, extra[(extra > window.start) & (extra < window.end)])
     angles = np.radians(response.angle(probes))
     rates = np.abs(np.radians(response.velocity(probes))) / np.cos(angles) ** 2  # d/dt tan θ
     peak_px_per_s = camera.focal_length_px * float(np.max(rates))
-    steps = math.ceil(peak_px_per_s * window.duration / max_step_px)
-    return int(min(max(steps, 1), _MAX_SAMPLES)) + 1
+    needed = peak_px_per_s * window.duration / max_step_px
+    if not needed <= _MAX_SAMPLES:   # never truncated: fewer samples would not resolve the motion
+        shift = camera.focal_length_px * np.abs(np.tan(angles - angles[0]))
+        raise ValueError(
+            f"exposure [{window.start:g}, {window.end:g}] s needs {needed:.3g} samples (content at up to "
+            f"{peak_px_per_s:.3g} px/s, at least {float(shift.max()):.3g} px of blur, sampled every "
+            f"max_step_px={max_step_px:g} px), more than the limit of {_MAX_SAMPLES}: shorten the "
+            "exposure, or raise max_step_px")
+    return max(math.ceil(needed), 1) + 1
 
 
 def exposure_path(
@@ -184,7 +207,9 @@ def exposure_path(
         Which rotation the mechanism's single degree of freedom produces.
     samples : int or None
         Number of samples including both window ends; ``None`` picks it from the motion
-        so that consecutive samples are at most ``max_step_px`` apart.
+        so that consecutive samples are at most ``max_step_px`` apart.  Sampling is never
+        truncated: a window whose motion needs more than 200 000 samples (a 1e9 s window,
+        an absurd focal length) is refused with a ``ValueError`` saying what it needs.
     max_step_px : float
         Largest content motion between two samples when ``samples`` is ``None``.
 

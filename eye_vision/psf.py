@@ -24,7 +24,11 @@ from qcontrol.plant import Plant
 from qcontrol.simulate import Command
 from qcontrol.timeline import Exposure
 
-__all__ = ["psf_centroid", "psf_from_path", "psf_from_timeline"]
+__all__ = ["MAX_KERNEL_SIDE", "psf_centroid", "psf_from_path", "psf_from_timeline"]
+
+#: Largest kernel side (pixels) built: 2049² float64 is 34 MB; a blur wider than 1024 px each
+#: way is a typo (focal length, exposure window), not a camera's (the thesis's largest: 93 px).
+MAX_KERNEL_SIDE = 2049
 
 
 def _split_at_pixel_lines(times: np.ndarray, rows: np.ndarray, cols: np.ndarray):
@@ -70,7 +74,8 @@ def psf_from_path(path: ExposurePath) -> np.ndarray:
     Returns
     -------
     ndarray, float64, shape ``(2q+1, 2q+1)``
-        Sums to 1; element ``[q, q]`` is the exposure-start position.
+        Sums to 1; element ``[q, q]`` is the exposure-start position.  A side over
+        :data:`MAX_KERNEL_SIDE` is refused with a ``ValueError`` saying the size.
 
     Examples
     --------
@@ -87,6 +92,10 @@ def psf_from_path(path: ExposurePath) -> np.ndarray:
     # eq 21: the kernel size follows from the motion; the start sits at the centre (§4.2.2)
     q = max(math.ceil(float(np.max(np.abs(rows)))), math.ceil(float(np.max(np.abs(cols)))))
     size = 2 * q + 1
+    if size > MAX_KERNEL_SIDE:
+        raise ValueError(f"the blur kernel would be {size}x{size} px (path extent "
+                         f"{float(np.ptp(rows)):.4g} rows x {float(np.ptp(cols)):.4g} cols), more than "
+                         f"the limit of {MAX_KERNEL_SIDE} px per side: check the focal length and the exposure")
     r, c = rows + q, cols + q
     r0 = np.minimum(np.floor(r), size - 2 if size > 1 else 0).astype(np.intp)
     c0 = np.minimum(np.floor(c), size - 2 if size > 1 else 0).astype(np.intp)

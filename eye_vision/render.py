@@ -92,6 +92,10 @@ def _check_scene(scene: np.ndarray) -> np.ndarray:
         raise ValueError(f"scene shape {scene.shape} must be (rows, cols) or (rows, cols, 1|3|4)")
     if scene.dtype not in (np.uint8, np.uint16, np.float32, np.float64):
         raise TypeError(f"scene dtype {scene.dtype} must be uint8, uint16, float32 or float64")
+    if scene.size == 0:
+        raise ValueError(f"scene shape {scene.shape} must not be empty")
+    if scene.dtype.kind == "f" and not np.all(np.isfinite(scene)):
+        raise ValueError("scene contains NaN or infinite values")
     return scene
 
 

@@ -99,7 +99,12 @@ def test_exposure_path_samples_the_motion_and_is_read_only():
     with pytest.raises(ValueError, match="samples"):
         ev.exposure_path(PLANT, tl, (0.0, 0.01), CAMERA, samples=1)
     with pytest.raises(ValueError, match="windows must match"):
-        fast.combine(long)
+        fast.combine(ev.exposure_path(PLANT, tl, (0.6, 1.6), CAMERA, axis="tilt"))
+    with pytest.raises(ValueError, match="one pan and one tilt path, got 'pan' and 'pan'"):
+        fast.combine(fast)                                        # one mechanism counted twice
+    tilt = ev.exposure_path(PLANT, tl, (0.0, FRAME), CAMERA, axis="tilt")
+    with pytest.raises(ValueError, match="got 'both' and 'tilt'"):
+        fast.combine(tilt).combine(tilt)
     with pytest.raises(ValueError, match="pan_deg / tilt_deg"):
         _ = fast.combine(ev.exposure_path(PLANT, tl, (0.0, FRAME), CAMERA, axis="tilt")).angles_deg
 
@@ -109,3 +114,19 @@ def test_exposure_path_samples_the_motion_and_is_read_only():
 def test_centroid_rejects_bad_kernels(kernel, match):
     with pytest.raises(ValueError, match=match):
         ev.psf_centroid(kernel)
+
+
+def test_kernel_size_and_sampling_are_bounded_with_a_clear_error():
+    tl = qc.Timeline.step(0, 4)
+    huge = ev.Camera(640, 480, 5e5)            # a focal length typo: ~1.5e4 px of blur
+    with pytest.raises(ValueError, match=r"needs .* samples .* more than the limit of 200000") as info:
+        ev.psf_from_timeline(PLANT, tl, (0.0, FRAME), huge)
+    assert "\n" not in str(info.value)
+    with pytest.raises(ValueError, match=r"needs .* samples"):  # never truncated to a part of the window
+        ev.exposure_path(PLANT, tl, (0.0, 1e9), CAMERA)
+    # coarse sampling that fits the sample guard still meets the kernel bound, which names the size
+    path = ev.exposure_path(PLANT, tl, (0.0, FRAME), ev.Camera(640, 480, 2e4), max_step_px=1.0)
+    with pytest.raises(ValueError, match=r"kernel would be \d+x\d+ px .* limit of 2049 px per side"):
+        ev.psf_from_path(path)
+    assert ev.psf_from_timeline(PLANT, tl, (0.0, FRAME), CAMERA).shape[0] <= ev.psf.MAX_KERNEL_SIDE
+

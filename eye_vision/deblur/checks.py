@@ -16,6 +16,8 @@ def check_psf(psf: np.ndarray) -> np.ndarray:
     >>> check_psf([[1, 3]]).tolist()
     [[0.25, 0.75]]
     """
+    if np.iscomplexobj(psf):
+        raise TypeError(f"psf dtype {np.asarray(psf).dtype} must be real (a kernel is an intensity)")
     try:
         kernel = np.array(psf, dtype=np.float64)
     except (TypeError, ValueError):

@@ -130,14 +130,13 @@ def write_result(result: ExperimentResult, out_dir: str | os.PathLike) -> list[P
     ...     [p.name for p in write_result(r, d)]
     ['demo_dot.png', 'demo.md']
     """
-    from eye_vision.image_files import write_image
+    from eye_vision.image_files import _atomic, write_image
 
     out = Path(out_dir)
     if not out.is_dir():
         raise ValueError(f"out_dir={str(out)!r} must be an existing directory")
     paths = [write_image(out / f"{result.name}_{key}.png", image) for key, image in result.images.items()]
     table = out / f"{result.name}.md"
-    tmp = table.with_name(f".{table.name}.tmp")
-    tmp.write_text(result.to_markdown() + "\n", encoding="utf-8")
-    os.replace(tmp, table)
+    text = result.to_markdown() + "\n"
+    _atomic(table, lambda tmp: Path(tmp).write_text(text, encoding="utf-8"))   # the umask's mode
     return [*paths, table]
