@@ -94,7 +94,7 @@ def test_missing_pytesseract_names_the_extra(monkeypatch):
 def test_bad_images_are_refused():
     if REASON is not None:
         pytest.skip(REASON)
-    with pytest.raises(TypeError, match="image must be uint8 or float"):
+    with pytest.raises(TypeError, match="image dtype int32 must be uint8, uint16 or float"):
         ocr.read_text(np.zeros((10, 10), np.int32))
     with pytest.raises(ValueError, match="image must be finite"):
         ocr.read_text(np.full((10, 10), np.nan))
