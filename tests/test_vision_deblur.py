@@ -169,7 +169,9 @@ def test_sparse_prior_beats_wiener_on_a_piecewise_constant_scene():
     rng = np.random.default_rng(3)
     sharp = np.kron(rng.random((12, 16)), np.ones((8, 8)))          # flat patches, sharp edges
     psf = _pan_psf(9, 17)
-    blurry = _blur(sharp, psf)
+    # a little sensor noise (0.5 % of full scale): noise-free, an exact kernel makes the
+    # automatic Wiener a near-inverse filter (38 dB), which no prior can beat
+    blurry = _blur(sharp, psf) + np.random.default_rng(1).normal(0.0, 0.005, sharp.shape)
     sparse = ev.deblur(blurry, psf, method="sparse")
     wiener = ev.deblur(blurry, psf, method="wiener")
     rl = ev.deblur(blurry, psf, method="richardson_lucy")

@@ -93,3 +93,46 @@ def test_deblur_checks_the_frame_once(monkeypatch):
     assert len(calls) == 1
     ev.deconvolution_plan(np.ones((3, 3)), (16, 16), nsr=0.1)(np.zeros((16, 16)))   # a plan checks too
     assert len(calls) == 2
+
+
+def _smooth_scene(shape=(240, 320), seed=4, width=4.0):
+    rng = np.random.default_rng(seed)
+    scene = scipy.ndimage.gaussian_filter(rng.random(shape), width)
+    return 0.2 + 0.6 * (scene - scene.min()) / np.ptp(scene)
+
+
+@pytest.mark.parametrize("sigma", [0.004, 0.01, 0.03, 0.1])
+@pytest.mark.parametrize("quantised", [False, True])
+def test_noise_estimate_recovers_known_noise_and_matches_scikit_image(sigma, quantised):
+    from eye_vision.deblur.wiener import estimate_noise
+
+    pytest.importorskip("pywt")   # scikit-image's estimate_sigma needs PyWavelets
+    from skimage.restoration import estimate_sigma
+
+    rng = np.random.default_rng(7)
+    clean = _smooth_scene()
+    noisy = clean + rng.normal(0.0, sigma, clean.shape)
+    if quantised:     # an 8-bit frame: a level is 1/255 ≈ 0.004, so the smallest sigma is ~1 level
+        noisy = np.round(np.clip(noisy, 0, 1) * 255) / 255
+        sigma = float(np.std(noisy - clean))       # the noise the frame really carries
+    ours = estimate_noise(noisy[np.newaxis])
+    peer = float(estimate_sigma(noisy))
+    # (quantised: the coefficients are multiples of half a level, so within ~half a level)
+    assert abs(ours - sigma) <= max(0.12 * sigma, 0.002 if quantised else 0.0)
+    if not quantised:   # scikit-image's default db2 wavelet has no half-level steps; Haar has
+        assert ours == pytest.approx(peer, rel=0.1)
+    else:
+        assert abs(ours - peer) <= max(0.12 * sigma, 0.002)
+
+
+def test_automatic_nsr_follows_the_noise_and_the_blur_length():
+    """No floor: the old estimate sat on 0.02 for every noise level below ~0.04."""
+    from eye_vision.deblur.wiener import estimate_nsr
+
+    rng = np.random.default_rng(8)
+    clean = _smooth_scene(width=1.5)[np.newaxis]
+    levels = [estimate_nsr(clean + rng.normal(0, s, clean.shape), 20.0) for s in (0.002, 0.01, 0.03)]
+    assert levels[0] < levels[1] < levels[2] and levels[2] > 2 * levels[0]
+    frame = clean + rng.normal(0, 0.01, clean.shape)
+    assert estimate_nsr(frame, 40.0) == pytest.approx(estimate_nsr(frame, 20.0) / 2, rel=1e-6)
+    assert estimate_nsr(np.full((1, 32, 32), 0.3), 10.0) == 1.0

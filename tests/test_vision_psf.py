@@ -4,6 +4,7 @@ import math
 
 import numpy as np
 import pytest
+from vision_splat import bilinear_splat
 
 import eye_vision as ev
 import qcontrol as qc
@@ -20,16 +21,7 @@ def _brute_force(plant, timeline, window, camera, axes=("pan",), n=400_000):
     for axis, (p, tl) in zip(axes, ((plant, timeline),) if len(axes) == 1 else timeline, strict=True):
         rotation = np.radians(qc.simulate(p, tl, t) - float(qc.simulate(p, tl, window[0])))
         shift[axis] = -camera.focal_length_px * np.tan(rotation)      # eq 20
-    rows, cols = shift.get("tilt", np.zeros(n)), shift.get("pan", np.zeros(n))
-    q = max(math.ceil(np.abs(rows).max()), math.ceil(np.abs(cols).max()))
-    kernel = np.zeros((2 * q + 3, 2 * q + 3))
-    r, c = rows + q, cols + q
-    r0, c0 = np.floor(r).astype(int), np.floor(c).astype(int)
-    fr, fc = r - r0, c - c0
-    for dr, dc, share in ((0, 0, (1 - fr) * (1 - fc)), (0, 1, (1 - fr) * fc),
-                          (1, 0, fr * (1 - fc)), (1, 1, fr * fc)):
-        np.add.at(kernel, (r0 + dr, c0 + dc), share / n)
-    return kernel[:2 * q + 1, :2 * q + 1], kernel
+    return bilinear_splat(shift.get("tilt", np.zeros(n)), shift.get("pan", np.zeros(n)))
 
 
 @pytest.mark.parametrize("timeline", [qc.Timeline.step(0, 4), qc.saccade(PLANT, 0, 4),
@@ -38,8 +30,8 @@ def _brute_force(plant, timeline, window, camera, axes=("pan",), n=400_000):
 def test_psf_matches_brute_force_splat(timeline, start):
     window = (start, start + FRAME)
     k = ev.psf_from_timeline(PLANT, timeline, window, CAMERA)
-    expected, padded = _brute_force(PLANT, timeline, window, CAMERA)
-    assert padded.sum() == pytest.approx(expected.sum())   # nothing fell outside the (2q+1)² layout
+    expected, spill = _brute_force(PLANT, timeline, window, CAMERA)
+    assert spill == pytest.approx(0.0, abs=1e-12)           # nothing fell outside the (2q+1)² layout
     assert k.shape == expected.shape
     assert np.abs(k - expected).max() <= 1e-6
 

@@ -5,6 +5,7 @@ import math
 import numpy as np
 import pytest
 import scipy.signal
+from vision_splat import renderer_kernel
 
 import eye_vision as ev
 import qcontrol as qc
@@ -71,12 +72,9 @@ def test_blurred_frame_is_the_sharp_frame_convolved_with_the_exact_path():
     _, pan, _ = ev.sub_exposure_angles(PLANT, tl, window, samples=400)
     start = float(qc.simulate(PLANT, tl, window[0]))
     sharp = ev.render_view(scene, camera, start).astype(float)
-    shift = -camera.focal_length_px * np.tan(np.radians(pan - start))   # eq 20 at the centre
-    q = math.ceil(np.abs(shift).max())
-    kernel = np.zeros((1, 2 * q + 1))
-    np.add.at(kernel[0], np.floor(shift).astype(int) + q, 1 - (shift - np.floor(shift)))
-    np.add.at(kernel[0], np.floor(shift).astype(int) + q + 1, shift - np.floor(shift))
-    model = scipy.signal.fftconvolve(sharp, kernel / kernel.sum(), mode="same")
+    kernel = renderer_kernel(pan, start, camera.focal_length_px)      # eq 20 at the centre
+    q = kernel.shape[0] // 2
+    model = scipy.signal.fftconvolve(sharp, kernel[q:q + 1], mode="same")
     inner = (slice(8, -8), slice(q + 4, -q - 4))
     # within 2 %: off-centre pixels move slightly more than f tan θ (eq 20), and every
     # view is bilinearly resampled, the model only once

@@ -21,15 +21,18 @@ import numpy as np
 
 from eye_vision.deblur.grid import Grid, kernel_extent
 
-__all__ = ["WienerSolver", "estimate_noise", "estimate_nsr", "taper_weights"]
+__all__ = ["WienerSolver", "blur_length", "estimate_noise", "estimate_nsr", "taper_weights"]
 
 _LAPLACIAN_2D = np.array([[0.0, -1.0, 0.0], [-1.0, 4.0, -1.0], [0.0, -1.0, 0.0]])
-_NSR_FLOOR = 0.02  # model error floor (interpolation, homography vs shift, 8-bit), measured in docs/vision.md
 
 
 def estimate_noise(stack: np.ndarray) -> float:
     """Noise standard deviation of a ``(C, rows, cols)`` stack from the median absolute
     diagonal (Haar HH) detail, robust to edges: ``σ = median|d| / 0.6745``.
+
+    Exactly-zero coefficients are left out (as scikit-image's ``estimate_sigma`` does): in a
+    quantised frame they are flat patches where the noise fell below one level, not noise-free
+    pixels, and counting them would report no noise at all.
 
     Examples
     --------
@@ -44,12 +47,41 @@ def estimate_noise(stack: np.ndarray) -> float:
     x = x[:, :rows, :cols]
     # orthonormal Haar HH coefficients of the non-overlapping 2 x 2 blocks
     detail = np.abs(x[:, 0::2, 0::2] - x[:, 0::2, 1::2] - x[:, 1::2, 0::2] + x[:, 1::2, 1::2]).ravel()
+    detail = detail[detail > 0]
+    if detail.size == 0:
+        return 0.0
     middle = detail.size // 2
     return float(np.partition(detail, middle)[middle]) * 0.5 / 0.6745
 
 
-def estimate_nsr(stack: np.ndarray) -> float:
-    """Automatic noise-to-signal ratio: ``σ_noise² / var(image)``, floored at 0.02.
+def blur_length(kernel: np.ndarray) -> float:
+    """Effective length of a kernel in pixels, ``1 / Σ k²`` (a box of L pixels: L; a delta: 1).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from eye_vision.deblur.wiener import blur_length
+    >>> blur_length(np.full((1, 8), 1 / 8)), blur_length(np.array([[1.0]]))
+    (8.0, 1.0)
+    """
+    k = np.asarray(kernel, dtype=np.float64)
+    return float(k.sum() ** 2 / np.sum(k * k))
+
+
+def estimate_nsr(stack: np.ndarray, length: float) -> float:
+    """Automatic constant noise-to-signal ratio for a kernel of effective ``length`` (pixels).
+
+    The Wiener ratio at frequency ``f`` is ``σ² / S(f)``; natural images have ``S(f) ≈ c / f²``
+    and a motion kernel of length L has ``|H(f)| ≈ 1 / (π f L)`` past its main lobe.  One
+    constant serves where the filter's regularisation acts, at ``|H(f_c)|² = NSR``, which
+    gives ``NSR = σ / (π L √c)``; with ``c`` from the gradient power (``var ∂x = 4π² c``)
+    that is ``NSR = 2 σ / (L · std ∂x)``.  ``σ`` is :func:`estimate_noise`; the gradient is
+    taken across the blur (the larger of the two axes' finite-difference variances, which
+    the blur leaves intact for a pan or a tilt), less its noise ``2σ²``.  Clamped to
+    ``[1e-4, 1]``; a frame without signal gradient gets 1.
+
+    Measured on rendered VGA frames (docs/vision.md): within 0.6 dB of the old 0.02 floor on
+    noise-free and default-noise frames, +1.1 to +2.5 dB on noisy ones.
 
     Examples
     --------
@@ -57,13 +89,17 @@ def estimate_nsr(stack: np.ndarray) -> float:
     >>> from eye_vision.deblur.wiener import estimate_nsr
     >>> rng = np.random.default_rng(2)
     >>> smooth = np.cumsum(rng.normal(size=(1, 200, 200)), axis=2) / 20
-    >>> estimate_nsr(smooth) >= 0.02, estimate_nsr(smooth + rng.normal(0, 1, smooth.shape)) > 0.1
-    (True, True)
+    >>> quiet, noisy = estimate_nsr(smooth, 20.0), estimate_nsr(smooth + rng.normal(0, 1, smooth.shape), 20.0)
+    >>> bool(quiet < 0.05 < noisy)
+    True
     """
-    variance = float(np.var(stack[:, ::2, ::2]))   # a quarter of the pixels: the same statistic
-    if not variance > 0:
+    x = np.asarray(stack, dtype=np.float32)
+    sigma = estimate_noise(x)
+    # the signal's gradient power: a difference of two pixels carries 2σ² of noise
+    power = max(float(np.var(np.diff(x, axis=-1))), float(np.var(np.diff(x, axis=-2)))) - 2.0 * sigma ** 2
+    if not power > 0:
         return 1.0
-    return max(estimate_noise(stack) ** 2 / variance, _NSR_FLOOR)
+    return float(min(max(2.0 * sigma / (max(length, 1.0) * math.sqrt(power)), 1e-4), 1.0))
 
 
 def taper_weights(grid: Grid, kernel: np.ndarray) -> np.ndarray:
@@ -117,6 +153,7 @@ class WienerSolver:
     gain: np.ndarray | None
     nsr: float | None
     taper: np.ndarray | None
+    length: float = 1.0   # effective blur length 1 / Σk², for the automatic NSR
 
     scale_invariant = True   # output scales with the input (no 0..1 normalisation needed)
 
@@ -161,7 +198,7 @@ class WienerSolver:
         taper = taper_weights(grid, kernel) if boundary == "taper" else None
         for array in (conj, power, penalty, otf) + tuple(a for a in (gain, taper) if a is not None):
             array.setflags(write=False)
-        return cls(grid, conj, power, penalty, gain, fixed, taper)
+        return cls(grid, conj, power, penalty, gain, fixed, taper, blur_length(kernel))
 
     def gain_for(self, nsr: float) -> np.ndarray:
         """Eq 26 with a constant noise-to-signal ratio ``nsr``.
@@ -194,7 +231,7 @@ class WienerSolver:
         if self.gain is not None:
             return self.gain
         middle = planes[planes.shape[0] // 2][np.newaxis]    # one channel (G of RGB) speaks for all
-        return self.gain_for(estimate_nsr(middle.astype(np.float32) * np.float32(scale)))
+        return self.gain_for(estimate_nsr(middle.astype(np.float32) * np.float32(scale), self.length))
 
     def __call__(self, padded: np.ndarray, gain: np.ndarray | None = None) -> np.ndarray:
         """Deconvolve a padded ``(C, rows, cols)`` float32 stack with ``gain`` (default: the fixed one)."""
