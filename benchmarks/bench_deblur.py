@@ -37,6 +37,7 @@ from skimage import data, restoration
 
 import eye_vision as ev
 import qcontrol as qc
+from eye_vision.deblur.grid import kernel_axes
 from eye_vision.motion import exposure_path
 from eye_vision.psf import psf_from_path
 
@@ -134,37 +135,68 @@ def bench_psf(repeats: int) -> None:
               f"{sampling:>14.3f} {splat:>7.3f}")
 
 
-def _skimage_wiener(image: np.ndarray, psf: np.ndarray, nsr: float) -> np.ndarray:
+def _dc_free_identity(shape: tuple[int, int], psf: np.ndarray) -> np.ndarray:
+    """Our identity regulariser as a transfer function for scikit-image (complex, so it is not
+    taken as an impulse response): 1 but 0 at our DC, where our gain is exactly 1 — the zero
+    frequency of the transformed axes (a pan kernel transforms the rows only: every row's mean)."""
+    reg = np.ones((shape[0], shape[1] // 2 + 1), np.complex64)
+    axes = kernel_axes(psf)
+    reg[:, 0] = 0 if axes == (-1,) else reg[:, 0]
+    reg[0, :] = 0 if axes == (-2,) else reg[0, :]
+    reg[0, 0] = 0
+    return reg
+
+
+def _per_channel(function, image: np.ndarray) -> np.ndarray:
+    """scikit-image has no colour mode: one call per channel (of a 0..1 float copy)."""
     x = image.astype(np.float32) / 255
     if x.ndim == 2:
-        return restoration.wiener(x, psf, balance=nsr, reg=np.ones((1, 1)), clip=False)
-    return np.dstack([restoration.wiener(x[..., c], psf, balance=nsr, reg=np.ones((1, 1)), clip=False)
-                      for c in range(x.shape[2])])
+        return function(x)
+    return np.dstack([function(x[..., c]) for c in range(x.shape[2])])
+
+
+def _skimage_wiener(image: np.ndarray, psf: np.ndarray, nsr: float) -> np.ndarray:
+    reg = _dc_free_identity(image.shape[:2], psf)
+    return _per_channel(lambda x: restoration.wiener(x, psf, balance=nsr, reg=reg, clip=False), image)
 
 
 def _skimage_rl(image: np.ndarray, psf: np.ndarray, iterations: int) -> np.ndarray:
-    x = image.astype(np.float32) / 255
-    if x.ndim == 2:
-        return restoration.richardson_lucy(x, psf, num_iter=iterations, clip=False)
-    return np.dstack([restoration.richardson_lucy(x[..., c], psf, num_iter=iterations, clip=False)
-                      for c in range(x.shape[2])])
+    return _per_channel(lambda x: restoration.richardson_lucy(x, psf, num_iter=iterations, clip=False), image)
 
 
-def _padded_peer(peer, plan: ev.DeblurPlan):
-    """The peer on our mirror-padded grid, cropped: the same output as ours (tested to 1e-5)."""
-    def run(frame: np.ndarray) -> np.ndarray:
-        planes = frame[np.newaxis] if frame.ndim == 2 else np.moveaxis(frame, -1, 0)
-        padded = plan.grid.pad_frame(planes)
-        return np.stack([plan.grid.crop(peer(p)[np.newaxis])[0] for p in padded], axis=-1)
-    return run
+def _padded(frame: np.ndarray, plan: ev.DeblurPlan) -> np.ndarray:
+    """``frame`` mirror-padded exactly as ``plan`` pads it (channels last, uint8 kept)."""
+    planes = frame[np.newaxis] if frame.ndim == 2 else np.moveaxis(frame, -1, 0)
+    padded = plan.grid.pad_frame(planes, dtype=frame.dtype)
+    return padded[0] if frame.ndim == 2 else np.moveaxis(padded, 0, -1)
+
+
+def _crop(image: np.ndarray, plan: ev.DeblurPlan) -> np.ndarray:
+    (r0, c0), rows, cols = plan.grid.offset, plan.grid.rows, plan.grid.cols
+    return image[r0:r0 + rows, c0:c0 + cols]
+
+
+def _inner_difference(ours: np.ndarray, theirs: np.ndarray, frame: np.ndarray,
+                      margin: tuple[int, int]) -> float:
+    """Largest |ours − theirs| (0..1 units) away from the borders, where ours is not clipped."""
+    rows, cols = margin
+    a = ours.astype(np.float64)[rows:ours.shape[0] - rows, cols:ours.shape[1] - cols] / 255
+    b = theirs[rows:theirs.shape[0] - rows, cols:theirs.shape[1] - cols]
+    inside = (a > frame.min() / 255) & (a < frame.max() / 255)
+    return float(np.abs(a - b)[inside].max())
 
 
 def bench_speed(repeats: int) -> None:
     print(f"\n## Deconvolution per frame, plan reused (saccade PSF, 30 fps), {load()}")
-    print("peer A = scikit-image on our mirror-padded grid (the same output; Wiener agrees to 1e-5),")
-    print("peer B = scikit-image on the bare frame (less work, ringing borders; RL starts flat)")
-    print(f"{'size':>5} {'ch':>2} {'method':>16} {'kernel':>8} {'grid':>10} {'ours [ms]':>10} {'(min)':>7} "
-          f"{'peer A [ms]':>12} {'A/ours':>7} {'peer B [ms]':>12} {'B/ours':>7}")
+    print("Equal settings: Wiener nsr 0.02 (DC-free identity regulariser, given to scikit-image as a transfer")
+    print("function); RL 10 iterations from a flat start, plain mirror boundary, both clip=False. 'equal' =")
+    print("scikit-image on the frame mirror-padded as ours is, cropped: the same problem, |diff| = largest")
+    print("difference away from the borders (0..1 units; RL: scikit-image convolves with zero boundaries")
+    print("inside the pad, ours periodically, so they agree where the pad's influence died out). 'bare' =")
+    print("scikit-image on the unpadded frame (less work than ours, ringing borders). 'ours default' = the")
+    print("library's defaults (Wiener nsr='auto', 4k pad; RL blurry start, masked boundary, k pad).")
+    print(f"{'size':>5} {'ch':>2} {'method':>16} {'kernel':>8} {'grid':>10} {'ours [ms]':>10} "
+          f"{'equal [ms]':>11} {'ratio':>6} {'|diff|':>8} {'bare [ms]':>10} {'ratio':>6} {'ours default':>13}")
     for size, camera in (("VGA", VGA), ("UVGA", UVGA)):
         psf = ev.psf_from_timeline(PLANT, MOTIONS["saccade"], WINDOW, camera)
         for channels in (1, 3):
@@ -173,34 +205,42 @@ def bench_speed(repeats: int) -> None:
             # blurred by the PSF (filter2D correlates, so flip it): a blurry input, as in use
             frame = cv2.filter2D(sharp, -1, np.ascontiguousarray(psf[::-1, ::-1]).astype(np.float32),
                                  borderType=cv2.BORDER_REFLECT)
-            for method, options in (("wiener", {"nsr": 0.02}), ("richardson_lucy", {"iterations": 10}),
-                                    ("sparse", {})):
-                plan = ev.deconvolution_plan(psf, frame.shape, method=method, **options)
-                def ours_fn(p=plan, f=frame):
-                    return p(f)
+            for method in ("wiener", "richardson_lucy", "sparse"):
                 if method == "wiener":
-                    def single(x, k=psf):
-                        return restoration.wiener(x / 255, k, balance=0.02, reg=np.ones((1, 1)), clip=False)
-                    padded = _padded_peer(single, plan)
-                    ours, *peers = interleaved_ms(
-                        [ours_fn, lambda f=frame, run=padded: run(f),
-                         lambda f=frame, k=psf: _skimage_wiener(f, k, 0.02)], repeats, fastest := [])
+                    options = {"nsr": 0.02}
+                    plan = ev.deconvolution_plan(psf, frame.shape, method=method, **options)
+                    def equal(f=frame, p=plan, k=psf):
+                        return _crop(_skimage_wiener(_padded(f, p), k, 0.02), p)
+                    def bare(f=frame, k=psf):
+                        return _skimage_wiener(f, k, 0.02)
+                    rounds = repeats
                 elif method == "richardson_lucy":
-                    def single(x, k=psf):
-                        return restoration.richardson_lucy(x / 255, k, num_iter=10, clip=False)
-                    padded = _padded_peer(single, plan)
-                    ours, *peers = interleaved_ms(
-                        [ours_fn, lambda f=frame, run=padded: run(f),
-                         lambda f=frame, k=psf: _skimage_rl(f, k, 10)], max(repeats // 3, 3), fastest := [])
+                    options = {"iterations": 10, "start": "flat", "boundary": "mirror"}
+                    plan = ev.deconvolution_plan(psf, frame.shape, method=method, **options)
+                    def equal(f=frame, p=plan, k=psf):
+                        return _crop(_skimage_rl(_padded(f, p), k, 10), p)
+                    def bare(f=frame, k=psf):
+                        return _skimage_rl(f, k, 10)
+                    rounds = max(repeats // 3, 3)
                 else:
-                    (ours,), peers = interleaved_ms([ours_fn], repeats, fastest := []), [float("nan")] * 2
-                cells = []
-                for peer in peers:
-                    finite = math.isfinite(peer)
-                    cells.append(f"{peer:12.1f} {peer / ours:7.1f}" if finite else f"{'-':>12} {'-':>7}")
+                    plan = ev.deconvolution_plan(psf, frame.shape, method=method)
+                    (ours,) = interleaved_ms([lambda p=plan, f=frame: p(f)], repeats)
+                    grid = "x".join(str(v) for v in plan.grid.shape)
+                    print(f"{size:>5} {channels:>2} {method:>16} {psf.shape[0]:>4}x{psf.shape[1]:<3} "
+                          f"{grid:>10} {ours:10.1f} {'-':>11} {'-':>6} {'-':>8} {'-':>10} {'-':>6} "
+                          f"{ours:13.1f}")
+                    continue
+                default = ev.deconvolution_plan(psf, frame.shape, method=method)
+                # the float frame for the comparison (uint8 output would round to 1/255)
+                image = frame.astype(np.float32)
+                margin = (0 if plan.grid.pad[0] == 0 else 3 * psf.shape[0], 3 * psf.shape[1])
+                difference = _inner_difference(plan(image), equal(), frame, margin)
+                ours, equal_ms, bare_ms, default_ms = interleaved_ms(
+                    [lambda p=plan, f=frame: p(f), equal, bare, lambda p=default, f=frame: p(f)], rounds)
                 grid = "x".join(str(v) for v in plan.grid.shape)
                 print(f"{size:>5} {channels:>2} {method:>16} {psf.shape[0]:>4}x{psf.shape[1]:<3} {grid:>10} "
-                      f"{ours:10.1f} {fastest[0]:7.1f} {' '.join(cells)}")
+                      f"{ours:10.1f} {equal_ms:11.1f} {equal_ms / ours:6.1f} {difference:8.1e} {bare_ms:10.1f} "
+                      f"{bare_ms / ours:6.1f} {default_ms:13.1f}")
 
 
 def bench_budget(repeats: int) -> None:
