@@ -1,7 +1,7 @@
 """Benchmark: timeline PSF build, deconvolution speed vs scikit-image, quality on rendered frames.
 
 Run: ``python benchmarks/bench_deblur.py`` (``--quick`` for fewer repeats, ``--only
-psf|speed|budget|quality`` for one part).  Everything runs in one process; medians of repeated
+psf|speed|budget|quality|nsr`` for one part).  Everything runs in one process; medians of repeated
 runs are printed with the ratios to the peer.
 
 * PSF build: ``ev.psf_from_timeline`` for a 33 ms exposure right after an MSDSVS saccade /
@@ -303,10 +303,60 @@ def bench_quality() -> None:
                 print(f"{'':>9} {'':>7} {shown:>16} {'':>9} {gains['sparse', rectified] - best:+8.2f}")
 
 
+def _old_auto_nsr(channel: np.ndarray) -> float:
+    """The estimate before this one, for comparison: Haar-HH MAD over every coefficient (zeros
+    too) squared over the frame's variance, floored at 0.02."""
+    x = channel[: channel.shape[0] // 2 * 2, : channel.shape[1] // 2 * 2].astype(np.float64)
+    detail = np.abs(x[0::2, 0::2] - x[0::2, 1::2] - x[1::2, 0::2] + x[1::2, 1::2])
+    sigma = float(np.median(detail)) * 0.5 / 0.6745
+    return max(sigma ** 2 / float(np.var(x)), 0.02)
+
+
+def bench_nsr() -> None:
+    """Wiener's automatic NSR on rendered frames: noise estimate vs truth, old vs new NSR, PSNR."""
+    from eye_vision.deblur.wiener import blur_length, estimate_noise, estimate_nsr
+    try:
+        from skimage.restoration import estimate_sigma
+        estimate_sigma(np.zeros((8, 8)) + np.arange(8))
+    except ImportError:   # PyWavelets (dev extra) missing
+        estimate_sigma = None
+    print(f"\n## Automatic NSR on rendered VGA frames (G channel, 0..1 units), {load()}")
+    print("sigma: true = std(noisy - noise-free render); ours = MAD of non-zero Haar HH; skimage =")
+    print("estimate_sigma; PSNR [dB] of Wiener with the old estimate (floored at 0.02), the new one, and the")
+    print("best of a fixed sweep")
+    print(f"{'scene':>9} {'motion':>7} {'noise':>7} {'true':>7} {'ours':>7} {'skimage':>7} {'old NSR':>8} "
+          f"{'new NSR':>8} {'old dB':>7} {'new dB':>7} {'new-old':>7} {'best NSR':>8} {'best dB':>7}")
+    sweep = (1e-3, 3e-3, 0.01, 0.02, 0.05, 0.1)
+    gains = []
+    for name in ("camera", "astronaut"):
+        picture = scene(name)
+        for label, timeline in MOTIONS.items():
+            clean = ev.render_blurred(picture, VGA, PLANT, timeline, WINDOW, samples=256)
+            sharp = ev.render_view(picture, VGA, float(qc.simulate(PLANT, timeline, WINDOW[0])))
+            psf = ev.psf_from_timeline(PLANT, timeline, WINDOW, VGA)
+            for noise_label, noise in (("none", None), ("default", ev.SensorNoise()),
+                                       ("heavy", ev.SensorNoise(full_well=500.0, read_noise=8.0))):
+                blurry = clean if noise is None else ev.render_blurred(
+                    picture, VGA, PLANT, timeline, WINDOW, samples=256, noise=noise, seed=1)
+                g = (blurry[..., 1] if blurry.ndim == 3 else blurry).astype(np.float32) / 255
+                g0 = (clean[..., 1] if clean.ndim == 3 else clean).astype(np.float32) / 255
+                peer = float(estimate_sigma(g)) if estimate_sigma is not None else float("nan")
+                old, new = _old_auto_nsr(g), estimate_nsr(g[np.newaxis], blur_length(psf))
+                old_db = psnr(ev.deblur(blurry, psf, nsr=old), sharp)
+                new_db = psnr(ev.deblur(blurry, psf, nsr="auto"), sharp)
+                fixed = {n: psnr(ev.deblur(blurry, psf, nsr=n), sharp) for n in sweep}
+                best = max(fixed, key=fixed.get)
+                gains.append(new_db - old_db)
+                print(f"{name:>9} {label:>7} {noise_label:>7} {float(np.std(g - g0)):7.4f} "
+                      f"{estimate_noise(g[np.newaxis]):7.4f} {peer:7.4f} {old:8.4f} {new:8.4f} {old_db:7.2f} "
+                      f"{new_db:7.2f} {new_db - old_db:+7.2f} {best:8g} {fixed[best]:7.2f}")
+    print(f"new - old: median {statistics.median(gains):+.2f} dB, min {min(gains):+.2f}, max {max(gains):+.2f}")
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="fewer repeats")
-    parser.add_argument("--only", choices=("psf", "speed", "budget", "quality"))
+    parser.add_argument("--only", choices=("psf", "speed", "budget", "quality", "nsr"))
     args = parser.parse_args(argv)
     repeats = 5 if args.quick else 15
     if args.only in (None, "psf"):
@@ -317,6 +367,8 @@ def main(argv: list[str] | None = None) -> None:
         bench_budget(repeats)
     if args.only in (None, "quality"):
         bench_quality()
+    if args.only in (None, "nsr"):
+        bench_nsr()
 
 
 if __name__ == "__main__":

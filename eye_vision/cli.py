@@ -237,6 +237,8 @@ def _cmd_deblur(args: argparse.Namespace) -> int:
         raise ValueError("give exactly one of --psf KERNEL or --timeline TIMELINE.json (with --exposure)")
     if args.psf is not None and args.exposure is not None:
         raise ValueError("--exposure belongs with --timeline, not --psf")
+    if args.psf is not None and args.plane:
+        raise ValueError("--plane belongs with --timeline (a --psf kernel is always used on the image plane)")
     options = _deblur_options(args)
     frame = _read_frame(args.frame)
     camera = _camera(args) if args.timeline else None
@@ -254,10 +256,14 @@ def _cmd_deblur(args: argparse.Namespace) -> int:
     _progress(f"deblurring {frame.shape[1]}x{frame.shape[0]} with {args.method} "
               f"(psf {kernel.shape[0]}x{kernel.shape[1]}) ...")
     start = time.perf_counter()
-    result = deblur(frame, kernel, method=args.method, **options)
+    # the camera is known with --timeline: on its cylinder a rotation blurs every column alike
+    # (at the frame's edge the plane's blur is 1/cos² longer), measured in docs/vision.md
+    cylinder = camera if camera is not None and not args.plane else None
+    result = deblur(frame, kernel, method=args.method, camera=cylinder, axis=args.axis, **options)
     files.write_image(out, result)
     _progress(f"deblurred in {time.perf_counter() - start:.2f} s")
-    print(f"deblurred frame ({args.method}) -> {out}")
+    where = "on the rotation's cylinder" if cylinder is not None else "on the image plane"
+    print(f"deblurred frame ({args.method}, {where}) -> {out}")
     return 0
 
 
@@ -405,6 +411,9 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--nsr", help="Wiener noise-to-signal ratio, or 'auto' (default: the method's)")
     p.add_argument("--iterations", type=int, help="Richardson-Lucy iterations (default: the method's)")
     p.add_argument("--weight", type=float, help="sparse prior: data weight lambda (default: the method's)")
+    p.add_argument("--plane", action="store_true",
+                   help="with --timeline: deconvolve on the image plane (default: on the rotation's cylinder, "
+                        "where the camera is known and one kernel fits the whole frame)")
     p.add_argument("-o", "--output", required=True, help="deblurred frame (.png, .tif, .bmp)")
     camera_args(p)
     p.set_defaults(run=_cmd_deblur)

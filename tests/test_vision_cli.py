@@ -76,8 +76,14 @@ def test_render_then_deblur_then_evaluate(files, capsys):
     np.testing.assert_array_equal(read_image(out / "w.png"), ev.deblur(blurry, kernel))
     assert main(["deblur", str(out / "b.png"), "--timeline", str(src / "step.json"), *WINDOW,
                  "--method", "richardson_lucy", "--iterations", "5", "-o", str(out / "r.png"), *CAMERA]) == 0
+    # the camera is known: deconvolved on its cylinder by default, on the plane with --plane
     np.testing.assert_array_equal(read_image(out / "r.png"),
+                                  ev.deblur(blurry, kernel, method="richardson_lucy", iterations=5, camera=cam))
+    assert main(["deblur", str(out / "b.png"), "--timeline", str(src / "step.json"), *WINDOW, "--plane",
+                 "--method", "richardson_lucy", "--iterations", "5", "-o", str(out / "r2.png"), *CAMERA]) == 0
+    np.testing.assert_array_equal(read_image(out / "r2.png"),
                                   ev.deblur(blurry, kernel, method="richardson_lucy", iterations=5))
+    assert not np.array_equal(read_image(out / "r.png"), read_image(out / "r2.png"))
     assert main(["deblur", str(out / "b.png"), "--psf", str(src / "k.npy"), "--method", "sparse",
                  "--weight", "500", "-o", str(out / "p.png")]) == 0
     np.testing.assert_array_equal(read_image(out / "p.png"),
@@ -186,6 +192,8 @@ BAD = {
     "deblur: psf and timeline": (["deblur", "{src}/scene.png", "--psf", "{src}/big.npy", "--timeline",
                                   "{src}/step.json", "-o", "{out}/o.png"], "exactly one of"),
     "deblur: neither": (["deblur", "{src}/scene.png", "-o", "{out}/o.png"], "exactly one of"),
+    "deblur: plane with psf": (["deblur", "{src}/scene.png", "--psf", "{src}/nan.npy", "--plane", "-o",
+                                "{out}/o.png"], "--plane belongs with --timeline"),
     "deblur: bad nsr": (["deblur", "{src}/scene.png", "--psf", "{src}/big.npy", "--nsr", "-1",
                          "-o", "{out}/o.png"], "--nsr"),
     "deblur: iterations for wiener": (["deblur", "{src}/scene.png", "--psf", "{src}/big.npy",
