@@ -80,8 +80,9 @@ def estimate_nsr(stack: np.ndarray, length: float) -> float:
     the blur leaves intact for a pan or a tilt), less its noise ``2σ²``.  Clamped to
     ``[1e-4, 1]``; a frame without signal gradient gets 1.
 
-    Measured on rendered VGA frames (docs/vision.md): within 0.6 dB of the old 0.02 floor on
-    noise-free and default-noise frames, +1.1 to +2.5 dB on noisy ones.
+    Measured on rendered VGA frames (``benchmarks/bench_deblur.py --only nsr``, docs/vision.md):
+    −0.65 to +0.84 dB against the old estimate (a 0.02 floor) on noise-free and default-noise
+    frames, +1.0 to +2.4 dB on heavily noisy ones, where the floor was far too small.
 
     Examples
     --------
