@@ -68,6 +68,12 @@ def blur_length(kernel: np.ndarray) -> float:
     return float(k.sum() ** 2 / np.sum(k * k))
 
 
+def _variance(values: np.ndarray) -> float:
+    flat = values.reshape(-1)
+    mean = float(flat.mean(dtype=np.float64))
+    return float(np.vdot(flat, flat)) / flat.size - mean * mean
+
+
 def estimate_nsr(stack: np.ndarray, length: float) -> float:
     """Automatic constant noise-to-signal ratio for a kernel of effective ``length`` (pixels).
 
@@ -96,8 +102,10 @@ def estimate_nsr(stack: np.ndarray, length: float) -> float:
     """
     x = np.asarray(stack, dtype=np.float32)
     sigma = estimate_noise(x)
-    # the signal's gradient power: a difference of two pixels carries 2σ² of noise
-    power = max(float(np.var(np.diff(x, axis=-1))), float(np.var(np.diff(x, axis=-2)))) - 2.0 * sigma ** 2
+    # the signal's gradient power: a difference of two pixels carries 2σ² of noise (every other
+    # row / column is the same statistic at half the cost)
+    power = max(_variance(x[:, ::2, 1:] - x[:, ::2, :-1]), _variance(x[:, 1:, ::2] - x[:, :-1, ::2]))
+    power -= 2.0 * sigma ** 2
     if not power > 0:
         return 1.0
     return float(min(max(2.0 * sigma / (max(length, 1.0) * math.sqrt(power)), 1e-4), 1.0))
