@@ -314,7 +314,7 @@ def _old_auto_nsr(channel: np.ndarray) -> float:
 
 def bench_nsr() -> None:
     """Wiener's automatic NSR on rendered frames: noise estimate vs truth, old vs new NSR, PSNR."""
-    from eye_vision.deblur.wiener import blur_length, estimate_noise, estimate_nsr
+    from eye_vision.deblur.wiener import estimate_noise, estimate_nsr
     try:
         from skimage.restoration import estimate_sigma
         estimate_sigma(np.zeros((8, 8)) + np.arange(8))
@@ -322,10 +322,11 @@ def bench_nsr() -> None:
         estimate_sigma = None
     print(f"\n## Automatic NSR on rendered VGA frames (G channel, 0..1 units), {load()}")
     print("sigma: true = std(noisy - noise-free render); ours = MAD of non-zero Haar HH; skimage =")
-    print("estimate_sigma; PSNR [dB] of Wiener with the old estimate (floored at 0.02), the new one, and the")
-    print("best of a fixed sweep")
+    print("estimate_sigma; PSNR [dB] of Wiener with the old estimate (a constant NSR, floored at 0.02), the")
+    print("new automatic filter (N/S(f) = 0.01 |R|² + ratio |D|², ratio = sigma² / var(grad)), the best")
+    print("fixed NSR")
     print(f"{'scene':>9} {'motion':>7} {'noise':>7} {'true':>7} {'ours':>7} {'skimage':>7} {'old NSR':>8} "
-          f"{'new NSR':>8} {'old dB':>7} {'new dB':>7} {'new-old':>7} {'best NSR':>8} {'best dB':>7}")
+          f"{'ratio':>8} {'old dB':>7} {'new dB':>7} {'new-old':>7} {'best NSR':>8} {'best dB':>7}")
     sweep = (1e-3, 3e-3, 0.01, 0.02, 0.05, 0.1)
     gains = []
     for name in ("camera", "astronaut"):
@@ -341,7 +342,7 @@ def bench_nsr() -> None:
                 g = (blurry[..., 1] if blurry.ndim == 3 else blurry).astype(np.float32) / 255
                 g0 = (clean[..., 1] if clean.ndim == 3 else clean).astype(np.float32) / 255
                 peer = float(estimate_sigma(g)) if estimate_sigma is not None else float("nan")
-                old, new = _old_auto_nsr(g), estimate_nsr(g[np.newaxis], blur_length(psf))
+                old, new = _old_auto_nsr(g), estimate_nsr(g[np.newaxis])
                 old_db = psnr(ev.deblur(blurry, psf, nsr=old), sharp)
                 new_db = psnr(ev.deblur(blurry, psf, nsr="auto"), sharp)
                 fixed = {n: psnr(ev.deblur(blurry, psf, nsr=n), sharp) for n in sweep}

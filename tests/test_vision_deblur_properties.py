@@ -125,14 +125,30 @@ def test_noise_estimate_recovers_known_noise_and_matches_scikit_image(sigma, qua
         assert abs(ours - peer) <= max(0.12 * sigma, 0.002)
 
 
-def test_automatic_nsr_follows_the_noise_and_the_blur_length():
+def test_automatic_nsr_follows_the_noise():
     """No floor: the old estimate sat on 0.02 for every noise level below ~0.04."""
     from eye_vision.deblur.wiener import estimate_nsr
 
     rng = np.random.default_rng(8)
     clean = _smooth_scene(width=1.5)[np.newaxis]
-    levels = [estimate_nsr(clean + rng.normal(0, s, clean.shape), 20.0) for s in (0.002, 0.01, 0.03)]
-    assert levels[0] < levels[1] < levels[2] and levels[2] > 2 * levels[0]
-    frame = clean + rng.normal(0, 0.01, clean.shape)
-    assert estimate_nsr(frame, 40.0) == pytest.approx(estimate_nsr(frame, 20.0) / 2, rel=1e-6)
-    assert estimate_nsr(np.full((1, 32, 32), 0.3), 10.0) == 1.0
+    levels = [estimate_nsr(clean + rng.normal(0, s, clean.shape)) for s in (0.002, 0.01, 0.03)]
+    assert levels[0] < levels[1] < levels[2]
+    assert levels[2] / levels[1] > 4     # σ² / var(∂x): 9× the noise variance (less its share of ∂x)
+    assert estimate_nsr(np.full((1, 32, 32), 0.3)) == 1e6
+
+
+def test_automatic_wiener_leaves_a_still_frame_alone():
+    """A near-delta kernel (the still MSDSVS frame): the automatic filter must not shrink the
+    image (the review: 39.27 -> 36.21 dB with the DC bug; a constant NSR from the noise alone
+    would shrink every frequency alike)."""
+    rng = np.random.default_rng(9)
+    sharp = _smooth_scene(width=1.5)
+    psf = np.zeros((3, 3))
+    psf[1, 1], psf[1, 0] = 0.97, 0.03
+    blurry = scipy.ndimage.convolve(sharp, psf, mode="reflect") + rng.normal(0, 0.004, sharp.shape)
+    out = ev.deblur(blurry, psf)
+
+    def psnr(a):
+        return 10 * np.log10(1 / np.mean((a - sharp) ** 2))
+    assert psnr(out) >= psnr(blurry) - 0.5
+    assert np.std(out) / np.std(sharp) > 0.97                 # contrast kept, not shrunk

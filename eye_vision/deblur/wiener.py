@@ -5,6 +5,13 @@
 (the smoothness-weighted variant scikit-image uses by default), which damps the high
 frequencies where natural images carry little power.
 
+With ``nsr="auto"`` the ratio is frequency-dependent, estimated per frame:
+``N/S(f) = MODEL_ERROR · |R(f)|² + (σ²/var ∂x) · |D(f)|²`` — the noise term is ``σ²/S(f)``
+for a natural image's ``1/f²`` spectrum (:func:`estimate_nsr`), the model-error term a
+measured constant (the rendered frames' kernel and resampling error, which no noise
+estimate sees).  A constant NSR taken from the noise alone cannot serve both a long motion
+kernel and a near-delta one: it shrinks every frequency of a still frame alike.
+
 The zero frequency is never regularised (``|R(0)|² = 0`` for both): the mean of a frame
 is measured by every pixel, so its noise-to-signal ratio is ~0, and a normalised PSF has
 ``H(0) = 1``; the gain at DC is then exactly 1 for every NSR (a flat frame stays flat at
@@ -21,7 +28,13 @@ import numpy as np
 
 from eye_vision.deblur.grid import Grid, kernel_extent
 
-__all__ = ["WienerSolver", "blur_length", "estimate_noise", "estimate_nsr", "taper_weights"]
+__all__ = ["MODEL_ERROR", "WienerSolver", "estimate_noise", "estimate_nsr", "taper_weights"]
+
+#: The automatic filter's model-error term: the kernel, the shift model of a rotation and the
+#: frame's resampling and 8 bits leave a relative error at every frequency that no noise
+#: estimate sees; 0.01 (≈ 10 % amplitude) measured best on rendered frames (docs/vision.md:
+#: 0.005 / 0.01 / 0.02 tried, 0.01 within 0.7 dB of the best of them in all 14 cases).
+MODEL_ERROR = 0.01
 
 _LAPLACIAN_2D = np.array([[0.0, -1.0, 0.0], [-1.0, 4.0, -1.0], [0.0, -1.0, 0.0]])
 
@@ -54,41 +67,22 @@ def estimate_noise(stack: np.ndarray) -> float:
     return float(np.partition(detail, middle)[middle]) * 0.5 / 0.6745
 
 
-def blur_length(kernel: np.ndarray) -> float:
-    """Effective length of a kernel in pixels, ``1 / Σ k²`` (a box of L pixels: L; a delta: 1).
-
-    Examples
-    --------
-    >>> import numpy as np
-    >>> from eye_vision.deblur.wiener import blur_length
-    >>> blur_length(np.full((1, 8), 1 / 8)), blur_length(np.array([[1.0]]))
-    (8.0, 1.0)
-    """
-    k = np.asarray(kernel, dtype=np.float64)
-    return float(k.sum() ** 2 / np.sum(k * k))
-
-
 def _variance(values: np.ndarray) -> float:
     flat = values.reshape(-1)
     mean = float(flat.mean(dtype=np.float64))
     return float(np.vdot(flat, flat)) / flat.size - mean * mean
 
 
-def estimate_nsr(stack: np.ndarray, length: float) -> float:
-    """Automatic constant noise-to-signal ratio for a kernel of effective ``length`` (pixels).
+def estimate_nsr(stack: np.ndarray) -> float:
+    """Noise-to-signal ratio of the gradient, ``σ² / var(∂x)``: the weight of the noise term
+    of the automatic Wiener filter (:class:`WienerSolver`, ``nsr="auto"``).
 
-    The Wiener ratio at frequency ``f`` is ``σ² / S(f)``; natural images have ``S(f) ≈ c / f²``
-    and a motion kernel of length L has ``|H(f)| ≈ 1 / (π f L)`` past its main lobe.  One
-    constant serves where the filter's regularisation acts, at ``|H(f_c)|² = NSR``, which
-    gives ``NSR = σ / (π L √c)``; with ``c`` from the gradient power (``var ∂x = 4π² c``)
-    that is ``NSR = 2 σ / (L · std ∂x)``.  ``σ`` is :func:`estimate_noise`; the gradient is
-    taken across the blur (the larger of the two axes' finite-difference variances, which
-    the blur leaves intact for a pan or a tilt), less its noise ``2σ²``.  Clamped to
-    ``[1e-4, 1]``; a frame without signal gradient gets 1.
-
-    Measured on rendered VGA frames (``benchmarks/bench_deblur.py --only nsr``, docs/vision.md):
-    −0.65 to +0.84 dB against the old estimate (a 0.02 floor) on noise-free and default-noise
-    frames, +1.0 to +2.4 dB on heavily noisy ones, where the floor was far too small.
+    Natural images have a power spectrum ``S(f) ≈ c / f²``, so the Wiener ratio ``σ²/S(f)``
+    is ``(σ²/c)·f²``, i.e. ``(σ² / var ∂x) · |D(f)|²`` with ``D`` the finite difference
+    (``var ∂x = Σ_f |D(f)|² S(f)``).  ``σ`` is :func:`estimate_noise`; the gradient is taken
+    across the blur (the larger of the two axes' finite-difference variances, which the blur
+    leaves intact for a pan or a tilt), less its noise ``2σ²``.  A frame without signal
+    gradient gets 1e6 (all noise).
 
     Examples
     --------
@@ -96,8 +90,8 @@ def estimate_nsr(stack: np.ndarray, length: float) -> float:
     >>> from eye_vision.deblur.wiener import estimate_nsr
     >>> rng = np.random.default_rng(2)
     >>> smooth = np.cumsum(rng.normal(size=(1, 200, 200)), axis=2) / 20
-    >>> quiet, noisy = estimate_nsr(smooth, 20.0), estimate_nsr(smooth + rng.normal(0, 1, smooth.shape), 20.0)
-    >>> bool(quiet < 0.05 < noisy)
+    >>> quiet, noisy = estimate_nsr(smooth), estimate_nsr(smooth + rng.normal(0, 1, smooth.shape))
+    >>> bool(quiet < 0.01 < 1 < noisy)
     True
     """
     x = np.asarray(stack, dtype=np.float32)
@@ -107,8 +101,8 @@ def estimate_nsr(stack: np.ndarray, length: float) -> float:
     power = max(_variance(x[:, ::2, 1:] - x[:, ::2, :-1]), _variance(x[:, 1:, ::2] - x[:, :-1, ::2]))
     power -= 2.0 * sigma ** 2
     if not power > 0:
-        return 1.0
-    return float(min(max(2.0 * sigma / (max(length, 1.0) * math.sqrt(power)), 1e-4), 1.0))
+        return 1e6
+    return float(min(sigma ** 2 / power, 1e6))
 
 
 def taper_weights(grid: Grid, kernel: np.ndarray) -> np.ndarray:
@@ -162,7 +156,7 @@ class WienerSolver:
     gain: np.ndarray | None
     nsr: float | None
     taper: np.ndarray | None
-    length: float = 1.0   # effective blur length 1 / Σk², for the automatic NSR
+    gradient: np.ndarray | None = None   # |D(f)|² on the transformed axes, for nsr="auto"
 
     scale_invariant = True   # output scales with the input (no 0..1 normalisation needed)
 
@@ -205,9 +199,18 @@ class WienerSolver:
         conj = np.conj(otf)
         gain = None if fixed is None else (conj / (power + np.float32(fixed) * penalty)).astype(np.complex64)
         taper = taper_weights(grid, kernel) if boundary == "taper" else None
-        for array in (conj, power, penalty, otf) + tuple(a for a in (gain, taper) if a is not None):
+        gradient = None
+        if fixed is None:   # |D(f)|² = Σ over the transformed axes of 2 − 2 cos(2π k / n)
+            rows, cols = grid.shape
+            gradient = np.zeros(power.shape, np.float32)
+            if -1 in grid.axes:
+                gradient += (2.0 - 2.0 * np.cos(2 * np.pi * np.arange(cols // 2 + 1) / cols)).astype(np.float32)
+            if -2 in grid.axes:
+                along = 2.0 - 2.0 * np.cos(2 * np.pi * np.arange(rows) / rows)
+                gradient += along.astype(np.float32)[:, None]
+        for array in (conj, power, penalty, otf) + tuple(a for a in (gain, taper, gradient) if a is not None):
             array.setflags(write=False)
-        return cls(grid, conj, power, penalty, gain, fixed, taper, blur_length(kernel))
+        return cls(grid, conj, power, penalty, gain, fixed, taper, gradient)
 
     def gain_for(self, nsr: float) -> np.ndarray:
         """Eq 26 with a constant noise-to-signal ratio ``nsr``.
@@ -240,7 +243,10 @@ class WienerSolver:
         if self.gain is not None:
             return self.gain
         middle = planes[planes.shape[0] // 2][np.newaxis]    # one channel (G of RGB) speaks for all
-        return self.gain_for(estimate_nsr(middle.astype(np.float32) * np.float32(scale), self.length))
+        ratio = estimate_nsr(middle.astype(np.float32) * np.float32(scale))
+        # σ²/S(f) for a 1/f² image spectrum, plus the model error (DC: both terms are 0)
+        regulariser = np.float32(MODEL_ERROR) * self.penalty + np.float32(ratio) * self.gradient
+        return (self.conj_otf / (self.power + regulariser)).astype(np.complex64)
 
     def __call__(self, padded: np.ndarray, gain: np.ndarray | None = None) -> np.ndarray:
         """Deconvolve a padded ``(C, rows, cols)`` float32 stack with ``gain`` (default: the fixed one)."""
