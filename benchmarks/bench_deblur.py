@@ -1,7 +1,7 @@
 """Benchmark: timeline PSF build, deconvolution speed vs scikit-image, quality on rendered frames.
 
 Run: ``python benchmarks/bench_deblur.py`` (``--quick`` for fewer repeats, ``--only
-psf|speed|budget|quality`` for one part).  Everything runs in one process; medians of repeated
+psf|speed|budget|quality|nsr`` for one part).  Everything runs in one process; medians of repeated
 runs are printed with the ratios to the peer.
 
 * PSF build: ``ev.psf_from_timeline`` for a 33 ms exposure right after an MSDSVS saccade /
@@ -37,6 +37,7 @@ from skimage import data, restoration
 
 import eye_vision as ev
 import qcontrol as qc
+from eye_vision.deblur.grid import kernel_axes
 from eye_vision.motion import exposure_path
 from eye_vision.psf import psf_from_path
 
@@ -134,37 +135,68 @@ def bench_psf(repeats: int) -> None:
               f"{sampling:>14.3f} {splat:>7.3f}")
 
 
-def _skimage_wiener(image: np.ndarray, psf: np.ndarray, nsr: float) -> np.ndarray:
+def _dc_free_identity(shape: tuple[int, int], psf: np.ndarray) -> np.ndarray:
+    """Our identity regulariser as a transfer function for scikit-image (complex, so it is not
+    taken as an impulse response): 1 but 0 at our DC, where our gain is exactly 1 — the zero
+    frequency of the transformed axes (a pan kernel transforms the rows only: every row's mean)."""
+    reg = np.ones((shape[0], shape[1] // 2 + 1), np.complex64)
+    axes = kernel_axes(psf)
+    reg[:, 0] = 0 if axes == (-1,) else reg[:, 0]
+    reg[0, :] = 0 if axes == (-2,) else reg[0, :]
+    reg[0, 0] = 0
+    return reg
+
+
+def _per_channel(function, image: np.ndarray) -> np.ndarray:
+    """scikit-image has no colour mode: one call per channel (of a 0..1 float copy)."""
     x = image.astype(np.float32) / 255
     if x.ndim == 2:
-        return restoration.wiener(x, psf, balance=nsr, reg=np.ones((1, 1)), clip=False)
-    return np.dstack([restoration.wiener(x[..., c], psf, balance=nsr, reg=np.ones((1, 1)), clip=False)
-                      for c in range(x.shape[2])])
+        return function(x)
+    return np.dstack([function(x[..., c]) for c in range(x.shape[2])])
+
+
+def _skimage_wiener(image: np.ndarray, psf: np.ndarray, nsr: float) -> np.ndarray:
+    reg = _dc_free_identity(image.shape[:2], psf)
+    return _per_channel(lambda x: restoration.wiener(x, psf, balance=nsr, reg=reg, clip=False), image)
 
 
 def _skimage_rl(image: np.ndarray, psf: np.ndarray, iterations: int) -> np.ndarray:
-    x = image.astype(np.float32) / 255
-    if x.ndim == 2:
-        return restoration.richardson_lucy(x, psf, num_iter=iterations, clip=False)
-    return np.dstack([restoration.richardson_lucy(x[..., c], psf, num_iter=iterations, clip=False)
-                      for c in range(x.shape[2])])
+    return _per_channel(lambda x: restoration.richardson_lucy(x, psf, num_iter=iterations, clip=False), image)
 
 
-def _padded_peer(peer, plan: ev.DeblurPlan):
-    """The peer on our mirror-padded grid, cropped: the same output as ours (tested to 1e-5)."""
-    def run(frame: np.ndarray) -> np.ndarray:
-        planes = frame[np.newaxis] if frame.ndim == 2 else np.moveaxis(frame, -1, 0)
-        padded = plan.grid.pad_frame(planes)
-        return np.stack([plan.grid.crop(peer(p)[np.newaxis])[0] for p in padded], axis=-1)
-    return run
+def _padded(frame: np.ndarray, plan: ev.DeblurPlan) -> np.ndarray:
+    """``frame`` mirror-padded exactly as ``plan`` pads it (channels last, uint8 kept)."""
+    planes = frame[np.newaxis] if frame.ndim == 2 else np.moveaxis(frame, -1, 0)
+    padded = plan.grid.pad_frame(planes, dtype=frame.dtype)
+    return padded[0] if frame.ndim == 2 else np.moveaxis(padded, 0, -1)
+
+
+def _crop(image: np.ndarray, plan: ev.DeblurPlan) -> np.ndarray:
+    (r0, c0), rows, cols = plan.grid.offset, plan.grid.rows, plan.grid.cols
+    return image[r0:r0 + rows, c0:c0 + cols]
+
+
+def _inner_difference(ours: np.ndarray, theirs: np.ndarray, frame: np.ndarray,
+                      margin: tuple[int, int]) -> float:
+    """Largest |ours − theirs| (0..1 units) away from the borders, where ours is not clipped."""
+    rows, cols = margin
+    a = ours.astype(np.float64)[rows:ours.shape[0] - rows, cols:ours.shape[1] - cols] / 255
+    b = theirs[rows:theirs.shape[0] - rows, cols:theirs.shape[1] - cols]
+    inside = (a > frame.min() / 255) & (a < frame.max() / 255)
+    return float(np.abs(a - b)[inside].max())
 
 
 def bench_speed(repeats: int) -> None:
     print(f"\n## Deconvolution per frame, plan reused (saccade PSF, 30 fps), {load()}")
-    print("peer A = scikit-image on our mirror-padded grid (the same output; Wiener agrees to 1e-5),")
-    print("peer B = scikit-image on the bare frame (less work, ringing borders; RL starts flat)")
-    print(f"{'size':>5} {'ch':>2} {'method':>16} {'kernel':>8} {'grid':>10} {'ours [ms]':>10} {'(min)':>7} "
-          f"{'peer A [ms]':>12} {'A/ours':>7} {'peer B [ms]':>12} {'B/ours':>7}")
+    print("Equal settings: Wiener nsr 0.02 (DC-free identity regulariser, given to scikit-image as a transfer")
+    print("function); RL 10 iterations from a flat start, plain mirror boundary, both clip=False. 'equal' =")
+    print("scikit-image on the frame mirror-padded as ours is, cropped: the same problem, |diff| = largest")
+    print("difference away from the borders (0..1 units; RL: scikit-image convolves with zero boundaries")
+    print("inside the pad, ours periodically, so they agree where the pad's influence died out). 'bare' =")
+    print("scikit-image on the unpadded frame (less work than ours, ringing borders). 'ours default' = the")
+    print("library's defaults (Wiener nsr='auto', 4k pad; RL blurry start, masked boundary, k pad).")
+    print(f"{'size':>5} {'ch':>2} {'method':>16} {'kernel':>8} {'grid':>10} {'ours [ms]':>10} "
+          f"{'equal [ms]':>11} {'ratio':>6} {'|diff|':>8} {'bare [ms]':>10} {'ratio':>6} {'ours default':>13}")
     for size, camera in (("VGA", VGA), ("UVGA", UVGA)):
         psf = ev.psf_from_timeline(PLANT, MOTIONS["saccade"], WINDOW, camera)
         for channels in (1, 3):
@@ -173,34 +205,42 @@ def bench_speed(repeats: int) -> None:
             # blurred by the PSF (filter2D correlates, so flip it): a blurry input, as in use
             frame = cv2.filter2D(sharp, -1, np.ascontiguousarray(psf[::-1, ::-1]).astype(np.float32),
                                  borderType=cv2.BORDER_REFLECT)
-            for method, options in (("wiener", {"nsr": 0.02}), ("richardson_lucy", {"iterations": 10}),
-                                    ("sparse", {})):
-                plan = ev.deconvolution_plan(psf, frame.shape, method=method, **options)
-                def ours_fn(p=plan, f=frame):
-                    return p(f)
+            for method in ("wiener", "richardson_lucy", "sparse"):
                 if method == "wiener":
-                    def single(x, k=psf):
-                        return restoration.wiener(x / 255, k, balance=0.02, reg=np.ones((1, 1)), clip=False)
-                    padded = _padded_peer(single, plan)
-                    ours, *peers = interleaved_ms(
-                        [ours_fn, lambda f=frame, run=padded: run(f),
-                         lambda f=frame, k=psf: _skimage_wiener(f, k, 0.02)], repeats, fastest := [])
+                    options = {"nsr": 0.02}
+                    plan = ev.deconvolution_plan(psf, frame.shape, method=method, **options)
+                    def equal(f=frame, p=plan, k=psf):
+                        return _crop(_skimage_wiener(_padded(f, p), k, 0.02), p)
+                    def bare(f=frame, k=psf):
+                        return _skimage_wiener(f, k, 0.02)
+                    rounds = repeats
                 elif method == "richardson_lucy":
-                    def single(x, k=psf):
-                        return restoration.richardson_lucy(x / 255, k, num_iter=10, clip=False)
-                    padded = _padded_peer(single, plan)
-                    ours, *peers = interleaved_ms(
-                        [ours_fn, lambda f=frame, run=padded: run(f),
-                         lambda f=frame, k=psf: _skimage_rl(f, k, 10)], max(repeats // 3, 3), fastest := [])
+                    options = {"iterations": 10, "start": "flat", "boundary": "mirror"}
+                    plan = ev.deconvolution_plan(psf, frame.shape, method=method, **options)
+                    def equal(f=frame, p=plan, k=psf):
+                        return _crop(_skimage_rl(_padded(f, p), k, 10), p)
+                    def bare(f=frame, k=psf):
+                        return _skimage_rl(f, k, 10)
+                    rounds = max(repeats // 3, 3)
                 else:
-                    (ours,), peers = interleaved_ms([ours_fn], repeats, fastest := []), [float("nan")] * 2
-                cells = []
-                for peer in peers:
-                    finite = math.isfinite(peer)
-                    cells.append(f"{peer:12.1f} {peer / ours:7.1f}" if finite else f"{'-':>12} {'-':>7}")
+                    plan = ev.deconvolution_plan(psf, frame.shape, method=method)
+                    (ours,) = interleaved_ms([lambda p=plan, f=frame: p(f)], repeats)
+                    grid = "x".join(str(v) for v in plan.grid.shape)
+                    print(f"{size:>5} {channels:>2} {method:>16} {psf.shape[0]:>4}x{psf.shape[1]:<3} "
+                          f"{grid:>10} {ours:10.1f} {'-':>11} {'-':>6} {'-':>8} {'-':>10} {'-':>6} "
+                          f"{ours:13.1f}")
+                    continue
+                default = ev.deconvolution_plan(psf, frame.shape, method=method)
+                # the float frame for the comparison (uint8 output would round to 1/255)
+                image = frame.astype(np.float32)
+                margin = (0 if plan.grid.pad[0] == 0 else 3 * psf.shape[0], 3 * psf.shape[1])
+                difference = _inner_difference(plan(image), equal(), frame, margin)
+                ours, equal_ms, bare_ms, default_ms = interleaved_ms(
+                    [lambda p=plan, f=frame: p(f), equal, bare, lambda p=default, f=frame: p(f)], rounds)
                 grid = "x".join(str(v) for v in plan.grid.shape)
                 print(f"{size:>5} {channels:>2} {method:>16} {psf.shape[0]:>4}x{psf.shape[1]:<3} {grid:>10} "
-                      f"{ours:10.1f} {fastest[0]:7.1f} {' '.join(cells)}")
+                      f"{ours:10.1f} {equal_ms:11.1f} {equal_ms / ours:6.1f} {difference:8.1e} {bare_ms:10.1f} "
+                      f"{bare_ms / ours:6.1f} {default_ms:13.1f}")
 
 
 def bench_budget(repeats: int) -> None:
@@ -263,10 +303,61 @@ def bench_quality() -> None:
                 print(f"{'':>9} {'':>7} {shown:>16} {'':>9} {gains['sparse', rectified] - best:+8.2f}")
 
 
+def _old_auto_nsr(channel: np.ndarray) -> float:
+    """The estimate before this one, for comparison: Haar-HH MAD over every coefficient (zeros
+    too) squared over the frame's variance, floored at 0.02."""
+    x = channel[: channel.shape[0] // 2 * 2, : channel.shape[1] // 2 * 2].astype(np.float64)
+    detail = np.abs(x[0::2, 0::2] - x[0::2, 1::2] - x[1::2, 0::2] + x[1::2, 1::2])
+    sigma = float(np.median(detail)) * 0.5 / 0.6745
+    return max(sigma ** 2 / float(np.var(x)), 0.02)
+
+
+def bench_nsr() -> None:
+    """Wiener's automatic NSR on rendered frames: noise estimate vs truth, old vs new NSR, PSNR."""
+    from eye_vision.deblur.wiener import estimate_noise, estimate_nsr
+    try:
+        from skimage.restoration import estimate_sigma
+        estimate_sigma(np.zeros((8, 8)) + np.arange(8))
+    except ImportError:   # PyWavelets (dev extra) missing
+        estimate_sigma = None
+    print(f"\n## Automatic NSR on rendered VGA frames (G channel, 0..1 units), {load()}")
+    print("sigma: true = std(noisy - noise-free render); ours = MAD of non-zero Haar HH; skimage =")
+    print("estimate_sigma; PSNR [dB] of Wiener with the old estimate (a constant NSR, floored at 0.02), the")
+    print("new automatic filter (N/S(f) = 0.01 |R|² + ratio |D|², ratio = sigma² / var(grad)), the best")
+    print("fixed NSR")
+    print(f"{'scene':>9} {'motion':>7} {'noise':>7} {'true':>7} {'ours':>7} {'skimage':>7} {'old NSR':>8} "
+          f"{'ratio':>8} {'old dB':>7} {'new dB':>7} {'new-old':>7} {'best NSR':>8} {'best dB':>7}")
+    sweep = (1e-3, 3e-3, 0.01, 0.02, 0.05, 0.1)
+    gains = []
+    for name in ("camera", "astronaut"):
+        picture = scene(name)
+        for label, timeline in MOTIONS.items():
+            clean = ev.render_blurred(picture, VGA, PLANT, timeline, WINDOW, samples=256)
+            sharp = ev.render_view(picture, VGA, float(qc.simulate(PLANT, timeline, WINDOW[0])))
+            psf = ev.psf_from_timeline(PLANT, timeline, WINDOW, VGA)
+            for noise_label, noise in (("none", None), ("default", ev.SensorNoise()),
+                                       ("heavy", ev.SensorNoise(full_well=500.0, read_noise=8.0))):
+                blurry = clean if noise is None else ev.render_blurred(
+                    picture, VGA, PLANT, timeline, WINDOW, samples=256, noise=noise, seed=1)
+                g = (blurry[..., 1] if blurry.ndim == 3 else blurry).astype(np.float32) / 255
+                g0 = (clean[..., 1] if clean.ndim == 3 else clean).astype(np.float32) / 255
+                peer = float(estimate_sigma(g)) if estimate_sigma is not None else float("nan")
+                old, new = _old_auto_nsr(g), estimate_nsr(g[np.newaxis])
+                old_db = psnr(ev.deblur(blurry, psf, nsr=old), sharp)
+                new_db = psnr(ev.deblur(blurry, psf, nsr="auto"), sharp)
+                fixed = {n: psnr(ev.deblur(blurry, psf, nsr=n), sharp) for n in sweep}
+                best = max(fixed, key=fixed.get)
+                gains.append(new_db - old_db)
+                print(f"{name:>9} {label:>7} {noise_label:>7} {float(np.std(g - g0)):7.4f} "
+                      f"{estimate_noise(g[np.newaxis]):7.4f} {peer:7.4f} {old:8.4f} {new:8.4f} {old_db:7.2f} "
+                      f"{new_db:7.2f} {new_db - old_db:+7.2f} {best:8g} {fixed[best]:7.2f}")
+    print(f"new - old: median {statistics.median(gains):+.2f} dB, min {min(gains):+.2f}, max {max(gains):+.2f}")
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="fewer repeats")
-    parser.add_argument("--only", choices=("psf", "speed", "budget", "quality"))
+    parser.add_argument("--only", choices=("psf", "speed", "budget", "quality", "nsr"))
     args = parser.parse_args(argv)
     repeats = 5 if args.quick else 15
     if args.only in (None, "psf"):
@@ -277,6 +368,8 @@ def main(argv: list[str] | None = None) -> None:
         bench_budget(repeats)
     if args.only in (None, "quality"):
         bench_quality()
+    if args.only in (None, "nsr"):
+        bench_nsr()
 
 
 if __name__ == "__main__":
