@@ -341,11 +341,14 @@ def test_every_documented_numeric_default_is_the_one_the_validator_uses():
                              "frames: {rate_hz: 30, exposure_s: 0.01, count: 2}}\n")
     pursuit = parse_scenario(base + "methods: [pursuit]\ntask: {kind: pursuit, duration_s: 0.4, "
                              "profile: {shape: ramp}, exposure: {end: 0.3}}\n")
+    curve = parse_scenario(base + "methods: [pursuit]\ntask: {kind: pursuit, duration_s: 0.4, "
+                           "profile: {shape: s_curve}}\n").cases[0][1]
     (_, jump), (_, track) = saccade.cases[0], pursuit.cases[0]
     used = {"task.start_level": jump.start_level, "task.frames.start_s": jump.exposures[0].start,
             "task.exposure.start": track.exposure.start, "metrics.band": saccade.metrics.band,
             "metrics.sample_period_s": saccade.metrics.sample_period_s,
-            "metrics.still_threshold_deg": saccade.metrics.still_threshold_deg}
+            "metrics.still_threshold_deg": saccade.metrics.still_threshold_deg,
+            "task.profile.jerk_fraction": curve.profile.jerk_fraction}
     assert track.start_level == jump.start_level
     assert documented.keys() == used.keys(), "a numeric default without a check here"
     assert {path: pytest.approx(value) for path, value in documented.items()} == used
