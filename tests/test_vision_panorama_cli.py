@@ -53,6 +53,25 @@ def test_panorama_with_deblurring_matches_the_library(tmp_path, scan, capsys, me
     assert f"{method} deblurring" in capsys.readouterr().out
 
 
+@pytest.mark.parametrize(("flags", "method", "options"), [
+    (["--nsr", "0.05"], "wiener", {"nsr": 0.05}),
+    (["--nsr", "auto"], "wiener", {"nsr": "auto"}),
+    (["--iterations", "3"], "richardson_lucy", {"iterations": 3}),
+])
+def test_panorama_deblur_regularisation_is_passed_to_the_library(tmp_path, scan, flags, method, options):
+    plant, tl, paths, timeline = scan
+    out = tmp_path / "pano.png"
+    assert main(["panorama", *paths, "--timeline", timeline, "--deblur", method, *flags, "-o", str(out)]) == 0
+    frames = [read_image(p) for p in paths]
+    chosen = ev.stitch(frames, plant=plant, timeline=tl, camera=CAM, deblur=method, deblur_options=options)
+    np.testing.assert_array_equal(read_image(out), chosen.image)
+    other = {"nsr": 1e-4} if method == "wiener" and options["nsr"] != 1e-4 else {"iterations": 30}
+    if method == "wiener" and options["nsr"] == "auto":
+        other = {"nsr": 0.5}
+    different = ev.stitch(frames, plant=plant, timeline=tl, camera=CAM, deblur=method, deblur_options=other)
+    assert np.abs(different.image.astype(float) - chosen.image).max() > 2      # the flag matters
+
+
 def test_panorama_from_angles_with_refinement(tmp_path, scan, capsys):
     _, _, paths, _ = scan
     out = tmp_path / "pano.png"
@@ -70,6 +89,13 @@ def test_panorama_from_angles_with_refinement(tmp_path, scan, capsys):
     (["--angles", "0", "x,y", "2"], "must be PAN or PAN,TILT"),
     (["--angles", "0", "1", "2", "--hfov", "200"], "--hfov 200"),
     (["--angles", "0", "1", "2", "--projection", "fisheye"], "invalid choice"),
+    (["--angles", "0", "1", "2", "--nsr", "0.1"], "--nsr needs --deblur wiener"),
+    (["--angles", "0", "1", "2", "--nsr", "-1"], "'-1' must be a positive number or 'auto'"),
+    (["--angles", "0", "1", "2", "--nsr", "nan"], "'nan' must be a positive number or 'auto'"),
+    (["--angles", "0", "1", "2", "--nsr", "lots"], "'lots' must be a positive number or 'auto'"),
+    (["--angles", "0", "1", "2", "--iterations", "0"], "'0' must be an integer in [1, 1000]"),
+    (["--angles", "0", "1", "2", "--iterations", "2.5"], "'2.5' must be an integer in [1, 1000]"),
+    (["--angles", "0", "1", "2", "--iterations", "5"], "--iterations needs --deblur richardson_lucy"),
 ])
 def test_bad_options_exit_2_with_one_line(tmp_path, scan, capsys, extra, message):
     _, _, paths, _ = scan

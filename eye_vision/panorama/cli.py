@@ -10,6 +10,7 @@ the ``eye-vision`` parser by :func:`add_panorama_parser` (argparse stays at the 
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 import time
 
@@ -20,7 +21,7 @@ from eye_vision.panorama.projection import PROJECTIONS
 from eye_vision.panorama.stitching import stitch
 from qcontrol.cli.support import load_timeline, plant_for_timeline
 
-__all__ = ["add_panorama_parser", "run_panorama"]
+__all__ = ["add_panorama_parser", "deblur_options", "run_panorama"]
 
 
 def _angle_pair(text: str) -> tuple[float, float]:
@@ -32,6 +33,56 @@ def _angle_pair(text: str) -> tuple[float, float]:
     except ValueError:
         raise argparse.ArgumentTypeError(f"{text!r} must be PAN or PAN,TILT in degrees") from None
     return (values[0], values[1] if len(values) == 2 else 0.0)
+
+
+def _nsr(text: str) -> float | str:
+    """``--nsr``: a positive finite number or ``auto`` (estimated per frame)."""
+    if text.strip().lower() == "auto":
+        return "auto"
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} must be a positive number or 'auto'") from None
+    if not (math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"{text!r} must be a positive number or 'auto'")
+    return value
+
+
+def _iterations(text: str) -> int:
+    """``--iterations``: Richardson–Lucy iterations, an integer in [1, 1000]."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} must be an integer in [1, 1000]") from None
+    if not 1 <= value <= 1000:
+        raise argparse.ArgumentTypeError(f"{text!r} must be an integer in [1, 1000]")
+    return value
+
+
+def deblur_options(deblur: str | None, nsr: float | str | None, iterations: int | None) -> dict:
+    """The ``deblur_options`` of :func:`~eye_vision.stitch` from ``--nsr`` / ``--iterations``,
+    refusing an option the chosen ``--deblur`` method does not take.
+
+    Examples
+    --------
+    >>> from eye_vision.panorama.cli import deblur_options
+    >>> deblur_options("wiener", "auto", None), deblur_options("richardson_lucy", None, 25)
+    ({'nsr': 'auto'}, {'iterations': 25})
+    >>> deblur_options("sparse", 0.01, None)
+    Traceback (most recent call last):
+    ...
+    ValueError: --nsr needs --deblur wiener (got --deblur sparse)
+    """
+    options: dict = {}
+    if nsr is not None:
+        if deblur != "wiener":
+            raise ValueError(f"--nsr needs --deblur wiener (got --deblur {deblur})")
+        options["nsr"] = nsr
+    if iterations is not None:
+        if deblur != "richardson_lucy":
+            raise ValueError(f"--iterations needs --deblur richardson_lucy (got --deblur {deblur})")
+        options["iterations"] = iterations
+    return options
 
 
 def _size(frame) -> str:
@@ -66,7 +117,10 @@ def add_panorama_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentPar
     p.add_argument("--focal-length-px", type=float, help="focal length in pixels (overrides --hfov)")
     p.add_argument("--deblur", choices=("wiener", "richardson_lucy", "sparse"),
                    help="deconvolve each frame with its predicted PSF first (with --timeline)")
-    p.add_argument("--nsr", type=float, help="Wiener noise-to-signal ratio (default: the method's)")
+    p.add_argument("--nsr", type=_nsr, help="Wiener regularisation: noise-to-signal ratio, a positive "
+                   "number or 'auto' (estimated per frame; the default)")
+    p.add_argument("--iterations", type=_iterations,
+                   help="Richardson-Lucy iterations (default: the method's, 10)")
     p.add_argument("--anchor", choices=("auto", "start", "centroid"), default="auto",
                    help="model placement (default: start with --deblur, centroid without)")
     p.add_argument("--projection", choices=("auto",) + PROJECTIONS, default="auto")
@@ -91,8 +145,7 @@ def run_panorama(args: argparse.Namespace) -> int:
     out = files.check_output_path(args.output, files.IMAGE_SUFFIXES)
     if args.angles is not None and len(args.angles) != len(args.frames):
         raise ValueError(f"{len(args.frames)} frames but {len(args.angles)} --angles: one per frame")
-    if args.nsr is not None and args.deblur != "wiener":
-        raise ValueError("--nsr needs --deblur wiener")
+    chosen = deblur_options(args.deblur, args.nsr, args.iterations)
     options: dict = {"projection": args.projection, "blend": args.blend, "refine": args.refine,
                      "band_deg": args.band_deg}
     if args.timeline is not None:
@@ -103,8 +156,7 @@ def run_panorama(args: argparse.Namespace) -> int:
         plant, origin = plant_for_timeline(timeline, args.plant)
         options.update(plant=plant, timeline=timeline, axis=args.axis, anchor=args.anchor)
         if args.deblur is not None:
-            options.update(deblur=args.deblur,
-                           deblur_options={} if args.nsr is None else {"nsr": args.nsr})
+            options.update(deblur=args.deblur, deblur_options=chosen)
     else:
         for flag, value in (("--plant", args.plant), ("--deblur", args.deblur)):
             if value is not None:
