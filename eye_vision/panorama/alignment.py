@@ -11,6 +11,7 @@ difference metric (eqs 14–15) between panoramas.
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Sequence
 
 import numpy as np
@@ -20,7 +21,7 @@ from eye_vision.panorama.compositor import warp_tile
 from eye_vision.panorama.placement import Placement
 from eye_vision.panorama.projection import Canvas
 from eye_vision.panorama.refinement import _grey
-from eye_vision.panorama.registration import band_limited_shift
+from eye_vision.panorama.registration import band_limited_shift, chance_level
 
 __all__ = ["common_rectangle", "measured_misalignment_px", "panorama_difference", "placement_error_px"]
 
@@ -57,7 +58,14 @@ def measured_misalignment_px(frames: Sequence[np.ndarray], placements: Sequence[
                              canvas: Canvas, reference: np.ndarray, reference_covered: np.ndarray, *,
                              max_shift_px: float = 10.0) -> np.ndarray:
     """``(n, 2)`` measured ``(rows, cols)`` shift of each projected frame against
-    ``reference`` (a panorama on the same canvas), by band-limited phase correlation.
+    ``reference`` (a panorama on the same canvas), by band-limited phase correlation,
+    sub-pixel over the whole ``±max_shift_px`` range.
+
+    A frame whose shift is not found inside the range — the correlation peak there lies on
+    its edge or does not beat chance
+    (:func:`~eye_vision.panorama.registration.chance_level`): the shift is larger, the
+    measure saturated — gets ``nan`` and a :class:`RuntimeWarning` naming it; a frame off
+    the canvas gets ``nan``.
 
     Examples
     --------
@@ -74,8 +82,8 @@ def measured_misalignment_px(frames: Sequence[np.ndarray], placements: Sequence[
     """
     warper = canvas.warper()
     ref_grey = _grey(reference)
-    shifts = []
-    for frame, placement in zip(frames, placements, strict=True):
+    shifts, saturated = [], []
+    for i, (frame, placement) in enumerate(zip(frames, placements, strict=True)):
         tile = warp_tile(_grey(frame), placement, camera, canvas, warper)
         if tile is None:
             shifts.append((np.nan, np.nan))
@@ -86,7 +94,16 @@ def measured_misalignment_px(frames: Sequence[np.ndarray], placements: Sequence[
         joint = (tile.mask > 0) & reference_covered[y:y + rows, x:x + cols]
         result = band_limited_shift(patch, tile.image, max_shift=(max_shift_px, max_shift_px),
                                     weight=joint.astype(np.float32))
-        shifts.append(result.shift)
+        if result.at_edge or result.significance < chance_level(result.candidates):
+            saturated.append(i)
+            shifts.append((np.nan, np.nan))
+        else:
+            shifts.append(result.shift)
+    if saturated:
+        warnings.warn(f"measured_misalignment_px: frame(s) {saturated} shifted by {max_shift_px:g} px "
+                      f"or more (no significant peak inside the search range, or one on its edge): "
+                      f"reported as nan; pass a larger max_shift_px",
+                      RuntimeWarning, stacklevel=2)
     return np.array(shifts, dtype=float)
 
 

@@ -6,8 +6,10 @@ after the first is projected at its predicted orientation, its overlap with the 
 (already corrected) frame is registered by phase correlation searched only inside the
 band the model's uncertainty allows (:mod:`~eye_vision.panorama.registration`), and the
 canvas shift is turned into an angle correction through the canvas Jacobian.  Where the
-overlap is too small, carries no texture, or the correlation peak is not significant, the
-prediction is kept.  Corrections chain from the first frame, which anchors the panorama.
+overlap is too small, carries no texture, the correlation peak does not stand above what
+the surface's noise reaches by chance among the shifts searched, or the correction would
+lower the overlap's normalised cross-correlation, the prediction is kept
+(:func:`register_frame`).  Corrections chain from the first frame, which anchors the panorama.
 """
 
 from __future__ import annotations
@@ -22,13 +24,13 @@ from eye_vision.panorama.arguments import band_values
 from eye_vision.panorama.compositor import Tile, warp_tile
 from eye_vision.panorama.placement import Placement, placements_from_model
 from eye_vision.panorama.projection import Canvas
-from eye_vision.panorama.registration import band_limited_shift
+from eye_vision.panorama.registration import band_limited_shift, chance_level
 from qcontrol.plant import Plant
 from qcontrol.simulate import Command
 
-__all__ = ["RefinementStep", "model_band_deg", "refine_placements"]
+__all__ = ["RefinementStep", "model_band_deg", "movable_columns", "refine_placements", "register_frame"]
 
-_MIN_SIGNIFICANCE = 12.0   # correlation peak, in standard deviations of the surface
+_NCC_SLACK = 1e-3          # a correction may not lower the overlap's NCC by more (resampling noise)
 _MIN_TEXTURE = 2e-3        # mean gradient magnitude / value range
 _MAX_PATCH = (256, 320)    # registration window (rows, cols) cut from the overlap's centre
 
@@ -51,6 +53,9 @@ class RefinementStep:
         Measured ``(rows, cols)`` canvas misplacement of the prediction (0 if none).
     correction_deg : (float, float)
         ``(pan, tilt)`` correction applied.
+    ncc : (float, float)
+        Normalised cross-correlation of the overlap before and after the correction
+        (``nan`` where no correction was tried).
 
     Examples
     --------
@@ -65,6 +70,7 @@ class RefinementStep:
     overlap: float = 0.0
     shift_px: tuple[float, float] = (0.0, 0.0)
     correction_deg: tuple[float, float] = (0.0, 0.0)
+    ncc: tuple[float, float] = (float("nan"), float("nan"))
 
 
 def model_band_deg(plant: Plant, timeline: Command, exposures, camera: Camera, *, anchor: str = "start",
@@ -175,49 +181,99 @@ def refine_placements(frames: Sequence[np.ndarray], predicted: Sequence[Placemen
     if len(predicted) != n:
         raise ValueError(f"{n} frames but {len(predicted)} placements")
     bands = np.asarray(band_values(band_deg, n))
-    if not set(axes) <= {"pan", "tilt"} or not axes:
-        raise ValueError(f"axes={axes!r} must be a non-empty subset of ('pan', 'tilt')")
-    columns = [i for i, name in enumerate(("pan", "tilt")) if name in axes]
+    columns = movable_columns(axes)
     warper = canvas.warper()
     greys = [_grey(f) for f in frames]
     placed = [predicted[0]]
     steps = [RefinementStep(0, False, "first frame: the anchor")]
     previous = warp_tile(greys[0], predicted[0], camera, canvas, warper)
     for i in range(1, n):
-        guess = predicted[i]
-        tile = warp_tile(greys[i], guess, camera, canvas, warper)
-        found = None if previous is None or tile is None else _overlap(previous, tile)
-        share = 0.0 if found is None else float(found[2].sum()) / float((tile.mask > 0).sum())
-        keep = None
-        if share < min_overlap:
-            keep = f"overlap {share:.0%} < {min_overlap:.0%}"
-        else:
-            ref, mov, joint = _central(*found)
-            if min(_texture(ref, joint), _texture(mov, joint)) < _MIN_TEXTURE * value_range:
-                keep = "textureless overlap"
-        if keep is None:
-            jac = canvas.jacobian(guess, camera)[:, columns]            # (x, y) per degree
-            reach = np.abs(jac) @ np.full(len(columns), bands[i])      # band in canvas px
-            result = band_limited_shift(ref, mov, max_shift=(reach[1], reach[0]),
-                                        weight=joint.astype(np.float32), upsample=10)
-            if result.significance < _MIN_SIGNIFICANCE:
-                keep = f"weak correlation peak ({result.significance:.1f} sigma)"
-            else:
-                # the tile's content sits `shift` away from the reference: move it back
-                move_xy = -np.array([result.shift[1], result.shift[0]])
-                delta, *_ = np.linalg.lstsq(jac, move_xy, rcond=None)
-                if np.any(np.abs(delta) > bands[i]):
-                    keep = "correction outside the band"
-                else:
-                    correction = [0.0, 0.0]
-                    for k, value in zip(columns, delta, strict=True):
-                        correction[k] = float(value)
-                    guess = guess.moved(*correction)
-                    steps.append(RefinementStep(i, True, "corrected", share, result.shift,
-                                                (correction[0], correction[1])))
-                    tile = warp_tile(greys[i], guess, camera, canvas, warper)
-        if keep is not None:
-            steps.append(RefinementStep(i, False, keep, share))
+        guess, previous, step = register_frame(greys[i], predicted[i], previous, camera, canvas, warper,
+                                               band_deg=float(bands[i]), columns=columns,
+                                               min_overlap=min_overlap, value_range=value_range, index=i)
         placed.append(guess)
-        previous = tile
+        steps.append(step)
     return tuple(placed), tuple(steps)
+
+
+def movable_columns(axes: Sequence[str]) -> list[int]:
+    """Indices (0 pan, 1 tilt) of the angles refinement may correct.
+
+    Examples
+    --------
+    >>> from eye_vision.panorama.refinement import movable_columns
+    >>> movable_columns(("tilt", "pan")), movable_columns(["tilt"])
+    ([0, 1], [1])
+    """
+    if isinstance(axes, str) or not set(axes) <= {"pan", "tilt"} or not axes:
+        raise ValueError(f"axes={axes!r} must be a non-empty subset of ('pan', 'tilt')")
+    return [i for i, name in enumerate(("pan", "tilt")) if name in axes]
+
+
+def _ncc(ref: np.ndarray, mov: np.ndarray, joint: np.ndarray) -> float:
+    """Normalised cross-correlation of two patches where ``joint`` holds."""
+    a, b = ref[joint].astype(np.float64), mov[joint].astype(np.float64)
+    a, b = a - a.mean(), b - b.mean()
+    return float((a * b).sum() / max(float(np.sqrt((a * a).sum() * (b * b).sum())), 1e-12))
+
+
+def register_frame(grey: np.ndarray, guess: Placement, reference: Tile | None, camera: Camera, canvas: Canvas,
+                   warper, *, band_deg: float, columns: Sequence[int], min_overlap: float = 0.1,
+                   value_range: float = 1.0, index: int = 0) -> tuple[Placement, Tile | None, RefinementStep]:
+    """One frame's correction against ``reference`` (a grey :class:`Tile` on the canvas: the
+    previous frame, or the panorama so far): ``(placement, its grey tile, step)``.
+
+    Accepted only if (1) the frames overlap by ``min_overlap`` and both carry texture, (2)
+    the correlation peak inside the band stands above the surface's noise by more than
+    chance among the shifts searched (:func:`~eye_vision.panorama.registration.chance_level`),
+    (3) the correction lies inside the band and (4) the overlap's normalised
+    cross-correlation does not drop after it (a consistency check the peak test cannot
+    make).  Otherwise the prediction is kept.
+
+    Examples
+    --------
+    >>> import numpy as np, scipy.ndimage as ndi, eye_vision as ev
+    >>> from eye_vision.panorama import Canvas, Placement, warp_tile
+    >>> from eye_vision.panorama.refinement import register_frame
+    >>> cam = ev.Camera(96, 72, 100.0)
+    >>> scene = ndi.gaussian_filter(np.random.default_rng(0).random((200, 300)), 1.5).astype(np.float32)
+    >>> canvas = Canvas.covering([Placement(0.0), Placement(8.0)], cam)
+    >>> first = warp_tile(ev.render_view(scene, cam, 0.0), Placement(0.0), cam, canvas, canvas.warper())
+    >>> fixed, _, step = register_frame(ev.render_view(scene, cam, 8.0), Placement(8.5), first, cam, canvas,
+    ...                                 canvas.warper(), band_deg=1.0, columns=[0], index=1)
+    >>> step.reason, round(fixed.pan_deg, 2), step.ncc[1] > step.ncc[0]
+    ('corrected', 8.0, True)
+    """
+    tile = warp_tile(grey, guess, camera, canvas, warper)
+    found = None if reference is None or tile is None else _overlap(reference, tile)
+    share = 0.0 if found is None else float(found[2].sum()) / float((tile.mask > 0).sum())
+    if share < min_overlap:
+        return guess, tile, RefinementStep(index, False, f"overlap {share:.0%} < {min_overlap:.0%}", share)
+    ref, mov, joint = _central(*found)
+    if min(_texture(ref, joint), _texture(mov, joint)) < _MIN_TEXTURE * value_range:
+        return guess, tile, RefinementStep(index, False, "textureless overlap", share)
+    jac = canvas.jacobian(guess, camera)[:, list(columns)]          # (x, y) per degree
+    reach = np.abs(jac) @ np.full(len(columns), band_deg)          # band in canvas px
+    result = band_limited_shift(ref, mov, max_shift=(reach[1], reach[0]),
+                                weight=joint.astype(np.float32), upsample=10)
+    level = chance_level(result.candidates)
+    if result.significance < level:
+        return guess, tile, RefinementStep(index, False, f"weak correlation peak ({result.significance:.1f} "
+                                           f"sigma < {level:.1f} by chance)", share)
+    # the tile's content sits `shift` away from the reference: move it back
+    move_xy = -np.array([result.shift[1], result.shift[0]])
+    delta, *_ = np.linalg.lstsq(jac, move_xy, rcond=None)
+    if np.any(np.abs(delta) > band_deg):
+        return guess, tile, RefinementStep(index, False, "correction outside the band", share)
+    correction = [0.0, 0.0]
+    for k, value in zip(columns, delta, strict=True):
+        correction[k] = float(value)
+    moved = guess.moved(*correction)
+    moved_tile = warp_tile(grey, moved, camera, canvas, warper)
+    after = None if moved_tile is None else _overlap(reference, moved_tile)
+    ncc = (_ncc(*found), -1.0 if after is None or not after[2].any() else _ncc(*after))
+    if ncc[1] < ncc[0] - _NCC_SLACK:
+        return guess, tile, RefinementStep(index, False, f"overlap NCC drops {ncc[0]:.3f} -> {ncc[1]:.3f}",
+                                           share, ncc=ncc)
+    return moved, moved_tile, RefinementStep(index, True, "corrected", share, result.shift,
+                                             (correction[0], correction[1]), ncc)
