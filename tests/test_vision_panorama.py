@@ -31,10 +31,11 @@ def scene() -> np.ndarray:
 
 
 def _reference_view(scene: np.ndarray, pano: ev.Panorama) -> np.ndarray:
-    """The scene rendered straight onto a planar canvas (independent of the warpers)."""
+    """The scene rendered straight onto a planar canvas (independent of the warpers), with
+    the cubic resampling the frames are rendered and warped with."""
     x, y, w, h = pano.canvas.roi
     wide = ev.Camera(w, h, pano.canvas.scale, principal_point=(-x, -y))
-    return ev.render_view(scene, wide, *pano.canvas.reference)
+    return ev.render_view(scene, wide, *pano.canvas.reference, interpolation="cubic")
 
 
 # --- placements ------------------------------------------------------------------------------
@@ -208,8 +209,8 @@ def test_cylindrical_panorama_of_a_wide_sweep_is_consistent_between_neighbours()
 
 def test_panorama_matches_a_direct_rendering_of_the_scene(scene):
     angles = [0.0, 4.0, 8.0, 12.0]
-    frames = [ev.render_view(scene, CAM, a) for a in angles]
-    for blend, tolerance in (("feather", 2.0), ("multiband", 2.5), ("none", 2.0)):
+    frames = [ev.render_view(scene, CAM, a, interpolation="cubic") for a in angles]
+    for blend, tolerance in (("feather", 1.0), ("multiband", 1.0), ("none", 1.0)):
         pano = ev.stitch(frames, angles=angles, camera=CAM, blend=blend)
         direct = _reference_view(scene, pano)
         diff = np.abs(pano.image.astype(float) - direct)[pano.covered]
@@ -218,7 +219,7 @@ def test_panorama_matches_a_direct_rendering_of_the_scene(scene):
 
 def test_two_dof_angles_grid(scene):
     angles = [(p, t) for t in (-5.0, 5.0) for p in (-6.0, 0.0, 6.0)]
-    frames = [ev.render_view(scene, CAM, p, t) for p, t in angles]
+    frames = [ev.render_view(scene, CAM, p, t, interpolation="cubic") for p, t in angles]
     pano = ev.stitch(frames, angles=angles, camera=CAM)
     assert pano.canvas.reference == (0.0, 0.0)
     assert pano.canvas.shape[0] > CAM.height + 20 and pano.canvas.shape[1] > CAM.width + 20
@@ -227,16 +228,14 @@ def test_two_dof_angles_grid(scene):
     assert [(p.pan_deg, p.tilt_deg) for p in pano.placements] == angles
 
 
-def test_incremental_equals_batch(scene):
+@pytest.mark.parametrize("blend", ["feather", "multiband", "none"])
+def test_incremental_equals_batch(scene, blend):
     plant = qc.Plant.thesis()
     tl = qc.saccade(plant, 0, 8).replace(exposures=[(0.0, 0.01), (0.012, 0.032), (0.1, 0.12)])
     frames = [ev.render_blurred(scene, CAM, plant, tl, w) for w in tl.exposures]
-    batch = ev.stitch(frames, plant=plant, timeline=tl, camera=CAM)
+    batch = ev.stitch(frames, plant=plant, timeline=tl, camera=CAM, blend=blend)
     plan = placements_from_model(plant, tl, tl.exposures, CAM, anchor="centroid")
-    # ev.stitch sizes the blending gain from the frames' peak; a live compositor is told it
-    # (e.g. the sensor's bit depth) since it cannot see the frames to come
-    peak = max(float(f.max()) for f in frames)
-    comp = Compositor.for_plan(plan, CAM, dtype=np.uint8, channels=1, value_range=peak)
+    comp = Compositor.for_plan(plan, CAM, dtype=np.uint8, channels=1, blend=blend)
     snapshots = []
 
     def on_frame(frame, placement):          # a frame-grabber callback
@@ -249,6 +248,47 @@ def test_incremental_equals_batch(scene):
     np.testing.assert_array_equal(image, batch.image)
     np.testing.assert_array_equal(covered, batch.covered)
     assert snapshots[0] < snapshots[1] <= snapshots[2]     # the panorama grows frame by frame
+
+
+def test_incremental_with_deblurring_equals_batch(scene):
+    """Each frame deblurred inside the frame callback (its own plan), previews between
+    frames, then the same panorama as ``ev.stitch(deblur="wiener")``."""
+    from eye_vision.deblur import deconvolution_plan
+    from eye_vision.panorama.stitching import psf_reach
+
+    plant = qc.Plant.thesis()
+    tl = qc.saccade(plant, 0, 8).replace(exposures=[(0.0, 0.01), (0.012, 0.032), (0.1, 0.12)])
+    frames = [ev.render_blurred(scene, CAM, plant, tl, w) for w in tl.exposures]
+    batch = ev.stitch(frames, plant=plant, timeline=tl, camera=CAM, deblur="wiener")
+    plan = placements_from_model(plant, tl, tl.exposures, CAM, anchor="start")
+    comp = Compositor.for_plan(plan, CAM, dtype=np.uint8, channels=1)
+    for frame, window, placement in zip(frames, tl.exposures, plan, strict=True):
+        psf = ev.psf_from_timeline(plant, tl, window, CAM)
+        reach = psf_reach(psf)
+        margin = (min(reach[0], CAM.height // 4), min(reach[1], CAM.width // 4))
+        comp.add(frame, placement, margin=margin,
+                 deblur=deconvolution_plan(psf, frame.shape, camera=CAM, axis="pan"))
+        comp.panorama()                                  # a preview does not disturb what follows
+    image, covered = comp.panorama()
+    np.testing.assert_array_equal(covered, batch.covered)
+    assert np.abs(image.astype(int) - batch.image).max() <= 0
+    plain = ev.stitch(frames, plant=plant, timeline=tl, camera=CAM, anchor="start", canvas=batch.canvas)
+    assert np.abs(plain.image.astype(int) - batch.image)[covered & plain.covered].max() > 10   # deblur acts
+
+
+def test_incremental_refinement_against_the_panorama_so_far(scene):
+    truth = [0.0, 5.0, 10.0, 15.0]
+    frames = [ev.render_view(scene, CAM, a) for a in truth]
+    guess = [Placement(0.0), Placement(5.4), Placement(9.7), Placement(15.3)]
+    comp = Compositor.for_plan(guess, CAM, dtype=np.uint8, channels=1)
+    used = [comp.add(f, g, band_deg=1.0) for f, g in zip(frames, guess, strict=True)]
+    error = placement_error_px(used, [Placement(a) for a in truth], CAM, comp.canvas)
+    assert placement_error_px(guess, [Placement(a) for a in truth], CAM, comp.canvas).max() > 1.0
+    assert error.max() < 0.2 and [s.accepted for s in comp.refinement] == [False, True, True, True]
+    assert comp.placements == tuple(used)
+    flat = Compositor.for_plan(guess, CAM, dtype=np.uint8, channels=1)
+    kept = [flat.add(np.full_like(f, 80), g, band_deg=1.0) for f, g in zip(frames, guess, strict=True)]
+    assert kept == guess and {s.reason for s in flat.refinement[1:]} == {"textureless overlap"}
 
 
 def test_feather_and_multiband_do_not_depend_on_frame_order(scene):
@@ -293,7 +333,7 @@ def test_twelve_bit_frames_in_uint16_keep_at_least_the_precision_of_uint8():
     base = (base - base.min()) / np.ptp(base)
 
     def relative_error(frame, peak):
-        pano = ev.stitch([frame] * 17, angles=[0.0] * 17, camera=CAM)
+        pano = ev.stitch([frame] * 17, angles=[0.0] * 17, camera=CAM, interpolation="linear")
         f = frame.astype(float)
         reference = (f[:-1, :-1] + f[1:, :-1] + f[:-1, 1:] + f[1:, 1:]) / 4
         assert pano.image.shape == reference.shape and pano.image.dtype == frame.dtype

@@ -8,7 +8,7 @@ import pytest
 import eye_vision as ev
 import qcontrol as qc
 from eye_vision.panorama import Canvas, Compositor, Placement, placements_from_angles, placements_from_model
-from eye_vision.panorama.blending import gain_for, make_blender
+from eye_vision.panorama.accumulators import BandSum, make_accumulator
 from eye_vision.panorama.peer import feature_stitch
 from eye_vision.panorama.refinement import refine_placements
 
@@ -140,14 +140,18 @@ def test_compositor_refusals():
         comp.add(FRAME, Placement(0.0), margin=(0, 40))
     with pytest.raises(ValueError, match="channels=2"):
         Compositor(comp.canvas, CAM, dtype=np.uint8, channels=2)
-    with pytest.raises(ValueError, match="float frames .* need the value range"):
-        Compositor(comp.canvas, CAM, dtype=np.float32, channels=1)
-    with pytest.raises(ValueError, match="max_overlap=0"):
-        gain_for(np.dtype(np.uint8), None, 0)
     with pytest.raises(ValueError, match="value_range=-1"):
-        gain_for(np.dtype(np.float32), -1.0)
+        Compositor(comp.canvas, CAM, dtype=np.float32, channels=1, value_range=-1.0)
+    with pytest.raises(ValueError, match="interpolation='nearest'"):
+        Compositor(comp.canvas, CAM, dtype=np.uint8, channels=1, interpolation="nearest")
     with pytest.raises(ValueError, match="blend='x'"):
-        make_blender("x")
+        make_accumulator("x", (4, 4), 1)
+    with pytest.raises(ValueError, match="bands=0"):
+        make_accumulator("multiband", (4, 4), 1, bands=0)
+    with pytest.raises(ValueError, match="weights='box'"):
+        BandSum((4, 4), 1, weights="box")
+    with pytest.raises(ValueError, match="deblur returned"):
+        comp.add(FRAME, Placement(0.0), deblur=lambda f: f[:10])
 
 
 def test_refinement_refusals():

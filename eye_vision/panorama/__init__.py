@@ -5,7 +5,7 @@ the camera (eq 28), so frames need no overlap and may be blurry.  One idea per m
 
 :mod:`~eye_vision.panorama.placement`    where each frame goes (given angles, exposure start, PSF centroid)
 :mod:`~eye_vision.panorama.projection`   planar / cylindrical / spherical canvas, chosen by the sweep
-:mod:`~eye_vision.panorama.blending`     ``cv2.detail`` feather, multi-band or no blending
+:mod:`~eye_vision.panorama.accumulators` feather, multi-band or no blending as running sums
 :mod:`~eye_vision.panorama.compositor`   warping, incremental :class:`Compositor` and batch :func:`composite`
 :mod:`~eye_vision.panorama.registration` band-limited sub-pixel phase correlation
 :mod:`~eye_vision.panorama.refinement`   model error corrected where neighbours overlap
@@ -24,10 +24,11 @@ Examples
 ('plane', True, 10.0)
 """
 
-from eye_vision.panorama.compositor import Compositor, Tile, composite, warp_tile
+from eye_vision.panorama.compositor import Compositor, composite
 from eye_vision.panorama.placement import Placement, placements_from_angles, placements_from_model
 from eye_vision.panorama.projection import Canvas, choose_projection, swept_field_deg
 from eye_vision.panorama.stitching import Panorama, stitch
+from eye_vision.panorama.warping import Tile, warp_tile
 
 __all__ = [
     "Canvas",

@@ -17,11 +17,11 @@ from collections.abc import Sequence
 import numpy as np
 
 from eye_vision.camera import Camera
-from eye_vision.panorama.compositor import warp_tile
 from eye_vision.panorama.placement import Placement
 from eye_vision.panorama.projection import Canvas
 from eye_vision.panorama.refinement import _grey
 from eye_vision.panorama.registration import band_limited_shift, chance_level
+from eye_vision.panorama.warping import warp_tile
 
 __all__ = ["common_rectangle", "measured_misalignment_px", "panorama_difference", "placement_error_px"]
 

@@ -16,7 +16,7 @@ import time
 
 from eye_vision import image_files as files
 from eye_vision.camera import Camera
-from eye_vision.panorama.blending import BLENDS
+from eye_vision.panorama.accumulators import BLENDS
 from eye_vision.panorama.projection import PROJECTIONS
 from eye_vision.panorama.stitching import stitch
 from qcontrol.cli.support import load_timeline, plant_for_timeline

@@ -21,10 +21,10 @@ import numpy as np
 
 from eye_vision.camera import Camera
 from eye_vision.panorama.arguments import band_values
-from eye_vision.panorama.compositor import Tile, warp_tile
 from eye_vision.panorama.placement import Placement, placements_from_model
 from eye_vision.panorama.projection import Canvas
 from eye_vision.panorama.registration import band_limited_shift, chance_level
+from eye_vision.panorama.warping import Tile, warp_tile
 from qcontrol.plant import Plant
 from qcontrol.simulate import Command
 

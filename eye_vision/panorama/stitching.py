@@ -10,7 +10,7 @@ Two ways to say where the frames were taken:
 
 Then the frames are projected (:mod:`~eye_vision.panorama.projection`), optionally
 refined by registration where neighbours overlap
-(:mod:`~eye_vision.panorama.refinement`), and blended (:mod:`~eye_vision.panorama.blending`).
+(:mod:`~eye_vision.panorama.refinement`), and blended (:mod:`~eye_vision.panorama.accumulators`).
 """
 
 from __future__ import annotations
@@ -21,6 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from eye_vision.camera import Camera
+from eye_vision.panorama.accumulators import make_accumulator
 from eye_vision.panorama.arguments import (
     band_values,
     check_command,
@@ -28,12 +29,12 @@ from eye_vision.panorama.arguments import (
     check_fraction,
     check_progress,
 )
-from eye_vision.panorama.blending import make_blender
-from eye_vision.panorama.compositor import INTERPOLATIONS, Compositor
+from eye_vision.panorama.compositor import Compositor
 from eye_vision.panorama.frames import check_frames
 from eye_vision.panorama.placement import Placement, placements_from_angles, placements_from_model
 from eye_vision.panorama.projection import PROJECTIONS, Canvas
 from eye_vision.panorama.refinement import RefinementStep, refine_placements
+from eye_vision.panorama.warping import INTERPOLATIONS
 from qcontrol import validate
 from qcontrol.plant import Plant, require_plant
 from qcontrol.simulate import Command
@@ -99,12 +100,6 @@ def psf_reach(psf: np.ndarray) -> tuple[int, int]:
     return (int(np.max(np.abs(rows - q_rows))), int(np.max(np.abs(cols - q_cols))))
 
 
-def _peak(frames: Sequence[np.ndarray]) -> float:
-    """Largest pixel magnitude over ``frames`` (1.0 for all-black frames: any scale)."""
-    peak = max(float(np.max(np.abs(f))) if f.dtype.kind == "f" else float(np.max(f)) for f in frames)
-    return peak if peak > 0 else 1.0
-
-
 def deblur_frames(frames, plant, timeline, windows, camera, *, axis="pan", method="wiener", options=None,
                   rectify=True):
     """Each frame deconvolved with its own predicted PSF (mirror padding, §5.2.2), and the
@@ -156,7 +151,7 @@ def _check_options(n_frames: int, *, deblur, deblur_options, deblur_border, proj
         raise ValueError(f"deblur_border={deblur_border!r} must be 'mask' or 'keep'")
     if projection != "auto" and projection not in PROJECTIONS:
         raise ValueError(f"projection={projection!r} must be 'auto' or one of {PROJECTIONS}")
-    make_blender(blend, sharpness=sharpness, bands=bands)
+    make_accumulator(blend, (1, 1), 1, sharpness=sharpness, bands=bands)
     if interpolation not in INTERPOLATIONS:
         raise ValueError(f"interpolation={interpolation!r} must be one of {sorted(INTERPOLATIONS)}")
     if not isinstance(refine, (bool, np.bool_)):
@@ -184,7 +179,7 @@ def stitch(
     blend: str = "feather",
     sharpness: float = 0.02,
     bands: int = 5,
-    interpolation: str = "linear",
+    interpolation: str = "cubic",
     refine: bool = False,
     band_deg: float | Sequence[float] | None = None,
     frequency_uncertainty: float = 0.05,
@@ -228,11 +223,12 @@ def stitch(
     canvas : Canvas or None
         Reuse another panorama's canvas (overrides ``projection``).
     blend : {"feather", "multiband", "none"}
-        ``cv2.detail`` blender; ``"none"`` pastes later frames over earlier ones.
+        Running weighted sum (:mod:`~eye_vision.panorama.accumulators`, OpenCV's feather
+        weights and Laplacian pyramids); ``"none"`` pastes later frames over earlier ones.
     sharpness, bands
         Feather ramp (1/px) and multi-band bands.
-    interpolation : {"linear", "cubic"}
-        Warp resampling.
+    interpolation : {"cubic", "linear"}
+        Warp resampling (cubic: closer to the sharp panorama, docs/vision.md).
     refine : bool
         Correct each frame's orientation by phase correlation against the previous frame
         where they overlap (:func:`~eye_vision.panorama.refinement.refine_placements`).
@@ -310,10 +306,6 @@ def stitch(
         canvas = Canvas.covering(predicted, camera, projection=projection)
     elif not isinstance(canvas, Canvas):
         raise TypeError(f"canvas={type(canvas).__name__} must be a Canvas")
-    # the blending gain is sized from the values actually blended (after deblurring), not the
-    # dtype's maximum: 12-bit data in uint16 keeps its levels; the gain keeps 10 % headroom
-    # for interpolation and deconvolution overshoot
-    value_range = _peak(frames)
     placements, steps = predicted, ()
     if refine:
         if band_deg is None:
@@ -329,7 +321,7 @@ def stitch(
                                               value_range=frame_set.value_range)
         how += f", refined ({sum(s.accepted for s in steps)} of {len(steps) - 1} corrected)"
     compositor = Compositor.for_plan(placements, camera, canvas=canvas, dtype=frame_set.dtype,
-                                     channels=frame_set.channels, value_range=value_range,
+                                     channels=frame_set.channels, value_range=frame_set.value_range,
                                      blend=blend, sharpness=sharpness, bands=bands,
                                      interpolation=interpolation)
     for i, (frame, placement) in enumerate(zip(frames, placements, strict=True)):
