@@ -4,16 +4,21 @@ Run: ``python benchmarks/bench_panorama.py [--frames N] [--repeats R]``.  For VG
 (640x480) and UVGA (1280x960) colour frames of the §5.4 sweep (step moves, ~37 °/s during
 the 33 ms exposures) it prints the median time per frame of
 
-* warp + blend (feather and multi-band): :class:`eye_vision.panorama.Compositor` ``add`` for
-  every frame plus the final blend, divided by the frame count (thesis Tables 9-10:
-  28.9 ms CPU / 11.1 ms GPU per VGA frame; target here <= 10 ms);
+* warp + blend: :class:`eye_vision.panorama.Compositor` ``add`` for every frame plus the
+  final panorama, divided by the frame count (thesis Tables 9-10: 28.9 ms CPU / 11.1 ms GPU
+  per VGA frame; target here <= 10 ms) — feather with cubic (the default) and linear
+  warps, multi-band, and a preview after every frame (incremental mode); against the
+  previous implementation, kept here as the peer: ``cv2.detail.FeatherBlender`` fed int16
+  frames scaled by a gain, linear warp, the whole canvas normalised at the end;
 * the Wiener pipeline per frame: PSF from the timeline, deconvolution plan, deblurring
   (mirror padding), warp + blend (target <= 33 ms, 30 fps) — on the image plane (the
   thesis) and on the cylinder around the pan axis (``ev.stitch``'s default);
 * warp + blend with refinement (registration against the previous frame);
 * ``cv2.Stitcher`` (PANORAMA) on the same frames in the same process, per frame,
 
-and the ratios of the peer to each.  Frames are rendered first (not timed).
+and the ratios of the previous implementation and of the stitcher to each (> 1: this is
+faster).  Frames are rendered first (not timed).  ``--threads N`` sets
+``cv2.setNumThreads`` (default: OpenCV's own, one per core).
 """
 
 from __future__ import annotations
@@ -29,11 +34,29 @@ import numpy as np
 from eye_vision.camera import Camera
 from eye_vision.deblur import deconvolution_plan
 from eye_vision.experiments.panorama_sweep import DEBLUR_OPTIONS, make_sweep, panorama_scene
-from eye_vision.panorama import Compositor, placements_from_model
+from eye_vision.panorama import Canvas, Compositor, placements_from_model
 from eye_vision.panorama.peer import feature_stitch
 from eye_vision.panorama.refinement import model_band_deg, refine_placements
+from eye_vision.panorama.warping import warp_tile
 from eye_vision.psf import psf_from_timeline
 from eye_vision.render import SensorNoise, render_blurred
+
+
+def previous_feather(frames, plan, camera) -> np.ndarray:
+    """The previous implementation (the peer): linear warp, frames scaled to int16 by a gain
+    sized for the overlap, ``cv2.detail.FeatherBlender``, then back to uint8."""
+    canvas = Canvas.covering(plan, camera)
+    gain = 32767.0 / (1.1 * 255.0 * (canvas.max_overlap(plan, camera) + 1))
+    blender = cv2.detail.FeatherBlender(0.02)
+    blender.prepare((0, 0, canvas.roi[2], canvas.roi[3]))
+    warper = canvas.warper()
+    for frame, placement in zip(frames, plan, strict=True):
+        tile = warp_tile(frame, placement, camera, canvas, warper, interpolation="linear")
+        blender.feed(cv2.multiply(tile.image, (gain,) * 3 + (0.0,), dtype=cv2.CV_16S), tile.mask, tile.corner)
+    blended, mask = blender.blend(None, None)
+    image = np.clip(np.rint(blended.astype(np.float32) / np.float32(gain)), 0, 255).astype(np.uint8)
+    image[mask == 0] = 0
+    return image
 
 
 def median_seconds(function, repeats: int) -> tuple[float, float, float]:
@@ -66,19 +89,22 @@ def run_size(width: int, height: int, n_frames: int, repeats: int) -> None:
     centroid_plan = placements_from_model(plant, tl, windows, camera, anchor="centroid")
     n = len(frames)
 
-    def warp_blend(blend: str, plan=centroid_plan, images=frames):
-        comp = Compositor.for_plan(plan, camera, dtype=np.uint8, channels=3, blend=blend)
-        for frame, placement in zip(images, plan, strict=True):
+    def warp_blend(blend: str = "feather", interpolation: str = "cubic", preview: bool = False):
+        comp = Compositor.for_plan(centroid_plan, camera, dtype=np.uint8, channels=3, blend=blend,
+                                   interpolation=interpolation)
+        for frame, placement in zip(frames, centroid_plan, strict=True):
             comp.add(frame, placement)
+            if preview:
+                comp.panorama()
         return comp.panorama()
 
-    def wiener_pipeline(rectify: bool):
+    def wiener_pipeline(rectify: bool, interpolation: str = "cubic"):
         surface = {"camera": camera, "axis": "pan"} if rectify else {}
-        comp = Compositor.for_plan(start_plan, camera, dtype=np.uint8, channels=3)
+        comp = Compositor.for_plan(start_plan, camera, dtype=np.uint8, channels=3, interpolation=interpolation)
         for frame, window, placement in zip(frames, windows, start_plan, strict=True):
             psf = psf_from_timeline(plant, tl, window, camera)                              # PSF
-            sharp = deconvolution_plan(psf, frame.shape, **surface, **DEBLUR_OPTIONS)(frame)  # deblur
-            comp.add(sharp, placement)                                                      # warp + blend
+            plan = deconvolution_plan(psf, frame.shape, **surface, **DEBLUR_OPTIONS)         # deblur
+            comp.add(frame, placement, deblur=plan)                                         # warp + blend
         return comp.panorama()
 
     band = model_band_deg(plant, tl, windows, camera, anchor="centroid")
@@ -92,32 +118,42 @@ def run_size(width: int, height: int, n_frames: int, repeats: int) -> None:
         return comp.panorama()
 
     peer_status = feature_stitch(frames).message
+    previous = median_seconds(lambda: previous_feather(frames, centroid_plan, camera), repeats)
     results = {
-        "warp + feather blend": median_seconds(lambda: warp_blend("feather"), repeats),
-        "warp + multi-band blend": median_seconds(lambda: warp_blend("multiband"), repeats),
-        "PSF + Wiener + warp + feather": median_seconds(lambda: wiener_pipeline(False), repeats),
-        "  the same, Wiener on the cylinder": median_seconds(lambda: wiener_pipeline(True), repeats),
+        "previous: FeatherBlender int16, linear": previous,
+        "warp + feather, cubic (default)": median_seconds(lambda: warp_blend(), repeats),
+        "warp + feather, linear": median_seconds(lambda: warp_blend(interpolation="linear"), repeats),
+        "  + a preview after every frame": median_seconds(lambda: warp_blend(preview=True), repeats),
+        "warp + multi-band, cubic": median_seconds(lambda: warp_blend("multiband"), repeats),
+        "PSF + Wiener (plane) + warp + feather": median_seconds(lambda: wiener_pipeline(False), repeats),
+        "  the same, linear warp": median_seconds(lambda: wiener_pipeline(False, "linear"), repeats),
+        "  Wiener on the cylinder (default)": median_seconds(lambda: wiener_pipeline(True), repeats),
         "refinement + warp + feather": median_seconds(refined, repeats),
         "cv2.Stitcher PANORAMA": median_seconds(lambda: feature_stitch(frames), max(1, repeats // 3)),
     }
     peer = results["cv2.Stitcher PANORAMA"][0]
     print(f"\n{width}x{height}, {n} frames (mean rate {sweep.mean_rate_deg_s:.1f} deg/s in exposure); "
           f"cv2.Stitcher: {peer_status}; load average {os.getloadavg()[0]:.2f}")
-    print(f"{'per frame':<32} {'median wall [ms]':>17} {'fps':>7} {'CPU [ms]':>9} {'fastest [ms]':>13} "
-          f"{'stitcher / this':>16}")
+    print(f"{'per frame':<40} {'median wall [ms]':>17} {'fps':>7} {'CPU [ms]':>9} {'fastest [ms]':>13} "
+          f"{'previous / this':>16} {'stitcher / this':>16}")
     for name, (wall, cpu, fastest) in results.items():
-        print(f"{name:<32} {wall / n * 1e3:>17.2f} {n / wall:>7.1f} {cpu / n * 1e3:>9.2f} "
-              f"{fastest / n * 1e3:>13.2f} {peer / wall:>15.1f}x")
+        print(f"{name:<40} {wall / n * 1e3:>17.2f} {n / wall:>7.1f} {cpu / n * 1e3:>9.2f} "
+              f"{fastest / n * 1e3:>13.2f} {previous[0] / wall:>15.2f}x {peer / wall:>15.1f}x")
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--frames", type=int, default=9, help="frames per sweep (<= 9)")
     parser.add_argument("--repeats", type=int, default=9, help="repetitions per measurement")
+    parser.add_argument("--threads", type=int, help="cv2.setNumThreads (default: OpenCV's)")
+    parser.add_argument("--sizes", default="vga,uvga", help="comma-separated: vga, uvga")
     args = parser.parse_args()
+    if args.threads is not None:
+        cv2.setNumThreads(args.threads)
     print(f"OpenCV {cv2.__version__}, {cv2.getNumThreads()} threads")
-    for width, height in ((640, 480), (1280, 960)):
-        run_size(width, height, args.frames, args.repeats)
+    sizes = {"vga": (640, 480), "uvga": (1280, 960)}
+    for name in args.sizes.split(","):
+        run_size(*sizes[name], args.frames, args.repeats)
 
 
 if __name__ == "__main__":

@@ -211,7 +211,7 @@ def test_panorama_matches_a_direct_rendering_of_the_scene(scene):
     angles = [0.0, 4.0, 8.0, 12.0]
     frames = [ev.render_view(scene, CAM, a, interpolation="cubic") for a in angles]
     for blend, tolerance in (("feather", 1.0), ("multiband", 1.0), ("none", 1.0)):
-        pano = ev.stitch(frames, angles=angles, camera=CAM, blend=blend)
+        pano = ev.stitch(frames, angles=angles, camera=CAM, blend=blend, interpolation="cubic")
         direct = _reference_view(scene, pano)
         diff = np.abs(pano.image.astype(float) - direct)[pano.covered]
         assert diff.mean() < tolerance, blend
@@ -220,7 +220,7 @@ def test_panorama_matches_a_direct_rendering_of_the_scene(scene):
 def test_two_dof_angles_grid(scene):
     angles = [(p, t) for t in (-5.0, 5.0) for p in (-6.0, 0.0, 6.0)]
     frames = [ev.render_view(scene, CAM, p, t, interpolation="cubic") for p, t in angles]
-    pano = ev.stitch(frames, angles=angles, camera=CAM)
+    pano = ev.stitch(frames, angles=angles, camera=CAM, interpolation="cubic")
     assert pano.canvas.reference == (0.0, 0.0)
     assert pano.canvas.shape[0] > CAM.height + 20 and pano.canvas.shape[1] > CAM.width + 20
     direct = _reference_view(scene, pano)
@@ -305,8 +305,8 @@ def test_feather_and_multiband_do_not_depend_on_frame_order(scene):
 def test_zero_overlap_frames(scene):
     tele = ev.Camera(160, 120, 300.0)          # 30 deg field, frames 34 deg apart: a gap
     angles = [-17.0, 17.0]
-    frames = [ev.render_view(scene, tele, a) for a in angles]
-    pano = ev.stitch(frames, angles=angles, camera=tele)
+    frames = [ev.render_view(scene, tele, a, interpolation="cubic") for a in angles]
+    pano = ev.stitch(frames, angles=angles, camera=tele, interpolation="cubic")
     _, parts = ndi.label(pano.covered)
     assert parts == 2
     direct = _reference_view(scene, pano)

@@ -70,6 +70,7 @@ class FeatherSum:
         self.sum = np.zeros((*shape, channels), np.float32)
         self.weight = np.zeros(shape, np.float32)
         self.sharpness = float(sharpness)
+        self._buffer = np.empty((0, 0, channels), np.float32)
 
     def feed(self, image: np.ndarray, mask: np.ndarray, corner: tuple[int, int]) -> None:
         """Add ``image`` (rows, cols[, channels]) where ``mask`` (uint8) is set, top-left at ``corner``.
@@ -88,8 +89,17 @@ class FeatherSum:
         rows, cols = mask.shape
         weight = feather_weight(mask, self.sharpness)
         box = (slice(y, y + rows), slice(x, x + cols))
-        self.sum[box] += _as_float(image) * weight[..., None]
-        self.weight[box] += weight
+        scratch = self._scratch(rows, cols)
+        np.multiply(image.reshape(rows, cols, -1), weight[..., None], out=scratch)   # one pass, no temporaries
+        np.add(self.sum[box], scratch, out=self.sum[box])
+        np.add(self.weight[box], weight, out=self.weight[box])
+
+    def _scratch(self, rows: int, cols: int) -> np.ndarray:
+        """A reused float32 buffer of at least ``(rows, cols, channels)``."""
+        if self._buffer.shape[0] < rows or self._buffer.shape[1] < cols:
+            self._buffer = np.empty((max(rows, self._buffer.shape[0]), max(cols, self._buffer.shape[1]),
+                                     self.sum.shape[2]), np.float32)
+        return self._buffer[:rows, :cols]
 
     def result(self) -> tuple[np.ndarray, np.ndarray]:
         """``(image, covered)``: the normalised sum (float32, zero where uncovered) and the mask.

@@ -52,7 +52,7 @@ class Compositor:
         :mod:`~eye_vision.panorama.accumulators`.
     sharpness, bands
         Feather ramp (1/pixels) and multi-band band count.
-    interpolation : {"cubic", "linear"}
+    interpolation : {"linear", "cubic"}
         Resampling of the warp.
 
     Examples
@@ -71,7 +71,7 @@ class Compositor:
 
     def __init__(self, canvas: Canvas, camera: Camera, *, dtype: np.dtype | type, channels: int,
                  value_range: float | None = None, blend: str = "feather",
-                 sharpness: float = 0.02, bands: int = 5, interpolation: str = "cubic") -> None:
+                 sharpness: float = 0.02, bands: int = 5, interpolation: str = "linear") -> None:
         if interpolation not in INTERPOLATIONS:
             raise ValueError(f"interpolation={interpolation!r} must be one of {sorted(INTERPOLATIONS)}")
         if channels not in (1, 3):

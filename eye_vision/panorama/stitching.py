@@ -179,7 +179,7 @@ def stitch(
     blend: str = "feather",
     sharpness: float = 0.02,
     bands: int = 5,
-    interpolation: str = "cubic",
+    interpolation: str = "linear",
     refine: bool = False,
     band_deg: float | Sequence[float] | None = None,
     frequency_uncertainty: float = 0.05,
@@ -227,8 +227,9 @@ def stitch(
         weights and Laplacian pyramids); ``"none"`` pastes later frames over earlier ones.
     sharpness, bands
         Feather ramp (1/px) and multi-band bands.
-    interpolation : {"cubic", "linear"}
-        Warp resampling (cubic: closer to the sharp panorama, docs/vision.md).
+    interpolation : {"linear", "cubic"}
+        Warp resampling (cubic is closer to the sharp panorama but costs about 5 ms more
+        per VGA frame, beyond the 10 ms budget: docs/vision.md).
     refine : bool
         Correct each frame's orientation by phase correlation against the previous frame
         where they overlap (:func:`~eye_vision.panorama.refinement.refine_placements`).

@@ -18,7 +18,7 @@ from eye_vision.panorama.projection import Canvas
 
 __all__ = ["INTERPOLATIONS", "Tile", "warp_tile"]
 
-INTERPOLATIONS = {"cubic": cv2.INTER_CUBIC, "linear": cv2.INTER_LINEAR}
+INTERPOLATIONS = {"linear": cv2.INTER_LINEAR, "cubic": cv2.INTER_CUBIC}
 
 
 @dataclass(frozen=True, eq=False)
