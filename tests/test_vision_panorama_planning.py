@@ -102,3 +102,59 @@ def test_scan_experiment_docstring_states_the_planner_clock_it_uses():
 
     said = {float(f) for f in re.findall(r"(\d+(?:\.\d+)?) fps", panorama_scan.__doc__)}
     assert said == {1 / panorama_scan.PLANNER_FRAME_PERIOD_S}
+
+
+# --- the quality bound after deblurring --------------------------------------------------------
+
+def _simulated_wiener_psnr(psf, noise_sigma, image_sigma=0.2, size=128, trials=6, seed=0):
+    """Monte-Carlo: natural-spectrum images blurred (circularly) by ``psf``, noise added, the
+    ideal Wiener filter applied; PSNR of the mean squared error against the sharp images."""
+    rng = np.random.default_rng(seed)
+    f = np.fft.fftfreq(size)
+    spectrum = 1.0 / (f[:, None] ** 2 + f[None, :] ** 2 + (1.0 / size) ** 2)
+    spectrum[0, 0] = 0.0
+    spectrum *= image_sigma ** 2 / spectrum.mean()
+    otf = np.fft.fft2(psf / psf.sum(), s=(size, size))
+    wiener = np.conj(otf) * spectrum / (np.abs(otf) ** 2 * spectrum + noise_sigma ** 2)
+    errors = []
+    for _ in range(trials):
+        sharp = np.fft.ifft2(np.sqrt(spectrum) * np.fft.fft2(rng.standard_normal((size, size)))).real
+        blurry = np.fft.ifft2(otf * np.fft.fft2(sharp)).real + rng.normal(0, noise_sigma, (size, size))
+        restored = np.fft.ifft2(wiener * np.fft.fft2(blurry)).real
+        errors.append(np.mean((restored - sharp) ** 2))
+    return -10 * np.log10(np.mean(errors))
+
+
+@pytest.mark.parametrize("length", [1, 4, 9, 21])
+def test_predicted_psnr_matches_a_simulated_wiener_restoration(length):
+    from eye_vision.panorama.planning import predicted_psnr_db
+
+    psf = np.zeros((5, 25))
+    psf[2, :length] = 1.0
+    psf[1:4, length // 2] += 0.5                      # a little tilt wobble
+    for noise in (0.003, 0.02):
+        assert predicted_psnr_db(psf, noise_sigma=noise) == pytest.approx(
+            _simulated_wiener_psnr(psf, noise), abs=0.3)
+
+
+def test_plan_meets_a_minimum_quality_after_deblurring():
+    from eye_vision.panorama.planning import predicted_psnr_db
+
+    levels, exposure = [0, 4, 8, 12], 0.02
+    loose = plan_scan(PLANT, levels, CAM, max_blur_px=10.0, methods=["step"], exposure_s=exposure)
+    bounded = plan_scan(PLANT, levels, CAM, max_blur_px=10.0, min_psnr_db=34.0, methods=["step"],
+                        exposure_s=exposure)
+    strict = plan_scan(PLANT, levels, CAM, max_blur_px=10.0, min_psnr_db=37.0, methods=["step"],
+                       exposure_s=exposure)
+    assert loose.success and bounded.success and strict.success
+    tl = bounded.timeline
+    psnr = [predicted_psnr_db(ev.psf_from_timeline(tl.plant, tl, w, CAM)) for w in tl.exposures]
+    assert min(psnr) >= 34.0 and psnr == pytest.approx(bounded.psnr_db)
+    lax = loose.timeline
+    assert min(predicted_psnr_db(ev.psf_from_timeline(lax.plant, lax, w, CAM)) for w in lax.exposures) < 34.0
+    assert loose.total_time_s < bounded.total_time_s < strict.total_time_s
+    assert "predicted PSNR >= 3" in bounded.message and loose.psnr_db == ()
+    beyond = plan_scan(PLANT, levels, CAM, max_blur_px=10.0, min_psnr_db=45.0, exposure_s=exposure)
+    assert not beyond.success and "nothing can be planned" in beyond.message     # noise-limited: 40 dB
+    with pytest.raises(ValueError, match="min_psnr_db='high'"):
+        plan_scan(PLANT, levels, CAM, min_psnr_db="high")
