@@ -80,7 +80,15 @@ def test_panorama_sweep_quick_runs_and_deblurring_wins():
 
     result = panorama_sweep(quick=True)
     diff = dict(zip(result.column("case"), result.column("difference"), strict=True))
-    assert diff["dynamics + Wiener deblurring"] < diff["dynamics, blurry at the exposure start"]
+    ours = diff["dynamics + Wiener deblurring"]
+    # against the strongest baselines: the blurry frames where they are best placed (the PSF
+    # centroid), and the feature-based stitcher given the same deblurred frames (or blurry)
+    peers = {k: v for k, v in diff.items() if k.startswith("cv2.Stitcher")}
+    assert len(peers) == 2 and any("deblurred frames" in k for k in peers)
+    strongest = min([diff["dynamics, blurry at the PSF centroid (eqs 30-32)"]]
+                    + [v for v in peers.values() if not np.isnan(v)])
+    assert ours < 0.85 * strongest                      # quick run: 2.54 vs 3.39 (stitcher, deblurred)
+    assert any(n.startswith("strongest baseline:") for n in result.notes)
     shift = dict(zip(result.column("case"), result.column("misalignment mean px"), strict=True))
     assert shift["dynamics + Wiener deblurring"] < 0.5
     assert "comparison" in result.images and result.images["comparison"].ndim == 3

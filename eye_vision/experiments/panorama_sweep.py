@@ -14,7 +14,8 @@ eqs 14–15, lower is better):
 * dynamics-based on the blurry frames (at the PSF centroid, eqs 30–32, Fig 58(b)), and at
   the exposure start (what ignoring eqs 30–32 costs);
 * dynamics-based + deblurring + refinement;
-* OpenCV's feature-based ``cv2.Stitcher`` (PANORAMA) on the same blurry frames, scored
+* OpenCV's feature-based ``cv2.Stitcher`` (PANORAMA) on the same blurry frames, and on
+  the frames deblurred by the model (the strongest feature-based baseline), scored
   against its own panorama of the sharp frames after a feature homography (as §5.4 did);
 * the model error of §5.3: the prediction plant 5 % off in natural frequency, stitched
   without and with refinement (misalignment in pixels against the true placements).
@@ -331,12 +332,18 @@ def panorama_sweep(*, quick: bool = False, progress: Callable[[str], None] | Non
         rows.append(("knock (-2 levels for 3 ms at 300 ms, unmodelled): deblurring"
                      + (" + refinement" if refine else ", no refinement"), len(hit_blurry), value, "",
                      float(np.nanmean(shift)), float(np.nanmax(shift)), float(error.mean()), ""))
-    say("  cv2.Stitcher (PANORAMA) on the blurry and the sharp frames")
+    say("  cv2.Stitcher (PANORAMA) on the blurry, the deblurred and the sharp frames")
     message, peer_value, peer_seconds, peer_image = _peer_difference(blurry, sharp)
     rows.append(("cv2.Stitcher PANORAMA (feature-based): " + message, len(blurry), peer_value,
                  "" if np.isnan(peer_value) else f"{(peer_value - base) / base:+.0%}",
                  float("nan"), float("nan"), float("nan"), round(peer_seconds, 3)))
     values["cv2.Stitcher (feature-based)"] = peer_value
+    # the strongest feature-based baseline: the stitcher given the frames deblurred by the model
+    message, peer_sharpened, seconds, _ = _peer_difference(deblurred, sharp)
+    rows.append(("cv2.Stitcher PANORAMA on the deblurred frames: " + message, len(blurry), peer_sharpened,
+                 "" if np.isnan(peer_sharpened) else f"{(peer_sharpened - base) / base:+.0%}",
+                 float("nan"), float("nan"), float("nan"), round(seconds, 3)))
+    values["cv2.Stitcher on deblurred frames"] = peer_sharpened
     panels = {"sharp frames, true angles (reference, Fig 58c)": reference.image,
               "dynamics + Wiener deblurring (Fig 58a)": cases[0][1].image,
               "dynamics, blurry frames (Fig 58b)": cases[1][1].image}
@@ -349,8 +356,16 @@ def panorama_sweep(*, quick: bool = False, progress: Callable[[str], None] | Non
         images["opencv"] = peer_image
     improvement = "n/a (the feature-based stitcher failed)" if np.isnan(peer_value) else \
         f"{(peer_value - base) / peer_value:.0%} lower than cv2.Stitcher's {peer_value:.2f}"
+    strongest = {"the blurry frames at the PSF centroid": values[cases[1][0]],
+                 "cv2.Stitcher on the deblurred frames": peer_sharpened,
+                 "cv2.Stitcher on the blurry frames": peer_value}
+    ok = {k: v for k, v in strongest.items() if not np.isnan(v)}
+    best = min(ok, key=ok.get)
     notes = [f"dynamics + deblurring: difference {base:.2f}, {improvement} (thesis Fig 60: 41 % better "
-             f"than the conventional stitchers on average)"]
+             f"than the conventional stitchers on average)",
+             f"strongest baseline: {best} ({ok[best]:.2f}); dynamics + deblurring is "
+             f"{(ok[best] - base) / ok[best]:.0%} lower (margin {ok[best] - base:.2f}); failed: "
+             f"{', '.join(k for k in strongest if k not in ok) or 'none'}"]
     for k in (5, 7):
         steps = cases[k][1].refinement
         notes.append(f"{rows[k][0].split(' fn')[0]} natural-frequency error: misalignment {rows[k][4]:.2f} px "
