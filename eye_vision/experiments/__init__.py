@@ -9,6 +9,7 @@
 ``ocr_seeds``       §3.9's headline case over several sensor-noise draws (OCR of blur is fragile)
 ``panorama_sweep``  §5.4: panoramas from a sweep, dynamics-based vs feature-based (panorama package)
 ``panorama_scan``   Fig 53: scan time vs image quality, t_stationary swept (panorama package)
+``panorama_blending`` the §5.4 sweep: feather vs multi-band (bands, weights), linear vs cubic warps
 ==================  ===========================================================================
 
 Each experiment takes ``quick`` (fewer cases, for tests) and ``progress`` (a callable
@@ -41,6 +42,11 @@ def _panorama_sweep(**kw) -> ExperimentResult:
     return panorama_sweep(**kw)
 
 
+def _panorama_blending(**kw) -> ExperimentResult:
+    from eye_vision.experiments.panorama_blending import blending_study
+    return blending_study(**kw)
+
+
 def _panorama_scan(**kw) -> ExperimentResult:
     from eye_vision.experiments.panorama_scan import scan_tradeoff
     return scan_tradeoff(**kw)
@@ -70,6 +76,7 @@ EXPERIMENTS: dict[str, Callable[..., ExperimentResult]] = {
     "ocr_seeds": _ocr_seeds,
     "panorama_sweep": _panorama_sweep,
     "panorama_scan": _panorama_scan,
+    "panorama_blending": _panorama_blending,
 }
 
 
@@ -83,8 +90,8 @@ def run_all(out_dir: str | os.PathLike, *, progress: Callable[[str], None] | Non
     Examples
     --------
     >>> from eye_vision import experiments
-    >>> list(experiments.EXPERIMENTS)
-    ['saccade_vs_step', 'oscillation', 'mismatch', 'ocr', 'ocr_seeds', 'panorama_sweep', 'panorama_scan']
+    >>> list(experiments.EXPERIMENTS)[-3:]
+    ['panorama_sweep', 'panorama_scan', 'panorama_blending']
     >>> results = experiments.run_all("vision-results", progress=print)   # doctest: +SKIP
     """
     chosen = list(EXPERIMENTS) if names is None else list(names)

@@ -52,6 +52,8 @@ class Compositor:
         :mod:`~eye_vision.panorama.accumulators`.
     sharpness, bands
         Feather ramp (1/pixels) and multi-band band count.
+    band_weights : {"feather", "mask"}
+        Multi-band level-0 weights (:class:`~eye_vision.panorama.accumulators.BandSum`).
     interpolation : {"linear", "cubic"}
         Resampling of the warp.
 
@@ -71,7 +73,8 @@ class Compositor:
 
     def __init__(self, canvas: Canvas, camera: Camera, *, dtype: np.dtype | type, channels: int,
                  value_range: float | None = None, blend: str = "feather",
-                 sharpness: float = 0.02, bands: int = 5, interpolation: str = "linear") -> None:
+                 sharpness: float = 0.02, bands: int = 5, band_weights: str = "feather",
+                 interpolation: str = "linear") -> None:
         if interpolation not in INTERPOLATIONS:
             raise ValueError(f"interpolation={interpolation!r} must be one of {sorted(INTERPOLATIONS)}")
         if channels not in (1, 3):
@@ -84,7 +87,8 @@ class Compositor:
             raise ValueError(f"value_range={value_range!r} must be a positive number")
         self.value_range = float(value_range)
         self.interpolation = interpolation
-        self._sum = make_accumulator(blend, canvas.shape, channels, sharpness=sharpness, bands=bands)
+        self._sum = make_accumulator(blend, canvas.shape, channels, sharpness=sharpness, bands=bands,
+                                     band_weights=band_weights)
         self._warper = canvas.warper()
         self._placements: list[Placement] = []
         self._steps: list = []
