@@ -363,9 +363,9 @@ def panorama_sweep(*, quick: bool = False, progress: Callable[[str], None] | Non
     best = min(ok, key=ok.get)
     notes = [f"dynamics + deblurring: difference {base:.2f}, {improvement} (thesis Fig 60: 41 % better "
              f"than the conventional stitchers on average)",
-             f"strongest baseline: {best} ({ok[best]:.2f}); dynamics + deblurring is "
-             f"{(ok[best] - base) / ok[best]:.0%} lower (margin {ok[best] - base:.2f}); failed: "
-             f"{', '.join(k for k in strongest if k not in ok) or 'none'}"]
+             f"strongest baseline: {best} ({ok[best]:.2f}); dynamics + deblurring ({base:.2f}) is "
+             f"{abs(ok[best] - base) / ok[best]:.0%} {'lower' if base < ok[best] else 'higher'} (margin "
+             f"{ok[best] - base:+.2f}); failed: {', '.join(k for k in strongest if k not in ok) or 'none'}"]
     for k in (5, 7):
         steps = cases[k][1].refinement
         notes.append(f"{rows[k][0].split(' fn')[0]} natural-frequency error: misalignment {rows[k][4]:.2f} px "
