@@ -6,7 +6,7 @@ the 33 ms exposures) it prints the median time per frame of
 
 * warp + blend: :class:`eye_vision.panorama.Compositor` ``add`` for every frame plus the
   final panorama, divided by the frame count (thesis Tables 9-10: 28.9 ms CPU / 11.1 ms GPU
-  per VGA frame; target here <= 10 ms) — feather with cubic (the default) and linear
+  per VGA frame; target here <= 10 ms) — feather with linear (the default) and cubic
   warps, multi-band, and a preview after every frame (incremental mode); against the
   previous implementation, kept here as the peer: ``cv2.detail.FeatherBlender`` fed int16
   frames scaled by a gain, linear warp, the whole canvas normalised at the end;
@@ -89,7 +89,7 @@ def run_size(width: int, height: int, n_frames: int, repeats: int) -> None:
     centroid_plan = placements_from_model(plant, tl, windows, camera, anchor="centroid")
     n = len(frames)
 
-    def warp_blend(blend: str = "feather", interpolation: str = "cubic", preview: bool = False):
+    def warp_blend(blend: str = "feather", interpolation: str = "linear", preview: bool = False):
         comp = Compositor.for_plan(centroid_plan, camera, dtype=np.uint8, channels=3, blend=blend,
                                    interpolation=interpolation)
         for frame, placement in zip(frames, centroid_plan, strict=True):
@@ -98,7 +98,7 @@ def run_size(width: int, height: int, n_frames: int, repeats: int) -> None:
                 comp.panorama()
         return comp.panorama()
 
-    def wiener_pipeline(rectify: bool, interpolation: str = "cubic"):
+    def wiener_pipeline(rectify: bool, interpolation: str = "linear"):
         surface = {"camera": camera, "axis": "pan"} if rectify else {}
         comp = Compositor.for_plan(start_plan, camera, dtype=np.uint8, channels=3, interpolation=interpolation)
         for frame, window, placement in zip(frames, windows, start_plan, strict=True):
@@ -121,12 +121,11 @@ def run_size(width: int, height: int, n_frames: int, repeats: int) -> None:
     previous = median_seconds(lambda: previous_feather(frames, centroid_plan, camera), repeats)
     results = {
         "previous: FeatherBlender int16, linear": previous,
-        "warp + feather, cubic (default)": median_seconds(lambda: warp_blend(), repeats),
-        "warp + feather, linear": median_seconds(lambda: warp_blend(interpolation="linear"), repeats),
-        "  + a preview after every frame": median_seconds(lambda: warp_blend(preview=True), repeats),
-        "warp + multi-band, cubic": median_seconds(lambda: warp_blend("multiband"), repeats),
+        "warp + feather, linear (default)": median_seconds(lambda: warp_blend(), repeats),
+        "warp + feather, cubic": median_seconds(lambda: warp_blend(interpolation="cubic"), repeats),
+        "  linear + a preview after every frame": median_seconds(lambda: warp_blend(preview=True), repeats),
+        "warp + multi-band (5 bands), linear": median_seconds(lambda: warp_blend("multiband"), repeats),
         "PSF + Wiener (plane) + warp + feather": median_seconds(lambda: wiener_pipeline(False), repeats),
-        "  the same, linear warp": median_seconds(lambda: wiener_pipeline(False, "linear"), repeats),
         "  Wiener on the cylinder (default)": median_seconds(lambda: wiener_pipeline(True), repeats),
         "refinement + warp + feather": median_seconds(refined, repeats),
         "cv2.Stitcher PANORAMA": median_seconds(lambda: feature_stitch(frames), max(1, repeats // 3)),
