@@ -166,3 +166,16 @@ def test_plan_meets_a_minimum_quality_after_deblurring():
     assert not beyond.success and "nothing can be planned" in beyond.message     # noise-limited: 40 dB
     with pytest.raises(ValueError, match="min_psnr_db='high'"):
         plan_scan(PLANT, levels, CAM, min_psnr_db="high")
+
+
+@pytest.mark.slow
+def test_blending_study_quick_multiband_needs_feathered_weights_and_cubic_is_closer():
+    from eye_vision.experiments.panorama_blending import blending_study
+
+    result = blending_study(quick=True)
+    score = {(r[0], r[1], r[3]): (r[4], r[6]) for r in result.rows}
+    for warp in ("linear", "cubic"):
+        # binary masks step at every frame border in the finest band: worse than feathered weights
+        assert score[("multiband", "feather", warp)][0] < score[("multiband", "mask", warp)][0]
+    # the cubic warp brings the panorama of sharp frames closer to the scene itself
+    assert score[("feather", "feather", "cubic")][1] < 0.8 * score[("feather", "feather", "linear")][1]
