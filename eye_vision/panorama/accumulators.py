@@ -90,8 +90,10 @@ class FeatherSum:
         weight = feather_weight(mask, self.sharpness)
         box = (slice(y, y + rows), slice(x, x + cols))
         scratch = self._scratch(rows, cols)
-        np.multiply(image.reshape(rows, cols, -1), weight[..., None], out=scratch)   # one pass, no temporaries
-        np.add(self.sum[box], scratch, out=self.sum[box])
+        scratch[...] = image.reshape(rows, cols, -1)         # cast once, then float32 SIMD loops
+        np.multiply(scratch, weight[..., None], out=scratch)
+        target = self.sum[box]
+        np.add(target, scratch, out=target)
         np.add(self.weight[box], weight, out=self.weight[box])
 
     def _scratch(self, rows: int, cols: int) -> np.ndarray:
