@@ -382,17 +382,15 @@ def rows(quick: bool) -> list[tuple[str, float, float, str]]:
     sharp = cv2.resize(data.camera(), (VGA.width, VGA.height), interpolation=cv2.INTER_CUBIC)
     frame = cv2.filter2D(sharp, -1, np.ascontiguousarray(psf[::-1, ::-1]).astype(np.float32),
                          borderType=cv2.BORDER_REFLECT)
-    cases = [("wiener", {"nsr": 0.02}, lambda x: restoration.wiener(
-        x / 255, psf, balance=0.02, reg=np.ones((1, 1)), clip=False))]
+    cases = [("wiener", {"nsr": 0.02}, lambda f, p: _crop(_skimage_wiener(_padded(f, p), psf, 0.02), p))]
     if not quick:
-        cases.append(("richardson_lucy", {"iterations": 10}, lambda x: restoration.richardson_lucy(
-            x / 255, psf, num_iter=10, clip=False)))
+        cases.append(("richardson_lucy", {"iterations": 10, "start": "flat", "boundary": "mirror"},
+                      lambda f, p: _crop(_skimage_rl(_padded(f, p), psf, 10), p)))
     out = []
-    for method, options, single in cases:
+    for method, options, equal in cases:  # equal settings, as bench_speed's 'equal' column
         plan = ev.deconvolution_plan(psf, frame.shape, method=method, **options)
-        peer = _padded_peer(single, plan)
-        ours_ms, peer_ms = interleaved_ms([lambda p=plan: p(frame), lambda r=peer: r(frame)],
+        ours_ms, peer_ms = interleaved_ms([lambda p=plan: p(frame), lambda p=plan, e=equal: e(frame, p)],
                                           2 if quick else 9)
         out.append((f"{method} VGA grey, saccade PSF {psf.shape[0]}x{psf.shape[1]}", ours_ms / 1e3,
-                    peer_ms / 1e3, f"skimage.restoration.{method} on the same mirror-padded grid"))
+                    peer_ms / 1e3, f"skimage.restoration.{method}, same settings, same mirror-padded grid"))
     return out
