@@ -3,6 +3,7 @@ numbers show what the thesis's figures show (checked against the ground truth re
 
 from __future__ import annotations
 
+import json
 import math
 
 import numpy as np
@@ -109,7 +110,9 @@ def test_result_markdown_and_writer(tmp_path):
     assert "| 1.235 | inf |" in md and "| s | n/a |" in md and "- a note" in md and "`x_img.png`" in md
     assert r.column("a") == [1.23456, "s"]
     names = sorted(p.name for p in write_result(r, tmp_path))
-    assert names == ["x.md", "x_img.png"]
+    assert names == ["x.json", "x.md", "x_img.png"]
+    data = json.loads((tmp_path / "x.json").read_text())   # the demo report's source
+    assert data["rows"] == [[1.23456, "inf"], ["s", None]] and data["columns"] == ["a", "b"]
     with pytest.raises(ValueError, match="must be an existing directory"):
         write_result(r, tmp_path / "missing")
 

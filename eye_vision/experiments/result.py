@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import math
 import os
 from collections.abc import Mapping
@@ -89,6 +90,34 @@ class ExperimentResult:
         index = self.columns.index(name)
         return [row[index] for row in self.rows]
 
+    def to_dict(self) -> dict:
+        """JSON-ready data: name, title, setup, columns, rows (NaN as ``None``, infinity as
+        ``"inf"``), notes, image keys.
+
+        This is what :func:`write_result` stores as ``<name>.json``; the demo report looks
+        values up in it (see :mod:`qcontrol.report`).
+
+        Examples
+        --------
+        >>> from eye_vision.experiments import ExperimentResult
+        >>> ExperimentResult("d", "D", "", ("case", "dB"), (("a", float("nan")),)).to_dict()["rows"]
+        [['a', None]]
+        """
+        def plain(value):
+            if isinstance(value, (bool, np.bool_)):
+                return bool(value)
+            if isinstance(value, (int, np.integer)):
+                return int(value)
+            if isinstance(value, (float, np.floating)):
+                if math.isinf(value):          # JSON has no infinity
+                    return "inf" if value > 0 else "-inf"
+                return None if math.isnan(value) else float(value)
+            return str(value)
+
+        return {"name": self.name, "title": self.title, "setup": self.setup, "columns": list(self.columns),
+                "rows": [[plain(v) for v in row] for row in self.rows], "notes": list(self.notes),
+                "images": list(self.images)}
+
     def to_markdown(self) -> str:
         """The experiment as a markdown section (title, setup, table, notes, image list).
 
@@ -119,7 +148,8 @@ class ExperimentResult:
 
 
 def write_result(result: ExperimentResult, out_dir: str | os.PathLike) -> list[Path]:
-    """Write ``<name>.md`` and one PNG per image into ``out_dir`` (which must exist).
+    """Write ``<name>.md``, ``<name>.json`` (:meth:`ExperimentResult.to_dict`) and one PNG per
+    image into ``out_dir`` (which must exist).
 
     Examples
     --------
@@ -128,7 +158,7 @@ def write_result(result: ExperimentResult, out_dir: str | os.PathLike) -> list[P
     >>> r = ExperimentResult("demo", "Demo", "none", ("a",), ((1,),), {"dot": np.zeros((2, 2), np.uint8)})
     >>> with tempfile.TemporaryDirectory() as d:
     ...     [p.name for p in write_result(r, d)]
-    ['demo_dot.png', 'demo.md']
+    ['demo_dot.png', 'demo.md', 'demo.json']
     """
     from eye_vision.image_files import write_image
 
@@ -140,4 +170,8 @@ def write_result(result: ExperimentResult, out_dir: str | os.PathLike) -> list[P
     tmp = table.with_name(f".{table.name}.tmp")
     tmp.write_text(result.to_markdown() + "\n", encoding="utf-8")
     os.replace(tmp, table)
-    return [*paths, table]
+    data = out / f"{result.name}.json"
+    tmp = data.with_name(f".{data.name}.tmp")
+    tmp.write_text(json.dumps(result.to_dict(), indent=1, allow_nan=False) + "\n", encoding="utf-8")
+    os.replace(tmp, data)
+    return [*paths, table, data]
