@@ -9,6 +9,7 @@
 ``ocr_seeds``       §3.9's headline case over several sensor-noise draws (OCR of blur is fragile)
 ``panorama_sweep``  §5.4: panoramas from a sweep, dynamics-based vs feature-based (panorama package)
 ``panorama_scan``   Fig 53: scan time vs image quality, t_stationary swept (panorama package)
+``timing``          Tables 2–3, 7–10, §4.2.2: PSF, deblurring and stitching times on this CPU
 ==================  ===========================================================================
 
 Each experiment takes ``quick`` (fewer cases, for tests) and ``progress`` (a callable
@@ -56,6 +57,11 @@ def _oscillation(**kw) -> ExperimentResult:
     return oscillation(**kw)
 
 
+def _timing(**kw) -> ExperimentResult:
+    from eye_vision.experiments.timing import timing
+    return timing(**kw)
+
+
 def _mismatch(**kw) -> ExperimentResult:
     from eye_vision.experiments.mismatch import model_mismatch
     return model_mismatch(**kw)
@@ -70,6 +76,7 @@ EXPERIMENTS: dict[str, Callable[..., ExperimentResult]] = {
     "ocr_seeds": _ocr_seeds,
     "panorama_sweep": _panorama_sweep,
     "panorama_scan": _panorama_scan,
+    "timing": _timing,
 }
 
 
@@ -84,7 +91,7 @@ def run_all(out_dir: str | os.PathLike, *, progress: Callable[[str], None] | Non
     --------
     >>> from eye_vision import experiments
     >>> list(experiments.EXPERIMENTS)
-    ['saccade_vs_step', 'oscillation', 'mismatch', 'ocr', 'ocr_seeds', 'panorama_sweep', 'panorama_scan']
+    ['saccade_vs_step', 'oscillation', 'mismatch', 'ocr', 'ocr_seeds', 'panorama_sweep', 'panorama_scan', 'timing']
     >>> results = experiments.run_all("vision-results", progress=print)   # doctest: +SKIP
     """
     chosen = list(EXPERIMENTS) if names is None else list(names)
