@@ -156,11 +156,12 @@ def test_public_classes_have_an_example(name, cls):
 LAYERS = (
     ("qcontrol.plant", "qcontrol.profiles", "qcontrol.timeline", "qcontrol.durations", "qcontrol.validate",
      "qcontrol.allocation",
-     "qcontrol.ticks", "qcontrol.version"),
+     "qcontrol.ticks", "qcontrol.version", "qcontrol.transmissibility"),
     ("qcontrol.simulate", "qcontrol.metrics"),
     ("qcontrol.synth",),
     ("qcontrol.export", "qcontrol.hardware", "qcontrol.plots", "eye_vision"),
-    ("qcontrol.scenario", "eye_vision.experiments"),  # what composes everything and writes results
+    # what composes everything and writes results
+    ("qcontrol.scenario", "eye_vision.experiments", "qcontrol.report"),
     ("qcontrol.cli", "eye_vision.cli", "eye_vision.panorama.cli"),
 )
 #: package faces: they re-export from every layer and are imported by nobody inside

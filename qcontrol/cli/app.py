@@ -5,7 +5,7 @@ Subcommands
 ``simulate TIMELINE.json``        metrics of a timeline (optionally CSV samples, PNG plot)
 ``design SCENARIO.yaml -o OUT/``  timelines, metrics JSON, markdown table and plots
 ``compare SCENARIO.yaml``         table of methods x metrics on stdout
-``demo``                          every shipped scenario into ./qcontrol-demo/ + report.md
+``demo``                          every scenario and experiment into ./qcontrol-demo/ + report.md/.html
 ``methods``                       registered synthesis methods and their options
 ``sensitivity TIMELINE.json``     residual vibration vs frequency/damping error (Fig 12)
 
@@ -18,14 +18,13 @@ import argparse
 import json
 import math
 import sys
-import time
 from collections.abc import Sequence
-from pathlib import Path
 
 import numpy as np
 
 from qcontrol import metrics
 from qcontrol.cli import COMMANDS, DESCRIPTION, add_version
+from qcontrol.cli.demo import add_demo_command
 from qcontrol.cli.export import add_export_commands
 from qcontrol.cli.hardware import add_hardware_commands
 from qcontrol.cli.sensitivity import add_saccade_commands
@@ -36,7 +35,7 @@ from qcontrol.cli.support import (
     plant_for_timeline,
     run_command,
 )
-from qcontrol.scenario import load_scenario, run_scenario, shipped_scenarios_dir
+from qcontrol.scenario import load_scenario, run_scenario
 from qcontrol.scenario.outputs import write_outputs
 from qcontrol.simulate import Response, residual
 from qcontrol.synth import METHODS
@@ -153,54 +152,6 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     return _status(result, args.strict)
 
 
-def _cmd_demo(args: argparse.Namespace) -> int:
-    folder = Path(args.scenarios) if args.scenarios else shipped_scenarios_dir()
-    files = sorted(folder.glob("*.yaml"))
-    if not files:
-        raise ValueError(f"{folder}: no *.yaml scenarios found")
-    out = output_path(args.output, "-o", folder=True)
-    out.mkdir(parents=True, exist_ok=True)
-    report = ["# qcontrol demo", "", f"Scenarios from `{folder}`.", ""]
-    failures = 0
-    for k, path in enumerate(files, 1):
-        started = time.perf_counter()
-        scenario = load_scenario(path)
-        _progress(f"[{k}/{len(files)}] {scenario.name}: {len(scenario.cases)} case(s) x "
-                  f"{len(scenario.methods)} method(s)")
-        result = run_scenario(scenario)
-        write_outputs(result, out / scenario.name)
-        failures += sum(not r.success for r in result.results)
-        elapsed = time.perf_counter() - started
-        _progress(f"    done in {elapsed:.1f} s -> {out / scenario.name}")
-        report += [f"## {scenario.name}", "", scenario.description, "",
-                   f"Plant: {scenario.plant.describe()}. Outputs: [`{scenario.name}/`]"
-                   f"({scenario.name}/table.md).", "", result.to_markdown(), ""]
-    if not args.no_vision:
-        report += _vision_section(out / "vision", quick=args.quick)
-    (out / "report.md").write_text("\n".join(report), encoding="utf-8")
-    print(out / "report.md")
-    if failures:
-        _progress(f"{failures} (case, method) pair(s) could not be designed; see report.md")
-        return 1
-    return 0
-
-
-def _vision_section(folder: Path, *, quick: bool) -> list[str]:
-    """Run the eye_vision experiments into ``folder``; their sections for report.md."""
-    from eye_vision.experiments import run_all  # the vision side, imported only when run
-
-    started = time.perf_counter()
-    _progress(f"vision experiments -> {folder}{' (quick)' if quick else ''}")
-    results = run_all(folder, progress=_progress, quick=quick)
-    _progress(f"    done in {time.perf_counter() - started:.1f} s -> {folder}")
-    lines = ["# Vision experiments (eye_vision)", "",
-             f"Images and tables in [`{folder.name}/`]({folder.name}/); each experiment is also "
-             "`eye-vision experiment NAME -o DIR`.", ""]
-    for result in results:
-        lines += [result.to_markdown().replace("## ", "## vision: ", 1), ""]
-    return lines
-
-
 def _cmd_methods(args: argparse.Namespace) -> int:
     for method in METHODS:
         flag = "" if method.implementable else "  [reference only: not implementable]"
@@ -244,14 +195,7 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--strict", action="store_true", help="exit 1 if any method failed a case")
     p.set_defaults(run=_cmd_compare)
 
-    p = sub.add_parser("demo", help=COMMANDS["demo"])
-    p.add_argument("-o", "--output", default="qcontrol-demo", help="output folder")
-    p.add_argument("--scenarios", help="folder of scenarios (default: the shipped ones)")
-    p.add_argument("--no-vision", action="store_true",
-                   help="skip the vision experiments (eye_vision: deblurring, OCR, panoramas)")
-    p.add_argument("--quick", action="store_true",
-                   help="the vision experiments at lower resolution and fewer cases")
-    p.set_defaults(run=_cmd_demo)
+    add_demo_command(sub, COMMANDS["demo"])
 
     p = sub.add_parser("methods", help=COMMANDS["methods"])
     p.set_defaults(run=_cmd_methods)

@@ -5,5 +5,6 @@ Every function returns a :class:`matplotlib.figure.Figure`; save it with ``fig.s
 
 from qcontrol.plots.pursuit import pursuit_figure
 from qcontrol.plots.response import auto_horizon, response_figure
+from qcontrol.plots.transmissibility import transmissibility_figure
 
-__all__ = ["auto_horizon", "pursuit_figure", "response_figure"]
+__all__ = ["auto_horizon", "pursuit_figure", "response_figure", "transmissibility_figure"]

@@ -91,10 +91,11 @@ def compare(thesis: Thesis, results: ComputedResults, *, quick: bool = False) ->
     >>> done = ComputedResults({"scenario": {"fig": {"0->4": {"msdsvs": {"settling_time_ms": 39.0}}}}})
     >>> [(c.ours, c.ratio) for c in compare(thesis, done)]
     [(39.0, '0.709')]
-    >>> compare(thesis, ComputedResults({"scenario": {"fig": {"0->4": {}}}}))
-    Traceback (most recent call last):
-    ...
-    qcontrol.report.results.CounterpartError: 1 thesis figure(s) have no computed counterpart: fig6 (Fig 6): scenario/fig/0->4: no 'msdsvs' (has: )
+    >>> try:
+    ...     compare(thesis, ComputedResults({"scenario": {"fig": {"0->4": {}}}}))
+    ... except ValueError as error:
+    ...     print(error)
+    1 thesis figure(s) have no computed counterpart: fig6 (Fig 6): scenario/fig/0->4: no 'msdsvs' (has: )
     """
     rows, missing = [], []
     for figure in thesis.figures:

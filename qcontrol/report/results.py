@@ -10,7 +10,8 @@ The tree (:meth:`ComputedResults.from_folder` reads it from a demo's output fold
 A key is a path through the tree, a list: ``[scenario, table13_test1, "ramp 500 ms",
 "Algorithm 1", rms_error_deg]``.  In a table a row is selected by its first column's value
 (``"step 0->4"``) or by a mapping of column values (``{method: step, "t_stationary ms": 113}``)
-that must match exactly one row; a ``*`` in a string matches any text (``"cv2.Stitcher*"``).  A key may also be an operation on keys:
+that must match exactly one row; a ``*`` in a string matches any text (``"cv2.Stitcher*"``).
+A key may also be an operation on keys:
 ``{subtract: [a, b]}`` (a − b), ``{divide: [a, b]}`` (a / b), ``{improvement: [ours, peer]}``
 ((peer − ours) / peer) and ``{scale: k, of: a}`` (k · a).
 """
@@ -110,8 +111,7 @@ class ComputedResults:
         >>> import json, tempfile, pathlib
         >>> from qcontrol.report import ComputedResults
         >>> d = pathlib.Path(tempfile.mkdtemp()); (d / "vision").mkdir()
-        >>> (d / "vision" / "e.json").write_text(json.dumps({"columns": ["c"], "rows": [[1]]}))
-        35
+        >>> _ = (d / "vision" / "e.json").write_text(json.dumps({"columns": ["c"], "rows": [[1]]}))
         >>> ComputedResults.from_folder(d).sources
         [('vision', 'e')]
         """
@@ -143,7 +143,8 @@ class ComputedResults:
         Examples
         --------
         >>> from qcontrol.report import ComputedResults
-        >>> ComputedResults().source_of({"subtract": [["scenario", "a", "c", "m", "x"], ["vision", "b", "r", "c"]]})
+        >>> key = {"subtract": [["scenario", "a", "c", "m", "x"], ["vision", "b", "r", "c"]]}
+        >>> ComputedResults().source_of(key)
         [('scenario', 'a'), ('vision', 'b')]
         """
         if isinstance(key, Mapping):

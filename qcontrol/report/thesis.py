@@ -210,7 +210,8 @@ def parse_thesis(data: Any, *, source: str = "<data>") -> Thesis:
     """
     _check_keys(source, data, {"version", "sections"}, {"version", "sections"})
     if data["version"] != 1:
-        raise ValueError(f"{source}: version {data['version']!r} is not supported (this reader knows version 1)")
+        raise ValueError(f"{source}: version {data['version']!r} is not supported "
+                         "(this reader knows version 1)")
     seen: set[str] = set()
     sections = []
     for i, s in enumerate(data["sections"] or []):

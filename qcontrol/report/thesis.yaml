@@ -171,14 +171,14 @@ sections:
         quantity: difference value of the blurry step frame / of the deblurred (Richardson-Lucy)
         unit: "-"
         thesis: "> 1"
-        ours: [vision, saccade_vs_step, "step 0->4", diff blurry]
+        ours: [vision, saccade_vs_step, {command: "step 0->4", frame: 2}, diff blurry]
         why: "the thesis: 'the proposed method shows the most distinguishable letters'; ours: rendered frame, known ground truth"
       - id: fig25_saccade
         reference: "Fig 25, test set #1 (Figs 15-16)"
         quantity: difference value of the blurry MSDSVS frame / of the deblurred
         unit: "-"
         thesis: "> 1"
-        ours: [vision, saccade_vs_step, "MSDSVS 0->4", diff blurry]
+        ours: [vision, saccade_vs_step, {command: "MSDSVS 0->4", frame: 2}, diff blurry]
         why: the saccade's frame is barely blurred (2 px path), so deblurring gains little, as the thesis says ("all of the methods removed the blur")
       - id: fig25_oscillation
         reference: "Fig 25, test set #3 (Figs 19-20, 1 PZT step)"
@@ -192,7 +192,7 @@ sections:
         quantity: PSNR gain of Richardson-Lucy over the blurry step frame
         unit: dB
         thesis: "> 0"
-        ours: {subtract: [[vision, saccade_vs_step, "step 0->4", PSNR richardson_lucy dB], [vision, saccade_vs_step, "step 0->4", PSNR blurry dB]]}
+        ours: {subtract: [[vision, saccade_vs_step, {command: "step 0->4", frame: 2}, PSNR richardson_lucy dB], [vision, saccade_vs_step, {command: "step 0->4", frame: 2}, PSNR blurry dB]]}
         why: the thesis had no ground truth at pixel level (a clean frame at rest); ours is rendered
 
   - id: ocr
@@ -257,7 +257,7 @@ sections:
         unit: ms
         thesis: 1120
         ours: [vision, timing, {case: deblur, image: 640x480, kernel: 11, channels: 3, method: richardson_lucy}, median ms]
-        why: as set #1
+        why: "as set #1"
         full_only: true
       - id: table2_set5
         reference: "Table 2, set #5 (VGA, 35x35)"
@@ -265,7 +265,7 @@ sections:
         unit: ms
         thesis: 1880
         ours: [vision, timing, {case: deblur, image: 640x480, kernel: 35, channels: 3, method: richardson_lucy}, median ms]
-        why: as set #1
+        why: "as set #1"
         full_only: true
       - id: table7_set3_rl
         reference: "Table 7, set #3 (VGA, 41x41)"
