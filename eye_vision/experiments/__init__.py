@@ -10,6 +10,8 @@
 ``panorama_sweep``  §5.4: panoramas from a sweep, dynamics-based vs feature-based (panorama package)
 ``panorama_scan``   Fig 53: scan time vs image quality, t_stationary swept (panorama package)
 ``timing``          Tables 2–3, 7–10, §4.2.2: PSF, deblurring and stitching times on this CPU
+``disturbance``     §5.5: an unmodelled knock vs the predicted PSF and panorama placement
+``feature_matches`` Appendix C: SIFT + RANSAC inliers between neighbouring frames, blurry vs deblurred
 ==================  ===========================================================================
 
 Each experiment takes ``quick`` (fewer cases, for tests) and ``progress`` (a callable
@@ -62,6 +64,16 @@ def _timing(**kw) -> ExperimentResult:
     return timing(**kw)
 
 
+def _disturbance(**kw) -> ExperimentResult:
+    from eye_vision.experiments.disturbance import disturbance
+    return disturbance(**kw)
+
+
+def _feature_matches(**kw) -> ExperimentResult:
+    from eye_vision.experiments.feature_matches import feature_matches
+    return feature_matches(**kw)
+
+
 def _mismatch(**kw) -> ExperimentResult:
     from eye_vision.experiments.mismatch import model_mismatch
     return model_mismatch(**kw)
@@ -77,6 +89,8 @@ EXPERIMENTS: dict[str, Callable[..., ExperimentResult]] = {
     "panorama_sweep": _panorama_sweep,
     "panorama_scan": _panorama_scan,
     "timing": _timing,
+    "disturbance": _disturbance,
+    "feature_matches": _feature_matches,
 }
 
 
@@ -91,7 +105,8 @@ def run_all(out_dir: str | os.PathLike, *, progress: Callable[[str], None] | Non
     --------
     >>> from eye_vision import experiments
     >>> list(experiments.EXPERIMENTS)
-    ['saccade_vs_step', 'oscillation', 'mismatch', 'ocr', 'ocr_seeds', 'panorama_sweep', 'panorama_scan', 'timing']
+    ['saccade_vs_step', 'oscillation', 'mismatch', 'ocr', 'ocr_seeds', 'panorama_sweep', 'panorama_scan',
+     'timing', 'disturbance', 'feature_matches']
     >>> results = experiments.run_all("vision-results", progress=print)   # doctest: +SKIP
     """
     chosen = list(EXPERIMENTS) if names is None else list(names)
