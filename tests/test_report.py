@@ -63,6 +63,8 @@ def test_every_scenario_key_names_a_shipped_case_and_method():
                 s = scenarios[key[1]]
                 assert key[2] in [label for label, _ in s.cases], (figure.id, key)
                 assert key[3] in [m.label for m in s.methods], (figure.id, key)
+            elif key[0] == "results":
+                assert key[1] == "transmissibility", (figure.id, key)   # the demo's side analysis
             else:
                 assert key[0] == "vision" and key[1] in EXPERIMENTS, (figure.id, key)
 

@@ -21,6 +21,7 @@ receiving one-line messages, or ``None``).
 from __future__ import annotations
 
 import os
+import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
@@ -121,7 +122,10 @@ def run_all(out_dir: str | os.PathLike, *, progress: Callable[[str], None] | Non
             continue
         if progress is not None:
             progress(f"vision experiment {name} ...")
+        started = time.perf_counter()
         result = experiment(quick=quick, progress=progress)
         write_result(result, out)
         results.append(result)
+        if progress is not None:
+            progress(f"    {name} done in {time.perf_counter() - started:.1f} s")
     return results

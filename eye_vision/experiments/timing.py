@@ -24,6 +24,8 @@ import numpy as np
 
 from eye_vision.camera import Camera
 from eye_vision.experiments.result import ExperimentResult
+from qcontrol.plant import Plant
+from qcontrol.timeline import Timeline
 
 __all__ = ["DEBLUR_SETS", "QUICK_SETS", "timing"]
 
@@ -65,7 +67,6 @@ def timing(*, quick: bool = False, progress: Callable[[str], None] | None = None
     >>> r.columns[:3]                                             # doctest: +SKIP
     ('case', 'image', 'kernel')
     """
-    import qcontrol as qc
     from eye_vision.deblur import deconvolution_plan
     from eye_vision.experiments.panorama_sweep import make_sweep, panorama_scene
     from eye_vision.panorama import stitch
@@ -78,7 +79,7 @@ def timing(*, quick: bool = False, progress: Callable[[str], None] | None = None
     rng = np.random.default_rng(0)
     columns = ("case", "image", "kernel", "channels", "method", "median ms", "repeats")
     rows = []
-    plant, tl = qc.Plant.thesis(), qc.Timeline.step(0, 4)
+    plant, tl = Plant.thesis(), Timeline.step(0, 4)
     vga = Camera.from_field_of_view(640, 480, horizontal_fov_deg=60.0)
     rows.append(("psf", "640x480", 0, 0, "psf_from_timeline",
                  _median_ms(lambda: psf_from_timeline(plant, tl, (1 / 30, 2 / 30), vga), max(repeats, 5)),

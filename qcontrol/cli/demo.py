@@ -212,7 +212,17 @@ def _vision_section(out: Path, *, quick: bool) -> list[str]:
 
 
 def add_demo_command(sub, help_text: str) -> None:
-    """Register ``demo`` on the ``qcontrol`` subparsers."""
+    """Register ``demo`` on the ``qcontrol`` subparsers.
+
+    Examples
+    --------
+    >>> import argparse
+    >>> from qcontrol.cli.demo import add_demo_command
+    >>> parser = argparse.ArgumentParser(prog="qcontrol")
+    >>> add_demo_command(parser.add_subparsers(dest="command"), "run everything")
+    >>> parser.parse_args(["demo", "--quick"]).quick
+    True
+    """
     p = sub.add_parser("demo", help=help_text)
     p.add_argument("-o", "--output", default="qcontrol-demo", help="output folder")
     p.add_argument("--scenarios", help="folder of scenarios (default: the shipped ones)")

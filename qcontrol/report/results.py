@@ -169,7 +169,15 @@ class ComputedResults:
     def resolve(self, key: Any) -> float | None:
         """The value at ``key`` (``None`` where the computation stored no number, e.g. a
         method that failed); :class:`NotRun` if its source is absent, :class:`CounterpartError`
-        if the source is present but the key does not resolve."""
+        if the source is present but the key does not resolve.
+
+        Examples
+        --------
+        >>> from qcontrol.report import ComputedResults
+        >>> r = ComputedResults({"vision": {"e": {"columns": ["case", "dB"], "rows": [["a", 2.0]]}}})
+        >>> r.resolve({"scale": 10, "of": ["vision", "e", "a", "dB"]})
+        20.0
+        """
         if isinstance(key, Mapping):
             values = [self.resolve(k) for k in self._operands(key)]
             if any(v is None for v in values):

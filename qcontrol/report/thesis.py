@@ -88,7 +88,14 @@ class Claim:
         return f"{'<' if self.strict else '<='} {self.high:g}"
 
     def holds(self, value: float) -> bool:
-        """Whether ``value`` satisfies a range or bound (a single value: equality)."""
+        """Whether ``value`` satisfies a range or bound (a single value: equality).
+
+        Examples
+        --------
+        >>> from qcontrol.report.thesis import Claim
+        >>> Claim.parse("<= 55").holds(39.0), Claim.parse(0.19).holds(0.19)
+        (True, True)
+        """
         if self.strict:
             return self.low < value if math.isinf(self.high) else value < self.high
         return self.low <= value <= self.high

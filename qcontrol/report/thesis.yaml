@@ -397,6 +397,30 @@ sections:
                         [vision, panorama_sweep, "dynamics + Wiener deblurring", difference]]}
         why: the thesis shows it ("the output image is enhanced"); ours measured against the sharp panorama
 
+  - id: side
+    title: Side analyses (§5.5, Fig 61, Appendix C)
+    text: >
+      §5.5: the mount's transmissibility (eq 35, Fig 61) decays high-frequency disturbances;
+      Appendix C: deblurred frames give more (and more accurate) SIFT + RANSAC feature matches
+      than blurry ones (Figs 101-102). Ours: qcontrol.transmissibility on the 2nd-order thesis
+      plant, and the feature_matches experiment on the §5.4 sweep's frames.
+    figures:
+      - id: fig61_high_frequency
+        reference: Fig 61, eq 35
+        quantity: camera / base motion at 100 Hz
+        unit: "-"
+        thesis: "< 1"
+        ours: [results, transmissibility, gain, "100 Hz"]
+        why: the same base-excited 2nd-order model; the thesis plots it without stating values
+      - id: appc_inliers
+        reference: Appendix C, Figs 101-102
+        quantity: RANSAC inliers between neighbouring frames, deblurred / blurry
+        unit: "-"
+        thesis: "> 1"
+        ours: {divide: [[vision, feature_matches, "deblurred (Wiener)", inliers mean], [vision, feature_matches, blurry, inliers mean]]}
+        why: "rendered frames with the exact PSF; the thesis shows two photographed pairs"
+        headline: true
+
   - id: pursuit
     title: Smooth pursuit, PWM-LQR vs pulse primitives (Figs 73, 77, Table 13)
     text: >
