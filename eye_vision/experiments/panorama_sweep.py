@@ -249,7 +249,7 @@ def _figure(panels: dict[str, np.ndarray], values: dict[str, float]) -> np.ndarr
 
 def panorama_sweep(*, quick: bool = False, progress: Callable[[str], None] | None = None,
                    frequency_error: float = 0.05, hfov_deg: float = 50.0) -> ExperimentResult:
-    """Run the §5.4 comparison (``quick``: 5 frames, for tests; ``hfov_deg``: the camera's
+    """Run the §5.4 comparison (``quick``: 5 QVGA frames, for tests; ``hfov_deg``: the camera's
     field — narrower means more pixels per degree, so more blur for the same motion).
 
     Examples
@@ -261,7 +261,9 @@ def panorama_sweep(*, quick: bool = False, progress: Callable[[str], None] | Non
     """
     say = progress if progress is not None else (lambda message: None)
     levels = (0, 4, 8, 12, 16) if quick else SWEEP_LEVELS
-    sweep = make_sweep(levels=levels, camera=Camera.from_field_of_view(640, 480, horizontal_fov_deg=hfov_deg))
+    width, height = (320, 240) if quick else (640, 480)   # quick: QVGA renders ~8x faster
+    camera = Camera.from_field_of_view(width, height, horizontal_fov_deg=hfov_deg)
+    sweep = make_sweep(levels=levels, camera=camera)
     scene = panorama_scene()
     cam, tl, plant = sweep.camera, sweep.timeline, sweep.plant
     say(f"panorama sweep: {len(levels)} frames, mean rate {sweep.mean_rate_deg_s:.1f} deg/s in exposure")
@@ -379,7 +381,8 @@ def panorama_sweep(*, quick: bool = False, progress: Callable[[str], None] | Non
                      "away deblurring noise (compare frame by frame, or with blend='none')")
     setup = (f"thesis plant (14.4 Hz, zeta 0.19), scan levels {'-'.join(map(str, levels))} with step moves "
              f"(33 ms exposure, 20 ms move slots), mean rate {sweep.mean_rate_deg_s:.1f} deg/s during the "
-             f"exposures; VGA camera, {hfov_deg:g} deg horizontal field (f = {cam.focal_length_px:.1f} px); "
+             f"exposures; {width}x{height} camera, {hfov_deg:g} deg horizontal field "
+             f"(f = {cam.focal_length_px:.1f} px); "
              f"scene {scene.shape[1]}x{scene.shape[0]} (skimage astronaut, coffee, rocket + printed text); "
              f"sensor noise: full well 4000 e-, read noise 4 e-, 8 bit; {canvas.projection} canvas "
              f"{canvas.shape[1]}x{canvas.shape[0]}, feather blending; Wiener with Laplacian regularisation")

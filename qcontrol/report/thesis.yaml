@@ -395,7 +395,8 @@ sections:
         thesis: "> 1"
         ours: {divide: [[vision, panorama_sweep, "dynamics, blurry at the PSF centroid (eqs 30-32)", difference],
                         [vision, panorama_sweep, "dynamics + Wiener deblurring", difference]]}
-        why: the thesis shows it ("the output image is enhanced"); ours measured against the sharp panorama
+        why: the thesis shows it ("the output image is enhanced"); ours against the sharp panorama (VGA; at --quick's QVGA the blur halves and blurry and deblurred score alike)
+        full_only: true
 
   - id: side
     title: Side analyses (§5.5, Fig 61, Appendix C)
