@@ -129,7 +129,7 @@ def _side_analyses(out: Path) -> list[str]:
 
 
 def _cmd_demo(args: argparse.Namespace) -> int:
-    started = time.perf_counter()
+    started, cpu_started = time.perf_counter(), time.process_time()
     thesis = load_thesis()
     folder = Path(args.scenarios) if args.scenarios else shipped_scenarios_dir()
     files = sorted(folder.glob("*.yaml"))
@@ -164,12 +164,13 @@ def _cmd_demo(args: argparse.Namespace) -> int:
     side = _side_analyses(out)
     _progress("report: thesis figures beside ours")
     comparisons = compare(thesis, ComputedResults.from_folder(out), quick=args.quick)
-    elapsed = time.perf_counter() - started
+    elapsed, cpu = time.perf_counter() - started, time.process_time() - cpu_started
     mode = "--quick (lower resolution)" if args.quick else "full"
     stamp = datetime.datetime.now(datetime.UTC).strftime("%Y-%m-%d %H:%M UTC")
     report = ["# qcontrol demo: the thesis reproduced", "",
               f"Run {stamp}, {mode}{', no vision experiments' if args.no_vision else ''}: "
-              f"{elapsed:.0f} s ({scenario_seconds:.0f} s of scenarios), load average at the end "
+              f"{elapsed:.0f} s wall ({scenario_seconds:.0f} s of scenarios), {cpu:.0f} s CPU, load average "
+              "at the end "
               f"{_load_average()} (1/5/15 min). Scenarios from `{folder}`. Every number below is "
               f"computed by this run; the thesis's figures come from `qcontrol/report/thesis.yaml`.", "",
               "## Headline: the thesis's figures and ours", "",
@@ -183,7 +184,7 @@ def _cmd_demo(args: argparse.Namespace) -> int:
     text = "\n".join(report)
     (out / "report.md").write_text(text, encoding="utf-8")
     (out / "report.html").write_text(markdown_to_html(text, title="qcontrol demo report"), encoding="utf-8")
-    _progress(f"demo done in {elapsed:.1f} s (load average {_load_average()})")
+    _progress(f"demo done in {elapsed:.1f} s wall, {cpu:.1f} s CPU (load average {_load_average()})")
     print(out / "report.md")
     print(out / "report.html")
     if failures:
