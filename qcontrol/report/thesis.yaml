@@ -179,7 +179,7 @@ sections:
         unit: "-"
         thesis: "> 1"
         ours: [vision, saccade_vs_step, {command: "MSDSVS 0->4", frame: 2}, diff blurry]
-        why: the saccade's frame is barely blurred (2 px path), so deblurring gains little, as the thesis says ("all of the methods removed the blur")
+        why: "the frame is barely blurred (2 px path): Richardson-Lucy's noise gain costs more than it restores (the sparse method does beat the blurry frame, see vision: saccade_vs_step); the thesis's camera had less noise"
       - id: fig25_oscillation
         reference: "Fig 25, test set #3 (Figs 19-20, 1 PZT step)"
         quantity: difference value of the blurry oscillation frame / of the deblurred
