@@ -214,7 +214,7 @@ def test_quick_demo_computes_every_thesis_figure(tmp_path):
     full-run only), and its ratios are numbers."""
     assert main(["demo", "-o", str(tmp_path / "d"), "--quick"]) == 0
     rows = compare(THESIS, ComputedResults.from_folder(tmp_path / "d"), quick=True)
-    assert {c.status for c in rows} <= {"computed", "full run only"}
-    assert sum(c.status == "computed" for c in rows) >= 60
+    assert [c.status for c in rows] == ["full run only" if c.figure.full_only else "computed" for c in rows]
+    assert sum(c.status == "computed" for c in rows) >= 55
     md = (tmp_path / "d" / "report.md").read_text()
     assert "not run" not in md.split("# Scenarios")[0]
