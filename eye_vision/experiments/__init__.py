@@ -10,6 +10,9 @@
 ``panorama_sweep``  §5.4: panoramas from a sweep, dynamics-based vs feature-based (panorama package)
 ``panorama_scan``   Fig 53: scan time vs image quality, t_stationary swept (panorama package)
 ``panorama_blending`` the §5.4 sweep: feather vs multi-band (bands, weights), linear vs cubic warps
+``timing``          Tables 2–3, 7–10, §4.2.2: PSF, deblurring and stitching times on this CPU
+``disturbance``     §5.5: an unmodelled knock vs the predicted PSF and panorama placement
+``feature_matches`` Appendix C: SIFT + RANSAC inliers between neighbouring frames, blurry vs deblurred
 ==================  ===========================================================================
 
 Each experiment takes ``quick`` (fewer cases, for tests) and ``progress`` (a callable
@@ -19,6 +22,7 @@ receiving one-line messages, or ``None``).
 from __future__ import annotations
 
 import os
+import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
@@ -62,6 +66,21 @@ def _oscillation(**kw) -> ExperimentResult:
     return oscillation(**kw)
 
 
+def _timing(**kw) -> ExperimentResult:
+    from eye_vision.experiments.timing import timing
+    return timing(**kw)
+
+
+def _disturbance(**kw) -> ExperimentResult:
+    from eye_vision.experiments.disturbance import disturbance
+    return disturbance(**kw)
+
+
+def _feature_matches(**kw) -> ExperimentResult:
+    from eye_vision.experiments.feature_matches import feature_matches
+    return feature_matches(**kw)
+
+
 def _mismatch(**kw) -> ExperimentResult:
     from eye_vision.experiments.mismatch import model_mismatch
     return model_mismatch(**kw)
@@ -77,6 +96,9 @@ EXPERIMENTS: dict[str, Callable[..., ExperimentResult]] = {
     "panorama_sweep": _panorama_sweep,
     "panorama_scan": _panorama_scan,
     "panorama_blending": _panorama_blending,
+    "timing": _timing,
+    "disturbance": _disturbance,
+    "feature_matches": _feature_matches,
 }
 
 
@@ -90,8 +112,9 @@ def run_all(out_dir: str | os.PathLike, *, progress: Callable[[str], None] | Non
     Examples
     --------
     >>> from eye_vision import experiments
-    >>> list(experiments.EXPERIMENTS)[-3:]
-    ['panorama_sweep', 'panorama_scan', 'panorama_blending']
+    >>> list(experiments.EXPERIMENTS)
+    ['saccade_vs_step', 'oscillation', 'mismatch', 'ocr', 'ocr_seeds', 'panorama_sweep', 'panorama_scan',
+     'panorama_blending', 'timing', 'disturbance', 'feature_matches']
     >>> results = experiments.run_all("vision-results", progress=print)   # doctest: +SKIP
     """
     chosen = list(EXPERIMENTS) if names is None else list(names)
@@ -106,7 +129,10 @@ def run_all(out_dir: str | os.PathLike, *, progress: Callable[[str], None] | Non
             continue
         if progress is not None:
             progress(f"vision experiment {name} ...")
+        started = time.perf_counter()
         result = experiment(quick=quick, progress=progress)
         write_result(result, out)
         results.append(result)
+        if progress is not None:
+            progress(f"    {name} done in {time.perf_counter() - started:.1f} s")
     return results
