@@ -200,7 +200,7 @@ def test_demo_fails_when_a_thesis_figure_has_no_counterpart(tmp_path, capsys, mo
     broken = parse_thesis({"version": 1, "sections": [{"id": "s", "title": "S", "figures": [
         {"id": "fig9_typo", "reference": "Fig 9", "quantity": "q", "unit": "ms", "thesis": 1,
          "ours": ["scenario", "step_fig9", "0->4", "step", "setling_time_ms"], "why": "w"}]}]})
-    monkeypatch.setattr(demo, "load_thesis", lambda: broken)
+    monkeypatch.setattr("qcontrol.report.load_thesis", lambda: broken)
     folder = _one_scenario(tmp_path)
     assert main(["demo", "--scenarios", str(folder), "-o", str(tmp_path / "d"), "--no-vision"]) == 2
     err = capsys.readouterr().err.strip().splitlines()[-1]

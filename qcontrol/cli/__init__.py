@@ -43,8 +43,8 @@ COMMANDS = {
     "simulate": "metrics (and samples/plot) of a timeline JSON",
     "design": "design a scenario and write all outputs",
     "compare": "print methods x metrics for a scenario",
-    "demo": "run every shipped scenario into a folder",
     "methods": "list synthesis methods and their options",
+    "demo": "run every shipped scenario and experiment into a folder, with report.md/.html",
     "export": "write the switching table of a timeline (CSV, JSON or C header)",
     "send": "upload a timeline or table to a PZT driver, run it, print the report",
     "link-test": "round trip and a fault-free and a fault-injected upload to a device "

@@ -180,11 +180,11 @@ def _cmd_methods(args: argparse.Namespace) -> int:
 
 #: the subcommands registered by the other CLI modules, and the function that does it
 _GROUPS = {
+    "qcontrol.cli.demo": ("add_demo_command", ("demo",)),
     "qcontrol.cli.export": ("add_export_commands", ("export",)),
     "qcontrol.cli.hardware": ("add_hardware_commands", ("send", "link-test", "emulate")),
     "qcontrol.cli.sensitivity": ("add_saccade_commands", ("sensitivity",)),
     "qcontrol.cli.identify": ("add_identify_command", ("identify",)),
-    "qcontrol.cli.demo": ("add_demo_command", ("demo",)),
 }
 
 

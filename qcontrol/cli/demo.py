@@ -20,21 +20,8 @@ import sys
 import time
 from pathlib import Path
 
-import numpy as np
-
 from qcontrol.cli import COMMANDS
 from qcontrol.cli.support import output_path
-from qcontrol.report import (
-    ComputedResults,
-    compare,
-    comparison_markdown,
-    headline_markdown,
-    load_thesis,
-    markdown_to_html,
-)
-from qcontrol.scenario import load_scenario, run_scenario, shipped_scenarios_dir
-from qcontrol.scenario.names import slug
-from qcontrol.scenario.outputs import write_outputs
 
 __all__ = ["add_demo_command", "quick_scenario"]
 
@@ -79,6 +66,8 @@ def quick_scenario(scenario, keep: set[tuple[str, str]] = frozenset()):
     >>> [label for label, _ in quick_scenario(s, {("0->4", "step")}).cases]
     ['0->1', '0->4', '0->6', '0->11', '0->16']
     """
+    import numpy as np
+
     kept_cases = {case for case, _ in keep}
     kept_methods = {method for _, method in keep}
     cases = scenario.cases
@@ -130,6 +119,19 @@ def _side_analyses(out: Path) -> list[str]:
 
 
 def _cmd_demo(args: argparse.Namespace) -> int:
+    # the library is imported here, not at the top, so ``qcontrol demo --help`` stays light
+    from qcontrol.report import (
+        ComputedResults,
+        compare,
+        comparison_markdown,
+        headline_markdown,
+        load_thesis,
+        markdown_to_html,
+    )
+    from qcontrol.scenario import load_scenario, run_scenario, shipped_scenarios_dir
+    from qcontrol.scenario.names import slug
+    from qcontrol.scenario.outputs import write_outputs
+
     started, cpu_started = time.perf_counter(), time.process_time()
     thesis = load_thesis()
     folder = Path(args.scenarios) if args.scenarios else shipped_scenarios_dir()
