@@ -9,16 +9,19 @@ from typing import Any
 
 import numpy as np
 
-from qcontrol.identification.guess import grid_guess, step_guess
+from qcontrol.identification.guess import grid_guess, noise_level, step_guess
 from qcontrol.identification.moves import level_table, predict, split_moves
 from qcontrol.plant import DAMPING_RANGE, FREQUENCY_RANGE_HZ, TIME_CONSTANT_PERIODS, Plant
 from qcontrol.timeline import Timeline
 from qcontrol.validate import integer, real
 
-__all__ = ["MIN_SAMPLES", "Identification", "identify"]
+__all__ = ["MIN_SAMPLES", "MISFIT_NOISE", "MISFIT_RANGE", "Identification", "identify"]
 
 #: fewest samples a fit accepts (a period needs many more; this guards the statistics)
 MIN_SAMPLES = 20
+#: a fit whose residual RMS exceeds both this many times the measurement noise (from the first
+#: differences) and this fraction of the response's range does not explain the data: refused
+MISFIT_NOISE, MISFIT_RANGE = 10.0, 0.05
 
 
 @dataclass(frozen=True, eq=False)  # holds arrays: compared by identity
@@ -202,6 +205,19 @@ def _samples(times: Any, angles: Any) -> tuple[np.ndarray, np.ndarray]:
     return t, y
 
 
+def _refuse_misfit(rms: float, y: np.ndarray, order: int, timeline: Timeline | None) -> None:
+    """Raise when the best fit leaves far more than the noise: the data is not this command's
+    response (several moves fitted as one step, a timeline on another clock, ...)."""
+    noise, span = noise_level(y), float(np.ptp(y))
+    if rms > MISFIT_NOISE * noise and rms > MISFIT_RANGE * span:
+        cause = ("one step (several moves? pass their timeline)" if timeline is None else
+                 "this timeline (are its switch instants on the data's clock?)")
+        raise ValueError(f"the best order-{order} model leaves a residual RMS of {rms:.3g} deg, "
+                         f"{rms / max(noise, 1e-300):.3g} x the noise ({noise:.3g} deg) and "
+                         f"{rms / span:.0%} of the response's range: the data is not the "
+                         f"response to {cause}")
+
+
 def identify(times: Any, angles: Any, timeline: Timeline | None = None, order: int = 2, *,
              step_levels: int = 1, move_gap_s: float = 0.1,
              confidence: float = 0.95) -> Identification:
@@ -346,6 +362,7 @@ def identify(times: Any, angles: Any, timeline: Timeline | None = None, order: i
         value = plant.degrees_per_level
         intervals["gain_deg_per_level"] = (value - quantile * errors["gain_deg_per_level"],
                                            value + quantile * errors["gain_deg_per_level"])
+    _refuse_misfit(float(np.sqrt(np.mean(r**2))), y, order, timeline)
     command = layout.command(x)
     frozen_t, frozen_y = t.copy(), y.copy()
     frozen_t.setflags(write=False)

@@ -1,0 +1,38 @@
+"""qc.identify and ``qcontrol identify`` on inputs a new user tries (review of issue 14 item 3):
+data the model cannot explain, well-damped plants, CSV dialects and units."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import qcontrol as qc
+
+T = np.arange(0.0, 1.0, 1e-3)
+TRUTH = qc.Plant.second_order(14.4, 0.19)
+
+
+def _noisy(plant, timeline, t=T, noise=0.01, seed=0):
+    return qc.simulate(plant, timeline, t) + np.random.default_rng(seed).normal(0, noise, t.size)
+
+
+def test_several_moves_fitted_as_one_step_are_refused_not_fitted_silently():
+    y = _noisy(TRUTH, qc.Timeline(times=[0.1, 0.4, 0.7], deltas=[4, 4, -6]))
+    with pytest.raises(ValueError, match=r"not the response to one step \(several moves"):
+        qc.identify(T, y, step_levels=4)
+
+
+def test_a_timeline_that_does_not_match_the_data_is_refused():
+    y = _noisy(TRUTH, qc.Timeline.step(0, 4, at=0.1))
+    with pytest.raises(ValueError, match="not the response to this timeline"):
+        qc.identify(T, y, timeline=qc.Timeline.step(0, 4, at=0.6))
+
+
+def test_small_model_errors_and_quantised_encoders_are_still_fitted():
+    """A slow drift (the documented limitation) and a 0.005 deg encoder (zero noise estimate)."""
+    step = qc.Timeline.step(0, 4, at=0.1)
+    drift = qc.identify(T, _noisy(TRUTH, step) + 0.2 * T, step_levels=4)
+    assert drift.natural_frequency_hz == pytest.approx(14.4, rel=0.02)
+    encoder = np.round(qc.simulate(TRUTH, step, T) / 0.005) * 0.005
+    fit = qc.identify(T, encoder, step_levels=4)
+    assert fit.natural_frequency_hz == pytest.approx(14.4, rel=1e-3)
