@@ -36,3 +36,21 @@ def test_small_model_errors_and_quantised_encoders_are_still_fitted():
     encoder = np.round(qc.simulate(TRUTH, step, T) / 0.005) * 0.005
     fit = qc.identify(T, encoder, step_levels=4)
     assert fit.natural_frequency_hz == pytest.approx(14.4, rel=1e-3)
+
+
+@pytest.mark.parametrize("fn, zeta", [(30.0, 0.5), (30.0, 0.7), (10.0, 0.6)])
+def test_well_damped_plants_are_identified(fn, zeta):
+    """Their lobes sink under the noise after one or two crossings of the final angle."""
+    truth = qc.Plant.second_order(fn, zeta, degrees_per_level=0.5)
+    fit = qc.identify(T, _noisy(truth, qc.Timeline.step(0, 4, at=0.1)), step_levels=4)
+    assert fit.natural_frequency_hz == pytest.approx(fn, rel=0.01)
+    assert fit.damping_ratio == pytest.approx(zeta, rel=0.01)
+    assert fit.gain_deg_per_level == pytest.approx(0.5, rel=0.005)
+    assert fit.start_time_s == pytest.approx(0.1, abs=1e-3)
+
+
+def test_a_record_shorter_than_a_period_after_the_step_is_still_refused():
+    truth = qc.Plant.second_order(10.0, 0.6)
+    t = np.arange(0.0, 0.15, 1e-3)                       # 50 ms after the step; period 125 ms
+    with pytest.raises(ValueError, match="at least one period of the oscillation after the step"):
+        qc.identify(t, _noisy(truth, qc.Timeline.step(0, 4, at=0.1), t=t), step_levels=4)

@@ -50,7 +50,9 @@ def noise_level(y: np.ndarray) -> float:
 
 def step_guess(t: np.ndarray, y: np.ndarray) -> StepGuess:
     """Start, settled angles, damped period (crossings of the final value), ζ (logarithmic
-    decrement of successive lobes, else the overshoot) of one measured step.
+    decrement of successive lobes, else the overshoot) of one measured step; when fewer than
+    three crossings stand out of the noise (a well-damped plant), the grid of
+    :func:`grid_guess` at the step's first visible motion.
 
     Examples
     --------
@@ -82,10 +84,8 @@ def step_guess(t: np.ndarray, y: np.ndarray) -> StepGuess:
     for a, b in zip(lasts, flips, strict=True):          # interpolate u = 0 in between
         k = a + int(np.flatnonzero(np.sign(u[a:b + 1]) != np.sign(u[a]))[0])
         crossings.append(t[k - 1] + (t[k] - t[k - 1]) * u[k - 1] / (u[k - 1] - u[k]))
-    if len(crossings) < 3:
-        raise ValueError(f"the data must contain at least one period of the oscillation about "
-                         f"the final angle: found {len(crossings)} crossing(s) of it, need 3 "
-                         f"(record longer, or is the response overdamped?)")
+    if len(crossings) < 3:  # well damped (lobes under the noise) or short: fit a grid instead
+        return _grid_step_guess(t, y, float(t[moved[0] - 1] if moved[0] else t[0]), before, after)
     bounds = [*flips, n]
     lobes = [np.max(np.abs(u[a:b])) for a, b in zip(bounds[:-1], bounds[1:], strict=True)]
     peak = flips[0] + int(np.argmax(np.abs(u[flips[0]:bounds[1]])))
@@ -101,6 +101,21 @@ def step_guess(t: np.ndarray, y: np.ndarray) -> StepGuess:
     zeta = min(max(zeta, 2 * DAMPING_RANGE[0]), 0.95)
     frequency = 1.0 / (2.0 * half * math.sqrt(1.0 - zeta**2))
     return StepGuess(float(t[peak]) - half, before, after, float(frequency), float(zeta))
+
+
+def _grid_step_guess(t: np.ndarray, y: np.ndarray, start: float, before: float,
+                     after: float) -> StepGuess:
+    """Guess of a step whose oscillation is not seen crossing the final angle three times:
+    the grid of :func:`grid_guess` on a step at ``start``; the record must hold a period."""
+    step = Timeline.step(0, 1, at=start)
+    fn, zeta, _, _ = grid_guess(t, y, step, (step,))
+    period = 1.0 / (fn * math.sqrt(1.0 - zeta**2))
+    if t[-1] - start < period:
+        raise ValueError(f"the data must contain at least one period of the oscillation after "
+                         f"the step: {t[-1] - start:.3g} s recorded after its start at "
+                         f"{start:.6g} s, but the damped period is about {period:.3g} s "
+                         f"(record longer)")
+    return StepGuess(start, before, after, float(fn), float(zeta))
 
 
 def grid_guess(t: np.ndarray, y: np.ndarray, timeline: Timeline,
