@@ -54,3 +54,55 @@ def test_a_record_shorter_than_a_period_after_the_step_is_still_refused():
     t = np.arange(0.0, 0.15, 1e-3)                       # 50 ms after the step; period 125 ms
     with pytest.raises(ValueError, match="at least one period of the oscillation after the step"):
         qc.identify(t, _noisy(truth, qc.Timeline.step(0, 4, at=0.1), t=t), step_levels=4)
+
+
+STEP = qc.Timeline.step(0, 4, at=0.1)
+
+
+def _csv_fit(tmp_path, text, capsys, name="data.csv", encoding="utf-8"):
+    import json
+
+    from qcontrol.cli import main
+
+    path = tmp_path / name
+    path.write_bytes(text.encode(encoding))
+    assert main(["identify", str(path), "--step-levels", "4", "--json"]) == 0
+    return json.loads(capsys.readouterr().out)
+
+
+@pytest.mark.parametrize("header, sep, time_scale, angle_scale, decimal", [
+    ("time;angle", ";", 1.0, 1.0, "."),                  # semicolons
+    ("time;angle", ";", 1.0, 1.0, ","),                  # semicolons and decimal commas
+    (None, "\t", 1.0, 1.0, "."),                         # tabs, no header
+    (None, " ", 1.0, 1.0, "."),                          # blanks, no header
+    ("time_ms,angle_deg", ",", 1e3, 1.0, "."),           # time in ms, said in the header
+    ("t [ms],angle (rad)", ",", 1e3, np.pi / 180, "."),
+    ("Zeit;Winkel", ";", 1.0, 1.0, ","),                 # two unrecognised names
+])
+def test_csv_dialects_and_header_units_give_the_same_fit(tmp_path, capsys, header, sep,
+                                                         time_scale, angle_scale, decimal):
+    y = _noisy(TRUTH, STEP)
+    lines = [] if header is None else [header]
+    lines += [f"{a * time_scale:.9g}{sep}{b * angle_scale:.9g}".replace(".", decimal)
+              for a, b in zip(T, y, strict=True)]
+    data = _csv_fit(tmp_path, "\r\n".join(lines) + "\r\n", capsys)
+    fit = qc.identify(T, y, step_levels=4)
+    assert data["natural_frequency_hz"] == pytest.approx(fit.natural_frequency_hz, rel=1e-6)
+    assert data["gain_deg_per_level"] == pytest.approx(fit.gain_deg_per_level, rel=1e-6)
+
+
+def test_a_byte_order_mark_is_not_part_of_the_header(tmp_path, capsys):
+    y = _noisy(TRUTH, STEP)
+    text = "time,angle\n" + "".join(f"{a:.9g},{b:.9g}\n" for a, b in zip(T, y, strict=True))
+    data = _csv_fit(tmp_path, text, capsys, encoding="utf-8-sig")
+    assert data["natural_frequency_hz"] == pytest.approx(14.4, rel=0.01)
+
+
+def test_an_unknown_unit_in_the_header_is_one_line_naming_it(tmp_path, capsys):
+    from qcontrol.cli import main
+
+    path = tmp_path / "arcmin.csv"
+    path.write_text("time [s],angle [arcmin]\n0,0\n0.001,1\n")
+    assert main(["identify", str(path)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and "arcmin.csv" in err and "'arcmin'" in err

@@ -1,8 +1,9 @@
 """``qcontrol identify DATA.csv``: the plant's parameters from a measured response (§3.2.1).
 
 The CSV holds ``time`` (s) and ``angle`` (deg) columns: with a header naming them
-(``time``/``t``…, ``angle``/``theta``…, any order, other columns ignored), or without a header
-as the first two columns.  Lines starting with ``#`` and blank lines are skipped.
+(``time``/``t``…, ``angle``/``theta``…, any order, other columns ignored, units such as
+``time [ms]`` converted), or without a header as the first two columns; separated by commas,
+semicolons, tabs or blanks.  Lines starting with ``#`` and blank lines are skipped.
 """
 
 from __future__ import annotations
@@ -10,6 +11,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import re
 import sys
 
 import numpy as np
@@ -18,6 +20,41 @@ from qcontrol.cli import COMMANDS
 from qcontrol.cli.support import figure_path, load_timeline, read_text
 
 __all__ = ["add_identify_command", "read_response_csv"]
+
+
+#: unit written in a header cell (``time_ms``, ``time [ms]``, ``angle (rad)``) -> factor to s, deg
+TIME_UNITS = {"s": 1.0, "ms": 1e-3, "us": 1e-6, "µs": 1e-6}
+ANGLE_UNITS = {"deg": 1.0, "rad": 180.0 / math.pi, "mrad": 0.18 / math.pi}
+
+
+def _split(line: str, delimiter: str | None) -> list[str]:
+    """Cells of one line; with ``;``, tab or blanks as the separator, ``,`` is a decimal comma."""
+    cells = line.split(delimiter) if delimiter else line.split()
+    return [cell.strip() if delimiter == "," else cell.strip().replace(",", ".") for cell in cells]
+
+
+def _delimiter(line: str) -> str | None:
+    """The separator of a CSV line: ``;``, tab, ``,`` or (``None``) blanks."""
+    return next((d for d in (";", "\t", ",") if d in line), None)
+
+
+def _unit(cell: str) -> tuple[str, str | None]:
+    """``(name, unit)`` of a header cell: ``time [ms]``, ``time (ms)`` or ``time_ms``."""
+    bracket = re.fullmatch(r"(.*?)\s*[\[(]\s*([^\])]*?)\s*[\])]", cell)
+    if bracket:
+        return bracket.group(1), bracket.group(2)
+    name, _, suffix = cell.rpartition("_")
+    return (name, suffix) if name and (suffix in TIME_UNITS or suffix in ANGLE_UNITS) else (cell, None)
+
+
+def _factor(path: str, cell: str, unit: str | None, units: dict[str, float], what: str) -> float:
+    """Factor converting the ``what`` column's ``unit`` to s or deg (an unknown one: error)."""
+    if unit is None:
+        return 1.0
+    if unit not in units:
+        raise ValueError(f"{path}: the {what} column {cell!r} is in {unit!r}; "
+                         f"use one of {', '.join(units)}")
+    return units[unit]
 
 
 def _column(header: list[str], names: tuple[str, ...], prefixes: tuple[str, ...]) -> int | None:
@@ -29,7 +66,14 @@ def _column(header: list[str], names: tuple[str, ...], prefixes: tuple[str, ...]
 
 
 def read_response_csv(path: str) -> tuple[np.ndarray, np.ndarray]:
-    """``(times, angles)`` of a measurement CSV; every error is one line naming the file.
+    """``(times, angles)`` in s and deg of a measurement CSV; every error is one line naming
+    the file.
+
+    Separated by ``,``, ``;``, tabs or blanks (with ``;``, tabs or blanks a ``,`` is a decimal
+    comma).  A header names the columns (``time``/``t``…, ``angle``/``theta``…, any order,
+    other columns ignored; two unrecognised names are taken as time, angle) and may give
+    their units (``time_ms``, ``time [ms]``, ``angle (rad)``: s, ms, us; deg, rad, mrad);
+    without a header the first two columns are time [s], angle [deg].
 
     Examples
     --------
@@ -37,6 +81,9 @@ def read_response_csv(path: str) -> tuple[np.ndarray, np.ndarray]:
     >>> from qcontrol.cli.identify import read_response_csv
     >>> path = pathlib.Path(tempfile.mkdtemp()) / "step.csv"
     >>> _ = path.write_text("angle_deg,time_s\\n0.0,0.000\\n0.1,0.001\\n")
+    >>> read_response_csv(str(path))[0].tolist()
+    [0.0, 0.001]
+    >>> _ = path.write_text("t [ms];angle\\n0;0,0\\n1;0,1\\n")        # semicolons, decimal commas
     >>> read_response_csv(str(path))[0].tolist()
     [0.0, 0.001]
     >>> _ = path.write_text("time,angle\\n0.0,0.0\\n0.0,0.1\\n")
@@ -47,25 +94,30 @@ def read_response_csv(path: str) -> tuple[np.ndarray, np.ndarray]:
     line 3: time 0 s is not after the previous sample's 0 s (times must increase strictly)
     """
     text = read_text(path, "CSV")
-    rows: list[tuple[int, list[str]]] = [
-        (number, [cell.strip() for cell in line.split(",")])
-        for number, line in enumerate(text.splitlines(), 1)
-        if line.strip() and not line.lstrip().startswith("#")]
-    if not rows:
+    lines = [(number, line) for number, line in enumerate(text.splitlines(), 1)
+             if line.strip() and not line.lstrip().startswith("#")]
+    if not lines:
         raise ValueError(f"{path}: no data (expected columns time, angle)")
+    delimiter = next((d for _, line in lines if (d := _delimiter(line))), None)
+    rows = [(number, _split(line, delimiter)) for number, line in lines]
     first = rows[0][1]
+    scale = (1.0, 1.0)
     try:
         [float(cell) for cell in first]
         columns = (0, 1)
     except ValueError:  # a header
-        header = [cell.lower() for cell in first]
-        found = (_column(header, ("t", "t_s"), ("time",)),
-                 _column(header, ("y", "deg"), ("angle", "theta")))
+        header = [_unit(cell.lower()) for cell in first]
+        names = [name for name, _ in header]
+        found = (_column(names, ("t",), ("time",)), _column(names, ("y", "deg"), ("angle", "theta")))
+        if found == (None, None) and len(first) == 2:
+            found = (0, 1)                               # two unrecognised names: time, angle
         for name, index in zip(("time", "angle"), found, strict=True):
             if index is None:
                 raise ValueError(f"{path}: no {name!r} column in the header "
                                  f"(columns: {', '.join(first)})") from None
         columns = found
+        scale = tuple(_factor(path, first[k], header[k][1], units, what) for k, units, what in
+                      zip(columns, (TIME_UNITS, ANGLE_UNITS), ("time", "angle"), strict=True))
         rows = rows[1:]
     if len(rows) == 0:
         raise ValueError(f"{path}: no data rows after the header")
@@ -75,7 +127,7 @@ def read_response_csv(path: str) -> tuple[np.ndarray, np.ndarray]:
             raise ValueError(f"{path}: line {number}: {len(cells)} column(s), need at least "
                              f"{max(columns) + 1} (time, angle)")
         try:
-            t, y = (float(cells[k]) for k in columns)
+            t, y = (float(cells[k]) * factor for k, factor in zip(columns, scale, strict=True))
         except ValueError:
             raise ValueError(f"{path}: line {number}: {','.join(cells)!r} is not two numbers "
                              "(time, angle)") from None
@@ -154,7 +206,8 @@ def add_identify_command(sub: argparse._SubParsersAction) -> None:
     3
     """
     p = sub.add_parser("identify", help=COMMANDS["identify"])
-    p.add_argument("data", help="CSV of time [s], angle [deg] (header optional)")
+    p.add_argument("data", help="CSV of time [s], angle [deg] (header optional; units in it "
+                   "such as 'time [ms]' are converted; separated by , ; tab or blanks)")
     p.add_argument("--timeline", help="the command that produced it (qcontrol.timeline/1 JSON); "
                    "default: one step, start and size found from the data")
     p.add_argument("--order", type=int, choices=(2, 3), default=2,

@@ -21,8 +21,8 @@ DEFAULT_PLANT_NOTE = "thesis 2nd-order default (the timeline carries none)"
 
 
 def read_text(path: str, what: str) -> str:
-    """The UTF-8 text of a user's ``what`` file; a binary file is a ``ValueError`` naming the
-    file (an unreadable one stays an ``OSError``, which names it too).
+    """The UTF-8 text (a leading BOM dropped) of a user's ``what`` file; a binary file is a
+    ``ValueError`` naming the file (an unreadable one stays an ``OSError``, which names it too).
 
     Examples
     --------
@@ -37,7 +37,7 @@ def read_text(path: str, what: str) -> str:
     not a text timeline file (byte 0xa6 at offset 0 is not UTF-8)
     """
     try:
-        return Path(path).read_text(encoding="utf-8")
+        return Path(path).read_text(encoding="utf-8-sig")  # a Windows editor's BOM is no text
     except UnicodeDecodeError as error:
         byte = error.object[error.start:error.start + 1].hex()
         raise ValueError(f"{path}: not a text {what} file (byte 0x{byte} at offset "
