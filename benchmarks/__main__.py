@@ -117,7 +117,8 @@ def table(rows: Sequence[Row]) -> list[str]:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m benchmarks", description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(prog="python -m benchmarks",
+                                     description=" ".join(__doc__.split("\n\n")[0].split()))
     parser.add_argument("--quick", action="store_true", help="CI smoke: tiny cases, few repeats")
     parser.add_argument("--only", nargs="+", metavar="NAME", help="run only these benchmarks")
     parser.add_argument("--list", action="store_true", help="list the benchmarks and exit")
@@ -131,6 +132,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     unknown = sorted(set(args.only or ()) - set(found))
     if unknown:
         parser.error(f"unknown benchmark(s) {', '.join(unknown)}; known: {', '.join(found)}")
+    if args.output:  # refused now, not after the whole run
+        output = Path(args.output)
+        if output.is_dir():
+            parser.error(f"--output {args.output}: is a folder; give a file name")
+        if not output.resolve().parent.is_dir():
+            parser.error(f"--output {args.output}: the folder {output.parent} does not exist")
+        if not os.access(output if output.exists() else output.resolve().parent, os.W_OK):
+            parser.error(f"--output {args.output}: not writable")
     header = machine()
     started = time.perf_counter()
     rows, problems = collect(args.only, args.quick,

@@ -69,3 +69,21 @@ def test_machine_description_and_cli(tmp_path, capsys):
     assert text.startswith("# Benchmark results") and "| simulate |" in text and "nproc" in text
     with pytest.raises(SystemExit):
         main(["--only", "nothing"])
+
+
+@pytest.mark.parametrize("where", ["missing/RESULTS.md", "."])
+def test_an_unwritable_output_is_refused_before_the_run(tmp_path, monkeypatch, capsys, where):
+    import benchmarks.__main__ as suite
+
+    monkeypatch.setattr(suite, "collect", lambda *a, **k: pytest.fail("ran before refusing"))
+    with pytest.raises(SystemExit) as exit_:
+        main(["--quick", "--output", str(tmp_path / where)])
+    assert exit_.value.code == 2
+    err = capsys.readouterr().err.strip().splitlines()[-1]
+    assert err.startswith("python -m benchmarks: error: --output ")
+
+
+def test_the_help_describes_the_suite_in_whole_sentences(capsys):
+    with pytest.raises(SystemExit):
+        main(["--help"])
+    assert "in ONE table of medians and ratios" in " ".join(capsys.readouterr().out.split())
