@@ -59,14 +59,14 @@ def test_a_record_shorter_than_a_period_after_the_step_is_still_refused():
 STEP = qc.Timeline.step(0, 4, at=0.1)
 
 
-def _csv_fit(tmp_path, text, capsys, name="data.csv", encoding="utf-8"):
+def _csv_fit(tmp_path, text, capsys, name="data.csv", encoding="utf-8", flags=("--step-levels", "4")):
     import json
 
     from qcontrol.cli import main
 
     path = tmp_path / name
     path.write_bytes(text.encode(encoding))
-    assert main(["identify", str(path), "--step-levels", "4", "--json"]) == 0
+    assert main(["identify", str(path), *flags, "--json"]) == 0
     return json.loads(capsys.readouterr().out)
 
 
@@ -106,3 +106,20 @@ def test_an_unknown_unit_in_the_header_is_one_line_naming_it(tmp_path, capsys):
     assert main(["identify", str(path)]) == 2
     err = capsys.readouterr().err.strip()
     assert err.count("\n") == 0 and "arcmin.csv" in err and "'arcmin'" in err
+
+
+def test_a_step_down_needs_no_step_levels_and_a_timeline_takes_none():
+    y = _noisy(TRUTH, qc.Timeline.step(8, 4, at=0.1))
+    fit = qc.identify(T, y)                                  # one level down: Ψ = the height
+    assert fit.timeline.deltas.tolist() == [-1]
+    assert fit.gain_deg_per_level == pytest.approx(4 * 0.6407, rel=0.005)
+    assert qc.identify(T, y, step_levels=-4).gain_deg_per_level == pytest.approx(0.6407, rel=0.005)
+    with pytest.raises(ValueError, match="step_levels=4 is only for a bare step"):
+        qc.identify(T, y, timeline=qc.Timeline.step(8, 4, at=0.1), step_levels=4)
+
+
+def test_cli_step_down_without_flags(tmp_path, capsys):
+    y = _noisy(TRUTH, qc.Timeline.step(8, 4, at=0.1))
+    data = _csv_fit(tmp_path, "time,angle\n" + "".join(
+        f"{a:.9g},{b:.9g}\n" for a, b in zip(T, y, strict=True)), capsys, flags=())
+    assert data["gain_deg_per_level"] == pytest.approx(4 * 0.6407, rel=0.005)

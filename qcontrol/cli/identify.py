@@ -212,8 +212,9 @@ def add_identify_command(sub: argparse._SubParsersAction) -> None:
                    "default: one step, start and size found from the data")
     p.add_argument("--order", type=int, choices=(2, 3), default=2,
                    help="model: 2 (eq 5) or 3 (eq 40, with the lag tau)")
-    p.add_argument("--step-levels", type=int, default=1,
-                   help="size in levels of the step without --timeline (default 1)")
+    p.add_argument("--step-levels", type=int,
+                   help="size in levels of the step without --timeline, negative for a step "
+                   "down (default: 1 level, up or down as the data goes)")
     p.add_argument("--move-gap", type=float, default=0.1,
                    help="rest (s) separating the timeline's moves (each its own plant, §3.2.2)")
     p.add_argument("--json", action="store_true", help="print the result as JSON for scripts")

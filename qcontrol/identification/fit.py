@@ -146,7 +146,7 @@ class _Layout:
     names: tuple[str, ...]
     order: int
     timeline: Timeline | None       # None: a bare step, start time fitted
-    step_levels: int
+    step_levels: int | None         # the bare step's size (None with a timeline)
     rest_levels: tuple[int, ...]    # levels with a fitted angle (level table), else ()
     large: bool                     # a second (large-stroke) frequency is fitted
 
@@ -219,7 +219,7 @@ def _refuse_misfit(rms: float, y: np.ndarray, order: int, timeline: Timeline | N
 
 
 def identify(times: Any, angles: Any, timeline: Timeline | None = None, order: int = 2, *,
-             step_levels: int = 1, move_gap_s: float = 0.1,
+             step_levels: int | None = None, move_gap_s: float = 0.1,
              confidence: float = 0.95) -> Identification:
     """Fit ``fn``, ``ζ``, ``Ψ`` (and ``τ``) to a measured response (§3.2.1, Fig 9).
 
@@ -232,9 +232,10 @@ def identify(times: Any, angles: Any, timeline: Timeline | None = None, order: i
         step whose start time and size are found from the data.
     order : {2, 3}
         Model fitted: eq 5 (2nd order) or eq 40 (with the lag ``τ``).
-    step_levels : int
+    step_levels : int, optional
         Size in levels of the bare step (no ``timeline``): ``Ψ`` = its height / ``step_levels``;
-        negative for a step down.
+        negative for a step down.  Default: one level, up or down as the data goes (``Ψ`` is
+        then the step's height).  Only without a ``timeline`` (which says the levels).
     move_gap_s : float
         Events separated by a longer rest are separate moves, each simulated on the plant its
         amplitude picks (§3.2.2); several moves fit a level table too.
@@ -262,9 +263,14 @@ def identify(times: Any, angles: Any, timeline: Timeline | None = None, order: i
     t, y = _samples(times, angles)
     if order not in (2, 3) or isinstance(order, bool):
         raise ValueError(f"order={order!r} must be 2 or 3")
-    step_levels = integer("step_levels", step_levels)
-    if step_levels == 0 or abs(step_levels) > 16:
-        raise ValueError(f"step_levels={step_levels!r} must be a nonzero level count within +-16")
+    if step_levels is not None:
+        step_levels = integer("step_levels", step_levels)
+        if step_levels == 0 or abs(step_levels) > 16:
+            raise ValueError(f"step_levels={step_levels!r} must be a nonzero level count within "
+                             "+-16")
+        if timeline is not None:
+            raise ValueError(f"step_levels={step_levels!r} is only for a bare step: the timeline "
+                             "gives the levels")
     move_gap_s = real("move_gap_s", move_gap_s)
     if not move_gap_s > 0:
         raise ValueError(f"move_gap_s={move_gap_s!r} must be > 0 seconds")
@@ -280,6 +286,8 @@ def identify(times: Any, angles: Any, timeline: Timeline | None = None, order: i
     large = False
     if timeline is None:
         g = step_guess(t, y)
+        if step_levels is None:
+            step_levels = 1 if g.after > g.before else -1
         psi = abs(g.after - g.before) / abs(step_levels)
         offset = g.before if step_levels > 0 else g.after
         fn, zeta, moves = g.frequency_hz, g.damping, ()
