@@ -123,3 +123,22 @@ def test_cli_step_down_without_flags(tmp_path, capsys):
     data = _csv_fit(tmp_path, "time,angle\n" + "".join(
         f"{a:.9g},{b:.9g}\n" for a, b in zip(T, y, strict=True)), capsys, flags=())
     assert data["gain_deg_per_level"] == pytest.approx(4 * 0.6407, rel=0.005)
+
+
+@pytest.mark.parametrize("levels, seeds", [(1, range(5)), (4, range(10))])
+def test_heavy_noise_steps_are_identified(levels, seeds):
+    """0.1 deg noise: a 1-level step is 6 noises high (refused before: '10 x the noise'), and
+    4-level steps whose lobes sink into the noise band (an IndexError before)."""
+    for seed in seeds:
+        fit = qc.identify(T, _noisy(TRUTH, qc.Timeline.step(0, levels, at=0.1), noise=0.1,
+                                    seed=seed), step_levels=levels)
+        assert fit.natural_frequency_hz == pytest.approx(14.4, rel=0.05)
+        assert fit.damping_ratio == pytest.approx(0.19, rel=0.15)
+        assert fit.gain_deg_per_level == pytest.approx(0.6407, rel=0.05)
+        assert fit.residual_rms_deg == pytest.approx(0.1, rel=0.1)
+
+
+def test_pure_noise_is_still_no_step():
+    for seed in range(5):
+        with pytest.raises(ValueError, match="no step found"):
+            qc.identify(T, np.random.default_rng(seed).normal(0.0, 0.1, T.size))

@@ -12,7 +12,10 @@ from qcontrol.identification.moves import predict
 from qcontrol.plant import DAMPING_RANGE, FREQUENCY_RANGE_HZ, Plant
 from qcontrol.timeline import Timeline
 
-__all__ = ["StepGuess", "grid_guess", "noise_level", "step_guess"]
+__all__ = ["STEP_NOISES", "StepGuess", "grid_guess", "noise_level", "step_guess"]
+
+#: fewest single-sample noises a bare step's height may be (its start must stand out)
+STEP_NOISES = 4.0
 
 
 @dataclass(frozen=True)
@@ -68,12 +71,18 @@ def step_guess(t: np.ndarray, y: np.ndarray) -> StepGuess:
     after = float(np.median(tail))
     noise = noise_level(tail)
     first = float(np.median(y[:3]))                      # at rest (a step starts with zero slope)
-    moved = np.flatnonzero(np.abs(y - first) > 5 * noise)
-    before = float(np.median(y[: max(3, int(moved[0]) if moved.size else n)]))
+    moved = np.flatnonzero(np.abs(y - first) > min(5 * noise, 0.5 * abs(after - first)))
+    resting = max(3, int(moved[0]) if moved.size else n)
+    before = float(np.median(y[:resting]))
     height = after - before
-    if not abs(height) > 10 * noise or height == 0:
+    # the settled levels' medians must differ by far more than their standard errors, and by
+    # several single-sample noises (to see where the motion starts)
+    error = 1.2533 * noise * math.sqrt(1.0 / resting + 1.0 / tail.size)
+    if not (abs(height) > STEP_NOISES * noise and abs(height) > 10 * error) or height == 0:
         raise ValueError(f"no step found: the settled angles before ({before:.6g} deg) and after "
-                         f"({after:.6g} deg) differ by less than 10 x the noise ({noise:.3g} deg)")
+                         f"({after:.6g} deg) differ by less than {STEP_NOISES:g} x the noise "
+                         f"({noise:.3g} deg) or 10 x their standard error ({error:.3g} deg)")
+    seen = float(t[max(resting - 1, 0)]) if resting < n else float(t[0])  # last sample at rest
     u = (y - before) / height - 1.0                      # -1 at rest before, 0 once settled
     band = max(5 * noise / abs(height), 0.01)
     state = np.where(u > band, 1, np.where(u < -band, -1, 0))
@@ -85,11 +94,13 @@ def step_guess(t: np.ndarray, y: np.ndarray) -> StepGuess:
         k = a + int(np.flatnonzero(np.sign(u[a:b + 1]) != np.sign(u[a]))[0])
         crossings.append(t[k - 1] + (t[k] - t[k - 1]) * u[k - 1] / (u[k - 1] - u[k]))
     if len(crossings) < 3:  # well damped (lobes under the noise) or short: fit a grid instead
-        return _grid_step_guess(t, y, float(t[moved[0] - 1] if moved[0] else t[0]), before, after)
+        return _grid_step_guess(t, y, seen, before, after)
     bounds = [*flips, n]
     lobes = [np.max(np.abs(u[a:b])) for a, b in zip(bounds[:-1], bounds[1:], strict=True)]
     peak = flips[0] + int(np.argmax(np.abs(u[flips[0]:bounds[1]])))
     lobes = [e for e in lobes if e > 3 * band]
+    if not lobes:  # every lobe near the noise band: the crossings may be noise, use the grid
+        return _grid_step_guess(t, y, seen, before, after)
     half = float(np.median(np.diff(crossings)))           # half the damped period
     if len(lobes) >= 2:  # logarithmic decrement per half period, least squares over lobes
         slope = np.polyfit(np.arange(len(lobes)), np.log(lobes), 1)[0]
