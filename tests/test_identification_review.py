@@ -142,3 +142,12 @@ def test_pure_noise_is_still_no_step():
     for seed in range(5):
         with pytest.raises(ValueError, match="no step found"):
             qc.identify(T, np.random.default_rng(seed).normal(0.0, 0.1, T.size))
+
+
+def test_a_record_starting_mid_motion_says_it_must_start_at_rest():
+    t = np.arange(0.05, 1.0, 1e-3)                       # the step was at 0: past its peak
+    y = _noisy(TRUTH, qc.Timeline.step(0, 4, at=0.0), t=t)
+    with pytest.raises(ValueError, match="starts mid-motion: it must start at rest"):
+        qc.identify(t, y, step_levels=4)
+    fit = qc.identify(t, y, timeline=qc.Timeline.step(0, 4, at=0.0))   # with its command: fine
+    assert fit.gain_deg_per_level == pytest.approx(0.6407, rel=0.01)

@@ -294,7 +294,9 @@ def identify(times: Any, angles: Any, timeline: Timeline | None = None, order: i
         lo, hi = min(0, step_levels), max(0, step_levels, 16)
         if (g.after - g.before) * step_levels < 0:
             raise ValueError(f"the step goes {'up' if g.after > g.before else 'down'} but "
-                             f"step_levels={step_levels} says the opposite (the gain is positive)")
+                             f"step_levels={step_levels} says the opposite (the gain is positive; "
+                             "or the record starts mid-motion: it must start at rest before the "
+                             "step, else pass the timeline)")
     else:
         if timeline.n_events == 0:
             raise ValueError("timeline has no events: a response at rest identifies nothing")
