@@ -151,3 +151,9 @@ def test_a_record_starting_mid_motion_says_it_must_start_at_rest():
         qc.identify(t, y, step_levels=4)
     fit = qc.identify(t, y, timeline=qc.Timeline.step(0, 4, at=0.0))   # with its command: fine
     assert fit.gain_deg_per_level == pytest.approx(0.6407, rel=0.01)
+
+
+def test_a_timeline_after_the_data_is_named_as_such():
+    y = _noisy(TRUTH, qc.Timeline.step(0, 4, at=0.1))
+    with pytest.raises(ValueError, match="first event at 5 s is after the data's last sample"):
+        qc.identify(T, y, timeline=qc.Timeline.step(0, 4, at=5.0))

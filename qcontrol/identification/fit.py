@@ -300,6 +300,9 @@ def identify(times: Any, angles: Any, timeline: Timeline | None = None, order: i
     else:
         if timeline.n_events == 0:
             raise ValueError("timeline has no events: a response at rest identifies nothing")
+        if not timeline.times[0] < t[-1]:
+            raise ValueError(f"the timeline's first event at {timeline.times[0]:g} s is after the "
+                             f"data's last sample at {t[-1]:g} s: are they on one clock?")
         moves = split_moves(timeline, move_gap_s)
         fn, zeta, psi, offset = grid_guess(t, y, timeline, moves)
         lo, hi = timeline.min_level, timeline.max_level
