@@ -157,3 +157,17 @@ def test_a_timeline_after_the_data_is_named_as_such():
     y = _noisy(TRUTH, qc.Timeline.step(0, 4, at=0.1))
     with pytest.raises(ValueError, match="first event at 5 s is after the data's last sample"):
         qc.identify(T, y, timeline=qc.Timeline.step(0, 4, at=5.0))
+
+
+def test_a_lag_the_data_does_not_show_gets_an_unbounded_interval_around_its_value(tmp_path, capsys):
+    """Order 3 on a 2nd-order response: tau is pinned at its smallest value; its interval was
+    zero-width and beside the reported value."""
+    import json
+
+    y = _noisy(TRUTH, qc.Timeline.step(0, 4, at=0.1))
+    fit = qc.identify(T, y, order=3, step_levels=4)
+    lo, hi = fit.intervals["time_constant_s"]
+    assert lo <= fit.time_constant_s <= hi and hi - lo > fit.time_constant_s
+    f_lo, f_hi = fit.intervals["natural_frequency_hz"]
+    assert f_lo < 14.4 < f_hi and f_hi - f_lo < 0.1               # the others stay determined
+    json.dumps(fit.to_dict(), allow_nan=False)                    # strict JSON for scripts

@@ -44,7 +44,8 @@ class Identification:
     start_time_s : float or None
         Start of the step found from the data (``None`` when a timeline was given).
     intervals : Mapping[str, tuple[float, float]]
-        ``confidence`` intervals of every fitted parameter, by name.
+        ``confidence`` intervals of every fitted parameter, by name (``(-inf, inf)`` for one
+        the data does not determine, e.g. a lag ``τ`` too small to show).
     standard_errors : Mapping[str, float]
         Standard error of every fitted parameter.
     residual_rms_deg : float
@@ -110,7 +111,8 @@ class Identification:
         return predict(self.plant, self.timeline, moves, self.offset_deg, np.asarray(t, float))
 
     def to_dict(self) -> dict[str, Any]:
-        """Plain data for ``qcontrol identify --json`` (intervals as ``[low, high]``).
+        """Plain data for ``qcontrol identify --json`` (intervals as ``[low, high]``; an
+        unbounded end, of a parameter the data does not determine, is ``None``).
 
         Examples
         --------
@@ -133,10 +135,15 @@ class Identification:
             "samples": int(self.times.size),
             "degrees_of_freedom": self.degrees_of_freedom,
             "confidence": self.confidence,
-            "intervals": {k: [lo, hi] for k, (lo, hi) in self.intervals.items()},
-            "standard_errors": dict(self.standard_errors),
+            "intervals": {k: [_finite(lo), _finite(hi)] for k, (lo, hi) in self.intervals.items()},
+            "standard_errors": {k: _finite(e) for k, e in self.standard_errors.items()},
             "plant": self.plant.to_dict(),
         }
+
+
+def _finite(value: float) -> float | None:
+    """``value``, or ``None`` (JSON ``null``: unbounded) when it is not finite."""
+    return value if np.isfinite(value) else None
 
 
 @dataclass(frozen=True)
@@ -362,12 +369,18 @@ def identify(times: Any, angles: Any, timeline: Timeline | None = None, order: i
     keep = sv > sv[0] * 1e-12
     cov = (vt[keep].T / sv[keep] ** 2) @ vt[keep] * s2
     se = np.sqrt(np.maximum(np.diag(cov), 0.0))
+    # a parameter the data does not determine (a direction of (near-)zero singular value, e.g.
+    # tau pinned at its smallest value) has an unbounded interval, not a zero-width one
+    se[np.any(np.abs(vt[~keep]) > 1e-6, axis=0)] = np.inf
     se[~np.isfinite(se)] = np.inf
     quantile = float(student.ppf(0.5 + confidence / 2, dof))
-    intervals = {n: (float(v - quantile * e), float(v + quantile * e))
-                 for n, v, e in zip(names, x, se, strict=True)}
-    errors = {n: float(e) for n, e in zip(names, se, strict=True)}
     plant = layout.plant(x, lo, hi)
+    reported = x.copy()  # the values reported (tau as the plant holds it, kept in its range)
+    if order == 3:
+        reported[names.index("time_constant_s")] = plant.time_constant_s
+    intervals = {n: (float(v - quantile * e), float(v + quantile * e))
+                 for n, v, e in zip(names, reported, se, strict=True)}
+    errors = {n: float(e) for n, e in zip(names, se, strict=True)}
     if rest:  # Ψ reported = angle of the farthest rest level / that level (linear in x)
         top = max(rest, key=abs)
         k = names.index(_angle_name(top))
