@@ -9,16 +9,19 @@ from typing import Any
 
 import numpy as np
 
-from qcontrol.identification.guess import grid_guess, step_guess
+from qcontrol.identification.guess import grid_guess, noise_level, step_guess
 from qcontrol.identification.moves import level_table, predict, split_moves
 from qcontrol.plant import DAMPING_RANGE, FREQUENCY_RANGE_HZ, TIME_CONSTANT_PERIODS, Plant
 from qcontrol.timeline import Timeline
 from qcontrol.validate import integer, real
 
-__all__ = ["MIN_SAMPLES", "Identification", "identify"]
+__all__ = ["MIN_SAMPLES", "MISFIT_NOISE", "MISFIT_RANGE", "Identification", "identify"]
 
 #: fewest samples a fit accepts (a period needs many more; this guards the statistics)
 MIN_SAMPLES = 20
+#: a fit whose residual RMS exceeds both this many times the measurement noise (from the first
+#: differences) and this fraction of the response's range does not explain the data: refused
+MISFIT_NOISE, MISFIT_RANGE = 10.0, 0.05
 
 
 @dataclass(frozen=True, eq=False)  # holds arrays: compared by identity
@@ -41,7 +44,8 @@ class Identification:
     start_time_s : float or None
         Start of the step found from the data (``None`` when a timeline was given).
     intervals : Mapping[str, tuple[float, float]]
-        ``confidence`` intervals of every fitted parameter, by name.
+        ``confidence`` intervals of every fitted parameter, by name (``(-inf, inf)`` for one
+        the data does not determine, e.g. a lag ``τ`` too small to show).
     standard_errors : Mapping[str, float]
         Standard error of every fitted parameter.
     residual_rms_deg : float
@@ -138,6 +142,11 @@ class Identification:
         }
 
 
+def _finite(value: float) -> float | None:
+    """``value``, or ``None`` (JSON ``null``: unbounded) when it is not finite."""
+    return value if np.isfinite(value) else None
+
+
 @dataclass(frozen=True)
 class _Layout:
     """How the parameter vector ``x`` maps to a plant, a command and an offset."""
@@ -145,7 +154,7 @@ class _Layout:
     names: tuple[str, ...]
     order: int
     timeline: Timeline | None       # None: a bare step, start time fitted
-    step_levels: int
+    step_levels: int | None         # the bare step's size (None with a timeline)
     rest_levels: tuple[int, ...]    # levels with a fitted angle (level table), else ()
     large: bool                     # a second (large-stroke) frequency is fitted
 
@@ -208,8 +217,21 @@ def _samples(times: Any, angles: Any) -> tuple[np.ndarray, np.ndarray]:
     return t, y
 
 
+def _refuse_misfit(rms: float, y: np.ndarray, order: int, timeline: Timeline | None) -> None:
+    """Raise when the best fit leaves far more than the noise: the data is not this command's
+    response (several moves fitted as one step, a timeline on another clock, ...)."""
+    noise, span = noise_level(y), float(np.ptp(y))
+    if rms > MISFIT_NOISE * noise and rms > MISFIT_RANGE * span:
+        cause = ("one step (several moves? pass their timeline)" if timeline is None else
+                 "this timeline (are its switch instants on the data's clock?)")
+        raise ValueError(f"the best order-{order} model leaves a residual RMS of {rms:.3g} deg, "
+                         f"{rms / max(noise, 1e-300):.3g} x the noise ({noise:.3g} deg) and "
+                         f"{rms / span:.0%} of the response's range: the data is not the "
+                         f"response to {cause}")
+
+
 def identify(times: Any, angles: Any, timeline: Timeline | None = None, order: int = 2, *,
-             step_levels: int = 1, move_gap_s: float = 0.1,
+             step_levels: int | None = None, move_gap_s: float = 0.1,
              confidence: float = 0.95) -> Identification:
     """Fit ``fn``, ``ζ``, ``Ψ`` (and ``τ``) to a measured response (§3.2.1, Fig 9).
 
@@ -222,9 +244,10 @@ def identify(times: Any, angles: Any, timeline: Timeline | None = None, order: i
         step whose start time and size are found from the data.
     order : {2, 3}
         Model fitted: eq 5 (2nd order) or eq 40 (with the lag ``τ``).
-    step_levels : int
+    step_levels : int, optional
         Size in levels of the bare step (no ``timeline``): ``Ψ`` = its height / ``step_levels``;
-        negative for a step down.
+        negative for a step down.  Default: one level, up or down as the data goes (``Ψ`` is
+        then the step's height).  Only without a ``timeline`` (which says the levels).
     move_gap_s : float
         Events separated by a longer rest are separate moves, each simulated on the plant its
         amplitude picks (§3.2.2); several moves fit a level table too.
@@ -252,9 +275,14 @@ def identify(times: Any, angles: Any, timeline: Timeline | None = None, order: i
     t, y = _samples(times, angles)
     if order not in (2, 3) or isinstance(order, bool):
         raise ValueError(f"order={order!r} must be 2 or 3")
-    step_levels = integer("step_levels", step_levels)
-    if step_levels == 0 or abs(step_levels) > 16:
-        raise ValueError(f"step_levels={step_levels!r} must be a nonzero level count within +-16")
+    if step_levels is not None:
+        step_levels = integer("step_levels", step_levels)
+        if step_levels == 0 or abs(step_levels) > 16:
+            raise ValueError(f"step_levels={step_levels!r} must be a nonzero level count within "
+                             "+-16")
+        if timeline is not None:
+            raise ValueError(f"step_levels={step_levels!r} is only for a bare step: the timeline "
+                             "gives the levels")
     move_gap_s = real("move_gap_s", move_gap_s)
     if not move_gap_s > 0:
         raise ValueError(f"move_gap_s={move_gap_s!r} must be > 0 seconds")
@@ -270,16 +298,23 @@ def identify(times: Any, angles: Any, timeline: Timeline | None = None, order: i
     large = False
     if timeline is None:
         g = step_guess(t, y)
+        if step_levels is None:
+            step_levels = 1 if g.after > g.before else -1
         psi = abs(g.after - g.before) / abs(step_levels)
         offset = g.before if step_levels > 0 else g.after
         fn, zeta, moves = g.frequency_hz, g.damping, ()
         lo, hi = 0, max(abs(step_levels), 16)  # a step down is modelled |n| -> 0
         if (g.after - g.before) * step_levels < 0:
             raise ValueError(f"the step goes {'up' if g.after > g.before else 'down'} but "
-                             f"step_levels={step_levels} says the opposite (the gain is positive)")
+                             f"step_levels={step_levels} says the opposite (the gain is positive; "
+                             "or the record starts mid-motion: it must start at rest before the "
+                             "step, else pass the timeline)")
     else:
         if timeline.n_events == 0:
             raise ValueError("timeline has no events: a response at rest identifies nothing")
+        if not timeline.times[0] < t[-1]:
+            raise ValueError(f"the timeline's first event at {timeline.times[0]:g} s is after the "
+                             f"data's last sample at {t[-1]:g} s: are they on one clock?")
         moves = split_moves(timeline, move_gap_s)
         fn, zeta, psi, offset = grid_guess(t, y, timeline, moves)
         lo, hi = timeline.min_level, timeline.max_level
@@ -359,6 +394,7 @@ def identify(times: Any, angles: Any, timeline: Timeline | None = None, order: i
         value = plant.degrees_per_level
         intervals["gain_deg_per_level"] = (value - quantile * errors["gain_deg_per_level"],
                                            value + quantile * errors["gain_deg_per_level"])
+    _refuse_misfit(float(np.sqrt(np.mean(r**2))), y, order, timeline)
     command = layout.command(x)
     frozen_t, frozen_y = t.copy(), y.copy()
     frozen_t.setflags(write=False)

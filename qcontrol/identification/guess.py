@@ -12,7 +12,10 @@ from qcontrol.identification.moves import predict
 from qcontrol.plant import DAMPING_RANGE, FREQUENCY_RANGE_HZ, Plant
 from qcontrol.timeline import Timeline
 
-__all__ = ["StepGuess", "grid_guess", "noise_level", "step_guess"]
+__all__ = ["STEP_NOISES", "StepGuess", "grid_guess", "noise_level", "step_guess"]
+
+#: fewest single-sample noises a bare step's height may be (its start must stand out)
+STEP_NOISES = 4.0
 
 
 @dataclass(frozen=True)
@@ -50,7 +53,9 @@ def noise_level(y: np.ndarray) -> float:
 
 def step_guess(t: np.ndarray, y: np.ndarray) -> StepGuess:
     """Start, settled angles, damped period (crossings of the final value), ζ (logarithmic
-    decrement of successive lobes, else the overshoot) of one measured step.
+    decrement of successive lobes, else the overshoot) of one measured step; when fewer than
+    three crossings stand out of the noise (a well-damped plant), the grid of
+    :func:`grid_guess` at the step's first visible motion.
 
     Examples
     --------
@@ -66,12 +71,18 @@ def step_guess(t: np.ndarray, y: np.ndarray) -> StepGuess:
     after = float(np.median(tail))
     noise = noise_level(tail)
     first = float(np.median(y[:3]))                      # at rest (a step starts with zero slope)
-    moved = np.flatnonzero(np.abs(y - first) > 5 * noise)
-    before = float(np.median(y[: max(3, int(moved[0]) if moved.size else n)]))
+    moved = np.flatnonzero(np.abs(y - first) > min(5 * noise, 0.5 * abs(after - first)))
+    resting = max(3, int(moved[0]) if moved.size else n)
+    before = float(np.median(y[:resting]))
     height = after - before
-    if not abs(height) > 10 * noise or height == 0:
+    # the settled levels' medians must differ by far more than their standard errors, and by
+    # several single-sample noises (to see where the motion starts)
+    error = 1.2533 * noise * math.sqrt(1.0 / resting + 1.0 / tail.size)
+    if not (abs(height) > STEP_NOISES * noise and abs(height) > 10 * error) or height == 0:
         raise ValueError(f"no step found: the settled angles before ({before:.6g} deg) and after "
-                         f"({after:.6g} deg) differ by less than 10 x the noise ({noise:.3g} deg)")
+                         f"({after:.6g} deg) differ by less than {STEP_NOISES:g} x the noise "
+                         f"({noise:.3g} deg) or 10 x their standard error ({error:.3g} deg)")
+    seen = float(t[max(resting - 1, 0)]) if resting < n else float(t[0])  # last sample at rest
     u = (y - before) / height - 1.0                      # -1 at rest before, 0 once settled
     band = max(5 * noise / abs(height), 0.01)
     state = np.where(u > band, 1, np.where(u < -band, -1, 0))
@@ -82,14 +93,14 @@ def step_guess(t: np.ndarray, y: np.ndarray) -> StepGuess:
     for a, b in zip(lasts, flips, strict=True):          # interpolate u = 0 in between
         k = a + int(np.flatnonzero(np.sign(u[a:b + 1]) != np.sign(u[a]))[0])
         crossings.append(t[k - 1] + (t[k] - t[k - 1]) * u[k - 1] / (u[k - 1] - u[k]))
-    if len(crossings) < 3:
-        raise ValueError(f"the data must contain at least one period of the oscillation about "
-                         f"the final angle: found {len(crossings)} crossing(s) of it, need 3 "
-                         f"(record longer, or is the response overdamped?)")
+    if len(crossings) < 3:  # well damped (lobes under the noise) or short: fit a grid instead
+        return _grid_step_guess(t, y, seen, before, after)
     bounds = [*flips, n]
     lobes = [np.max(np.abs(u[a:b])) for a, b in zip(bounds[:-1], bounds[1:], strict=True)]
     peak = flips[0] + int(np.argmax(np.abs(u[flips[0]:bounds[1]])))
     lobes = [e for e in lobes if e > 3 * band]
+    if not lobes:  # every lobe near the noise band: the crossings may be noise, use the grid
+        return _grid_step_guess(t, y, seen, before, after)
     half = float(np.median(np.diff(crossings)))           # half the damped period
     if len(lobes) >= 2:  # logarithmic decrement per half period, least squares over lobes
         slope = np.polyfit(np.arange(len(lobes)), np.log(lobes), 1)[0]
@@ -101,6 +112,21 @@ def step_guess(t: np.ndarray, y: np.ndarray) -> StepGuess:
     zeta = min(max(zeta, 2 * DAMPING_RANGE[0]), 0.95)
     frequency = 1.0 / (2.0 * half * math.sqrt(1.0 - zeta**2))
     return StepGuess(float(t[peak]) - half, before, after, float(frequency), float(zeta))
+
+
+def _grid_step_guess(t: np.ndarray, y: np.ndarray, start: float, before: float,
+                     after: float) -> StepGuess:
+    """Guess of a step whose oscillation is not seen crossing the final angle three times:
+    the grid of :func:`grid_guess` on a step at ``start``; the record must hold a period."""
+    step = Timeline.step(0, 1, at=start)
+    fn, zeta, _, _ = grid_guess(t, y, step, (step,))
+    period = 1.0 / (fn * math.sqrt(1.0 - zeta**2))
+    if t[-1] - start < period:
+        raise ValueError(f"the data must contain at least one period of the oscillation after "
+                         f"the step: {t[-1] - start:.3g} s recorded after its start at "
+                         f"{start:.6g} s, but the damped period is about {period:.3g} s "
+                         f"(record longer)")
+    return StepGuess(start, before, after, float(fn), float(zeta))
 
 
 def grid_guess(t: np.ndarray, y: np.ndarray, timeline: Timeline,
