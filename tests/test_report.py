@@ -195,7 +195,6 @@ def test_demo_writes_markdown_and_html_with_the_thesis_beside_ours(tmp_path, cap
 
 
 def test_demo_fails_when_a_thesis_figure_has_no_counterpart(tmp_path, capsys, monkeypatch):
-    from qcontrol.cli import demo
 
     broken = parse_thesis({"version": 1, "sections": [{"id": "s", "title": "S", "figures": [
         {"id": "fig9_typo", "reference": "Fig 9", "quantity": "q", "unit": "ms", "thesis": 1,
