@@ -21,6 +21,8 @@ methods:
   - {name: pursuit, label: proposed (Algorithm 1 + tail)}
   - {name: pursuit, label: proposed rms timings, objective: rms}
   - {name: pwm_lqr, label: PWM-LQR 1 kHz}
+  - {name: mpc, label: MPC 1 kHz nearest}
+  - {name: mpc, label: MPC 1 kHz sigma-delta, quantizer: sigma_delta}
 metrics:
-  include: [rms_error_deg, max_error_deg, n_switches, window_switches, max_unit_rate_hz, max_unit_rate_fifo_hz,
-            settling_time_ms, residual_vibration]
+  include: [rms_error_deg, rms_over_limit, max_error_deg, n_switches, window_switches, max_unit_rate_hz, max_unit_rate_fifo_hz,
+            solve_ms_per_sample, settling_time_ms, residual_vibration]

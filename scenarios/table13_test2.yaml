@@ -23,6 +23,8 @@ methods:
   - {name: pursuit, label: "Algorithm 1, unit ON >= 0.9 ms", min_on_time_s: 0.0009}
   - {name: pwm_open_loop, label: open-loop PWM}
   - {name: pwm_lqr, label: PWM-LQR 1 kHz}
+  - {name: mpc, label: MPC 1 kHz nearest}
+  - {name: mpc, label: MPC 1 kHz sigma-delta, quantizer: sigma_delta}
 metrics:
-  include: [rms_error_deg, max_error_deg, n_switches, window_switches, max_unit_rate_hz, max_unit_rate_fifo_hz,
-            residual_vibration]
+  include: [rms_error_deg, rms_over_limit, max_error_deg, n_switches, window_switches, max_unit_rate_hz, max_unit_rate_fifo_hz,
+            solve_ms_per_sample, residual_vibration]

@@ -60,6 +60,7 @@ class Evaluation:
     command: Command
     task: object
     settings: MetricSettings
+    limit_deg: float | None = None  # the case's pursuit limit (qcontrol.synth.bounds), if computed
 
     @property
     def start_angle(self) -> float:
@@ -178,6 +179,25 @@ def _max_unit_rate(timeline, policy: str = "fixed") -> float:
     return rate if rate > 0 else math.nan
 
 
+def _rms(ev: Evaluation) -> float:
+    return metrics.rms_error(ev.plant, ev.command, _reference(ev), _window(ev),
+                             sample_period=ev.settings.sample_period_s)
+
+
+def _rms_over_limit(ev: Evaluation) -> float:
+    """The RMS error as a multiple of the case's pursuit limit (n/a without one)."""
+    if ev.limit_deg is None or not ev.limit_deg > 0:
+        return math.nan
+    return _rms(ev) / ev.limit_deg
+
+
+def _solve_per_sample(ev: Evaluation) -> float:
+    """Median solver time per controller sample (ms) a method measured and recorded in its
+    timeline's ``meta["solve_time_s"]`` (the MPC peer); n/a for the others."""
+    timing = getattr(ev.command, "meta", {}).get("solve_time_s")
+    return 1e3 * float(timing["median"]) if timing else math.nan
+
+
 def _last_switch(ev: Evaluation) -> float:
     times = np.asarray(ev.command.times, dtype=float)
     return 1e3 * float(times[-1]) if times.size else 0.0
@@ -204,10 +224,10 @@ _SPECS = (
                _needs_timeline(_max_unit_rate), digits=1),
     MetricSpec("max_unit_rate_fifo_hz", "max unit rate, fifo [Hz]", _ALL,
                _needs_timeline(lambda tl: _max_unit_rate(tl, "fifo")), digits=1),
-    MetricSpec("rms_error_deg", "RMS error [deg]", frozenset({"pursuit"}),
-               lambda ev: metrics.rms_error(ev.plant, ev.command, _reference(ev), _window(ev),
-                                            sample_period=ev.settings.sample_period_s),
-               digits=4),
+    MetricSpec("rms_error_deg", "RMS error [deg]", frozenset({"pursuit"}), _rms, digits=4),
+    MetricSpec("rms_over_limit", "RMS / limit", frozenset({"pursuit"}), _rms_over_limit),
+    MetricSpec("solve_ms_per_sample", "solve [ms/sample]", frozenset({"pursuit"}),
+               _solve_per_sample, digits=3),
     MetricSpec("max_error_deg", "max error [deg]", frozenset({"pursuit"}),
                lambda ev: metrics.max_error(ev.plant, ev.command, _reference(ev), _window(ev),
                                             sample_period=ev.settings.sample_period_s),

@@ -23,7 +23,32 @@ from qcontrol.synth import Task
 from qcontrol.synth.scan import compose_scan, scan_plant
 from qcontrol.timeline import Timeline
 
-__all__ = ["CaseResult", "ScenarioResult", "run_scenario"]
+__all__ = ["CaseLimit", "CaseResult", "ScenarioResult", "run_scenario"]
+
+#: the metric whose presence makes a pursuit scenario compute each case's limit
+LIMIT_METRIC = "rms_over_limit"
+#: label of the limit's row in the tables
+LIMIT_LABEL = "limit: any command in the level bounds"
+
+
+@dataclass(frozen=True)
+class CaseLimit:
+    """A case's pursuit limit (:func:`qcontrol.synth.bounds.pursuit_limit`), or why it failed.
+
+    Examples
+    --------
+    >>> from qcontrol.scenario.run import CaseLimit
+    >>> CaseLimit("ramp 500 ms", None, error="no optimum").success
+    False
+    """
+
+    case: str
+    limit: Any
+    error: str | None = None
+
+    @property
+    def success(self) -> bool:
+        return self.error is None
 
 
 @dataclass(frozen=True)
@@ -84,6 +109,7 @@ class ScenarioResult:
     scenario: Scenario
     results: tuple[CaseResult, ...]
     metric_names: tuple[str, ...]
+    limits: tuple[CaseLimit, ...] = ()
 
     def get(self, case: str, method: str) -> CaseResult:
         """The result of ``method`` (label) on ``case`` (label).
@@ -127,18 +153,39 @@ class ScenarioResult:
         header = ["case", "method"] + [METRICS[name].header for name in self.metric_names]
         rows = [header]
         failed = 0
-        for result in self.results:
+        limits = {entry.case: entry for entry in self.limits}
+        last = {result.case: k for k, result in enumerate(self.results)}
+        for k, result in enumerate(self.results):
+            if last[result.case] == k and result.case in limits:  # after the case's methods
+                rows_after = [self._limit_row(limits[result.case])]
+            else:
+                rows_after = []
             method = result.method + ("" if result.implementable else " (not implementable)")
             if result.error is not None:
                 failed += 1  # the text goes under the table (:meth:`failures`), not in a cell
                 rows.append([result.case, method, f"failed [{failed}]"]
                             + [""] * (len(self.metric_names) - 1))
-                continue
-            rows.append([result.case, method] + [
-                METRICS[name].format(result.metrics.get(name, math.nan))
-                for name in self.metric_names
-            ])
+            else:
+                rows.append([result.case, method] + [
+                    METRICS[name].format(result.metrics.get(name, math.nan))
+                    for name in self.metric_names
+                ])
+            rows += rows_after
         return rows
+
+    def _limit_row(self, entry: CaseLimit) -> list[str]:
+        """The limit's row: its value under the RMS column, 1.00 under ``RMS / limit``."""
+        cells = []
+        for name in self.metric_names:
+            if entry.limit is None:
+                cells.append("failed" if name == LIMIT_METRIC else "")
+            elif name == "rms_error_deg":  # 3 significant digits: limits go down to 1e-5 deg
+                cells.append(f"{entry.limit.rms_deg:.3g}")
+            elif name == LIMIT_METRIC:
+                cells.append(METRICS[name].format(1.0))
+            else:
+                cells.append("")
+        return [entry.case, LIMIT_LABEL] + cells
 
     @property
     def all_failed(self) -> bool:
@@ -166,7 +213,8 @@ class ScenarioResult:
         [1] 0->4 / msdsvs: no zero-vibration command with at most 4 switches ends within ...
         """
         failed = [r for r in self.results if r.error is not None]
-        return [f"[{k}] {r.case} / {r.method}: {r.error}" for k, r in enumerate(failed, 1)]
+        lines = [f"[{k}] {r.case} / {r.method}: {r.error}" for k, r in enumerate(failed, 1)]
+        return lines + [f"{e.case} / limit: {e.error}" for e in self.limits if e.error is not None]
 
     def to_markdown(self) -> str:
         """GitHub-flavoured markdown table of :meth:`rows`.
@@ -261,6 +309,15 @@ class ScenarioResult:
                 }
                 for r in self.results
             ],
+            "limits": [
+                {"case": e.case, "error": e.error} if e.limit is None else {
+                    "case": e.case, "rms_deg": e.limit.rms_deg,
+                    "relaxed_rms_deg": e.limit.relaxed_rms_deg,
+                    "max_remainder_level": e.limit.max_remainder_level,
+                    "bounds": list(e.limit.bounds), "grid_s": e.limit.grid_s,
+                    "models": list(e.limit.models), "status": e.limit.status, "error": None}
+                for e in self.limits
+            ],
         }
 
 
@@ -290,8 +347,32 @@ def _design(choice: MethodChoice, plant: Plant, task: Task) -> Command:
     return choice.method.design(plant, task, choice.options)
 
 
+def case_limit(scenario: Scenario, label: str, task: Task) -> CaseLimit:
+    """The pursuit limit of one case on its evaluation plant, at the metric's sample period.
+
+    Examples
+    --------
+    >>> import qcontrol as qc
+    >>> from qcontrol.scenario import parse_scenario
+    >>> from qcontrol.scenario.run import case_limit
+    >>> s = parse_scenario("{version: 1, plant: {preset: thesis}, task: {kind: pursuit,"
+    ...     " duration_s: 0.05, profile: {shape: ramp, amplitude: 0.2}}, methods: [pwm_lqr]}")
+    >>> entry = case_limit(s, *s.cases[0])
+    >>> entry.success, entry.limit.bounds
+    (True, (0, 1))
+    """
+    from qcontrol.synth.bounds import pursuit_limit
+
+    _, evaluation_plant = _plants(scenario, task)
+    try:
+        limit = pursuit_limit(evaluation_plant, task, sample_period=scenario.metrics.sample_period_s)
+    except ValueError as error:
+        return CaseLimit(label, None, error=str(error))
+    return CaseLimit(label, limit)
+
+
 def run_case(scenario: Scenario, label: str, task: Task, choice: MethodChoice,
-             names: tuple[str, ...]) -> CaseResult:
+             names: tuple[str, ...], limit_deg: float | None = None) -> CaseResult:
     """Design and evaluate one method on one case."""
     common = dict(case=label, method=choice.label, method_name=choice.method.name, task=task,
                   implementable=choice.method.implementable)
@@ -311,7 +392,7 @@ def run_case(scenario: Scenario, label: str, task: Task, choice: MethodChoice,
     except ValueError as error:
         return CaseResult(command=None, error=str(error), **common)
     elapsed = time.perf_counter() - started
-    evaluation = Evaluation(evaluation_plant, command, task, scenario.metrics)
+    evaluation = Evaluation(evaluation_plant, command, task, scenario.metrics, limit_deg)
     values: dict[str, float] = {}
     notes: list[str] = []
     for name in names:
@@ -365,12 +446,21 @@ def run_scenario(
         raise TypeError(f"progress={progress!r:.60} must be a callable taking a message, or None")
     names = _metric_names(scenario)
     results = []
+    limits = []
     total = len(scenario.cases) * len(scenario.methods)
     for label, task in scenario.cases:
+        limit_deg = None
+        if scenario.kind == "pursuit" and LIMIT_METRIC in names:
+            entry = case_limit(scenario, label, task)
+            limits.append(entry)
+            limit_deg = entry.limit.rms_deg if entry.success else None
+            if progress is not None:
+                status = "ok" if entry.success else f"failed: {entry.error}"
+                progress(f"{label} / limit: {status}")
         for choice in scenario.methods:
-            result = run_case(scenario, label, task, choice, names)
+            result = run_case(scenario, label, task, choice, names, limit_deg)
             results.append(result)
             if progress is not None:
                 status = "ok" if result.success else f"failed: {result.error}"
                 progress(f"[{len(results)}/{total}] {label} / {choice.label}: {status}")
-    return ScenarioResult(scenario, tuple(results), names)
+    return ScenarioResult(scenario, tuple(results), names, tuple(limits))

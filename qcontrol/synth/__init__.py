@@ -8,6 +8,7 @@ use, nothing more.  Each entry is a :class:`~qcontrol.synth.base.Method`.
 ``pursuit``        Algorithm 1 pulse-primitive tracking + vibration-suppression tail (§6.3)
 ``pwm_open_loop``  open-loop PWM on Algorithm 1's pulse grid (Table 13 baseline)
 ``pwm_lqr``        LQR at 1 kHz with PWM-quantized input (Fig 73 baseline)
+``mpc``            constrained MPC (Clarabel) at 1 kHz, quantized to whole levels (peer)
 ``msdsvs``         MSDSVS saccade, zero residual vibration: min switches / min time,
                    bounded / actuator / pair levels, robust (ZVD-like), tick grid (§3.1)
 ``um_zv``          unity-magnitude ZV shaper +D -D +D (integer)
@@ -23,6 +24,7 @@ True
 
 from __future__ import annotations
 
+from qcontrol.synth import mpc as _mpc
 from qcontrol.synth import pursuit as _pursuit
 from qcontrol.synth import pwm as _pwm
 from qcontrol.synth import saccade as _saccade
@@ -42,7 +44,7 @@ __all__ = [
 ]
 
 METHODS: tuple[Method, ...] = (_step.METHOD, _pursuit.METHOD, _pwm.OPEN_LOOP_METHOD,
-                               _pwm.LQR_METHOD, *_saccade.METHODS)
+                               _pwm.LQR_METHOD, _mpc.MPC_METHOD, *_saccade.METHODS)
 
 
 def method_names() -> tuple[str, ...]:

@@ -27,7 +27,8 @@ from qcontrol.synth.pwm.options import (
 )
 from qcontrol.timeline import Exposure, Timeline
 
-__all__ = ["LQR_METHOD", "level_model", "lqr_gain", "pwm_lqr", "sample_instants"]
+__all__ = ["LQR_METHOD", "level_model", "lqr_gain", "pwm_lqr", "reference_trajectory",
+           "sample_instants"]
 
 
 def _observability(a: np.ndarray, c: np.ndarray) -> np.ndarray:
@@ -76,7 +77,7 @@ class _HoldMaps:
         return (self._map(span) @ np.append(x, float(level)))[:-1]
 
 
-def _reference_trajectory(
+def reference_trajectory(
     a: np.ndarray, b: np.ndarray, c: np.ndarray,
     level: Callable[[np.ndarray], np.ndarray], rate: Callable[[np.ndarray], np.ndarray],
     times: np.ndarray, end: float,
@@ -86,6 +87,18 @@ def _reference_trajectory(
     Model inversion; the last sample ends at ``end`` (it may be a partial one).
     ``level`` and ``rate`` are the reference output (the level coordinate) and its
     first derivative; higher derivatives are finite differences on a 0.1 ms grid.
+    Used by PWM-LQR and the MPC peer (:mod:`qcontrol.synth.mpc`).
+
+    Examples
+    --------
+    >>> import numpy as np, qcontrol as qc
+    >>> from qcontrol.synth.pwm.lqr import level_model, reference_trajectory
+    >>> s = level_model(qc.Plant.thesis())
+    >>> a, b, c = (np.asarray(m, dtype=float) for m in (s.A, s.B, s.C))
+    >>> x, u = reference_trajectory(a, b, c, lambda t: 0 * t + 1.0, lambda t: 0 * t,
+    ...                             np.arange(3) * 1e-3, 3e-3)
+    >>> x[0].round(9).tolist(), u.round(9).tolist()   # resting on level 1: state and input
+    ([1.0, 1.0, 1.0], [1.0, 1.0, 1.0])
     """
     n = a.shape[0]
     fine = np.arange(times[0], end + 1e-12, 1e-4)
@@ -208,7 +221,7 @@ def _design(plant: Plant, task: PursuitTask, options: LqrOptions) -> Timeline:
     desired = desired_motion(model, task, lag_compensation=False)  # checks eq 47's range
     span = float(model.angle_of_level(task.target_level) - model.angle_of_level(task.start_level))
     times, lengths = sample_instants(task.duration, rate_hz)
-    x_ref, u_ref = _reference_trajectory(  # the level p = p_k + direction · x (normalised)
+    x_ref, u_ref = reference_trajectory(  # the level p = p_k + direction · x (normalised)
         a, b, c, lambda t: task.start_level + direction * desired(t),
         lambda t: direction * task.profile.derivative(t) / span, times, task.duration)
     lo, hi = sorted((task.start_level, task.target_level))
