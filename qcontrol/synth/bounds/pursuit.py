@@ -66,6 +66,7 @@ below that changes the bound (``docs/pursuit.md``).
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Any
@@ -111,8 +112,8 @@ class PursuitLimit:
     rms_deg : float
         The certified lower bound on the RMS error (degrees, the metric's units).
     relaxed_rms_deg : float
-        RMS of the relaxed optimum without the remainder slack (the bound's
-        ``ε = 0`` value: what a real-valued input on the grid reaches, to ``O(h²)``).
+        RMS the model predicts for the optimal moments with their slack left out
+        (``≥ rms_deg``; the two differ by the remainder's effect, ``O(h²)``).
     max_remainder_level : float
         Largest ``ε_i`` (levels) used, the certified slack.
     input_total_variation : float
@@ -285,8 +286,10 @@ def _solve_on_model(model: Plant, task: PursuitTask, samples: np.ndarray, nodes:
         constraints.append(cp.sum(cp.abs(averages[pairs + 1] - averages[pairs])) <= max_switches)
     problem = cp.Problem(cp.Minimize(cp.sum_squares(error) / samples.size), constraints)
     try:
-        problem.solve(solver=cp.CLARABEL, verbose=False, max_iter=max_iterations,
-                      tol_gap_abs=_TOL, tol_gap_rel=_TOL, tol_feas=_TOL)
+        with warnings.catch_warnings():  # an inaccurate solution is refused below, by name
+            warnings.simplefilter("ignore", UserWarning)
+            problem.solve(solver=cp.CLARABEL, verbose=False, max_iter=max_iterations,
+                          tol_gap_abs=_TOL, tol_gap_rel=_TOL, tol_feas=_TOL)
         status = str(problem.status)
     except cp.error.SolverError as error:  # cvxpy raises when Clarabel returns no solution
         status = f"solver_error ({error})"
@@ -379,8 +382,9 @@ def pursuit_limit(
                          f"start level {task.start_level}")
     if not (isinstance(refine, int) and refine >= 1):
         raise ValueError(f"refine={refine!r} must be an integer >= 1")
-    if max_switches is not None and max_switches < 0:
-        raise ValueError(f"max_switches={max_switches!r} must be >= 0 or None")
+    if max_switches is not None and max_switches < 1:
+        raise ValueError(f"max_switches={max_switches!r} must be >= 1 or None (a command without "
+                         "switches holds the start level: evaluate it directly)")
     window = (task.window.start, task.window.end)
     samples = _window_samples(window, sample_period)
     nodes, index = _nodes(samples, refine)

@@ -28,6 +28,12 @@ from scipy import sparse
 __all__ = ["MpcProblem"]
 
 
+def _root(weight: np.ndarray) -> np.ndarray:
+    """``L`` with ``Lᵀ L = W`` for a symmetric PSD ``W`` (eigen-decomposition)."""
+    values, vectors = np.linalg.eigh((weight + weight.T) / 2.0)
+    return np.sqrt(np.clip(values, 0.0, None))[:, None] * vectors.T
+
+
 class MpcProblem:
     """A condensed box-constrained MPC QP on a ZOH model, solved by Clarabel directly.
 
@@ -80,6 +86,9 @@ class MpcProblem:
         self.weights = weights
         self._gq = forced.T @ weights                          # Gᵀ Q̄
         self.hessian = 2.0 * (self._gq @ forced + self.weight_input * np.eye(N))
+        # the solver sees the cost divided by the Hessian's largest diagonal entry (same
+        # minimiser, objective of order one for its absolute and relative tolerances)
+        self._scale = 1.0 / float(np.max(np.diag(self.hessian)))
         lo, hi = self.bounds
         box = sparse.vstack([sparse.identity(N), -sparse.identity(N)]).tocsc()
         settings = clarabel.DefaultSettings()
@@ -87,8 +96,9 @@ class MpcProblem:
         settings.presolve_enable = False        # data updates need the problem as given
         settings.input_sparse_dropzeros = False
         settings.max_threads = 1                # deterministic and no thread start-up per solve
+        settings.tol_gap_abs = settings.tol_gap_rel = settings.tol_feas = 1e-10
         self._solver = clarabel.DefaultSolver(
-            sparse.triu(sparse.csc_matrix(self.hessian)).tocsc(), np.zeros(N), box,
+            sparse.triu(sparse.csc_matrix(self.hessian * self._scale)).tocsc(), np.zeros(N), box,
             np.concatenate([np.full(N, hi), np.full(N, -lo)]),
             [clarabel.NonnegativeConeT(2 * N)], settings)
 
@@ -118,7 +128,7 @@ class MpcProblem:
         >>> status, u.round(4).tolist()   # unconstrained optimum of the small QP
         ('Solved', [0.6, 0.2])
         """
-        self._solver.update(q=self.linear_term(x0, x_ref, u_ref))
+        self._solver.update(q=self._scale * self.linear_term(x0, x_ref, u_ref))
         solution = self._solver.solve()
         return np.asarray(solution.x, dtype=float), str(solution.status)
 
@@ -150,7 +160,8 @@ class MpcProblem:
         lo, hi = self.bounds
         constraints = [x[0] == x0, u >= lo, u <= hi]
         constraints += [x[j + 1] == self.phi @ x[j] + self.gamma * u[j] for j in range(N)]
-        stage = sum(cp.quad_form(x[j] - x_ref[j - 1], self.q_state) for j in range(1, N))
-        cost = (stage + cp.quad_form(x[N] - x_ref[N - 1], self.terminal)
+        root_q, root_s = _root(self.q_state), _root(self.terminal)  # ‖L z‖² = zᵀ W z (DPP form)
+        stage = sum(cp.sum_squares(root_q @ (x[j] - x_ref[j - 1])) for j in range(1, N))
+        cost = (stage + cp.sum_squares(root_s @ (x[N] - x_ref[N - 1]))
                 + self.weight_input * cp.sum_squares(u - u_ref))
         return cp.Problem(cp.Minimize(cost), constraints), u, (x0, x_ref, u_ref)
