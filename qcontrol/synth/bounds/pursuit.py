@@ -132,6 +132,16 @@ class PursuitLimit:
         Clarabel's status.
     meta : mapping
         Solver facts (primal/dual objective, iterations).
+
+    Examples
+    --------
+    >>> import qcontrol as qc
+    >>> from qcontrol.synth.bounds import pursuit_limit
+    >>> from qcontrol.synth.pursuit import make_task
+    >>> p = qc.Plant.thesis()
+    >>> limit = pursuit_limit(p, make_task(p, "half_sine", duration_s=0.03, amplitude=0.3))
+    >>> limit.bounds, limit.samples, limit.intervals, limit.max_switches
+    ((0, 1), 300, 300, None)
     """
 
     rms_deg: float
