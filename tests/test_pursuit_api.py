@@ -16,7 +16,7 @@ from qcontrol.profiles import Profile
 from qcontrol.scenario import ScenarioError, parse_scenario
 from qcontrol.synth import get_method
 from qcontrol.synth.pursuit import InfeasiblePrimitiveError, make_task, optimise_timings, track
-from qcontrol.synth.pwm.lqr import _reference_trajectory
+from qcontrol.synth.pwm.lqr import reference_trajectory
 
 P3 = qc.Plant.thesis(order=3)
 P2 = P3.second_order_part()
@@ -198,7 +198,7 @@ def test_public_functions_document_parameters_and_returns():
         assert "{shared}" not in doc
         for name in ("profile", "duration", "start_level, target_level", "amplitude"):
             assert f"\n    {name}" in doc, (function.__name__, name)
-    hints = typing.get_type_hints(_reference_trajectory)
+    hints = typing.get_type_hints(reference_trajectory)
     assert set(hints) == {"a", "b", "c", "level", "rate", "times", "end", "return"}
 
 
