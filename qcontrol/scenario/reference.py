@@ -159,6 +159,11 @@ METRIC_DOCS: Mapping[str, str] = {
     "total_time_ms": "end of the last exposure (or switch) of a scan",
     "robust_residual_pct": "largest residual vibration over ±10 % natural-frequency error, "
                            "% of the move",
+    "rms_over_limit": "`rms_error_deg` divided by the pursuit limit: the lowest RMS error any "
+                      "command within the level bounds can reach (a certified lower bound, SOCP by "
+                      "Clarabel through cvxpy); also adds a row for the limit itself",
+    "solve_ms_per_sample": "median solver time per control sample of an online method (MPC); "
+                           "n/a for offline designs",
 }
 
 _UNITS = (("_hz", "Hz"), ("_s", "s"), ("_deg", "deg"), ("_ms", "ms"), ("_pct", "%"))
