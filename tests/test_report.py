@@ -163,7 +163,8 @@ def test_quick_keeps_four_spaced_cases_and_the_referenced_ones():
     q = quick_scenario(s)
     assert [label for label, _ in q.cases] == ["0->1", "0->6", "0->11", "0->16"] and q.methods == s.methods
     t = qc.load_scenario(shipped_scenarios_dir() / "table13_test3.yaml")
-    assert [m.label for m in quick_scenario(t).methods] == ["Algorithm 1", "open-loop PWM", "PWM-LQR 1 kHz"]
+    assert [m.label for m in quick_scenario(t).methods] == ["Algorithm 1", "open-loop PWM", "PWM-LQR 1 kHz",
+                                                              "MPC 1 kHz nearest", "MPC 1 kHz sigma-delta"]
     kept = quick_scenario(t, {("half_sine 407 ms", "Algorithm 1 + joint rms timings")})
     assert "Algorithm 1 + joint rms timings" in [m.label for m in kept.methods]
 

@@ -134,10 +134,10 @@ def output_path(value: str, flag: str, *, folder: bool = False) -> Path:
     >>> root = pathlib.Path(tempfile.mkdtemp())
     >>> output_path(str(root / "r.json"), "--report") == root / "r.json"
     True
-    >>> output_path("/nonexistent/r.json", "--report")
+    >>> output_path(str(root / "missing" / "r.json"), "--report")  # doctest: +ELLIPSIS
     Traceback (most recent call last):
     ...
-    ValueError: --report /nonexistent/r.json: the folder /nonexistent does not exist
+    ValueError: --report .../missing/r.json: the folder .../missing does not exist
     >>> _ = (root / "file").write_text("x")
     >>> output_path(str(root / "file"), "-o", folder=True)  # doctest: +ELLIPSIS
     Traceback (most recent call last):
