@@ -385,7 +385,7 @@ sections:
         unit: fraction
         thesis: 0.41
         ours: {improvement: [[vision, panorama_sweep, "dynamics + Wiener deblurring", difference],
-                             [vision, panorama_sweep, {case: "cv2.Stitcher*"}, difference]]}
+                             [vision, panorama_sweep, {case: "cv2.Stitcher PANORAMA (feature-based)*"}, difference]]}
         why: one open-source peer (cv2.Stitcher) on rendered frames vs three commercial programs given two extra clean frames
         headline: true
       - id: fig58_deblur_gain
