@@ -87,6 +87,37 @@ def modal_states(plant: Plant, times: np.ndarray, deltas: np.ndarray) -> np.ndar
     return out
 
 
+def sample_times(t: object, name: str = "t") -> np.ndarray:
+    """``t`` as a float array of sample times, else ``TypeError``/``ValueError`` naming it.
+
+    A time that is not a real number (``None``, a string, an object) or is NaN has no
+    response: it is refused rather than answered with NaN.
+
+    Examples
+    --------
+    >>> from qcontrol.simulate import sample_times
+    >>> sample_times([0, 0.5]).tolist()
+    [0.0, 0.5]
+    >>> sample_times(None)
+    Traceback (most recent call last):
+    ...
+    TypeError: t=None must be a time or an array of times in seconds (real numbers); got NoneType
+    """
+    if t is None or isinstance(t, (str, bytes)):
+        raise TypeError(f"{name}={t!r} must be a time or an array of times in seconds "
+                        f"(real numbers); got {type(t).__name__}")
+    try:
+        times = np.asarray(t, dtype=float)
+    except (TypeError, ValueError):
+        shown = repr(t)
+        shown = shown if len(shown) <= 60 else shown[:57] + "..."
+        raise TypeError(f"{name}={shown} must be a time or an array of times in seconds "
+                        f"(real numbers); got {type(t).__name__}") from None
+    if np.isnan(times).any():
+        raise ValueError(f"{name} contains NaN: every sample time must be a number of seconds")
+    return times
+
+
 class Response:
     """Reusable evaluator of one command on one plant (modal states computed once).
 
@@ -133,7 +164,7 @@ class Response:
         """
         if derivative < 0:
             raise ValueError(f"derivative={derivative!r} must be >= 0")
-        t = np.asarray(t, dtype=float)
+        t = sample_times(t)
         flat = t.reshape(-1)
         out = np.zeros(flat.size) if derivative else np.full(flat.size, self._initial)
         if self._times.size == 0:
@@ -310,7 +341,7 @@ class Residual:
         """
         if not plant.is_linear and self.plant is not None:
             plant = self.plant
-        dt = np.asarray(t, dtype=float) - self.time
+        dt = sample_times(t) - self.time
         out = (
             self.amplitude
             * np.exp(-plant.decay_rate * dt)

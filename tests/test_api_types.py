@@ -57,3 +57,28 @@ def test_load_scenario_of_a_binary_file_names_the_file(tmp_path, capsys):
     assert main(["compare", str(path)]) == 2
     err = capsys.readouterr().err.strip()
     assert err == f"qcontrol: error: {path}: not a text scenario (byte 0x89 at offset 0 is not UTF-8)"
+
+
+@pytest.mark.parametrize("call", [
+    lambda: qc.pursuit(None, "ramp", duration_s=0.3),
+    lambda: qc.pwm_open_loop("thesis", "ramp", duration_s=0.3),
+    lambda: qc.pwm_lqr(3, "ramp", duration_s=0.3),
+], ids=["pursuit", "pwm_open_loop", "pwm_lqr"])
+def test_a_pursuit_method_given_a_non_plant_is_a_type_error_naming_plant(call):
+    with pytest.raises(TypeError, match=r"^plant=.* must be a qcontrol.Plant"):
+        call()
+
+
+@pytest.mark.parametrize("times", [None, "t", ["0.1", "x"], object()])
+@pytest.mark.parametrize("function", [qc.simulate, qc.velocity,
+                                      lambda p, c, t: qc.residual(p, c).deviation(p, t)],
+                         ids=["simulate", "velocity", "residual.deviation"])
+def test_sample_times_that_are_not_numbers_are_a_type_error_naming_t(function, times):
+    with pytest.raises(TypeError, match=r"^t=.* must be a time or an array of times"):
+        function(P, TL, times)
+
+
+def test_a_nan_sample_time_is_refused_rather_than_answered_with_nan():
+    with pytest.raises(ValueError, match="t contains NaN"):
+        qc.simulate(P, TL, np.array([0.0, np.nan]))
+    assert qc.simulate(P, TL, np.zeros((2, 3))).shape == (2, 3)  # any shape stays allowed

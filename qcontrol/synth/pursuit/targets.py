@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from qcontrol.plant import Plant
+from qcontrol.plant import Plant, require_plant
 from qcontrol.profiles import SHAPES, Profile
 from qcontrol.synth.base import PursuitTask
 from qcontrol.timeline import Exposure
@@ -143,6 +143,7 @@ def make_task(
     >>> round(float(down.profile(0.3)), 5)  # half a level toward level 0
     -0.32035
     """
+    require_plant(plant)
     duration = renamed_duration(duration_s, duration, where="make_task")
     if isinstance(profile, Profile):
         if duration is not None and abs(duration - profile.duration) > 1e-12:
