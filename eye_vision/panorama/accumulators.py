@@ -90,11 +90,13 @@ class FeatherSum:
         weight = feather_weight(mask, self.sharpness)
         box = (slice(y, y + rows), slice(x, x + cols))
         scratch = self._scratch(rows, cols)
-        scratch[...] = image.reshape(rows, cols, -1)         # cast once, then float32 SIMD loops
-        np.multiply(scratch, weight[..., None], out=scratch)
-        target = self.sum[box]
-        np.add(target, scratch, out=target)
-        np.add(self.weight[box], weight, out=self.weight[box])
+        scratch[...] = image.reshape(rows, cols, -1)         # cast once (accumulateProduct wants one type)
+        channels = self.sum.shape[2]
+        weights = weight if channels == 1 else cv2.merge((weight,) * channels)
+        # sum += image · weight in one OpenCV pass, in place on the tile's box of the canvas
+        cv2.accumulateProduct(scratch[..., 0] if channels == 1 else scratch, weights,
+                              self.sum[box][..., 0] if channels == 1 else self.sum[box])
+        cv2.accumulate(weight, self.weight[box])
 
     def _scratch(self, rows: int, cols: int) -> np.ndarray:
         """A reused float32 buffer of at least ``(rows, cols, channels)``."""
