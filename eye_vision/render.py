@@ -167,11 +167,22 @@ def sub_exposure_angles(plant: Plant, timeline: Command, exposure: Exposure | tu
     return (times, angles, zeros) if axis == "pan" else (times, zeros, angles)
 
 
+_MAX_DEFAULT_SAMPLES = 4096   # views the default may average (a VGA frame: ~4 s); more is an error
+
+
 def _default_samples(pan: np.ndarray, tilt: np.ndarray, camera: Camera) -> int:
-    """Enough instants that consecutive views differ by <= 0.1 px at the image centre."""
+    """Enough instants that consecutive views differ by <= 0.1 px at the image centre; never
+    silently fewer: a motion needing more than the limit is refused, naming what it needs."""
     rows, cols = camera.content_shift_px(pan, tilt)
     step = float(max(np.max(np.abs(np.diff(rows)), initial=0), np.max(np.abs(np.diff(cols)), initial=0)))
-    return int(min(max(math.ceil(step * pan.size / 0.1), 16), 4096))
+    needed = max(math.ceil(step * pan.size / 0.1), 16)
+    if needed > _MAX_DEFAULT_SAMPLES:
+        extent = float(max(np.ptp(rows), np.ptp(cols)))
+        raise ValueError(f"samples=None: the {extent:.4g} px blur needs {needed} views for <= 0.1 px between "
+                         f"them, more than the default's limit of {_MAX_DEFAULT_SAMPLES}; pass samples= "
+                         "explicitly (fewer views average coarser steps), or check the focal length and "
+                         "the exposure")
+    return needed
 
 
 def render_blurred(

@@ -103,6 +103,15 @@ def test_another_plant_and_noise():
     np.testing.assert_allclose(levels, np.round(levels), atol=1e-3)   # 8-bit quantisation
 
 
+def test_render_never_silently_caps_the_default_sample_count():
+    """An 845 px blur needs ~12 700 views for 0.1 px steps: the default refuses (it used to
+    average 4096 views, 0.2 px apart, without a word); an explicit count is the caller's choice."""
+    camera, tl, window = ev.Camera(64, 48, 3000.0), qc.Timeline.step(0, 16), (0.0, 0.03)
+    with pytest.raises(ValueError, match=r"samples=None: the 84\d(\.\d+)? px blur needs 1\d{4} views"):
+        ev.render_blurred(_scene(), camera, PLANT, tl, window)
+    assert ev.render_blurred(_scene(), camera, PLANT, tl, window, samples=64).shape == (48, 64)
+
+
 @pytest.mark.parametrize("kwargs, error, match", [
     ({"scene": np.zeros((4, 4, 2))}, ValueError, "scene shape"),
     ({"scene": np.zeros((4, 4), bool)}, TypeError, "scene dtype"),
