@@ -367,3 +367,17 @@ def test_rectified_deblurring_of_a_wide_field_colour_frame():
     assert rectified["wiener"] > plain["wiener"] + 1.0
     assert rectified["sparse"] > plain["sparse"] + 3.0
     assert rectified["sparse"] >= max(rectified["wiener"], rectified["richardson_lucy"]) + 1.0
+
+
+def test_plans_for_one_camera_share_its_cylinder_maps():
+    """A panorama builds one plan per frame (one PSF each): the camera's cylinder maps are
+    built once, not per plan (they cost more than the plan)."""
+    camera = ev.Camera(64, 48, 70.0)
+    a = np.zeros((5, 5))
+    a[2, :3] = 1 / 3
+    b = np.zeros((5, 5))
+    b[2, 1:] = 1 / 4
+    first = ev.deconvolution_plan(a, (48, 64), camera=camera)
+    second = ev.deconvolution_plan(b, (48, 64), camera=camera)
+    assert first.rectifier is second.rectifier
+    assert ev.deconvolution_plan(a, (48, 64), camera=camera, axis="tilt").rectifier is not first.rectifier

@@ -34,6 +34,10 @@ from eye_vision.deblur.wiener import WienerSolver
 
 __all__ = ["METHODS", "DeblurPlan", "deblur", "deconvolution_plan"]
 
+#: the cylinder maps of a camera, shared by every plan for it: a panorama builds one plan per
+#: frame (each frame has its own PSF) and the maps, read-only, cost more than the plan itself
+_rectifier = functools.lru_cache(maxsize=8)(Rectifier.build)
+
 _SOLVERS = {"wiener": WienerSolver, "richardson_lucy": RichardsonLucySolver, "sparse": SparseSolver}
 METHODS = tuple(_SOLVERS)
 
@@ -210,7 +214,7 @@ def deconvolution_plan(psf: np.ndarray, frame_shape: tuple[int, ...], *, method:
         if (camera.height, camera.width) != (rows, cols):
             raise ValueError(f"camera is {camera.height}x{camera.width} (rows x cols), the frames "
                              f"{rows}x{cols}")
-        rectifier = Rectifier.build(camera, axis)
+        rectifier = _rectifier(camera, axis)
         rows, cols = rectifier.shape
     elif axis not in ("pan", "tilt"):
         raise ValueError(f"axis={axis!r} must be 'pan' or 'tilt'")
