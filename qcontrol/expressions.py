@@ -6,9 +6,9 @@ constants ``pi`` and ``e``, the operators ``+ - * / **`` and unary ``-``/``+``, 
 of the functions in :data:`FUNCTIONS` with positional arguments.  The tree is then turned
 into nested numpy closures, so nothing of the text is ever executed: no names, attributes,
 subscripts, comprehensions, lambdas or keyword arguments can reach Python.  Its size is
-bounded (:data:`MAX_CHARACTERS`, :data:`MAX_NODES`); numbers are floats, so ``9**9**9``
-overflows to ``inf`` (refused where the values are checked) instead of building a huge
-integer.
+bounded (:data:`MAX_CHARACTERS`, :data:`MAX_NODES`); numbers are floats (a literal beyond
+the float range is refused), so ``9**9**9`` overflows to ``inf`` (refused where the values
+are checked) instead of building a huge integer.
 """
 
 from __future__ import annotations
@@ -29,6 +29,7 @@ FUNCTIONS: dict[str, Callable[..., np.ndarray]] = {
 #: how many arguments each function takes (a ufunc's extra positional one is ``out``)
 _ARITY = {name: 2 if name in ("minimum", "maximum") else 1 for name in FUNCTIONS}
 _CONSTANTS = {"pi": np.pi, "e": np.e}
+_LARGEST = float(np.finfo(float).max)
 _BINARY = {ast.Add: np.add, ast.Sub: np.subtract, ast.Mult: np.multiply,
            ast.Div: np.divide, ast.Pow: np.power}
 _UNARY = {ast.USub: np.negative, ast.UAdd: np.positive}
@@ -103,7 +104,12 @@ def _refuse(node: ast.AST, text: str, where: str) -> ValueError:
 def _build(node: ast.AST, text: str, where: str) -> Callable[[np.ndarray], np.ndarray]:
     """A closure ``t -> values`` for one whitelisted node (anything else is refused)."""
     if isinstance(node, ast.Constant) and type(node.value) in (int, float):
-        value = float(node.value)
+        value = float(node.value) if abs(node.value) <= _LARGEST else np.inf
+        if not np.isfinite(value):  # 1e999 is inf; int(10**400) does not convert
+            token = ast.get_source_segment(text.strip(), node) or repr(node.value)
+            shown = token if len(token) <= 20 else token[:17] + "..."
+            raise ValueError(f"{where}: the number {shown!r} is beyond the float range "
+                             f"(about ±{_LARGEST:.2g})")
         return lambda t: np.full(np.shape(t), value)
     if isinstance(node, ast.Name):
         if node.id == "t":

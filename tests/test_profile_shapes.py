@@ -199,3 +199,12 @@ def test_bad_profiles_in_yaml_name_the_key(profile, match, tmp_path):
 
     with pytest.raises(ValueError, match=match):
         parse_scenario(_scenario(profile))
+
+
+@pytest.mark.parametrize("literal", ["1" + "0" * 400, "1e999", "2" + "0" * 309 + ".5"])
+def test_a_number_beyond_the_float_range_is_refused_naming_it(literal):
+    # an integer literal too large for a float raised OverflowError (a traceback from the CLI);
+    # a float literal beyond the range became inf silently
+    with pytest.raises(ValueError, match=r"^task.profile.expression: the number '[0-9.e]{1,17}"
+                                         r"(\.\.\.)?' is beyond the float range"):
+        compile_expression(f"{literal} * t", where="task.profile.expression")
