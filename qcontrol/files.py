@@ -7,6 +7,7 @@ either the previous file or none, never a truncated one (issue 9, item 10).
 from __future__ import annotations
 
 import os
+import stat
 from collections.abc import Callable
 from pathlib import Path
 
@@ -18,7 +19,8 @@ def write_whole(path: str | os.PathLike, write: Callable[[Path], object]) -> Pat
     rename it over ``path`` (atomic on one file system); on any exception, including
     ``KeyboardInterrupt``, the partial file is removed and the exception propagates.
 
-    The partial file keeps ``path``'s suffix, so writers that pick a format from it
+    A new file gets the mode the umask gives; a replaced one keeps its mode.  The
+    partial file keeps ``path``'s suffix, so writers that pick a format from it
     (``Figure.savefig``, ``numpy.savetxt``) write the same format.
 
     Examples
@@ -42,6 +44,8 @@ def write_whole(path: str | os.PathLike, write: Callable[[Path], object]) -> Pat
     partial = target.with_name(f".{target.name}.partial{target.suffix}")
     try:
         write(partial)
+        if target.is_file():  # keep the replaced file's mode, as writing it in place would
+            os.chmod(partial, stat.S_IMODE(target.stat().st_mode))
         os.replace(partial, target)
     except BaseException:
         partial.unlink(missing_ok=True)
