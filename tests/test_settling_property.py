@@ -96,3 +96,12 @@ def test_settling_time_matches_dense_sampling_on_designed_commands(case, band):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         check(plant, timeline, band)
+
+
+@pytest.mark.slow  # the dense grid: ~1 s quiet, 2.6 s under load
+@pytest.mark.parametrize(("start", "target", "band"), [(14, 12, 0.05)])
+def test_a_saccade_down_whose_last_candidate_sits_on_the_band_edge(start, target, band):
+    # found by 150 random examples of the property test on the code before the fix (its
+    # 25 derandomised ones passed there): brentq's 'f(a) and f(b) must have different signs'
+    plant = PLANTS[3]
+    check(plant, qc.saccade(plant, start, target, objective="min_switches"), band)
