@@ -121,10 +121,16 @@ def test_every_eye_vision_subcommand_help_imports_no_heavy_library():
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="eye_vision/panorama/cli.py (the panorama helper's) imports "
-                                       "the stitcher at module level; remove this mark once it is lazy")
 def test_eye_vision_panorama_help_imports_no_heavy_library():
     assert _loaded_after_help("eye_vision", ["panorama"]) in ("LOADED []", "LOADED ['numpy']")
+
+
+def test_the_panorama_choices_of_the_light_parser_are_the_library_ones():
+    from eye_vision.panorama.accumulators import BLENDS
+    from eye_vision.panorama.cli import BLEND_NAMES, PROJECTION_NAMES
+    from eye_vision.panorama.projection import PROJECTIONS
+
+    assert BLEND_NAMES == BLENDS and PROJECTION_NAMES == PROJECTIONS
 
 
 def test_the_deblur_choices_of_the_light_parser_are_the_library_methods():

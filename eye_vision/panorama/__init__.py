@@ -24,11 +24,31 @@ Examples
 ('plane', True, 10.0)
 """
 
-from eye_vision.panorama.compositor import Compositor, composite
-from eye_vision.panorama.placement import Placement, placements_from_angles, placements_from_model
-from eye_vision.panorama.projection import Canvas, choose_projection, swept_field_deg
-from eye_vision.panorama.stitching import Panorama, stitch
-from eye_vision.panorama.warping import Tile, warp_tile
+import importlib
+
+#: the public names and the module each comes from, imported on first use (PEP 562): the
+#: ``eye-vision panorama`` parser (``eye_vision.panorama.cli``) builds without OpenCV or scipy
+_PUBLIC = {
+    **dict.fromkeys(("Compositor", "composite"), "eye_vision.panorama.compositor"),
+    **dict.fromkeys(("Placement", "placements_from_angles", "placements_from_model"),
+                    "eye_vision.panorama.placement"),
+    **dict.fromkeys(("Canvas", "choose_projection", "swept_field_deg"), "eye_vision.panorama.projection"),
+    **dict.fromkeys(("Panorama", "stitch"), "eye_vision.panorama.stitching"),
+    **dict.fromkeys(("Tile", "warp_tile"), "eye_vision.panorama.warping"),
+}
+
+
+def __getattr__(name: str):
+    if name in _PUBLIC:
+        value = getattr(importlib.import_module(_PUBLIC[name]), name)
+        globals()[name] = value  # later look-ups are plain attribute reads
+        return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))
+
 
 __all__ = [
     "Canvas",

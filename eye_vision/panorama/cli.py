@@ -14,12 +14,10 @@ import math
 import sys
 import time
 
-from eye_vision import image_files as files
-from eye_vision.camera import Camera
-from eye_vision.panorama.accumulators import BLENDS
-from eye_vision.panorama.projection import PROJECTIONS
-from eye_vision.panorama.stitching import stitch
-from qcontrol.cli.support import load_timeline, plant_for_timeline
+#: the choices of --blend and --projection, named here so the parser builds without the
+#: library (OpenCV, scipy); tests pin them to eye_vision.panorama's BLENDS and PROJECTIONS
+BLEND_NAMES = ("feather", "multiband", "none")
+PROJECTION_NAMES = ("plane", "cylindrical", "spherical")
 
 __all__ = ["add_panorama_parser", "deblur_options", "run_panorama"]
 
@@ -124,9 +122,9 @@ def add_panorama_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentPar
                    help="Richardson-Lucy iterations (default: the method's, 10)")
     p.add_argument("--anchor", choices=("auto", "start", "centroid"), default="auto",
                    help="model placement (default: start with --deblur, centroid without)")
-    p.add_argument("--projection", choices=("auto",) + PROJECTIONS, default="auto",
+    p.add_argument("--projection", choices=("auto",) + PROJECTION_NAMES, default="auto",
                    help="canvas surface (auto: chosen by the field swept)")
-    p.add_argument("--blend", choices=BLENDS, default="feather",
+    p.add_argument("--blend", choices=BLEND_NAMES, default="feather",
                    help="blender; none pastes later frames over earlier ones")
     p.add_argument("--refine", action="store_true", help="correct placements by phase correlation")
     p.add_argument("--band-deg", type=float, help="largest refinement correction, deg "
@@ -145,6 +143,11 @@ def run_panorama(args: argparse.Namespace) -> int:
     >>> main(["panorama", "a.png", "b.png", "--angles", "0", "-o", "pano.png"])  # checked first
     2
     """
+    from eye_vision import image_files as files
+    from eye_vision.camera import Camera
+    from eye_vision.panorama.stitching import stitch
+    from qcontrol.cli.support import load_timeline, plant_for_timeline
+
     out = files.check_output_path(args.output, files.IMAGE_SUFFIXES)
     if args.angles is not None and len(args.angles) != len(args.frames):
         raise ValueError(f"{len(args.frames)} frames but {len(args.angles)} --angles: one per frame")
