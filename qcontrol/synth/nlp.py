@@ -54,7 +54,15 @@ _ACCEPTED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 
 
 class SolverError(ValueError):
-    """IPOPT did not reach an optimum: the message names the task and the solver status."""
+    """IPOPT did not reach an optimum: the message names the task and the solver status.
+
+    Examples
+    --------
+    >>> from qcontrol.synth.nlp import SolverError
+    >>> isinstance(SolverError("toy: IPOPT stopped with status 'Maximum_Iterations_Exceeded'"),
+    ...            ValueError)
+    True
+    """
 
 
 def level_expression(plant: Plant, deltas: Sequence[float], times: Any, samples: Any,
