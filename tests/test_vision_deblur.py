@@ -367,3 +367,20 @@ def test_rectified_deblurring_of_a_wide_field_colour_frame():
     assert rectified["wiener"] > plain["wiener"] + 1.0
     assert rectified["sparse"] > plain["sparse"] + 3.0
     assert rectified["sparse"] >= max(rectified["wiener"], rectified["richardson_lucy"]) + 1.0
+
+
+def test_richardson_lucy_is_homogeneous_at_16_bit_scale():
+    """RL on a frame in 0..65535 equals RL on the same frame in 0..1, times 65535 (review11: the
+    float32 iteration on raw 16-bit values overflowed to NaN / inf near dark pixels)."""
+    from skimage import data
+
+    import eye_vision as ev
+    import qcontrol as qc
+    plant, cam = qc.Plant.thesis(), ev.Camera.from_field_of_view(320, 240, horizontal_fov_deg=40.0)
+    tl, window = qc.Timeline.step(0, 4), (0.01, 0.04)
+    kernel = ev.psf_from_timeline(plant, tl, window, cam)
+    frame = ev.render_blurred(data.astronaut() / 255.0, cam, plant, tl, window)
+    unit = ev.deblur(frame, kernel, method="richardson_lucy")
+    big = ev.deblur(frame * 65535.0, kernel, method="richardson_lucy") / 65535.0
+    assert np.isfinite(big).all()
+    np.testing.assert_allclose(big, unit, atol=1e-3)   # float32 round-off, 1/4 of an 8-bit level

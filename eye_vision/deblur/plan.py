@@ -128,8 +128,9 @@ class DeblurPlan:
         if self.method == "richardson_lucy" and low < 0 and float(image.min()) < 0:
             raise ValueError(f"image minimum {float(image.min())!r} < 0: Richardson-Lucy needs "
                              "non-negative intensities")
-        # Wiener and RL are linear / homogeneous in the intensity: they run on the raw values.
-        # The sparse prior (|∇x|^α) is not: its weights are for a frame whose peak is 1, so the
+        # Wiener is linear in the intensity: it runs on the raw values. The sparse prior (|∇x|^α)
+        # is not homogeneous, and RL is not in float32 (absolute floor, overflow at 16-bit scale):
+        # they are for a frame whose peak is 1, so the
         # frame is divided by its own peak and the result multiplied back — deblur(k·x) = k·deblur(x)
         # for every method, whatever the units (uint8, uint16, floats in 0..1 or 0..4095)
         scale = 1.0

@@ -16,7 +16,8 @@ from eye_vision.deblur.grid import Grid
 
 __all__ = ["RichardsonLucySolver"]
 
-_TINY = np.float32(1e-12)
+_TINY = np.float32(1e-6)   # relative: the plan runs RL on frame / peak; a float32 floor of 1e-12
+# let a bright pixel beside an exactly black region divide by round-off (chaotic, NaN at 16-bit scale)
 
 
 @dataclass(frozen=True, eq=False)
@@ -43,7 +44,10 @@ class RichardsonLucySolver:
     start: str
     normaliser: np.ndarray | None
 
-    scale_invariant = True   # output scales with the input (no 0..1 normalisation needed)
+    # homogeneous in exact arithmetic, but not in float32: the ratio's floor (_TINY) and round-off
+    # are absolute, so on raw 16-bit values the iteration overflowed to inf / NaN near dark pixels.
+    # The plan runs it on the frame / its peak and multiplies back.
+    scale_invariant = False
 
     @classmethod
     def build(cls, grid: Grid, kernel: np.ndarray, *, iterations: int = 10,
