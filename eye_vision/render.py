@@ -101,7 +101,15 @@ def _check_scene(scene: np.ndarray) -> np.ndarray:
 
 def _warp(scene: np.ndarray, camera: Camera, pan_deg: float, tilt_deg: float,
           interpolation: str) -> np.ndarray:
+    if not (np.isfinite(pan_deg) and np.isfinite(tilt_deg)):
+        raise ValueError(f"pan_deg={pan_deg!r}, tilt_deg={tilt_deg!r} must be finite")
     matrix = _scene_homography(scene.shape, camera, pan_deg, tilt_deg)
+    corners = np.array([[0.0, camera.width - 1.0, 0.0, camera.width - 1.0],
+                        [0.0, 0.0, camera.height - 1.0, camera.height - 1.0], [1.0, 1.0, 1.0, 1.0]])
+    if np.any((matrix @ corners)[2] <= 0):   # a corner's ray misses the plane (behind the camera)
+        raise ValueError(f"pan_deg={pan_deg!r}, tilt_deg={tilt_deg!r}: the frame's field of view "
+                         "reaches 90 deg or more off the scene plane's axis, so part of the view "
+                         "does not see the scene")
     flags = _INTERPOLATION[interpolation] | cv2.WARP_INVERSE_MAP
     out = cv2.warpPerspective(scene, matrix, (camera.width, camera.height), flags=flags,
                               borderMode=cv2.BORDER_REFLECT)

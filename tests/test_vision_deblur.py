@@ -384,3 +384,12 @@ def test_richardson_lucy_is_homogeneous_at_16_bit_scale():
     big = ev.deblur(frame * 65535.0, kernel, method="richardson_lucy") / 65535.0
     assert np.isfinite(big).all()
     np.testing.assert_allclose(big, unit, atol=1e-3)   # float32 round-off, 1/4 of an 8-bit level
+
+
+@pytest.mark.parametrize("shape", [(1, 1), (1, 7), (7, 1), (1, 1, 3)])
+def test_one_pixel_wide_frame_deblurs_with_automatic_nsr(shape):
+    """review11: the automatic NSR divided by zero on a frame one pixel wide (ZeroDivisionError)."""
+    import eye_vision as ev
+    frame = np.full(shape, 100, np.uint8)
+    out = ev.deblur(frame, np.ones((1, 1)), method="wiener", nsr="auto")
+    assert out.shape == frame.shape and np.array_equal(out, frame)

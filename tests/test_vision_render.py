@@ -116,3 +116,15 @@ def test_render_rejects_bad_input(kwargs, error, match):
             "exposure": (0.0, 0.01)} | kwargs
     with pytest.raises(error, match=match):
         ev.render_blurred(**args)
+
+
+@pytest.mark.parametrize("pan, tilt", [(float("nan"), 0.0), (0.0, float("inf")), (100.0, 0.0),
+                                       (180.0, 0.0), (0.0, -85.0)])
+def test_view_at_a_non_finite_or_averted_angle_is_refused(pan, tilt):
+    """review11: NaN gave a white frame, inf 'math domain error', 100/180 deg a view of the
+    plane from behind the camera; now one line naming the angles."""
+    cam = ev.Camera.from_field_of_view(160, 120, horizontal_fov_deg=40.0)
+    scene = np.zeros((240, 320), np.uint8)
+    with pytest.raises(ValueError, match="pan_deg="):
+        ev.render_view(scene, cam, pan, tilt)
+    assert ev.render_view(scene, cam, 60.0, 0.0).shape == (120, 160)   # 60 + 20 deg still sees it

@@ -69,6 +69,8 @@ def estimate_noise(stack: np.ndarray) -> float:
 
 def _variance(values: np.ndarray) -> float:
     flat = values.reshape(-1)
+    if flat.size == 0:   # a frame one pixel wide has no difference along that axis
+        return 0.0
     mean = float(flat.mean(dtype=np.float64))
     return float(np.vdot(flat, flat)) / flat.size - mean * mean
 
