@@ -170,3 +170,14 @@ def test_peer_refuses_a_single_frame_and_reports_failure():
         feature_stitch([FRAME])
     result = feature_stitch([np.full((120, 160), 100, np.uint8)] * 2)
     assert not result.success and "cv2.Stitcher" in result.message
+
+
+def test_a_canvas_too_large_for_memory_is_refused_in_one_line():
+    """review11: a focal-length typo (1e9 px) planned a 134-million-column canvas and died with
+    MemoryError (179 GiB); now a ValueError naming the size, the limit and focal_length_px."""
+    from eye_vision.panorama.projection import MAX_CANVAS_PIXELS
+    frames = [np.zeros((48, 64), np.uint8)] * 2
+    with pytest.raises(ValueError, match="MAX_CANVAS_PIXELS.*focal_length_px"):
+        ev.stitch(frames, angles=[0.0, 3.0], camera=ev.Camera(64, 48, 1e9))
+    assert MAX_CANVAS_PIXELS >= 17 * 1600 * 1200   # a 17-frame UVGA sweep still fits
+    assert ev.stitch(frames, angles=[0.0, 3.0], camera=CAM).image.shape[0] >= 47

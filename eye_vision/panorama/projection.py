@@ -25,7 +25,10 @@ import numpy as np
 from eye_vision.camera import Camera
 from eye_vision.panorama.placement import Placement
 
-__all__ = ["PROJECTIONS", "Canvas", "choose_projection", "swept_field_deg"]
+__all__ = ["MAX_CANVAS_PIXELS", "PROJECTIONS", "Canvas", "choose_projection", "swept_field_deg"]
+
+MAX_CANVAS_PIXELS = 100_000_000
+"""Largest panorama canvas (width x height): 100 Mpx of float32 sums is already ~1.6 GB in colour."""
 
 PROJECTIONS = ("plane", "cylindrical", "spherical")
 
@@ -115,6 +118,10 @@ class Canvas:
         x, y, w, h = (int(v) for v in self.roi)
         if w < 1 or h < 1:
             raise ValueError(f"roi={self.roi!r} must have a positive width and height")
+        if w * h > MAX_CANVAS_PIXELS:   # the float32 sums would not fit in memory (MemoryError)
+            raise ValueError(f"canvas {w}x{h} px ({w * h:.3g} pixels) exceeds MAX_CANVAS_PIXELS="
+                             f"{MAX_CANVAS_PIXELS:.3g}: is the camera's focal_length_px "
+                             f"({self.scale:.4g}) or an angle a typo?")
         object.__setattr__(self, "roi", (x, y, w, h))
         object.__setattr__(self, "reference", tuple(float(v) for v in self.reference))
 
