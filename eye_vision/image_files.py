@@ -97,14 +97,19 @@ def _atomic(out: Path, write) -> None:
     The file gets the mode a plain write would give it: an existing file's, else
     ``0o666`` less the umask (``mkstemp`` alone would leave it ``0o600``).
     """
-    fd, tmp = tempfile.mkstemp(dir=out.parent, prefix=f".{out.name}.", suffix=out.suffix)
+    try:
+        fd, tmp = tempfile.mkstemp(dir=out.parent, prefix=f".{out.name}.", suffix=out.suffix)
+    except OSError as error:   # name the output, not the temporary file the user never chose
+        raise OSError(error.errno, error.strerror, str(out)) from None
     os.close(fd)
     try:
         os.chmod(tmp, stat.S_IMODE(out.stat().st_mode) if out.is_file() else 0o666 & ~_umask())
         write(tmp)
         os.replace(tmp, out)
-    except BaseException:
+    except BaseException as error:
         Path(tmp).unlink(missing_ok=True)
+        if isinstance(error, OSError) and error.filename == tmp:
+            raise OSError(error.errno, error.strerror, str(out)) from None
         raise
 
 

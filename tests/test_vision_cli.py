@@ -229,3 +229,24 @@ def test_bad_input_exits_2_with_one_line_and_writes_nothing(case, files, capsys)
     assert lines[0].startswith("eye-vision: error: ") and needle in lines[0], lines[0]
     assert "Traceback" not in captured.err
     assert sorted(p.name for p in out.iterdir()) == ["d.png"]
+
+
+@pytest.mark.parametrize("stage", ["mkstemp", "save"])
+def test_a_failing_write_names_the_output_not_the_temporary_file(files, capsys, monkeypatch, stage):
+    """review11: `-o /proc/p.npy` failed with `/proc/.p.npy.4dd3_57_.npy: No such file ...`."""
+    import errno
+    import tempfile
+    src, out = files
+    target = out / "k.npy"
+    if stage == "mkstemp":
+        def refuse(*args, **kwargs):
+            raise FileNotFoundError(errno.ENOENT, "No such file or directory", str(out / ".k.npy.x.npy"))
+        monkeypatch.setattr(tempfile, "mkstemp", refuse)
+    else:
+        def refuse(file, *args, **kwargs):
+            raise OSError(errno.ENOSPC, "No space left on device", str(file))
+        monkeypatch.setattr(np, "save", refuse)
+    assert main(["psf", str(src / "step.json"), *WINDOW, "-o", str(target), *CAMERA]) == 2
+    error = capsys.readouterr().err.strip().splitlines()
+    assert len(error) == 1 and str(target) in error[0] and ".k.npy." not in error[0], error
+    assert list(out.iterdir()) == []
