@@ -44,8 +44,8 @@ def commands() -> list[tuple[str, str, argparse.ArgumentParser]]:
     Examples
     --------
     >>> from qcontrol.cli.reference import commands
-    >>> {prog for prog, _, _ in commands()}
-    {'eye-vision', 'qcontrol'}
+    >>> sorted({prog for prog, _, _ in commands()})   # sorted: a set's order follows the string hash seed
+    ['eye-vision', 'qcontrol']
     """
     from eye_vision.cli import _parser as vision_parser
     from qcontrol.cli.app import _parser as qcontrol_parser
