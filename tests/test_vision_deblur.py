@@ -381,3 +381,29 @@ def test_plans_for_one_camera_share_its_cylinder_maps():
     second = ev.deconvolution_plan(b, (48, 64), camera=camera)
     assert first.rectifier is second.rectifier
     assert ev.deconvolution_plan(a, (48, 64), camera=camera, axis="tilt").rectifier is not first.rectifier
+
+
+def test_richardson_lucy_is_homogeneous_at_16_bit_scale():
+    """RL on a frame in 0..65535 equals RL on the same frame in 0..1, times 65535 (review11: the
+    float32 iteration on raw 16-bit values overflowed to NaN / inf near dark pixels)."""
+    from skimage import data
+
+    import eye_vision as ev
+    import qcontrol as qc
+    plant, cam = qc.Plant.thesis(), ev.Camera.from_field_of_view(320, 240, horizontal_fov_deg=40.0)
+    tl, window = qc.Timeline.step(0, 4), (0.01, 0.04)
+    kernel = ev.psf_from_timeline(plant, tl, window, cam)
+    frame = ev.render_blurred(data.astronaut() / 255.0, cam, plant, tl, window)
+    unit = ev.deblur(frame, kernel, method="richardson_lucy")
+    big = ev.deblur(frame * 65535.0, kernel, method="richardson_lucy") / 65535.0
+    assert np.isfinite(big).all()
+    np.testing.assert_allclose(big, unit, atol=1e-3)   # float32 round-off, 1/4 of an 8-bit level
+
+
+@pytest.mark.parametrize("shape", [(1, 1), (1, 7), (7, 1), (1, 1, 3)])
+def test_one_pixel_wide_frame_deblurs_with_automatic_nsr(shape):
+    """review11: the automatic NSR divided by zero on a frame one pixel wide (ZeroDivisionError)."""
+    import eye_vision as ev
+    frame = np.full(shape, 100, np.uint8)
+    out = ev.deblur(frame, np.ones((1, 1)), method="wiener", nsr="auto")
+    assert out.shape == frame.shape and np.array_equal(out, frame)
