@@ -30,6 +30,29 @@ from qcontrol.synth.options import Option, Options
 from qcontrol.timeline import Exposure
 from qcontrol.validate import integer, seconds
 
+
+class SolverError(ValueError):
+    """A numerical solver (Clarabel, IPOPT) did not reach an optimum.
+
+    The message names the problem, the task, the solver and its status; ``solver`` and
+    ``status`` are kept for scripts.  One class for every solver path of :mod:`qcontrol.synth`
+    (the pursuit limit, the MPC peer, the CasADi designs), a ``ValueError`` like every other
+    refusal of a task.
+
+    Examples
+    --------
+    >>> from qcontrol.synth.base import SolverError
+    >>> error = SolverError("pursuit limit for 'ramp 500 ms': CLARABEL stopped with status "
+    ...                     "MaxIterations (no optimum)", solver="CLARABEL", status="MaxIterations")
+    >>> isinstance(error, ValueError), error.solver, error.status
+    (True, 'CLARABEL', 'MaxIterations')
+    """
+
+    def __init__(self, message: str, *, solver: str, status: str) -> None:
+        super().__init__(message)
+        self.solver, self.status = solver, status
+
+
 __all__ = ["Method", "Option", "PursuitTask", "SaccadeTask", "ScanTask", "Task"]  # Option: re-exported
 
 

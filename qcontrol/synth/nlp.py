@@ -37,6 +37,7 @@ from typing import Any
 import numpy as np
 
 from qcontrol.plant import Plant
+from qcontrol.synth.base import SolverError
 
 __all__ = ["NlpSolution", "SolverError", "level_expression", "modal_state_expression",
            "solve_nlp", "step_response_expression"]
@@ -51,18 +52,6 @@ IPOPT_OPTIONS: Mapping[str, Any] = {
 }
 
 _ACCEPTED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
-
-
-class SolverError(ValueError):
-    """IPOPT did not reach an optimum: the message names the task and the solver status.
-
-    Examples
-    --------
-    >>> from qcontrol.synth.nlp import SolverError
-    >>> isinstance(SolverError("toy: IPOPT stopped with status 'Maximum_Iterations_Exceeded'"),
-    ...            ValueError)
-    True
-    """
 
 
 def level_expression(plant: Plant, deltas: Sequence[float], times: Any, samples: Any,
@@ -211,7 +200,7 @@ def solve_nlp(task: str, x: Any, objective: Any, constraints: Any, *, x0: np.nda
     ...           ubx=np.ones(2), lbg=np.array([3.0]), ubg=np.array([4.0]))
     Traceback (most recent call last):
     ...
-    qcontrol.synth.nlp.SolverError: toy: IPOPT stopped with status 'Infeasible_Problem_Detected' ...
+    qcontrol.synth.base.SolverError: toy: IPOPT stopped with status 'Infeasible_Problem_Detected' ...
     """
     import casadi as ca
 
@@ -225,7 +214,7 @@ def solve_nlp(task: str, x: Any, objective: Any, constraints: Any, *, x0: np.nda
     if status not in _ACCEPTED:
         raise SolverError(f"{task}: IPOPT stopped with status {status!r} after {iterations} "
                           "iterations (no optimum certified); relax the constraints or change "
-                          "the pattern")
+                          "the pattern", solver="IPOPT", status=status)
     return NlpSolution(np.array(result["x"], dtype=float).ravel(), float(result["f"]),
                        np.array(result["g"], dtype=float).ravel(),
                        np.array(result["lam_g"], dtype=float).ravel(),

@@ -76,7 +76,7 @@ from scipy import sparse
 from scipy.linalg import expm
 
 from qcontrol.plant import Plant, require_plant
-from qcontrol.synth.base import PursuitTask
+from qcontrol.synth.base import PursuitTask, SolverError
 
 __all__ = ["PursuitLimit", "SolverError", "pursuit_limit", "remainder_bound"]
 
@@ -85,22 +85,6 @@ _TOL = 1e-9
 #: errors are scaled to milli-levels inside the program (Clarabel's tolerances are absolute
 #: and relative; an objective of 1e-8 deg² would be below them)
 _SCALE = 1e3
-
-
-class SolverError(ValueError):
-    """A convex program did not reach an optimum: names the task, the solver and its status.
-
-    Examples
-    --------
-    >>> from qcontrol.synth.bounds import SolverError
-    >>> str(SolverError("pursuit limit", "ramp 500 ms", "CLARABEL", "MaxIterations"))
-    "pursuit limit for 'ramp 500 ms': CLARABEL stopped with status MaxIterations (no optimum)"
-    """
-
-    def __init__(self, what: str, task: str, solver: str, status: str) -> None:
-        self.what, self.task, self.solver, self.status = what, task, solver, status
-        super().__init__(f"{what} for {task!r}: {solver} stopped with status {status} "
-                         "(no optimum)")
 
 
 @dataclass(frozen=True)
@@ -304,7 +288,8 @@ def _solve_on_model(model: Plant, task: PursuitTask, samples: np.ndarray, nodes:
     except cp.error.SolverError as error:  # cvxpy raises when Clarabel returns no solution
         status = f"solver_error ({error})"
     if status != cp.OPTIMAL or x.value is None:
-        raise SolverError("pursuit limit", task.label, "CLARABEL", status)
+        raise SolverError(f"pursuit limit for {task.label!r}: CLARABEL stopped with status {status} "
+                          "(no optimum)", solver="CLARABEL", status=status)
     primal = float(problem.value)
     # Clarabel stops with |primal − dual| ≤ tol_abs + tol_rel·|objective|: the dual value,
     # a lower bound on the optimum, is at least primal minus that

@@ -7,8 +7,7 @@ import time
 import numpy as np
 
 from qcontrol.plant import Plant
-from qcontrol.synth.base import Method, PursuitTask
-from qcontrol.synth.bounds import SolverError
+from qcontrol.synth.base import Method, PursuitTask, SolverError
 from qcontrol.synth.mpc.options import MpcOptions
 from qcontrol.synth.mpc.problem import MpcProblem
 from qcontrol.synth.options import takes_options
@@ -91,8 +90,9 @@ def _design(plant: Plant, task: PursuitTask, options: MpcOptions) -> Timeline:
         inputs, status = problem.solve(x, x_ref[k + 1:k + 1 + horizon], u_ref[k:k + horizon])
         solve_times.append(time.perf_counter() - started)
         if status != "Solved":
-            raise SolverError(f"MPC sample {k} (t = {times[k]:.4f} s)", task.label, "CLARABEL",
-                              status)
+            raise SolverError(f"MPC sample {k} (t = {times[k]:.4f} s) for {task.label!r}: CLARABEL "
+                              f"stopped with status {status} (no optimum)", solver="CLARABEL",
+                              status=status)
         wanted = float(inputs[0])
         if options.quantizer == "sigma_delta":
             level = int(np.clip(np.rint(wanted + accumulated), lo, hi))
