@@ -249,9 +249,12 @@ def _figure(panels: dict[str, np.ndarray], values: dict[str, float]) -> np.ndarr
 
 
 def panorama_sweep(*, quick: bool = False, progress: Callable[[str], None] | None = None,
-                   frequency_error: float = 0.05, hfov_deg: float = 50.0) -> ExperimentResult:
-    """Run the §5.4 comparison (``quick``: 5 QVGA frames, for tests; ``hfov_deg``: the camera's
-    field — narrower means more pixels per degree, so more blur for the same motion).
+                   frequency_error: float = 0.05, hfov_deg: float = 50.0,
+                   frame_size: tuple[int, int] | None = None) -> ExperimentResult:
+    """Run the §5.4 comparison (``quick``: 5 frames; ``hfov_deg``: the camera's field —
+    narrower means more pixels per degree, so more blur for the same motion; ``frame_size``:
+    ``(width, height)``, by default VGA, QVGA when ``quick`` — at QVGA the blur in pixels
+    halves and deblurring gains little, so the quick demo's Fig 58 row is full-run only).
 
     Examples
     --------
@@ -262,7 +265,7 @@ def panorama_sweep(*, quick: bool = False, progress: Callable[[str], None] | Non
     """
     say = progress if progress is not None else (lambda message: None)
     levels = (0, 4, 8, 12, 16) if quick else SWEEP_LEVELS
-    width, height = (320, 240) if quick else (640, 480)   # quick: QVGA renders ~8x faster
+    width, height = frame_size or ((320, 240) if quick else (640, 480))  # QVGA renders ~8x faster
     camera = Camera.from_field_of_view(width, height, horizontal_fov_deg=hfov_deg)
     sweep = make_sweep(levels=levels, camera=camera)
     scene = panorama_scene()
