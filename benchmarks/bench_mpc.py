@@ -91,3 +91,11 @@ def main(argv: list[str] | None = None) -> None:
 
 if __name__ == "__main__":
     main()
+
+
+# the suite's protocol (python -m benchmarks): (case, ours median s, peer median s, note)
+def rows(quick: bool) -> list[tuple[str, float, float, str]]:
+    """Per-sample MPC solve: Clarabel built once and updated, vs cvxpy's Parameter problem."""
+    direct, peer, _ = _replay(qc.Plant.thesis(order=3), 40 if quick else 200)
+    return [("MPC solve per sample, 3rd order, horizon 30", statistics.median(direct),
+             statistics.median(peer), "cvxpy Parameter problem.solve() (Clarabel), same states")]
