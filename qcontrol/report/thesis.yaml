@@ -108,12 +108,12 @@ sections:
                         [scenario, saccade_sweep, "0->4", step, evaluation_plant, natural_frequency_hz]]}
         why: the thesis rounds 16.1 / 14.4 = 1.118 to "12 %"
       - id: fig11_settling_step
-        reference: Fig 11(a), §3.2.2
+        reference: §3.1, Fig 6
         quantity: step settling time (2 % band) of the model, 0 -> 4
         unit: ms
         thesis: "> 55"
         ours: [scenario, step_fig9, "0->4", step, settling_time_ms]
-        why: the thesis shows the step ringing well past the shaped command's 55 ms; ours is the analytic 2 % settling of the 2nd-order model
+        why: "the thesis: a step 'shows considerable oscillation resulting in a longer settling time' than the shaped command's 55 ms; ours is the analytic 2 % settling of the 2nd-order model"
 
   - id: sensitivity
     title: Sensitivity to the model's parameters (Fig 12, §3.3)
@@ -231,9 +231,10 @@ sections:
   - id: times
     title: Computation times (Tables 2-3, 7-10, §4.2.2)
     text: >
-      Table 2: PSF + Richardson-Lucy in MATLAB on a 2011 i7-2600K (test sets #1, #3, #5: VGA
-      with 21x21, 11x11, 35x35 kernels); Tables 7-8: the same on a GTX 770 GPU (sets of Table
-      6); §4.2.2: the PSF on the FPGA in 30 us; Tables 9-10: stitching per VGA image. Ours:
+      Table 2: PSF + Richardson-Lucy in MATLAB on the thesis's desktop CPU (test sets #1, #3,
+      #5: VGA with 21x21, 11x11, 35x35 kernels, Table 3); Tables 7-8: the same on its GPU
+      (sets of Table 6; the text names neither the CPU nor the GPU model); §4.2.2: the PSF on
+      the FPGA in 30 us; Tables 9-10: stitching per VGA image. Ours:
       the timing experiment on this shared 2-core CPU (NumPy/SciPy FFTs), median of 3 runs.
     figures:
       - id: s422_psf
@@ -249,7 +250,7 @@ sections:
         unit: ms
         thesis: 1840
         ours: [vision, timing, {case: deblur, image: 640x480, kernel: 21, channels: 3, method: richardson_lucy}, median ms]
-        why: MATLAB deconvlucy on a 2011 desktop vs planned FFTs with mirror padding here
+        why: MATLAB on the thesis's desktop (model not stated) vs planned NumPy FFTs with mirror padding here
         headline: true
       - id: table2_set3
         reference: "Table 2, set #3 (VGA, 11x11)"
@@ -273,7 +274,7 @@ sections:
         unit: ms
         thesis: 26.7
         ours: [vision, timing, {case: deblur, image: 640x480, kernel: 41, channels: 3, method: richardson_lucy}, median ms]
-        why: a GTX 770 GPU (1536 CUDA cores) vs this CPU
+        why: the thesis's GPU (model not stated) vs this CPU
         headline: true
       - id: table7_set3_wiener
         reference: "Table 7, set #3 (VGA, 41x41)"
@@ -334,7 +335,7 @@ sections:
         unit: ms
         thesis: 28.9
         ours: [vision, timing, {case: stitch}, median ms]
-        why: both on a CPU (i7-2600K vs this shared 2-core machine); ours feather-blends on a cylinder
+        why: both on a CPU (the thesis's desktop vs this shared 2-core machine); ours feather-blends on a cylinder
         headline: true
       - id: table9_vga
         reference: Table 9 (GPU), VGA
@@ -385,7 +386,7 @@ sections:
         unit: fraction
         thesis: 0.41
         ours: {improvement: [[vision, panorama_sweep, "dynamics + Wiener deblurring", difference],
-                             [vision, panorama_sweep, {case: "cv2.Stitcher*"}, difference]]}
+                             [vision, panorama_sweep, {case: "cv2.Stitcher PANORAMA (feature-based)*"}, difference]]}
         why: one open-source peer (cv2.Stitcher) on rendered frames vs three commercial programs given two extra clean frames
         headline: true
       - id: fig58_deblur_gain
@@ -557,18 +558,15 @@ sections:
     title: Tracking a moving object (§6.5, Table 16)
     text: >
       §6.5 test 1: the camera matches an object moving at 8 deg/s during a 35 ms VGA
-      exposure, then settles with the vibration-suppression tail; the object's image is as
-      sharp as the reference (Table 17: mean peak gradient 213.79 vs 231.08). Ours: the
+      exposure, then settles with the vibration-suppression tail; the object's image is
+      comparable with the reference (Table 17: mean peak gradient 213.79 vs 231.08). Ours: the
       tracking_8deg_s scenario on the 3rd-order model; the object's residual motion in the
       exposure is the RMS error in degrees.
     figures:
-      - id: s65_rms_in_exposure
-        reference: §6.5, Table 16 test 1
-        quantity: RMS tracking error during the 35 ms exposure
-        unit: deg
-        thesis: "< 0.1"
-        ours: [scenario, tracking_8deg_s, constant_velocity 80 ms, proposed (tracking + tail), rms_error_deg]
-        why: "the thesis: 'no significant blurriness' (0.1 deg ~ 1 px at VGA, 60 deg field); ours the exact model error"
+      # No row for the RMS error in the exposure: §6.5 states no number for it ("no significant
+      # blurriness is observed", l. 1792); its only figures are Table 17's gradient peaks
+      # (213.79 tracked vs 231.08 reference vs 115.79 object in motion), which need a rendered
+      # checkerboard we do not compute.
       - id: s65_vs_pwm
         reference: §6.6
         quantity: RMS error of open-loop PWM / of the proposed command (35 ms exposure)
@@ -576,4 +574,4 @@ sections:
         thesis: "> 1"
         ours: {divide: [[scenario, tracking_8deg_s, constant_velocity 80 ms, open-loop PWM, rms_error_deg],
                         [scenario, tracking_8deg_s, constant_velocity 80 ms, proposed (tracking + tail), rms_error_deg]]}
-        why: "the thesis: 'the proposed method exhibits better RMS position errors than the classical method'"
+        why: "the thesis's summary says it of the Table 13 profiles ('the proposed method exhibits better RMS position errors than the classical method'); ours for the §6.5 test 1 motion, exact 3rd-order model"
