@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 
 import pytest
 
@@ -163,7 +164,8 @@ def test_quick_keeps_four_spaced_cases_and_the_referenced_ones():
     q = quick_scenario(s)
     assert [label for label, _ in q.cases] == ["0->1", "0->6", "0->11", "0->16"] and q.methods == s.methods
     t = qc.load_scenario(shipped_scenarios_dir() / "table13_test3.yaml")
-    assert [m.label for m in quick_scenario(t).methods] == ["Algorithm 1", "open-loop PWM", "PWM-LQR 1 kHz"]
+    assert [m.label for m in quick_scenario(t).methods] == ["Algorithm 1", "open-loop PWM", "PWM-LQR 1 kHz",
+                                                               "MPC 1 kHz nearest", "MPC 1 kHz sigma-delta"]
     kept = quick_scenario(t, {("half_sine 407 ms", "Algorithm 1 + joint rms timings")})
     assert "Algorithm 1 + joint rms timings" in [m.label for m in kept.methods]
 
@@ -192,6 +194,7 @@ def test_demo_writes_markdown_and_html_with_the_thesis_beside_ours(tmp_path, cap
     assert data["peak_gain"] == pytest.approx(transmissibility_peak(qc.Plant.thesis())[1])
     err = capsys.readouterr().err
     assert "[1/1] step_fig9" in err and "report: thesis figures beside ours" in err
+    assert re.search(r"done in [0-9.]+ s \([0-9.]+ s CPU\) -> ", err)   # per-scenario CPU: what --quick costs
 
 
 def test_demo_fails_when_a_thesis_figure_has_no_counterpart(tmp_path, capsys, monkeypatch):

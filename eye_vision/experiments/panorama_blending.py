@@ -51,7 +51,7 @@ def _direct(scene: np.ndarray, canvas: Canvas) -> np.ndarray:
 
 def blending_study(*, quick: bool = False,
                    progress: Callable[[str], None] | None = None) -> ExperimentResult:
-    """The table of the module docstring (``quick``: 5 frames, bands 5 only).
+    """The table of the module docstring (``quick``: 5 QVGA frames, bands 5 only).
 
     Examples
     --------
@@ -61,7 +61,8 @@ def blending_study(*, quick: bool = False,
     """
     say = progress if progress is not None else (lambda message: None)
     levels = (0, 4, 8, 12, 16) if quick else SWEEP_LEVELS
-    sweep = make_sweep(levels=levels, camera=Camera.from_field_of_view(640, 480, horizontal_fov_deg=50.0))
+    width, height = (320, 240) if quick else (640, 480)   # quick: QVGA, ~4x less to render and blend
+    sweep = make_sweep(levels=levels, camera=Camera.from_field_of_view(width, height, horizontal_fov_deg=50.0))
     cam, tl, plant = sweep.camera, sweep.timeline, sweep.plant
     scene = panorama_scene()
     blurry, sharp = render_sweep(sweep, scene, progress=say)
@@ -108,7 +109,8 @@ def blending_study(*, quick: bool = False,
              "band; feathered weights ramp it down in every band",
              f"region: {region[1].stop - region[1].start}x{region[0].stop - region[0].start} px where every "
              f"case covers; sharp frames stitched without the deblurring margins")
-    setup = (f"{len(levels)}-frame VGA sweep of panorama_sweep (step moves, {sweep.mean_rate_deg_s:.1f} deg/s "
+    setup = (f"{len(levels)}-frame {width}x{height} sweep of panorama_sweep (step moves, "
+             f"{sweep.mean_rate_deg_s:.1f} deg/s "
              f"during exposures), Wiener on the cylinder (Laplacian), frames at the true exposure starts; "
              f"plane canvas {canvas.shape[1]}x{canvas.shape[0]}")
     return ExperimentResult("panorama_blending", "Blending and resampling of the §5.4 panorama", setup,

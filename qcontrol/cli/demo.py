@@ -144,7 +144,7 @@ def _cmd_demo(args: argparse.Namespace) -> int:
     sections: list[str] = []
     failures = 0
     for k, path in enumerate(files, 1):
-        step = time.perf_counter()
+        step, step_cpu = time.perf_counter(), time.process_time()
         scenario = load_scenario(path)
         if args.quick:
             scenario = quick_scenario(scenario, referenced.get(scenario.name, set()))
@@ -153,7 +153,8 @@ def _cmd_demo(args: argparse.Namespace) -> int:
         result = run_scenario(scenario)
         write_outputs(result, out / scenario.name)
         failures += sum(not r.success for r in result.results)
-        _progress(f"    done in {time.perf_counter() - step:.1f} s -> {out / scenario.name}")
+        _progress(f"    done in {time.perf_counter() - step:.1f} s ({time.process_time() - step_cpu:.1f} s CPU)"
+                  f" -> {out / scenario.name}")
         figures = [f"![{label}]({scenario.name}/{slug(label)}.png)" for label, _ in scenario.cases
                    if (out / scenario.name / f"{slug(label)}.png").exists()]
         sections += [f"## {scenario.name}", "", scenario.description, "",

@@ -568,7 +568,7 @@ sections:
       # (213.79 tracked vs 231.08 reference vs 115.79 object in motion), which need a rendered
       # checkerboard we do not compute.
       - id: s65_vs_pwm
-        reference: §6.6
+        reference: "§6.5 test 1 (Table 16), as claimed in §6.6"
         quantity: RMS error of open-loop PWM / of the proposed command (35 ms exposure)
         unit: "-"
         thesis: "> 1"
