@@ -186,7 +186,7 @@ sections:
         unit: "-"
         thesis: "> 1"
         ours: [vision, oscillation, 1, diff blurry]
-        why: a rendered 10.4 fps frame of a 1-level square wave; the thesis's frame was taken in the dark (more noise)
+        why: a rendered 10.4 fps frame of a 1-level square wave (our shot + read noise model); the thesis's frame shows dark noise (§3.6)
       - id: fig15_psnr_gain
         reference: "Figs 17-18 (test set #2)"
         quantity: PSNR gain of Richardson-Lucy over the blurry step frame
@@ -456,7 +456,7 @@ sections:
         unit: deg
         thesis: 0.0259
         ours: [scenario, table13_test1, ramp 500 ms, Algorithm 1, rms_error_deg]
-        why: noise-free 3rd-order model vs laser-sensor measurement (quantisation, friction, model error)
+        why: "noise-free 3rd-order model vs laser-sensor measurement; here worse than the thesis and than open-loop PWM: the midpoint primitive is one late step onto the next level and lags the ramp (docs/pursuit.md)"
       - id: table13_test1_pwm
         reference: Table 13, test 1
         quantity: RMS position error, PWM
