@@ -274,3 +274,38 @@ def tradeoff_figure(fronts: Sequence[tuple[float, Sequence[tuple[int, float, flo
         ax.legend(loc="best", fontsize="small")
     fig.suptitle(title or "band-robust saccades: time / switches / robustness", fontsize="small")
     return fig
+
+
+def robustness_figure(points: Sequence[tuple[str, int, float, float]], *, title: str = "") -> Figure:
+    """The time / switches / robustness trade-off of a scenario's saccade designs.
+
+    One marker per design at its last switch (x) and its worst residual vibration over the
+    natural-frequency band (y, the ``robust_residual_pct`` metric), labelled with its name and
+    unit toggles: the lower left is fast and robust; the labels say what it costs in switches.
+
+    Parameters
+    ----------
+    points : sequence of (label, switches, last_switch_s, worst_residual_pct)
+    title : str
+
+    Examples
+    --------
+    >>> from qcontrol.plots.saccade import robustness_figure
+    >>> fig = robustness_figure([("MSDSVS", 4, 0.030, 31.0), ("band-robust", 20, 0.0447, 4.99)])
+    >>> ax = fig.axes[0]
+    >>> ax.get_xlabel(), len(ax.texts)
+    ('last switch [ms]', 2)
+    """
+    fig = Figure(figsize=(7, 4.5), layout="constrained")
+    ax = fig.subplots()
+    for k, (label, switches, last_switch, worst) in enumerate(points):
+        ax.scatter([1e3 * last_switch], [worst], s=30 + 6 * switches, color=f"C{k % 10}",
+                   marker="os^Dv<>ph*"[(k // 10) % 10], zorder=3)
+        ax.annotate(f"{label} ({switches} toggles)", (1e3 * last_switch, worst),
+                    textcoords="offset points", xytext=(6, 4), fontsize=8)
+    ax.margins(x=0.3, y=0.08)   # room for the labels right of the markers
+    ax.set_xlabel("last switch [ms]")
+    ax.set_ylabel("worst residual over the band [% of the move]")
+    ax.grid(True, alpha=0.3)
+    ax.set_title(title or "time / switches / robustness (marker size: unit toggles)")
+    return fig

@@ -5,6 +5,8 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import numpy as np
+
 from qcontrol.files import write_whole
 from qcontrol.scenario.names import slug
 from qcontrol.scenario.run import ScenarioResult
@@ -66,4 +68,16 @@ def write_outputs(result: ScenarioResult, folder: str | Path) -> list[Path]:
         path = folder / f"{slug(label)}.png"
         write_whole(path, lambda p, f=fig: f.savefig(p, dpi=110, format="png"))
         written.append(path)
+        robust = [(r.method, int(r.metrics["n_switches"]), r.metrics["last_switch_ms"] / 1e3,
+                   r.metrics["robust_residual_pct"]) for r in result.results
+                  if r.case == label and r.success
+                  and all(np.isfinite(r.metrics.get(k, np.nan))
+                          for k in ("n_switches", "last_switch_ms", "robust_residual_pct"))]
+        if task.kind == "saccade" and len(robust) > 1:  # the trade-off, where the metrics give it
+            from qcontrol.plots.saccade import robustness_figure
+
+            fig = robustness_figure(robust, title=f"{title}: time / switches / robustness")
+            path = folder / f"{slug(label)}.robustness.png"
+            write_whole(path, lambda p, f=fig: f.savefig(p, dpi=110, format="png"))
+            written.append(path)
     return written
