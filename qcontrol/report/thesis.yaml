@@ -389,6 +389,7 @@ sections:
                              [vision, panorama_sweep, {case: "cv2.Stitcher PANORAMA (feature-based)*"}, difference]]}
         why: one open-source peer (cv2.Stitcher) on rendered frames vs three commercial programs given two extra clean frames
         headline: true
+        full_only: true   # --quick renders 5 QVGA frames, on which cv2.Stitcher drops one frame (no value)
       - id: fig58_deblur_gain
         reference: Fig 58(a) vs 58(b)
         quantity: difference value, blurry frames / deblurred frames (dynamics placement)
