@@ -41,6 +41,7 @@ from qcontrol.plant import Plant
 from qcontrol.profiles import SHAPES
 from qcontrol.scenario.catalogue import DEFAULT_METRICS, METRICS
 from qcontrol.scenario.schema import ScenarioError, parse_scenario
+from qcontrol.scenario.shipped import shipped_scenarios_dir
 from qcontrol.synth import METHODS
 from qcontrol.synth.options import Option
 
@@ -195,6 +196,7 @@ class Key:
     default: str
     unit: str
     description: str
+    example: str = ""
 
     def row(self) -> str:
         """The key's row of the markdown table.
@@ -203,11 +205,11 @@ class Key:
         --------
         >>> from qcontrol.scenario.reference import Key
         >>> Key("metrics.band", (), "float", "0.02", "", "settling band").row()
-        '| `metrics.band` | float | 0.02 |  | settling band |'
+        '| `metrics.band` | float | 0.02 |  | settling band |  |'
         """
         kinds = ", ".join(self.kinds)
         meaning = f"({kinds}) {self.description}" if kinds else self.description
-        cells = (f"`{self.path}`", self.type, self.default, self.unit, meaning)
+        cells = (f"`{self.path}`", self.type, self.default, self.unit, meaning, self.example)
         return "| " + " | ".join(_cell(c) for c in cells) + " |"
 
 
@@ -278,6 +280,54 @@ def _unit(path: str) -> str:
     return next((unit for suffix, unit in _UNITS if leaf.endswith(suffix)), "")
 
 
+def _flatten(value, path: str, out: dict[str, object]) -> None:
+    """Every ``path -> value`` of a scenario document, lists of mappings as ``name[]``."""
+    if isinstance(value, Mapping):
+        for key, item in value.items():
+            _flatten(item, f"{path}.{key}" if path else str(key), out)
+        return
+    if isinstance(value, list) and path in ("methods", "task.cases"):
+        for item in value:
+            _flatten(item if isinstance(item, Mapping) else {"name": item}, f"{path}[]", out)
+        return
+    out.setdefault(path, value)
+    if path.startswith("task.cases[].") and path != "task.cases[].label":
+        out.setdefault("task." + path.removeprefix("task.cases[]."), value)  # a case's keys are the task's
+
+
+def shipped_examples() -> dict[str, str]:
+    """``key path -> "`value` (file)"``: the first use of each key in the shipped scenarios
+    (a real, validated example that changes when they do).
+
+    Examples
+    --------
+    >>> from qcontrol.scenario.reference import shipped_examples
+    >>> shipped_examples()["task.kind"]
+    '`pursuit` (fig73_slow_ramp)'
+    """
+    import yaml
+
+    found: dict[str, str] = {}
+    sources = [(path.stem, yaml.safe_load(path.read_text(encoding="utf-8")))
+               for path in sorted(shipped_scenarios_dir().glob("*.yaml"))]
+    # plant fields the shipped files leave to a preset: the thesis preset's own values
+    sources += [("preset thesis", {"plant": Plant.thesis().to_dict()}),
+                ("preset thesis_third_order", {"plant": Plant.thesis(order=3).to_dict()})]
+    for stem, document in sources:
+        values: dict[str, object] = {}
+        _flatten(document, "", values)
+        for key, value in values.items():
+            if key in found or isinstance(value, Mapping):
+                continue
+            text = value if isinstance(value, str) else yaml.safe_dump(
+                value, default_flow_style=True, width=10_000).strip().removesuffix("...").strip()
+            text = str(text).replace("\n", " ")
+            if len(text) > 40:
+                text = text[:37] + "..."
+            found[key] = f"`{text}` ({stem})"
+    return found
+
+
 def scenario_keys() -> tuple[Key, ...]:
     """Every key a scenario may hold, in schema order, documented.
 
@@ -296,6 +346,7 @@ def scenario_keys() -> tuple[Key, ...]:
     """
     plant_docs = _plant_fields()
     plant_defaults = {f.name: f.default for f in dataclasses.fields(Plant)}
+    examples = shipped_examples()
     keys: list[Key] = []
     seen: set[str] = set()
     for site, by_kind in _probe_sites().items():
@@ -321,10 +372,12 @@ def scenario_keys() -> tuple[Key, ...]:
             else:
                 raise ValueError(f"scenario key {path!r} is accepted by the schema but not "
                                  "documented: describe it in qcontrol.scenario.reference.KEY_DOCS")
-            keys.append(Key(path, shown, kind_text, default, _unit(path), description))
+            keys.append(Key(path, shown, kind_text, default, _unit(path), description,
+                            examples.get(path, "")))
         if site == "":
             keys.extend(Key(f"methods[].{n}", (), *KEY_DOCS[f"methods[].{n}"][:2],
-                            "", KEY_DOCS[f"methods[].{n}"][2]) for n in ("name", "label"))
+                            "", KEY_DOCS[f"methods[].{n}"][2], examples.get(f"methods[].{n}", ""))
+                        for n in ("name", "label"))
             seen |= {"methods[].name", "methods[].label"}
     stale = sorted(set(KEY_DOCS) - seen)
     if stale:
@@ -340,9 +393,10 @@ def keys_markdown() -> str:
     --------
     >>> from qcontrol.scenario.reference import keys_markdown
     >>> keys_markdown().splitlines()[0]
-    '| key | type | default | unit | meaning |'
+    '| key | type | default | unit | meaning | example (first shipped use) |'
     """
-    head = ["| key | type | default | unit | meaning |", "|---|---|---|---|---|"]
+    head = ["| key | type | default | unit | meaning | example (first shipped use) |",
+            "|---|---|---|---|---|---|"]
     return "\n".join(head + [key.row() for key in scenario_keys()])
 
 
