@@ -84,3 +84,26 @@ def test_table13_test2_ipopt_reaches_the_slsqp_optimum_with_its_constraints():
     rms = qc.metrics.rms_error(P3, designs["ipopt"].timeline,
                                lambda t: task.profile(t), window=(window.start, window.end))
     assert rms == pytest.approx(meta["ipopt"]["rms_optimised_deg"], rel=1e-9)
+
+
+def test_slsqp_runs_its_products_on_one_blas_thread(monkeypatch):
+    """SLSQP's many small products lose to BLAS thread hand-offs (7-10x on 2 cores): the
+    optimiser holds BLAS at one thread while it runs, and gives the threads back after."""
+    from threadpoolctl import threadpool_info, threadpool_limits
+
+    import qcontrol.synth.pursuit.optimise as optimise
+
+    seen = []
+    real = optimise.minimize
+
+    def spy(*args, **kwargs):
+        seen.append({pool["num_threads"] for pool in threadpool_info() if pool["user_api"] == "blas"})
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(optimise, "minimize", spy)
+    reference = lambda t: qc.simulate(P, WANT, t) + 0.02 * np.sin(60 * t)  # noqa: E731
+    with threadpool_limits(limits=2, user_api="blas"):  # as outside the tests (conftest pins 1)
+        optimise_timings(P, np.array([0.0, 0.004, 0.018, 0.03]), WANT.deltas, 0, reference,
+                         (0.0, 0.06), bounds=(0.0, 0.05), solver="slsqp")
+        after = {pool["num_threads"] for pool in threadpool_info() if pool["user_api"] == "blas"}
+    assert seen == [{1}] and after == {2}

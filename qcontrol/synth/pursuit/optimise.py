@@ -23,6 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy.optimize import minimize
+from threadpoolctl import threadpool_limits
 
 from qcontrol.plant import Plant
 from qcontrol.simulate import Response
@@ -208,15 +209,18 @@ def optimise_timings(
         if not rms_after <= rms_before:
             best, rms_after = times, rms_before
         return RmsOptimum(best, rms_before, rms_after, True, status, iterations)
-    result = minimize(
-        objective,
-        np.clip(times, lo, upper) / _MS,
-        jac=True,
-        method="SLSQP",
-        bounds=[(lo / _MS, u / _MS) for u in upper.tolist()],
-        constraints=constraints,
-        options={"maxiter": max_iterations, "ftol": 1e-12},
-    )
+    # one BLAS thread: SLSQP's many small products lose to thread hand-offs; with OpenBLAS's
+    # default two threads this design took 4.0-6.7 s instead of 0.44-0.59 s on 2 cores
+    with threadpool_limits(limits=1, user_api="blas"):
+        result = minimize(
+            objective,
+            np.clip(times, lo, upper) / _MS,
+            jac=True,
+            method="SLSQP",
+            bounds=[(lo / _MS, u / _MS) for u in upper.tolist()],
+            constraints=constraints,
+            options={"maxiter": max_iterations, "ftol": 1e-12},
+        )
     best = np.clip(np.sort(result.x * _MS), lo, upper)
     rms_after = rms(best)
     if not rms_after <= rms_before:  # never return something worse than the warm start
