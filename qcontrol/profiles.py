@@ -51,6 +51,8 @@ import numpy as np
 from qcontrol.expressions import compile_expression
 from qcontrol.validate import seconds
 
+MAX_SAMPLE_POINTS = 100_000  # points of a ``samples`` profile (a 60 s pursuit at 0.6 ms)
+
 __all__ = ["Profile", "SHAPES"]
 
 SHAPES = ("ramp", "half_triangle", "half_sine", "abs_sine", "constant_velocity", "smoothstep",
@@ -277,6 +279,10 @@ class Profile:
         >>> float(p(0.05)), p.duration
         (0.15, 0.2)
         """
+        for name, given in (("times", times), ("values", values)):
+            if hasattr(given, "__len__") and len(given) > MAX_SAMPLE_POINTS:
+                raise ValueError(f"{name} has {len(given):,} points, over the limit of "
+                                 f"{MAX_SAMPLE_POINTS:,}; resample the profile coarser")
         t = _real_array("times", times)
         v = _real_array("values", values) * _unit_scale(units, degrees_per_level)
         if t.ndim != 1 or t.size < 2 or t.shape != v.shape:

@@ -9,6 +9,7 @@ import pytest
 import qcontrol as qc
 from qcontrol import metrics
 from qcontrol.cli import main
+from qcontrol.profiles import Profile
 from qcontrol.scenario import ScenarioError, parse_scenario
 
 
@@ -68,3 +69,50 @@ def test_switch_instants_are_bounded(tmp_path, capsys):
     err = capsys.readouterr().err.strip()
     assert err.startswith(f"qcontrol: error: {path}: times[0]=1e+300 s is beyond the limit")
     assert len(err) < 200
+
+
+_SACCADE = ("{version: 1, plant: {preset: thesis}, task: {kind: saccade, target_level: 4%s}, "
+            "methods: [step]}")
+_PURSUIT = ("{version: 1, plant: {preset: thesis}, task: {kind: pursuit, duration_s: 0.3, "
+            "profile: %s%s}, methods: [pursuit]%s}")
+_SCAN = ("{version: 1, plant: {preset: thesis}, task: {kind: scan, levels: %s, exposure_s: %s, "
+         "move_time_s: 0.06}, methods: [msdsvs]}")
+
+
+@pytest.mark.parametrize(("text", "needle"), [
+    (_SACCADE % ", frames: {rate_hz: 30, exposure_s: 0.01, count: 1000000000}",
+     r"task\.frames\.count: 1000000000 must be >= 1 and <= 10,000"),
+    (_SACCADE % ", frames: {rate_hz: 1.0e9, exposure_s: 1.0e-10, count: 1000}",
+     r"task\.frames\.rate_hz: 1e\+09 Hz is over the limit of 100000 Hz"),
+    (_PURSUIT % ("{shape: ramp}", ", cases: [" + ", ".join(f"{{label: c{i}}}" for i in range(1001)) + "]", ""),
+     r"task\.cases: lists 1,001 cases, over the limit of 1,000"),
+    (_SCAN % ("[" + ", ".join(str(i % 2 * 4) for i in range(1001)) + "]", "0.03"),
+     r"task\.levels: lists 1,001 levels, over the limit of 1,000"),
+    (_SCAN % ("[0, 4, 8]", "1.0e9"), r"exposure_s=1000000000.0 must be .* <= 60"),
+    (_PURSUIT % ("{shape: ramp}", "", ", metrics: {sample_period_s: 1.0e-12}"),
+     r"metrics\.sample_period_s: 1e-12 s gives 3e\+11 samples over the 0.3 s window of case "
+     r"'ramp 300 ms', over the limit of 10,000,000; raise it to at least 3e-08 s"),
+    ((_SACCADE % "").replace("methods: [step]}",
+                             "methods: [step], metrics: {include: [n_switches, n_switches]}}"),
+     r"metrics\.include\[1\]: 'n_switches' is already listed \(metrics\.include\[0\]\)"),
+])
+def test_scenario_sizes_are_bounded_while_parsing(text, needle):
+    started = time.perf_counter()
+    with pytest.raises(ScenarioError, match=needle):
+        parse_scenario(text, source="s.yaml")
+    assert time.perf_counter() - started < 5.0
+
+
+def test_profile_samples_are_bounded():
+    times = [i * 0.3 / 100_001 for i in range(100_002)]
+    with pytest.raises(ValueError, match=r"times has 100,002 points, over the limit of 100,000"):
+        Profile.from_samples(times, [0.0] * len(times))
+
+
+def test_a_scenario_text_is_bounded_before_parsing():
+    text = _PURSUIT % ("{shape: samples, times: [" + ", ".join(["0.0"] * 300_000) + "]}", "", "")
+    started = time.perf_counter()
+    with pytest.raises(ScenarioError, match=r"s\.yaml: 1,500,\d+ characters, over the limit of "
+                                            r"1,000,000"):
+        parse_scenario(text, source="s.yaml")
+    assert time.perf_counter() - started < 5.0

@@ -64,11 +64,17 @@ from typing import Any
 
 import yaml
 
+from qcontrol.metrics import MAX_SAMPLES
 from qcontrol.plant import Plant
 from qcontrol.scenario.catalogue import METRICS, MetricSettings
 from qcontrol.scenario.names import clash
 from qcontrol.synth import Method, PursuitTask, SaccadeTask, ScanTask, Task, get_method
-from qcontrol.synth.base import MAX_PURSUIT_DURATION_S
+from qcontrol.synth.base import (
+    MAX_FRAME_RATE_HZ,
+    MAX_FRAMES,
+    MAX_PURSUIT_DURATION_S,
+    MAX_SCAN_LEVELS,
+)
 from qcontrol.synth.pursuit.targets import check_within_increment, profile_from_spec
 from qcontrol.timeline import Exposure
 
@@ -93,6 +99,9 @@ _TASK_KEYS = {
 _REQUIRED_TASK_KEYS = {"saccade": ("target_level",), "pursuit": ("duration_s", "profile"),
                        "scan": _TASK_KEYS["scan"]}
 _METRIC_KEYS = ("band", "sample_period_s", "horizon_s", "still_threshold_deg", "include")
+MAX_CASES = 1_000  # task.cases: each case is designed by every method
+MAX_TEXT_CHARS = 1_000_000  # a scenario or plant file (the shipped ones are < 3 kB); parsing
+# YAML costs ~1 s per MB
 
 
 class ScenarioError(ValueError):
@@ -182,7 +191,7 @@ class _Path:
         return value
 
 
-class _Loader(yaml.SafeLoader):
+class _Loader(getattr(yaml, "CSafeLoader", yaml.SafeLoader)):  # libyaml's parser when built
     """Safe YAML loader that also reads ``1e-4`` (no dot) as a float, as YAML 1.2 does."""
 
 
@@ -191,6 +200,13 @@ _Loader.add_implicit_resolver(
     re.compile(r"^[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9_]+)[eE][-+]?[0-9]+$"),
     list("-+0123456789."),
 )
+
+
+def _check_size(text: str, source: Any) -> None:
+    if len(text) > MAX_TEXT_CHARS:
+        raise ScenarioError(f"{source}: {len(text):,} characters, over the limit of "
+                            f"{MAX_TEXT_CHARS:,}; a long samples profile or list must be "
+                            "resampled or split")
 
 
 def _read_yaml(text: str) -> Any:
@@ -262,6 +278,7 @@ def load_plant(path: str | Path) -> Plant:
     """
     text = read_text_file(path, "plant file")
     path = Path(path)
+    _check_size(text, path)
     try:
         data = _read_yaml(text)
     except yaml.YAMLError as error:
@@ -285,6 +302,7 @@ def parse_scenario(text: str, *, source: str = "<string>", default_name: str = "
     qcontrol.scenario.schema.ScenarioError: s.yaml: task: unknown key(s) colour; allowed: kind, ...
     """
     check = _Path(source)
+    _check_size(text, source)
     try:
         data = _read_yaml(text)
     except yaml.YAMLError as error:
@@ -309,7 +327,8 @@ def parse_scenario(text: str, *, source: str = "<string>", default_name: str = "
     )
     kind, cases = _cases(check, data["task"], plant)
     methods = _methods(check, data["methods"], kind)
-    metrics = _metrics(check, {} if data.get("metrics") is None else data["metrics"], kind)
+    metrics = _metrics(check, {} if data.get("metrics") is None else data["metrics"], kind,
+                       cases)
     description = data.get("description", "")
     if not isinstance(description, str):
         raise check.error("description", "must be a string")
@@ -349,6 +368,9 @@ def _cases(check: _Path, value: Any, plant: Plant) -> tuple[str, tuple[tuple[str
     else:
         if not isinstance(overrides, list) or not overrides:
             raise check.error("task.cases", "must be a non-empty list of mappings")
+        if len(overrides) > MAX_CASES:
+            raise check.error("task.cases", f"lists {len(overrides):,} cases, over the limit of "
+                                            f"{MAX_CASES:,}; split the scenario into several")
         variants = []
         for i, item in enumerate(overrides):
             where = f"task.cases[{i}]"
@@ -421,8 +443,11 @@ def _frames(check: _Path, value: Any, where: str) -> tuple[Exposure, ...]:
     rate = check.number(value["rate_hz"], f"{where}.rate_hz")
     exposure = check.number(value["exposure_s"], f"{where}.exposure_s")
     count = check.integer(value["count"], f"{where}.count")
-    if count < 1:
-        raise check.error(f"{where}.count", f"{count} must be >= 1")
+    if not 1 <= count <= MAX_FRAMES:
+        raise check.error(f"{where}.count", f"{count} must be >= 1 and <= {MAX_FRAMES:,}")
+    if rate > MAX_FRAME_RATE_HZ:
+        raise check.error(f"{where}.rate_hz", f"{rate:g} Hz is over the limit of "
+                                              f"{MAX_FRAME_RATE_HZ:g} Hz (the 10 us tick)")
     start = check.number(value.get("start_s", 0.0), f"{where}.start_s", positive=False)
     if exposure >= 1.0 / rate:
         raise check.error(f"{where}.exposure_s", f"{exposure} s does not fit in a frame period "
@@ -484,6 +509,9 @@ def _scan(check: _Path, fields: Mapping[str, Any], where: str, plant: Plant):
     levels = fields["levels"]
     if not isinstance(levels, list):
         raise check.error(f"{where}.levels", "must be a list of levels")
+    if len(levels) > MAX_SCAN_LEVELS:
+        raise check.error(f"{where}.levels", f"lists {len(levels):,} levels, over the limit of "
+                                             f"{MAX_SCAN_LEVELS:,}; split the scan into several")
     levels = [_level(check, v, f"{where}.levels[{i}]", plant) for i, v in enumerate(levels)]
     try:
         return [ScanTask(tuple(levels), check.number(fields["exposure_s"], f"{where}.exposure_s"),
@@ -534,12 +562,22 @@ def _methods(check: _Path, value: Any, kind: str) -> tuple[MethodChoice, ...]:
     return tuple(choices)
 
 
-def _metrics(check: _Path, value: Any, kind: str) -> MetricSettings:
+def _metrics(check: _Path, value: Any, kind: str,
+             cases: tuple[tuple[str, Task], ...]) -> MetricSettings:
     value = check.mapping(value, "metrics", _METRIC_KEYS)
     band = check.number(value.get("band", 0.02), "metrics.band")
     if band >= 1:
         raise check.error("metrics.band", f"{band} must be a fraction below 1 (0.02 is 2 %)")
     sample = check.number(value.get("sample_period_s", 1e-4), "metrics.sample_period_s")
+    for label, task in cases:  # the tracking errors sample each pursuit's window
+        if isinstance(task, PursuitTask):
+            span = task.window.end - task.window.start
+            if span / sample > MAX_SAMPLES:
+                raise check.error("metrics.sample_period_s",
+                                  f"{sample:g} s gives {span / sample:.3g} samples over the "
+                                  f"{span:g} s window of case {label!r}, over the limit of "
+                                  f"{MAX_SAMPLES:,}; raise it to at least "
+                                  f"{span / MAX_SAMPLES:.3g} s")
     horizon = value.get("horizon_s")
     if horizon is not None:
         horizon = check.number(horizon, "metrics.horizon_s")
@@ -549,6 +587,10 @@ def _metrics(check: _Path, value: Any, kind: str) -> MetricSettings:
         if not isinstance(include, list) or not include:
             raise check.error("metrics.include", "must be a non-empty list of metric names")
         for i, name in enumerate(include):
+            if name in include[:i]:
+                raise check.error(f"metrics.include[{i}]",
+                                  f"{name!r} is already listed (metrics.include[{include.index(name)}]); "
+                                  "each column once")
             if not isinstance(name, str) or name not in METRICS:
                 raise check.error(f"metrics.include[{i}]",
                                   f"{name!r} is not a metric; known: {', '.join(METRICS)}")

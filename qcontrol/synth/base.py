@@ -68,6 +68,12 @@ class SaccadeTask:
 #: as many primitives
 MAX_PURSUIT_DURATION_S = 60.0
 MAX_PULSES = 100_000
+#: bounds of a scan's and a saccade's frame sizes (the thesis scans 5 levels at 30 fps):
+#: a scan's span, levels x (exposure + move), stays below the timeline's 1e6 s
+MAX_SCAN_LEVELS = 1_000
+MAX_SCAN_DWELL_S = 60.0
+MAX_FRAMES = 10_000
+MAX_FRAME_RATE_HZ = 100_000.0  # the controller's 10 us tick
 
 
 @dataclass(frozen=True)
@@ -154,6 +160,9 @@ class ScanTask:
 
     def __post_init__(self) -> None:
         levels = tuple(self.levels)
+        if len(levels) > MAX_SCAN_LEVELS:
+            raise ValueError(f"levels lists {len(levels):,} levels, over the limit of "
+                             f"{MAX_SCAN_LEVELS:,}; split the scan into several")
         if len(levels) < 2:
             raise ValueError(f"levels={self.levels!r} must list at least two integer levels")
         levels = tuple(integer(f"levels[{i}]", v) for i, v in enumerate(levels))
@@ -161,7 +170,8 @@ class ScanTask:
             raise ValueError(f"levels={levels!r}: consecutive levels must differ")
         object.__setattr__(self, "levels", levels)
         for name in ("exposure_s", "move_time_s"):
-            object.__setattr__(self, name, seconds(name, getattr(self, name)))
+            object.__setattr__(self, name, seconds(name, getattr(self, name),
+                                                   maximum=MAX_SCAN_DWELL_S))
 
     @property
     def label(self) -> str:
