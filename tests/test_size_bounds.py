@@ -116,3 +116,27 @@ def test_a_scenario_text_is_bounded_before_parsing():
                                             r"1,000,000"):
         parse_scenario(text, source="s.yaml")
     assert time.perf_counter() - started < 5.0
+
+
+@pytest.mark.parametrize("options", ["horizon_s: 1.0e300", "tick_s: 1.0e-9, horizon_s: 100.0"])
+def test_a_saccade_horizon_is_bounded_at_load(options):
+    with pytest.raises(ScenarioError, match=r"s\.yaml: methods\[0\]\.horizon_s: .* must be <= 4\.0"):
+        parse_scenario("{version: 1, plant: {preset: thesis}, task: {kind: saccade, "
+                       f"target_level: 4}}, methods: [{{name: msdsvs, {options}}}]}}",
+                       source="s.yaml")
+
+
+def test_a_saccade_horizon_is_bounded_in_half_periods_of_the_design_plant():
+    fast = qc.Plant.thesis().replace(natural_frequency_hz=200.0)
+    with pytest.raises(ValueError, match=r"horizon_s=4 s spans 1571 half periods of the 200 Hz "
+                                         r"design plant, over the limit of 140; lower it to <= 0\.356 s"):
+        qc.saccade(fast, 0, 4, horizon_s=4.0)
+
+
+def test_the_two_event_search_does_not_overflow_on_a_long_horizon():
+    from qcontrol.synth.saccade.search import SearchLimits, _two_event  # noqa: PLC0415
+    from qcontrol.synth.saccade.timing import Oscillator  # noqa: PLC0415
+    osc = Oscillator.of(qc.Plant.thesis())
+    limits = SearchLimits(lower=0, upper=4, cap=None, min_interval=0.0, horizon=400 * 3.14159,
+                          max_switches=12)
+    assert _two_event(osc, (1, 3), limits) is None  # e^{kappa m pi} = 3 has no integer m

@@ -17,6 +17,9 @@ __all__ = ["OBJECTIVES", "ROBUSTNESS", "BandRobustOptions", "MsdsvsOptions", "Sa
 
 OBJECTIVES = ("min_switches", "min_time")
 ROBUSTNESS = ("none", "zvd")
+#: the search enumerates switch instants over the horizon's half periods: 4 s is ~113 of the
+#: thesis plant's (searched in ~1.5 s; 10 s takes over 40 s); the thesis designs end < 0.4 s
+MAX_HORIZON_S = 4.0
 
 
 @dataclass(frozen=True)
@@ -50,7 +53,7 @@ class SaccadeOptions(Options):
     tolerance: float = option(1e-6, "largest residual vibration accepted (levels)", kind=float,
                               minimum=1e-15)
     horizon_s: float | None = option(None, "latest last switch searched (s)", kind=float,
-                                     minimum=1e-6)
+                                     minimum=1e-6, maximum=MAX_HORIZON_S)
     max_switches: int | None = option(None, "largest number of unit toggles searched", kind=int,
                                       minimum=1)
 

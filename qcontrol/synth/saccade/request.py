@@ -31,6 +31,10 @@ from qcontrol.synth.saccade.timing import Oscillator
 from qcontrol.timeline import Exposure, Timeline
 from qcontrol.validate import integer
 
+#: half damped periods a horizon may span (4 s of the thesis plant for a 0->16 move; 4.5 s of
+#: the 0->4 one is searched in ~1.3 s, 10 s in over 40 s)
+MAX_HORIZON_HALF_PERIODS = 140
+
 __all__ = ["MERGE_SPACING_S", "Draft", "SaccadeDesign",
            "SaccadeRequest", "finish", "verified"]
 
@@ -98,6 +102,13 @@ class SaccadeRequest:
         if options.levels == "pair":
             design = design.replace(min_level=bounds[0], max_level=bounds[1])
         request = cls(design, start_level, target_level, options, tuple(exposures), bounds)
+        if options.horizon_s is not None:  # the search enumerates the horizon's half periods
+            halves = float(request.oscillator.angle(options.horizon_s)) / math.pi
+            if halves > MAX_HORIZON_HALF_PERIODS:
+                most = options.horizon_s * MAX_HORIZON_HALF_PERIODS / halves
+                raise ValueError(f"horizon_s={options.horizon_s:g} s spans {halves:.0f} half periods "
+                                 f"of the {design.natural_frequency_hz:g} Hz design plant, over the "
+                                 f"limit of {MAX_HORIZON_HALF_PERIODS}; lower it to <= {most:.3g} s")
         top = options.max_switches
         if top is not None and top < abs(request.move):
             raise ValueError(f"max_switches={top} is below the {abs(request.move)} toggles the move "

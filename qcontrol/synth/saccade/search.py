@@ -249,7 +249,8 @@ def _two_event(osc: Oscillator, pattern: tuple[int, ...], limits: SearchLimits) 
     while m * math.pi <= limits.horizon:
         if m * math.pi >= limits.separation:
             target = -a1 / a2 * (-1) ** m  # e^{κmπ} must equal it exactly
-            if abs(math.exp(osc.kappa * m * math.pi) - target) <= 1e-12 * abs(target):
+            decay = osc.kappa * m * math.pi  # beyond e^700 no unit-count ratio matches
+            if decay < 700 and abs(math.exp(decay) - target) <= 1e-12 * abs(target):
                 return Candidate(pattern, (0.0, m * math.pi), "two-event")
         m += 1
     return None
