@@ -140,3 +140,12 @@ def test_the_two_event_search_does_not_overflow_on_a_long_horizon():
     limits = SearchLimits(lower=0, upper=4, cap=None, min_interval=0.0, horizon=400 * 3.14159,
                           max_switches=12)
     assert _two_event(osc, (1, 3), limits) is None  # e^{kappa m pi} = 3 has no integer m
+
+
+@pytest.mark.parametrize("method", ["pwm_lqr", "mpc"])
+def test_a_controller_sample_rate_is_bounded_at_load(method):
+    with pytest.raises(ScenarioError, match=r"s\.yaml: methods\[0\]\.sample_rate_hz: 1000000000\.0 "
+                                            r"must be <= 10000\.0"):
+        parse_scenario("{version: 1, plant: {preset: thesis}, task: {kind: pursuit, duration_s: 0.3,"
+                       f" profile: {{shape: ramp}}}}, methods: [{{name: {method}, "
+                       "sample_rate_hz: 1.0e9}]}", source="s.yaml")

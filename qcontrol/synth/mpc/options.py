@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 from qcontrol.synth.options import Options, option
 from qcontrol.synth.pursuit.targets import SETTLE_LEVELS
-from qcontrol.synth.pwm.options import DEFAULT_WEIGHT_POSITION
+from qcontrol.synth.pwm.options import DEFAULT_WEIGHT_POSITION, MAX_SAMPLE_RATE_HZ
 
 __all__ = ["QUANTIZERS", "MpcOptions"]
 
@@ -25,7 +25,8 @@ class MpcOptions(Options):
     (30, 'nearest', 'sigma_delta')
     """
 
-    sample_rate_hz: float = option(1000.0, "controller sampling rate", kind=float, minimum=50.0)
+    sample_rate_hz: float = option(1000.0, "controller sampling rate", kind=float, minimum=50.0,
+                                   maximum=MAX_SAMPLE_RATE_HZ)
     horizon: int = option(30, "prediction horizon in samples", kind=int, minimum=1, maximum=500)
     weight_position: float = option(DEFAULT_WEIGHT_POSITION, "weight on the squared level "
                                     "error (as PWM-LQR's Q_opt)", kind=float, minimum=0.0)

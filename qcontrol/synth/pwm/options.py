@@ -7,7 +7,12 @@ from dataclasses import dataclass
 from qcontrol.synth.options import Options, option
 from qcontrol.synth.pursuit.targets import SETTLE_LEVELS
 
-__all__ = ["DEFAULT_WEIGHT_POSITION", "DUTY_EDGE", "LqrOptions", "OpenLoopOptions", "WEIGHT_GRID"]
+__all__ = ["DEFAULT_WEIGHT_POSITION", "DUTY_EDGE", "MAX_SAMPLE_RATE_HZ", "LqrOptions", "OpenLoopOptions",
+           "WEIGHT_GRID"]
+
+#: a controller sample (one PWM period) holds at least ten 10 us ticks; at 10 kHz a 60 s
+#: pursuit is 6e5 samples (the thesis samples at 1 kHz)
+MAX_SAMPLE_RATE_HZ = 10_000.0
 
 #: duty fractions closer than this to 0 or 1 are rounded (no sub-ns pulses)
 DUTY_EDGE = 1e-9
@@ -50,7 +55,8 @@ class LqrOptions(Options):
     (1000.0, 1000.0)
     """
 
-    sample_rate_hz: float = option(1000.0, "controller sampling rate", kind=float, minimum=50.0)
+    sample_rate_hz: float = option(1000.0, "controller sampling rate", kind=float, minimum=50.0,
+                                   maximum=MAX_SAMPLE_RATE_HZ)
     weight_position: float = option(DEFAULT_WEIGHT_POSITION, "Q_opt weight on the level error "
                                     "(levels^2; default: best mean RMS on Table 13 over "
                                     "1e0..1e6)", kind=float, minimum=0.0)
