@@ -149,3 +149,19 @@ def test_a_controller_sample_rate_is_bounded_at_load(method):
         parse_scenario("{version: 1, plant: {preset: thesis}, task: {kind: pursuit, duration_s: 0.3,"
                        f" profile: {{shape: ramp}}}}, methods: [{{name: {method}, "
                        "sample_rate_hz: 1.0e9}]}", source="s.yaml")
+
+
+def test_export_refuses_a_tick_below_a_nanosecond(tmp_path, capsys, timeline_file):
+    out = tmp_path / "t.csv"
+    assert main(["export", str(timeline_file), "--tick", "1e-300", "-o", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--tick='1e-300' is 1e-300 s, below the finest tick of 1e-09 s" in err[0]
+    assert not out.exists()
+
+
+def test_simulate_refuses_a_csv_step_longer_than_its_span(tmp_path, capsys, timeline_file):
+    out = tmp_path / "x.csv"
+    assert main(["simulate", str(timeline_file), "--dt", "1e300", "--csv", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--dt 1e+300 s is longer than the" in err[0]
+    assert not out.exists()

@@ -48,6 +48,9 @@ def _progress(message: str) -> None:
 
 
 def _check_rows(span: float, dt: float) -> None:
+    if dt > span:
+        raise ValueError(f"--dt {dt:g} s is longer than the {span:g} s the --csv spans; lower --dt "
+                         "or raise --until")
     count = span / dt + 1
     if not count <= MAX_CSV_ROWS:
         raise ValueError(f"--csv would write {count:.3g} samples ({span:g} s at --dt {dt:g} s), "
