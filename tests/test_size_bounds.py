@@ -165,3 +165,10 @@ def test_simulate_refuses_a_csv_step_longer_than_its_span(tmp_path, capsys, time
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "--dt 1e+300 s is longer than the" in err[0]
     assert not out.exists()
+
+
+def test_the_plot_horizon_is_bounded():
+    with pytest.raises(ScenarioError, match=r"s\.yaml: metrics\.horizon_s: 1e\+09 s is beyond the "
+                                            r"limit of 1e\+06 s"):
+        parse_scenario("{version: 1, plant: {preset: thesis}, task: {kind: saccade, target_level: 4},"
+                       " methods: [step], metrics: {horizon_s: 1.0e9}}", source="s.yaml")

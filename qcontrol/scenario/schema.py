@@ -76,7 +76,7 @@ from qcontrol.synth.base import (
     MAX_SCAN_LEVELS,
 )
 from qcontrol.synth.pursuit.targets import check_within_increment, profile_from_spec
-from qcontrol.timeline import Exposure
+from qcontrol.timeline import MAX_TIME_S, Exposure
 
 __all__ = [
     "MethodChoice",
@@ -581,6 +581,9 @@ def _metrics(check: _Path, value: Any, kind: str,
     horizon = value.get("horizon_s")
     if horizon is not None:
         horizon = check.number(horizon, "metrics.horizon_s")
+        if horizon > MAX_TIME_S:
+            raise check.error("metrics.horizon_s", f"{horizon:g} s is beyond the limit of "
+                                                   f"{MAX_TIME_S:g} s (a timeline's span)")
     still = check.number(value.get("still_threshold_deg", 0.05), "metrics.still_threshold_deg")
     include = value.get("include")
     if include is not None:
