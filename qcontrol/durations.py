@@ -19,7 +19,7 @@ __all__ = ["DEFAULT_MIN_INTERVAL_S", "DEFAULT_TICK_S", "MIN_TICK_S", "format_tic
 DEFAULT_TICK_S = 10e-6
 #: §4.1.2: "activations of the distributed actuators were switched every 0.9 ms at the fastest"
 DEFAULT_MIN_INTERVAL_S = 0.9e-3
-#: the finest tick read (1 ns, as a saccade's ``tick_s``): a table's tick counts stay exact
+#: the finest tick of a switching table (1 ns, as a saccade's ``tick_s``)
 MIN_TICK_S = 1e-9
 _UNITS = {"s": 1.0, "ms": 1e-3, "us": 1e-6, "µs": 1e-6, "μs": 1e-6, "ns": 1e-9}
 _HERTZ = {"hz": 1.0, "khz": 1e3, "mhz": 1e6}
@@ -62,8 +62,6 @@ def parse_tick(text: str | float, *, name: str = "tick") -> float:
         value = float(f"{value:.12g}")  # 2.5 * 1e-6 -> 2.5e-06 exactly as typed
     if not (math.isfinite(value) and value > 0):
         raise ValueError(f"{name}={text!r} must be a positive, finite period")
-    if value < MIN_TICK_S:
-        raise ValueError(f"{name}={text!r} is {value:g} s, below the finest tick of {MIN_TICK_S:g} s")
     return value
 
 

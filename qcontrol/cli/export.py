@@ -19,6 +19,7 @@ from qcontrol.cli.support import load_timeline, output_path, plant_for_timeline,
 from qcontrol.durations import (
     DEFAULT_MIN_INTERVAL_S,
     DEFAULT_TICK_S,
+    MIN_TICK_S,
     format_tick,
     parse_interval,
     parse_tick,
@@ -112,6 +113,9 @@ def _table_options(args: argparse.Namespace) -> dict[str, Any]:
     options = {name: getattr(args, name) if getattr(args, name) is not None else default
                for name, default in TABLE_OPTION_DEFAULTS.items()}
     options["tick"] = parse_tick(options["tick"], name="--tick")
+    if options["tick"] < MIN_TICK_S:
+        raise ValueError(f"--tick={args.tick!r} is {options['tick']:g} s, below the "
+                         f"finest tick of {MIN_TICK_S:g} s")
     options["min_interval"] = parse_interval(options["min_interval"], name="--min-interval")
     return options
 
