@@ -102,8 +102,13 @@ def test_slsqp_runs_its_products_on_one_blas_thread(monkeypatch):
 
     monkeypatch.setattr(optimise, "minimize", spy)
     reference = lambda t: qc.simulate(P, WANT, t) + 0.02 * np.sin(60 * t)  # noqa: E731
+    def blas_threads():
+        return sorted(pool["num_threads"] for pool in threadpool_info() if pool["user_api"] == "blas")
+
     with threadpool_limits(limits=2, user_api="blas"):  # as outside the tests (conftest pins 1)
+        before = blas_threads()
         optimise_timings(P, np.array([0.0, 0.004, 0.018, 0.03]), WANT.deltas, 0, reference,
                          (0.0, 0.06), bounds=(0.0, 0.05), solver="slsqp")
-        after = {pool["num_threads"] for pool in threadpool_info() if pool["user_api"] == "blas"}
-    assert seen == [{1}] and after == {2}
+        after = blas_threads()
+    assert 2 in before   # some BLAS did run on two threads, or the test shows nothing
+    assert seen == [{1}] and after == before
