@@ -157,7 +157,7 @@ LAYERS = (
     ("qcontrol.plant", "qcontrol.profiles", "qcontrol.expressions", "qcontrol.timeline", "qcontrol.durations",
      "qcontrol.validate", "qcontrol.files",
      "qcontrol.allocation",
-     "qcontrol.ticks", "qcontrol.version", "qcontrol.transmissibility"),
+     "qcontrol.ticks", "qcontrol.version", "qcontrol.lazy", "qcontrol.transmissibility"),
     ("qcontrol.simulate", "qcontrol.metrics"),
     ("qcontrol.synth", "qcontrol.identification"),  # identification fits through simulate
     ("qcontrol.export", "qcontrol.hardware", "qcontrol.plots", "eye_vision"),

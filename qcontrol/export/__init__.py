@@ -34,7 +34,7 @@ Examples
 [0.0, 0.01235]
 """
 
-import importlib
+from qcontrol.lazy import lazy_names
 
 #: the public names and the module each comes from, imported on first use (PEP 562):
 #: importing one submodule (as the CLI's argument parsers do) does not load the others
@@ -56,16 +56,7 @@ _PUBLIC = {
 }
 
 
-def __getattr__(name: str):
-    if name in _PUBLIC:
-        value = getattr(importlib.import_module(_PUBLIC[name]), name)
-        globals()[name] = value  # later look-ups are plain attribute reads
-        return value
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-
-
-def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(__all__))
+__getattr__, __dir__ = lazy_names(__name__, _PUBLIC, globals())
 
 __all__ = [
     "COLUMNS",
